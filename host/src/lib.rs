@@ -1,0 +1,2 @@
+//! Slave-side controller (model estimation and task execution) and the
+//! link manager of `mmt-host`.

@@ -1,0 +1,245 @@
+//! Framing: `COBS( postcard(packet) ++ crc16_le ) ++ 0x00`.
+//!
+//! The CRC is CRC-16/IBM-3740 (CCITT-FALSE) over the postcard bytes. COBS
+//! removes every zero from the frame body, so `0x00` marks the end of a
+//! frame and a receiver resynchronises at the next zero after garbage.
+
+use crate::{Packet, PROTOCOL_VERSION};
+use core::fmt;
+
+/// CRC used on every frame.
+pub const CRC: crc::Crc<u16> = crc::Crc::<u16>::new(&crc::CRC_16_IBM_3740);
+
+/// Largest postcard payload of any packet.
+pub const MAX_PAYLOAD: usize = 48;
+/// Largest framed packet, delimiter included; longer frames are refused.
+pub const MAX_FRAME: usize = MAX_PAYLOAD + 2 + 2 + 1;
+
+/// Why a frame was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameError {
+    /// More than [`MAX_FRAME`] bytes without a delimiter.
+    Oversized,
+    /// The bytes are not valid COBS.
+    Cobs,
+    /// Shorter than a CRC plus one payload byte.
+    TooShort,
+    /// CRC mismatch: the frame was corrupted or truncated.
+    Crc,
+    /// CRC matched but the payload is no valid packet.
+    Undecodable,
+    /// A handshake carried another protocol version.
+    VersionMismatch { got: u16 },
+}
+
+impl fmt::Display for FrameError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FrameError::Oversized => write!(f, "frame longer than {MAX_FRAME} bytes"),
+            FrameError::Cobs => write!(f, "invalid COBS encoding"),
+            FrameError::TooShort => write!(f, "frame too short to hold a CRC"),
+            FrameError::Crc => write!(f, "CRC mismatch"),
+            FrameError::Undecodable => write!(f, "payload is not a valid packet"),
+            FrameError::VersionMismatch { got } => write!(
+                f,
+                "protocol version mismatch: peer speaks {got}, we speak {PROTOCOL_VERSION}"
+            ),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for FrameError {}
+
+/// Why a packet could not be encoded (only if the output buffer is short).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EncodeError;
+
+impl fmt::Display for EncodeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "output buffer too small for the frame")
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for EncodeError {}
+
+/// Encode and frame `packet` into `out`; returns the frame (delimiter
+/// included). A buffer of [`MAX_FRAME`] bytes always suffices.
+pub fn encode<'a>(packet: &Packet, out: &'a mut [u8]) -> Result<&'a [u8], EncodeError> {
+    let mut raw = [0u8; MAX_PAYLOAD + 2];
+    let n = postcard::to_slice(packet, &mut raw[..MAX_PAYLOAD])
+        .map_err(|_| EncodeError)?
+        .len();
+    let crc = CRC.checksum(&raw[..n]);
+    raw[n..n + 2].copy_from_slice(&crc.to_le_bytes());
+    let body = &raw[..n + 2];
+    if out.len() < cobs::max_encoding_length(body.len()) + 1 {
+        return Err(EncodeError);
+    }
+    let m = cobs::encode(body, out);
+    out[m] = 0;
+    Ok(&out[..m + 1])
+}
+
+/// Encode into a fixed buffer and return it with its length.
+pub fn encode_array(packet: &Packet) -> ([u8; MAX_FRAME], usize) {
+    let mut buf = [0u8; MAX_FRAME];
+    // MAX_FRAME holds every packet, so this cannot fail; 0 marks a bug.
+    let n = encode(packet, &mut buf).map(|f| f.len()).unwrap_or(0);
+    (buf, n)
+}
+
+/// Counters of everything a [`Decoder`] has seen.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DecodeStats {
+    pub frames_ok: u32,
+    pub oversized: u32,
+    pub cobs: u32,
+    pub too_short: u32,
+    pub crc: u32,
+    pub undecodable: u32,
+    pub version_mismatch: u32,
+}
+
+impl DecodeStats {
+    /// All refused frames.
+    pub fn bad(&self) -> u32 {
+        self.oversized
+            + self.cobs
+            + self.too_short
+            + self.crc
+            + self.undecodable
+            + self.version_mismatch
+    }
+
+    fn count(&mut self, e: FrameError) {
+        let c = match e {
+            FrameError::Oversized => &mut self.oversized,
+            FrameError::Cobs => &mut self.cobs,
+            FrameError::TooShort => &mut self.too_short,
+            FrameError::Crc => &mut self.crc,
+            FrameError::Undecodable => &mut self.undecodable,
+            FrameError::VersionMismatch { .. } => &mut self.version_mismatch,
+        };
+        *c = c.saturating_add(1);
+    }
+}
+
+/// Streaming decoder: feed bytes in any chunking, get whole packets.
+///
+/// A truncated frame is glued to the next one up to its delimiter, so it
+/// costs at most itself and its successor; decoding is back in step at the
+/// next delimiter.
+#[derive(Debug, Clone)]
+pub struct Decoder {
+    buf: [u8; MAX_FRAME],
+    len: usize,
+    overflow: bool,
+    stats: DecodeStats,
+}
+
+impl Default for Decoder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Decoder {
+    pub const fn new() -> Self {
+        Self {
+            buf: [0; MAX_FRAME],
+            len: 0,
+            overflow: false,
+            stats: DecodeStats {
+                frames_ok: 0,
+                oversized: 0,
+                cobs: 0,
+                too_short: 0,
+                crc: 0,
+                undecodable: 0,
+                version_mismatch: 0,
+            },
+        }
+    }
+
+    pub fn stats(&self) -> &DecodeStats {
+        &self.stats
+    }
+
+    /// Drop any partial frame (for example after a port was reopened).
+    pub fn reset(&mut self) {
+        self.len = 0;
+        self.overflow = false;
+    }
+
+    /// Take one byte; returns a result when the byte ends a frame.
+    pub fn push(&mut self, byte: u8) -> Option<Result<Packet, FrameError>> {
+        if byte != 0 {
+            if self.len < self.buf.len() {
+                self.buf[self.len] = byte;
+                self.len += 1;
+            } else {
+                self.overflow = true;
+            }
+            return None;
+        }
+        let len = core::mem::replace(&mut self.len, 0);
+        let overflow = core::mem::replace(&mut self.overflow, false);
+        if len == 0 && !overflow {
+            // Back-to-back delimiters are idle filler, not a frame.
+            return None;
+        }
+        let r = if overflow {
+            Err(FrameError::Oversized)
+        } else {
+            decode_frame(&mut self.buf[..len])
+        };
+        match r {
+            Ok(_) => self.stats.frames_ok = self.stats.frames_ok.saturating_add(1),
+            Err(e) => self.stats.count(e),
+        }
+        Some(r)
+    }
+
+    /// Feed a chunk and call `f` for every frame it completes.
+    pub fn feed(&mut self, bytes: &[u8], mut f: impl FnMut(Result<Packet, FrameError>)) {
+        for &b in bytes {
+            if let Some(r) = self.push(b) {
+                f(r);
+            }
+        }
+    }
+}
+
+/// Decode one COBS frame body (delimiter removed), in place.
+fn decode_frame(body: &mut [u8]) -> Result<Packet, FrameError> {
+    let n = cobs::decode_in_place(body).map_err(|_| FrameError::Cobs)?;
+    if n < 3 {
+        return Err(FrameError::TooShort);
+    }
+    let (payload, crc) = body[..n].split_at(n - 2);
+    if CRC.checksum(payload) != u16::from_le_bytes([crc[0], crc[1]]) {
+        return Err(FrameError::Crc);
+    }
+    let packet = match postcard::take_from_bytes::<Packet>(payload) {
+        Ok((p, rest)) if rest.is_empty() => p,
+        _ => return Err(peek_version(payload).unwrap_or(FrameError::Undecodable)),
+    };
+    match packet.handshake_version() {
+        Some(v) if v != PROTOCOL_VERSION => Err(FrameError::VersionMismatch { got: v }),
+        _ => Ok(packet),
+    }
+}
+
+/// A handshake from another protocol version may not parse as ours; its
+/// version still sits right after the variant tag, so report that instead.
+fn peek_version(payload: &[u8]) -> Option<FrameError> {
+    let (&tag, rest) = payload.split_first()?;
+    // Variant indices of Packet::Hello and Packet::HelloAck.
+    if tag > 1 {
+        return None;
+    }
+    let (got, _) = postcard::take_from_bytes::<u16>(rest).ok()?;
+    (got != PROTOCOL_VERSION).then_some(FrameError::VersionMismatch { got })
+}

@@ -1,0 +1,208 @@
+//! Wire contract of the model-mediated teleoperation stack.
+//!
+//! Every byte that crosses a serial link (master board <-> host <-> slave
+//! board) is a [`Packet`], encoded with postcard, followed by a CRC-16 and
+//! COBS-framed with a `0x00` delimiter (see [`frame`]). Values are integers
+//! on the wire (see [`units`]); SI conversions live in that one module.
+#![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
+
+pub mod frame;
+pub mod seq;
+pub mod units;
+
+use serde::{Deserialize, Serialize};
+pub use units::{Force, Pos, Vel};
+
+/// Protocol version carried in every handshake; bump on any wire change.
+pub const PROTOCOL_VERSION: u16 = 1;
+
+/// Largest framed size (COBS, CRC and delimiter included) of any periodic
+/// packet; 1 kHz * 32 B * 10 bit = 320 kbit/s, under 70% of 460800 baud.
+pub const MAX_PERIODIC_FRAME: usize = 32;
+
+/// Which bilateral architecture the whole system runs (DESIGN.md section 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Architecture {
+    /// Model-mediated teleoperation (the paper's subject).
+    #[default]
+    ModelMediated,
+    /// Each side tracks the other's delayed position with a PD coupling.
+    PositionPosition,
+    /// The slave tracks the master position; the master displays the
+    /// environment force scaled by `alpha`.
+    PositionForce,
+}
+
+/// The environment model: a rigid wall at `x_obj`, or no object at all.
+/// "No object" is its own variant, never a magic position.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Model {
+    #[default]
+    NoObject,
+    Wall {
+        x_obj: Pos,
+    },
+}
+
+/// Kind of board on the far end of a link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DeviceKind {
+    Master,
+    Slave,
+}
+
+/// Gains and times the master needs, sent by the host in the handshake.
+/// Integer units: stiffness mN/m (= N/km), damping mNs/m, times ms,
+/// dimensionless scales in 1/1000.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MasterParams {
+    /// Proxy stiffness `Kp_m` (paper eq. 4), mN/m.
+    pub kp_m: u32,
+    /// Detection rendering time `t_move`, ms.
+    pub t_move_ms: u16,
+    /// Removal rendering time `t_fade`, ms.
+    pub t_fade_ms: u16,
+    /// Link watchdog: host silence after which the force fades out, ms.
+    pub watchdog_ms: u16,
+    /// Position-force feedback scale `alpha`, 1/1000.
+    pub alpha_milli: u16,
+    /// Position-position coupling stiffness, mN/m.
+    pub kp_pp: u32,
+    /// Position-position coupling damping, mNs/m.
+    pub kv_pp: u32,
+    /// Motor force limit along the rendered axis.
+    pub f_max: Force,
+}
+
+/// Host -> board: opens (or re-opens) a session.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Hello {
+    pub version: u16,
+    pub architecture: Architecture,
+    pub params: MasterParams,
+}
+
+/// Board -> host: answer to [`Hello`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HelloAck {
+    pub version: u16,
+    pub device: DeviceKind,
+    /// Serial number or other identity of the board.
+    pub device_id: u32,
+    /// Firmware version of the board, major * 256 + minor.
+    pub firmware: u16,
+    /// False when the board refuses the session (it then stays safe).
+    pub accepted: bool,
+}
+
+/// Master -> host, every master tick (1 kHz).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MasterToHost {
+    pub seq: u16,
+    /// Master clock when the packet was made, us (wraps).
+    pub t_master_us: u32,
+    /// Task position `x_task = x_proxy` (paper section 2.4).
+    pub x_task: Pos,
+    /// Task force `F_task = Kp_m (x_m - x_proxy) >= 0` (paper section 2.4).
+    pub f_task: Force,
+    pub x_m: Pos,
+    pub v_m: Vel,
+    pub architecture: Architecture,
+}
+
+/// Host -> master, every host tick (1 kHz).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HostToMaster {
+    pub seq: u16,
+    /// `t_master_us` of the newest master packet the host has acted on;
+    /// `now - t_echo_us` on the master is the round trip.
+    pub t_echo_us: u32,
+    /// Slave-side model (paper eq. 2 and section 4.1).
+    pub model: Model,
+    /// Incremented (wrapping) on every discrete model jump, so the master
+    /// tells a jump from a continuous adjustment even across lost packets.
+    pub jump_epoch: u8,
+    /// Slave position, velocity and environment force, for the baselines.
+    pub x_s: Pos,
+    pub v_s: Vel,
+    pub f_e: Force,
+}
+
+/// Host -> slave board, every host tick: the arm's actuator force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SlaveCommand {
+    pub seq: u16,
+    pub t_host_us: u32,
+    pub force: Force,
+}
+
+/// Slave board -> host, every slave tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SlaveState {
+    pub seq: u16,
+    pub t_slave_us: u32,
+    pub x_s: Pos,
+    pub v_s: Vel,
+    /// Wrist force sensor reading along the axis (push on the object > 0).
+    pub f_sensor: Force,
+}
+
+/// Fault and status codes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StatusCode {
+    Ok,
+    /// The handshake carried another protocol version; the board is safe.
+    VersionMismatch,
+    /// Host packets stopped; the force is being faded out.
+    WatchdogTimeout,
+    /// Host packets came back after a watchdog timeout.
+    LinkRecovered,
+    /// A force or torque command was clipped at its limit.
+    ForceLimit,
+    /// The board is in its safe state (motors off).
+    SafeState,
+}
+
+/// Any side -> any side, on events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Status {
+    pub device: DeviceKind,
+    pub code: StatusCode,
+    /// Code-specific detail (for example the peer's version).
+    pub detail: u32,
+}
+
+/// Everything that travels on a link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Packet {
+    Hello(Hello),
+    HelloAck(HelloAck),
+    MasterToHost(MasterToHost),
+    HostToMaster(HostToMaster),
+    SlaveCommand(SlaveCommand),
+    SlaveState(SlaveState),
+    Status(Status),
+}
+
+impl Packet {
+    /// Protocol version carried by a handshake packet, if it is one.
+    pub fn handshake_version(&self) -> Option<u16> {
+        match self {
+            Packet::Hello(h) => Some(h.version),
+            Packet::HelloAck(a) => Some(a.version),
+            _ => None,
+        }
+    }
+
+    /// Sequence number of a periodic packet, if it is one.
+    pub fn periodic_seq(&self) -> Option<u16> {
+        match self {
+            Packet::MasterToHost(p) => Some(p.seq),
+            Packet::HostToMaster(p) => Some(p.seq),
+            Packet::SlaveCommand(p) => Some(p.seq),
+            Packet::SlaveState(p) => Some(p.seq),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,145 @@
+//! Integer wire units and their one conversion to and from SI.
+//!
+//! | type      | unit  | resolution | range                 |
+//! |-----------|-------|------------|-----------------------|
+//! | [`Pos`]   | um    | 1 um       | +-134.2 m             |
+//! | [`Vel`]   | um/s  | 1 um/s     | +-134.2 m/s           |
+//! | [`Force`] | mN    | 1 mN       | +-134.2 kN            |
+//!
+//! Every value is limited to `+-(2^27 - 1)` so that its zig-zag varint takes
+//! at most 4 bytes, which keeps every periodic frame within 32 bytes.
+//! Conversions from SI round to nearest and saturate; a wire value outside
+//! the range is refused on decode.
+
+use core::fmt;
+use serde::{Deserialize, Serialize};
+
+/// Largest magnitude of a wire scalar (4-byte zig-zag varint).
+pub const WIRE_MAX: i32 = (1 << 27) - 1;
+
+/// A raw value outside `+-WIRE_MAX`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutOfRange(pub i32);
+
+impl fmt::Display for OutOfRange {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "wire value {} outside +-{}", self.0, WIRE_MAX)
+    }
+}
+
+/// Round to nearest and saturate to the wire range (no `std` needed).
+fn si_to_raw(si: f64, per_unit: f64) -> i32 {
+    let x = si * per_unit;
+    if x.is_nan() {
+        return 0;
+    }
+    let limit = WIRE_MAX as f64;
+    let r = if x >= 0.0 { x + 0.5 } else { x - 0.5 };
+    if r >= limit {
+        WIRE_MAX
+    } else if r <= -limit {
+        -WIRE_MAX
+    } else {
+        r as i32
+    }
+}
+
+macro_rules! wire_scalar {
+    ($(#[$m:meta])* $name:ident, $per_si:expr, $unit:literal) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
+        #[serde(try_from = "i32", into = "i32")]
+        pub struct $name(i32);
+
+        impl $name {
+            /// Wire units per SI unit.
+            pub const PER_SI: f64 = $per_si;
+            pub const ZERO: Self = Self(0);
+            pub const MAX: Self = Self(WIRE_MAX);
+            pub const MIN: Self = Self(-WIRE_MAX);
+
+            /// From raw wire units, saturating to the wire range.
+            pub const fn from_raw(raw: i32) -> Self {
+                if raw > WIRE_MAX {
+                    Self(WIRE_MAX)
+                } else if raw < -WIRE_MAX {
+                    Self(-WIRE_MAX)
+                } else {
+                    Self(raw)
+                }
+            }
+
+            /// Raw wire units (
+            #[doc = $unit]
+            /// ).
+            pub const fn raw(self) -> i32 {
+                self.0
+            }
+
+            /// From SI, rounded to the nearest wire unit and saturated.
+            pub fn from_si(si: f64) -> Self {
+                Self(si_to_raw(si, Self::PER_SI))
+            }
+
+            /// To SI.
+            pub fn to_si(self) -> f64 {
+                self.0 as f64 / Self::PER_SI
+            }
+        }
+
+        impl TryFrom<i32> for $name {
+            type Error = OutOfRange;
+            fn try_from(raw: i32) -> Result<Self, OutOfRange> {
+                if (-WIRE_MAX..=WIRE_MAX).contains(&raw) {
+                    Ok(Self(raw))
+                } else {
+                    Err(OutOfRange(raw))
+                }
+            }
+        }
+
+        impl From<$name> for i32 {
+            fn from(v: $name) -> i32 {
+                v.0
+            }
+        }
+    };
+}
+
+wire_scalar!(
+    /// Position along the linked axis, micrometres.
+    Pos, 1e6, "um"
+);
+wire_scalar!(
+    /// Velocity along the linked axis, micrometres per second.
+    Vel, 1e6, "um/s"
+);
+wire_scalar!(
+    /// Force along the linked axis, millinewtons.
+    Force, 1e3, "mN"
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn si_round_trip_is_within_half_a_unit() {
+        for &x in &[0.0, 1e-6, -1e-6, 0.123_456_7, -0.5, 2.0] {
+            let back = Pos::from_si(x).to_si();
+            assert!((back - x).abs() <= 0.5e-6 + 1e-15, "{x} -> {back}");
+        }
+        assert_eq!(Force::from_si(1.2345).raw(), 1235);
+        assert_eq!(Force::from_si(-1.2345).raw(), -1235);
+    }
+
+    #[test]
+    fn conversions_saturate_instead_of_wrapping() {
+        assert_eq!(Pos::from_si(1e9), Pos::MAX);
+        assert_eq!(Pos::from_si(-1e9), Pos::MIN);
+        assert_eq!(Pos::from_si(f64::NAN), Pos::ZERO);
+        assert_eq!(Force::from_raw(i32::MAX), Force::MAX);
+        assert_eq!(Force::from_raw(i32::MIN), Force::MIN);
+        assert!(Vel::try_from(WIRE_MAX + 1).is_err());
+    }
+}
