@@ -1,0 +1,88 @@
+//! What a run records: one [`Sample`] per 1 kHz control tick, in SI units,
+//! plus run-level facts. The runners (lockstep and real time) fill it; the
+//! metrics, CSV and plots read it.
+
+use serde::Serialize;
+
+/// One control tick of a run. Signs follow DESIGN.md section 2: `x` grows
+/// toward the object, contact forces are `>= 0`, `f_m` is signed along `x`.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Sample {
+    /// Simulated time, s.
+    pub t: f64,
+    /// Scripted hand target position, m (NaN when the hand presses by force).
+    pub x_hand_ref: f64,
+    /// Force the operator's hand applies to the device along `x`, N.
+    pub f_hand: f64,
+    /// Master device position and velocity along the rendered axis.
+    pub x_m: f64,
+    pub v_m: f64,
+    /// Master motor force along `x` actually applied to the device, N.
+    pub f_m: f64,
+    /// Firmware proxy position, m.
+    pub x_proxy: f64,
+    /// Object location rendered at the master; None = no object.
+    pub x_obj_master: Option<f64>,
+    /// Slave tool position and velocity, m and m/s.
+    pub x_s: f64,
+    pub v_s: f64,
+    /// True contact force between tool and environment, N (>= 0).
+    pub f_e: f64,
+    /// Wrist sensor reading (with noise), N.
+    pub f_sensor: f64,
+    /// Object location estimated on the slave; None = no object.
+    pub x_obj_slave: Option<f64>,
+    /// True surface location of the environment object; None = none there.
+    pub x_env: Option<f64>,
+    /// Task as sent by the master.
+    pub x_task: f64,
+    pub f_task: f64,
+    /// Slave task-execution mode: false = position, true = force.
+    pub force_mode: bool,
+    /// Slave actuator force command, N.
+    pub f_cmd: f64,
+    /// Cumulative model jumps counted on the slave.
+    pub detections: u32,
+    pub removals: u32,
+    /// Master link watchdog has faded the force out.
+    pub watchdog: bool,
+}
+
+/// One detection jump as seen on the slave.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct JumpEvent {
+    pub t: f64,
+    pub x_m: f64,
+    pub x_s: f64,
+}
+
+/// Run-level facts.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RunInfo {
+    pub id: String,
+    /// "model-mediated", "position-position" or "position-force".
+    pub architecture: String,
+    /// Round-trip delay, s.
+    pub round_trip_delay: f64,
+    /// Stiffness of the environment where it is a spring (soft object), N/m.
+    pub true_stiffness: Option<f64>,
+    /// Actuator force limits, to detect saturation.
+    pub master_force_limit: f64,
+    pub slave_force_limit: f64,
+    pub frame_bytes_max_up: usize,
+    pub frame_bytes_max_down: usize,
+    pub frames_up: u64,
+    pub frames_down: u64,
+    pub frames_lost: u64,
+    pub frames_bad: u64,
+    pub detection_events: Vec<JumpEvent>,
+    pub sim_time: f64,
+    pub wall_time: f64,
+}
+
+/// A whole run.
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    pub info: RunInfo,
+    pub samples: Vec<Sample>,
+}
