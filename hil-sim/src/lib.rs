@@ -1,4 +1,12 @@
 //! Software-in-the-loop harness: the real firmware core and the real host
 //! core wired together over the real protocol, against simulated plants.
 
+pub mod boards;
+pub mod csv;
+pub mod metrics;
+pub mod plant;
+pub mod plot;
+pub mod report;
+pub mod runner;
+pub mod scenario;
 pub mod trace;
