@@ -1,1 +1,539 @@
-//! (being written)
+//! Figures of merit of one run (DESIGN.md section 8), computed from a
+//! [`Trace`] alone, so lockstep and real-time runs are judged the same way.
+//!
+//! Definitions (also written into `report.md` by [`DEFINITIONS`]):
+//! - *contact*: the true tool/environment force `f_e` exceeds
+//!   [`CONTACT_FORCE`]; a *contact transition* is a change of that state.
+//! - *free motion*: out of contact, at least [`SETTLE_TIME`] from any contact
+//!   transition, master speed above [`FREE_SPEED`].
+//! - *settled contact*: in contact for at least [`SETTLE_TIME`] since the
+//!   contact began.
+//! - *windows*: settled-contact samples cut into consecutive
+//!   [`WINDOW`]-long pieces (a partial last piece is dropped) and averaged.
+
+use serde::{Deserialize, Serialize};
+
+use crate::trace::{Sample, Trace};
+
+/// Tool is in contact when the true contact force exceeds this, N.
+pub const CONTACT_FORCE: f64 = 0.2;
+/// Distance from a contact transition before samples count, s.
+pub const SETTLE_TIME: f64 = 0.5;
+/// Free motion needs the master faster than this, m/s.
+pub const FREE_SPEED: f64 = 0.02;
+/// Averaging window for the force-scale fit, s.
+pub const WINDOW: f64 = 0.05;
+/// Contact gaps shorter than this merge into one contact when counting
+/// contacts (impact bounces), s.
+pub const CONTACT_MERGE_GAP: f64 = 0.3;
+/// High-pass corner of the contact oscillation metric, Hz.
+pub const OSC_HIGHPASS_HZ: f64 = 2.0;
+/// Samples this close to the end of a contact are left out of the
+/// oscillation metric (the zero-phase filter rings ahead of the release), s.
+pub const OSC_END_GUARD: f64 = 0.25;
+/// Stability: band of the oscillation detector, Hz.
+pub const STAB_BAND_HZ: (f64, f64) = (2.0, 20.0);
+/// Stability: rms over a window of this length, s.
+pub const STAB_WINDOW: f64 = 0.5;
+/// Stability: rms bound of the band-passed master force, N.
+pub const STAB_MASTER_RMS: f64 = 1.0;
+/// Stability: rms bound of the band-passed true contact force, N.
+pub const STAB_SLAVE_RMS: f64 = 3.0;
+/// Stability: this many consecutive windows above the bound make a
+/// sustained oscillation.
+pub const STAB_WINDOWS: usize = 3;
+/// Stability: actuator saturation longer than this is unstable, s.
+pub const SATURATION_TIME: f64 = 0.05;
+/// Saturation: an actuator counts as saturated at this fraction of its limit.
+pub const SATURATION_FRACTION: f64 = 0.98;
+/// Divergence: positions beyond this are a runaway, m.
+pub const DIVERGED_POSITION: f64 = 1.0;
+
+/// The metrics of one run. Field names are the JSON keys of DESIGN.md
+/// section 8; `None` (JSON `null`) where a metric had no samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    pub id: String,
+    pub architecture: String,
+    /// s.
+    pub round_trip_delay: f64,
+    /// No sustained oscillation, no growth, no saturation (see [`compute`]).
+    pub stable: bool,
+    /// rms master force in free motion, N.
+    pub free_space_force_rms: Option<f64>,
+    /// Least-squares slope (through the origin) of window-mean `-F_m`
+    /// against window-mean `f_e` in settled contact.
+    pub force_scale: Option<f64>,
+    /// Same fit with the simulated hand force `f_hand` against `f_e`.
+    pub force_scale_hand: Option<f64>,
+    /// rms of window-mean `-F_m - f_e` in settled contact, N.
+    pub contact_force_error_rms: Option<f64>,
+    /// rms of `F_m` high-passed at 2 Hz (zero-phase), settled contact, N.
+    pub contact_force_oscillation: Option<f64>,
+    /// Least-squares slope of `|F_m|` against `x_m` in settled contact, N/m.
+    pub felt_stiffness: Option<f64>,
+    /// Environment stiffness where it is a spring, N/m (from the run).
+    pub true_stiffness: Option<f64>,
+    /// rms of `x_m - x_s` in free motion, m.
+    pub position_error_rms: Option<f64>,
+    /// Model jumps counted on the slave at the end of the run.
+    pub detections: u32,
+    pub removals: u32,
+    /// Contacts in the run (true contact, gaps under 0.3 s merged).
+    pub contacts: u32,
+    /// Times the environment object disappeared during the run.
+    pub objects_removed: u32,
+    /// Largest `|F_m|`, N.
+    pub max_master_force: f64,
+    /// Largest `|dF_m/dt|` between consecutive 1 kHz samples, N/s.
+    pub max_force_rate: f64,
+    /// `x_m - x_s` at each slave detection, m (positive: master leads).
+    pub detection_lag: Vec<f64>,
+    pub frame_bytes_max_up: usize,
+    pub frame_bytes_max_down: usize,
+    pub frames_up: u64,
+    pub frames_down: u64,
+    pub frames_lost: u64,
+    pub frames_bad: u64,
+    /// Simulated seconds per wall-clock second.
+    pub sim_speed: Option<f64>,
+    pub sim_time: f64,
+    pub wall_time: f64,
+    /// Longest stretch with an actuator at its limit, s.
+    pub saturation_max: f64,
+    /// Largest windowed rms of the 2-20 Hz band-passed master force, N.
+    pub oscillation_rms_max: Option<f64>,
+    /// Largest windowed rms of the 2-20 Hz band-passed contact force, N.
+    pub slave_oscillation_rms_max: Option<f64>,
+    /// A state went non-finite or beyond 1 m.
+    pub diverged: bool,
+    /// Samples behind the free-motion metrics.
+    pub free_space_samples: usize,
+    /// 50 ms windows behind the contact force metrics.
+    pub contact_windows: usize,
+}
+
+/// The definitions above as Markdown, for the report.
+pub const DEFINITIONS: &str = "\
+- **contact**: the true tool/environment force `f_e` > 0.2 N; a *contact transition* is a change of that state. \
+`contacts` counts contacts with gaps under 0.3 s merged (impact bounces).
+- **free motion**: out of contact, at least 0.5 s from any contact transition, master speed `|v_m|` > 2 cm/s.
+- **settled contact**: in contact for at least 0.5 s since that contact began.
+- **windows**: settled-contact samples cut into consecutive 50 ms pieces (a partial last piece is dropped), each averaged.
+- `free_space_force_rms`: rms of the master force `F_m` over free motion, N.
+- `force_scale`: least-squares slope through the origin, sum(F*f)/sum(f^2), of the window means of the displayed force `F = -F_m` against the environment force `f = f_e`.
+- `force_scale_hand`: the same fit with the simulated hand force `f_hand` in place of `-F_m`.
+- `contact_force_error_rms`: rms over the same windows of `-F_m - f_e`, N.
+- `contact_force_oscillation`: `F_m` high-passed at 2 Hz (2nd-order Butterworth, run forward and backward so it has no phase lag), rms over settled contact except the last 0.25 s of each contact, N.
+- `felt_stiffness`: least-squares slope (with intercept) of `|F_m|` against `x_m` over settled contact, N/m.
+- `position_error_rms`: rms of `x_m - x_s` over free motion, m.
+- `detections`, `removals`: the slave's model-jump counters at the end of the run.
+- `max_master_force`: largest `|F_m|`, N. `max_force_rate`: largest `|F_m[k] - F_m[k-1]| / dt` over the 1 kHz samples, N/s.
+- `detection_lag`: `x_m - x_s` at each slave detection, m (positive: the master leads).
+- `frame_bytes_max_up` / `_down`: largest framed packet master-to-host / host-to-master, bytes (COBS, CRC, delimiter included). `frames_lost`: sequence gaps seen.
+- `sim_speed`: simulated time / wall-clock time of the run.
+";
+
+/// How `stable` is decided, as Markdown, for the report.
+pub const STABILITY_RULE: &str = "\
+A run is `stable` when all of these hold:
+1. no state diverged: `x_m`, `x_s`, `F_m`, `f_e` stay finite and positions within 1 m;
+2. no actuator saturation longer than 50 ms: `|F_m|` and the slave command `|f_cmd|` stay below 98% of their limits, \
+or get there for at most 50 ms at a time (`saturation_max`);
+3. no sustained oscillation or growth: `F_m` and `f_e` are band-passed 2-20 Hz (2nd-order Butterworth high- and low-pass, \
+zero-phase) and their rms taken over consecutive 0.5 s windows; three windows in a row (1.5 s) above 1.0 N for the master \
+force, or above 3.0 N for the contact force, is a sustained oscillation. A growing oscillation crosses the bound and stays \
+above it, so it is caught by the same rule; one impact or one model jump is too short to be.
+`oscillation_rms_max` and `slave_oscillation_rms_max` give the largest window rms of each.
+";
+
+/// Compute every metric of a run.
+pub fn compute(trace: &Trace) -> Metrics {
+    let s = &trace.samples;
+    let info = &trace.info;
+    let dt = sample_period(s);
+    let n = s.len();
+
+    let contact: Vec<bool> = s.iter().map(|p| p.f_e > CONTACT_FORCE).collect();
+    let since = time_since_transition(s, &contact, false);
+    let until = time_since_transition(s, &contact, true);
+    let near_start = |i: usize| since[i].is_some_and(|d| d < SETTLE_TIME);
+    let near_end = |i: usize, lim: f64| until[i].is_some_and(|d| d < lim);
+
+    // Free motion.
+    let free: Vec<usize> = (0..n)
+        .filter(|&i| {
+            !contact[i]
+                && !near_start(i)
+                && !near_end(i, SETTLE_TIME)
+                && s[i].v_m.abs() > FREE_SPEED
+        })
+        .collect();
+    let free_space_force_rms = rms(free.iter().map(|&i| s[i].f_m));
+    let position_error_rms = rms(free.iter().map(|&i| s[i].x_m - s[i].x_s));
+
+    // Settled contact: contact has lasted SETTLE_TIME. A contact present from
+    // the first sample counts from t[0].
+    let settled: Vec<bool> = (0..n)
+        .map(|i| contact[i] && since[i].unwrap_or(s[i].t - s[0].t) >= SETTLE_TIME)
+        .collect();
+
+    let windows = contact_windows(s, &settled, dt);
+    let pairs_m: Vec<(f64, f64)> = windows.iter().map(|w| (w.f_e, w.displayed)).collect();
+    let pairs_h: Vec<(f64, f64)> = windows.iter().map(|w| (w.f_e, w.f_hand)).collect();
+    let force_scale = slope_through_origin(&pairs_m);
+    let force_scale_hand = slope_through_origin(&pairs_h);
+    let contact_force_error_rms = rms(windows.iter().map(|w| w.displayed - w.f_e));
+
+    let f_m: Vec<f64> = s.iter().map(|p| p.f_m).collect();
+    let fs = 1.0 / dt;
+    let hp = filtfilt(&Biquad::highpass(OSC_HIGHPASS_HZ, fs), &f_m);
+    let contact_force_oscillation = rms((0..n)
+        .filter(|&i| settled[i] && !near_end(i, OSC_END_GUARD))
+        .map(|i| hp[i]));
+
+    let stiff_pts: Vec<(f64, f64)> = (0..n)
+        .filter(|&i| settled[i])
+        .map(|i| (s[i].x_m, s[i].f_m.abs()))
+        .collect();
+    let felt_stiffness = slope_with_intercept(&stiff_pts);
+
+    let max_master_force = s.iter().map(|p| p.f_m.abs()).fold(0.0, f64::max);
+    let max_force_rate = s
+        .windows(2)
+        .filter(|w| w[1].t > w[0].t)
+        .map(|w| ((w[1].f_m - w[0].f_m) / (w[1].t - w[0].t)).abs())
+        .fold(0.0, f64::max);
+
+    let stab = stability(trace, dt);
+
+    let last = s.last();
+    Metrics {
+        id: info.id.clone(),
+        architecture: info.architecture.clone(),
+        round_trip_delay: info.round_trip_delay,
+        stable: stab.stable,
+        free_space_force_rms,
+        force_scale,
+        force_scale_hand,
+        contact_force_error_rms,
+        contact_force_oscillation,
+        felt_stiffness,
+        true_stiffness: info.true_stiffness.filter(|k| k.is_finite()),
+        position_error_rms,
+        detections: last.map_or(0, |p| p.detections),
+        removals: last.map_or(0, |p| p.removals),
+        contacts: count_contacts(s, &contact),
+        objects_removed: s
+            .windows(2)
+            .filter(|w| w[0].x_env.is_some() && w[1].x_env.is_none())
+            .count() as u32,
+        max_master_force: finite_or_zero(max_master_force),
+        max_force_rate: finite_or_zero(max_force_rate),
+        detection_lag: info
+            .detection_events
+            .iter()
+            .map(|e| e.x_m - e.x_s)
+            .filter(|v| v.is_finite())
+            .collect(),
+        frame_bytes_max_up: info.frame_bytes_max_up,
+        frame_bytes_max_down: info.frame_bytes_max_down,
+        frames_up: info.frames_up,
+        frames_down: info.frames_down,
+        frames_lost: info.frames_lost,
+        frames_bad: info.frames_bad,
+        sim_speed: finite(info.sim_time / info.wall_time).filter(|_| info.wall_time > 0.0),
+        sim_time: finite_or_zero(info.sim_time),
+        wall_time: finite_or_zero(info.wall_time),
+        saturation_max: stab.saturation_max,
+        oscillation_rms_max: stab.master_rms_max,
+        slave_oscillation_rms_max: stab.slave_rms_max,
+        diverged: stab.diverged,
+        free_space_samples: free.len(),
+        contact_windows: windows.len(),
+    }
+}
+
+/// Median spacing of the samples, s (1 ms if there are too few).
+fn sample_period(s: &[Sample]) -> f64 {
+    let mut d: Vec<f64> = s
+        .windows(2)
+        .map(|w| w[1].t - w[0].t)
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .collect();
+    if d.is_empty() {
+        return 1e-3;
+    }
+    let mid = d.len() / 2;
+    d.select_nth_unstable_by(mid, f64::total_cmp);
+    d[mid]
+}
+
+/// Per sample, the time from the latest contact transition at or before it
+/// (`forward = false`) or to the next one after it (`forward = true`);
+/// None when there is no such transition.
+fn time_since_transition(s: &[Sample], contact: &[bool], forward: bool) -> Vec<Option<f64>> {
+    let n = s.len();
+    let mut out = vec![None; n];
+    let mut edge: Option<f64> = None;
+    let idx: Box<dyn Iterator<Item = usize>> = if forward {
+        Box::new((0..n).rev())
+    } else {
+        Box::new(0..n)
+    };
+    for i in idx {
+        if forward {
+            if i + 1 < n && contact[i + 1] != contact[i] {
+                edge = Some(s[i + 1].t);
+            }
+        } else if i > 0 && contact[i] != contact[i - 1] {
+            edge = Some(s[i].t);
+        }
+        out[i] = edge.map(|e| (s[i].t - e).abs());
+    }
+    out
+}
+
+fn count_contacts(s: &[Sample], contact: &[bool]) -> u32 {
+    let mut count = 0;
+    let mut last_end: Option<f64> = None;
+    for i in 0..s.len() {
+        let rising = contact[i] && (i == 0 || !contact[i - 1]);
+        if rising && last_end.is_none_or(|e| s[i].t - e >= CONTACT_MERGE_GAP) {
+            count += 1;
+        }
+        if !contact[i] && i > 0 && contact[i - 1] {
+            last_end = Some(s[i].t);
+        }
+    }
+    count
+}
+
+struct Window {
+    f_e: f64,
+    displayed: f64,
+    f_hand: f64,
+}
+
+fn contact_windows(s: &[Sample], settled: &[bool], dt: f64) -> Vec<Window> {
+    let len = ((WINDOW / dt).round() as usize).max(1);
+    let mut out = Vec::new();
+    let mut run: Vec<usize> = Vec::new();
+    let mut flush = |run: &mut Vec<usize>| {
+        for chunk in run.chunks_exact(len) {
+            let k = chunk.len() as f64;
+            let mean =
+                |f: &dyn Fn(&Sample) -> f64| chunk.iter().map(|&i| f(&s[i])).sum::<f64>() / k;
+            out.push(Window {
+                f_e: mean(&|p| p.f_e),
+                displayed: mean(&|p| -p.f_m),
+                f_hand: mean(&|p| p.f_hand),
+            });
+        }
+        run.clear();
+    };
+    for (i, &ok) in settled.iter().enumerate() {
+        if ok {
+            run.push(i);
+        } else {
+            flush(&mut run);
+        }
+    }
+    flush(&mut run);
+    out
+}
+
+struct Stability {
+    stable: bool,
+    diverged: bool,
+    saturation_max: f64,
+    master_rms_max: Option<f64>,
+    slave_rms_max: Option<f64>,
+}
+
+fn stability(trace: &Trace, dt: f64) -> Stability {
+    let s = &trace.samples;
+    let diverged = s.iter().any(|p| {
+        let vals = [p.x_m, p.x_s, p.f_m, p.f_e];
+        vals.iter().any(|v| !v.is_finite())
+            || p.x_m.abs() > DIVERGED_POSITION
+            || p.x_s.abs() > DIVERGED_POSITION
+    });
+
+    let sat_m = longest_run(s, dt, |p| at_limit(p.f_m, trace.info.master_force_limit));
+    let sat_s = longest_run(s, dt, |p| at_limit(p.f_cmd, trace.info.slave_force_limit));
+    let saturation_max = sat_m.max(sat_s);
+
+    let fs = 1.0 / dt;
+    let band = |x: Vec<f64>| {
+        let hp = filtfilt(&Biquad::highpass(STAB_BAND_HZ.0, fs), &x);
+        filtfilt(&Biquad::lowpass(STAB_BAND_HZ.1, fs), &hp)
+    };
+    let win = ((STAB_WINDOW / dt).round() as usize).max(1);
+    let (master_rms_max, master_osc) = sustained(
+        &band(s.iter().map(|p| p.f_m).collect()),
+        win,
+        STAB_MASTER_RMS,
+    );
+    let (slave_rms_max, slave_osc) = sustained(
+        &band(s.iter().map(|p| p.f_e).collect()),
+        win,
+        STAB_SLAVE_RMS,
+    );
+
+    Stability {
+        stable: !diverged && saturation_max <= SATURATION_TIME && !master_osc && !slave_osc,
+        diverged,
+        saturation_max: finite_or_zero(saturation_max),
+        master_rms_max,
+        slave_rms_max,
+    }
+}
+
+fn at_limit(f: f64, limit: f64) -> bool {
+    limit.is_finite() && limit > 0.0 && f.abs() >= SATURATION_FRACTION * limit
+}
+
+/// Longest time the predicate holds without a break, s.
+fn longest_run(s: &[Sample], dt: f64, pred: impl Fn(&Sample) -> bool) -> f64 {
+    let (mut best, mut cur) = (0usize, 0usize);
+    for p in s {
+        cur = if pred(p) { cur + 1 } else { 0 };
+        best = best.max(cur);
+    }
+    best as f64 * dt
+}
+
+/// Window rms of a signal over consecutive windows: the largest one, and
+/// whether `STAB_WINDOWS` windows in a row exceed `bound`.
+fn sustained(x: &[f64], win: usize, bound: f64) -> (Option<f64>, bool) {
+    let mut max: Option<f64> = None;
+    let mut streak = 0;
+    let mut hit = false;
+    for w in x.chunks_exact(win) {
+        // A non-finite window (a run that blew up) counts as above the bound.
+        let r = rms(w.iter().copied()).unwrap_or(f64::INFINITY);
+        max = Some(max.map_or(r, |m: f64| m.max(r)));
+        streak = if r > bound { streak + 1 } else { 0 };
+        hit |= streak >= STAB_WINDOWS;
+    }
+    (max.and_then(finite), hit)
+}
+
+/// Root mean square; None for no samples or a non-finite result.
+pub fn rms(x: impl Iterator<Item = f64>) -> Option<f64> {
+    let (mut sum, mut k) = (0.0, 0usize);
+    for v in x {
+        sum += v * v;
+        k += 1;
+    }
+    if k == 0 {
+        return None;
+    }
+    finite((sum / k as f64).sqrt())
+}
+
+/// Least-squares slope of `y = a x` over `(x, y)` points.
+pub fn slope_through_origin(p: &[(f64, f64)]) -> Option<f64> {
+    if p.len() < 2 {
+        return None;
+    }
+    let sxx: f64 = p.iter().map(|(x, _)| x * x).sum();
+    let sxy: f64 = p.iter().map(|(x, y)| x * y).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    finite(sxy / sxx)
+}
+
+/// Least-squares slope of `y = a x + b` over `(x, y)` points; None when x
+/// barely varies (spread under 10 um) or there are too few points.
+pub fn slope_with_intercept(p: &[(f64, f64)]) -> Option<f64> {
+    if p.len() < 10 {
+        return None;
+    }
+    let k = p.len() as f64;
+    let mx = p.iter().map(|(x, _)| x).sum::<f64>() / k;
+    let my = p.iter().map(|(_, y)| y).sum::<f64>() / k;
+    let sxx: f64 = p.iter().map(|(x, _)| (x - mx) * (x - mx)).sum();
+    let sxy: f64 = p.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    if (sxx / k).sqrt() < 1e-5 {
+        return None;
+    }
+    finite(sxy / sxx)
+}
+
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+fn finite_or_zero(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
+
+/// Second-order section (direct form II transposed), normalised `a0 = 1`.
+#[derive(Debug, Clone, Copy)]
+pub struct Biquad {
+    b: [f64; 3],
+    a: [f64; 2],
+}
+
+impl Biquad {
+    /// Butterworth low-pass by the bilinear transform, corner `fc` Hz.
+    pub fn lowpass(fc: f64, fs: f64) -> Self {
+        let k = (std::f64::consts::PI * fc / fs).tan();
+        let q = std::f64::consts::FRAC_1_SQRT_2;
+        let norm = 1.0 / (1.0 + k / q + k * k);
+        let b0 = k * k * norm;
+        Biquad {
+            b: [b0, 2.0 * b0, b0],
+            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
+        }
+    }
+
+    /// Butterworth high-pass by the bilinear transform, corner `fc` Hz.
+    pub fn highpass(fc: f64, fs: f64) -> Self {
+        let k = (std::f64::consts::PI * fc / fs).tan();
+        let q = std::f64::consts::FRAC_1_SQRT_2;
+        let norm = 1.0 / (1.0 + k / q + k * k);
+        Biquad {
+            b: [norm, -2.0 * norm, norm],
+            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
+        }
+    }
+
+    /// Filter `x`, starting from the steady state of a constant `x[0]` so the
+    /// first samples carry no start-up transient.
+    pub fn run(&self, x: &[f64]) -> Vec<f64> {
+        let Some(&x0) = x.first() else {
+            return Vec::new();
+        };
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        let gain = (b0 + b1 + b2) / (1.0 + a1 + a2);
+        let y0 = gain * x0;
+        let mut z2 = b2 * x0 - a2 * y0;
+        let mut z1 = b1 * x0 - a1 * y0 + z2;
+        x.iter()
+            .map(|&v| {
+                let y = b0 * v + z1;
+                z1 = b1 * v - a1 * y + z2;
+                z2 = b2 * v - a2 * y;
+                y
+            })
+            .collect()
+    }
+}
+
+/// Zero-phase filtering: forward, then backward over the result.
+pub fn filtfilt(f: &Biquad, x: &[f64]) -> Vec<f64> {
+    let mut y = f.run(x);
+    y.reverse();
+    let mut z = f.run(&y);
+    z.reverse();
+    z
+}

@@ -1,1 +1,460 @@
-//! (being written)
+//! The paper's claims (DESIGN.md section 4, issue 5 item 7) judged on
+//! measured metrics, and `report.md`: claims, per-scenario metrics, metric
+//! definitions, the stability rule and the plots.
+
+use std::fmt::Write as _;
+use std::io;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::metrics::{Metrics, DEFINITIONS, STABILITY_RULE};
+
+/// "Clearly above": position-position free-space force at least this many
+/// times model-mediated's at 0 ms.
+pub const CLEARLY_ABOVE: f64 = 3.0;
+/// Position-force at alpha 0.1: force scale within this fraction of 0.1.
+pub const PF_SCALE_TOL: f64 = 0.2;
+/// Model-mediated force scale tolerance at 0 ms and at 150 ms round trip.
+pub const MMT_SCALE_TOL_0: f64 = 0.10;
+pub const MMT_SCALE_TOL_150: f64 = 0.15;
+/// Model-mediated free-space force bound, N rms.
+pub const MMT_FREE_FORCE: f64 = 0.3;
+/// Soft object: oscillation at 150 ms at least this many times that at 0 ms.
+pub const SOFT_OSC_RATIO: f64 = 1.5;
+/// True stiffness of the soft object when the run does not report it, N/m.
+pub const SOFT_STIFFNESS: f64 = 600.0;
+
+/// Model-mediated scenarios, whose slave counts model jumps.
+pub const MMT_IDS: [&str; 6] = ["fig2c", "fig2d", "fig3a", "fig3b", "fig3c", "fig3d"];
+
+/// One claim of the paper with what was measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Claim {
+    /// Short stable key, e.g. `mmt-force-scale-0ms`.
+    pub key: &'static str,
+    /// The claim as the paper makes it, with the bound used.
+    pub text: String,
+    /// The numbers measured.
+    pub measured: String,
+    pub held: bool,
+}
+
+/// Judge every claim on the results of a `paper` run, given as
+/// `(scenario id, metrics)`. A missing scenario or a metric without
+/// samples makes its claim not held, saying which.
+pub fn claims<S: AsRef<str>>(results: &[(S, Metrics)]) -> Vec<Claim> {
+    let get = |id: &str| {
+        results
+            .iter()
+            .find(|(k, _)| k.as_ref() == id)
+            .map(|(_, m)| m)
+    };
+    let mut out = Vec::new();
+    let mut push = |key, text: String, r: Result<(String, bool), String>| {
+        let (measured, held) = r.unwrap_or_else(|why| (why, false));
+        out.push(Claim {
+            key,
+            text,
+            measured,
+            held,
+        });
+    };
+    let need = |id: &'static str| get(id).ok_or_else(|| format!("scenario `{id}` missing"));
+    let val = |id: &'static str, name: &'static str, v: Option<f64>| {
+        v.ok_or_else(|| format!("`{name}` of {id} has no samples"))
+    };
+
+    push(
+        "pp-stable",
+        "Position-position (fig2a) is stable.".into(),
+        need("fig2a").map(|m| (format!("fig2a {}", stable_text(m)), m.stable)),
+    );
+    push(
+        "pp-feels-arm",
+        format!(
+            "Position-position lets the operator feel the arm in free space: \
+             `free_space_force_rms` of fig2a at least {CLEARLY_ABOVE}x that of model-mediated fig2c."
+        ),
+        (|| {
+            let pp = val("fig2a", "free_space_force_rms", need("fig2a")?.free_space_force_rms)?;
+            let mm = val("fig2c", "free_space_force_rms", need("fig2c")?.free_space_force_rms)?;
+            Ok((
+                format!("fig2a {pp:.3} N, fig2c {mm:.3} N ({})", ratio(pp, mm)),
+                pp >= CLEARLY_ABOVE * mm,
+            ))
+        })(),
+    );
+    push(
+        "pf-unstable-alpha1",
+        "Position-force with alpha 1.0 (fig2b-unstable) is unstable on the hard object.".into(),
+        need("fig2b-unstable").map(|m| (format!("fig2b-unstable {}", stable_text(m)), !m.stable)),
+    );
+    push(
+        "pf-stable-alpha0.1",
+        format!(
+            "Position-force with alpha 0.1 (fig2b) is stable with `force_scale` within {:.0}% of 0.1.",
+            PF_SCALE_TOL * 100.0
+        ),
+        (|| {
+            let m = need("fig2b")?;
+            let k = val("fig2b", "force_scale", m.force_scale)?;
+            Ok((
+                format!("fig2b {}, force_scale {k:.3}", stable_text(m)),
+                m.stable && (k - 0.1).abs() <= PF_SCALE_TOL * 0.1,
+            ))
+        })(),
+    );
+    push(
+        "mmt-hard-stable",
+        "Model-mediated on the hard object is stable at 0 ms (fig2c) and 150 ms (fig2d) round trip.".into(),
+        (|| {
+            let (a, b) = (need("fig2c")?, need("fig2d")?);
+            Ok((
+                format!("fig2c {}; fig2d {}", stable_text(a), stable_text(b)),
+                a.stable && b.stable,
+            ))
+        })(),
+    );
+    for (key, id, tol) in [
+        ("mmt-force-scale-0ms", "fig2c", MMT_SCALE_TOL_0),
+        ("mmt-force-scale-150ms", "fig2d", MMT_SCALE_TOL_150),
+    ] {
+        push(
+            key,
+            format!(
+                "Model-mediated {id} ({} ms) renders contact force near 1:1: `force_scale` within {:.0}% of 1.",
+                if id == "fig2c" { 0 } else { 150 },
+                tol * 100.0
+            ),
+            (|| {
+                let m = need(id)?;
+                let k = val(id, "force_scale", m.force_scale)?;
+                let hand = m
+                    .force_scale_hand
+                    .map_or("n/a".to_string(), |h| format!("{h:.3}"));
+                Ok((
+                    format!("{id} force_scale {k:.3} (hand {hand})"),
+                    (k - 1.0).abs() <= tol,
+                ))
+            })(),
+        );
+    }
+    push(
+        "mmt-free-space",
+        format!(
+            "Model-mediated free space feels free: `free_space_force_rms` under {MMT_FREE_FORCE} N \
+             at 0 ms (fig2c) and 150 ms (fig2d)."
+        ),
+        (|| {
+            let a = val(
+                "fig2c",
+                "free_space_force_rms",
+                need("fig2c")?.free_space_force_rms,
+            )?;
+            let b = val(
+                "fig2d",
+                "free_space_force_rms",
+                need("fig2d")?.free_space_force_rms,
+            )?;
+            Ok((
+                format!("fig2c {a:.3} N, fig2d {b:.3} N"),
+                a < MMT_FREE_FORCE && b < MMT_FREE_FORCE,
+            ))
+        })(),
+    );
+    push(
+        "one-detection-per-contact",
+        "Exactly one detection per contact (no escalation), in every model-mediated scenario."
+            .into(),
+        per_mmt(&get, |m| (m.detections, m.contacts)),
+    );
+    push(
+        "one-removal-per-removed-object",
+        "Exactly one removal per removed object (no escalation), in every model-mediated scenario."
+            .into(),
+        per_mmt(&get, |m| (m.removals, m.objects_removed)),
+    );
+    push(
+        "master-leads-at-detection",
+        "At first contact the master leads the slave, more with delay (paper: about 5 mm at 0 ms, \
+         15 mm at 150 ms): first `detection_lag` of fig2c > 0 and fig2d's larger."
+            .into(),
+        (|| {
+            let first = |id: &'static str| -> Result<f64, String> {
+                need(id)?
+                    .detection_lag
+                    .first()
+                    .copied()
+                    .ok_or_else(|| format!("{id} has no detection"))
+            };
+            let (a, b) = (first("fig2c")?, first("fig2d")?);
+            Ok((
+                format!("fig2c {:.1} mm, fig2d {:.1} mm", a * 1e3, b * 1e3),
+                a > 0.0 && b > a,
+            ))
+        })(),
+    );
+    push(
+        "soft-oscillation",
+        format!(
+            "Soft object at 150 ms (fig3d) clearly worse than at 0 ms (fig3b): \
+             `contact_force_oscillation` at least {SOFT_OSC_RATIO}x."
+        ),
+        (|| {
+            let a = val(
+                "fig3b",
+                "contact_force_oscillation",
+                need("fig3b")?.contact_force_oscillation,
+            )?;
+            let b = val(
+                "fig3d",
+                "contact_force_oscillation",
+                need("fig3d")?.contact_force_oscillation,
+            )?;
+            Ok((
+                format!("fig3b {a:.3} N, fig3d {b:.3} N ({})", ratio(b, a)),
+                b >= SOFT_OSC_RATIO * a,
+            ))
+        })(),
+    );
+    push(
+        "soft-stiffness",
+        "Soft object: `felt_stiffness` at 150 ms (fig3d) further from the true stiffness than at 0 ms (fig3b).".into(),
+        (|| {
+            let (mb, md) = (need("fig3b")?, need("fig3d")?);
+            let a = val("fig3b", "felt_stiffness", mb.felt_stiffness)?;
+            let b = val("fig3d", "felt_stiffness", md.felt_stiffness)?;
+            let k = md.true_stiffness.or(mb.true_stiffness).unwrap_or(SOFT_STIFFNESS);
+            Ok((
+                format!("true {k:.0} N/m; fig3b {a:.0} N/m, fig3d {b:.0} N/m"),
+                (b - k).abs() > (a - k).abs(),
+            ))
+        })(),
+    );
+    push(
+        "sliding-worse",
+        "Sliding object at 150 ms (fig3c) worse than at 0 ms (fig3a) in `contact_force_error_rms` \
+         or `contact_force_oscillation`."
+            .into(),
+        (|| {
+            let (ma, mc) = (need("fig3a")?, need("fig3c")?);
+            let ea = val(
+                "fig3a",
+                "contact_force_error_rms",
+                ma.contact_force_error_rms,
+            )?;
+            let ec = val(
+                "fig3c",
+                "contact_force_error_rms",
+                mc.contact_force_error_rms,
+            )?;
+            let oa = val(
+                "fig3a",
+                "contact_force_oscillation",
+                ma.contact_force_oscillation,
+            )?;
+            let oc = val(
+                "fig3c",
+                "contact_force_oscillation",
+                mc.contact_force_oscillation,
+            )?;
+            Ok((
+                format!(
+                    "error fig3a {ea:.3} N, fig3c {ec:.3} N; oscillation fig3a {oa:.3} N, fig3c {oc:.3} N"
+                ),
+                ec > ea || oc > oa,
+            ))
+        })(),
+    );
+    out
+}
+
+fn stable_text(m: &Metrics) -> &'static str {
+    if m.stable {
+        "stable"
+    } else {
+        "unstable"
+    }
+}
+
+fn ratio(a: f64, b: f64) -> String {
+    if b > 0.0 {
+        format!("{:.1}x", a / b)
+    } else {
+        "ratio undefined".into()
+    }
+}
+
+/// Per model-mediated scenario, compare (jumps counted, events in the run).
+fn per_mmt<'a>(
+    get: &impl Fn(&str) -> Option<&'a Metrics>,
+    pick: impl Fn(&Metrics) -> (u32, u32),
+) -> Result<(String, bool), String> {
+    let mut parts = Vec::new();
+    let mut held = true;
+    for id in MMT_IDS {
+        let m = get(id).ok_or_else(|| format!("scenario `{id}` missing"))?;
+        let (jumps, events) = pick(m);
+        held &= jumps == events;
+        parts.push(format!("{id} {jumps}/{events}"));
+    }
+    Ok((parts.join(", "), held))
+}
+
+/// A report: what `hil-sim paper` writes as `report.md`. Extra sections
+/// (a real-time against lockstep comparison, say) go in `sections`.
+#[derive(Debug, Clone, Default)]
+pub struct Report {
+    pub title: String,
+    /// Paragraph under the title (how it was produced).
+    pub intro: String,
+    pub results: Vec<(String, Metrics)>,
+    pub claims: Vec<Claim>,
+    /// Per scenario id, plot files relative to the report.
+    pub plots: Vec<(String, Vec<String>)>,
+    /// Extra `(heading, markdown body)` sections, placed after the metrics.
+    pub sections: Vec<(String, String)>,
+}
+
+impl Report {
+    pub fn to_markdown(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "# {}\n", self.title);
+        if !self.intro.is_empty() {
+            let _ = writeln!(s, "{}\n", self.intro);
+        }
+        if !self.claims.is_empty() {
+            let held = self.claims.iter().filter(|c| c.held).count();
+            let _ = writeln!(
+                s,
+                "## The paper's claims\n\n{held} of {} claims held.\n",
+                self.claims.len()
+            );
+            s.push_str("| # | claim | measured | result |\n| --- | --- | --- | --- |\n");
+            for (i, c) in self.claims.iter().enumerate() {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} |",
+                    i + 1,
+                    cell(&c.text),
+                    cell(&c.measured),
+                    if c.held { "held" } else { "**not held**" }
+                );
+            }
+            s.push('\n');
+        }
+        if !self.results.is_empty() {
+            s.push_str("## Metrics per scenario\n\n");
+            s.push_str(&metric_tables(&self.results));
+        }
+        for (h, body) in &self.sections {
+            let _ = writeln!(s, "## {h}\n\n{body}\n");
+        }
+        let _ = writeln!(s, "## How `stable` is decided\n\n{STABILITY_RULE}");
+        let _ = writeln!(s, "## Metric definitions\n\n{DEFINITIONS}");
+        if !self.plots.is_empty() {
+            s.push_str("## Plots\n\n");
+            s.push_str(
+                "Per scenario, as in the paper's figures: (a) position against time, master blue, \
+                 slave green, object location estimated on the slave and rendered at the master \
+                 dashed, true surface grey; (b) displayed master force `-F_m` (blue) and contact force \
+                 `f_e` (green) against time; (c) force against position.\n\n",
+            );
+            for (id, files) in &self.plots {
+                let _ = writeln!(s, "### {id}\n");
+                for f in files {
+                    let _ = writeln!(s, "![{id}]({f})\n");
+                }
+            }
+        }
+        s
+    }
+
+    /// Write `dir/report.md`.
+    pub fn write(&self, dir: &Path) -> io::Result<()> {
+        std::fs::write(dir.join("report.md"), self.to_markdown())
+    }
+}
+
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
+    v.map_or("n/a".into(), |x| format!("{:.*}", digits, x * scale))
+}
+
+/// Two Markdown tables: control metrics and link/run metrics.
+pub fn metric_tables<S: AsRef<str>>(results: &[(S, Metrics)]) -> String {
+    let mut s = String::new();
+    s.push_str(
+        "| scenario | architecture | round trip (ms) | stable | free-space force rms (N) | \
+         force_scale | force_scale_hand | contact force error rms (N) | contact force oscillation (N) | \
+         felt stiffness (N/m) | position error rms (mm) | detections / contacts | \
+         removals / objects removed | detection lag (mm) |\n",
+    );
+    s.push_str(
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for (id, m) in results {
+        let lag: Vec<String> = m
+            .detection_lag
+            .iter()
+            .map(|l| format!("{:.1}", l * 1e3))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} / {} | {} |",
+            id.as_ref(),
+            m.architecture,
+            m.round_trip_delay * 1e3,
+            if m.stable { "yes" } else { "**no**" },
+            opt(m.free_space_force_rms, 1.0, 3),
+            opt(m.force_scale, 1.0, 3),
+            opt(m.force_scale_hand, 1.0, 3),
+            opt(m.contact_force_error_rms, 1.0, 3),
+            opt(m.contact_force_oscillation, 1.0, 3),
+            opt(m.felt_stiffness, 1.0, 0),
+            opt(m.position_error_rms, 1e3, 2),
+            m.detections,
+            m.contacts,
+            m.removals,
+            m.objects_removed,
+            if lag.is_empty() {
+                "none".into()
+            } else {
+                lag.join(", ")
+            },
+        );
+    }
+    s.push('\n');
+    s.push_str(
+        "| scenario | max master force (N) | max force rate (N/s) | saturation max (s) | \
+         oscillation rms max, master / contact (N) | frame bytes max up / down | frames up / down | \
+         frames lost / bad | sim time (s) | sim speed (x real time) |\n",
+    );
+    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for (id, m) in results {
+        let _ = writeln!(
+            s,
+            "| {} | {:.2} | {:.0} | {:.3} | {} / {} | {} / {} | {} / {} | {} / {} | {:.1} | {} |",
+            id.as_ref(),
+            m.max_master_force,
+            m.max_force_rate,
+            m.saturation_max,
+            opt(m.oscillation_rms_max, 1.0, 3),
+            opt(m.slave_oscillation_rms_max, 1.0, 3),
+            m.frame_bytes_max_up,
+            m.frame_bytes_max_down,
+            m.frames_up,
+            m.frames_down,
+            m.frames_lost,
+            m.frames_bad,
+            m.sim_time,
+            opt(m.sim_speed, 1.0, 0),
+        );
+    }
+    s.push('\n');
+    s
+}
