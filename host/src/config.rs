@@ -1,1 +1,381 @@
-//! (being written)
+//! Host configuration: every parameter of the paper's Table 1 and section
+//! 5.1, the baselines' gains, limits, delays and filters, in SI units.
+//!
+//! One flat TOML table (see `host/examples/mmt-host.toml`); unknown keys are
+//! refused. [`Config::from_toml_str`] and [`Config::load`] validate, and a
+//! refusal names the key and the reason.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use protocol::{Architecture, Force, MasterParams};
+use serde::{Deserialize, Serialize};
+
+/// Largest one-way delay accepted, ms.
+pub const MAX_DELAY_MS: f64 = 10_000.0;
+/// Largest time constant (fade, move, switch) accepted, s.
+pub const MAX_TIME_S: f64 = 10.0;
+
+/// Everything the host (and, through [`Config::master_params`], the master)
+/// needs. Defaults are the paper's values (Table 1, section 5.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// Bilateral architecture: `model-mediated`, `position-position` or
+    /// `position-force`.
+    #[serde(with = "architecture_serde")]
+    pub architecture: Architecture,
+    /// Artificial one-way delay master -> host, ms (paper: 0 or 75).
+    pub delay_ms_up: f64,
+    /// Artificial one-way delay host -> master, ms.
+    pub delay_ms_down: f64,
+
+    // Model estimation (paper 2.2, 4.1).
+    /// Contact detector threshold `F_threshold`, N (paper eq. 1, 5.1).
+    pub f_threshold: f64,
+    /// Low-pass the sensor force before the detector (2nd-order
+    /// Butterworth); off only to demonstrate the chatter it prevents.
+    pub force_lpf: bool,
+    /// Cut-off of that low-pass, Hz.
+    pub force_lpf_hz: f64,
+    /// Model adjustment bandwidth, Hz: `lambda = 2 pi lambda_hz` (eq. 2).
+    pub lambda_hz: f64,
+    /// Position uncertainty `dx0` of the jumps and the grey zone, m.
+    pub dx0: f64,
+
+    // Task execution (paper 2.5, 4.3).
+    /// Grey-zone slope `K_task`, N/m.
+    pub k_task: f64,
+    /// Position mode stiffness `Kp_s`, N/m.
+    pub kp_s: f64,
+    /// Position mode damping `Kv_s`, Ns/m.
+    pub kv_s: f64,
+    /// Natural admittance desired mass `m_d`, kg.
+    pub m_d: f64,
+    /// Natural admittance damping `G_v`, Ns/m.
+    pub g_v: f64,
+    /// The slave arm's own mass `M_s`, kg.
+    pub arm_mass: f64,
+    /// Compensate the arm's Coulomb friction in force mode.
+    pub friction_comp: bool,
+    /// Amplitude of that compensation, N (the arm's friction).
+    pub friction_comp_force: f64,
+    /// Force error over which the compensation goes from 0 to 76%, N
+    /// (`tanh` width).
+    pub friction_comp_width: f64,
+    /// Removal fade time `t_fade`, s (slave offset and master rendering).
+    pub t_fade: f64,
+    /// Detection rendering time `t_move`, s (master side).
+    pub t_move: f64,
+    /// Fade in a force offset at a detection (paper 4.3, optional).
+    pub detection_force_offset: bool,
+    /// Time over which a mode switch hands the command from one law to the
+    /// other (bumpless transfer), s.
+    pub t_switch: f64,
+
+    // Master side (sent in the handshake).
+    /// Haptic proxy stiffness `Kp_m`, N/m (eq. 4).
+    pub kp_m: f64,
+    /// Master link watchdog, ms.
+    pub watchdog_ms: f64,
+    /// Position-force feedback scale `alpha`.
+    pub alpha: f64,
+    /// Position-position coupling stiffness, N/m (both sides).
+    pub kp_pp: f64,
+    /// Position-position coupling damping, Ns/m (both sides).
+    pub kv_pp: f64,
+
+    // Limits.
+    /// Master motor force limit along the axis, N.
+    pub master_force_limit: f64,
+    /// Slave actuator force limit, N.
+    pub slave_force_limit: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            architecture: Architecture::ModelMediated,
+            delay_ms_up: 0.0,
+            delay_ms_down: 0.0,
+            f_threshold: 1.0,
+            force_lpf: true,
+            force_lpf_hz: 50.0,
+            lambda_hz: 10.0,
+            dx0: 0.004,
+            k_task: 250.0,
+            kp_s: 2000.0,
+            kv_s: 10.0,
+            m_d: 7.0,
+            g_v: 20.0,
+            arm_mass: 7.0,
+            friction_comp: true,
+            friction_comp_force: 3.0,
+            friction_comp_width: 0.5,
+            t_fade: 0.3,
+            t_move: 0.5,
+            detection_force_offset: false,
+            t_switch: 0.02,
+            kp_m: 4000.0,
+            watchdog_ms: 50.0,
+            alpha: 0.1,
+            // 7 kg arm against a 0.4 kg master: the master's coupling mode
+            // sqrt(kp/m_red) is 63 rad/s (10 Hz) with damping ratio 0.41,
+            // well inside 1 kHz sampling; the arm follows at 2.3 Hz.
+            kp_pp: 1500.0,
+            kv_pp: 20.0,
+            master_force_limit: 20.0,
+            slave_force_limit: 50.0,
+        }
+    }
+}
+
+/// Why a configuration was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ConfigError {
+    /// The TOML text does not parse or has an unknown key or a wrong type
+    /// (the message from the parser names the key).
+    Parse(String),
+    /// A value is out of its range.
+    Invalid { key: &'static str, reason: String },
+    /// The file cannot be read.
+    Io { path: PathBuf, reason: String },
+}
+
+impl ConfigError {
+    /// The offending key, when the error is about one value.
+    pub fn key(&self) -> Option<&'static str> {
+        match self {
+            ConfigError::Invalid { key, .. } => Some(key),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::Parse(m) => write!(f, "configuration: {m}"),
+            ConfigError::Invalid { key, reason } => {
+                write!(f, "configuration key `{key}`: {reason}")
+            }
+            ConfigError::Io { path, reason } => {
+                write!(f, "configuration file {}: {reason}", path.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+fn invalid(key: &'static str, reason: String) -> ConfigError {
+    ConfigError::Invalid { key, reason }
+}
+
+/// Finite and `>= 0`.
+fn non_negative(key: &'static str, v: f64) -> Result<(), ConfigError> {
+    if !v.is_finite() {
+        return Err(invalid(key, format!("must be a finite number (got {v})")));
+    }
+    if v < 0.0 {
+        return Err(invalid(key, format!("must not be negative (got {v})")));
+    }
+    Ok(())
+}
+
+/// Finite and `> 0`.
+fn positive(key: &'static str, v: f64) -> Result<(), ConfigError> {
+    non_negative(key, v)?;
+    if v == 0.0 {
+        return Err(invalid(key, "must be greater than zero (got 0)".into()));
+    }
+    Ok(())
+}
+
+/// Finite and in `[lo, hi]`.
+fn within(key: &'static str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ConfigError> {
+    if !v.is_finite() {
+        return Err(invalid(key, format!("must be a finite number (got {v})")));
+    }
+    if v < lo || v > hi {
+        return Err(invalid(
+            key,
+            format!("must be between {lo} and {hi} {unit} (got {v})"),
+        ));
+    }
+    Ok(())
+}
+
+impl Config {
+    /// Parse and validate a TOML text; absent keys take their defaults.
+    pub fn from_toml_str(text: &str) -> Result<Config, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Read, parse and validate a TOML file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Config, ConfigError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        Config::from_toml_str(&text).map_err(|e| match e {
+            ConfigError::Parse(m) => ConfigError::Parse(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// Refuse values that cannot work: negative or non-finite gains, zero
+    /// times or masses, delays over 10 s, a filter above the 1 kHz Nyquist
+    /// limit, values that do not fit the handshake's integers.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        within("delay_ms_up", self.delay_ms_up, 0.0, MAX_DELAY_MS, "ms")?;
+        within("delay_ms_down", self.delay_ms_down, 0.0, MAX_DELAY_MS, "ms")?;
+
+        positive("f_threshold", self.f_threshold)?;
+        // 1 kHz control rate: a cut-off at or over 500 Hz is no filter.
+        within("force_lpf_hz", self.force_lpf_hz, 0.1, 450.0, "Hz")?;
+        within("lambda_hz", self.lambda_hz, 0.01, 150.0, "Hz")?;
+        within("dx0", self.dx0, 0.0, 0.1, "m")?;
+
+        non_negative("k_task", self.k_task)?;
+        non_negative("kp_s", self.kp_s)?;
+        non_negative("kv_s", self.kv_s)?;
+        positive("m_d", self.m_d)?;
+        non_negative("g_v", self.g_v)?;
+        positive("arm_mass", self.arm_mass)?;
+        non_negative("friction_comp_force", self.friction_comp_force)?;
+        positive("friction_comp_width", self.friction_comp_width)?;
+        positive("t_fade", self.t_fade)?;
+        within("t_fade", self.t_fade, 0.001, MAX_TIME_S, "s")?;
+        positive("t_move", self.t_move)?;
+        within("t_move", self.t_move, 0.001, MAX_TIME_S, "s")?;
+        positive("t_switch", self.t_switch)?;
+        within("t_switch", self.t_switch, 0.001, MAX_TIME_S, "s")?;
+
+        // Handshake integers: mN/m in u32 (4.29e6 N/m), ms in u16.
+        within("kp_m", self.kp_m, 0.0, 4.0e6, "N/m")?;
+        within("watchdog_ms", self.watchdog_ms, 1.0, 60_000.0, "ms")?;
+        within("alpha", self.alpha, 0.0, 10.0, "")?;
+        within("kp_pp", self.kp_pp, 0.0, 4.0e6, "N/m")?;
+        within("kv_pp", self.kv_pp, 0.0, 4.0e6, "Ns/m")?;
+
+        positive("master_force_limit", self.master_force_limit)?;
+        within(
+            "master_force_limit",
+            self.master_force_limit,
+            0.0,
+            100_000.0,
+            "N",
+        )?;
+        positive("slave_force_limit", self.slave_force_limit)?;
+        within(
+            "slave_force_limit",
+            self.slave_force_limit,
+            0.0,
+            100_000.0,
+            "N",
+        )?;
+        Ok(())
+    }
+
+    /// Model adjustment rate `lambda`, rad/s (paper eq. 2).
+    pub fn lambda(&self) -> f64 {
+        2.0 * std::f64::consts::PI * self.lambda_hz
+    }
+
+    /// One-way delay master -> host, us.
+    pub fn delay_up_us(&self) -> u64 {
+        ms_to_us(self.delay_ms_up)
+    }
+
+    /// One-way delay host -> master, us.
+    pub fn delay_down_us(&self) -> u64 {
+        ms_to_us(self.delay_ms_down)
+    }
+
+    /// The master's gains and times in the handshake's integer units
+    /// (rounded to nearest, saturated; [`Config::validate`] keeps them in
+    /// range).
+    pub fn master_params(&self) -> MasterParams {
+        MasterParams {
+            kp_m: to_u32(self.kp_m * 1e3),
+            t_move_ms: to_u16(self.t_move * 1e3),
+            t_fade_ms: to_u16(self.t_fade * 1e3),
+            watchdog_ms: to_u16(self.watchdog_ms),
+            alpha_milli: to_u16(self.alpha * 1e3),
+            kp_pp: to_u32(self.kp_pp * 1e3),
+            kv_pp: to_u32(self.kv_pp * 1e3),
+            f_max: Force::from_si(self.master_force_limit),
+        }
+    }
+}
+
+fn ms_to_us(ms: f64) -> u64 {
+    if ms.is_finite() && ms > 0.0 {
+        (ms * 1e3).round() as u64
+    } else {
+        0
+    }
+}
+
+fn to_u32(v: f64) -> u32 {
+    if v.is_nan() || v <= 0.0 {
+        0
+    } else if v >= u32::MAX as f64 {
+        u32::MAX
+    } else {
+        v.round() as u32
+    }
+}
+
+fn to_u16(v: f64) -> u16 {
+    if v.is_nan() || v <= 0.0 {
+        0
+    } else if v >= u16::MAX as f64 {
+        u16::MAX
+    } else {
+        v.round() as u16
+    }
+}
+
+/// The architecture's TOML/CLI names (DESIGN.md section 8).
+pub mod architecture_serde {
+    use protocol::Architecture;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub const NAMES: [(&str, Architecture); 3] = [
+        ("model-mediated", Architecture::ModelMediated),
+        ("position-position", Architecture::PositionPosition),
+        ("position-force", Architecture::PositionForce),
+    ];
+
+    /// Name of an architecture.
+    pub fn name(a: Architecture) -> &'static str {
+        match a {
+            Architecture::ModelMediated => "model-mediated",
+            Architecture::PositionPosition => "position-position",
+            Architecture::PositionForce => "position-force",
+        }
+    }
+
+    /// Architecture of a name, `None` if unknown.
+    pub fn parse(s: &str) -> Option<Architecture> {
+        NAMES.iter().find(|(n, _)| *n == s).map(|(_, a)| *a)
+    }
+
+    pub fn serialize<S: Serializer>(a: &Architecture, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(name(*a))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Architecture, D::Error> {
+        let s = String::deserialize(d)?;
+        parse(&s).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown architecture `{s}`, expected model-mediated, position-position or position-force"
+            ))
+        })
+    }
+}

@@ -1,1 +1,500 @@
-//! (being written)
+//! The slave-side controller as a pure core: model estimation (paper 2.2,
+//! 4.1) and task execution (paper 2.5, 4.3), plus the slave sides of the
+//! position-position and position-force baselines. No I/O, no clock: the
+//! caller passes time, the newest (delayed) master task and the arm's
+//! state, and gets the actuator force back. SI units, f64.
+//!
+//! Continuity: every change of control law (mode switch, removal offset,
+//! link loss and recovery) is made bumpless: the new law starts with a force
+//! offset equal to the previous tick's command minus its own output, faded
+//! to zero over `t_switch`, so the commanded force never steps.
+
+use protocol::Architecture;
+
+use crate::config::Config;
+
+pub use filter::Biquad;
+
+/// Nominal control period, s (1 kHz).
+pub const NOMINAL_DT: f64 = 1e-3;
+
+/// The master's task as it arrives at the slave, after the delay line.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MasterSample {
+    /// Task position `x_task = x_proxy`, m (paper 2.4).
+    pub x_task: f64,
+    /// Task force `F_task >= 0`, N (paper 2.4).
+    pub f_task: f64,
+    /// Master position, m (baselines).
+    pub x_m: f64,
+    /// Master velocity, m/s (baselines).
+    pub v_m: f64,
+}
+
+/// Inputs of one control tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SlaveInput {
+    /// Time of this tick, s (recorded with jumps; the law uses `dt`).
+    pub t: f64,
+    /// Time since the previous tick, s (nominally 0.001).
+    pub dt: f64,
+    /// Newest master task after the delay line; `None` = master link down:
+    /// the arm holds where it was when the link went down.
+    pub master: Option<MasterSample>,
+    /// Arm (tool) position and velocity, m and m/s.
+    pub x_s: f64,
+    pub v_s: f64,
+    /// Wrist force sensor along `x`, N (push on the object > 0).
+    pub f_sensor: f64,
+}
+
+/// A discrete model jump (paper 4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Jump {
+    /// An unknown object was found: `x_obj := x_s`.
+    Detection,
+    /// The expected object is gone: no object.
+    Removal,
+}
+
+/// Which law produced the command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// Position control (model-mediated position mode or a baseline).
+    #[default]
+    Position,
+    /// Natural-admittance force control (model-mediated only).
+    Force,
+    /// Master link down: position control at the place the link went down.
+    Hold,
+}
+
+/// Outputs of one control tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SlaveOutput {
+    /// Actuator force command, N, clamped to `slave_force_limit`.
+    pub f_cmd: f64,
+    /// Slave model `x_obj`, m; `None` = no object.
+    pub model: Option<f64>,
+    /// Incremented (wrapping) on every jump.
+    pub jump_epoch: u8,
+    /// Force mode (paper 2.5 grey zone) this tick.
+    pub force_mode: bool,
+    /// Position command of the position law (task + offsets), m; in force
+    /// mode the task position.
+    pub x_cmd: f64,
+    /// Low-passed sensor force `F_e` used by the detector and the force law.
+    pub f_e_filtered: f64,
+    /// Contact detector output (paper eq. 1).
+    pub in_contact: bool,
+    /// Jumps so far.
+    pub detections: u32,
+    pub removals: u32,
+    /// The jump of this tick, if any.
+    pub jump: Option<Jump>,
+    /// The law in charge.
+    pub mode: Mode,
+}
+
+/// Slave-side controller state.
+#[derive(Debug, Clone)]
+pub struct SlaveCore {
+    p: Params,
+    lpf: Option<Biquad>,
+    /// `(dt, 1 - exp(-lambda dt))` of the last tick (eq. 2 discretised).
+    adjust_gain: (f64, f64),
+    model: Option<f64>,
+    jump_epoch: u8,
+    detections: u32,
+    removals: u32,
+    last_jump_t: Option<f64>,
+    mode: Mode,
+    hold_pos: f64,
+    /// Added to the position command (removal, link recovery; paper 4.3).
+    pos_offset: Fade,
+    /// Added to `F_task` in the force law (detection, paper 4.3).
+    task_force_offset: Fade,
+    /// Bumpless-transfer force offset.
+    switch_offset: Fade,
+    /// Previous command before clamping; `None` before the first tick.
+    last_raw: Option<f64>,
+    /// Last finite inputs, used when an input is not finite.
+    last_x: f64,
+    last_v: f64,
+    last_f: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Params {
+    architecture: Architecture,
+    f_threshold: f64,
+    lpf_hz: Option<f64>,
+    lambda: f64,
+    dx0: f64,
+    k_task: f64,
+    kp_s: f64,
+    kv_s: f64,
+    mass_ratio: f64,
+    g_v: f64,
+    friction_force: f64,
+    friction_width: f64,
+    t_fade: f64,
+    t_switch: f64,
+    detection_force_offset: bool,
+    kp_pp: f64,
+    kv_pp: f64,
+    force_limit: f64,
+}
+
+impl SlaveCore {
+    /// A core at rest: no object, position mode, epoch 0. `cfg` should have
+    /// passed [`Config::validate`]; out-of-range values are still handled
+    /// without panicking.
+    pub fn new(cfg: &Config) -> Self {
+        let p = Params {
+            architecture: cfg.architecture,
+            f_threshold: cfg.f_threshold,
+            lpf_hz: cfg.force_lpf.then_some(cfg.force_lpf_hz),
+            lambda: cfg.lambda(),
+            dx0: cfg.dx0,
+            k_task: cfg.k_task,
+            kp_s: cfg.kp_s,
+            kv_s: cfg.kv_s,
+            mass_ratio: cfg.arm_mass / cfg.m_d,
+            g_v: cfg.g_v,
+            friction_force: if cfg.friction_comp {
+                cfg.friction_comp_force
+            } else {
+                0.0
+            },
+            friction_width: cfg.friction_comp_width.max(1e-9),
+            t_fade: cfg.t_fade,
+            t_switch: cfg.t_switch,
+            detection_force_offset: cfg.detection_force_offset,
+            kp_pp: cfg.kp_pp,
+            kv_pp: cfg.kv_pp,
+            force_limit: cfg.slave_force_limit.abs(),
+        };
+        SlaveCore {
+            p,
+            lpf: p
+                .lpf_hz
+                .map(|hz| Biquad::butterworth_lowpass(hz, NOMINAL_DT)),
+            adjust_gain: (NOMINAL_DT, 1.0 - (-p.lambda * NOMINAL_DT).exp()),
+            model: None,
+            jump_epoch: 0,
+            detections: 0,
+            removals: 0,
+            last_jump_t: None,
+            mode: Mode::Position,
+            hold_pos: 0.0,
+            pos_offset: Fade::ZERO,
+            task_force_offset: Fade::ZERO,
+            switch_offset: Fade::ZERO,
+            last_raw: None,
+            last_x: 0.0,
+            last_v: 0.0,
+            last_f: 0.0,
+        }
+    }
+
+    /// Current slave model, `None` = no object.
+    pub fn model(&self) -> Option<f64> {
+        self.model
+    }
+
+    /// Current jump epoch.
+    pub fn jump_epoch(&self) -> u8 {
+        self.jump_epoch
+    }
+
+    /// Time (`SlaveInput::t`) of the latest jump.
+    pub fn last_jump_t(&self) -> Option<f64> {
+        self.last_jump_t
+    }
+
+    /// One control tick (1 kHz).
+    pub fn step(&mut self, input: &SlaveInput) -> SlaveOutput {
+        let dt = if input.dt.is_finite() && input.dt > 0.0 {
+            input.dt.min(0.1)
+        } else {
+            NOMINAL_DT
+        };
+        let x_s = finite_or(input.x_s, &mut self.last_x);
+        let v_s = finite_or(input.v_s, &mut self.last_v);
+        let f_sensor = finite_or(input.f_sensor, &mut self.last_f);
+
+        // Contact detector on the low-passed force (paper eq. 1).
+        let f_e = match &mut self.lpf {
+            Some(lpf) => lpf.filter(f_sensor, dt),
+            None => f_sensor,
+        };
+        let in_contact = f_e >= self.p.f_threshold;
+
+        let jump = self.estimate(input.t, dt, x_s, in_contact);
+
+        // Task execution: pick the law and its position command.
+        let mut discontinuity = false;
+        let (mode, x_cmd, raw) = match input.master {
+            None => {
+                if self.mode != Mode::Hold {
+                    self.hold_pos = x_s;
+                    self.pos_offset = Fade::ZERO;
+                }
+                let f = self.p.kp_s * (self.hold_pos - x_s) - self.p.kv_s * v_s;
+                (Mode::Hold, self.hold_pos, f)
+            }
+            Some(m) => {
+                if self.mode == Mode::Hold {
+                    // Link back: start from the held place, fade to the task.
+                    let base = match self.p.architecture {
+                        Architecture::ModelMediated => m.x_task,
+                        _ => m.x_m,
+                    };
+                    self.pos_offset = Fade::start(self.hold_pos - base, self.p.t_fade);
+                }
+                match self.p.architecture {
+                    Architecture::ModelMediated => {
+                        if let Some(j) = jump {
+                            discontinuity = true;
+                            self.on_jump_task(j, &m, x_s, f_e);
+                        }
+                        self.model_mediated(&m, x_s, v_s, f_e)
+                    }
+                    Architecture::PositionPosition => {
+                        let x_cmd = m.x_m + self.pos_offset.value();
+                        // Each side tracks the other's position (paper 5.2).
+                        let f = self.p.kp_pp * (x_cmd - x_s) + self.p.kv_pp * (m.v_m - v_s);
+                        (Mode::Position, x_cmd, f)
+                    }
+                    Architecture::PositionForce => {
+                        let x_cmd = m.x_m + self.pos_offset.value();
+                        let f = self.p.kp_s * (x_cmd - x_s) - self.p.kv_s * v_s;
+                        (Mode::Position, x_cmd, f)
+                    }
+                }
+            }
+        };
+        discontinuity |= mode != self.mode;
+        self.mode = mode;
+
+        // Bumpless transfer: start the new law where the old command was.
+        if discontinuity {
+            if let Some(prev) = self.last_raw {
+                self.switch_offset = Fade::start(prev - raw, self.p.t_switch);
+            }
+        }
+        let raw = raw + self.switch_offset.value();
+        let raw = if raw.is_finite() {
+            raw
+        } else {
+            self.last_raw.unwrap_or(0.0)
+        };
+        self.last_raw = Some(raw);
+
+        self.pos_offset.advance(dt);
+        self.task_force_offset.advance(dt);
+        self.switch_offset.advance(dt);
+
+        SlaveOutput {
+            f_cmd: raw.clamp(-self.p.force_limit, self.p.force_limit),
+            model: self.model,
+            jump_epoch: self.jump_epoch,
+            force_mode: mode == Mode::Force,
+            x_cmd,
+            f_e_filtered: f_e,
+            in_contact,
+            detections: self.detections,
+            removals: self.removals,
+            jump,
+            mode,
+        }
+    }
+
+    /// Model estimation: continuous adjustment (paper eq. 2) and jumps
+    /// (paper 4.1).
+    fn estimate(&mut self, t: f64, dt: f64, x_s: f64, in_contact: bool) -> Option<Jump> {
+        let dx0 = self.p.dx0;
+        let jump = match (in_contact, self.model) {
+            (true, None) => Some(Jump::Detection),
+            (true, Some(x_obj)) if x_s < x_obj - dx0 => Some(Jump::Detection),
+            (true, Some(x_obj)) => {
+                if self.adjust_gain.0 != dt {
+                    self.adjust_gain = (dt, 1.0 - (-self.p.lambda * dt).exp());
+                }
+                self.model = Some(x_obj + self.adjust_gain.1 * (x_s - x_obj));
+                None
+            }
+            (false, Some(x_obj)) if x_s > x_obj + dx0 => Some(Jump::Removal),
+            (false, _) => None,
+        };
+        match jump {
+            Some(Jump::Detection) => {
+                self.model = Some(x_s);
+                self.detections = self.detections.wrapping_add(1);
+            }
+            Some(Jump::Removal) => {
+                self.model = None;
+                self.removals = self.removals.wrapping_add(1);
+            }
+            None => return None,
+        }
+        self.jump_epoch = self.jump_epoch.wrapping_add(1);
+        self.last_jump_t = Some(t);
+        jump
+    }
+
+    /// Task-execution measures at a jump (paper 4.3).
+    fn on_jump_task(&mut self, jump: Jump, m: &MasterSample, x_s: f64, f_e: f64) {
+        match jump {
+            // The arm is dx0 past the old task position: command where it is
+            // and fade back to the task.
+            Jump::Removal => self.pos_offset = Fade::start(x_s - m.x_task, self.p.t_fade),
+            // F_e is about F_threshold while F_task is still zero.
+            Jump::Detection if self.p.detection_force_offset => {
+                self.task_force_offset = Fade::start(f_e - m.f_task, self.p.t_fade)
+            }
+            Jump::Detection => {}
+        }
+    }
+
+    /// Model-mediated task execution (paper 2.5): grey-zone switch, position
+    /// PD or natural admittance.
+    fn model_mediated(&self, m: &MasterSample, x_s: f64, v_s: f64, f_e: f64) -> (Mode, f64, f64) {
+        let p = &self.p;
+        let force_mode = match self.model {
+            Some(x_obj) => m.f_task > p.k_task * (x_obj - m.x_task - p.dx0),
+            None => false,
+        };
+        if force_mode {
+            let f_task = m.f_task + self.task_force_offset.value();
+            let err = f_task - f_e;
+            // m_d dv/dt + G_v v = F_task - F_e with the arm's mass M_s.
+            let admittance = f_e + p.mass_ratio * (err - p.g_v * v_s);
+            let friction = p.friction_force * (err / p.friction_width).tanh();
+            (Mode::Force, m.x_task, admittance + friction)
+        } else {
+            let x_cmd = m.x_task + self.pos_offset.value();
+            (Mode::Position, x_cmd, p.kp_s * (x_cmd - x_s) - p.kv_s * v_s)
+        }
+    }
+}
+
+fn finite_or(v: f64, last: &mut f64) -> f64 {
+    if v.is_finite() {
+        *last = v;
+        v
+    } else {
+        *last
+    }
+}
+
+/// A value that fades from `start` to zero along a half cosine (no step in
+/// value or slope at the start).
+#[derive(Debug, Clone, Copy)]
+struct Fade {
+    start: f64,
+    elapsed: f64,
+    duration: f64,
+}
+
+impl Fade {
+    const ZERO: Fade = Fade {
+        start: 0.0,
+        elapsed: 0.0,
+        duration: 1.0,
+    };
+
+    fn start(value: f64, duration: f64) -> Fade {
+        Fade {
+            start: if value.is_finite() { value } else { 0.0 },
+            elapsed: 0.0,
+            duration: duration.max(1e-6),
+        }
+    }
+
+    fn value(&self) -> f64 {
+        if self.elapsed >= self.duration {
+            0.0
+        } else {
+            let u = self.elapsed / self.duration;
+            self.start * 0.5 * (1.0 + (std::f64::consts::PI * u).cos())
+        }
+    }
+
+    fn advance(&mut self, dt: f64) {
+        if self.elapsed < self.duration {
+            self.elapsed += dt;
+        }
+    }
+}
+
+/// Filters used by the core.
+pub mod filter {
+    /// Second-order IIR section (transposed direct form II).
+    #[derive(Debug, Clone, Copy)]
+    pub struct Biquad {
+        cutoff_hz: f64,
+        dt: f64,
+        b0: f64,
+        b1: f64,
+        b2: f64,
+        a1: f64,
+        a2: f64,
+        z1: f64,
+        z2: f64,
+        primed: bool,
+    }
+
+    impl Biquad {
+        /// Butterworth low-pass (bilinear transform, pre-warped) at
+        /// `cutoff_hz` for sample period `dt`; the cut-off is kept below
+        /// 0.45 of the sample rate.
+        pub fn butterworth_lowpass(cutoff_hz: f64, dt: f64) -> Biquad {
+            let mut b = Biquad {
+                cutoff_hz,
+                dt,
+                b0: 1.0,
+                b1: 0.0,
+                b2: 0.0,
+                a1: 0.0,
+                a2: 0.0,
+                z1: 0.0,
+                z2: 0.0,
+                primed: false,
+            };
+            b.design(dt);
+            b
+        }
+
+        fn design(&mut self, dt: f64) {
+            self.dt = dt;
+            let fc = self.cutoff_hz.clamp(1e-6, 0.45 / dt);
+            let k = (std::f64::consts::PI * fc * dt).tan();
+            let sq2 = std::f64::consts::SQRT_2;
+            let norm = 1.0 / (1.0 + sq2 * k + k * k);
+            self.b0 = k * k * norm;
+            self.b1 = 2.0 * self.b0;
+            self.b2 = self.b0;
+            self.a1 = 2.0 * (k * k - 1.0) * norm;
+            self.a2 = (1.0 - sq2 * k + k * k) * norm;
+        }
+
+        /// Filter one sample taken `dt` after the previous one. The first
+        /// sample sets the filter to steady state at that value.
+        pub fn filter(&mut self, x: f64, dt: f64) -> f64 {
+            if (dt - self.dt).abs() > 1e-3 * self.dt {
+                self.design(dt);
+            }
+            if !self.primed {
+                self.primed = true;
+                self.z2 = (self.b2 - self.a2) * x;
+                self.z1 = (self.b1 - self.a1) * x + self.z2;
+            }
+            let y = self.b0 * x + self.z1;
+            self.z1 = self.b1 * x - self.a1 * y + self.z2;
+            self.z2 = self.b2 * x - self.a2 * y;
+            y
+        }
+    }
+}
