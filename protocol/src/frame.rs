@@ -223,7 +223,7 @@ fn decode_frame(body: &mut [u8]) -> Result<Packet, FrameError> {
         return Err(FrameError::Crc);
     }
     let packet = match postcard::take_from_bytes::<Packet>(payload) {
-        Ok((p, rest)) if rest.is_empty() => p,
+        Ok((p, [])) => p,
         _ => return Err(peek_version(payload).unwrap_or(FrameError::Undecodable)),
     };
     match packet.handshake_version() {

@@ -59,3 +59,46 @@ fn periodic_frames_fit_32_bytes_at_worst_values() {
         assert_eq!(got, vec![Ok(p)]);
     }
 }
+
+#[test]
+fn typical_frames_are_smaller_than_worst() {
+    let typical = [
+        Packet::MasterToHost(MasterToHost {
+            seq: 40_000,
+            t_master_us: 8_000_000,
+            x_task: Pos::from_si(0.0512),
+            f_task: Force::from_si(4.2),
+            x_m: Pos::from_si(0.0523),
+            v_m: Vel::from_si(-0.031),
+            architecture: Architecture::ModelMediated,
+        }),
+        Packet::HostToMaster(HostToMaster {
+            seq: 40_000,
+            t_echo_us: 7_925_000,
+            model: Model::Wall {
+                x_obj: Pos::from_si(0.0512),
+            },
+            jump_epoch: 3,
+            x_s: Pos::from_si(0.0515),
+            v_s: Vel::from_si(0.002),
+            f_e: Force::from_si(4.0),
+        }),
+        Packet::SlaveCommand(SlaveCommand {
+            seq: 40_000,
+            t_host_us: 8_000_000,
+            force: Force::from_si(-12.5),
+        }),
+        Packet::SlaveState(SlaveState {
+            seq: 40_000,
+            t_slave_us: 8_000_000,
+            x_s: Pos::from_si(0.0515),
+            v_s: Vel::from_si(0.002),
+            f_sensor: Force::from_si(4.0),
+        }),
+    ];
+    for p in typical {
+        let (_, n) = encode_array(&p);
+        println!("typical {:?}: {} bytes", core::mem::discriminant(&p), n);
+        assert!(n > 0 && n <= MAX_PERIODIC_FRAME);
+    }
+}
