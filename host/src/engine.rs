@@ -1,1 +1,815 @@
-//! (being written)
+//! The whole host behaviour without ports (sans-I/O): framing, handshake,
+//! counters, the artificial delay lines and the slave controller. The
+//! `mmt-host` binary feeds it bytes from serial ports and the wall clock;
+//! the hil-sim lockstep runner feeds it bytes from simulated boards and a
+//! simulated clock. Both run this same code.
+//!
+//! Timing (all times are the caller's clock, us):
+//! - master packets enter the up delay line when they arrive and reach the
+//!   slave controller `delay_up` later (the paper's `T_d`, section 5.1);
+//! - every [`Engine::tick`] (1 kHz) runs [`SlaveCore::step`] once, sends a
+//!   [`SlaveCommand`] to the slave board and puts a [`HostToMaster`] into
+//!   the down delay line, which releases it `delay_down` later;
+//! - the slave board is local to the host: that link has no artificial delay.
+//!
+//! Link states:
+//! - a link without an accepted handshake gets a [`Hello`] every
+//!   [`HELLO_RETRY_US`]; a board that speaks another protocol version, refuses
+//!   the session or is of the wrong kind is reported once as an [`Event`] and
+//!   counted, and the Hello keeps being retried (a reflashed board is found);
+//! - the master link is *down* when its session is closed or no delayed master
+//!   packet is newer than [`MASTER_TIMEOUT_US`]: the controller gets
+//!   `master: None` and holds the arm where it is;
+//! - the slave board is *silent* when no slave state is newer than
+//!   [`SLAVE_TIMEOUT_US`]: with no sensor data there is no feedback, so the
+//!   controller is not stepped and the arm is commanded zero force (a
+//!   constant force without feedback would accelerate the arm into whatever
+//!   is there; zero leaves it to its own friction, 3 N on the PR2);
+//! - a session silent for [`SESSION_TIMEOUT_US`] is closed and the Hello
+//!   retried, so a board that was reset is picked up again.
+
+use std::fmt;
+use std::io::{self, Write};
+
+use protocol::frame::{encode_array, DecodeStats, Decoder, FrameError};
+use protocol::seq::{SeqEvent, SeqStats, SeqTracker};
+use protocol::{
+    DeviceKind, Force, Hello, HelloAck, HostToMaster, MasterToHost, Model, Packet, Pos,
+    SlaveCommand, SlaveState, Status, Vel, PROTOCOL_VERSION,
+};
+
+use crate::config::Config;
+use crate::delay::DelayLine;
+use crate::slave::{MasterSample, Mode, SlaveCore, SlaveInput, SlaveOutput, NOMINAL_DT};
+
+/// Control period, us (1 kHz).
+pub const TICK_US: u64 = 1_000;
+/// Interval between Hello retries while a link has no session, us.
+pub const HELLO_RETRY_US: u64 = 100_000;
+/// Age of the newest delayed master packet after which the master link is
+/// down and the slave holds position, us.
+pub const MASTER_TIMEOUT_US: u64 = 100_000;
+/// Age of the newest slave state after which the slave board is silent, us.
+pub const SLAVE_TIMEOUT_US: u64 = 100_000;
+/// Silence after which a session is closed and the Hello retried, us.
+pub const SESSION_TIMEOUT_US: u64 = 1_000_000;
+/// Events kept until [`Engine::take_events`]; later ones are counted only.
+pub const MAX_PENDING_EVENTS: usize = 256;
+
+/// One of the host's two links.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Peer {
+    /// The master board (haptic device), behind the artificial delay.
+    Master,
+    /// The slave board (robot arm and force sensor), local to the host.
+    Slave,
+}
+
+impl Peer {
+    /// The board kind that must answer on this link.
+    pub fn device(self) -> DeviceKind {
+        match self {
+            Peer::Master => DeviceKind::Master,
+            Peer::Slave => DeviceKind::Slave,
+        }
+    }
+}
+
+impl fmt::Display for Peer {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Peer::Master => "master",
+            Peer::Slave => "slave",
+        })
+    }
+}
+
+/// Why a board's handshake was not taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refusal {
+    /// The board speaks another protocol version.
+    Version { got: u16 },
+    /// The board answered `accepted: false`.
+    NotAccepted,
+    /// A board of the other kind answered (ports swapped?).
+    WrongDevice { got: DeviceKind },
+}
+
+/// Something worth telling the operator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Event {
+    /// A board accepted the Hello; periodic traffic starts.
+    SessionOpened {
+        peer: Peer,
+        device_id: u32,
+        firmware: u16,
+    },
+    /// A board's handshake was refused (reported once per reason).
+    Refused { peer: Peer, reason: Refusal },
+    /// No valid packet for [`SESSION_TIMEOUT_US`]: the Hello is retried.
+    SessionLost { peer: Peer },
+    /// Delayed master packets flow: the slave follows the master's task.
+    MasterLinkUp,
+    /// No delayed master packet for [`MASTER_TIMEOUT_US`]: the slave holds.
+    MasterLinkDown,
+    /// No slave state for [`SLAVE_TIMEOUT_US`]: zero force is commanded.
+    SlaveSilent,
+    /// Slave states flow again: the controller runs.
+    SlaveBack,
+    /// A board sent a status report.
+    Status { peer: Peer, status: Status },
+}
+
+impl fmt::Display for Event {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Event::SessionOpened {
+                peer,
+                device_id,
+                firmware,
+            } => write!(
+                f,
+                "{peer} board accepted the session (device id {device_id}, firmware {}.{})",
+                firmware >> 8,
+                firmware & 0xff
+            ),
+            Event::Refused { peer, reason } => match reason {
+                Refusal::Version { got } => write!(
+                    f,
+                    "{peer} board speaks protocol version {got}, this host speaks \
+                     {PROTOCOL_VERSION}: session refused, update the board or the host"
+                ),
+                Refusal::NotAccepted => write!(f, "{peer} board refused the session"),
+                Refusal::WrongDevice { got } => write!(
+                    f,
+                    "a {got:?} board answered on the {peer} port: session refused \
+                     (are --master and --slave swapped?)"
+                ),
+            },
+            Event::SessionLost { peer } => write!(
+                f,
+                "{peer} board silent for {} ms: session closed, sending Hello again",
+                SESSION_TIMEOUT_US / 1000
+            ),
+            Event::MasterLinkUp => write!(f, "master link up: the slave follows the master"),
+            Event::MasterLinkDown => write!(
+                f,
+                "master link down (no master packet for {} ms): the slave holds position",
+                MASTER_TIMEOUT_US / 1000
+            ),
+            Event::SlaveSilent => write!(
+                f,
+                "slave board silent (no state for {} ms): commanding zero force",
+                SLAVE_TIMEOUT_US / 1000
+            ),
+            Event::SlaveBack => write!(f, "slave board state back: control resumed"),
+            Event::Status { peer, status } => write!(
+                f,
+                "{peer} board status {:?} (detail {})",
+                status.code, status.detail
+            ),
+        }
+    }
+}
+
+/// Counters of one link.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PeerStats {
+    pub bytes_in: u64,
+    pub bytes_out: u64,
+    /// Valid frames received (any kind).
+    pub frames_in: u64,
+    /// Frames sent (any kind).
+    pub frames_out: u64,
+    /// Refused frames by kind; `decode.bad()` is the total.
+    pub decode: DecodeStats,
+    /// Sequence numbers of the periodic packets received in the session.
+    pub seq: SeqStats,
+    pub hellos_sent: u32,
+    /// Handshakes accepted.
+    pub sessions: u32,
+    /// Handshakes refused (any reason).
+    pub refusals: u32,
+    /// Valid frames that this link does not carry or that came outside a
+    /// session.
+    pub ignored: u32,
+    /// Session open now.
+    pub session: bool,
+}
+
+impl PeerStats {
+    /// Refused frames, all kinds.
+    pub fn bad(&self) -> u32 {
+        self.decode.bad()
+    }
+}
+
+/// Counters of the whole host.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LinkStats {
+    pub master: PeerStats,
+    pub slave: PeerStats,
+    pub ticks: u64,
+    /// Ticks with the master link down (slave holding).
+    pub master_down_ticks: u64,
+    /// Ticks with the slave board silent (zero force).
+    pub slave_silent_ticks: u64,
+    /// Round trip seen by the host, us, of the latest [`HostToMaster`] sent:
+    /// from the arrival of the master packet it echoes to its own departure.
+    /// This is `delay_up + delay_down` plus the wait for the tick; the wire
+    /// time each way is not visible to the host (the master measures the
+    /// whole echo round trip from `t_echo_us`).
+    pub rtt_us: Option<u64>,
+    pub rtt_min_us: Option<u64>,
+    pub rtt_max_us: Option<u64>,
+    /// Events dropped because nobody took them.
+    pub events_dropped: u32,
+}
+
+impl LinkStats {
+    fn peer_mut(&mut self, peer: Peer) -> &mut PeerStats {
+        match peer {
+            Peer::Master => &mut self.master,
+            Peer::Slave => &mut self.slave,
+        }
+    }
+
+    pub fn peer(&self, peer: Peer) -> &PeerStats {
+        match peer {
+            Peer::Master => &self.master,
+            Peer::Slave => &self.slave,
+        }
+    }
+}
+
+/// Per-link protocol state.
+#[derive(Debug, Clone)]
+struct LinkState {
+    decoder: Decoder,
+    seq: SeqTracker,
+    session: bool,
+    last_hello_us: Option<u64>,
+    /// Arrival of the newest valid frame of the session.
+    last_heard_us: u64,
+    refusal: Option<Refusal>,
+    tx_seq: u16,
+}
+
+impl LinkState {
+    fn new() -> Self {
+        Self {
+            decoder: Decoder::new(),
+            seq: SeqTracker::new(),
+            session: false,
+            last_hello_us: None,
+            last_heard_us: 0,
+            refusal: None,
+            tx_seq: 0,
+        }
+    }
+
+    fn next_seq(&mut self) -> u16 {
+        let s = self.tx_seq;
+        self.tx_seq = s.wrapping_add(1);
+        s
+    }
+}
+
+/// A master packet as the slave controller sees it.
+#[derive(Debug, Clone, Copy)]
+struct Arrived<T> {
+    /// When it reached the host.
+    at_us: u64,
+    pkt: T,
+}
+
+/// Output of one tick.
+#[derive(Debug, Clone, Default)]
+pub struct TickOut {
+    /// Whole frames for the master port.
+    pub to_master: Vec<u8>,
+    /// Whole frames for the slave port.
+    pub to_slave: Vec<u8>,
+    /// What this tick did, for the CSV log.
+    pub log: LogRow,
+}
+
+/// The host: slave controller, delay lines, handshake and counters.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    cfg: Config,
+    core: SlaveCore,
+    master: LinkState,
+    slave: LinkState,
+    up: DelayLine<Arrived<MasterToHost>>,
+    down: DelayLine<Arrived<HostToMaster>>,
+    /// Newest master packet out of the up delay line (the one acted on).
+    acted_on: Option<Arrived<MasterToHost>>,
+    newest_slave: Option<Arrived<SlaveState>>,
+    last_out: Option<SlaveOutput>,
+    master_up: bool,
+    slave_alive: bool,
+    stats: LinkStats,
+    events: Vec<Event>,
+}
+
+impl Engine {
+    /// An engine with no session on either link; `cfg` should have passed
+    /// [`Config::validate`].
+    pub fn new(cfg: Config) -> Self {
+        Self {
+            core: SlaveCore::new(&cfg),
+            up: DelayLine::new(cfg.delay_up_us()),
+            down: DelayLine::new(cfg.delay_down_us()),
+            cfg,
+            master: LinkState::new(),
+            slave: LinkState::new(),
+            acted_on: None,
+            newest_slave: None,
+            last_out: None,
+            master_up: false,
+            slave_alive: false,
+            stats: LinkStats::default(),
+            events: Vec::new(),
+        }
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// The slave controller (its state survives port reconnects).
+    pub fn core(&self) -> &SlaveCore {
+        &self.core
+    }
+
+    pub fn stats(&self) -> &LinkStats {
+        &self.stats
+    }
+
+    /// Output of the latest controller step.
+    pub fn last_output(&self) -> Option<&SlaveOutput> {
+        self.last_out.as_ref()
+    }
+
+    /// Whether the slave controller currently gets master packets.
+    pub fn master_link_up(&self) -> bool {
+        self.master_up
+    }
+
+    /// Events since the last call, oldest first.
+    pub fn take_events(&mut self) -> Vec<Event> {
+        std::mem::take(&mut self.events)
+    }
+
+    /// Bytes from the master port that arrived at `now_us`.
+    pub fn on_master_bytes(&mut self, now_us: u64, bytes: &[u8]) {
+        self.on_bytes(Peer::Master, now_us, bytes);
+    }
+
+    /// Bytes from the slave port that arrived at `now_us`.
+    pub fn on_slave_bytes(&mut self, now_us: u64, bytes: &[u8]) {
+        self.on_bytes(Peer::Slave, now_us, bytes);
+    }
+
+    /// The port of `peer` was reopened (or replaced): drop any partial frame
+    /// and start a new session. The controller keeps its state.
+    pub fn reset_link(&mut self, peer: Peer) {
+        let link = self.link_mut(peer);
+        link.decoder.reset();
+        link.seq.reset();
+        link.session = false;
+        link.last_hello_us = None;
+        self.stats.peer_mut(peer).session = false;
+    }
+
+    fn link_mut(&mut self, peer: Peer) -> &mut LinkState {
+        match peer {
+            Peer::Master => &mut self.master,
+            Peer::Slave => &mut self.slave,
+        }
+    }
+
+    fn event(&mut self, e: Event) {
+        if self.events.len() < MAX_PENDING_EVENTS {
+            self.events.push(e);
+        } else {
+            self.stats.events_dropped = self.stats.events_dropped.saturating_add(1);
+        }
+    }
+
+    fn on_bytes(&mut self, peer: Peer, now_us: u64, bytes: &[u8]) {
+        self.stats.peer_mut(peer).bytes_in += bytes.len() as u64;
+        for &b in bytes {
+            let Some(r) = self.link_mut(peer).decoder.push(b) else {
+                continue;
+            };
+            match r {
+                Ok(pkt) => {
+                    self.stats.peer_mut(peer).frames_in += 1;
+                    self.on_packet(peer, now_us, pkt);
+                }
+                Err(FrameError::VersionMismatch { got }) => {
+                    self.refuse(peer, Refusal::Version { got });
+                }
+                // Counted by the decoder; it is back in step at the next delimiter.
+                Err(_) => {}
+            }
+        }
+        let link = match peer {
+            Peer::Master => &self.master,
+            Peer::Slave => &self.slave,
+        };
+        let (decode, seq) = (*link.decoder.stats(), *link.seq.stats());
+        let s = self.stats.peer_mut(peer);
+        s.decode = decode;
+        s.seq = seq;
+    }
+
+    fn refuse(&mut self, peer: Peer, reason: Refusal) {
+        self.stats.peer_mut(peer).refusals += 1;
+        let link = self.link_mut(peer);
+        let new = link.refusal != Some(reason);
+        link.refusal = Some(reason);
+        if new {
+            self.event(Event::Refused { peer, reason });
+        }
+    }
+
+    fn on_packet(&mut self, peer: Peer, now_us: u64, pkt: Packet) {
+        match (peer, pkt) {
+            (_, Packet::HelloAck(ack)) => self.on_ack(peer, now_us, ack),
+            (_, Packet::Status(status)) => {
+                self.link_mut(peer).last_heard_us = now_us;
+                self.event(Event::Status { peer, status });
+            }
+            (Peer::Master, Packet::MasterToHost(m)) if self.master.session => {
+                self.master.last_heard_us = now_us;
+                if fresh(self.master.seq.observe(m.seq)) {
+                    self.up.push(
+                        now_us,
+                        Arrived {
+                            at_us: now_us,
+                            pkt: m,
+                        },
+                    );
+                }
+            }
+            (Peer::Slave, Packet::SlaveState(s)) if self.slave.session => {
+                self.slave.last_heard_us = now_us;
+                if fresh(self.slave.seq.observe(s.seq)) {
+                    self.newest_slave = Some(Arrived {
+                        at_us: now_us,
+                        pkt: s,
+                    });
+                }
+            }
+            _ => self.stats.peer_mut(peer).ignored += 1,
+        }
+    }
+
+    fn on_ack(&mut self, peer: Peer, now_us: u64, ack: HelloAck) {
+        // The decoder already refused other protocol versions.
+        if !ack.accepted {
+            return self.refuse(peer, Refusal::NotAccepted);
+        }
+        if ack.device != peer.device() {
+            return self.refuse(peer, Refusal::WrongDevice { got: ack.device });
+        }
+        let link = self.link_mut(peer);
+        // Every Hello starts a new session on the board, whose sequence
+        // numbers may restart.
+        link.seq.reset();
+        link.last_heard_us = now_us;
+        link.refusal = None;
+        if !link.session {
+            link.session = true;
+            let s = self.stats.peer_mut(peer);
+            s.session = true;
+            s.sessions += 1;
+            self.event(Event::SessionOpened {
+                peer,
+                device_id: ack.device_id,
+                firmware: ack.firmware,
+            });
+        }
+    }
+
+    fn hello(&self) -> Packet {
+        Packet::Hello(Hello {
+            version: PROTOCOL_VERSION,
+            architecture: self.cfg.architecture,
+            params: self.cfg.master_params(),
+        })
+    }
+
+    /// Close a silent session and send the Hello when it is due.
+    fn handshake(&mut self, peer: Peer, now_us: u64, out: &mut Vec<u8>) {
+        let link = self.link_mut(peer);
+        if link.session && now_us.saturating_sub(link.last_heard_us) > SESSION_TIMEOUT_US {
+            link.session = false;
+            link.last_hello_us = None;
+            self.stats.peer_mut(peer).session = false;
+            self.event(Event::SessionLost { peer });
+        }
+        let link = self.link_mut(peer);
+        let due = link
+            .last_hello_us
+            .is_none_or(|t| now_us.saturating_sub(t) >= HELLO_RETRY_US);
+        if !link.session && due {
+            link.last_hello_us = Some(now_us);
+            self.stats.peer_mut(peer).hellos_sent += 1;
+            let hello = self.hello();
+            self.send(peer, &hello, out);
+        }
+    }
+
+    fn send(&mut self, peer: Peer, pkt: &Packet, out: &mut Vec<u8>) {
+        let (buf, n) = encode_array(pkt);
+        out.extend_from_slice(&buf[..n]);
+        let s = self.stats.peer_mut(peer);
+        s.frames_out += 1;
+        s.bytes_out += n as u64;
+    }
+
+    /// One control tick at `now_us` (call at 1 kHz).
+    pub fn tick(&mut self, now_us: u64) -> TickOut {
+        self.stats.ticks += 1;
+        let mut to_master = Vec::new();
+        let mut to_slave = Vec::new();
+        self.handshake(Peer::Master, now_us, &mut to_master);
+        self.handshake(Peer::Slave, now_us, &mut to_slave);
+
+        // The newest master packet whose delay has elapsed (paper 5.1, T_d).
+        while let Some(m) = self.up.pop_ready(now_us) {
+            self.acted_on = Some(m);
+        }
+        let delay_up = self.up.delay_us();
+        let master_up = self.master.session
+            && self
+                .acted_on
+                .is_some_and(|m| now_us.saturating_sub(m.at_us + delay_up) <= MASTER_TIMEOUT_US);
+        if master_up != self.master_up {
+            self.master_up = master_up;
+            self.event(if master_up {
+                Event::MasterLinkUp
+            } else {
+                Event::MasterLinkDown
+            });
+        }
+        if !master_up {
+            self.stats.master_down_ticks += 1;
+        }
+        let master = self.acted_on.filter(|_| master_up).map(|m| MasterSample {
+            x_task: m.pkt.x_task.to_si(),
+            f_task: m.pkt.f_task.to_si(),
+            x_m: m.pkt.x_m.to_si(),
+            v_m: m.pkt.v_m.to_si(),
+        });
+
+        let slave_alive = self.slave.session
+            && self
+                .newest_slave
+                .is_some_and(|s| now_us.saturating_sub(s.at_us) <= SLAVE_TIMEOUT_US);
+        if slave_alive != self.slave_alive {
+            // Report silence only after the board has spoken once.
+            if slave_alive || self.newest_slave.is_some() {
+                self.event(if slave_alive {
+                    Event::SlaveBack
+                } else {
+                    Event::SlaveSilent
+                });
+            }
+            self.slave_alive = slave_alive;
+        }
+
+        let mut out = None;
+        if let (true, Some(s)) = (slave_alive, self.newest_slave) {
+            let input = SlaveInput {
+                t: now_us as f64 * 1e-6,
+                // Ticks are paced at the nominal rate; the real-time jitter
+                // is not fed into the discretised filters.
+                dt: NOMINAL_DT,
+                master,
+                x_s: s.pkt.x_s.to_si(),
+                v_s: s.pkt.v_s.to_si(),
+                f_sensor: s.pkt.f_sensor.to_si(),
+            };
+            let o = self.core.step(&input);
+            self.last_out = Some(o);
+            out = Some(o);
+        } else {
+            self.stats.slave_silent_ticks += 1;
+        }
+        let f_cmd = out.map_or(0.0, |o| o.f_cmd);
+
+        if self.slave.session {
+            let cmd = Packet::SlaveCommand(SlaveCommand {
+                seq: self.slave.next_seq(),
+                t_host_us: now_us as u32,
+                force: Force::from_si(f_cmd),
+            });
+            self.send(Peer::Slave, &cmd, &mut to_slave);
+        }
+
+        // Model and slave state go back to the master once the host has
+        // acted on a master packet, so `t_echo_us` is always a real echo.
+        if let (true, Some(m)) = (self.master.session, self.acted_on) {
+            let (x_s, v_s, f_e) = self
+                .newest_slave
+                .map_or((Pos::ZERO, Vel::ZERO, Force::ZERO), |s| {
+                    (s.pkt.x_s, s.pkt.v_s, s.pkt.f_sensor)
+                });
+            let model = match self.core.model() {
+                Some(x) => Model::Wall {
+                    x_obj: Pos::from_si(x),
+                },
+                None => Model::NoObject,
+            };
+            let h = HostToMaster {
+                seq: self.master.next_seq(),
+                t_echo_us: m.pkt.t_master_us,
+                model,
+                jump_epoch: self.core.jump_epoch(),
+                x_s,
+                v_s,
+                f_e,
+            };
+            self.down.push(
+                now_us,
+                Arrived {
+                    at_us: m.at_us,
+                    pkt: h,
+                },
+            );
+        }
+        while let Some(h) = self.down.pop_ready(now_us) {
+            // A packet made in a closed session is stale for the master.
+            if self.master.session {
+                self.send(Peer::Master, &Packet::HostToMaster(h.pkt), &mut to_master);
+                let rtt = now_us.saturating_sub(h.at_us);
+                let st = &mut self.stats;
+                st.rtt_us = Some(rtt);
+                st.rtt_min_us = Some(st.rtt_min_us.map_or(rtt, |r| r.min(rtt)));
+                st.rtt_max_us = Some(st.rtt_max_us.map_or(rtt, |r| r.max(rtt)));
+            }
+        }
+
+        let log = self.log_row(now_us, master, out, f_cmd);
+        TickOut {
+            to_master,
+            to_slave,
+            log,
+        }
+    }
+
+    fn log_row(
+        &self,
+        now_us: u64,
+        master: Option<MasterSample>,
+        out: Option<SlaveOutput>,
+        f_cmd: f64,
+    ) -> LogRow {
+        let slave = self.newest_slave.map(|s| s.pkt);
+        let st = &self.stats;
+        LogRow {
+            t: now_us as f64 * 1e-6,
+            x_s: slave.map(|s| s.x_s.to_si()),
+            v_s: slave.map(|s| s.v_s.to_si()),
+            f_sensor: slave.map(|s| s.f_sensor.to_si()),
+            f_cmd,
+            x_task: master.map(|m| m.x_task),
+            f_task: master.map(|m| m.f_task),
+            x_m: master.map(|m| m.x_m),
+            v_m: master.map(|m| m.v_m),
+            x_obj: self.core.model(),
+            jump_epoch: self.core.jump_epoch(),
+            mode: out.map(|o| o.mode),
+            x_cmd: out.map(|o| o.x_cmd),
+            f_e_filtered: out.map(|o| o.f_e_filtered),
+            in_contact: out.is_some_and(|o| o.in_contact),
+            detections: out.map_or(0, |o| o.detections),
+            removals: out.map_or(0, |o| o.removals),
+            master_session: self.master.session,
+            slave_session: self.slave.session,
+            master_in: st.master.frames_in,
+            master_out: st.master.frames_out,
+            master_bad: st.master.bad(),
+            master_lost: st.master.seq.lost,
+            slave_in: st.slave.frames_in,
+            slave_out: st.slave.frames_out,
+            slave_bad: st.slave.bad(),
+            slave_lost: st.slave.seq.lost,
+            rtt_us: st.rtt_us,
+        }
+    }
+}
+
+/// Packets worth acting on: in order or after a gap, not repeated or late.
+fn fresh(e: SeqEvent) -> bool {
+    matches!(e, SeqEvent::InOrder | SeqEvent::Gap { .. })
+}
+
+/// One tick of the CSV log. SI units; an empty field means "none" (no
+/// slave state yet, master link down, no object, controller not stepped).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LogRow {
+    /// Host clock, s.
+    pub t: f64,
+    /// Newest slave state: position m, velocity m/s, sensor force N.
+    pub x_s: Option<f64>,
+    pub v_s: Option<f64>,
+    pub f_sensor: Option<f64>,
+    /// Actuator force commanded this tick, N.
+    pub f_cmd: f64,
+    /// Master task and state acted on (after the delay); `None` = link down.
+    pub x_task: Option<f64>,
+    pub f_task: Option<f64>,
+    pub x_m: Option<f64>,
+    pub v_m: Option<f64>,
+    /// Slave model `x_obj`, m; `None` = no object.
+    pub x_obj: Option<f64>,
+    pub jump_epoch: u8,
+    /// The control law this tick; `None` = not stepped (slave silent).
+    pub mode: Option<Mode>,
+    pub x_cmd: Option<f64>,
+    pub f_e_filtered: Option<f64>,
+    pub in_contact: bool,
+    pub detections: u32,
+    pub removals: u32,
+    pub master_session: bool,
+    pub slave_session: bool,
+    pub master_in: u64,
+    pub master_out: u64,
+    pub master_bad: u32,
+    pub master_lost: u32,
+    pub slave_in: u64,
+    pub slave_out: u64,
+    pub slave_bad: u32,
+    pub slave_lost: u32,
+    /// Round trip seen by the host, us (see [`LinkStats::rtt_us`]).
+    pub rtt_us: Option<u64>,
+}
+
+impl LogRow {
+    /// Header line of the CSV log (no trailing newline).
+    pub const CSV_HEADER: &'static str = "t,x_s,v_s,f_sensor,f_cmd,x_task,f_task,x_m,v_m,\
+        x_obj,jump_epoch,mode,x_cmd,f_e_filtered,in_contact,detections,removals,\
+        master_session,slave_session,master_in,master_out,master_bad,master_lost,\
+        slave_in,slave_out,slave_bad,slave_lost,rtt_us";
+
+    /// Write this row as one CSV line, newline included. Positions to 1 um,
+    /// forces to 1 mN, matching the wire resolution.
+    pub fn write_csv<W: Write>(&self, w: &mut W) -> io::Result<()> {
+        let mode = match self.mode {
+            None => "off",
+            Some(Mode::Position) => "position",
+            Some(Mode::Force) => "force",
+            Some(Mode::Hold) => "hold",
+        };
+        writeln!(
+            w,
+            "{:.6},{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            self.t,
+            Opt(self.x_s, 6),
+            Opt(self.v_s, 6),
+            Opt(self.f_sensor, 3),
+            self.f_cmd,
+            Opt(self.x_task, 6),
+            Opt(self.f_task, 3),
+            Opt(self.x_m, 6),
+            Opt(self.v_m, 6),
+            Opt(self.x_obj, 6),
+            self.jump_epoch,
+            mode,
+            Opt(self.x_cmd, 6),
+            Opt(self.f_e_filtered, 3),
+            u8::from(self.in_contact),
+            self.detections,
+            self.removals,
+            u8::from(self.master_session),
+            u8::from(self.slave_session),
+            self.master_in,
+            self.master_out,
+            self.master_bad,
+            self.master_lost,
+            self.slave_in,
+            self.slave_out,
+            self.slave_bad,
+            self.slave_lost,
+            self.rtt_us.map(|r| r.to_string()).unwrap_or_default(),
+        )
+    }
+}
+
+/// An optional value with a fixed number of decimals; empty when `None`.
+struct Opt(Option<f64>, usize);
+
+impl fmt::Display for Opt {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            Some(v) => write!(f, "{:.*}", self.1, v),
+            None => Ok(()),
+        }
+    }
+}
