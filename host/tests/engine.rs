@@ -1,0 +1,526 @@
+//! The host engine driven without ports: scripted boards exchange frames
+//! with it at 1 kHz on a simulated clock.
+
+use host::config::Config;
+use host::engine::{
+    Engine, Event, LogRow, Peer, Refusal, HELLO_RETRY_US, MASTER_TIMEOUT_US, SESSION_TIMEOUT_US,
+    SLAVE_TIMEOUT_US, TICK_US,
+};
+use host::slave::Mode;
+use protocol::frame::{encode_array, Decoder};
+use protocol::{
+    Architecture, DeviceKind, Force, HelloAck, HostToMaster, MasterToHost, Model, Packet, Pos,
+    SlaveState, Vel, PROTOCOL_VERSION,
+};
+
+fn frame(p: &Packet) -> Vec<u8> {
+    let (buf, n) = encode_array(p);
+    buf[..n].to_vec()
+}
+
+fn ack(device: DeviceKind) -> Packet {
+    Packet::HelloAck(HelloAck {
+        version: PROTOCOL_VERSION,
+        device,
+        device_id: 7,
+        firmware: 0x0102,
+        accepted: true,
+    })
+}
+
+/// The engine between a scripted master board and a scripted slave board.
+struct Rig {
+    eng: Engine,
+    now: u64,
+    master_rx: Decoder,
+    slave_rx: Decoder,
+    m_seq: u16,
+    s_seq: u16,
+    /// What the slave board reports.
+    x_s: f64,
+    f_sensor: f64,
+    /// Master packets stop being sent while false.
+    master_on: bool,
+    slave_on: bool,
+    /// Arrival time at the host of each master packet, by `t_master_us`.
+    master_sent_at: Vec<(u32, u64)>,
+}
+
+/// What the boards received in one tick.
+#[derive(Default)]
+struct Rx {
+    master: Vec<Packet>,
+    slave: Vec<Packet>,
+}
+
+impl Rig {
+    fn new(cfg: Config) -> Self {
+        Self {
+            eng: Engine::new(cfg),
+            now: 0,
+            master_rx: Decoder::new(),
+            slave_rx: Decoder::new(),
+            m_seq: 0,
+            s_seq: 0,
+            x_s: 0.0,
+            f_sensor: 0.0,
+            master_on: true,
+            slave_on: true,
+            master_sent_at: Vec::new(),
+        }
+    }
+
+    /// Boards send their periodic packet (if in session), then the host ticks.
+    fn tick(&mut self) -> (Rx, LogRow) {
+        if self.master_on && self.eng.stats().master.session {
+            let t_master_us = (self.now + 123_456) as u32;
+            let p = Packet::MasterToHost(MasterToHost {
+                seq: self.m_seq,
+                t_master_us,
+                x_task: Pos::from_si(0.01),
+                f_task: Force::ZERO,
+                x_m: Pos::from_si(0.01),
+                v_m: Vel::ZERO,
+                architecture: Architecture::ModelMediated,
+            });
+            self.m_seq = self.m_seq.wrapping_add(1);
+            self.master_sent_at.push((t_master_us, self.now));
+            self.eng.on_master_bytes(self.now, &frame(&p));
+        }
+        if self.slave_on && self.eng.stats().slave.session {
+            let p = Packet::SlaveState(SlaveState {
+                seq: self.s_seq,
+                t_slave_us: self.now as u32,
+                x_s: Pos::from_si(self.x_s),
+                v_s: Vel::ZERO,
+                f_sensor: Force::from_si(self.f_sensor),
+            });
+            self.s_seq = self.s_seq.wrapping_add(1);
+            self.eng.on_slave_bytes(self.now, &frame(&p));
+        }
+        let out = self.eng.tick(self.now);
+        let mut rx = Rx::default();
+        self.master_rx
+            .feed(&out.to_master, |r| rx.master.push(r.expect("host frame")));
+        self.slave_rx
+            .feed(&out.to_slave, |r| rx.slave.push(r.expect("host frame")));
+        self.now += TICK_US;
+        (rx, out.log)
+    }
+
+    /// Answer the first Hellos on both links and run until both sessions are
+    /// open.
+    fn open(&mut self) {
+        let (rx, _) = self.tick();
+        assert!(matches!(rx.master[..], [Packet::Hello(_)]));
+        assert!(matches!(rx.slave[..], [Packet::Hello(_)]));
+        self.eng
+            .on_master_bytes(self.now, &frame(&ack(DeviceKind::Master)));
+        self.eng
+            .on_slave_bytes(self.now, &frame(&ack(DeviceKind::Slave)));
+        assert!(self.eng.stats().master.session && self.eng.stats().slave.session);
+    }
+}
+
+fn hellos(rx: &[Packet]) -> usize {
+    rx.iter().filter(|p| matches!(p, Packet::Hello(_))).count()
+}
+
+#[test]
+fn hello_carries_version_architecture_and_master_params_and_repeats_every_100_ms() {
+    let cfg = Config {
+        architecture: Architecture::PositionForce,
+        ..Config::default()
+    };
+    let params = cfg.master_params();
+    let mut rig = Rig::new(cfg);
+    let mut sent_at = Vec::new();
+    for _ in 0..350 {
+        let t = rig.now;
+        let (rx, _) = rig.tick();
+        for p in rx.master.iter().chain(&rx.slave) {
+            let Packet::Hello(h) = p else {
+                panic!("only Hello before a session, got {p:?}")
+            };
+            assert_eq!(h.version, PROTOCOL_VERSION);
+            assert_eq!(h.architecture, Architecture::PositionForce);
+            assert_eq!(h.params, params);
+        }
+        if hellos(&rx.master) > 0 {
+            sent_at.push(t);
+        }
+    }
+    assert_eq!(
+        sent_at,
+        [0, HELLO_RETRY_US, 2 * HELLO_RETRY_US, 3 * HELLO_RETRY_US]
+    );
+    assert_eq!(rig.eng.stats().slave.hellos_sent, 4);
+
+    rig.eng
+        .on_master_bytes(rig.now, &frame(&ack(DeviceKind::Master)));
+    let mut after = 0;
+    for _ in 0..300 {
+        after += hellos(&rig.tick().0.master);
+    }
+    assert_eq!(after, 0, "no Hello once the master accepted");
+    let events = rig.eng.take_events();
+    assert!(events.contains(&Event::SessionOpened {
+        peer: Peer::Master,
+        device_id: 7,
+        firmware: 0x0102
+    }));
+}
+
+#[test]
+fn a_board_of_another_protocol_version_is_refused_once_and_counted() {
+    let mut rig = Rig::new(Config::default());
+    rig.tick();
+    let other = frame(&Packet::HelloAck(HelloAck {
+        version: PROTOCOL_VERSION + 1,
+        device: DeviceKind::Master,
+        device_id: 1,
+        firmware: 1,
+        accepted: true,
+    }));
+    for _ in 0..3 {
+        rig.eng.on_master_bytes(rig.now, &other);
+        for _ in 0..100 {
+            rig.tick();
+        }
+    }
+    let st = rig.eng.stats().master;
+    assert!(!st.session, "no session with a board of another version");
+    assert_eq!(st.refusals, 3);
+    assert_eq!(st.decode.version_mismatch, 3);
+    assert!(st.hellos_sent >= 4, "the Hello keeps being retried");
+    let refusals: Vec<_> = rig
+        .eng
+        .take_events()
+        .into_iter()
+        .filter(|e| matches!(e, Event::Refused { .. }))
+        .collect();
+    assert_eq!(
+        refusals,
+        [Event::Refused {
+            peer: Peer::Master,
+            reason: Refusal::Version {
+                got: PROTOCOL_VERSION + 1
+            }
+        }]
+    );
+    let msg = refusals[0].to_string();
+    assert!(
+        msg.contains(&format!("version {}", PROTOCOL_VERSION + 1)),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_slave_board_on_the_master_port_is_refused() {
+    let mut rig = Rig::new(Config::default());
+    rig.tick();
+    rig.eng
+        .on_master_bytes(rig.now, &frame(&ack(DeviceKind::Slave)));
+    assert!(!rig.eng.stats().master.session);
+    let e = rig.eng.take_events();
+    assert_eq!(
+        e,
+        [Event::Refused {
+            peer: Peer::Master,
+            reason: Refusal::WrongDevice {
+                got: DeviceKind::Slave
+            }
+        }]
+    );
+    assert!(e[0].to_string().contains("swapped"));
+}
+
+#[test]
+fn every_tick_commands_the_slave_and_answers_the_master_at_1_khz() {
+    let mut rig = Rig::new(Config::default());
+    rig.open();
+    let (mut cmds, mut h2m) = (0, 0);
+    for _ in 0..1_000 {
+        let (rx, _) = rig.tick();
+        cmds += rx
+            .slave
+            .iter()
+            .filter(|p| matches!(p, Packet::SlaveCommand(_)))
+            .count();
+        h2m += rx
+            .master
+            .iter()
+            .filter(|p| matches!(p, Packet::HostToMaster(_)))
+            .count();
+    }
+    assert_eq!(cmds, 1_000);
+    assert_eq!(h2m, 1_000);
+    let st = rig.eng.stats();
+    assert_eq!(st.master.frames_in, 1_001, "1000 periodic + the ack");
+    assert_eq!(st.slave.frames_in, 1_001);
+    assert_eq!((st.master.seq.lost, st.slave.seq.lost), (0, 0));
+    assert_eq!(
+        st.master_down_ticks, 1,
+        "only the tick before the handshake"
+    );
+}
+
+#[test]
+fn the_master_echo_returns_exactly_both_delays_later() {
+    let cfg = Config {
+        delay_ms_up: 20.0,
+        delay_ms_down: 35.0,
+        ..Config::default()
+    };
+    let mut rig = Rig::new(cfg);
+    rig.open();
+    let mut echoes: Vec<(HostToMaster, u64)> = Vec::new();
+    for _ in 0..500 {
+        let t = rig.now;
+        let (rx, _) = rig.tick();
+        for p in rx.master {
+            if let Packet::HostToMaster(h) = p {
+                echoes.push((h, t));
+            }
+        }
+    }
+    assert!(echoes.len() > 400, "{} echoes", echoes.len());
+    for (h, t) in &echoes {
+        let sent = rig
+            .master_sent_at
+            .iter()
+            .find(|(tm, _)| *tm == h.t_echo_us)
+            .map(|(_, at)| *at)
+            .expect("echo of a packet that was sent");
+        assert_eq!(t - sent, 55_000, "round trip = 20 ms up + 35 ms down");
+    }
+    // The first answer leaves only after the whole round trip.
+    assert_eq!(echoes[0].1, TICK_US + 55_000);
+    let st = rig.eng.stats();
+    assert_eq!((st.rtt_min_us, st.rtt_max_us), (Some(55_000), Some(55_000)));
+    // Consecutive packets, none dropped by the delay lines.
+    for w in echoes.windows(2) {
+        assert_eq!(w[1].0.seq, w[0].0.seq.wrapping_add(1));
+        assert_eq!(w[1].0.t_echo_us, w[0].0.t_echo_us + TICK_US as u32);
+    }
+}
+
+#[test]
+fn the_slave_holds_position_while_the_master_link_is_down_and_follows_again_after() {
+    let cfg = Config {
+        delay_ms_up: 10.0,
+        ..Config::default()
+    };
+    let mut rig = Rig::new(cfg);
+    rig.open();
+    for _ in 0..300 {
+        rig.tick();
+    }
+    assert!(rig.eng.master_link_up());
+    rig.master_on = false;
+    let stop = rig.now;
+    let mut down_at = None;
+    for _ in 0..300 {
+        let t = rig.now;
+        let (_, log) = rig.tick();
+        if down_at.is_none() && log.mode == Some(Mode::Hold) {
+            down_at = Some(t);
+            assert_eq!(log.x_task, None, "no master task while the link is down");
+        }
+    }
+    // Newest packet arrived at stop - 1 ms; out of the delay 10 ms later;
+    // down once it is older than the timeout.
+    let expected = stop - TICK_US + 10_000 + MASTER_TIMEOUT_US + TICK_US;
+    assert_eq!(down_at, Some(expected));
+    assert!(rig.eng.take_events().contains(&Event::MasterLinkDown));
+    rig.master_on = true;
+    let mut modes = Vec::new();
+    for _ in 0..50 {
+        modes.push(rig.tick().1.mode);
+    }
+    assert_eq!(modes[..10], [Some(Mode::Hold); 10], "delayed by 10 ms");
+    assert_eq!(modes[10], Some(Mode::Position));
+    assert!(rig.eng.take_events().contains(&Event::MasterLinkUp));
+}
+
+#[test]
+fn a_silent_slave_board_gets_zero_force_until_it_speaks_again() {
+    let mut rig = Rig::new(Config::default());
+    rig.open();
+    // Arm 5 mm behind the task: position mode pushes it forward.
+    rig.x_s = 0.005;
+    for _ in 0..100 {
+        rig.tick();
+    }
+    let pushing = rig.eng.last_output().expect("stepped").f_cmd;
+    assert!(
+        pushing > 1.0,
+        "position law pushes toward the task: {pushing} N"
+    );
+    rig.slave_on = false;
+    let mut forces = Vec::new();
+    for _ in 0..200 {
+        let (rx, log) = rig.tick();
+        for p in rx.slave {
+            if let Packet::SlaveCommand(c) = p {
+                forces.push((c.force, log.mode));
+            }
+        }
+    }
+    assert_eq!(forces.len(), 200, "commands keep flowing");
+    let silent_from = (SLAVE_TIMEOUT_US / TICK_US) as usize;
+    assert!(forces[..silent_from].iter().all(|(f, _)| f.to_si() > 1.0));
+    assert!(forces[silent_from..]
+        .iter()
+        .all(|&(f, m)| f == Force::ZERO && m.is_none()));
+    assert!(rig.eng.take_events().contains(&Event::SlaveSilent));
+    rig.slave_on = true;
+    rig.tick();
+    assert!(rig.eng.take_events().contains(&Event::SlaveBack));
+    assert!(rig.eng.last_output().expect("stepped").f_cmd > 1.0);
+}
+
+#[test]
+fn garbage_on_the_line_costs_only_itself() {
+    let mut rig = Rig::new(Config::default());
+    rig.open();
+    for _ in 0..100 {
+        rig.tick();
+    }
+    let oversized = vec![0x55u8; 200];
+    // A valid frame with one data byte changed (kept non-zero, so the
+    // COBS structure holds and only the CRC can catch it).
+    let mut corrupt = frame(&ack(DeviceKind::Master));
+    let i = first_cobs_data_byte(&corrupt);
+    corrupt[i] = corrupt[i].wrapping_add(1).max(1);
+    // Too short, oversized, idle delimiters (not a frame), bad CRC.
+    for junk in [&[1u8, 2, 3, 0][..], &oversized, &[0x00, 0x00][..], &corrupt] {
+        rig.eng.on_master_bytes(rig.now, junk);
+        rig.eng.on_slave_bytes(rig.now, junk);
+        rig.tick();
+    }
+    let mut h2m = 0;
+    for _ in 0..100 {
+        h2m += rig.tick().0.master.len();
+    }
+    assert_eq!(h2m, 100);
+    let st = rig.eng.stats();
+    // The oversized run ends at the next frame's delimiter, so it takes
+    // that frame with it: one lost master and one lost slave packet.
+    assert_eq!(st.master.bad(), 3, "{:?}", st.master.decode);
+    assert_eq!(st.master.decode.too_short, 1);
+    assert_eq!(st.master.decode.oversized, 1);
+    assert_eq!(st.master.decode.crc, 1, "{:?}", st.master.decode);
+    assert_eq!(st.slave.bad(), 3);
+    assert_eq!(st.master.seq.lost, 1);
+    assert_eq!(st.slave.seq.lost, 1);
+}
+
+/// Index of the first byte of a COBS frame that is data, not a code byte.
+fn first_cobs_data_byte(f: &[u8]) -> usize {
+    let mut i = 0;
+    while f[i] == 1 {
+        i += 1;
+    }
+    i + 1
+}
+
+#[test]
+fn sequence_gaps_and_duplicates_are_counted() {
+    let mut rig = Rig::new(Config::default());
+    rig.open();
+    for _ in 0..10 {
+        rig.tick();
+    }
+    rig.m_seq = rig.m_seq.wrapping_add(5);
+    rig.tick();
+    rig.m_seq = rig.m_seq.wrapping_sub(1);
+    rig.tick();
+    let s = rig.eng.stats().master.seq;
+    assert_eq!((s.lost, s.duplicates), (5, 1));
+}
+
+#[test]
+fn a_reconnect_keeps_the_detected_object() {
+    let mut rig = Rig::new(Config::default());
+    rig.open();
+    // Press on an object 5 N at x = 12 mm: the model detects it.
+    rig.x_s = 0.012;
+    rig.f_sensor = 5.0;
+    for _ in 0..200 {
+        rig.tick();
+    }
+    let model = rig.eng.core().model().expect("object detected");
+    let epoch = rig.eng.core().jump_epoch();
+    assert_eq!(epoch, 1);
+    rig.eng.reset_link(Peer::Master);
+    rig.eng.reset_link(Peer::Slave);
+    assert!(!rig.eng.stats().master.session);
+    let (rx, _) = rig.tick();
+    assert_eq!(hellos(&rx.master), 1, "Hello right after the reconnect");
+    assert_eq!(hellos(&rx.slave), 1);
+    rig.eng
+        .on_master_bytes(rig.now, &frame(&ack(DeviceKind::Master)));
+    rig.eng
+        .on_slave_bytes(rig.now, &frame(&ack(DeviceKind::Slave)));
+    let mut last = None;
+    for _ in 0..50 {
+        for p in rig.tick().0.master {
+            if let Packet::HostToMaster(h) = p {
+                last = Some(h);
+            }
+        }
+    }
+    let h = last.expect("model sent after the reconnect");
+    assert_eq!(
+        h.model,
+        Model::Wall {
+            x_obj: Pos::from_si(model)
+        }
+    );
+    assert_eq!(h.jump_epoch, epoch);
+    assert_eq!(rig.eng.stats().master.sessions, 2);
+}
+
+#[test]
+fn a_silent_session_is_closed_and_the_hello_retried() {
+    let mut rig = Rig::new(Config::default());
+    rig.open();
+    rig.master_on = false;
+    let mut hello_at = None;
+    for _ in 0..(SESSION_TIMEOUT_US / TICK_US + 10) {
+        let t = rig.now;
+        if hellos(&rig.tick().0.master) > 0 && hello_at.is_none() {
+            hello_at = Some(t);
+        }
+    }
+    // Ack heard at t = 1 ms; the session closes once it is older than the
+    // timeout.
+    assert_eq!(hello_at, Some(TICK_US + SESSION_TIMEOUT_US + TICK_US));
+    assert!(rig
+        .eng
+        .take_events()
+        .contains(&Event::SessionLost { peer: Peer::Master }));
+}
+
+#[test]
+fn every_csv_row_has_one_field_per_header_column() {
+    let mut rig = Rig::new(Config::default());
+    let cols = LogRow::CSV_HEADER.split(',').count();
+    let mut buf = Vec::new();
+    let (_, before) = rig.tick();
+    before.write_csv(&mut buf).unwrap();
+    rig.eng
+        .on_master_bytes(rig.now, &frame(&ack(DeviceKind::Master)));
+    rig.eng
+        .on_slave_bytes(rig.now, &frame(&ack(DeviceKind::Slave)));
+    for _ in 0..20 {
+        rig.tick().1.write_csv(&mut buf).unwrap();
+    }
+    let text = String::from_utf8(buf).unwrap();
+    assert_eq!(text.lines().count(), 21);
+    for line in text.lines() {
+        assert_eq!(line.split(',').count(), cols, "{line}");
+    }
+    assert!(text.lines().last().unwrap().contains(",position,"));
+}
