@@ -1,0 +1,72 @@
+//! Cost of one master tick on the build machine: decode one host frame,
+//! kinematics, rendering in contact, task, `J^T`, encode the reply.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use firmware::core::{default_master_params, MasterCore, TickInput};
+use firmware::{BoardConfig, Phantom};
+use protocol::frame::{encode_array, Decoder};
+use protocol::{
+    Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, Vel, PROTOCOL_VERSION,
+};
+
+fn bench_tick(c: &mut Criterion) {
+    let cfg = BoardConfig::default();
+    let mut core = MasterCore::new(&cfg, Phantom::new(&cfg));
+    let hello = Packet::Hello(Hello {
+        version: PROTOCOL_VERSION,
+        architecture: Architecture::ModelMediated,
+        params: default_master_params(),
+    });
+    core.tick(&TickInput {
+        now_us: 0,
+        encoders: [0; 3],
+        rx: Some(Ok(hello)),
+    });
+    // Joint 1 turned so the tip is 2 mm beyond a wall at 8 mm along y.
+    let counts = [
+        (0.010 / 0.14 / core::f64::consts::TAU * (1u32 << 21) as f64) as i32,
+        300,
+        -200,
+    ];
+    let mut dec = Decoder::new();
+    let mut now = 0u32;
+    let mut seq = 0u16;
+    let mut out_bytes = 0usize;
+    c.bench_function("tick_decode_render_encode", |b| {
+        b.iter(|| {
+            now = now.wrapping_add(1000);
+            seq = seq.wrapping_add(1);
+            let pkt = Packet::HostToMaster(HostToMaster {
+                seq,
+                t_echo_us: now.wrapping_sub(2000),
+                model: Model::Wall {
+                    x_obj: Pos::from_raw(8_000),
+                },
+                jump_epoch: 1,
+                x_s: Pos::from_raw(7_990),
+                v_s: Vel::from_raw(0),
+                f_e: Force::from_raw(8_000),
+            });
+            let (frame, n) = encode_array(&pkt);
+            let mut rx = None;
+            for &byte in &frame[..n] {
+                if let Some(r) = dec.push(byte) {
+                    rx = Some(r);
+                }
+            }
+            let out = core.tick(black_box(&TickInput {
+                now_us: now,
+                encoders: counts,
+                rx,
+            }));
+            if let Some(p) = out.tx {
+                out_bytes += encode_array(&p).1;
+            }
+            black_box(out.torques)
+        })
+    });
+    black_box(out_bytes);
+}
+
+criterion_group!(benches, bench_tick);
+criterion_main!(benches);

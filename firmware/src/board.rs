@@ -1,0 +1,228 @@
+//! Board adapter: the core wired to hardware through `embedded-hal` 1.0
+//! (motors), `embedded-io` (serial) and this crate's [`Encoders`].
+//!
+//! # Duty -> torque (what a simulator must invert)
+//! [`PwmDirMotors`] drives each joint with one PWM channel for the
+//! magnitude and one output pin for the sign:
+//! `duty = round(|tau| / torque_limit * max_duty)` with `|tau|` clipped to
+//! `torque_limit`, direction pin high iff `tau > 0`. The motor torque is
+//! therefore `tau = duty / max_duty * torque_limit`, positive when the pin
+//! is high, negative when low ([`duty_to_torque`]), with `tau` in the
+//! joint's positive direction (the direction of increasing encoder counts).
+
+use crate::core::{MasterCore, TickInput};
+use crate::kinematics::Kinematics;
+use embedded_hal::digital::OutputPin;
+use embedded_hal::pwm::SetDutyCycle;
+use embedded_io::{Read, ReadReady, Write};
+use protocol::frame::{encode_array, Decoder};
+
+/// Joint encoders (embedded-hal 1.0 has no encoder trait).
+pub trait Encoders {
+    type Error;
+    /// Counts of the three joints; 0 = the home pose.
+    fn read(&mut self) -> Result<[i32; 3], Self::Error>;
+}
+
+/// Whatever turns joint torque commands (uNm) into motor drive.
+pub trait MotorDrive {
+    type Error;
+    fn set_torques(&mut self, torques_unm: [i32; 3]) -> Result<(), Self::Error>;
+}
+
+/// Error of [`PwmDirMotors`]: from a PWM channel or a direction pin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MotorError<P, D> {
+    Pwm(P),
+    Dir(D),
+}
+
+/// Three motors, each a PWM magnitude plus a direction pin (see the
+/// module docs for the exact duty -> torque mapping).
+pub struct PwmDirMotors<P, D> {
+    pwm: [P; 3],
+    dir: [D; 3],
+    /// Torque at full duty, uNm.
+    limit: [u32; 3],
+    /// `max_duty * 2^32 / limit`, so `duty = |tau| * scale >> 32`.
+    scale_q32: [u64; 3],
+}
+
+impl<P: SetDutyCycle, D: OutputPin> PwmDirMotors<P, D> {
+    /// `torque_limit_unm[j]` is the torque of joint `j` at full duty; use
+    /// the same limits as the core's `BoardConfig::torque_limit`.
+    pub fn new(pwm: [P; 3], dir: [D; 3], torque_limit_unm: [u32; 3]) -> Self {
+        let mut scale_q32 = [0u64; 3];
+        for j in 0..3 {
+            let max = pwm[j].max_duty_cycle() as u64;
+            scale_q32[j] = match torque_limit_unm[j] {
+                0 => 0,
+                l => (max << 32) / l as u64,
+            };
+        }
+        Self {
+            pwm,
+            dir,
+            limit: torque_limit_unm,
+            scale_q32,
+        }
+    }
+
+    /// Duty for `|tau|` on joint `j` (`|tau| <= limit`, so the product stays
+    /// below `max_duty * 2^32 < 2^48`).
+    pub fn duty_for(&self, j: usize, tau_unm: i32) -> u16 {
+        let mag = tau_unm.unsigned_abs().min(self.limit[j]) as u64;
+        let d = (mag * self.scale_q32[j] + (1 << 31)) >> 32;
+        d.min(u16::MAX as u64) as u16
+    }
+
+    pub fn channels(&self) -> (&[P; 3], &[D; 3]) {
+        (&self.pwm, &self.dir)
+    }
+
+    pub fn channels_mut(&mut self) -> (&mut [P; 3], &mut [D; 3]) {
+        (&mut self.pwm, &mut self.dir)
+    }
+}
+
+impl<P: SetDutyCycle, D: OutputPin> MotorDrive for PwmDirMotors<P, D> {
+    type Error = MotorError<P::Error, D::Error>;
+
+    fn set_torques(&mut self, torques_unm: [i32; 3]) -> Result<(), Self::Error> {
+        for (j, &tau) in torques_unm.iter().enumerate() {
+            let duty = self.duty_for(j, tau);
+            if tau > 0 {
+                self.dir[j].set_high().map_err(MotorError::Dir)?;
+            } else {
+                self.dir[j].set_low().map_err(MotorError::Dir)?;
+            }
+            self.pwm[j].set_duty_cycle(duty).map_err(MotorError::Pwm)?;
+        }
+        Ok(())
+    }
+}
+
+/// Inverse of the PWM mapping: the torque (uNm) a motor with full-duty
+/// torque `limit_unm` produces at `duty` of `max_duty`, direction pin
+/// `dir_high`. Exact within half a duty step.
+pub fn duty_to_torque(duty: u16, max_duty: u16, dir_high: bool, limit_unm: u32) -> i32 {
+    if max_duty == 0 {
+        return 0;
+    }
+    let mag = (duty.min(max_duty) as u64 * limit_unm as u64 / max_duty as u64) as i64;
+    let t = if dir_high { mag } else { -mag };
+    t.clamp(i32::MIN as i64, i32::MAX as i64) as i32
+}
+
+/// Which piece of hardware failed in [`Board::tick`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BoardError<E, M, S> {
+    /// Encoders unreadable: the motors were set to zero torque.
+    Encoder(E),
+    Motor(M),
+    Serial(S),
+}
+
+/// Largest number of serial bytes taken per tick (bounds the tick time;
+/// 460800 baud delivers 46 bytes per ms).
+pub const MAX_RX_BYTES_PER_TICK: usize = 256;
+
+/// The core plus its hardware.
+pub struct Board<K: Kinematics, E, M, S> {
+    core: MasterCore<K>,
+    encoders: E,
+    motors: M,
+    serial: S,
+    decoder: Decoder,
+}
+
+impl<K, E, M, S> Board<K, E, M, S>
+where
+    K: Kinematics,
+    E: Encoders,
+    M: MotorDrive,
+    S: Read + ReadReady + Write,
+{
+    pub fn new(core: MasterCore<K>, encoders: E, motors: M, serial: S) -> Self {
+        Self {
+            core,
+            encoders,
+            motors,
+            serial,
+            decoder: Decoder::new(),
+        }
+    }
+
+    /// One control period: read encoders, drain the ready serial bytes
+    /// through the decoder into the core, tick, drive the motors, write the
+    /// outgoing frame.
+    #[allow(clippy::type_complexity)]
+    pub fn tick(&mut self, now_us: u32) -> Result<(), BoardError<E::Error, M::Error, S::Error>> {
+        let counts = match self.encoders.read() {
+            Ok(c) => c,
+            Err(e) => {
+                self.motors.set_torques([0; 3]).map_err(BoardError::Motor)?;
+                return Err(BoardError::Encoder(e));
+            }
+        };
+        let mut buf = [0u8; 64];
+        let mut taken = 0;
+        while taken < MAX_RX_BYTES_PER_TICK
+            && self.serial.read_ready().map_err(BoardError::Serial)?
+        {
+            let want = buf.len().min(MAX_RX_BYTES_PER_TICK - taken);
+            let n = self
+                .serial
+                .read(&mut buf[..want])
+                .map_err(BoardError::Serial)?;
+            if n == 0 {
+                break;
+            }
+            taken += n;
+            for &b in &buf[..n] {
+                if let Some(r) = self.decoder.push(b) {
+                    self.core.receive(now_us, r);
+                }
+            }
+        }
+        let out = self.core.tick(&TickInput {
+            now_us,
+            encoders: counts,
+            rx: None,
+        });
+        self.motors
+            .set_torques(out.torques)
+            .map_err(BoardError::Motor)?;
+        if let Some(p) = out.tx {
+            let (frame, n) = encode_array(&p);
+            self.serial
+                .write_all(&frame[..n])
+                .map_err(BoardError::Serial)?;
+        }
+        Ok(())
+    }
+
+    pub fn core(&self) -> &MasterCore<K> {
+        &self.core
+    }
+
+    pub fn core_mut(&mut self) -> &mut MasterCore<K> {
+        &mut self.core
+    }
+
+    pub fn decoder(&self) -> &Decoder {
+        &self.decoder
+    }
+
+    pub fn encoders_mut(&mut self) -> &mut E {
+        &mut self.encoders
+    }
+
+    pub fn motors_mut(&mut self) -> &mut M {
+        &mut self.motors
+    }
+
+    pub fn serial_mut(&mut self) -> &mut S {
+        &mut self.serial
+    }
+}

@@ -1,0 +1,418 @@
+//! Integer arithmetic helpers of the tick: Q formats, saturation, trig.
+//!
+//! Q formats used across the crate (all `i32` unless noted):
+//! - positions: nm; velocities: um/s (= nm/ms); forces: uN; torques: uNm;
+//! - stiffness: Q16 uN/nm (`F_uN = (pen_nm * k) >> 16`; 4000 N/m = 4 << 16);
+//! - damping and dimensionless gains: Q16 (uN per um/s = Ns/m, and 1.0);
+//! - unit-interval factors (interpolation, fades) and trig values: Q30;
+//! - angles: binary angle `u32`, 2^32 = one revolution (wraps naturally).
+//!
+//! Products go through `i64` (one `SMULL` on a Cortex-M4); nothing in the
+//! tick divides a 64-bit value or touches `i128` or floats.
+
+/// 1.0 in Q30.
+pub const ONE_Q30: i32 = 1 << 30;
+
+/// Saturate an `i64` into `i32`.
+#[inline]
+pub fn sat(x: i64) -> i32 {
+    if x > i32::MAX as i64 {
+        i32::MAX
+    } else if x < i32::MIN as i64 {
+        i32::MIN
+    } else {
+        x as i32
+    }
+}
+
+/// `(a * b) >> SHIFT`, rounded to nearest, saturated to `i32`.
+#[inline]
+pub fn mul_shr<const SHIFT: u32>(a: i32, b: i32) -> i32 {
+    sat(((a as i64) * (b as i64) + (1i64 << (SHIFT - 1))) >> SHIFT)
+}
+
+/// `a + (b - a) * s` with `s` in Q30 (`0..=ONE_Q30`), saturated.
+#[inline]
+pub fn lerp(a: i32, b: i32, s_q30: i32) -> i32 {
+    let d = b as i64 - a as i64;
+    sat(a as i64 + ((d * s_q30 as i64 + (1i64 << 29)) >> 30))
+}
+
+/// Divide by 1000 rounding to nearest (nm -> um, uN -> mN); a constant
+/// divisor compiles to a multiply on Cortex-M.
+#[inline]
+pub fn div1000_round(x: i32) -> i32 {
+    let x = x as i64;
+    let r = if x >= 0 {
+        (x + 500) / 1000
+    } else {
+        (x - 500) / 1000
+    };
+    r as i32
+}
+
+/// A time interval with its reciprocal, so the tick computes the progress
+/// `elapsed / duration` with one multiply (set up at handshake time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Ramp {
+    dur_us: u32,
+    /// `2^46 / dur_us` (0 when `dur_us == 0`).
+    inv_q46: u64,
+}
+
+impl Ramp {
+    /// A ramp of `dur_us` microseconds; 0 means "instantaneous".
+    pub const fn new(dur_us: u32) -> Self {
+        let inv_q46 = if dur_us == 0 {
+            0
+        } else {
+            (1u64 << 46) / dur_us as u64
+        };
+        Self { dur_us, inv_q46 }
+    }
+
+    pub const fn duration_us(&self) -> u32 {
+        self.dur_us
+    }
+
+    /// Progress `min(elapsed / duration, 1)` in Q30; exactly `ONE_Q30` at or
+    /// after the end. `elapsed < 2^26` us here, `inv_q46 < 2^37`, so the
+    /// product stays below 2^63.
+    #[inline]
+    pub fn progress(&self, elapsed_us: u32) -> i32 {
+        if elapsed_us >= self.dur_us {
+            return ONE_Q30;
+        }
+        let s = (elapsed_us as u64 * self.inv_q46) >> 16;
+        if s >= ONE_Q30 as u64 {
+            ONE_Q30
+        } else {
+            s as i32
+        }
+    }
+}
+
+/// `sin(2 pi i / 256)` in Q30.
+static SIN_TABLE: [i32; 256] = [
+    0,
+    26350943,
+    52686014,
+    78989349,
+    105245103,
+    131437462,
+    157550647,
+    183568930,
+    209476638,
+    235258165,
+    260897982,
+    286380643,
+    311690799,
+    336813204,
+    361732726,
+    386434353,
+    410903207,
+    435124548,
+    459083786,
+    482766489,
+    506158392,
+    529245404,
+    552013618,
+    574449320,
+    596538995,
+    618269338,
+    639627258,
+    660599890,
+    681174602,
+    701339000,
+    721080937,
+    740388522,
+    759250125,
+    777654384,
+    795590213,
+    813046808,
+    830013654,
+    846480531,
+    862437520,
+    877875009,
+    892783698,
+    907154608,
+    920979082,
+    934248793,
+    946955747,
+    959092290,
+    970651112,
+    981625251,
+    992008094,
+    1001793390,
+    1010975242,
+    1019548121,
+    1027506862,
+    1034846671,
+    1041563127,
+    1047652185,
+    1053110176,
+    1057933813,
+    1062120190,
+    1065666786,
+    1068571464,
+    1070832474,
+    1072448455,
+    1073418433,
+    1073741824,
+    1073418433,
+    1072448455,
+    1070832474,
+    1068571464,
+    1065666786,
+    1062120190,
+    1057933813,
+    1053110176,
+    1047652185,
+    1041563127,
+    1034846671,
+    1027506862,
+    1019548121,
+    1010975242,
+    1001793390,
+    992008094,
+    981625251,
+    970651112,
+    959092290,
+    946955747,
+    934248793,
+    920979082,
+    907154608,
+    892783698,
+    877875009,
+    862437520,
+    846480531,
+    830013654,
+    813046808,
+    795590213,
+    777654384,
+    759250125,
+    740388522,
+    721080937,
+    701339000,
+    681174602,
+    660599890,
+    639627258,
+    618269338,
+    596538995,
+    574449320,
+    552013618,
+    529245404,
+    506158392,
+    482766489,
+    459083786,
+    435124548,
+    410903207,
+    386434353,
+    361732726,
+    336813204,
+    311690799,
+    286380643,
+    260897982,
+    235258165,
+    209476638,
+    183568930,
+    157550647,
+    131437462,
+    105245103,
+    78989349,
+    52686014,
+    26350943,
+    0,
+    -26350943,
+    -52686014,
+    -78989349,
+    -105245103,
+    -131437462,
+    -157550647,
+    -183568930,
+    -209476638,
+    -235258165,
+    -260897982,
+    -286380643,
+    -311690799,
+    -336813204,
+    -361732726,
+    -386434353,
+    -410903207,
+    -435124548,
+    -459083786,
+    -482766489,
+    -506158392,
+    -529245404,
+    -552013618,
+    -574449320,
+    -596538995,
+    -618269338,
+    -639627258,
+    -660599890,
+    -681174602,
+    -701339000,
+    -721080937,
+    -740388522,
+    -759250125,
+    -777654384,
+    -795590213,
+    -813046808,
+    -830013654,
+    -846480531,
+    -862437520,
+    -877875009,
+    -892783698,
+    -907154608,
+    -920979082,
+    -934248793,
+    -946955747,
+    -959092290,
+    -970651112,
+    -981625251,
+    -992008094,
+    -1001793390,
+    -1010975242,
+    -1019548121,
+    -1027506862,
+    -1034846671,
+    -1041563127,
+    -1047652185,
+    -1053110176,
+    -1057933813,
+    -1062120190,
+    -1065666786,
+    -1068571464,
+    -1070832474,
+    -1072448455,
+    -1073418433,
+    -1073741824,
+    -1073418433,
+    -1072448455,
+    -1070832474,
+    -1068571464,
+    -1065666786,
+    -1062120190,
+    -1057933813,
+    -1053110176,
+    -1047652185,
+    -1041563127,
+    -1034846671,
+    -1027506862,
+    -1019548121,
+    -1010975242,
+    -1001793390,
+    -992008094,
+    -981625251,
+    -970651112,
+    -959092290,
+    -946955747,
+    -934248793,
+    -920979082,
+    -907154608,
+    -892783698,
+    -877875009,
+    -862437520,
+    -846480531,
+    -830013654,
+    -813046808,
+    -795590213,
+    -777654384,
+    -759250125,
+    -740388522,
+    -721080937,
+    -701339000,
+    -681174602,
+    -660599890,
+    -639627258,
+    -618269338,
+    -596538995,
+    -574449320,
+    -552013618,
+    -529245404,
+    -506158392,
+    -482766489,
+    -459083786,
+    -435124548,
+    -410903207,
+    -386434353,
+    -361732726,
+    -336813204,
+    -311690799,
+    -286380643,
+    -260897982,
+    -235258165,
+    -209476638,
+    -183568930,
+    -157550647,
+    -131437462,
+    -105245103,
+    -78989349,
+    -52686014,
+    -26350943,
+];
+
+/// `pi / 2` in Q24: turns the 24-bit table remainder into radians in Q30.
+const PI_HALF_Q24: i64 = 26_353_589;
+
+/// Sine and cosine of a binary angle, both Q30.
+///
+/// Table lookup at the top 8 bits, then the angle-addition formula with a
+/// Taylor series for the remainder `b < 2 pi / 256`: `cos b = 1 - b^2/2`
+/// (error `b^4/24 < 1.6e-8`), `sin b = b - b^3/6` (error `< 1e-10`).
+#[inline]
+pub fn sincos(angle: u32) -> (i32, i32) {
+    let i = (angle >> 24) as usize;
+    let s0 = SIN_TABLE[i] as i64;
+    let c0 = SIN_TABLE[(i + 64) & 255] as i64;
+    let b = (((angle & 0x00FF_FFFF) as i64) * PI_HALF_Q24) >> 24;
+    let b2 = (b * b) >> 30;
+    let b3 = ((b2 * b) >> 30) as i32;
+    let cb = (1i64 << 30) - (b2 >> 1);
+    let sb = b - (b3 / 6) as i64;
+    let s = (s0 * cb + c0 * sb + (1 << 29)) >> 30;
+    let c = (c0 * cb - s0 * sb + (1 << 29)) >> 30;
+    (sat(s), sat(c))
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+
+    #[test]
+    fn sincos_matches_f64_within_3e_minus_8() {
+        let mut worst = 0.0f64;
+        for k in 0..100_000u64 {
+            let a = (k.wrapping_mul(2_654_435_761) & 0xFFFF_FFFF) as u32;
+            let rad = a as f64 * (2.0 * core::f64::consts::PI / 4_294_967_296.0);
+            let (s, c) = sincos(a);
+            let es = (s as f64 / ONE_Q30 as f64 - rad.sin()).abs();
+            let ec = (c as f64 / ONE_Q30 as f64 - rad.cos()).abs();
+            worst = worst.max(es).max(ec);
+        }
+        assert!(worst < 3e-8, "worst trig error {worst}");
+    }
+
+    #[test]
+    fn ramp_progress_is_exact_at_the_ends_and_linear_between() {
+        let r = Ramp::new(500_000);
+        assert_eq!(r.progress(0), 0);
+        assert_eq!(r.progress(500_000), ONE_Q30);
+        assert_eq!(r.progress(u32::MAX), ONE_Q30);
+        let half = r.progress(250_000) as f64 / ONE_Q30 as f64;
+        assert!((half - 0.5).abs() < 1e-7, "{half}");
+        assert_eq!(Ramp::new(0).progress(0), ONE_Q30);
+    }
+
+    #[test]
+    fn helpers_saturate_instead_of_wrapping() {
+        assert_eq!(mul_shr::<16>(i32::MAX, i32::MAX), i32::MAX);
+        assert_eq!(mul_shr::<16>(i32::MIN, i32::MAX), i32::MIN);
+        assert_eq!(lerp(i32::MIN, i32::MAX, ONE_Q30), i32::MAX);
+        assert_eq!(lerp(-10, 10, ONE_Q30 / 2), 0);
+        assert_eq!(div1000_round(1499), 1);
+        assert_eq!(div1000_round(-1500), -2);
+        assert_eq!(div1000_round(i32::MIN), -2_147_484);
+    }
+}
