@@ -124,7 +124,7 @@ pub const DEFINITIONS: &str = "\
 - `force_scale`: least-squares slope through the origin, sum(F*f)/sum(f^2), of the window means of the displayed force `F = -F_m` against the environment force `f = f_e`.
 - `force_scale_hand`: the same fit with the simulated hand force `f_hand` in place of `-F_m`.
 - `contact_force_error_rms`: rms over the same windows of `-F_m - f_e`, N.
-- `contact_force_oscillation`: `F_m` high-passed at 2 Hz (2nd-order Butterworth, run forward and backward so it has no phase lag), rms over settled contact except the last 0.25 s of each contact, N.
+- `contact_force_oscillation`: `F_m` high-passed at 2 Hz (2nd-order Butterworth run forward and backward, so no phase lag; -3 dB at 2 Hz), rms over settled contact except the last 0.25 s of each contact, N.
 - `felt_stiffness`: least-squares slope (with intercept) of `|F_m|` against `x_m` over settled contact, N/m.
 - `position_error_rms`: rms of `x_m - x_s` over free motion, m.
 - `detections`, `removals`: the slave's model-jump counters at the end of the run.
@@ -187,7 +187,7 @@ pub fn compute(trace: &Trace) -> Metrics {
 
     let f_m: Vec<f64> = s.iter().map(|p| p.f_m).collect();
     let fs = 1.0 / dt;
-    let hp = filtfilt(&Biquad::highpass(OSC_HIGHPASS_HZ, fs), &f_m);
+    let hp = highpass_zero_phase(&f_m, OSC_HIGHPASS_HZ, fs);
     let contact_force_oscillation = rms((0..n)
         .filter(|&i| settled[i] && !near_end(i, OSC_END_GUARD))
         .map(|i| hp[i]));
@@ -366,8 +366,8 @@ fn stability(trace: &Trace, dt: f64) -> Stability {
 
     let fs = 1.0 / dt;
     let band = |x: Vec<f64>| {
-        let hp = filtfilt(&Biquad::highpass(STAB_BAND_HZ.0, fs), &x);
-        filtfilt(&Biquad::lowpass(STAB_BAND_HZ.1, fs), &hp)
+        let hp = highpass_zero_phase(&x, STAB_BAND_HZ.0, fs);
+        lowpass_zero_phase(&hp, STAB_BAND_HZ.1, fs)
     };
     let win = ((STAB_WINDOW / dt).round() as usize).max(1);
     let (master_rms_max, master_osc) = sustained(
@@ -527,6 +527,22 @@ impl Biquad {
             })
             .collect()
     }
+}
+
+/// Forward-backward filtering squares a Butterworth magnitude; moving each
+/// pass's corner by this factor puts the -3 dB point of the pair at the
+/// nominal corner ((sqrt(2) - 1)^(-1/4)).
+const ZERO_PHASE_CORNER: f64 = 1.246_505_5;
+
+/// High-pass with no phase lag, -3 dB at `fc` Hz (2nd-order Butterworth run
+/// forward and backward).
+pub fn highpass_zero_phase(x: &[f64], fc: f64, fs: f64) -> Vec<f64> {
+    filtfilt(&Biquad::highpass(fc / ZERO_PHASE_CORNER, fs), x)
+}
+
+/// Low-pass with no phase lag, -3 dB at `fc` Hz.
+pub fn lowpass_zero_phase(x: &[f64], fc: f64, fs: f64) -> Vec<f64> {
+    filtfilt(&Biquad::lowpass(fc * ZERO_PHASE_CORNER, fs), x)
 }
 
 /// Zero-phase filtering: forward, then backward over the result.

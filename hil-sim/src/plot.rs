@@ -1,1 +1,311 @@
-//! (being written)
+//! PNG plots of a run, like the paper's figures 2 and 3: (a) position
+//! against time, (b) force against time, (c) force against position. Master
+//! blue, slave green, object locations dashed. Text uses the DejaVu Sans
+//! font shipped in `assets/`, so no system font is needed.
+
+use std::fmt;
+use std::path::Path;
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::trace::{Sample, Trace};
+
+/// Most points drawn per line; longer runs are thinned evenly.
+const MAX_POINTS: usize = 5000;
+pub const WIDTH: u32 = 1800;
+pub const HEIGHT: u32 = 620;
+
+const MASTER: RGBColor = RGBColor(31, 90, 220);
+const SLAVE: RGBColor = RGBColor(20, 150, 60);
+const TRUTH: RGBColor = RGBColor(150, 150, 150);
+
+/// A plot could not be drawn or written.
+#[derive(Debug)]
+pub struct PlotError(pub String);
+
+impl fmt::Display for PlotError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "plot: {}", self.0)
+    }
+}
+
+impl std::error::Error for PlotError {}
+
+fn err<E: fmt::Display>(e: E) -> PlotError {
+    PlotError(e.to_string())
+}
+
+/// Register the shipped font as plotters' "sans-serif" (once per process).
+pub fn register_font() -> Result<(), PlotError> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        )
+        .map_err(|_| "the shipped DejaVuSans.ttf is not a valid font".to_string())
+    })
+    .clone()
+    .map_err(PlotError)
+}
+
+/// File name of the plot of scenario `id`.
+pub fn file_name(id: &str) -> String {
+    format!("{id}.png")
+}
+
+/// Draw the three panels of `trace` into one PNG at `path`.
+pub fn plot_run(path: &Path, trace: &Trace) -> Result<(), PlotError> {
+    register_font()?;
+    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let info = &trace.info;
+    let title = format!(
+        "{}: {}, round trip {:.0} ms",
+        info.id,
+        info.architecture,
+        info.round_trip_delay * 1e3
+    );
+    let root = root
+        .titled(&title, ("sans-serif", 26).into_font())
+        .map_err(err)?;
+    let panels = root.split_evenly((1, 3));
+    let s = thin(&trace.samples);
+    position_panel(&panels[0], &s)?;
+    force_panel(&panels[1], &s)?;
+    force_position_panel(&panels[2], &s)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+fn thin(s: &[Sample]) -> Vec<Sample> {
+    let step = s.len().div_ceil(MAX_POINTS).max(1);
+    s.iter().step_by(step).copied().collect()
+}
+
+/// Range covering the finite values, padded by 5%, never empty.
+fn range(vals: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return -1.0..1.0;
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-3 * (1.0 + lo.abs().max(hi.abs())));
+    (lo - pad)..(hi + pad)
+}
+
+/// Runs of consecutive `Some` values as separate polylines.
+fn segments(s: &[Sample], f: impl Fn(&Sample) -> Option<f64>) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur = Vec::new();
+    for p in s {
+        match f(p).filter(|v| v.is_finite()) {
+            Some(v) => cur.push((p.t, v)),
+            None if !cur.is_empty() => out.push(std::mem::take(&mut cur)),
+            None => {}
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+type Getter = fn(&Sample) -> Option<f64>;
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+fn t_range(s: &[Sample]) -> std::ops::Range<f64> {
+    match (s.first(), s.last()) {
+        (Some(a), Some(b)) if b.t > a.t => a.t..b.t,
+        _ => 0.0..1.0,
+    }
+}
+
+fn legend_font() -> FontDesc<'static> {
+    ("sans-serif", 16).into_font()
+}
+
+fn position_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
+    let mm = 1e3;
+    let ys = s.iter().flat_map(|p| {
+        [
+            Some(p.x_m),
+            Some(p.x_s),
+            p.x_obj_master,
+            p.x_obj_slave,
+            p.x_env,
+        ]
+        .into_iter()
+        .flatten()
+        .map(move |v| v * mm)
+    });
+    let mut chart = ChartBuilder::on(area)
+        .caption("(a) position", ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(65)
+        .build_cartesian_2d(t_range(s), range(ys))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("position (mm)")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(246, 246, 246))
+        .draw()
+        .map_err(err)?;
+
+    for (k, seg) in segments(s, |p| p.x_env).into_iter().enumerate() {
+        let pts: Vec<_> = seg.into_iter().map(|(t, v)| (t, v * mm)).collect();
+        let a = chart
+            .draw_series(LineSeries::new(pts, TRUTH.stroke_width(2)))
+            .map_err(err)?;
+        if k == 0 {
+            a.label("true surface")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], TRUTH.stroke_width(2)));
+        }
+    }
+    let line =
+        |f: fn(&Sample) -> f64| -> Vec<(f64, f64)> { s.iter().map(|p| (p.t, f(p) * mm)).collect() };
+    chart
+        .draw_series(LineSeries::new(line(|p| p.x_m), MASTER.stroke_width(2)))
+        .map_err(err)?
+        .label("master x_m")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], MASTER.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(line(|p| p.x_s), SLAVE.stroke_width(2)))
+        .map_err(err)?
+        .label("slave x_s")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], SLAVE.stroke_width(2)));
+    let objects: [(Getter, RGBColor, &str); 2] = [
+        (|p| p.x_obj_slave, SLAVE, "object, slave estimate"),
+        (|p| p.x_obj_master, MASTER, "object, rendered at master"),
+    ];
+    // The slave's estimate is drawn wider so it shows where the two agree.
+    for ((f, color, name), width) in objects.into_iter().zip([4, 2]) {
+        for (k, seg) in segments(s, f).into_iter().enumerate() {
+            let pts: Vec<_> = seg.into_iter().map(|(t, v)| (t, v * mm)).collect();
+            let a = chart
+                .draw_series(DashedLineSeries::new(pts, 8, 6, color.stroke_width(width)))
+                .map_err(err)?;
+            if k == 0 {
+                a.label(name).legend(move |(x, y)| {
+                    let st = color.stroke_width(width);
+                    EmptyElement::at((x, y))
+                        + PathElement::new([(0, 0), (9, 0)], st)
+                        + PathElement::new([(15, 0), (24, 0)], st)
+                });
+            }
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font(legend_font())
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+fn force_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
+    let ys = s.iter().flat_map(|p| [-p.f_m, p.f_e]);
+    let mut chart = ChartBuilder::on(area)
+        .caption("(b) force", ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(t_range(s), range(ys))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("force (N)")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(246, 246, 246))
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(
+            s.iter().map(|p| (p.t, p.f_e)),
+            SLAVE.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label("slave contact force f_e")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], SLAVE.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(
+            s.iter().map(|p| (p.t, -p.f_m)),
+            MASTER.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label("master displayed force -F_m")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], MASTER.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(legend_font())
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+fn force_position_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
+    let mm = 1e3;
+    let xs = s.iter().flat_map(|p| [p.x_m * mm, p.x_s * mm]);
+    let ys = s.iter().flat_map(|p| [-p.f_m, p.f_e]);
+    let mut chart = ChartBuilder::on(area)
+        .caption("(c) force against position", ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(range(xs), range(ys))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("position (mm)")
+        .y_desc("force (N)")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(246, 246, 246))
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(
+            s.iter().map(|p| (p.x_s * mm, p.f_e)),
+            SLAVE.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label("slave (x_s, f_e)")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], SLAVE.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(
+            s.iter().map(|p| (p.x_m * mm, -p.f_m)),
+            MASTER.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label("master (x_m, -F_m)")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], MASTER.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(legend_font())
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}

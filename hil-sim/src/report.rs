@@ -9,6 +9,8 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::metrics::{Metrics, DEFINITIONS, STABILITY_RULE};
+use crate::plot;
+use crate::trace::Trace;
 
 /// "Clearly above": position-position free-space force at least this many
 /// times model-mediated's at 0 ms.
@@ -456,5 +458,83 @@ pub fn metric_tables<S: AsRef<str>>(results: &[(S, Metrics)]) -> String {
         );
     }
     s.push('\n');
+    s
+}
+
+/// Files written for one run, relative to its directory.
+#[derive(Debug, Clone, Default)]
+pub struct RunFiles {
+    pub csv: String,
+    pub plots: Vec<String>,
+}
+
+/// Write the CSV and the plots of one run into `dir` as `<id>.csv` and
+/// `<id>.png`. Shared by every subcommand that runs a scenario.
+pub fn write_run(dir: &Path, trace: &Trace) -> Result<RunFiles, String> {
+    let id = &trace.info.id;
+    let csv = format!("{id}.csv");
+    crate::csv::write_file(&dir.join(&csv), &trace.samples)
+        .map_err(|e| format!("writing {}: {e}", dir.join(&csv).display()))?;
+    let png = plot::file_name(id);
+    plot::plot_run(&dir.join(&png), trace)
+        .map_err(|e| format!("writing {}: {e}", dir.join(&png).display()))?;
+    Ok(RunFiles {
+        csv,
+        plots: vec![png],
+    })
+}
+
+/// Unit of a metric key, for text output.
+fn unit(key: &str) -> &'static str {
+    match key {
+        "round_trip_delay" | "sim_time" | "wall_time" | "saturation_max" => "s",
+        "free_space_force_rms"
+        | "contact_force_error_rms"
+        | "contact_force_oscillation"
+        | "max_master_force"
+        | "oscillation_rms_max"
+        | "slave_oscillation_rms_max" => "N",
+        "felt_stiffness" | "true_stiffness" => "N/m",
+        "position_error_rms" | "detection_lag" => "m",
+        "max_force_rate" => "N/s",
+        "frame_bytes_max_up" | "frame_bytes_max_down" => "bytes",
+        "sim_speed" => "x real time",
+        _ => "",
+    }
+}
+
+/// The metrics of one run as aligned `key: value unit` lines, in the
+/// order of the JSON object.
+pub fn metrics_text(m: &Metrics) -> String {
+    let mut s = String::new();
+    let Ok(serde_json::Value::Object(map)) = serde_json::to_value(m) else {
+        return s;
+    };
+    // The map is sorted by key; the pretty JSON text keeps the struct's
+    // order, so take the order of its top-level keys from there.
+    let pretty = serde_json::to_string_pretty(m).unwrap_or_default();
+    let order = pretty
+        .lines()
+        .filter_map(|l| l.strip_prefix("  \""))
+        .filter_map(|l| l.split('"').next());
+    let width = map.keys().map(String::len).max().unwrap_or(0);
+    for k in order {
+        let Some(v) = map.get(k) else { continue };
+        let val = match v {
+            serde_json::Value::Null => "n/a (no samples)".to_string(),
+            serde_json::Value::String(t) => t.clone(),
+            serde_json::Value::Number(n) => match n.as_f64() {
+                Some(x) if !n.is_u64() && !n.is_i64() => format!("{x:.6}"),
+                _ => n.to_string(),
+            },
+            other => other.to_string(),
+        };
+        let u = unit(k);
+        let _ = writeln!(
+            s,
+            "{k:width$}  {val}{}{u}",
+            if u.is_empty() { "" } else { " " }
+        );
+    }
     s
 }

@@ -1,0 +1,548 @@
+//! Metrics, CSV, plots and claims on synthetic traces whose answers are
+//! known analytically.
+
+use std::f64::consts::{PI, SQRT_2};
+use std::path::PathBuf;
+
+use hil_sim::metrics::{compute, Metrics};
+use hil_sim::report::{claims, Report};
+use hil_sim::trace::{JumpEvent, RunInfo, Sample, Trace};
+use hil_sim::{csv, plot};
+
+const DT: f64 = 1e-3;
+
+/// A trace of `secs` seconds at 1 kHz, each sample built from its time.
+fn trace(secs: f64, f: impl Fn(f64) -> Sample) -> Trace {
+    let n = (secs / DT).round() as usize;
+    Trace {
+        info: RunInfo {
+            id: "synthetic".into(),
+            architecture: "model-mediated".into(),
+            master_force_limit: 20.0,
+            slave_force_limit: 100.0,
+            ..RunInfo::default()
+        },
+        samples: (0..n).map(|k| f(k as f64 * DT)).collect(),
+    }
+}
+
+fn close(a: Option<f64>, b: f64, tol: f64) -> bool {
+    a.is_some_and(|a| (a - b).abs() <= tol)
+}
+
+/// Master and tool together compressing a spring of stiffness `k` whose
+/// rest surface is at 20 mm; always in contact.
+fn spring(k: f64) -> Trace {
+    trace(6.0, |t| {
+        let x = 0.03 + 0.005 * (2.0 * PI * 0.5 * t).sin();
+        let f = k * (x - 0.02);
+        Sample {
+            t,
+            x_m: x,
+            x_s: x,
+            f_m: -f,
+            f_e: f,
+            f_hand: f,
+            x_env: Some(0.02),
+            ..Sample::default()
+        }
+    })
+}
+
+#[test]
+fn pure_spring_of_600_n_per_m_is_felt_as_600_n_per_m() {
+    let m = compute(&spring(600.0));
+    assert!(
+        close(m.felt_stiffness, 600.0, 1e-6),
+        "{:?}",
+        m.felt_stiffness
+    );
+    // Displayed force equals the environment force: scale 1, no error.
+    assert!(close(m.force_scale, 1.0, 1e-9), "{:?}", m.force_scale);
+    assert!(close(m.contact_force_error_rms, 0.0, 1e-9));
+    assert!(m.stable);
+}
+
+#[test]
+fn displayed_force_a_tenth_of_the_contact_force_gives_scale_0_1() {
+    let t = trace(5.0, |t| {
+        let fe = 5.0 + 3.0 * (2.0 * PI * 0.7 * t).sin();
+        Sample {
+            t,
+            f_e: fe,
+            f_m: -0.1 * fe,
+            f_hand: 0.5 * fe,
+            ..Sample::default()
+        }
+    });
+    let m = compute(&t);
+    assert!(close(m.force_scale, 0.1, 1e-9), "{:?}", m.force_scale);
+    assert!(
+        close(m.force_scale_hand, 0.5, 1e-9),
+        "{:?}",
+        m.force_scale_hand
+    );
+    // 4.5 s of settled contact in 50 ms windows.
+    assert_eq!(m.contact_windows, 90);
+}
+
+#[test]
+fn five_hz_sinusoid_of_amplitude_a_in_contact_oscillates_at_a_over_sqrt_2() {
+    let a = 0.4;
+    let t = trace(10.0, |t| Sample {
+        t,
+        f_e: 5.0,
+        f_m: -(5.0 + a * (2.0 * PI * 5.0 * t).sin()),
+        ..Sample::default()
+    });
+    let m = compute(&t);
+    // The 2 Hz high-pass still takes 1% off at 5 Hz.
+    let want = a / SQRT_2;
+    assert!(
+        close(m.contact_force_oscillation, want, 0.02 * want),
+        "{:?} vs {want}",
+        m.contact_force_oscillation
+    );
+    // A 0.28 N rms tremor is no instability.
+    assert!(m.stable, "{m:?}");
+}
+
+#[test]
+fn slow_force_changes_in_contact_are_not_oscillation() {
+    // A 0.3 Hz press, well below the 2 Hz high-pass.
+    let t = trace(10.0, |t| Sample {
+        t,
+        f_e: 5.0,
+        f_m: -(5.0 + 3.0 * (2.0 * PI * 0.3 * t).sin()),
+        ..Sample::default()
+    });
+    let osc = compute(&t).contact_force_oscillation.unwrap();
+    assert!(osc < 0.05, "{osc}");
+}
+
+#[test]
+fn growing_oscillation_is_unstable() {
+    let t = trace(10.0, |t| {
+        let f = 5.0 + 0.05 * (0.6 * t).exp() * (2.0 * PI * 8.0 * t).sin();
+        Sample {
+            t,
+            f_e: f.max(0.0),
+            f_m: -f,
+            ..Sample::default()
+        }
+    });
+    let m = compute(&t);
+    assert!(!m.stable);
+    assert!(!m.diverged);
+    assert!(m.oscillation_rms_max.unwrap() > 5.0, "{m:?}");
+}
+
+#[test]
+fn sustained_limit_cycle_is_unstable_but_one_impact_is_not() {
+    let cycle = trace(6.0, |t| Sample {
+        t,
+        f_m: -3.0 * (2.0 * PI * 4.0 * t).sin(),
+        ..Sample::default()
+    });
+    assert!(!compute(&cycle).stable);
+
+    let impact = trace(6.0, |t| Sample {
+        t,
+        f_m: if (2.0..2.02).contains(&t) { -10.0 } else { 0.0 },
+        ..Sample::default()
+    });
+    let m = compute(&impact);
+    assert!(m.stable, "{m:?}");
+    assert!((m.max_master_force - 10.0).abs() < 1e-12);
+}
+
+#[test]
+fn saturation_longer_than_50_ms_is_unstable() {
+    let sat = |len: f64| {
+        trace(3.0, move |t| Sample {
+            t,
+            f_m: if (1.0..1.0 + len).contains(&t) {
+                -20.0
+            } else {
+                0.0
+            },
+            ..Sample::default()
+        })
+    };
+    let long = compute(&sat(0.1));
+    assert!(!long.stable);
+    assert!(
+        (long.saturation_max - 0.1).abs() < 2e-3,
+        "{}",
+        long.saturation_max
+    );
+    let short = compute(&sat(0.03));
+    assert!(short.stable, "{short:?}");
+}
+
+#[test]
+fn runaway_is_unstable() {
+    let t = trace(2.0, |t| Sample {
+        t,
+        x_s: t * t,
+        ..Sample::default()
+    });
+    let m = compute(&t);
+    assert!(m.diverged && !m.stable);
+}
+
+/// Free motion at 0.1 m/s with 0.4 N master force and 2 mm lag, one contact
+/// from 3 s to 5 s; large forces near the contact and while slow must not
+/// count as free-space force.
+fn free_then_contact() -> Trace {
+    trace(8.0, |t| {
+        let contact = (3.0..5.0).contains(&t);
+        let near = (2.6..3.0).contains(&t) || (5.0..5.4).contains(&t);
+        let slow = (6.5..7.0).contains(&t);
+        Sample {
+            t,
+            x_m: 0.1 * t,
+            x_s: 0.1 * t - 0.002,
+            v_m: if slow { 0.01 } else { 0.1 },
+            f_m: if contact {
+                -8.0
+            } else if near || slow {
+                -10.0
+            } else {
+                0.4
+            },
+            f_e: if contact { 8.0 } else { 0.0 },
+            x_env: if t < 5.0 { Some(0.3) } else { None },
+            ..Sample::default()
+        }
+    })
+}
+
+#[test]
+fn free_space_force_counts_only_free_motion_away_from_contact() {
+    let m = compute(&free_then_contact());
+    assert!(
+        close(m.free_space_force_rms, 0.4, 1e-12),
+        "{:?}",
+        m.free_space_force_rms
+    );
+    assert!(
+        close(m.position_error_rms, 0.002, 1e-12),
+        "{:?}",
+        m.position_error_rms
+    );
+    // 0 - 2.5 s, 5.5 - 6.5 s, 7.0 - 8.0 s.
+    assert!(
+        (m.free_space_samples as i64 - 4500).abs() <= 2,
+        "{}",
+        m.free_space_samples
+    );
+    assert_eq!(m.contacts, 1);
+    assert_eq!(m.objects_removed, 1);
+}
+
+#[test]
+fn impact_bounces_are_one_contact_and_a_second_touch_is_another() {
+    let t = trace(6.0, |t| {
+        let touching =
+            (1.0..1.05).contains(&t) || (1.15..3.0).contains(&t) || (4.0..5.0).contains(&t);
+        Sample {
+            t,
+            f_e: if touching { 5.0 } else { 0.0 },
+            ..Sample::default()
+        }
+    });
+    assert_eq!(compute(&t).contacts, 2);
+}
+
+#[test]
+fn force_rate_is_the_largest_step_over_one_tick() {
+    let t = trace(2.0, |t| Sample {
+        t,
+        f_m: if t >= 1.0 { -1.0 - t } else { -t },
+        ..Sample::default()
+    });
+    let m = compute(&t);
+    // 1 N over 1 ms on top of the 1 N/s ramp.
+    assert!(
+        (m.max_force_rate - 1001.0).abs() < 1.0,
+        "{}",
+        m.max_force_rate
+    );
+}
+
+#[test]
+fn run_facts_pass_through() {
+    let mut t = free_then_contact();
+    t.info.round_trip_delay = 0.15;
+    t.info.frame_bytes_max_up = 27;
+    t.info.frame_bytes_max_down = 31;
+    t.info.frames_lost = 3;
+    t.info.sim_time = 8.0;
+    t.info.wall_time = 0.02;
+    t.info.detection_events = vec![JumpEvent {
+        t: 3.0,
+        x_m: 0.305,
+        x_s: 0.29,
+    }];
+    if let Some(last) = t.samples.last_mut() {
+        last.detections = 1;
+        last.removals = 1;
+    }
+    let m = compute(&t);
+    assert_eq!((m.detections, m.removals), (1, 1));
+    assert_eq!(
+        (m.frame_bytes_max_up, m.frame_bytes_max_down, m.frames_lost),
+        (27, 31, 3)
+    );
+    assert!((m.detection_lag[0] - 0.015).abs() < 1e-12);
+    assert!(close(m.sim_speed, 400.0, 1e-9));
+    assert_eq!(m.round_trip_delay, 0.15);
+}
+
+#[test]
+fn metrics_without_samples_are_null_in_json() {
+    // Free motion only: nothing in contact.
+    let t = trace(3.0, |t| Sample {
+        t,
+        x_m: 0.1 * t,
+        v_m: 0.1,
+        ..Sample::default()
+    });
+    let m = compute(&t);
+    let v = serde_json::to_value(&m).unwrap();
+    for key in [
+        "force_scale",
+        "force_scale_hand",
+        "contact_force_error_rms",
+        "contact_force_oscillation",
+        "felt_stiffness",
+    ] {
+        assert!(v[key].is_null(), "{key} = {}", v[key]);
+    }
+    for key in [
+        "id",
+        "architecture",
+        "round_trip_delay",
+        "stable",
+        "free_space_force_rms",
+        "position_error_rms",
+        "detections",
+        "removals",
+        "max_master_force",
+        "max_force_rate",
+        "detection_lag",
+        "frame_bytes_max_up",
+        "frame_bytes_max_down",
+        "frames_lost",
+        "sim_speed",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let back: Metrics = serde_json::from_value(v).unwrap();
+    assert_eq!(back, m);
+}
+
+#[test]
+fn csv_has_every_sample_field_and_reads_back_bit_exact() {
+    let fields: Vec<String> = match serde_json::to_value(Sample::default()).unwrap() {
+        serde_json::Value::Object(m) => m.keys().cloned().collect(),
+        _ => unreachable!(),
+    };
+    let mut cols: Vec<String> = csv::COLUMNS.iter().map(|(f, _)| f.to_string()).collect();
+    cols.sort();
+    let mut fields_sorted = fields.clone();
+    fields_sorted.sort();
+    assert_eq!(cols, fields_sorted);
+
+    let mut s = free_then_contact().samples;
+    s[10].x_hand_ref = f64::NAN;
+    s[11].x_obj_master = Some(0.1 / 3.0);
+    s[12].f_sensor = -1e-300;
+    s[13].force_mode = true;
+    s[13].watchdog = true;
+    s[14].detections = u32::MAX;
+    let mut buf = Vec::new();
+    csv::write(&mut buf, &s).unwrap();
+    let back = csv::read(buf.as_slice()).unwrap();
+    assert_eq!(back.len(), s.len());
+    let a = serde_json::to_string(&s).unwrap();
+    let b = serde_json::to_string(&back).unwrap();
+    assert_eq!(a, b);
+    assert!(back[10].x_hand_ref.is_nan());
+    assert_eq!(
+        back[11].x_obj_master.unwrap().to_bits(),
+        (0.1f64 / 3.0).to_bits()
+    );
+}
+
+#[test]
+fn csv_reader_names_the_bad_column() {
+    let mut buf = Vec::new();
+    csv::write(&mut buf, &spring(600.0).samples[..2]).unwrap();
+    let text = String::from_utf8(buf).unwrap().replacen(",0,", ",x,", 1);
+    let e = csv::read(text.as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("line 2"), "{e}");
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("metrics-tests");
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+/// A model-mediated-looking run: approach, detection with the master
+/// leading, pressing, removal, free motion.
+fn mmt_like() -> Trace {
+    let mut t = trace(6.0, |t| {
+        let wall = 0.03;
+        let x_m = 0.035 * (1.0 - (-t / 0.8).exp()) + 0.004 * (2.0 * PI * 0.3 * t).sin();
+        let x_s = 0.035 * (1.0 - (-(t - 0.05).max(0.0) / 0.8).exp());
+        let present = t < 4.0;
+        let f_e = if present && x_s > wall {
+            4000.0 * (x_s - wall)
+        } else {
+            0.0
+        };
+        let obj = (present && t > 1.4).then_some(wall);
+        Sample {
+            t,
+            x_m,
+            x_s: if present { x_s.min(wall + 0.001) } else { x_s },
+            v_m: 0.03,
+            f_m: -f_e,
+            f_e,
+            x_obj_slave: obj,
+            x_obj_master: obj,
+            x_env: present.then_some(wall),
+            ..Sample::default()
+        }
+    });
+    t.info.id = "mmt-like".into();
+    t
+}
+
+#[test]
+fn plot_is_a_png_of_the_stated_size() {
+    let path = tmp("mmt-like.png");
+    plot::plot_run(&path, &mmt_like()).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    assert_eq!((w, h), (plot::WIDTH, plot::HEIGHT));
+}
+
+/// Metrics of the paper's scenarios as the claims need them: every claim
+/// holds with these numbers.
+fn paper_like() -> Vec<(String, Metrics)> {
+    let base = compute(&Trace::default());
+    let mk = |id: &str, f: &dyn Fn(&mut Metrics)| {
+        let mut m = base.clone();
+        m.id = id.into();
+        m.stable = true;
+        m.contacts = 1;
+        m.detections = 1;
+        f(&mut m);
+        (id.to_string(), m)
+    };
+    vec![
+        mk("fig2a", &|m| m.free_space_force_rms = Some(2.0)),
+        mk("fig2b", &|m| m.force_scale = Some(0.1)),
+        mk("fig2b-unstable", &|m| m.stable = false),
+        mk("fig2c", &|m| {
+            m.force_scale = Some(0.97);
+            m.free_space_force_rms = Some(0.1);
+            m.detection_lag = vec![0.005];
+            m.removals = 1;
+            m.objects_removed = 1;
+        }),
+        mk("fig2d", &|m| {
+            m.force_scale = Some(0.9);
+            m.free_space_force_rms = Some(0.2);
+            m.detection_lag = vec![0.015];
+            m.removals = 1;
+            m.objects_removed = 1;
+        }),
+        mk("fig3a", &|m| {
+            m.contact_force_error_rms = Some(0.5);
+            m.contact_force_oscillation = Some(0.1);
+        }),
+        mk("fig3b", &|m| {
+            m.contact_force_oscillation = Some(0.1);
+            m.felt_stiffness = Some(580.0);
+            m.true_stiffness = Some(600.0);
+        }),
+        mk("fig3c", &|m| {
+            m.contact_force_error_rms = Some(0.9);
+            m.contact_force_oscillation = Some(0.1);
+        }),
+        mk("fig3d", &|m| {
+            m.contact_force_oscillation = Some(0.37);
+            m.felt_stiffness = Some(450.0);
+            m.true_stiffness = Some(600.0);
+        }),
+    ]
+}
+
+#[test]
+fn claims_hold_on_numbers_that_satisfy_them() {
+    let c = claims(&paper_like());
+    assert_eq!(c.len(), 14);
+    for claim in &c {
+        assert!(claim.held, "{claim:?}");
+    }
+}
+
+#[test]
+fn claims_fail_on_numbers_that_break_them() {
+    let mut r = paper_like();
+    for (id, m) in r.iter_mut() {
+        match id.as_str() {
+            "fig2d" => m.force_scale = Some(0.8),
+            "fig2c" => m.detections = 3,
+            "fig3d" => m.contact_force_oscillation = Some(0.12),
+            _ => {}
+        }
+    }
+    let c = claims(&r);
+    let not_held: Vec<&str> = c.iter().filter(|c| !c.held).map(|c| c.key).collect();
+    assert_eq!(
+        not_held,
+        [
+            "mmt-force-scale-150ms",
+            "one-detection-per-contact",
+            "soft-oscillation"
+        ]
+    );
+}
+
+#[test]
+fn missing_scenarios_and_empty_metrics_are_not_held_and_say_why() {
+    let mut r = paper_like();
+    r.retain(|(id, _)| id != "fig3b");
+    r[1].1.force_scale = None;
+    let c = claims(&r);
+    let pf = c.iter().find(|c| c.key == "pf-stable-alpha0.1").unwrap();
+    assert!(!pf.held && pf.measured.contains("no samples"), "{pf:?}");
+    let soft = c.iter().find(|c| c.key == "soft-oscillation").unwrap();
+    assert!(!soft.held && soft.measured.contains("fig3b"), "{soft:?}");
+}
+
+#[test]
+fn report_embeds_claims_metrics_definitions_and_plots() {
+    let r = paper_like();
+    let rep = Report {
+        title: "t".into(),
+        results: r.clone(),
+        claims: claims(&r),
+        plots: vec![("fig2c".into(), vec!["fig2c.png".into()])],
+        ..Report::default()
+    };
+    let md = rep.to_markdown();
+    assert!(md.contains("14 of 14 claims held"));
+    assert!(md.contains("![fig2c](fig2c.png)"));
+    assert!(md.contains("How `stable` is decided"));
+    assert!(md.contains("`felt_stiffness`"));
+    assert_eq!(md.matches("| fig3d |").count(), 2);
+}
