@@ -1,0 +1,355 @@
+//! An f64 reference of the master-side logic (DESIGN.md section 3, paper
+//! sections 2.3, 2.4, 4.2), written from the specification in SI units,
+//! independent of the fixed-point core, plus a rig that drives both.
+#![allow(dead_code)]
+
+use firmware::core::{MasterCore, TickInput};
+use firmware::Kinematics;
+use protocol::{Architecture, Hello, HostToMaster, MasterParams, Model, Packet, PROTOCOL_VERSION};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Trans {
+    None,
+    Move { start: f64, t0: f64 },
+    Fade { start: f64, t0: f64 },
+}
+
+/// Reference master, SI units, time in seconds.
+#[derive(Debug, Clone)]
+pub struct RefMaster {
+    board_f_max: f64,
+    session: bool,
+    arch: Architecture,
+    kp: f64,
+    kp_pp: f64,
+    kv_pp: f64,
+    alpha: f64,
+    t_move: f64,
+    t_fade: f64,
+    watchdog: f64,
+    f_max: f64,
+    // link
+    last_rx: f64,
+    link_up: bool,
+    wd_g0: f64,
+    wd_t0: f64,
+    wd_up: bool,
+    carry: Option<(f64, f64)>,
+    pending: Option<HostToMaster>,
+    last_seq: Option<u16>,
+    // model
+    epoch: Option<u8>,
+    target: Option<f64>,
+    trans: Trans,
+    pub rendered: Option<f64>,
+    x_s: f64,
+    v_s: f64,
+    f_e: f64,
+    // outputs
+    pub x_m: f64,
+    pub v_m: f64,
+    last_t: Option<f64>,
+    pub proxy: f64,
+    pub f_m: f64,
+    pub f_task: f64,
+}
+
+fn ramp(elapsed: f64, dur: f64) -> f64 {
+    if dur <= 0.0 {
+        1.0
+    } else {
+        (elapsed / dur).clamp(0.0, 1.0)
+    }
+}
+
+impl RefMaster {
+    pub fn new(board_force_limit: f64) -> Self {
+        Self {
+            board_f_max: board_force_limit,
+            session: false,
+            arch: Architecture::ModelMediated,
+            kp: 0.0,
+            kp_pp: 0.0,
+            kv_pp: 0.0,
+            alpha: 0.0,
+            t_move: 0.0,
+            t_fade: 0.0,
+            watchdog: 0.0,
+            f_max: 0.0,
+            last_rx: 0.0,
+            link_up: false,
+            wd_g0: 0.0,
+            wd_t0: 0.0,
+            wd_up: false,
+            carry: None,
+            pending: None,
+            last_seq: None,
+            epoch: None,
+            target: None,
+            trans: Trans::None,
+            rendered: None,
+            x_s: 0.0,
+            v_s: 0.0,
+            f_e: 0.0,
+            x_m: 0.0,
+            v_m: 0.0,
+            last_t: None,
+            proxy: 0.0,
+            f_m: 0.0,
+            f_task: 0.0,
+        }
+    }
+
+    fn wd_gain(&self, t: f64) -> f64 {
+        let s = ramp(t - self.wd_t0, self.t_fade);
+        if self.wd_up {
+            (self.wd_g0 + s).min(1.0)
+        } else {
+            (self.wd_g0 - s).max(0.0)
+        }
+    }
+
+    pub fn receive(&mut self, t: f64, p: &Packet) {
+        match p {
+            Packet::Hello(h) if h.version == PROTOCOL_VERSION => {
+                let q = &h.params;
+                if self.session && self.f_m != 0.0 {
+                    self.carry = Some((self.f_m, t));
+                } else {
+                    self.carry = None;
+                }
+                self.session = true;
+                self.arch = h.architecture;
+                self.kp = q.kp_m as f64 * 1e-3;
+                self.kp_pp = q.kp_pp as f64 * 1e-3;
+                self.kv_pp = q.kv_pp as f64 * 1e-3;
+                self.alpha = q.alpha_milli as f64 * 1e-3;
+                self.t_move = q.t_move_ms as f64 * 1e-3;
+                self.t_fade = q.t_fade_ms as f64 * 1e-3;
+                self.watchdog = q.watchdog_ms as f64 * 1e-3;
+                self.f_max = (q.f_max.to_si().abs()).min(self.board_f_max);
+                self.link_up = false;
+                self.wd_g0 = 0.0;
+                self.wd_t0 = t;
+                self.wd_up = false;
+                self.pending = None;
+                self.last_seq = None;
+                self.epoch = None;
+                self.target = None;
+                self.trans = Trans::None;
+                self.rendered = None;
+                self.x_s = self.x_m;
+                self.v_s = 0.0;
+                self.f_e = 0.0;
+            }
+            Packet::HostToMaster(h) if self.session => {
+                // Newer than the last accepted (wrapping, half range).
+                let fresh = match self.last_seq {
+                    None => true,
+                    Some(l) => {
+                        let d = h.seq.wrapping_sub(l);
+                        d != 0 && d < 0x8000
+                    }
+                };
+                if fresh {
+                    self.last_seq = Some(h.seq);
+                    self.pending = Some(*h);
+                    self.last_rx = t;
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn rendered_now(&self, t: f64) -> Option<f64> {
+        match self.trans {
+            Trans::None => self.target,
+            Trans::Move { start, t0 } => {
+                let s = ramp(t - t0, self.t_move);
+                Some(match self.target {
+                    Some(x) => start + (x - start) * s,
+                    None => start,
+                })
+            }
+            Trans::Fade { start, t0 } => {
+                let s = ramp(t - t0, self.t_fade);
+                Some(start + (self.x_m - start) * s)
+            }
+        }
+    }
+
+    /// One tick at time `t` with the hand at `x_m` (m).
+    pub fn tick(&mut self, t: f64, x_m: f64) {
+        if let Some(lt) = self.last_t {
+            let dt = t - lt;
+            if dt > 0.0 && dt <= 0.1 {
+                self.v_m = (x_m - self.x_m) / dt;
+            } else if dt != 0.0 {
+                self.v_m = 0.0;
+            }
+        }
+        self.last_t = Some(t);
+        self.x_m = x_m;
+        if !self.session {
+            self.f_m = 0.0;
+            self.f_task = 0.0;
+            self.proxy = x_m;
+            return;
+        }
+        if let Some(h) = self.pending.take() {
+            self.x_s = h.x_s.to_si();
+            self.v_s = h.v_s.to_si();
+            self.f_e = h.f_e.to_si();
+            let target = match h.model {
+                Model::NoObject => None,
+                Model::Wall { x_obj } => Some(x_obj.to_si()),
+            };
+            let jump =
+                self.epoch != Some(h.jump_epoch) || target.is_some() != self.target.is_some();
+            let cur = self.rendered_now(t);
+            self.epoch = Some(h.jump_epoch);
+            self.target = target;
+            if jump && self.arch == Architecture::ModelMediated {
+                let pressing = cur.is_some_and(|c| c < x_m);
+                self.trans = match target {
+                    Some(x) if x_m > x || pressing => Trans::Move {
+                        start: cur.map_or(x_m, |c| c.min(x_m)),
+                        t0: t,
+                    },
+                    None if pressing => Trans::Fade {
+                        start: cur.unwrap(),
+                        t0: t,
+                    },
+                    _ => Trans::None,
+                };
+            }
+            if !self.link_up {
+                self.link_up = true;
+                self.wd_g0 = self.wd_gain(t);
+                self.wd_t0 = t;
+                self.wd_up = true;
+            }
+        } else if self.link_up && t - self.last_rx > self.watchdog + 1e-9 {
+            self.link_up = false;
+            self.wd_g0 = self.wd_gain(t);
+            self.wd_t0 = t;
+            self.wd_up = false;
+        }
+
+        if self.arch == Architecture::ModelMediated {
+            self.rendered = self.rendered_now(t);
+            match self.trans {
+                Trans::Move { t0, .. } if t - t0 >= self.t_move => self.trans = Trans::None,
+                Trans::Fade { t0, .. } if t - t0 >= self.t_fade => {
+                    self.trans = Trans::None;
+                    self.rendered = self.target;
+                }
+                _ => {}
+            }
+            // Paper eq. (4).
+            self.proxy = self.rendered.map_or(x_m, |o| o.min(x_m));
+        } else {
+            self.rendered = None;
+            self.proxy = x_m;
+        }
+        let f_arch = match self.arch {
+            Architecture::ModelMediated => self.kp * (self.proxy - x_m),
+            Architecture::PositionPosition => {
+                self.kp_pp * (self.x_s - x_m) + self.kv_pp * (self.v_s - self.v_m)
+            }
+            Architecture::PositionForce => -self.alpha * self.f_e,
+        };
+        self.f_task = self.kp * (x_m - self.proxy);
+        let mut f = f_arch * self.wd_gain(t);
+        if let Some((f0, t0)) = self.carry {
+            let s = ramp(t - t0, self.t_fade);
+            f += f0 * (1.0 - s);
+            if s >= 1.0 {
+                self.carry = None;
+            }
+        }
+        self.f_m = f.clamp(-self.f_max, self.f_max);
+    }
+}
+
+pub fn hello(arch: Architecture, params: MasterParams) -> Packet {
+    Packet::Hello(Hello {
+        version: PROTOCOL_VERSION,
+        architecture: arch,
+        params,
+    })
+}
+
+/// Worst disagreements between the core and the reference.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Worst {
+    pub force_n: f64,
+    pub proxy_m: f64,
+    pub f_task_n: f64,
+    pub ticks: u64,
+    /// What the sequence exercised (so agreement is not vacuous).
+    pub max_force_n: f64,
+    pub transition_ticks: u64,
+    pub watchdog_ticks: u64,
+}
+
+/// Drives a core and the reference with the same inputs.
+pub struct Rig<K: Kinematics> {
+    pub core: MasterCore<K>,
+    pub reference: RefMaster,
+    pub worst: Worst,
+    pub now_us: u32,
+    /// Reference position of the hand from the encoder counts, m.
+    pub x_of_counts: fn([i32; 3]) -> f64,
+}
+
+impl<K: Kinematics> Rig<K> {
+    pub fn new(
+        core: MasterCore<K>,
+        board_force_limit: f64,
+        x_of_counts: fn([i32; 3]) -> f64,
+    ) -> Self {
+        Self {
+            core,
+            reference: RefMaster::new(board_force_limit),
+            worst: Worst::default(),
+            now_us: 0,
+            x_of_counts,
+        }
+    }
+
+    /// One tick at `now_us` with `counts`, after delivering `packets`.
+    pub fn step(&mut self, now_us: u32, counts: [i32; 3], packets: &[Packet]) {
+        self.now_us = now_us;
+        let t = now_us as f64 * 1e-6;
+        for p in packets {
+            self.core.receive(now_us, Ok(*p));
+            self.reference.receive(t, p);
+        }
+        self.core.tick(&TickInput {
+            now_us,
+            encoders: counts,
+            rx: None,
+        });
+        self.reference.tick(t, (self.x_of_counts)(counts));
+        let tel = self.core.telemetry();
+        let df = (tel.f_m_un as f64 * 1e-6 - self.reference.f_m).abs();
+        let dp = (tel.x_proxy_nm as f64 * 1e-9 - self.reference.proxy).abs();
+        let dt = (tel.f_task_un as f64 * 1e-6 - self.reference.f_task).abs();
+        self.worst.force_n = self.worst.force_n.max(df);
+        self.worst.proxy_m = self.worst.proxy_m.max(dp);
+        self.worst.f_task_n = self.worst.f_task_n.max(dt);
+        self.worst.ticks += 1;
+        self.worst.max_force_n = self.worst.max_force_n.max(self.reference.f_m.abs());
+        self.worst.transition_ticks += tel.transition as u64;
+        self.worst.watchdog_ticks += tel.watchdog as u64;
+        assert!(
+            df <= 5e-3 && dp <= 2e-6,
+            "t={t:.4}s: force core {} N vs ref {} N, proxy core {} m vs ref {} m",
+            tel.f_m_un as f64 * 1e-6,
+            self.reference.f_m,
+            tel.x_proxy_nm as f64 * 1e-9,
+            self.reference.proxy
+        );
+    }
+}

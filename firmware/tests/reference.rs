@@ -1,0 +1,323 @@
+//! The fixed-point core against the f64 reference (tests/common) on the
+//! input sequences of issue 3 item 8: force within 5 mN and proxy within
+//! 2 um at every tick. Run with `--nocapture` to see the worst deviations.
+
+mod common;
+
+use common::{hello, Rig, Worst};
+use firmware::core::{default_master_params, MasterCore};
+use firmware::{Axis, BoardConfig, Linear1Dof, Phantom};
+use protocol::{Architecture, Force, HostToMaster, MasterParams, Model, Packet, Pos, Vel};
+
+/// Linear rig resolution: 50 nm per count.
+const NM_PER_COUNT: i32 = 50;
+
+fn linear_counts(x_m: f64) -> [i32; 3] {
+    [(x_m * 1e9 / NM_PER_COUNT as f64).round() as i32, 0, 0]
+}
+
+fn linear_x(c: [i32; 3]) -> f64 {
+    c[0] as f64 * NM_PER_COUNT as f64 * 1e-9
+}
+
+fn linear_rig(arch: Architecture, params: MasterParams) -> Rig<Linear1Dof> {
+    let cfg = BoardConfig::default();
+    let core = MasterCore::new(&cfg, Linear1Dof::new(Axis::Y, NM_PER_COUNT));
+    let mut rig = Rig::new(core, cfg.force_limit as f64, linear_x);
+    rig.step(0, [0; 3], &[hello(arch, params)]);
+    rig
+}
+
+/// A host packet: model, epoch and slave state in SI.
+fn h2m(seq: u16, model: Option<f64>, epoch: u8, x_s: f64, v_s: f64, f_e: f64) -> Packet {
+    Packet::HostToMaster(HostToMaster {
+        seq,
+        t_echo_us: 0,
+        model: match model {
+            Some(x) => Model::Wall {
+                x_obj: Pos::from_si(x),
+            },
+            None => Model::NoObject,
+        },
+        jump_epoch: epoch,
+        x_s: Pos::from_si(x_s),
+        v_s: Vel::from_si(v_s),
+        f_e: Force::from_si(f_e),
+    })
+}
+
+/// Smooth 0 -> 1 over `[a, b]` seconds.
+fn smooth(t: f64, a: f64, b: f64) -> f64 {
+    let u = ((t - a) / (b - a)).clamp(0.0, 1.0);
+    u * u * (3.0 - 2.0 * u)
+}
+
+struct Script {
+    /// Hand position (m) at time t (s).
+    hand: fn(f64) -> f64,
+    /// Model and epoch the host sends at time t; `None` = no packet.
+    host: fn(f64) -> Option<(Option<f64>, u8)>,
+    duration: f64,
+    /// Tick period jitter pattern (us added to 1000).
+    jitter: bool,
+}
+
+fn run_linear(name: &str, s: &Script) -> Worst {
+    let mut rig = linear_rig(Architecture::ModelMediated, default_master_params());
+    let mut now = 0u32;
+    let mut seq = 0u16;
+    let mut k = 0u32;
+    while (now as f64) * 1e-6 < s.duration {
+        k += 1;
+        now += if s.jitter {
+            1000 + (k * 37 % 101) - 50
+        } else {
+            1000
+        };
+        let t = now as f64 * 1e-6;
+        let x = (s.hand)(t);
+        let pk: Vec<Packet> = match (s.host)(t) {
+            Some((model, epoch)) => {
+                seq = seq.wrapping_add(1);
+                vec![h2m(seq, model, epoch, x, 0.0, 0.0)]
+            }
+            None => vec![],
+        };
+        rig.step(now, linear_counts(x), &pk);
+    }
+    report(name, rig.worst)
+}
+
+fn report(name: &str, w: Worst) -> Worst {
+    println!(
+        "{name:28} ticks {:5}  worst |dF| {:.4} mN  |dx_proxy| {:.4} um  |dF_task| {:.4} mN  \
+         (max |F| {:.2} N, {} transition ticks, {} watchdog ticks)",
+        w.ticks,
+        w.force_n * 1e3,
+        w.proxy_m * 1e6,
+        w.f_task_n * 1e3,
+        w.max_force_n,
+        w.transition_ticks,
+        w.watchdog_ticks
+    );
+    w
+}
+
+#[test]
+fn approach_and_contact() {
+    let w = run_linear(
+        "approach_and_contact",
+        &Script {
+            hand: |t| 0.014 * smooth(t, 0.1, 1.0) - 0.002 * smooth(t, 1.2, 1.4),
+            host: |_| Some((Some(0.010), 1)),
+            duration: 1.6,
+            jitter: false,
+        },
+    );
+    assert!(w.max_force_n > 15.0, "the hand pressed 4 mm in");
+}
+
+#[test]
+fn detection_while_beyond_the_object() {
+    let w = run_linear(
+        "detection_beyond",
+        &Script {
+            hand: |t| 0.012 + 0.001 * smooth(t, 0.2, 0.9),
+            // Detection at 10 mm, then the slave's 10 Hz filter moves it.
+            host: |t| {
+                if t < 0.3 {
+                    Some((None, 0))
+                } else {
+                    let a = 2.0 * std::f64::consts::PI * 10.0 * (t - 0.3);
+                    Some((Some(0.0105 - 0.0005 * (-a).exp()), 1))
+                }
+            },
+            duration: 1.2,
+            jitter: false,
+        },
+    );
+    assert!(w.transition_ticks >= 499 && w.max_force_n > 8.0);
+}
+
+#[test]
+fn removal_while_pressing() {
+    let w = run_linear(
+        "removal_while_pressing",
+        &Script {
+            hand: |t| 0.013 * smooth(t, 0.0, 0.4) + 0.002 * smooth(t, 0.5, 0.8),
+            host: |t| {
+                if t < 0.5 {
+                    Some((Some(0.010), 1))
+                } else {
+                    Some((None, 2))
+                }
+            },
+            duration: 1.0,
+            jitter: false,
+        },
+    );
+    assert!(w.transition_ticks >= 299 && w.max_force_n > 11.0);
+}
+
+#[test]
+fn watchdog_timeout_and_recovery() {
+    let w = run_linear(
+        "watchdog_timeout_recovery",
+        &Script {
+            hand: |t| 0.012 + 0.001 * (t * 3.0).sin(),
+            host: |t| {
+                if (0.4..0.7).contains(&t) || (0.9..0.93).contains(&t) {
+                    None
+                } else {
+                    Some((Some(0.010), 1))
+                }
+            },
+            duration: 1.5,
+            jitter: true,
+        },
+    );
+    assert!(w.watchdog_ticks >= 240 && w.max_force_n > 4.0);
+}
+
+#[test]
+fn updates_and_jumps_during_transitions() {
+    let w = run_linear(
+        "updates_during_transitions",
+        &Script {
+            hand: |t| 0.014 + 0.002 * (t * 5.0).sin(),
+            host: |t| {
+                let wobble = 0.0003 * (t * 20.0).sin();
+                if t < 0.2 {
+                    Some((None, 0))
+                } else if t < 0.45 {
+                    Some((Some(0.010 + wobble), 1))
+                } else if t < 0.8 {
+                    // Second detection mid-transition.
+                    Some((Some(0.012 + wobble), 2))
+                } else if t < 0.9 {
+                    // Removal mid-transition, then a new detection mid-fade.
+                    Some((None, 3))
+                } else {
+                    Some((Some(0.011 + wobble), 4))
+                }
+            },
+            duration: 1.8,
+            jitter: true,
+        },
+    );
+    assert!(w.transition_ticks > 1000 && w.max_force_n > 10.0);
+}
+
+#[test]
+fn new_session_while_pressing() {
+    let mut rig = linear_rig(Architecture::ModelMediated, default_master_params());
+    let mut seq = 0u16;
+    for k in 1..=1500u32 {
+        let now = k * 1000;
+        let t = now as f64 * 1e-6;
+        let x = 0.0125 * smooth(t, 0.0, 0.3);
+        let mut pk = vec![];
+        if k == 600 {
+            // Host restarted: new session, new sequence numbers, epoch 0.
+            let mut p = default_master_params();
+            p.t_fade_ms = 200;
+            pk.push(hello(Architecture::ModelMediated, p));
+            seq = 100;
+        }
+        if !(600..700).contains(&k) {
+            seq = seq.wrapping_add(1);
+            pk.push(h2m(
+                seq,
+                Some(0.010),
+                if k < 600 { 3 } else { 0 },
+                x,
+                0.0,
+                0.0,
+            ));
+        }
+        rig.step(now, linear_counts(x), &pk);
+    }
+    let w = report("new_session_while_pressing", rig.worst);
+    assert!(w.max_force_n > 9.0);
+}
+
+#[test]
+fn position_position_baseline() {
+    let mut rig = linear_rig(Architecture::PositionPosition, default_master_params());
+    for k in 1..=1200u32 {
+        let now = k * 1000;
+        let t = now as f64 * 1e-6;
+        let x = 0.02 * smooth(t, 0.1, 0.8);
+        // Slave lags by 30 ms and stops at a wall at 15 mm.
+        let xs = (0.02 * smooth(t - 0.03, 0.1, 0.8)).min(0.015);
+        let vs = if xs < 0.015 {
+            0.02 * 1.5 / 0.7 * 0.5
+        } else {
+            0.0
+        };
+        let pk = [h2m(k as u16, None, 0, xs, vs, 0.0)];
+        rig.step(now, linear_counts(x), &pk);
+    }
+    let w = report("position_position", rig.worst);
+    assert!(w.max_force_n > 5.0);
+}
+
+#[test]
+fn position_force_baseline() {
+    let mut rig = linear_rig(Architecture::PositionForce, default_master_params());
+    for k in 1..=1000u32 {
+        let now = k * 1000;
+        let t = now as f64 * 1e-6;
+        let x = 0.012 * smooth(t, 0.0, 0.5);
+        let fe = (4000.0 * (x - 0.010)).max(0.0);
+        let pk = [h2m(k as u16, None, 0, x, 0.0, fe)];
+        rig.step(now, linear_counts(x), &pk);
+    }
+    let w = report("position_force", rig.worst);
+    assert!(w.max_force_n > 0.7);
+}
+
+/// The PHANToM kinematics in the loop: the reference computes `x_m` with
+/// f64 trigonometry from the same counts.
+#[test]
+fn phantom_kinematics_in_the_loop() {
+    const CPR: f64 = (1u32 << 21) as f64;
+    let cfg = BoardConfig::default();
+    let core = MasterCore::new(&cfg, Phantom::new(&cfg));
+    fn y_of_counts(c: [i32; 3]) -> f64 {
+        let q: Vec<f64> = c
+            .iter()
+            .map(|&n| n as f64 * std::f64::consts::TAU / CPR)
+            .collect();
+        q[0].sin() * (0.14 * q[1].cos() + 0.14 * q[2].sin())
+    }
+    let mut rig = Rig::new(core, cfg.force_limit as f64, y_of_counts);
+    rig.step(
+        0,
+        [0; 3],
+        &[hello(Architecture::ModelMediated, default_master_params())],
+    );
+    for k in 1..=1500u32 {
+        let now = k * 1000;
+        let t = now as f64 * 1e-6;
+        let y = 0.013 * smooth(t, 0.0, 0.6);
+        // Off-axis wander of the shoulder and elbow.
+        let q2 = 0.01 * (t * 4.0).sin();
+        let q3 = -0.02 * (t * 3.0).sin();
+        let r = 0.14 * q2.cos() + 0.14 * q3.sin();
+        let q1 = (y / r).asin();
+        let counts = [q1, q2, q3].map(|q| (q / std::f64::consts::TAU * CPR).round() as i32);
+        let model = if t < 0.9 { Some(0.010) } else { None };
+        let pk = [h2m(
+            k as u16,
+            model,
+            if t < 0.9 { 1 } else { 2 },
+            y,
+            0.0,
+            0.0,
+        )];
+        rig.step(now, counts, &pk);
+    }
+    let w = report("phantom_in_the_loop", rig.worst);
+    assert!(w.max_force_n > 11.0 && w.transition_ticks >= 299);
+}
