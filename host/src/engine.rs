@@ -663,6 +663,21 @@ impl Engine {
         }
     }
 
+    /// Frames to send when the host stops: a zero-force command, so the arm
+    /// is not left pushing with the last force it was given.
+    pub fn shutdown(&mut self, now_us: u64) -> Vec<u8> {
+        let mut to_slave = Vec::new();
+        if self.slave.session {
+            let cmd = Packet::SlaveCommand(SlaveCommand {
+                seq: self.slave.next_seq(),
+                t_host_us: now_us as u32,
+                force: Force::ZERO,
+            });
+            self.send(Peer::Slave, &cmd, &mut to_slave);
+        }
+        to_slave
+    }
+
     fn log_row(
         &self,
         now_us: u64,

@@ -5,4 +5,5 @@ pub mod config;
 pub mod delay;
 pub mod engine;
 pub mod link;
+pub mod pacing;
 pub mod slave;

@@ -1,1 +1,304 @@
-fn main() {}
+//! `mmt-host`: the slave-side controller and link manager on real ports.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use host::config::{architecture_serde, Config, MAX_DELAY_MS};
+use host::engine::{Engine, LinkStats, LogRow, Peer, TICK_US};
+use host::link::SerialLink;
+use host::pacing::Pacer;
+
+/// Model-mediated teleoperation host: runs the slave-side controller (model
+/// estimation and task execution, or a classical baseline) at 1 kHz between
+/// a master board and a slave board on serial ports, with an optional
+/// artificial delay each way. Prints a status line every second to stderr
+/// and a `summary` line at exit; Ctrl-C stops cleanly.
+#[derive(Debug, Parser)]
+#[command(name = "mmt-host", version)]
+struct Cli {
+    /// Serial port of the master board (the haptic device), e.g. /dev/ttyACM0.
+    #[arg(long, value_name = "PORT")]
+    master: String,
+
+    /// Serial port of the slave board (robot arm and force sensor), e.g.
+    /// /dev/ttyUSB0.
+    #[arg(long, value_name = "PORT")]
+    slave: String,
+
+    /// Baud rate of both ports (8N1). 1 kHz of 32-byte frames needs at
+    /// least 320000.
+    #[arg(long, default_value_t = 460_800)]
+    baud: u32,
+
+    /// Controller configuration (TOML; every key optional, defaults are the
+    /// paper's values; see host/examples/mmt-host.toml).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+
+    /// Bilateral architecture; overrides `architecture` of the config file.
+    #[arg(long, value_parser = ["model-mediated", "position-position", "position-force"])]
+    architecture: Option<String>,
+
+    /// Artificial one-way delay in ms, applied in both directions (the paper
+    /// uses 75); overrides `delay_ms_up` and `delay_ms_down` of the config.
+    #[arg(long, value_name = "MS")]
+    delay_ms: Option<f64>,
+
+    /// Write one CSV row per tick (time, slave and master state, model,
+    /// task, mode, link counters) to this file.
+    #[arg(long, value_name = "FILE.csv")]
+    log: Option<PathBuf>,
+
+    /// Stop after this many seconds (default: run until Ctrl-C).
+    #[arg(long, value_name = "SECONDS")]
+    duration: Option<f64>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprintln!("mmt-host: error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The configuration with the command line's overrides, validated.
+fn config(cli: &Cli) -> Result<Config, String> {
+    let mut cfg = match &cli.config {
+        Some(path) => Config::load(path).map_err(|e| e.to_string())?,
+        None => Config::default(),
+    };
+    if let Some(name) = &cli.architecture {
+        // clap already limited the value to the three names.
+        cfg.architecture = architecture_serde::parse(name)
+            .ok_or_else(|| format!("--architecture: unknown `{name}`"))?;
+    }
+    if let Some(d) = cli.delay_ms {
+        if !(d.is_finite() && (0.0..=MAX_DELAY_MS).contains(&d)) {
+            return Err(format!(
+                "--delay-ms: {d} is outside 0..={MAX_DELAY_MS} ms (one way)"
+            ));
+        }
+        cfg.delay_ms_up = d;
+        cfg.delay_ms_down = d;
+    }
+    cfg.validate().map_err(|e| e.to_string())?;
+    if let Some(d) = cli.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(format!(
+                "--duration: {d} is not a positive number of seconds"
+            ));
+        }
+    }
+    Ok(cfg)
+}
+
+fn run(cli: &Cli) -> Result<(), String> {
+    let cfg = config(cli)?;
+    let mut master =
+        SerialLink::open(Peer::Master, &cli.master, cli.baud).map_err(|e| e.to_string())?;
+    let mut slave =
+        SerialLink::open(Peer::Slave, &cli.slave, cli.baud).map_err(|e| e.to_string())?;
+    let mut log = match &cli.log {
+        Some(path) => {
+            let f = File::create(path)
+                .map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
+            let mut w = BufWriter::with_capacity(1 << 16, f);
+            writeln!(w, "{}", LogRow::CSV_HEADER)
+                .map_err(|e| format!("cannot write the log {}: {e}", path.display()))?;
+            Some(w)
+        }
+        None => None,
+    };
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst)) {
+            eprintln!("mmt-host: warning: Ctrl-C handler not installed ({e}); use --duration");
+        }
+    }
+
+    eprintln!(
+        "mmt-host: {} | master {} | slave {} | {} baud | delay {} ms up, {} ms down",
+        architecture_serde::name(cfg.architecture),
+        cli.master,
+        cli.slave,
+        cli.baud,
+        cfg.delay_ms_up,
+        cfg.delay_ms_down
+    );
+    let mut engine = Engine::new(cfg);
+    let start = Instant::now();
+    let mut pacer = Pacer::new(Duration::from_micros(TICK_US), start);
+    let duration = cli.duration.map(Duration::from_secs_f64);
+    let mut status = Status::new(start);
+    let mut rx = Vec::with_capacity(4096);
+
+    while !stop.load(Ordering::SeqCst) {
+        let now = pacer.wait();
+        let now_us = now.duration_since(start).as_micros() as u64;
+        if duration.is_some_and(|d| now.duration_since(start) >= d) {
+            break;
+        }
+        for (link, peer) in [(&mut master, Peer::Master), (&mut slave, Peer::Slave)] {
+            if link.poll_reopen(now) {
+                engine.reset_link(peer);
+            }
+            rx.clear();
+            if link.read(&mut rx, now) > 0 {
+                match peer {
+                    Peer::Master => engine.on_master_bytes(now_us, &rx),
+                    Peer::Slave => engine.on_slave_bytes(now_us, &rx),
+                }
+            }
+        }
+        let out = engine.tick(now_us);
+        master.write(&out.to_master, now);
+        slave.write(&out.to_slave, now);
+
+        if let Some(w) = &mut log {
+            if let Err(e) = out.log.write_csv(w) {
+                eprintln!("mmt-host: log write failed ({e}); logging stopped, control goes on");
+                log = None;
+            }
+        }
+        for e in engine.take_events() {
+            eprintln!("mmt-host: {e}");
+        }
+        for link in [&mut master, &mut slave] {
+            for e in link.take_events() {
+                eprintln!("mmt-host: {e}");
+            }
+        }
+        if now.duration_since(status.since) >= Duration::from_secs(1) {
+            eprintln!("{}", status.line(now, &pacer, engine.stats()));
+        }
+    }
+
+    let now = Instant::now();
+    let bytes = engine.shutdown(now.duration_since(start).as_micros() as u64);
+    slave.write(&bytes, now);
+    let mut result = Ok(());
+    if let Some(mut w) = log {
+        if let Err(e) = w.flush() {
+            result = Err(format!("log flush failed: {e}"));
+        }
+    }
+    eprintln!(
+        "{}",
+        summary(
+            now.duration_since(start),
+            &pacer,
+            engine.stats(),
+            [&master, &slave]
+        )
+    );
+    result
+}
+
+/// The once-a-second status line.
+struct Status {
+    since: Instant,
+    ticks: u64,
+    late: u64,
+    frames: [(u64, u64); 2],
+}
+
+impl Status {
+    fn new(start: Instant) -> Self {
+        Self {
+            since: start,
+            ticks: 0,
+            late: 0,
+            frames: [(0, 0); 2],
+        }
+    }
+
+    fn line(&mut self, now: Instant, pacer: &Pacer, st: &LinkStats) -> String {
+        let dt = now.duration_since(self.since).as_secs_f64();
+        let rate = (pacer.ticks - self.ticks) as f64 / dt;
+        let mut s = format!(
+            "mmt-host: {:.0} s | {rate:.1} Hz, late {} (total {}) | ",
+            now.duration_since(pacer.start()).as_secs_f64(),
+            pacer.late - self.late,
+            pacer.late
+        );
+        for (i, (peer, p)) in [(Peer::Master, &st.master), (Peer::Slave, &st.slave)]
+            .into_iter()
+            .enumerate()
+        {
+            let (fin, fout) = self.frames[i];
+            s += &format!(
+                "{peer} {}: in {:.0}/s out {:.0}/s bad {} lost {} | ",
+                if p.session { "up" } else { "no session" },
+                (p.frames_in - fin) as f64 / dt,
+                (p.frames_out - fout) as f64 / dt,
+                p.bad(),
+                p.seq.lost
+            );
+            self.frames[i] = (p.frames_in, p.frames_out);
+        }
+        s += &match st.rtt_us {
+            Some(r) => format!("round trip {:.1} ms", r as f64 / 1e3),
+            None => "round trip -".to_owned(),
+        };
+        self.since = now;
+        self.ticks = pacer.ticks;
+        self.late = pacer.late;
+        s
+    }
+}
+
+/// The exit line, `key=value` pairs (tests and scripts parse it).
+fn summary(elapsed: Duration, pacer: &Pacer, st: &LinkStats, links: [&SerialLink; 2]) -> String {
+    let h = &pacer.lateness;
+    let pct = |p| h.percentile(p).map_or("-".to_owned(), |v| v.to_string());
+    let opt = |v: Option<u64>| v.map_or("-".to_owned(), |v| v.to_string());
+    let mut s = format!(
+        "mmt-host: summary elapsed_s={:.3} ticks={} rate_hz={:.2} late={} skipped={} \
+         lateness_p50_us={} lateness_p99_us={} lateness_max_us={}",
+        elapsed.as_secs_f64(),
+        pacer.ticks,
+        pacer.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
+        pacer.late,
+        pacer.skipped,
+        pct(0.5),
+        pct(0.99),
+        h.max()
+    );
+    for (link, p) in links.into_iter().zip([&st.master, &st.slave]) {
+        let n = link.peer();
+        s += &format!(
+            " {n}_in={} {n}_out={} {n}_bad={} {n}_lost={} {n}_duplicates={} {n}_sessions={} \
+             {n}_refusals={} {n}_port_errors={} {n}_reopens={} {n}_tx_dropped={}",
+            p.frames_in,
+            p.frames_out,
+            p.bad(),
+            p.seq.lost,
+            p.seq.duplicates,
+            p.sessions,
+            p.refusals,
+            link.stats().errors,
+            link.stats().reopens,
+            link.stats().tx_dropped
+        );
+    }
+    s += &format!(
+        " master_down_ticks={} slave_silent_ticks={} rtt_min_us={} rtt_max_us={}",
+        st.master_down_ticks,
+        st.slave_silent_ticks,
+        opt(st.rtt_min_us),
+        opt(st.rtt_max_us)
+    );
+    s
+}

@@ -1,0 +1,136 @@
+//! Wall-clock pacing of the 1 kHz loop: absolute deadlines (no drift),
+//! sleep until shortly before the deadline, then spin the rest, and a
+//! histogram of how late each tick started.
+
+use std::thread;
+use std::time::{Duration, Instant};
+
+/// Lateness above which a tick counts as late, us (a fifth of a period).
+pub const LATE_US: u64 = 200;
+/// Behind by more than this (machine suspended, debugger), the missed ticks
+/// are skipped instead of run back to back, us.
+pub const MAX_BEHIND_US: u64 = 50_000;
+/// Time before a deadline where sleeping stops and spinning starts; covers
+/// Linux's 50 us default timer slack plus wake-up latency.
+pub const SPIN_US: u64 = 150;
+
+/// Counts of microsecond values, 1 us bins up to a bound, then one
+/// overflow bin (the maximum is still exact).
+#[derive(Debug, Clone)]
+pub struct Histogram {
+    bins: Vec<u64>,
+    overflow: u64,
+    count: u64,
+    max: u64,
+}
+
+impl Histogram {
+    /// Exact percentiles up to `bound_us`.
+    pub fn new(bound_us: usize) -> Self {
+        Self {
+            bins: vec![0; bound_us],
+            overflow: 0,
+            count: 0,
+            max: 0,
+        }
+    }
+
+    pub fn record(&mut self, us: u64) {
+        match self.bins.get_mut(us as usize) {
+            Some(b) => *b += 1,
+            None => self.overflow += 1,
+        }
+        self.count += 1;
+        self.max = self.max.max(us);
+    }
+
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    pub fn max(&self) -> u64 {
+        self.max
+    }
+
+    /// Smallest value with at least `p` (0..=1) of the samples at or below
+    /// it; values beyond the bound report the maximum. `None` when empty.
+    pub fn percentile(&self, p: f64) -> Option<u64> {
+        if self.count == 0 {
+            return None;
+        }
+        let rank = ((p.clamp(0.0, 1.0) * self.count as f64).ceil() as u64).max(1);
+        let mut seen = 0;
+        for (us, &n) in self.bins.iter().enumerate() {
+            seen += n;
+            if seen >= rank {
+                return Some(us as u64);
+            }
+        }
+        Some(self.max)
+    }
+}
+
+/// Paces a loop at a fixed period on the wall clock.
+#[derive(Debug, Clone)]
+pub struct Pacer {
+    period: Duration,
+    start: Instant,
+    next: Instant,
+    /// Ticks started.
+    pub ticks: u64,
+    /// Ticks that started more than [`LATE_US`] after their deadline.
+    pub late: u64,
+    /// Deadlines given up after falling [`MAX_BEHIND_US`] behind.
+    pub skipped: u64,
+    /// Lateness of every tick, us.
+    pub lateness: Histogram,
+}
+
+impl Pacer {
+    /// First deadline one period after `start`.
+    pub fn new(period: Duration, start: Instant) -> Self {
+        Self {
+            period,
+            start,
+            next: start + period,
+            ticks: 0,
+            late: 0,
+            skipped: 0,
+            lateness: Histogram::new(100_000),
+        }
+    }
+
+    pub fn start(&self) -> Instant {
+        self.start
+    }
+
+    /// Wait for the next deadline; returns the time the tick starts.
+    pub fn wait(&mut self) -> Instant {
+        let spin = Duration::from_micros(SPIN_US);
+        let now = Instant::now();
+        if let Some(d) = self.next.checked_duration_since(now) {
+            if d > spin {
+                thread::sleep(d - spin);
+            }
+            while Instant::now() < self.next {
+                std::hint::spin_loop();
+            }
+        }
+        let now = Instant::now();
+        let late = now.saturating_duration_since(self.next);
+        let late_us = late.as_micros() as u64;
+        self.ticks += 1;
+        self.lateness.record(late_us);
+        if late_us > LATE_US {
+            self.late += 1;
+        }
+        self.next += self.period;
+        if late_us > MAX_BEHIND_US {
+            let behind = now.saturating_duration_since(self.next);
+            let missed = (behind.as_nanos() / self.period.as_nanos().max(1)) as u64;
+            self.skipped += missed;
+            self.next += self.period * missed.min(u32::MAX as u64) as u32;
+        }
+        now
+    }
+}
