@@ -1,1 +1,270 @@
-//! (being written)
+//! Emulated boards.
+//!
+//! - Master board: the real [`firmware::Board`] over emulated parts: joint
+//!   encoders ([`firmware::Encoders`]), three PWM channels and direction
+//!   pins (embedded-hal 1.0 `SetDutyCycle` and `OutputPin`, driven by the
+//!   firmware's own [`PwmDirMotors`]) and a serial port (embedded-io
+//!   `Read + ReadReady + Write`) backed by in-memory byte queues.
+//! - Slave board: there is no slave firmware; [`SlaveBoard`] is the robot's
+//!   side of the host link: it answers `Hello`, applies each
+//!   `SlaveCommand.force` to the arm and sends a `SlaveState` every tick.
+
+use core::convert::Infallible;
+use std::collections::VecDeque;
+
+use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
+use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
+use embedded_io::{ErrorType as IoErrorType, Read, ReadReady, Write};
+use firmware::board::duty_to_torque;
+use firmware::{Board, BoardConfig, Encoders, MasterCore, Phantom, PwmDirMotors};
+use protocol::frame::{encode_array, Decoder};
+use protocol::{
+    DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION,
+};
+
+use crate::plant::SlaveArm;
+
+/// PWM resolution of the emulated motor drivers (an 84 MHz timer at 20 kHz).
+pub const PWM_MAX_DUTY: u16 = 4200;
+
+/// Joint encoders whose counts the simulator sets before every tick.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SimEncoders {
+    pub counts: [i32; 3],
+}
+
+impl Encoders for SimEncoders {
+    type Error = Infallible;
+    fn read(&mut self) -> Result<[i32; 3], Infallible> {
+        Ok(self.counts)
+    }
+}
+
+/// One PWM channel.
+#[derive(Debug, Clone, Copy)]
+pub struct SimPwm {
+    pub duty: u16,
+    pub max: u16,
+}
+
+impl Default for SimPwm {
+    fn default() -> Self {
+        Self {
+            duty: 0,
+            max: PWM_MAX_DUTY,
+        }
+    }
+}
+
+impl PwmErrorType for SimPwm {
+    type Error = Infallible;
+}
+
+impl SetDutyCycle for SimPwm {
+    fn max_duty_cycle(&self) -> u16 {
+        self.max
+    }
+    fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Infallible> {
+        self.duty = duty.min(self.max);
+        Ok(())
+    }
+}
+
+/// A direction pin.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SimPin {
+    pub high: bool,
+}
+
+impl PinErrorType for SimPin {
+    type Error = Infallible;
+}
+
+impl OutputPin for SimPin {
+    fn set_low(&mut self) -> Result<(), Infallible> {
+        self.high = false;
+        Ok(())
+    }
+    fn set_high(&mut self) -> Result<(), Infallible> {
+        self.high = true;
+        Ok(())
+    }
+}
+
+/// A serial port: bytes the host sent wait in `rx`, bytes the board wrote
+/// collect in `tx`.
+#[derive(Debug, Clone, Default)]
+pub struct SimSerial {
+    pub rx: VecDeque<u8>,
+    pub tx: Vec<u8>,
+}
+
+impl IoErrorType for SimSerial {
+    type Error = Infallible;
+}
+
+impl Read for SimSerial {
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
+        let n = buf.len().min(self.rx.len());
+        for (b, v) in buf.iter_mut().zip(self.rx.drain(..n)) {
+            *b = v;
+        }
+        Ok(n)
+    }
+}
+
+impl ReadReady for SimSerial {
+    fn read_ready(&mut self) -> Result<bool, Infallible> {
+        Ok(!self.rx.is_empty())
+    }
+}
+
+impl Write for SimSerial {
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
+        self.tx.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> Result<(), Infallible> {
+        Ok(())
+    }
+}
+
+pub type SimMotors = PwmDirMotors<SimPwm, SimPin>;
+
+/// The real firmware board on emulated hardware.
+pub type SimMasterBoard = Board<Phantom, SimEncoders, SimMotors, SimSerial>;
+
+/// Full-duty torque of each joint, uNm (what the firmware core also uses).
+pub fn torque_limits_unm(cfg: &BoardConfig) -> [u32; 3] {
+    let mut l = [0u32; 3];
+    for (o, &t) in l.iter_mut().zip(cfg.torque_limit.iter()) {
+        *o = (t.abs() as f64 * 1e6).round().min(u32::MAX as f64) as u32;
+    }
+    l
+}
+
+/// The firmware's board with the PHANToM kinematics of `cfg`.
+pub fn master_board(cfg: &BoardConfig) -> SimMasterBoard {
+    let core = MasterCore::new(cfg, Phantom::new(cfg));
+    let motors = PwmDirMotors::new(
+        [SimPwm::default(); 3],
+        [SimPin::default(); 3],
+        torque_limits_unm(cfg),
+    );
+    Board::new(core, SimEncoders::default(), motors, SimSerial::default())
+}
+
+/// Joint torques (Nm) the emulated motors produce now: the inverse of the
+/// firmware's duty mapping (`firmware::board` module docs).
+pub fn motor_torques(board: &mut SimMasterBoard, limits_unm: [u32; 3]) -> [f64; 3] {
+    let (pwm, dir) = board.motors_mut().channels();
+    let mut tau = [0.0; 3];
+    for j in 0..3 {
+        tau[j] = duty_to_torque(pwm[j].duty, pwm[j].max, dir[j].high, limits_unm[j]) as f64 * 1e-6;
+    }
+    tau
+}
+
+/// Identity the emulated slave board reports.
+pub const SLAVE_DEVICE_ID: u32 = 0x5052_0002;
+/// "Firmware" version of the emulated slave board.
+pub const SLAVE_FIRMWARE: u16 = 0x0100;
+
+/// The robot's end of the host link.
+#[derive(Debug, Clone)]
+pub struct SlaveBoard {
+    decoder: Decoder,
+    session: bool,
+    seq: u16,
+    /// Time of the newest command, us.
+    last_cmd_us: Option<u64>,
+    timeout_us: u64,
+    /// Commands applied and Hellos answered.
+    pub commands: u64,
+    pub hellos: u64,
+}
+
+impl SlaveBoard {
+    /// `timeout` (s): without a command for that long the actuator force is
+    /// set to zero.
+    pub fn new(timeout: f64) -> Self {
+        Self {
+            decoder: Decoder::new(),
+            session: false,
+            seq: 0,
+            last_cmd_us: None,
+            timeout_us: (timeout * 1e6).round().max(1.0) as u64,
+            commands: 0,
+            hellos: 0,
+        }
+    }
+
+    pub fn decoder(&self) -> &Decoder {
+        &self.decoder
+    }
+
+    pub fn session(&self) -> bool {
+        self.session
+    }
+
+    /// Bytes from the host; replies (HelloAck) are appended to `out`.
+    pub fn receive(&mut self, now_us: u64, bytes: &[u8], arm: &mut SlaveArm, out: &mut Vec<u8>) {
+        let mut pkts = Vec::new();
+        self.decoder.feed(bytes, |r| {
+            if let Ok(p) = r {
+                pkts.push(p);
+            }
+        });
+        for p in pkts {
+            match p {
+                Packet::Hello(_) => {
+                    // A new session starts with every Hello (host restart).
+                    self.hellos += 1;
+                    self.session = true;
+                    self.seq = 0;
+                    let ack = Packet::HelloAck(HelloAck {
+                        version: PROTOCOL_VERSION,
+                        device: DeviceKind::Slave,
+                        device_id: SLAVE_DEVICE_ID,
+                        firmware: SLAVE_FIRMWARE,
+                        accepted: true,
+                    });
+                    let (f, n) = encode_array(&ack);
+                    out.extend_from_slice(&f[..n]);
+                }
+                Packet::SlaveCommand(c) if self.session => {
+                    self.commands += 1;
+                    arm.command(c.force.to_si());
+                    self.last_cmd_us = Some(now_us);
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// One board tick: the command watchdog, then the state report (with a
+    /// fresh sensor sample) appended to `out` while a session is open.
+    pub fn tick(&mut self, now_us: u64, arm: &mut SlaveArm, out: &mut Vec<u8>) -> f64 {
+        let stale = match self.last_cmd_us {
+            Some(t) => now_us.saturating_sub(t) > self.timeout_us,
+            None => true,
+        };
+        if stale {
+            arm.command(0.0);
+        }
+        let f_sensor = arm.sensor();
+        if self.session {
+            let st = Packet::SlaveState(SlaveState {
+                seq: self.seq,
+                t_slave_us: now_us as u32,
+                x_s: Pos::from_si(arm.x),
+                v_s: Vel::from_si(arm.v),
+                f_sensor: Force::from_si(f_sensor),
+            });
+            self.seq = self.seq.wrapping_add(1);
+            let (f, n) = encode_array(&st);
+            out.extend_from_slice(&f[..n]);
+        }
+        f_sensor
+    }
+}

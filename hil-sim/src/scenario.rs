@@ -1,1 +1,338 @@
-//! (being written)
+//! Scenario files: one TOML file per experiment (DESIGN.md section 4).
+//!
+//! ```toml
+//! id = "fig2c"
+//! duration = 9.0          # s
+//! seed = 1                # sensor noise stream
+//! [controller]            # host::config::Config (architecture, delays, gains)
+//! architecture = "model-mediated"
+//! [master]                # master device plant (plant::MasterDeviceParams)
+//! [operator]              # hand impedance and script
+//! stiffness = 500.0
+//! damping = 10.0
+//! trajectory = [[0.0, 0.0], [1.0, 0.06]]   # [t s, hand target m]
+//! force = [[0.0, 0.0]]                     # [t s, push N], added
+//! [slave]                 # slave arm plant (plant::SlaveArmParams)
+//! [[environment]]         # any number of elements, summed
+//! kind = "wall"           # wall | spring | sliding
+//! x = 0.04
+//! removed_at = 6.0
+//! ```
+//! Unknown keys are refused; every value is validated and an error names
+//! its key and the reason.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use host::config::{Config, ConfigError};
+use serde::Deserialize;
+
+use crate::plant::{EnvElement, Hand, MasterDeviceParams, SlaveArmParams, Waypoints};
+
+/// The operator: hand impedance and its script.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OperatorSpec {
+    /// Hand stiffness toward the scripted target, N/m.
+    pub stiffness: f64,
+    /// Hand damping, Ns/m.
+    pub damping: f64,
+    /// Hand mass, kg, added to the device mass.
+    pub mass: f64,
+    /// Quintic smoothstep between waypoints (else linear).
+    pub smooth: bool,
+    /// Hand target waypoints `[t, x]` (s, m); empty = no position target.
+    pub trajectory: Vec<[f64; 2]>,
+    /// Scripted push waypoints `[t, F]` (s, N), added to the impedance.
+    pub force: Vec<[f64; 2]>,
+}
+
+impl Default for OperatorSpec {
+    fn default() -> Self {
+        Self {
+            stiffness: 500.0,
+            damping: 10.0,
+            mass: 0.0,
+            smooth: true,
+            trajectory: Vec::new(),
+            force: Vec::new(),
+        }
+    }
+}
+
+impl OperatorSpec {
+    pub fn hand(&self) -> Hand {
+        let pts = |v: &[[f64; 2]]| v.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>();
+        Hand {
+            stiffness: self.stiffness,
+            damping: self.damping,
+            mass: self.mass,
+            trajectory: Waypoints::new(pts(&self.trajectory), self.smooth),
+            push: Waypoints::new(pts(&self.force), self.smooth),
+        }
+    }
+}
+
+/// Link impairments on the byte pipes, per frame (on top of the host's
+/// delay line).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct LinkSpec {
+    /// Probability that a frame is dropped.
+    pub loss: f64,
+    /// Probability that one byte of a frame is flipped.
+    pub corrupt: f64,
+}
+
+/// One experiment.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub id: String,
+    #[serde(default)]
+    pub description: String,
+    /// Simulated duration, s.
+    pub duration: f64,
+    /// Seed of every random stream of the run.
+    #[serde(default)]
+    pub seed: u64,
+    /// Physics substeps per 1 ms control tick.
+    #[serde(default = "default_substeps")]
+    pub substeps: u32,
+    #[serde(default)]
+    pub controller: Config,
+    #[serde(default)]
+    pub master: MasterDeviceParams,
+    #[serde(default)]
+    pub operator: OperatorSpec,
+    #[serde(default)]
+    pub slave: SlaveArmParams,
+    #[serde(default)]
+    pub environment: Vec<EnvElement>,
+    #[serde(default)]
+    pub link: LinkSpec,
+}
+
+fn default_substeps() -> u32 {
+    10
+}
+
+/// Why a scenario was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScenarioError {
+    /// TOML syntax, unknown key or wrong type (the parser's message shows
+    /// the line and key).
+    Parse(String),
+    /// A value out of range: dotted key and reason.
+    Invalid { key: String, reason: String },
+    Io { path: PathBuf, reason: String },
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ScenarioError::Parse(m) => write!(f, "scenario: {m}"),
+            ScenarioError::Invalid { key, reason } => write!(f, "scenario key `{key}`: {reason}"),
+            ScenarioError::Io { path, reason } => {
+                write!(f, "scenario file {}: {reason}", path.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+fn invalid(key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
+    ScenarioError::Invalid {
+        key: key.into(),
+        reason: reason.into(),
+    }
+}
+
+fn check(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
+    if !v.is_finite() {
+        return Err(invalid(key, format!("must be a finite number (got {v})")));
+    }
+    if v < lo || v > hi {
+        return Err(invalid(key, format!("must be between {lo} and {hi} (got {v})")));
+    }
+    Ok(())
+}
+
+fn check_waypoints(key: &str, pts: &[[f64; 2]], lo: f64, hi: f64) -> Result<(), ScenarioError> {
+    let mut prev = f64::NEG_INFINITY;
+    for (i, p) in pts.iter().enumerate() {
+        let k = format!("{key}[{i}]");
+        check(&k, p[0], 0.0, 1e4)?;
+        check(&k, p[1], lo, hi)?;
+        if p[0] < prev {
+            return Err(invalid(
+                k,
+                format!("times must not decrease ({} after {prev})", p[0]),
+            ));
+        }
+        prev = p[0];
+    }
+    Ok(())
+}
+
+impl Scenario {
+    /// Parse and validate a TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Read, parse and validate a scenario file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        Scenario::from_toml_str(&text).map_err(|e| match e {
+            ScenarioError::Parse(m) => ScenarioError::Parse(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// The scenarios of DESIGN.md section 4 shipped with the crate.
+    pub fn builtin() -> Vec<(&'static str, &'static str)> {
+        vec![
+            ("fig2a", include_str!("../scenarios/fig2a.toml")),
+            ("fig2b", include_str!("../scenarios/fig2b.toml")),
+            (
+                "fig2b-unstable",
+                include_str!("../scenarios/fig2b-unstable.toml"),
+            ),
+            ("fig2c", include_str!("../scenarios/fig2c.toml")),
+            ("fig2d", include_str!("../scenarios/fig2d.toml")),
+            ("fig3a", include_str!("../scenarios/fig3a.toml")),
+            ("fig3b", include_str!("../scenarios/fig3b.toml")),
+            ("fig3c", include_str!("../scenarios/fig3c.toml")),
+            ("fig3d", include_str!("../scenarios/fig3d.toml")),
+        ]
+    }
+
+    /// A shipped scenario by id, parsed.
+    pub fn builtin_by_id(id: &str) -> Option<Result<Scenario, ScenarioError>> {
+        Self::builtin()
+            .into_iter()
+            .find(|(i, _)| *i == id)
+            .map(|(_, text)| Scenario::from_toml_str(text))
+    }
+
+    /// Round-trip delay of the controller, s.
+    pub fn round_trip_delay(&self) -> f64 {
+        (self.controller.delay_ms_up + self.controller.delay_ms_down) * 1e-3
+    }
+
+    /// Refuse values the simulation cannot run with.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        if self.id.trim().is_empty() {
+            return Err(invalid("id", "must not be empty"));
+        }
+        check("duration", self.duration, 0.001, 3600.0)?;
+        if !(1..=1000).contains(&self.substeps) {
+            return Err(invalid(
+                "substeps",
+                format!("must be between 1 and 1000 (got {})", self.substeps),
+            ));
+        }
+        self.controller.validate().map_err(|e| match e {
+            ConfigError::Invalid { key, reason } => invalid(format!("controller.{key}"), reason),
+            other => invalid("controller", other.to_string()),
+        })?;
+
+        let m = &self.master;
+        check("master.mass", m.mass, 1e-3, 100.0)?;
+        check("master.friction", m.friction, 0.0, 100.0)?;
+        check("master.friction_static", m.friction_static, 0.0, 100.0)?;
+        check("master.damping", m.damping, 0.0, 1e4)?;
+        check("master.travel", m.travel, 0.001, 0.2)?;
+        check("master.x0", m.x0, -m.travel, m.travel)?;
+
+        let o = &self.operator;
+        check("operator.stiffness", o.stiffness, 0.0, 1e5)?;
+        check("operator.damping", o.damping, 0.0, 1e4)?;
+        check("operator.mass", o.mass, 0.0, 100.0)?;
+        check_waypoints("operator.trajectory", &o.trajectory, -0.5, 0.5)?;
+        check_waypoints("operator.force", &o.force, -1e3, 1e3)?;
+
+        let s = &self.slave;
+        check("slave.mass", s.mass, 1e-3, 1e3)?;
+        check("slave.friction", s.friction, 0.0, 1e3)?;
+        check("slave.friction_static", s.friction_static, 0.0, 1e3)?;
+        check("slave.damping", s.damping, 0.0, 1e5)?;
+        check("slave.force_limit", s.force_limit, 0.0, 1e4)?;
+        check("slave.tool_mass", s.tool_mass, 1e-3, 100.0)?;
+        check("slave.tool_stiffness", s.tool_stiffness, 1.0, 1e7)?;
+        check("slave.tool_damping", s.tool_damping, 0.0, 1e5)?;
+        check("slave.backlash", s.backlash, 0.0, 0.05)?;
+        check("slave.sensor_noise", s.sensor_noise, 0.0, 100.0)?;
+        check("slave.command_timeout", s.command_timeout, 0.001, 10.0)?;
+        check("slave.x0", s.x0, -1.0, 1.0)?;
+
+        for (i, el) in self.environment.iter().enumerate() {
+            let k = |f: &str| format!("environment[{i}].{f}");
+            match *el {
+                EnvElement::Wall {
+                    x,
+                    stiffness,
+                    damping,
+                    removed_at,
+                }
+                | EnvElement::Spring {
+                    x,
+                    stiffness,
+                    damping,
+                    removed_at,
+                } => {
+                    check(&k("x"), x, -1.0, 1.0)?;
+                    check(&k("stiffness"), stiffness, 0.0, 1e7)?;
+                    check(&k("damping"), damping, 0.0, 1e5)?;
+                    if let Some(t) = removed_at {
+                        check(&k("removed_at"), t, 0.0, 1e4)?;
+                    }
+                }
+                EnvElement::Sliding {
+                    x,
+                    mass,
+                    friction,
+                    friction_static,
+                    stiffness,
+                    damping,
+                } => {
+                    check(&k("x"), x, -1.0, 1.0)?;
+                    check(&k("mass"), mass, 1e-3, 1e3)?;
+                    check(&k("friction"), friction, 0.0, 1e4)?;
+                    check(&k("friction_static"), friction_static, 0.0, 1e4)?;
+                    check(&k("stiffness"), stiffness, 0.0, 1e7)?;
+                    check(&k("damping"), damping, 0.0, 1e5)?;
+                }
+            }
+        }
+        // The stiffest contact must be integrable at the chosen rate.
+        let dt = 1e-3 / self.substeps as f64;
+        let k_max = self
+            .environment
+            .iter()
+            .map(EnvElement::stiffness)
+            .fold(0.0, f64::max);
+        let omega = ((s.tool_stiffness + k_max) / s.tool_mass).sqrt();
+        if omega * dt > 0.5 {
+            return Err(invalid(
+                "substeps",
+                format!(
+                    "too few for the stiffest contact: omega*dt = {:.2} (keep it under 0.5)",
+                    omega * dt
+                ),
+            ));
+        }
+
+        check("link.loss", self.link.loss, 0.0, 1.0)?;
+        check("link.corrupt", self.link.corrupt, 0.0, 1.0)?;
+        Ok(())
+    }
+}
