@@ -76,8 +76,8 @@ impl Ramp {
     }
 
     /// Progress `min(elapsed / duration, 1)` in Q30; exactly `ONE_Q30` at or
-    /// after the end. `elapsed < 2^26` us here, `inv_q46 < 2^37`, so the
-    /// product stays below 2^63.
+    /// after the end. Below the end `elapsed < dur_us`, so the product is
+    /// below `dur_us * 2^46 / dur_us = 2^46`: no overflow.
     #[inline]
     pub fn progress(&self, elapsed_us: u32) -> i32 {
         if elapsed_us >= self.dur_us {

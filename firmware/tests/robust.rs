@@ -1,0 +1,180 @@
+//! No input makes the core panic or break its limits: arbitrary encoder
+//! counts, clocks, packets, refused frames and raw bytes (proptest).
+
+use firmware::core::{MasterCore, TickInput};
+use firmware::{Axis, BoardConfig, Kinematics, Linear1Dof, Phantom};
+use proptest::prelude::*;
+use protocol::frame::{Decoder, FrameError};
+use protocol::{
+    Architecture, Force, Hello, HostToMaster, MasterParams, Model, Packet, Pos, Vel,
+    PROTOCOL_VERSION,
+};
+
+#[derive(Debug, Clone)]
+enum Op {
+    Tick { dt: u32, counts: [i32; 3] },
+    Rx(Result<Packet, FrameError>),
+    Bytes(Vec<u8>),
+}
+
+fn arch() -> impl Strategy<Value = Architecture> {
+    prop_oneof![
+        Just(Architecture::ModelMediated),
+        Just(Architecture::PositionPosition),
+        Just(Architecture::PositionForce),
+    ]
+}
+
+fn hello() -> impl Strategy<Value = Packet> {
+    (
+        prop_oneof![3 => Just(PROTOCOL_VERSION), 1 => any::<u16>()],
+        arch(),
+        any::<(u32, u16, u16, u16, u16, u32, u32, i32)>(),
+    )
+        .prop_map(|(version, architecture, p)| {
+            Packet::Hello(Hello {
+                version,
+                architecture,
+                params: MasterParams {
+                    kp_m: p.0,
+                    t_move_ms: p.1,
+                    t_fade_ms: p.2,
+                    watchdog_ms: p.3,
+                    alpha_milli: p.4,
+                    kp_pp: p.5,
+                    kv_pp: p.6,
+                    f_max: Force::from_raw(p.7),
+                },
+            })
+        })
+}
+
+fn host() -> impl Strategy<Value = Packet> {
+    (any::<(u16, u32, bool, i32, u8)>(), any::<(i32, i32, i32)>()).prop_map(
+        |((seq, t_echo_us, wall, x, jump_epoch), (xs, vs, fe))| {
+            Packet::HostToMaster(HostToMaster {
+                seq,
+                t_echo_us,
+                model: if wall {
+                    Model::Wall {
+                        x_obj: Pos::from_raw(x),
+                    }
+                } else {
+                    Model::NoObject
+                },
+                jump_epoch,
+                x_s: Pos::from_raw(xs),
+                v_s: Vel::from_raw(vs),
+                f_e: Force::from_raw(fe),
+            })
+        },
+    )
+}
+
+fn frame_error() -> impl Strategy<Value = FrameError> {
+    prop_oneof![
+        Just(FrameError::Crc),
+        Just(FrameError::Cobs),
+        Just(FrameError::Oversized),
+        any::<u16>().prop_map(|got| FrameError::VersionMismatch { got }),
+    ]
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    prop_oneof![
+        6 => (prop_oneof![4 => 900u32..1100, 1 => any::<u32>()], any::<[i32; 3]>())
+            .prop_map(|(dt, counts)| Op::Tick { dt, counts }),
+        1 => hello().prop_map(|p| Op::Rx(Ok(p))),
+        4 => host().prop_map(|p| Op::Rx(Ok(p))),
+        1 => frame_error().prop_map(|e| Op::Rx(Err(e))),
+        1 => proptest::collection::vec(any::<u8>(), 0..80).prop_map(Op::Bytes),
+    ]
+}
+
+fn run<K: Kinematics>(mut core: MasterCore<K>, cfg: &BoardConfig, ops: &[Op]) {
+    let mut now = 0u32;
+    let mut dec = Decoder::new();
+    let limits: Vec<i32> = cfg
+        .torque_limit
+        .iter()
+        .map(|t| (*t as f64 * 1e6).round() as i32)
+        .collect();
+    for op in ops {
+        match op {
+            Op::Tick { dt, counts } => {
+                now = now.wrapping_add(*dt);
+                let out = core.tick(&TickInput {
+                    now_us: now,
+                    encoders: *counts,
+                    rx: None,
+                });
+                let t = core.telemetry();
+                for j in 0..3 {
+                    assert!(out.torques[j].abs() <= limits[j], "torque limit");
+                }
+                assert!(t.f_m_un.abs() <= 20_000_000, "board force limit");
+                assert!(t.f_task_un >= 0, "F_task >= 0");
+                assert!(t.x_proxy_nm <= t.x_m_nm);
+                if let Some(o) = t.x_obj_nm {
+                    assert!(t.x_proxy_nm <= o);
+                }
+                if !t.session {
+                    assert_eq!(out.torques, [0; 3]);
+                }
+            }
+            Op::Rx(r) => core.receive(now, *r),
+            Op::Bytes(b) => dec.feed(b, |r| core.receive(now, r)),
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn phantom_core_survives_anything(ops in proptest::collection::vec(op(), 1..300)) {
+        let cfg = BoardConfig::default();
+        run(MasterCore::new(&cfg, Phantom::new(&cfg)), &cfg, &ops);
+    }
+
+    #[test]
+    fn linear_core_survives_anything(
+        ops in proptest::collection::vec(op(), 1..300),
+        nm_per_count in any::<i32>(),
+    ) {
+        let cfg = BoardConfig::default();
+        run(MasterCore::new(&cfg, Linear1Dof::new(Axis::X, nm_per_count)), &cfg, &ops);
+    }
+
+    #[test]
+    fn any_board_config_is_safe(
+        l in any::<(f32, f32)>(),
+        cpr in any::<[u32; 3]>(),
+        home in any::<[f32; 3]>(),
+        gains in any::<(f32, f32, f32)>(),
+        ops in proptest::collection::vec(op(), 1..100),
+    ) {
+        let cfg = BoardConfig {
+            l1: l.0,
+            l2: l.1,
+            encoder_counts_per_rev: cpr,
+            home_q: home,
+            k_center: gains.0,
+            b_center: gains.1,
+            force_limit: gains.2,
+            ..BoardConfig::default()
+        };
+        let mut core = MasterCore::new(&cfg, Phantom::new(&cfg));
+        let mut now = 0u32;
+        for op in &ops {
+            match op {
+                Op::Tick { dt, counts } => {
+                    now = now.wrapping_add(*dt);
+                    core.tick(&TickInput { now_us: now, encoders: *counts, rx: None });
+                }
+                Op::Rx(r) => core.receive(now, *r),
+                Op::Bytes(_) => {}
+            }
+        }
+    }
+}
