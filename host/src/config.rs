@@ -72,6 +72,11 @@ pub struct Config {
     /// Time over which a mode switch hands the command from one law to the
     /// other (bumpless transfer), s.
     pub t_switch: f64,
+    /// After a master link outage the position command glides from where
+    /// the arm was held back to the task over at least `t_fade`, at most
+    /// this fast on average, m/s (a fast glide would shake the tool and its
+    /// inertia would read as contact).
+    pub link_recovery_speed: f64,
 
     // Master side (sent in the handshake).
     /// Haptic proxy stiffness `Kp_m`, N/m (eq. 4).
@@ -116,6 +121,7 @@ impl Default for Config {
             t_move: 0.5,
             detection_force_offset: false,
             t_switch: 0.02,
+            link_recovery_speed: 0.05,
             kp_m: 4000.0,
             watchdog_ms: 50.0,
             alpha: 0.1,
@@ -254,6 +260,7 @@ impl Config {
         within("t_move", self.t_move, 0.001, MAX_TIME_S, "s")?;
         positive("t_switch", self.t_switch)?;
         within("t_switch", self.t_switch, 0.001, MAX_TIME_S, "s")?;
+        positive("link_recovery_speed", self.link_recovery_speed)?;
 
         // Handshake integers: mN/m in u32 (4.29e6 N/m), ms in u16.
         within("kp_m", self.kp_m, 0.0, 4.0e6, "N/m")?;

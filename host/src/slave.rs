@@ -140,6 +140,7 @@ struct Params {
     friction_width: f64,
     t_fade: f64,
     t_switch: f64,
+    recovery_speed: f64,
     detection_force_offset: bool,
     kp_pp: f64,
     kv_pp: f64,
@@ -170,6 +171,7 @@ impl SlaveCore {
             friction_width: cfg.friction_comp_width.max(1e-9),
             t_fade: cfg.t_fade,
             t_switch: cfg.t_switch,
+            recovery_speed: cfg.link_recovery_speed.max(1e-6),
             detection_force_offset: cfg.detection_force_offset,
             kp_pp: cfg.kp_pp,
             kv_pp: cfg.kv_pp,
@@ -251,7 +253,9 @@ impl SlaveCore {
                         Architecture::ModelMediated => m.x_task,
                         _ => m.x_m,
                     };
-                    self.pos_offset = Fade::start(self.hold_pos - base, self.p.t_fade);
+                    let offset = self.hold_pos - base;
+                    let glide = self.p.t_fade.max(offset.abs() / self.p.recovery_speed);
+                    self.pos_offset = Fade::start(offset, glide);
                 }
                 match self.p.architecture {
                     Architecture::ModelMediated => {

@@ -1,0 +1,820 @@
+//! Physical claims of the slave core (paper 2.2, 2.5, 4.1, 4.3), each
+//! measured on a small 1-DOF simulated arm written here: 7 kg with 3 N
+//! Coulomb friction and stiction, a 0.3 kg tool on a flexible wrist
+//! (5000 N/m: 2 mm at 10 N), a wrist force sensor with seeded Gaussian
+//! noise, and a hard wall, a sliding object or an object that vanishes.
+//! The core is driven by a scripted task stream as the master would send it
+//! with no delay.
+
+use host::config::Config;
+use host::slave::{Jump, MasterSample, Mode, SlaveCore, SlaveInput, SlaveOutput};
+use protocol::Architecture;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const DT: f64 = 1e-3;
+const SUBSTEPS: usize = 100;
+
+/// The object in front of the tool.
+#[derive(Debug, Clone, Copy)]
+struct Object {
+    /// Surface position, m.
+    x: f64,
+    v: f64,
+    mass: f64,
+    /// Coulomb friction of the object on its surface, N; infinite = fixed.
+    friction: f64,
+    present: bool,
+}
+
+/// Arm, flexible tool, wrist sensor and environment.
+struct Rig {
+    x_a: f64,
+    v_a: f64,
+    x_t: f64,
+    v_t: f64,
+    arm_mass: f64,
+    arm_friction: f64,
+    tool_mass: f64,
+    k_flex: f64,
+    b_flex: f64,
+    k_wall: f64,
+    b_wall: f64,
+    obj: Object,
+    noise_rms: f64,
+    rng: ChaCha8Rng,
+}
+
+impl Rig {
+    fn new(obj: Object, seed: u64) -> Rig {
+        Rig {
+            x_a: 0.0,
+            v_a: 0.0,
+            x_t: 0.0,
+            v_t: 0.0,
+            arm_mass: 7.0,
+            arm_friction: 3.0,
+            tool_mass: 0.3,
+            k_flex: 5000.0,
+            b_flex: 20.0,
+            k_wall: 1e5,
+            b_wall: 100.0,
+            obj,
+            noise_rms: 0.2,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    fn wall(x: f64, seed: u64) -> Rig {
+        Rig::new(
+            Object {
+                x,
+                v: 0.0,
+                mass: 1.0,
+                friction: f64::INFINITY,
+                present: true,
+            },
+            seed,
+        )
+    }
+
+    fn flex_force(&self) -> f64 {
+        self.k_flex * (self.x_a - self.x_t) + self.b_flex * (self.v_a - self.v_t)
+    }
+
+    /// True contact force between tool and object, N (>= 0).
+    fn contact_force(&self) -> f64 {
+        if !self.obj.present || self.x_t <= self.obj.x {
+            return 0.0;
+        }
+        (self.k_wall * (self.x_t - self.obj.x) + self.b_wall * (self.v_t - self.obj.v)).max(0.0)
+    }
+
+    fn gauss(&mut self) -> f64 {
+        // Box-Muller.
+        let u1: f64 = self.rng.gen_range(f64::EPSILON..1.0);
+        let u2: f64 = self.rng.gen();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+
+    /// What the controller measures: arm position and velocity (the tool's
+    /// flexibility is invisible to the encoders) and the wrist force.
+    fn sense(&mut self) -> (f64, f64, f64) {
+        let f = self.flex_force() + self.noise_rms * self.gauss();
+        (self.x_a, self.v_a, f)
+    }
+
+    /// Apply actuator force `u` for one control period.
+    fn advance(&mut self, u: f64) {
+        let h = DT / SUBSTEPS as f64;
+        for _ in 0..SUBSTEPS {
+            let f_flex = self.flex_force();
+            let f_c = self.contact_force();
+            self.v_a = coulomb(self.v_a, u - f_flex, self.arm_mass, self.arm_friction, h);
+            self.v_t += h * (f_flex - f_c) / self.tool_mass;
+            if self.obj.friction.is_finite() {
+                self.obj.v = coulomb(self.obj.v, f_c, self.obj.mass, self.obj.friction, h);
+                self.obj.x += h * self.obj.v;
+            }
+            self.x_a += h * self.v_a;
+            self.x_t += h * self.v_t;
+        }
+    }
+}
+
+/// Velocity after `h` of a mass under `force` with Coulomb friction and
+/// stiction (static = kinetic = `friction`).
+fn coulomb(v: f64, force: f64, mass: f64, friction: f64, h: f64) -> f64 {
+    if v == 0.0 && force.abs() <= friction {
+        return 0.0;
+    }
+    let dir = if v != 0.0 { v.signum() } else { force.signum() };
+    let nv = v + h * (force - friction * dir) / mass;
+    if v != 0.0 && nv.signum() != v.signum() {
+        0.0
+    } else {
+        nv
+    }
+}
+
+/// One control tick of a run.
+#[derive(Debug, Clone, Copy)]
+struct Rec {
+    t: f64,
+    out: SlaveOutput,
+    task: Option<MasterSample>,
+    x_a: f64,
+    v_a: f64,
+    f_env: f64,
+}
+
+/// Run the core against the rig for `duration`; `task(t, last output)`
+/// plays the master (no delay) and may change the environment.
+fn run(
+    cfg: &Config,
+    rig: &mut Rig,
+    duration: f64,
+    mut task: impl FnMut(f64, &SlaveOutput, &mut Rig) -> Option<MasterSample>,
+) -> Vec<Rec> {
+    let mut core = SlaveCore::new(cfg);
+    let mut last = SlaveOutput::default();
+    let n = (duration / DT).round() as usize;
+    let mut recs = Vec::with_capacity(n);
+    for i in 0..n {
+        let t = i as f64 * DT;
+        let m = task(t, &last, rig);
+        let (x_s, v_s, f_sensor) = rig.sense();
+        let out = core.step(&SlaveInput {
+            t,
+            dt: DT,
+            master: m,
+            x_s,
+            v_s,
+            f_sensor,
+        });
+        rig.advance(out.f_cmd);
+        recs.push(Rec {
+            t,
+            out,
+            task: m,
+            x_a: rig.x_a,
+            v_a: rig.v_a,
+            f_env: rig.contact_force(),
+        });
+        last = out;
+    }
+    recs
+}
+
+/// The master side as the paper describes it (eq. 4, sections 2.4, 4.2),
+/// with no delay and a hand that holds the device at `x_m`: a test fixture
+/// that turns a scripted hand into the task stream a master would send.
+#[derive(Debug, Clone, Copy, Default)]
+struct Master {
+    x_obj: Option<f64>,
+    epoch: u8,
+    /// Transition in progress: (start value, elapsed, duration, removal).
+    fade: Option<(f64, f64, f64, bool)>,
+}
+
+impl Master {
+    const KP_M: f64 = 4000.0;
+    const T_MOVE: f64 = 0.5;
+    const T_FADE: f64 = 0.3;
+
+    fn task(&mut self, x_m: f64, slave: &SlaveOutput) -> MasterSample {
+        if slave.jump_epoch != self.epoch {
+            self.epoch = slave.jump_epoch;
+            self.fade = match (slave.model, self.x_obj) {
+                (Some(x), _) if x_m > x => Some((x_m, 0.0, Self::T_MOVE, false)),
+                (Some(_), _) => None,
+                (None, Some(x)) if x_m > x => Some((x, 0.0, Self::T_FADE, true)),
+                (None, _) => None,
+            };
+        }
+        self.x_obj = match self.fade {
+            Some((from, el, dur, removal)) => {
+                let u = (el / dur).min(1.0);
+                let to = if removal {
+                    x_m
+                } else {
+                    slave.model.unwrap_or(x_m)
+                };
+                self.fade = (u < 1.0).then_some((from, el + DT, dur, removal));
+                if removal && u >= 1.0 {
+                    None
+                } else {
+                    Some(from + u * (to - from))
+                }
+            }
+            None => slave.model,
+        };
+        let x_task = self.x_obj.map_or(x_m, |x| x_m.min(x));
+        MasterSample {
+            x_task,
+            f_task: Self::KP_M * (x_m - x_task),
+            x_m,
+            v_m: 0.0,
+        }
+    }
+}
+
+/// Smooth hand motion from `x0` to `x1` starting at `t0`, taking `dur`.
+fn move_to(t: f64, t0: f64, dur: f64, x0: f64, x1: f64) -> f64 {
+    let u = ((t - t0) / dur).clamp(0.0, 1.0);
+    x0 + (x1 - x0) * 0.5 * (1.0 - (std::f64::consts::PI * u).cos())
+}
+
+fn with_cfg(f: impl FnOnce(&mut Config)) -> Config {
+    let mut c = Config::default();
+    f(&mut c);
+    c.validate().unwrap();
+    c
+}
+
+const WALL: f64 = 0.05;
+
+/// The operator moves to a hard wall at 5 cm in 1.5 s and presses (hand
+/// 4.5 mm into the rendered model, about 11 N); the object vanishes at
+/// `remove_at` if given.
+fn press_wall(cfg: &Config, seed: u64, duration: f64, remove_at: Option<f64>) -> Vec<Rec> {
+    let mut rig = Rig::wall(WALL, seed);
+    let mut master = Master::default();
+    run(cfg, &mut rig, duration, |t, last, rig| {
+        if remove_at.is_some_and(|tr| t >= tr) {
+            rig.obj.present = false;
+        }
+        Some(master.task(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0045), last))
+    })
+}
+
+/// Largest per-tick change of the force command within `[t0, t1]`, N.
+fn max_step_in(recs: &[Rec], t0: f64, t1: f64) -> f64 {
+    recs.windows(2)
+        .filter(|w| w[1].t >= t0 && w[1].t <= t1)
+        .map(|w| (w[1].out.f_cmd - w[0].out.f_cmd).abs())
+        .fold(0.0, f64::max)
+}
+
+fn jump_times(recs: &[Rec], kind: Jump) -> Vec<f64> {
+    recs.iter()
+        .filter(|r| r.out.jump == Some(kind))
+        .map(|r| r.t)
+        .collect()
+}
+
+#[test]
+fn detection_happens_exactly_once_on_first_contact() {
+    let cfg = Config::default();
+    for seed in 1..=3 {
+        let recs = press_wall(&cfg, seed, 3.0, None);
+        let det = jump_times(&recs, Jump::Detection);
+        assert_eq!(det.len(), 1, "seed {seed}: detections at {det:?}");
+        assert!(jump_times(&recs, Jump::Removal).is_empty());
+        let touch = recs.iter().find(|r| r.f_env > 0.0).unwrap().t;
+        let lag = det[0] - touch;
+        let at = recs.iter().find(|r| r.t == det[0]).unwrap();
+        let end = recs.last().unwrap();
+        println!(
+            "seed {seed}: touch {touch:.3} s, detected {:.1} ms later at x_s - wall = {:.2} mm; \
+             final model - x_s = {:.3} mm, epoch {}",
+            lag * 1e3,
+            (at.out.model.unwrap() - WALL) * 1e3,
+            (end.out.model.unwrap() - end.x_a) * 1e3,
+            end.out.jump_epoch
+        );
+        // Within the 1 N threshold plus the 50 Hz filter's lag of first contact.
+        assert!((0.0..0.02).contains(&lag), "detection {lag} s after touch");
+        // The arm is at most dx0 (its flexibility) past the surface.
+        let x_det = at.out.model.unwrap();
+        assert!(x_det >= WALL && x_det < WALL + cfg.dx0, "{x_det}");
+        assert_eq!(end.out.jump_epoch, 1);
+        // The model has converged onto the arm position at rest.
+        assert!((end.out.model.unwrap() - end.x_a).abs() < 1e-5);
+    }
+}
+
+/// A light (0.1 kg) object with 6 N of friction: pressed lightly (3 N, it
+/// sticks) until 2 s, then pushed with a force-mode task `F_task` = 8 N.
+fn push_sliding(cfg: &Config, seed: u64, duration: f64) -> (Vec<Rec>, f64) {
+    let obj = Object {
+        x: WALL,
+        v: 0.0,
+        mass: 0.1,
+        friction: 6.0,
+        present: true,
+    };
+    let mut rig = Rig::new(obj, seed);
+    let moving_mass = rig.arm_mass + rig.tool_mass + obj.mass;
+    let mut master = Master::default();
+    let recs = run(cfg, &mut rig, duration, |t, last, _| {
+        let m = master.task(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0015), last);
+        if t < 2.0 {
+            Some(m)
+        } else {
+            // The hand pushes with 8 N into the model: task on the model.
+            let x_obj = last.model.unwrap_or(m.x_task);
+            Some(MasterSample {
+                x_task: x_obj,
+                f_task: 8.0,
+                x_m: x_obj + 8.0 / Master::KP_M,
+                v_m: 0.0,
+            })
+        }
+    });
+    (recs, moving_mass)
+}
+
+#[test]
+fn model_follows_a_sliding_object_with_lag_v_over_lambda() {
+    let cfg = Config::default();
+    let (recs, _) = push_sliding(&cfg, 4, 3.6);
+    let w: Vec<&Rec> = recs.iter().filter(|r| r.t > 3.2).collect();
+    let n = w.len() as f64;
+    let lag = w.iter().map(|r| r.x_a - r.out.model.unwrap()).sum::<f64>() / n;
+    let v = w.iter().map(|r| r.v_a).sum::<f64>() / n;
+    let expected = v / cfg.lambda();
+    println!(
+        "sliding at {:.1} mm/s: model lag {:.3} mm, v/lambda {:.3} mm",
+        v * 1e3,
+        lag * 1e3,
+        expected * 1e3
+    );
+    assert!(v > 0.05, "the object slides ({v} m/s)");
+    assert!((lag / expected - 1.0).abs() < 0.05, "{lag} vs {expected}");
+    let last = recs.last().unwrap().out;
+    assert_eq!((last.detections, last.removals), (1, 0));
+}
+
+#[test]
+fn model_adjustment_is_a_10_hz_low_pass() {
+    // Arm in contact (5 N) moving 1 mm peak about 5 cm: x_obj is x_s through
+    // a first-order low-pass of 10 Hz (paper eq. 2).
+    let cfg = Config::default();
+    for (f, gain, phase) in [
+        (10.0, std::f64::consts::FRAC_1_SQRT_2, -45.0),
+        (1.0, 0.995, -5.71),
+    ] {
+        let mut core = SlaveCore::new(&cfg);
+        let (mut s, mut c, mut n) = (0.0, 0.0, 0.0);
+        let w = 2.0 * std::f64::consts::PI * f;
+        for i in 0..3000 {
+            let t = i as f64 * DT;
+            let out = core.step(&SlaveInput {
+                t,
+                dt: DT,
+                master: None,
+                x_s: WALL + 1e-3 * (w * t).sin(),
+                v_s: 0.0,
+                f_sensor: 5.0,
+            });
+            if t >= 1.0 {
+                let y = out.model.unwrap() - WALL;
+                s += y * (w * t).sin();
+                c += y * (w * t).cos();
+                n += 1.0;
+            }
+        }
+        let (s, c) = (2.0 * s / n / 1e-3, 2.0 * c / n / 1e-3);
+        let g = s.hypot(c);
+        let ph = c.atan2(s).to_degrees();
+        println!("{f} Hz: gain {g:.4} (ideal {gain}), phase {ph:.2} deg (ideal {phase})");
+        assert!((g - gain).abs() < 0.01, "{g}");
+        // The 1 kHz sampling adds half a period of delay: 1.8 deg at 10 Hz.
+        assert!((ph - phase).abs() < 2.5, "{ph}");
+    }
+}
+
+#[test]
+fn removal_fires_once_when_the_object_goes() {
+    let cfg = Config::default();
+    let t_rm = 2.5;
+    let recs = press_wall(&cfg, 5, 4.5, Some(t_rm));
+    let rem = jump_times(&recs, Jump::Removal);
+    assert_eq!(rem.len(), 1, "removals at {rem:?}");
+    assert_eq!(jump_times(&recs, Jump::Detection).len(), 1);
+    let i = recs.iter().position(|r| r.t == rem[0]).unwrap();
+    let (before, at) = (&recs[i - 1], &recs[i]);
+    let x_obj = before.out.model.unwrap();
+    let x_s = before.x_a;
+    println!(
+        "object gone at {t_rm} s, removal {:.1} ms later, arm {:.2} mm past the model",
+        (rem[0] - t_rm) * 1e3,
+        (x_s - x_obj) * 1e3
+    );
+    assert!(rem[0] > t_rm);
+    // Paper 4.3: the position command starts where the arm is, then fades
+    // back to the task over t_fade.
+    assert_eq!(at.out.mode, Mode::Position);
+    let task = at.task.unwrap();
+    assert!(
+        (at.out.x_cmd - recs[i - 1].x_a).abs() < 2e-4,
+        "{}",
+        at.out.x_cmd
+    );
+    let faded = recs
+        .iter()
+        .find(|r| r.t >= rem[0] + cfg.t_fade + 0.01)
+        .unwrap();
+    assert!((faded.out.x_cmd - faded.task.unwrap().x_task).abs() < 1e-12);
+    let step = max_step_in(&recs, rem[0] - 0.01, rem[0] + 0.5);
+    println!(
+        "removal: x_cmd - x_task {:.2} mm at the jump, largest f_cmd change {step:.3} N/tick",
+        (at.out.x_cmd - task.x_task) * 1e3
+    );
+    assert!(step < 1.0, "{step} N in one tick");
+    // The arm comes to rest at the hand (the master has faded the model out).
+    let end = recs.last().unwrap();
+    assert_eq!(end.out.model, None);
+    assert!(
+        (end.x_a - end.task.unwrap().x_m).abs() < 2e-3,
+        "{}",
+        end.x_a
+    );
+}
+
+#[test]
+fn sensor_noise_does_not_escalate_jumps() {
+    // 0.2 N rms noise on the wrist sensor, five seeds, contact, press and
+    // removal: one detection and one removal each.
+    let cfg = Config::default();
+    for seed in 10..15 {
+        let recs = press_wall(&cfg, seed, 4.0, Some(2.5));
+        let last = recs.last().unwrap().out;
+        assert_eq!(
+            (last.detections, last.removals),
+            (1, 1),
+            "seed {seed}: epoch {}",
+            last.jump_epoch
+        );
+    }
+}
+
+fn contact_toggles(cfg: &Config, f_mean: f64, seed: u64) -> usize {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rig = Rig::wall(WALL, 0);
+    let mut core = SlaveCore::new(cfg);
+    let mut last = None;
+    let mut toggles = 0;
+    for i in 0..2000 {
+        rig.rng = rng.clone();
+        let noise = rig.gauss();
+        rng = rig.rng.clone();
+        let out = core.step(&SlaveInput {
+            t: i as f64 * DT,
+            dt: DT,
+            master: None,
+            x_s: WALL,
+            v_s: 0.0,
+            f_sensor: f_mean + 0.2 * noise,
+        });
+        if last.is_some_and(|l| l != out.in_contact) {
+            toggles += 1;
+        }
+        last = Some(out.in_contact);
+    }
+    toggles
+}
+
+#[test]
+fn the_force_filter_is_what_stops_the_detector_chattering() {
+    // Tool resting on the object at 1.3 N, 0.2 N rms noise, for 2 s.
+    let filtered = contact_toggles(&Config::default(), 1.3, 7);
+    let raw = contact_toggles(&with_cfg(|c| c.force_lpf = false), 1.3, 7);
+    println!("contact state changes in 2 s at 1.3 N: raw {raw}, 50 Hz filtered {filtered}");
+    assert!(raw > 100, "{raw}");
+    assert!(filtered <= 2, "{filtered}");
+}
+
+#[test]
+fn grey_zone_switch_matches_the_inequality() {
+    // Paper 2.5: force mode iff F_task > K_task (x_obj - x_task - dx0).
+    let cfg = Config::default();
+    let mut core = SlaveCore::new(&cfg);
+    let contact = |core: &mut SlaveCore, m: Option<MasterSample>| {
+        core.step(&SlaveInput {
+            t: 0.0,
+            dt: DT,
+            master: m,
+            x_s: WALL,
+            v_s: 0.0,
+            f_sensor: 5.0,
+        })
+    };
+    // No object: never force mode, whatever the task.
+    let m = MasterSample {
+        x_task: WALL,
+        f_task: 100.0,
+        ..Default::default()
+    };
+    let out = core.step(&SlaveInput {
+        t: 0.0,
+        dt: DT,
+        master: Some(m),
+        x_s: 0.0,
+        v_s: 0.0,
+        f_sensor: 0.0,
+    });
+    assert!(!out.force_mode && out.model.is_none());
+    // In contact at x_s = WALL until the filtered force has settled.
+    for _ in 0..100 {
+        contact(&mut core, Some(m));
+    }
+    assert_eq!(contact(&mut core, Some(m)).model, Some(WALL));
+    let mut checked = 0;
+    for i in -40..=40 {
+        let x_task = WALL + i as f64 * 0.25e-3;
+        let boundary = cfg.k_task * (WALL - x_task - cfg.dx0);
+        for df in [-1.0, -1e-9, 1e-9, 1.0, 5.0] {
+            let f_task = (boundary + df).max(0.0);
+            let out = contact(
+                &mut core,
+                Some(MasterSample {
+                    x_task,
+                    f_task,
+                    ..Default::default()
+                }),
+            );
+            assert_eq!(out.model, Some(WALL));
+            assert_eq!(
+                out.force_mode,
+                f_task > boundary,
+                "x_task {x_task} F_task {f_task} boundary {boundary}"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 405);
+}
+
+#[test]
+fn force_mode_holds_f_task_on_a_stiff_wall() {
+    // Light contact (3 N), then the task force steps to 10 N at 2 s.
+    let cfg = Config::default();
+    let mut rig = Rig::wall(WALL, 6);
+    let k_flex = rig.k_flex;
+    let mut master = Master::default();
+    let recs = run(&cfg, &mut rig, 4.0, |t, last, _| {
+        let m = master.task(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0015), last);
+        if t < 2.0 {
+            Some(m)
+        } else {
+            let x_task = last.model.unwrap_or(m.x_task);
+            Some(MasterSample {
+                x_task,
+                f_task: 10.0,
+                x_m: x_task + 10.0 / Master::KP_M,
+                v_m: 0.0,
+            })
+        }
+    });
+    assert!(recs.iter().filter(|r| r.t >= 2.0).all(|r| r.out.force_mode));
+    let f0 = recs.iter().find(|r| r.t >= 2.0).unwrap().f_env;
+    let rise = recs
+        .iter()
+        .find(|r| r.t >= 2.0 && r.f_env >= f0 + 0.632 * (10.0 - f0))
+        .unwrap()
+        .t
+        - 2.0;
+    let peak = recs.iter().map(|r| r.f_env).fold(0.0, f64::max);
+    let w: Vec<f64> = recs.iter().filter(|r| r.t > 3.0).map(|r| r.f_env).collect();
+    let mean = w.iter().sum::<f64>() / w.len() as f64;
+    let sd = (w.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / w.len() as f64).sqrt();
+    // On a stiff wall the admittance mass m_d rides on the wrist's
+    // flexibility: a quarter period of that mode, not m_d/G_v, sets the rise.
+    let quarter = std::f64::consts::FRAC_PI_2 * (cfg.m_d / k_flex).sqrt();
+    println!(
+        "force step {f0:.2} -> 10 N: 63% rise {:.1} ms (m_d/G_v = {:.0} ms, quarter period of \
+         m_d on the wrist {:.1} ms), peak {peak:.2} N, held {mean:.3} N +- {sd:.3} N",
+        rise * 1e3,
+        cfg.m_d / cfg.g_v * 1e3,
+        quarter * 1e3
+    );
+    // Friction compensation leaves a dead band where e + 3 tanh(e/0.5) < 3 N
+    // (|e| < 0.56 N): the held force is within it, steady.
+    assert!((mean - 10.0).abs() < 0.56, "{mean}");
+    assert!(sd < 0.05, "{sd}");
+    assert!(rise > 0.5 * quarter && rise < 1.2 * quarter, "{rise}");
+}
+
+#[test]
+fn force_mode_moves_with_the_admittance_time_constant() {
+    // Pushing the sliding object: m dv/dt + G_v v = F_task - F_obj with m
+    // the moving mass (arm + tool + object) and friction compensated, so v
+    // rises to (8 - 6)/G_v with time constant m/G_v.
+    let cfg = Config::default();
+    let (recs, mass) = push_sliding(&cfg, 3, 4.0);
+    let v_end = recs
+        .iter()
+        .filter(|r| r.t > 3.5)
+        .map(|r| r.v_a)
+        .sum::<f64>()
+        / 500.0;
+    let t63 = recs
+        .iter()
+        .find(|r| r.t >= 2.0 && r.v_a >= 0.632 * v_end)
+        .unwrap()
+        .t
+        - 2.0;
+    let tau = mass / cfg.g_v;
+    println!(
+        "force mode on a 6 N sliding object, F_task 8 N: v -> {:.1} mm/s (ideal {:.1}), \
+         63% at {:.0} ms (m/G_v = {:.0} ms)",
+        v_end * 1e3,
+        2.0 / cfg.g_v * 1e3,
+        t63 * 1e3,
+        tau * 1e3
+    );
+    assert!((v_end / (2.0 / cfg.g_v) - 1.0).abs() < 0.15, "{v_end}");
+    assert!((t63 / tau - 1.0).abs() < 0.2, "{t63}");
+}
+
+fn mode_switches(recs: &[Rec]) -> Vec<f64> {
+    recs.windows(2)
+        .filter(|w| w[0].out.mode != w[1].out.mode)
+        .map(|w| w[1].t)
+        .collect()
+}
+
+#[test]
+fn mode_switches_never_step_the_force_command() {
+    let bumpless = press_wall(&Config::default(), 8, 4.0, Some(2.5));
+    let abrupt = press_wall(&with_cfg(|c| c.t_switch = 0.001), 8, 4.0, Some(2.5));
+    let worst = |recs: &[Rec]| {
+        mode_switches(recs)
+            .iter()
+            .map(|&t| max_step_in(recs, t - 0.002, t + 0.03))
+            .fold(0.0, f64::max)
+    };
+    let (smooth, hard) = (worst(&bumpless), worst(&abrupt));
+    let overall = max_step_in(&bumpless, 0.0, 4.0);
+    println!(
+        "{} mode switches: largest f_cmd change per tick near a switch {smooth:.3} N \
+         (without the bumpless hand-over {hard:.3} N), over the whole run {overall:.3} N",
+        mode_switches(&bumpless).len()
+    );
+    assert!(mode_switches(&bumpless).len() >= 2);
+    assert!(smooth < 1.0, "{smooth}");
+    assert!(hard > 3.0 * smooth, "{hard}");
+}
+
+#[test]
+fn link_loss_holds_the_arm_without_a_step() {
+    let cfg = Config::default();
+    let mut rig = Rig::wall(1.0, 9);
+    let recs = run(&cfg, &mut rig, 3.0, |t, _, _| {
+        let x = move_to(t, 0.0, 2.0, 0.0, 0.1);
+        let m = MasterSample {
+            x_task: x,
+            f_task: 0.0,
+            x_m: x,
+            v_m: 0.0,
+        };
+        (!(1.0..1.5).contains(&t)).then_some(m)
+    });
+    let down = recs.iter().find(|r| r.t >= 1.0).unwrap();
+    let held: Vec<&Rec> = recs.iter().filter(|r| r.t > 1.3 && r.t < 1.5).collect();
+    let drift = held
+        .iter()
+        .map(|r| (r.x_a - down.out.x_cmd).abs())
+        .fold(0.0, f64::max);
+    let step = max_step_in(&recs, 0.99, 2.0);
+    println!(
+        "link down at 1.0 s moving at {:.0} mm/s: held within {:.2} mm of {:.1} mm, \
+         largest f_cmd change {step:.3} N/tick",
+        recs[999].v_a * 1e3,
+        drift * 1e3,
+        down.out.x_cmd * 1e3
+    );
+    assert_eq!(down.out.mode, Mode::Hold);
+    assert!(held.iter().all(|r| r.out.mode == Mode::Hold));
+    assert!(drift < 2e-3, "{drift}");
+    assert!(step < 1.0, "{step}");
+    assert_eq!(
+        recs.last().unwrap().out.jump_epoch,
+        0,
+        "no jump in free space"
+    );
+    // Back on the task after the glide.
+    let end = recs.last().unwrap();
+    assert!((end.out.x_cmd - end.task.unwrap().x_task).abs() < 1e-12);
+    assert!((end.x_a - 0.1).abs() < 2e-3, "{}", end.x_a);
+}
+
+#[test]
+fn position_force_slave_tracks_the_master_position() {
+    let cfg = with_cfg(|c| c.architecture = Architecture::PositionForce);
+    let mut rig = Rig::wall(1.0, 11);
+    let recs = run(&cfg, &mut rig, 3.0, |t, _, _| {
+        Some(MasterSample {
+            x_task: 0.0,
+            f_task: 0.0,
+            x_m: move_to(t, 0.0, 1.5, 0.0, 0.08),
+            v_m: 0.0,
+        })
+    });
+    let end = recs.last().unwrap();
+    // Stiction band of a PD: 3 N / Kp_s = 1.5 mm.
+    println!(
+        "position-force: error at rest {:.3} mm",
+        (end.x_a - 0.08) * 1e3
+    );
+    assert!((end.x_a - 0.08).abs() <= 3.0 / cfg.kp_s + 1e-4);
+    assert!(recs.iter().all(|r| !r.out.force_mode));
+}
+
+#[test]
+fn position_position_defaults_are_stable_with_a_light_master() {
+    // The master side of the coupling (a 0.4 kg device with 1 N friction
+    // under kp_pp, kv_pp toward the slave) is written here as the firmware
+    // applies it; the hand holds the master through a 200 N/m, 5 Ns/m grip
+    // and steps 5 cm. The coupled pair must settle together.
+    let cfg = with_cfg(|c| c.architecture = Architecture::PositionPosition);
+    let mut rig = Rig::wall(1.0, 12);
+    let (mut x_m, mut v_m) = (0.0f64, 0.0f64);
+    let mut core = SlaveCore::new(&cfg);
+    let mut peak_late: f64 = 0.0;
+    for i in 0..4000 {
+        let t = i as f64 * DT;
+        let (x_s, v_s, f_sensor) = rig.sense();
+        let out = core.step(&SlaveInput {
+            t,
+            dt: DT,
+            master: Some(MasterSample {
+                x_task: x_m,
+                f_task: 0.0,
+                x_m,
+                v_m,
+            }),
+            x_s,
+            v_s,
+            f_sensor,
+        });
+        rig.advance(out.f_cmd);
+        let f_hand = 200.0 * (0.05 - x_m) - 5.0 * v_m;
+        let f_m = cfg.kp_pp * (x_s - x_m) + cfg.kv_pp * (v_s - v_m);
+        v_m = coulomb(v_m, f_hand + f_m, 0.4, 1.0, DT);
+        x_m += DT * v_m;
+        if t > 3.0 {
+            peak_late = peak_late.max((x_m - x_s).abs()).max(v_m.abs() * 0.1);
+        }
+    }
+    println!(
+        "position-position: after 3 s |x_m - x_s| and |v_m|/10 stay below {:.3} mm; slave at {:.1} mm",
+        peak_late * 1e3,
+        rig.x_a * 1e3
+    );
+    assert!(peak_late < 2e-3, "{peak_late}");
+    assert!(rig.x_a > 0.02, "the slave followed ({})", rig.x_a);
+}
+
+#[test]
+fn a_ringing_tool_needs_the_filter_below_its_ringing() {
+    // With a lightly damped tool (damping ratio 0.13 at 20 Hz) the sudden
+    // release at a removal rings the wrist by +-2.5 N; what passes the
+    // filter reads as contact and re-detects. Escalated runs out of 10
+    // seeds, for the raw signal, the default 50 Hz and a 20 Hz filter.
+    let escalated = |cfg: Config| {
+        (0..10)
+            .filter(|&seed| {
+                let mut rig = Rig::wall(WALL, seed);
+                rig.b_flex = 10.0;
+                let mut master = Master::default();
+                let recs = run(&cfg, &mut rig, 3.0, |t, last, rig| {
+                    if t >= 2.5 {
+                        rig.obj.present = false;
+                    }
+                    Some(master.task(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0045), last))
+                });
+                let l = recs.last().unwrap().out;
+                (l.detections, l.removals) != (1, 1)
+            })
+            .count()
+    };
+    let raw = escalated(with_cfg(|c| c.force_lpf = false));
+    let at_50 = escalated(Config::default());
+    let at_20 = escalated(with_cfg(|c| c.force_lpf_hz = 20.0));
+    println!("ringing tool, runs with extra jumps of 10: raw {raw}, 50 Hz {at_50}, 20 Hz {at_20}");
+    assert!(raw > at_50, "{raw} vs {at_50}");
+    assert_eq!(at_20, 0);
+}
