@@ -109,8 +109,8 @@ fn run<K: Kinematics>(mut core: MasterCore<K>, cfg: &BoardConfig, ops: &[Op]) {
                     rx: None,
                 });
                 let t = core.telemetry();
-                for j in 0..3 {
-                    assert!(out.torques[j].abs() <= limits[j], "torque limit");
+                for (t, l) in out.torques.iter().zip(&limits) {
+                    assert!(t.abs() <= *l, "torque limit");
                 }
                 assert!(t.f_m_un.abs() <= 20_000_000, "board force limit");
                 assert!(t.f_task_un >= 0, "F_task >= 0");
