@@ -1,0 +1,167 @@
+//! Simulated board peripherals behind the traits the firmware's `Board`
+//! adapter is generic over: what a real board's HAL would provide.
+
+use core::convert::Infallible;
+use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
+use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
+use embedded_io::{ErrorKind, ErrorType, Read, ReadReady, Write};
+use firmware::board::Encoders;
+
+/// PWM resolution of the simulated motor drive (a 20 kHz PWM from a
+/// 200 MHz timer has 10 000 steps).
+pub const MAX_DUTY: u16 = 10_000;
+
+/// One PWM channel: remembers the duty the firmware set.
+#[derive(Debug, Default)]
+pub struct SimPwm {
+    pub duty: u16,
+}
+
+impl PwmErrorType for SimPwm {
+    type Error = Infallible;
+}
+
+impl SetDutyCycle for SimPwm {
+    fn max_duty_cycle(&self) -> u16 {
+        MAX_DUTY
+    }
+
+    fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Infallible> {
+        self.duty = duty.min(MAX_DUTY);
+        Ok(())
+    }
+}
+
+/// A direction output pin.
+#[derive(Debug, Default)]
+pub struct SimPin {
+    pub high: bool,
+}
+
+impl PinErrorType for SimPin {
+    type Error = Infallible;
+}
+
+impl OutputPin for SimPin {
+    fn set_low(&mut self) -> Result<(), Infallible> {
+        self.high = false;
+        Ok(())
+    }
+
+    fn set_high(&mut self) -> Result<(), Infallible> {
+        self.high = true;
+        Ok(())
+    }
+}
+
+/// Joint encoders whose counts the plant sets.
+#[derive(Debug, Default)]
+pub struct SimEncoders {
+    pub counts: [i32; 3],
+}
+
+impl Encoders for SimEncoders {
+    type Error = Infallible;
+
+    fn read(&mut self) -> Result<[i32; 3], Infallible> {
+        Ok(self.counts)
+    }
+}
+
+/// A byte FIFO (a UART's receive or transmit buffer).
+pub struct Fifo<const N: usize> {
+    buf: [u8; N],
+    head: usize,
+    len: usize,
+}
+
+impl<const N: usize> Fifo<N> {
+    pub const fn new() -> Self {
+        Self {
+            buf: [0; N],
+            head: 0,
+            len: 0,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Appends as much of `bytes` as fits; returns how many.
+    pub fn push(&mut self, bytes: &[u8]) -> usize {
+        let n = bytes.len().min(N - self.len);
+        for &b in &bytes[..n] {
+            self.buf[(self.head + self.len) % N] = b;
+            self.len += 1;
+        }
+        n
+    }
+
+    /// Moves up to `out.len()` bytes out; returns how many.
+    pub fn pop(&mut self, out: &mut [u8]) -> usize {
+        let n = out.len().min(self.len);
+        for o in &mut out[..n] {
+            *o = self.buf[self.head];
+            self.head = (self.head + 1) % N;
+            self.len -= 1;
+        }
+        n
+    }
+}
+
+/// The UART between the master board and the host, in memory.
+pub struct MemSerial {
+    /// Host -> board bytes not yet read by the firmware.
+    pub rx: Fifo<128>,
+    /// Board -> host bytes not yet taken by the host.
+    pub tx: Fifo<128>,
+}
+
+impl MemSerial {
+    pub const fn new() -> Self {
+        Self {
+            rx: Fifo::new(),
+            tx: Fifo::new(),
+        }
+    }
+}
+
+/// The transmit buffer was full (the host stopped draining it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TxOverflow;
+
+impl embedded_io::Error for TxOverflow {
+    fn kind(&self) -> ErrorKind {
+        ErrorKind::OutOfMemory
+    }
+}
+
+impl ErrorType for MemSerial {
+    type Error = TxOverflow;
+}
+
+impl ReadReady for MemSerial {
+    fn read_ready(&mut self) -> Result<bool, TxOverflow> {
+        Ok(self.rx.len() > 0)
+    }
+}
+
+impl Read for MemSerial {
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, TxOverflow> {
+        Ok(self.rx.pop(buf))
+    }
+}
+
+impl Write for MemSerial {
+    fn write(&mut self, buf: &[u8]) -> Result<usize, TxOverflow> {
+        match self.tx.push(buf) {
+            0 if !buf.is_empty() => Err(TxOverflow),
+            n => Ok(n),
+        }
+    }
+
+    fn flush(&mut self) -> Result<(), TxOverflow> {
+        Ok(())
+    }
+}

@@ -1,0 +1,105 @@
+//! A scripted host peer (not a controller): opens the session with a
+//! `Hello`, then answers every master packet with a `HostToMaster` that
+//! carries a fixed wall model and echoes the master's timestamp.
+
+use protocol::frame::{encode, Decoder, MAX_FRAME};
+use protocol::{
+    Architecture, Hello, HelloAck, HostToMaster, MasterParams, MasterToHost, Model, Packet, Pos,
+    Vel, PROTOCOL_VERSION,
+};
+
+/// Hello retry period of the host (contracts: every 100 ms until acked).
+const HELLO_PERIOD_US: u32 = 100_000;
+
+pub struct Peer {
+    params: MasterParams,
+    wall: Pos,
+    decoder: Decoder,
+    ack: Option<HelloAck>,
+    last_hello_us: Option<u32>,
+    seq: u16,
+    /// Newest master packet received.
+    pub last_master: Option<MasterToHost>,
+    pub master_packets: u32,
+    /// Master sequence numbers that did not follow their predecessor.
+    pub seq_gaps: u32,
+    /// Anything else the master sent (refused frames, unexpected packets).
+    pub unexpected: u32,
+}
+
+impl Peer {
+    pub fn new(params: MasterParams, wall: Pos) -> Self {
+        Self {
+            params,
+            wall,
+            decoder: Decoder::new(),
+            ack: None,
+            last_hello_us: None,
+            seq: 0,
+            last_master: None,
+            master_packets: 0,
+            seq_gaps: 0,
+            unexpected: 0,
+        }
+    }
+
+    pub fn ack(&self) -> Option<HelloAck> {
+        self.ack
+    }
+
+    /// Takes the bytes the master sent during this period.
+    pub fn receive(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            match self.decoder.push(b) {
+                None => {}
+                Some(Ok(Packet::HelloAck(a))) => self.ack = Some(a),
+                Some(Ok(Packet::MasterToHost(m))) => {
+                    if let Some(prev) = self.last_master {
+                        if m.seq != prev.seq.wrapping_add(1) {
+                            self.seq_gaps += 1;
+                        }
+                    }
+                    self.last_master = Some(m);
+                    self.master_packets += 1;
+                }
+                Some(_) => self.unexpected += 1,
+            }
+        }
+    }
+
+    /// The frame to send to the master at `now_us`, if any.
+    pub fn send<'a>(&mut self, now_us: u32, out: &'a mut [u8; MAX_FRAME]) -> Option<&'a [u8]> {
+        let packet = match (self.ack, self.last_master) {
+            (Some(a), Some(m)) if a.accepted => {
+                self.seq = self.seq.wrapping_add(1);
+                // The slave fields stand for an ideal slave that follows the
+                // task; the model-mediated master does not use them.
+                Packet::HostToMaster(HostToMaster {
+                    seq: self.seq,
+                    t_echo_us: m.t_master_us,
+                    model: Model::Wall { x_obj: self.wall },
+                    jump_epoch: 1,
+                    x_s: m.x_task,
+                    v_s: Vel::from_raw(m.v_m.raw()),
+                    f_e: m.f_task,
+                })
+            }
+            (Some(a), _) if a.accepted => return None,
+            _ => {
+                let due = self
+                    .last_hello_us
+                    .is_none_or(|t| now_us.wrapping_sub(t) >= HELLO_PERIOD_US);
+                if !due {
+                    return None;
+                }
+                self.last_hello_us = Some(now_us);
+                Packet::Hello(Hello {
+                    version: PROTOCOL_VERSION,
+                    architecture: Architecture::ModelMediated,
+                    params: self.params,
+                })
+            }
+        };
+        encode(&packet, out).ok()
+    }
+}
