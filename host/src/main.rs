@@ -144,9 +144,9 @@ fn run(cli: &Cli) -> Result<(), String> {
     let mut status = Status::new(start);
     let mut rx = Vec::with_capacity(4096);
 
+    let us = |t: Instant| t.duration_since(start).as_micros() as u64;
     while !stop.load(Ordering::SeqCst) {
         let now = pacer.wait();
-        let now_us = now.duration_since(start).as_micros() as u64;
         if duration.is_some_and(|d| now.duration_since(start) >= d) {
             break;
         }
@@ -156,12 +156,17 @@ fn run(cli: &Cli) -> Result<(), String> {
             }
             rx.clear();
             if link.read(&mut rx, now) > 0 {
+                // Stamped after the read, never before the bytes arrived, so
+                // the delay line cannot shorten the delay (the process may be
+                // preempted between the deadline and the read).
+                let at = us(Instant::now());
                 match peer {
-                    Peer::Master => engine.on_master_bytes(now_us, &rx),
-                    Peer::Slave => engine.on_slave_bytes(now_us, &rx),
+                    Peer::Master => engine.on_master_bytes(at, &rx),
+                    Peer::Slave => engine.on_slave_bytes(at, &rx),
                 }
             }
         }
+        let now_us = us(Instant::now());
         let out = engine.tick(now_us);
         master.write(&out.to_master, now);
         slave.write(&out.to_slave, now);
@@ -186,7 +191,7 @@ fn run(cli: &Cli) -> Result<(), String> {
     }
 
     let now = Instant::now();
-    let bytes = engine.shutdown(now.duration_since(start).as_micros() as u64);
+    let bytes = engine.shutdown(us(now));
     slave.write(&bytes, now);
     let mut result = Ok(());
     if let Some(mut w) = log {
@@ -268,8 +273,8 @@ fn summary(elapsed: Duration, pacer: &Pacer, st: &LinkStats, links: [&SerialLink
         "mmt-host: summary elapsed_s={:.3} ticks={} rate_hz={:.2} late={} skipped={} \
          lateness_p50_us={} lateness_p99_us={} lateness_max_us={}",
         elapsed.as_secs_f64(),
-        pacer.ticks,
-        pacer.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
+        st.ticks,
+        st.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
         pacer.late,
         pacer.skipped,
         pct(0.5),
