@@ -3,6 +3,7 @@
 
 pub mod boards;
 pub mod csv;
+pub mod faults;
 pub mod metrics;
 pub mod plant;
 pub mod plot;

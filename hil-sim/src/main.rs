@@ -1,1 +1,290 @@
-fn main() {}
+//! `hil-sim`: runs the paper's experiments in lockstep simulation and
+//! reports them (DESIGN.md section 8).
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use hil_sim::metrics::{self, Metrics};
+use hil_sim::report::{self, Report};
+use hil_sim::runner;
+use hil_sim::scenario::Scenario;
+
+#[derive(Parser)]
+#[command(
+    name = "hil-sim",
+    version,
+    about = "Software-in-the-loop simulation of model-mediated teleoperation",
+    long_about = "Software-in-the-loop simulation of model-mediated teleoperation.\n\n\
+        The real firmware core (master board) and the real host slave controller run \
+        against simulated plants, exchanging real protocol frames through the host's \
+        delay line. `hil-sim paper --out out/` reproduces the paper's experiments \
+        (figures 2 and 3), measures them and writes a report."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run every shipped scenario of the paper (fig2a ... fig3d) and write
+    /// summary.json, report.md, a CSV and a PNG per scenario.
+    #[command(
+        long_about = "Run every shipped scenario of the paper (DESIGN.md section 4: \
+        fig2a, fig2b, fig2b-unstable, fig2c, fig2d, fig3a-fig3d) in lockstep, in parallel \
+        threads, and write into DIR:\n  \
+        summary.json  an array with one object per scenario: its metrics plus id, \
+        architecture, round_trip_delay\n  \
+        report.md     the paper's claims, each measured and marked held or not held, \
+        metric definitions, the metrics table and the plots\n  \
+        <id>.csv      every sample of the run, one row per 1 kHz tick\n  \
+        <id>.png      (a) position, (b) force against time, (c) force against position\n\n\
+        Exits non-zero when a scenario fails to run; claims not held are reported, \
+        not an error."
+    )]
+    Paper(PaperArgs),
+    /// Run one scenario file in lockstep and print its metrics.
+    #[command(
+        long_about = "Run one scenario file (TOML, see hil-sim/scenarios/) in lockstep \
+        and print its metrics, as text or as JSON with --json (the same object as one \
+        entry of summary.json). An invalid file is reported with the key and the reason, \
+        with a non-zero exit."
+    )]
+    Run(RunArgs),
+}
+
+#[derive(Args)]
+struct PaperArgs {
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+    /// Worker threads (default: the available cores).
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+    /// Run only these scenario ids (comma separated), for quick checks.
+    #[arg(long, value_name = "IDS", value_delimiter = ',', hide = true)]
+    only: Vec<String>,
+    /// Cut every scenario to at most this many simulated seconds, for quick
+    /// checks.
+    #[arg(long, value_name = "S", hide = true)]
+    duration: Option<f64>,
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// Scenario file (TOML).
+    #[arg(value_name = "FILE.toml")]
+    file: PathBuf,
+    /// Print the metrics as one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Also write <id>.csv and <id>.png into this directory.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Cut the scenario to at most this many simulated seconds.
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Paper(a) => paper(a),
+        Command::Run(a) => run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn cut(s: &mut Scenario, duration: Option<f64>) -> Result<(), String> {
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(format!(
+                "--duration must be a positive number of seconds (got {d})"
+            ));
+        }
+        s.duration = s.duration.min(d);
+    }
+    Ok(())
+}
+
+fn create_dir(dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))
+}
+
+/// A scenario's metrics and plot files, or why it failed.
+type Outcome = Result<(Metrics, Vec<String>), String>;
+
+/// Run one scenario and write its CSV and plot into `dir`.
+fn run_one(s: &Scenario, dir: &Path) -> Outcome {
+    let trace = runner::run_lockstep(s).map_err(|e| format!("{}: {e}", s.id))?;
+    let m = metrics::compute(&trace);
+    let files = report::write_run(dir, &trace).map_err(|e| format!("{}: {e}", s.id))?;
+    Ok((m, files.plots))
+}
+
+fn paper(a: PaperArgs) -> Result<ExitCode, String> {
+    let start = Instant::now();
+    let mut scenarios = Vec::new();
+    for (id, text) in Scenario::builtin() {
+        if !a.only.is_empty() && !a.only.iter().any(|o| o == id) {
+            continue;
+        }
+        let mut s =
+            Scenario::from_toml_str(text).map_err(|e| format!("shipped scenario {id}: {e}"))?;
+        cut(&mut s, a.duration)?;
+        scenarios.push(s);
+    }
+    if scenarios.is_empty() {
+        let ids: Vec<_> = Scenario::builtin().into_iter().map(|(i, _)| i).collect();
+        return Err(format!(
+            "--only matched no scenario; known ids: {}",
+            ids.join(", ")
+        ));
+    }
+    create_dir(&a.out)?;
+
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = a.jobs.unwrap_or(cores).clamp(1, scenarios.len());
+    let bar = ProgressBar::new(scenarios.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed:>4} [{bar:30}] {pos}/{len} scenarios {msg}")
+            .map_err(|e| e.to_string())?
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("on {workers} threads"));
+
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; scenarios.len()]);
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(s) = scenarios.get(i) else { break };
+                let r = run_one(s, &a.out);
+                bar.inc(1);
+                bar.set_message(format!("{} done", s.id));
+                if let Ok(mut v) = results.lock() {
+                    v[i] = Some(r);
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+
+    let results = results
+        .into_inner()
+        .map_err(|_| "a worker panicked".to_string())?;
+    let mut ok: Vec<(String, Metrics)> = Vec::new();
+    let mut plots = Vec::new();
+    let mut failures = Vec::new();
+    for (s, r) in scenarios.iter().zip(results) {
+        match r {
+            Some(Ok((m, p))) => {
+                plots.push((s.id.clone(), p));
+                ok.push((s.id.clone(), m));
+            }
+            Some(Err(e)) => failures.push(e),
+            None => failures.push(format!("{}: the worker running it panicked", s.id)),
+        }
+    }
+
+    let summary: Vec<&Metrics> = ok.iter().map(|(_, m)| m).collect();
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    let summary_path = a.out.join("summary.json");
+    std::fs::write(&summary_path, json + "\n")
+        .map_err(|e| format!("writing {}: {e}", summary_path.display()))?;
+
+    let claims = report::claims(&ok);
+    let wall = start.elapsed().as_secs_f64();
+    let mut intro = format!(
+        "Produced by `hil-sim paper`: {} scenarios in lockstep on {workers} threads, \
+         {wall:.1} s wall clock. Every number below is measured from the runs; \
+         the raw samples are in `<id>.csv`, the metrics in `summary.json`.",
+        ok.len()
+    );
+    if a.duration.is_some() || !a.only.is_empty() {
+        intro.push_str(" This was a shortened run (--only/--duration): claims may not apply.");
+    }
+    if !failures.is_empty() {
+        intro.push_str(&format!(
+            "\n\nScenarios that failed to run: {}",
+            failures.join("; ")
+        ));
+    }
+    let rep = Report {
+        title: "hil-sim: the paper's experiments reproduced".into(),
+        intro,
+        results: ok,
+        claims: claims.clone(),
+        plots,
+        sections: Vec::new(),
+    };
+    rep.write(&a.out)
+        .map_err(|e| format!("writing {}: {e}", a.out.join("report.md").display()))?;
+
+    let held = claims.iter().filter(|c| c.held).count();
+    println!("Claims: {held} of {} held", claims.len());
+    for c in &claims {
+        println!(
+            "  {:9} {:32} {}",
+            if c.held { "held" } else { "NOT HELD" },
+            c.key,
+            c.measured
+        );
+    }
+    println!(
+        "Wrote {}/{{summary.json, report.md, <id>.csv, <id>.png}} for {} scenarios in {wall:.1} s",
+        a.out.display(),
+        rep.results.len()
+    );
+    if failures.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        for f in &failures {
+            eprintln!("error: scenario failed: {f}");
+        }
+        Ok(ExitCode::FAILURE)
+    }
+}
+
+fn run(a: RunArgs) -> Result<ExitCode, String> {
+    let mut s = Scenario::load(&a.file).map_err(|e| e.to_string())?;
+    cut(&mut s, a.duration)?;
+    let trace = runner::run_lockstep(&s).map_err(|e| format!("{}: {e}", s.id))?;
+    let m = metrics::compute(&trace);
+    if let Some(dir) = &a.out {
+        create_dir(dir)?;
+        let files = report::write_run(dir, &trace)?;
+        eprintln!(
+            "wrote {} and {}",
+            dir.join(&files.csv).display(),
+            files
+                .plots
+                .iter()
+                .map(|p| dir.join(p).display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&m).map_err(|e| e.to_string())?
+        );
+    } else {
+        print!("{}", report::metrics_text(&m));
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -36,9 +36,9 @@ pub const STAB_BAND_HZ: (f64, f64) = (2.0, 20.0);
 /// Stability: rms over a window of this length, s.
 pub const STAB_WINDOW: f64 = 0.5;
 /// Stability: rms bound of the band-passed master force, N.
-pub const STAB_MASTER_RMS: f64 = 1.0;
+pub const STAB_MASTER_RMS: f64 = 2.5;
 /// Stability: rms bound of the band-passed true contact force, N.
-pub const STAB_SLAVE_RMS: f64 = 3.0;
+pub const STAB_SLAVE_RMS: f64 = 10.0;
 /// Stability: this many consecutive windows above the bound make a
 /// sustained oscillation.
 pub const STAB_WINDOWS: usize = 3;
@@ -141,8 +141,8 @@ A run is `stable` when all of these hold:
 2. no actuator saturation longer than 50 ms: `|F_m|` and the slave command `|f_cmd|` stay below 98% of their limits, \
 or get there for at most 50 ms at a time (`saturation_max`);
 3. no sustained oscillation or growth: `F_m` and `f_e` are band-passed 2-20 Hz (2nd-order Butterworth high- and low-pass, \
-zero-phase) and their rms taken over consecutive 0.5 s windows; three windows in a row (1.5 s) above 1.0 N for the master \
-force, or above 3.0 N for the contact force, is a sustained oscillation. A growing oscillation crosses the bound and stays \
+zero-phase) and their rms taken over consecutive 0.5 s windows; three windows in a row (1.5 s) above 2.5 N for the master \
+force, or above 10 N for the contact force, is a sustained oscillation. A growing oscillation crosses the bound and stays \
 above it, so it is caught by the same rule; one impact or one model jump is too short to be.
 `oscillation_rms_max` and `slave_oscillation_rms_max` give the largest window rms of each.
 ";

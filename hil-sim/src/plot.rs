@@ -7,6 +7,7 @@ use std::fmt;
 use std::path::Path;
 use std::sync::OnceLock;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -87,8 +88,9 @@ fn thin(s: &[Sample]) -> Vec<Sample> {
     s.iter().step_by(step).copied().collect()
 }
 
-/// Range covering the finite values, padded by 5%, never empty.
-fn range(vals: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+/// Range covering the finite values, padded by 5% (and by `top` of the
+/// span above, room for the legend), never empty.
+fn range(vals: impl Iterator<Item = f64>, top: f64) -> std::ops::Range<f64> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in vals.filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -98,7 +100,7 @@ fn range(vals: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
         return -1.0..1.0;
     }
     let pad = ((hi - lo) * 0.05).max(1e-3 * (1.0 + lo.abs().max(hi.abs())));
-    (lo - pad)..(hi + pad)
+    (lo - pad)..(hi + pad + (hi - lo) * top)
 }
 
 /// Runs of consecutive `Some` values as separate polylines.
@@ -118,9 +120,13 @@ fn segments(s: &[Sample], f: impl Fn(&Sample) -> Option<f64>) -> Vec<Vec<(f64, f
     out
 }
 
-type Getter = fn(&Sample) -> Option<f64>;
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// Room above the data for the legend, as a fraction of the data span.
+const LEGEND_ROOM: f64 = 0.35;
 
 fn t_range(s: &[Sample]) -> std::ops::Range<f64> {
     match (s.first(), s.last()) {
@@ -129,8 +135,90 @@ fn t_range(s: &[Sample]) -> std::ops::Range<f64> {
     }
 }
 
-fn legend_font() -> FontDesc<'static> {
-    ("sans-serif", 16).into_font()
+fn chart<'a, 'b>(
+    area: &'a Area<'b>,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<Chart<'a, 'b>, PlotError> {
+    let mut c = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(65)
+        .build_cartesian_2d(x, y)
+        .map_err(err)?;
+    c.configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(246, 246, 246))
+        .draw()
+        .map_err(err)?;
+    Ok(c)
+}
+
+/// A 2 px line drawn as three 1 px lines one pixel apart: plotters' own
+/// wide strokes split into two thin edges on steep short segments.
+fn thick<'a, 'b: 'a>(
+    c: &mut Chart<'a, 'b>,
+    pts: &[(f64, f64)],
+    color: RGBColor,
+    label: Option<&str>,
+) -> Result<(), PlotError> {
+    let (w, h) = c.plotting_area().dim_in_pixel();
+    let (xr, yr) = (c.x_range(), c.y_range());
+    let dx = (xr.end - xr.start) / f64::from(w.max(1));
+    let dy = (yr.end - yr.start) / f64::from(h.max(1));
+    for (ox, oy) in [(dx, 0.0), (0.0, dy)] {
+        c.draw_series(LineSeries::new(
+            pts.iter().map(|&(x, y)| (x + ox, y + oy)),
+            color.stroke_width(1),
+        ))
+        .map_err(err)?;
+    }
+    let a = c
+        .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(1)))
+        .map_err(err)?;
+    if let Some(l) = label {
+        a.label(l)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], color.stroke_width(3)));
+    }
+    Ok(())
+}
+
+fn dashed<'a, 'b: 'a>(
+    c: &mut Chart<'a, 'b>,
+    pts: Vec<(f64, f64)>,
+    color: RGBColor,
+    width: u32,
+    label: Option<&str>,
+) -> Result<(), PlotError> {
+    let a = c
+        .draw_series(DashedLineSeries::new(pts, 8, 6, color.stroke_width(width)))
+        .map_err(err)?;
+    if let Some(l) = label {
+        a.label(l).legend(move |(x, y)| {
+            let st = color.stroke_width(width);
+            EmptyElement::at((x, y))
+                + PathElement::new([(0, 0), (9, 0)], st)
+                + PathElement::new([(15, 0), (24, 0)], st)
+        });
+    }
+    Ok(())
+}
+
+fn legend<'a, 'b: 'a>(c: &mut Chart<'a, 'b>, pos: SeriesLabelPosition) -> Result<(), PlotError> {
+    c.configure_series_labels()
+        .position(pos)
+        .label_font(("sans-serif", 16).into_font())
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .draw()
+        .map_err(err)
 }
 
 fn position_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
@@ -147,165 +235,73 @@ fn position_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
         .flatten()
         .map(move |v| v * mm)
     });
-    let mut chart = ChartBuilder::on(area)
-        .caption("(a) position", ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(65)
-        .build_cartesian_2d(t_range(s), range(ys))
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc("position (mm)")
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .light_line_style(RGBColor(246, 246, 246))
-        .draw()
-        .map_err(err)?;
-
+    let mut c = chart(
+        area,
+        "(a) position",
+        t_range(s),
+        range(ys, LEGEND_ROOM),
+        "time (s)",
+        "position (mm)",
+    )?;
+    let scaled = |seg: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        seg.into_iter().map(|(t, v)| (t, v * mm)).collect()
+    };
     for (k, seg) in segments(s, |p| p.x_env).into_iter().enumerate() {
-        let pts: Vec<_> = seg.into_iter().map(|(t, v)| (t, v * mm)).collect();
-        let a = chart
-            .draw_series(LineSeries::new(pts, TRUTH.stroke_width(2)))
-            .map_err(err)?;
-        if k == 0 {
-            a.label("true surface")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], TRUTH.stroke_width(2)));
-        }
+        thick(
+            &mut c,
+            &scaled(seg),
+            TRUTH,
+            (k == 0).then_some("true surface"),
+        )?;
     }
-    let line =
-        |f: fn(&Sample) -> f64| -> Vec<(f64, f64)> { s.iter().map(|p| (p.t, f(p) * mm)).collect() };
-    chart
-        .draw_series(LineSeries::new(line(|p| p.x_m), MASTER.stroke_width(2)))
-        .map_err(err)?
-        .label("master x_m")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], MASTER.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(line(|p| p.x_s), SLAVE.stroke_width(2)))
-        .map_err(err)?
-        .label("slave x_s")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], SLAVE.stroke_width(2)));
-    let objects: [(Getter, RGBColor, &str); 2] = [
-        (|p| p.x_obj_slave, SLAVE, "object, slave estimate"),
-        (|p| p.x_obj_master, MASTER, "object, rendered at master"),
-    ];
+    let x_m: Vec<_> = s.iter().map(|p| (p.t, p.x_m * mm)).collect();
+    let x_s: Vec<_> = s.iter().map(|p| (p.t, p.x_s * mm)).collect();
+    thick(&mut c, &x_m, MASTER, Some("master x_m"))?;
+    thick(&mut c, &x_s, SLAVE, Some("slave x_s"))?;
     // The slave's estimate is drawn wider so it shows where the two agree.
-    for ((f, color, name), width) in objects.into_iter().zip([4, 2]) {
-        for (k, seg) in segments(s, f).into_iter().enumerate() {
-            let pts: Vec<_> = seg.into_iter().map(|(t, v)| (t, v * mm)).collect();
-            let a = chart
-                .draw_series(DashedLineSeries::new(pts, 8, 6, color.stroke_width(width)))
-                .map_err(err)?;
-            if k == 0 {
-                a.label(name).legend(move |(x, y)| {
-                    let st = color.stroke_width(width);
-                    EmptyElement::at((x, y))
-                        + PathElement::new([(0, 0), (9, 0)], st)
-                        + PathElement::new([(15, 0), (24, 0)], st)
-                });
-            }
-        }
+    for (k, seg) in segments(s, |p| p.x_obj_slave).into_iter().enumerate() {
+        let label = (k == 0).then_some("object, slave estimate");
+        dashed(&mut c, scaled(seg), SLAVE, 4, label)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font(legend_font())
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .draw()
-        .map_err(err)?;
-    Ok(())
+    for (k, seg) in segments(s, |p| p.x_obj_master).into_iter().enumerate() {
+        let label = (k == 0).then_some("object, rendered at master");
+        dashed(&mut c, scaled(seg), MASTER, 2, label)?;
+    }
+    legend(&mut c, SeriesLabelPosition::UpperLeft)
 }
 
 fn force_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
     let ys = s.iter().flat_map(|p| [-p.f_m, p.f_e]);
-    let mut chart = ChartBuilder::on(area)
-        .caption("(b) force", ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(55)
-        .build_cartesian_2d(t_range(s), range(ys))
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc("force (N)")
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .light_line_style(RGBColor(246, 246, 246))
-        .draw()
-        .map_err(err)?;
-    chart
-        .draw_series(LineSeries::new(
-            s.iter().map(|p| (p.t, p.f_e)),
-            SLAVE.stroke_width(2),
-        ))
-        .map_err(err)?
-        .label("slave contact force f_e")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], SLAVE.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(
-            s.iter().map(|p| (p.t, -p.f_m)),
-            MASTER.stroke_width(2),
-        ))
-        .map_err(err)?
-        .label("master displayed force -F_m")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], MASTER.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(legend_font())
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .draw()
-        .map_err(err)?;
-    Ok(())
+    let mut c = chart(
+        area,
+        "(b) force",
+        t_range(s),
+        range(ys, LEGEND_ROOM),
+        "time (s)",
+        "force (N)",
+    )?;
+    let f_e: Vec<_> = s.iter().map(|p| (p.t, p.f_e)).collect();
+    let f_m: Vec<_> = s.iter().map(|p| (p.t, -p.f_m)).collect();
+    thick(&mut c, &f_e, SLAVE, Some("slave contact force f_e"))?;
+    thick(&mut c, &f_m, MASTER, Some("master displayed force -F_m"))?;
+    legend(&mut c, SeriesLabelPosition::UpperLeft)
 }
 
 fn force_position_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
     let mm = 1e3;
     let xs = s.iter().flat_map(|p| [p.x_m * mm, p.x_s * mm]);
     let ys = s.iter().flat_map(|p| [-p.f_m, p.f_e]);
-    let mut chart = ChartBuilder::on(area)
-        .caption("(c) force against position", ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(55)
-        .build_cartesian_2d(range(xs), range(ys))
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("position (mm)")
-        .y_desc("force (N)")
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .light_line_style(RGBColor(246, 246, 246))
-        .draw()
-        .map_err(err)?;
-    chart
-        .draw_series(LineSeries::new(
-            s.iter().map(|p| (p.x_s * mm, p.f_e)),
-            SLAVE.stroke_width(2),
-        ))
-        .map_err(err)?
-        .label("slave (x_s, f_e)")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], SLAVE.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(
-            s.iter().map(|p| (p.x_m * mm, -p.f_m)),
-            MASTER.stroke_width(2),
-        ))
-        .map_err(err)?
-        .label("master (x_m, -F_m)")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], MASTER.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(legend_font())
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .draw()
-        .map_err(err)?;
-    Ok(())
+    let mut c = chart(
+        area,
+        "(c) force against position",
+        range(xs, 0.0),
+        range(ys, LEGEND_ROOM),
+        "position (mm)",
+        "force (N)",
+    )?;
+    let slave: Vec<_> = s.iter().map(|p| (p.x_s * mm, p.f_e)).collect();
+    let master: Vec<_> = s.iter().map(|p| (p.x_m * mm, -p.f_m)).collect();
+    thick(&mut c, &slave, SLAVE, Some("slave (x_s, f_e)"))?;
+    thick(&mut c, &master, MASTER, Some("master (x_m, -F_m)"))?;
+    legend(&mut c, SeriesLabelPosition::UpperLeft)
 }

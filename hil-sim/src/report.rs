@@ -529,7 +529,7 @@ pub fn metrics_text(m: &Metrics) -> String {
             },
             other => other.to_string(),
         };
-        let u = unit(k);
+        let u = if v.is_null() { "" } else { unit(k) };
         let _ = writeln!(
             s,
             "{k:width$}  {val}{}{u}",

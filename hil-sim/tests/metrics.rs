@@ -141,7 +141,8 @@ fn growing_oscillation_is_unstable() {
 fn sustained_limit_cycle_is_unstable_but_one_impact_is_not() {
     let cycle = trace(6.0, |t| Sample {
         t,
-        f_m: -3.0 * (2.0 * PI * 4.0 * t).sin(),
+        // 3.5 N rms at 4 Hz, for 6 s.
+        f_m: -5.0 * (2.0 * PI * 4.0 * t).sin(),
         ..Sample::default()
     });
     assert!(!compute(&cycle).stable);
