@@ -466,7 +466,7 @@ impl Default for SlaveArmParams {
             damping: 30.0,
             force_limit: 60.0,
             tool_mass: 0.3,
-            tool_stiffness: 5_000.0,
+            tool_stiffness: 10_000.0,
             tool_damping: 20.0,
             backlash: 0.0,
             sensor_noise: 0.2,
