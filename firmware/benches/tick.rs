@@ -4,7 +4,7 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use firmware::core::{default_master_params, MasterCore, TickInput};
 use firmware::{BoardConfig, Phantom};
-use protocol::frame::{encode_array, Decoder};
+use protocol::frame::{encode_array, Decoder, MAX_FRAME};
 use protocol::{
     Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, Vel, PROTOCOL_VERSION,
 };
@@ -28,17 +28,13 @@ fn bench_tick(c: &mut Criterion) {
         300,
         -200,
     ];
-    let mut dec = Decoder::new();
-    let mut now = 0u32;
-    let mut seq = 0u16;
-    let mut out_bytes = 0usize;
-    c.bench_function("tick_decode_render_encode", |b| {
-        b.iter(|| {
-            now = now.wrapping_add(1000);
-            seq = seq.wrapping_add(1);
-            let pkt = Packet::HostToMaster(HostToMaster {
+    // Host frames made beforehand (the host's work, not the master's), one
+    // per sequence number so the stream stays in order as it wraps.
+    let frames: Vec<([u8; MAX_FRAME], usize)> = (0..=u16::MAX)
+        .map(|seq| {
+            encode_array(&Packet::HostToMaster(HostToMaster {
                 seq,
-                t_echo_us: now.wrapping_sub(2000),
+                t_echo_us: 0,
                 model: Model::Wall {
                     x_obj: Pos::from_raw(8_000),
                 },
@@ -46,10 +42,20 @@ fn bench_tick(c: &mut Criterion) {
                 x_s: Pos::from_raw(7_990),
                 v_s: Vel::from_raw(0),
                 f_e: Force::from_raw(8_000),
-            });
-            let (frame, n) = encode_array(&pkt);
+            }))
+        })
+        .collect();
+    let mut dec = Decoder::new();
+    let mut now = 0u32;
+    let mut k = 0usize;
+    let mut out_bytes = 0usize;
+    c.bench_function("tick_with_decode_and_encode", |b| {
+        b.iter(|| {
+            now = now.wrapping_add(1000);
+            let (frame, n) = &frames[k & 0xFFFF];
+            k += 1;
             let mut rx = None;
-            for &byte in &frame[..n] {
+            for &byte in &frame[..*n] {
                 if let Some(r) = dec.push(byte) {
                     rx = Some(r);
                 }
@@ -63,6 +69,18 @@ fn bench_tick(c: &mut Criterion) {
                 out_bytes += encode_array(&p).1;
             }
             black_box(out.torques)
+        })
+    });
+    // The control work alone: no packet this tick, nothing encoded.
+    c.bench_function("tick_control_only", |b| {
+        b.iter(|| {
+            now = now.wrapping_add(1000);
+            let out = core.tick(black_box(&TickInput {
+                now_us: now,
+                encoders: counts,
+                rx: None,
+            }));
+            black_box((out.torques, out.tx.is_some()))
         })
     });
     black_box(out_bytes);

@@ -43,8 +43,8 @@
 //! version}`, then `Status{SafeState}` once a second. Only a `Hello` with
 //! our version leaves the safe state.
 
-use crate::config::{si_to_int, BoardConfig};
-use crate::fixed::{div1000_round, lerp, mul_shr, sat, Ramp, ONE_Q30};
+use crate::config::{si_to_int, Axis, BoardConfig};
+use crate::fixed::{div1000_round, lerp, limit, mul_shr, sat, Ramp, ONE_Q30};
 use crate::kinematics::Kinematics;
 use protocol::frame::FrameError;
 use protocol::seq::{SeqEvent, SeqTracker};
@@ -239,7 +239,7 @@ impl Outbox {
 #[derive(Debug, Clone)]
 pub struct MasterCore<K: Kinematics> {
     kin: K,
-    axis: usize,
+    axis: Axis,
     /// Tip position at encoder counts 0, nm.
     home: [i32; 3],
     /// Q16 uN/nm and Q16 uN per um/s.
@@ -301,7 +301,7 @@ impl<K: Kinematics> MasterCore<K> {
         }
         Self {
             kin,
-            axis: cfg.axis.index(),
+            axis: cfg.axis,
             home,
             // N/m -> Q16 uN/nm is * 65536 / 1000; Ns/m -> Q16 is * 65536.
             k_center: si_to_int(cfg.k_center.abs(), 65.536),
@@ -404,7 +404,7 @@ impl<K: Kinematics> MasterCore<K> {
         self.target = None;
         self.trans = Transition::None;
         self.rendered = None;
-        self.x_s = self.p[self.axis].saturating_sub(self.home[self.axis]);
+        self.x_s = self.p[self.axis.index()].saturating_sub(self.home[self.axis.index()]);
         self.v_s = 0;
         self.f_e = 0;
     }
@@ -479,7 +479,10 @@ impl<K: Kinematics> MasterCore<K> {
             }
             Architecture::PositionPosition => {
                 let fp = mul_shr::<16>(self.x_s.saturating_sub(x_m), params.kp_pp);
-                let fv = mul_shr::<16>(self.v_s.saturating_sub(self.v[self.axis]), params.kv_pp);
+                let fv = mul_shr::<16>(
+                    self.v_s.saturating_sub(self.v[self.axis.index()]),
+                    params.kv_pp,
+                );
                 fp.saturating_add(fv)
             }
             // Environment force pushes the hand back, scaled by alpha.
@@ -498,7 +501,7 @@ impl<K: Kinematics> MasterCore<K> {
             }
         }
         let limited = f > params.f_max || f < -params.f_max;
-        let f = f.clamp(-params.f_max, params.f_max);
+        let f = limit(f, params.f_max);
         if limited && !self.limited {
             self.status(StatusCode::ForceLimit, f.unsigned_abs());
         }
@@ -512,20 +515,20 @@ impl<K: Kinematics> MasterCore<K> {
             None => 0,
         };
         for (i, fci) in fc.iter_mut().enumerate() {
-            if i == self.axis {
+            if i == self.axis.index() {
                 *fci = f;
             } else {
                 let dx = self.home[i].saturating_sub(self.p[i]);
                 let spring = mul_shr::<16>(dx, self.k_center);
                 let damper = mul_shr::<16>(self.v[i], self.b_center);
                 let c = mul_shr::<30>(spring.saturating_sub(damper), hc);
-                *fci = c.clamp(-params.f_max, params.f_max);
+                *fci = limit(c, params.f_max);
             }
         }
 
         let mut tq = self.kin.jt(fc);
         for (t, &l) in tq.iter_mut().zip(self.torque_limit.iter()) {
-            *t = (*t).clamp(-l, l);
+            *t = limit(*t, l);
         }
         self.torques = tq;
 
@@ -556,7 +559,7 @@ impl<K: Kinematics> MasterCore<K> {
     }
 
     fn x_m_nm(&self) -> i32 {
-        self.p[self.axis].saturating_sub(self.home[self.axis])
+        self.p[self.axis.index()].saturating_sub(self.home[self.axis.index()])
     }
 
     fn measure(&mut self, now: u32, counts: [i32; 3]) {
@@ -664,7 +667,7 @@ impl<K: Kinematics> MasterCore<K> {
             x_task: Pos::from_raw(div1000_round(self.proxy)),
             f_task: Force::from_raw(div1000_round(self.f_task)),
             x_m: Pos::from_raw(div1000_round(x_m)),
-            v_m: Vel::from_raw(self.v[self.axis]),
+            v_m: Vel::from_raw(self.v[self.axis.index()]),
             architecture: params.arch,
         })
     }
@@ -674,7 +677,7 @@ impl<K: Kinematics> MasterCore<K> {
         let x_m = self.x_m_nm();
         Telemetry {
             x_m: Pos::from_raw(div1000_round(x_m)),
-            v_m: Vel::from_raw(self.v[self.axis]),
+            v_m: Vel::from_raw(self.v[self.axis.index()]),
             f_m: Force::from_raw(div1000_round(self.f_axis)),
             x_proxy: Pos::from_raw(div1000_round(self.proxy)),
             x_obj: self.rendered.map(|o| Pos::from_raw(div1000_round(o))),

@@ -25,6 +25,12 @@ pub fn sat(x: i64) -> i32 {
     }
 }
 
+/// Clip `x` to `[-l, l]` (`l >= 0`); unlike `i32::clamp` it cannot panic.
+#[inline]
+pub fn limit(x: i32, l: i32) -> i32 {
+    x.min(l).max(l.saturating_neg())
+}
+
 /// `(a * b) >> SHIFT`, rounded to nearest, saturated to `i32`.
 #[inline]
 pub fn mul_shr<const SHIFT: u32>(a: i32, b: i32) -> i32 {
