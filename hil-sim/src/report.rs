@@ -283,8 +283,10 @@ fn stable_text(m: &Metrics) -> &'static str {
 fn ratio(a: f64, b: f64) -> String {
     if b > 0.0 {
         format!("{:.1}x", a / b)
+    } else if a > 0.0 {
+        "the second is zero".into()
     } else {
-        "ratio undefined".into()
+        "both zero".into()
     }
 }
 
@@ -387,6 +389,9 @@ fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
     v.map_or("n/a".into(), |x| format!("{:.*}", digits, x * scale))
 }
 
+/// Detection lags listed per scenario in the metrics table.
+const LAGS_SHOWN: usize = 3;
+
 /// Two Markdown tables: control metrics and link/run metrics.
 pub fn metric_tables<S: AsRef<str>>(results: &[(S, Metrics)]) -> String {
     let mut s = String::new();
@@ -400,11 +405,16 @@ pub fn metric_tables<S: AsRef<str>>(results: &[(S, Metrics)]) -> String {
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for (id, m) in results {
-        let lag: Vec<String> = m
+        // Escalating runs jump hundreds of times: show the first few.
+        let mut lag: Vec<String> = m
             .detection_lag
             .iter()
+            .take(LAGS_SHOWN)
             .map(|l| format!("{:.1}", l * 1e3))
             .collect();
+        if m.detection_lag.len() > LAGS_SHOWN {
+            lag.push(format!("... ({} in all)", m.detection_lag.len()));
+        }
         let _ = writeln!(
             s,
             "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} / {} | {} |",
@@ -535,6 +545,48 @@ pub fn metrics_text(m: &Metrics) -> String {
             "{k:width$}  {val}{}{u}",
             if u.is_empty() { "" } else { " " }
         );
+    }
+    s
+}
+
+/// Side-by-side table of two runs of the same scenario (say real time
+/// against lockstep): every numeric metric, both values and the difference
+/// `b - a`, for a [`Report`] section.
+pub fn compare_table(a_name: &str, a: &Metrics, b_name: &str, b: &Metrics) -> String {
+    let (Ok(serde_json::Value::Object(va)), Ok(serde_json::Value::Object(vb))) =
+        (serde_json::to_value(a), serde_json::to_value(b))
+    else {
+        return String::new();
+    };
+    let pretty = serde_json::to_string_pretty(a).unwrap_or_default();
+    let mut s = format!(
+        "| metric | {a_name} | {b_name} | {b_name} - {a_name} |\n| --- | --- | --- | --- |\n"
+    );
+    let show = |v: &serde_json::Value| match v {
+        serde_json::Value::Null => "n/a".to_string(),
+        serde_json::Value::Number(n) => n
+            .as_f64()
+            .filter(|_| !n.is_u64() && !n.is_i64())
+            .map_or(n.to_string(), |x| format!("{x:.4}")),
+        other => other.to_string(),
+    };
+    for k in pretty
+        .lines()
+        .filter_map(|l| l.strip_prefix("  \""))
+        .filter_map(|l| l.split('"').next())
+    {
+        let (Some(x), Some(y)) = (va.get(k), vb.get(k)) else {
+            continue;
+        };
+        if x.is_string() || x.is_array() || y.is_array() {
+            continue;
+        }
+        let diff = match (x.as_f64(), y.as_f64()) {
+            (Some(p), Some(q)) => format!("{:.4}", q - p),
+            _ if x == y => "same".into(),
+            _ => "differs".into(),
+        };
+        let _ = writeln!(s, "| `{k}` | {} | {} | {diff} |", show(x), show(y));
     }
     s
 }

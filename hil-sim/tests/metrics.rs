@@ -5,7 +5,7 @@ use std::f64::consts::{PI, SQRT_2};
 use std::path::PathBuf;
 
 use hil_sim::metrics::{compute, Metrics};
-use hil_sim::report::{claims, Report};
+use hil_sim::report::{claims, compare_table, Report};
 use hil_sim::trace::{JumpEvent, RunInfo, Sample, Trace};
 use hil_sim::{csv, plot};
 
@@ -546,4 +546,21 @@ fn report_embeds_claims_metrics_definitions_and_plots() {
     assert!(md.contains("How `stable` is decided"));
     assert!(md.contains("`felt_stiffness`"));
     assert_eq!(md.matches("| fig3d |").count(), 2);
+}
+
+#[test]
+fn comparison_table_lists_both_runs_and_the_difference() {
+    let a = compute(&spring(600.0));
+    let b = compute(&spring(500.0));
+    let t = compare_table("lockstep", &a, "realtime", &b);
+    assert!(t.starts_with("| metric | lockstep | realtime |"));
+    let row = t
+        .lines()
+        .find(|l| l.starts_with("| `felt_stiffness` |"))
+        .unwrap();
+    assert!(
+        row.contains("600.0000") && row.contains("500.0000") && row.contains("-100.0000"),
+        "{row}"
+    );
+    assert!(t.contains("| `stable` | true | true | same |"), "{t}");
 }
