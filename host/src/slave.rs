@@ -237,7 +237,11 @@ impl SlaveCore {
 
         // Task execution: pick the law and its position command.
         let mut discontinuity = false;
-        let (mode, x_cmd, raw) = match input.master {
+        // A task that is not finite is treated like a silent link.
+        let master = input.master.filter(|m| {
+            m.x_task.is_finite() && m.f_task.is_finite() && m.x_m.is_finite() && m.v_m.is_finite()
+        });
+        let (mode, x_cmd, raw) = match master {
             None => {
                 if self.mode != Mode::Hold {
                     self.hold_pos = x_s;
@@ -499,6 +503,106 @@ pub mod filter {
             self.z1 = self.b1 * x - self.a1 * y + self.z2;
             self.z2 = self.b2 * x - self.a2 * y;
             y
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn input(x_s: f64, f_sensor: f64, master: Option<MasterSample>) -> SlaveInput {
+        SlaveInput {
+            t: 0.0,
+            dt: NOMINAL_DT,
+            master,
+            x_s,
+            v_s: 0.0,
+            f_sensor,
+        }
+    }
+
+    #[test]
+    fn butterworth_has_unit_dc_gain_and_minus_3_db_at_cutoff() {
+        for (f, want) in [(0.0, 1.0), (50.0, std::f64::consts::FRAC_1_SQRT_2)] {
+            let mut lp = Biquad::butterworth_lowpass(50.0, NOMINAL_DT);
+            let w = 2.0 * std::f64::consts::PI * f;
+            let mut peak: f64 = 0.0;
+            for i in 0..4000 {
+                let t = i as f64 * NOMINAL_DT;
+                let y = lp.filter((w * t).cos(), NOMINAL_DT);
+                if i > 2000 {
+                    peak = peak.max(y.abs());
+                }
+            }
+            assert!((peak - want).abs() < 0.01, "{f} Hz: {peak}");
+        }
+    }
+
+    #[test]
+    fn command_is_clamped_to_the_slave_force_limit() {
+        let cfg = Config::default();
+        let mut core = SlaveCore::new(&cfg);
+        let far = MasterSample {
+            x_task: 10.0,
+            ..Default::default()
+        };
+        let out = core.step(&input(0.0, 0.0, Some(far)));
+        assert_eq!(out.f_cmd, cfg.slave_force_limit);
+    }
+
+    #[test]
+    fn jump_epoch_wraps() {
+        let mut core = SlaveCore::new(&Config::default());
+        // Alternate hard contact far behind the model (detection) and free
+        // space far ahead of it (removal): one jump per phase.
+        for k in 0..300u32 {
+            let x = if k % 2 == 0 { 0.0 } else { 1.0 };
+            let f = if k % 2 == 0 { 50.0 } else { 0.0 };
+            for _ in 0..20 {
+                core.step(&input(x, f, None));
+            }
+        }
+        assert_eq!(core.jump_epoch(), (300u32 % 256) as u8);
+    }
+
+    fn any_f64() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -1e3..1e3f64,
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY),
+            Just(0.0),
+            Just(1e300),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn any_input_gives_a_finite_bounded_command(
+            seq in proptest::collection::vec(
+                (any_f64(), any_f64(), any_f64(), any_f64(), any_f64(), any_f64(), any::<bool>()),
+                1..60,
+            )
+        ) {
+            let cfg = Config::default();
+            let mut core = SlaveCore::new(&cfg);
+            for (dt, x, v, f, xt, ft, link) in seq {
+                let out = core.step(&SlaveInput {
+                    t: 0.0,
+                    dt,
+                    master: link.then_some(MasterSample { x_task: xt, f_task: ft, x_m: xt, v_m: v }),
+                    x_s: x,
+                    v_s: v,
+                    f_sensor: f,
+                });
+                prop_assert!(out.f_cmd.is_finite());
+                prop_assert!(out.f_cmd.abs() <= cfg.slave_force_limit);
+                prop_assert!(out.x_cmd.is_finite() && out.f_e_filtered.is_finite());
+                prop_assert!(out.model.is_none_or(f64::is_finite));
+            }
         }
     }
 }

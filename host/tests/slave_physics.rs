@@ -818,3 +818,31 @@ fn a_ringing_tool_needs_the_filter_below_its_ringing() {
     assert!(raw > at_50, "{raw} vs {at_50}");
     assert_eq!(at_20, 0);
 }
+
+#[test]
+fn detection_force_offset_keeps_the_arm_pressing() {
+    // Paper 4.3: at a detection F_e is about F_threshold while F_task is
+    // still zero, so the force law starts by pulling the arm back; the
+    // optional offset (F_e - F_task, faded over t_fade) prevents that.
+    let least_push = |on: bool| {
+        let cfg = with_cfg(|c| c.detection_force_offset = on);
+        let recs = press_wall(&cfg, 1, 2.0, None);
+        let td = jump_times(&recs, Jump::Detection)[0];
+        let least = recs
+            .iter()
+            .filter(|r| r.t >= td && r.t < td + 0.1)
+            .map(|r| r.out.f_cmd)
+            .fold(f64::MAX, f64::min);
+        assert_eq!(recs.last().unwrap().out.detections, 1);
+        (least, max_step_in(&recs, td - 0.01, td + 0.3))
+    };
+    let (off, off_step) = least_push(false);
+    let (on, on_step) = least_push(true);
+    println!(
+        "least f_cmd in the 100 ms after detection: {off:.2} N without the offset, {on:.2} N \
+         with it (largest change per tick {off_step:.3} / {on_step:.3} N)"
+    );
+    assert!(off < 0.0, "{off}");
+    assert!(on > 0.0, "{on}");
+    assert!(on_step < 1.0, "{on_step}");
+}
