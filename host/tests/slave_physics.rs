@@ -846,3 +846,45 @@ fn detection_force_offset_keeps_the_arm_pressing() {
     assert!(on > 0.0, "{on}");
     assert!(on_step < 1.0, "{on_step}");
 }
+
+#[test]
+fn jumps_stay_isolated_with_a_150_ms_round_trip() {
+    // The paper's delayed experiment (75 ms each way): the slave sees the
+    // task 75 ms late and the master the model 75 ms late. Touch, press,
+    // removal: still exactly one detection and one removal.
+    use std::collections::VecDeque;
+    const DELAY: usize = 75;
+    for seed in 20..23 {
+        let cfg = Config::default();
+        let mut rig = Rig::wall(WALL, seed);
+        let mut master = Master::default();
+        let mut up: VecDeque<MasterSample> = VecDeque::new();
+        let mut down: VecDeque<SlaveOutput> = VecDeque::new();
+        let recs = run(&cfg, &mut rig, 5.5, |t, last, rig| {
+            if t >= 4.5 {
+                rig.obj.present = false;
+            }
+            down.push_back(*last);
+            let seen = if down.len() > DELAY {
+                down.pop_front().unwrap()
+            } else {
+                SlaveOutput::default()
+            };
+            let x_hand = move_to(t, 0.0, 2.0, 0.0, WALL + 0.0045);
+            up.push_back(master.task(x_hand, &seen));
+            (up.len() > DELAY).then(|| up.pop_front().unwrap())
+        });
+        let det = jump_times(&recs, Jump::Detection);
+        let rem = jump_times(&recs, Jump::Removal);
+        let at = recs.iter().find(|r| r.t == det[0]).unwrap();
+        let lead = move_to(at.t, 0.0, 2.0, 0.0, WALL + 0.0045) - at.x_a;
+        println!(
+            "seed {seed}, 150 ms round trip: detection at {:.3} s (master {:.1} mm ahead), \
+             removal at {:.3} s",
+            det[0],
+            lead * 1e3,
+            rem.first().copied().unwrap_or(f64::NAN)
+        );
+        assert_eq!((det.len(), rem.len()), (1, 1), "{det:?} {rem:?}");
+    }
+}
