@@ -26,8 +26,12 @@
 //! the force: the force commanded at the switch (`f_carry`) fades out
 //! linearly over the new `t_fade`, while the new session's force fades in
 //! over `t_fade` from its first `HostToMaster` (the watchdog ramp below
-//! starts at 0 in a new session). The centering spring fades in over
-//! `t_fade` once, at the first session.
+//! starts at 0 in a new session). If the old session rendered a model,
+//! the fading push is also capped by the old wall, `Kp_m,old (x_proxy,old -
+//! x_m)`: a hand that backs off the old contact point feels nothing, as in
+//! a removal (paper 4.2), instead of being pushed by a frozen force. The
+//! centering spring fades in over `t_fade` at the first session (and after
+//! a safe state).
 //!
 //! # Watchdog
 //! `watchdog_ms` without a valid `HostToMaster` trips the watchdog: the
@@ -56,8 +60,9 @@ use protocol::{
 /// Firmware version reported in the `HelloAck`, major * 256 + minor.
 pub const FIRMWARE_VERSION: u16 = 0x0100;
 
-/// Period of `Status{SafeState}` while safe, us.
-const SAFE_STATUS_PERIOD_US: u32 = 1_000_000;
+/// Period of `Status{SafeState}` while safe, and the shortest interval
+/// between two `Status{ForceLimit}`, us.
+const STATUS_PERIOD_US: u32 = 1_000_000;
 
 /// The paper's master parameters (Table 1, DESIGN.md section 3) in the
 /// wire units of [`MasterParams`]; the host normally sends its own.
@@ -208,6 +213,15 @@ impl Fade {
     }
 }
 
+/// The force of a closed session, fading out (see "Sessions" above).
+#[derive(Debug, Clone, Copy)]
+struct Carry {
+    f0: i32,
+    t0: u32,
+    /// Old proxy (nm) and `Kp_m` (Q16) if the old session rendered a model.
+    wall: Option<(i32, i32)>,
+}
+
 /// Fixed-size outbox for event packets (answers and status).
 #[derive(Debug, Clone, Copy)]
 struct Outbox {
@@ -259,7 +273,7 @@ pub struct MasterCore<K: Kinematics> {
     safe: bool,
     safe_status_t: u32,
     centering: Option<Fade>,
-    carry: Option<(i32, u32)>,
+    carry: Option<Carry>,
     seq_out: u16,
     rx_seq: SeqTracker,
     rx_pending: Option<HostToMaster>,
@@ -288,6 +302,7 @@ pub struct MasterCore<K: Kinematics> {
     f_task: i32,
     f_axis: i32,
     limited: bool,
+    limit_status_t: Option<u32>,
     torques: [i32; 3],
 }
 
@@ -339,6 +354,7 @@ impl<K: Kinematics> MasterCore<K> {
             f_task: 0,
             f_axis: 0,
             limited: false,
+            limit_status_t: None,
             torques: [0; 3],
         }
     }
@@ -380,6 +396,7 @@ impl<K: Kinematics> MasterCore<K> {
     fn enter_safe(&mut self, now_us: u32, got: u16) {
         self.safe = true;
         self.session = None;
+        self.centering = None;
         self.rx_pending = None;
         self.carry = None;
         self.reset_model();
@@ -412,7 +429,14 @@ impl<K: Kinematics> MasterCore<K> {
     fn open_session(&mut self, now_us: u32, arch: Architecture, p: &MasterParams) {
         let params = Params::from_hello(arch, p, self.board_f_max);
         // Whatever was commanded fades out over the new t_fade.
-        self.carry = (self.session.is_some() && self.f_axis != 0).then_some((self.f_axis, now_us));
+        self.carry = match self.session {
+            Some(old) if self.f_axis != 0 => Some(Carry {
+                f0: self.f_axis,
+                t0: now_us,
+                wall: (old.arch == Architecture::ModelMediated).then_some((self.proxy, old.kp_m)),
+            }),
+            _ => None,
+        };
         if self.centering.is_none() {
             self.centering = Some(Fade::at(0, now_us, true));
         }
@@ -493,16 +517,27 @@ impl<K: Kinematics> MasterCore<K> {
 
         let g = self.wd.gain(now, &params.t_fade);
         let mut f = mul_shr::<30>(f_arch, g);
-        if let Some((f0, t0)) = self.carry {
-            let s = params.t_fade.progress(now.wrapping_sub(t0));
-            f = f.saturating_add(mul_shr::<30>(f0, ONE_Q30 - s));
+        if let Some(c) = self.carry {
+            let s = params.t_fade.progress(now.wrapping_sub(c.t0));
+            let mut fc = mul_shr::<30>(c.f0, ONE_Q30 - s);
+            if let Some((x_c, kp)) = c.wall {
+                // Never push harder than the old wall would at this x_m.
+                fc = fc.max(mul_shr::<16>(x_c.min(x_m).saturating_sub(x_m), kp));
+            }
+            f = f.saturating_add(fc);
             if s == ONE_Q30 {
                 self.carry = None;
             }
         }
         let limited = f > params.f_max || f < -params.f_max;
         let f = limit(f, params.f_max);
-        if limited && !self.limited {
+        // Reported on the rising edge, at most once a second, so a force
+        // hovering at the limit does not crowd out the periodic packets.
+        let quiet = self
+            .limit_status_t
+            .is_none_or(|t| now.wrapping_sub(t) >= STATUS_PERIOD_US);
+        if limited && !self.limited && quiet {
+            self.limit_status_t = Some(now);
             self.status(StatusCode::ForceLimit, f.unsigned_abs());
         }
         self.limited = limited;
@@ -544,7 +579,7 @@ impl<K: Kinematics> MasterCore<K> {
         self.f_task = 0;
         self.proxy = self.x_m_nm();
         self.torques = [0; 3];
-        if self.safe && now.wrapping_sub(self.safe_status_t) >= SAFE_STATUS_PERIOD_US {
+        if self.safe && now.wrapping_sub(self.safe_status_t) >= STATUS_PERIOD_US {
             self.safe_status_t = now;
             self.status(StatusCode::SafeState, 0);
         }

@@ -537,3 +537,23 @@ fn master_sends_its_state_every_tick_in_a_session() {
     assert_eq!(seqs, (0..20).collect::<Vec<u16>>());
     assert_eq!(b.core.telemetry().rtt_us, Some(1000));
 }
+
+#[test]
+fn after_a_restart_backing_off_the_old_wall_releases_the_hand() {
+    let mut b = Bench::new();
+    b.tick(Some(0.010), 1);
+    b.set_x(0.013);
+    b.settle(Some(0.010), 1);
+    b.hello(Architecture::ModelMediated, default_master_params());
+    // No packets of the new session yet: only the old force, fading.
+    for k in 1..=100 {
+        b.set_x(0.013 - 0.00004 * k as f64); // back off 4 mm in 100 ms
+        b.tick_rx(None);
+        let f = b.f();
+        let old_wall = -KP * (b.core.telemetry().x_m_nm as f64 * 1e-9 - 0.010).max(0.0);
+        assert!(f >= old_wall - 1e-3, "never more push than the old wall");
+        if k >= 75 {
+            assert_eq!(f, 0.0, "hand off the old contact point at {k} ms");
+        }
+    }
+}

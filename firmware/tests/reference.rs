@@ -212,10 +212,12 @@ fn updates_and_jumps_during_transitions() {
 fn new_session_while_pressing() {
     let mut rig = linear_rig(Architecture::ModelMediated, default_master_params());
     let mut seq = 0u16;
-    for k in 1..=1500u32 {
+    for k in 1..=1800u32 {
         let now = k * 1000;
         let t = now as f64 * 1e-6;
-        let x = 0.0125 * smooth(t, 0.0, 0.3);
+        // Presses 2.5 mm into the wall, backs off 2 mm after the restart.
+        let x = 0.0125 * smooth(t, 0.0, 0.3) - 0.002 * smooth(t, 0.62, 0.72)
+            + 0.003 * smooth(t, 0.9, 1.0);
         let mut pk = vec![];
         if k == 600 {
             // Host restarted: new session, new sequence numbers, epoch 0.
@@ -224,16 +226,18 @@ fn new_session_while_pressing() {
             pk.push(hello(Architecture::ModelMediated, p));
             seq = 100;
         }
+        if k == 1200 {
+            // And again, into the position-position baseline.
+            pk.push(hello(
+                Architecture::PositionPosition,
+                default_master_params(),
+            ));
+            seq = 7;
+        }
         if !(600..700).contains(&k) {
             seq = seq.wrapping_add(1);
-            pk.push(h2m(
-                seq,
-                Some(0.010),
-                if k < 600 { 3 } else { 0 },
-                x,
-                0.0,
-                0.0,
-            ));
+            let epoch = if k < 600 { 3 } else { 0 };
+            pk.push(h2m(seq, Some(0.010), epoch, x - 0.001, 0.0, 0.0));
         }
         rig.step(now, linear_counts(x), &pk);
     }

@@ -14,6 +14,9 @@ enum Trans {
     Fade { start: f64, t0: f64 },
 }
 
+/// A rendered wall: proxy (m) and stiffness (N/m).
+type Wall = (f64, f64);
+
 /// Reference master, SI units, time in seconds.
 #[derive(Debug, Clone)]
 pub struct RefMaster {
@@ -34,7 +37,8 @@ pub struct RefMaster {
     wd_g0: f64,
     wd_t0: f64,
     wd_up: bool,
-    carry: Option<(f64, f64)>,
+    /// Closed session's force, start time, and its wall (proxy, Kp) if any.
+    carry: Option<(f64, f64, Option<Wall>)>,
     pending: Option<HostToMaster>,
     last_seq: Option<u16>,
     // model
@@ -114,7 +118,9 @@ impl RefMaster {
             Packet::Hello(h) if h.version == PROTOCOL_VERSION => {
                 let q = &h.params;
                 if self.session && self.f_m != 0.0 {
-                    self.carry = Some((self.f_m, t));
+                    let wall =
+                        (self.arch == Architecture::ModelMediated).then_some((self.proxy, self.kp));
+                    self.carry = Some((self.f_m, t, wall));
                 } else {
                     self.carry = None;
                 }
@@ -261,9 +267,14 @@ impl RefMaster {
         };
         self.f_task = self.kp * (x_m - self.proxy);
         let mut f = f_arch * self.wd_gain(t);
-        if let Some((f0, t0)) = self.carry {
+        if let Some((f0, t0, wall)) = self.carry {
             let s = ramp(t - t0, self.t_fade);
-            f += f0 * (1.0 - s);
+            let mut fc = f0 * (1.0 - s);
+            if let Some((x_c, kp)) = wall {
+                // The old wall bounds the fading push.
+                fc = fc.max(kp * (x_c.min(x_m) - x_m));
+            }
+            f += fc;
             if s >= 1.0 {
                 self.carry = None;
             }
