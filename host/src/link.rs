@@ -10,7 +10,10 @@ use std::fmt;
 use std::io::{self, Read, Write};
 use std::time::{Duration, Instant};
 
-use serialport::SerialPort;
+#[cfg(unix)]
+type NativePort = serialport::TTYPort;
+#[cfg(windows)]
+type NativePort = serialport::COMPort;
 
 use crate::engine::Peer;
 
@@ -102,7 +105,7 @@ pub struct SerialLink {
     peer: Peer,
     path: String,
     baud: u32,
-    port: Option<Box<dyn SerialPort>>,
+    port: Option<NativePort>,
     next_reopen: Instant,
     reported_reopen_failure: bool,
     pending_tx: Vec<u8>,
@@ -110,9 +113,33 @@ pub struct SerialLink {
     events: Vec<LinkEvent>,
 }
 
-fn open_port(path: &str, baud: u32) -> serialport::Result<Box<dyn SerialPort>> {
+fn open_port(path: &str, baud: u32) -> serialport::Result<NativePort> {
     // Zero timeout: reads and writes return at once instead of waiting.
-    serialport::new(path, baud).timeout(Duration::ZERO).open()
+    // Exclusive (the default): a second host on the same board is refused.
+    serialport::new(path, baud)
+        .timeout(Duration::ZERO)
+        .open_native()
+}
+
+/// Close a port. On Unix its TIOCEXCL flag outlives this descriptor while
+/// anyone else holds the line open (a pty peer, a serial console), which
+/// would refuse the next host's open: clear it first.
+fn close_port(port: NativePort) {
+    #[cfg(unix)]
+    {
+        let mut port = port;
+        let _ = port.set_exclusive(false);
+    }
+    #[cfg(not(unix))]
+    drop(port);
+}
+
+impl Drop for SerialLink {
+    fn drop(&mut self) {
+        if let Some(p) = self.port.take() {
+            close_port(p);
+        }
+    }
 }
 
 impl SerialLink {
@@ -159,7 +186,9 @@ impl SerialLink {
     }
 
     fn lose(&mut self, error: io::Error, now: Instant) {
-        self.port = None;
+        if let Some(p) = self.port.take() {
+            close_port(p);
+        }
         self.pending_tx.clear();
         self.stats.errors += 1;
         self.next_reopen = now + REOPEN_INTERVAL;
