@@ -134,3 +134,24 @@ impl Pacer {
         now
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Histogram;
+
+    #[test]
+    fn percentiles_are_exact_within_the_bound_and_the_maximum_beyond() {
+        let mut h = Histogram::new(1_000);
+        assert_eq!(h.percentile(0.5), None);
+        for us in 1..=100 {
+            h.record(us);
+        }
+        assert_eq!(h.percentile(0.5), Some(50));
+        assert_eq!(h.percentile(0.99), Some(99));
+        assert_eq!(h.percentile(1.0), Some(100));
+        h.record(5_000);
+        assert_eq!(h.max(), 5_000);
+        assert_eq!(h.percentile(1.0), Some(5_000));
+        assert_eq!(h.count(), 101);
+    }
+}
