@@ -6,7 +6,6 @@ use cortex_m_semihosting::{debug, hio};
 const CAP: usize = 200;
 
 /// A line assembled on the stack, then written in one semihosting call.
-#[derive(Clone, Copy)]
 pub struct Line {
     buf: [u8; CAP],
     len: usize,

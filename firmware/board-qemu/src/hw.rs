@@ -91,6 +91,8 @@ impl<const N: usize> Fifo<N> {
     /// Appends as much of `bytes` as fits; returns how many.
     pub fn push(&mut self, bytes: &[u8]) -> usize {
         let n = bytes.len().min(N - self.len);
+        // Byte by byte, like a UART FIFO (cheaper than memcpy calls for
+        // frames of a few dozen bytes).
         for &b in &bytes[..n] {
             self.buf[(self.head + self.len) % N] = b;
             self.len += 1;

@@ -19,6 +19,8 @@ mod image;
 mod meter;
 mod peer;
 mod plant;
+#[cfg(feature = "sections")]
+mod sections;
 
 use core::sync::atomic::{compiler_fence, AtomicU32, Ordering};
 use cortex_m_rt::{entry, exception};
@@ -55,7 +57,7 @@ const PLANT: PlantParams = PlantParams {
 };
 
 type Motors = PwmDirMotors<SimPwm, SimPin>;
-type MasterBoard = Board<Phantom, SimEncoders, Motors, MemSerial>;
+pub(crate) type MasterBoard = Board<Phantom, SimEncoders, Motors, MemSerial>;
 
 static SYSTICKS: AtomicU32 = AtomicU32::new(0);
 
@@ -64,17 +66,15 @@ fn SysTick() {
     SYSTICKS.fetch_add(1, Ordering::Relaxed);
 }
 
-/// Sleeps until the SysTick count differs from `last`; returns it.
+/// Waits until the SysTick count differs from `last`; returns it.
+///
+/// Busy-waits on RAM instead of sleeping in `wfi`: under `-icount` an idle
+/// CPU lets virtual time run with the host's wall clock, which would make
+/// the tick's phase (and a rare overrun) depend on the host's load. Busy,
+/// virtual time is the instruction count and every run is identical.
 fn wait_tick(last: u32) -> u32 {
     loop {
-        let t = cortex_m::interrupt::free(|_| {
-            let t = SYSTICKS.load(Ordering::Relaxed);
-            if t == last {
-                // Wakes on the pending SysTick even with interrupts masked.
-                cortex_m::asm::wfi();
-            }
-            t
-        });
+        let t = SYSTICKS.load(Ordering::Relaxed);
         if t != last {
             return t;
         }
@@ -127,11 +127,13 @@ fn run(
     board: &mut MasterBoard,
     cfg: &BoardConfig,
     syst: &mut cortex_m::peripheral::SYST,
-) -> Result<Outcome, Line> {
+) -> Outcome {
     let params = default_master_params();
     let kp = params.kp_m as f32 / 1000.0;
     let wall = WALL_UM as f32 * 1e-6;
-    let mut plant = Plant::new(cfg, PLANT);
+    let Ok(mut plant) = Plant::new(cfg, PLANT) else {
+        failure("the home pose is out of the arm's reach").fail();
+    };
     let mut peer = peer::Peer::new(params, Pos::from_raw(WALL_UM));
 
     let mut counts_sum: u64 = 0;
@@ -142,13 +144,15 @@ fn run(
     let (mut f_sum, mut pen_sum, mut hand_sum) = (0.0f32, 0.0f32, 0.0f32);
     let (mut f_lo, mut f_hi) = (f32::MAX, f32::MIN);
     let mut session_tick = None;
+    let mut last_frame = [0u8; MAX_FRAME];
+    let mut last_frame_len = 0;
 
     meter::start_1khz(syst);
     let mut last = SYSTICKS.load(Ordering::Relaxed);
     for k in 0..TICKS {
         let now = wait_tick(last);
         if now != last.wrapping_add(1) {
-            return Err(*failure("a period was missed before tick ").u32(k));
+            failure("a period was missed before tick ").u32(k).fail();
         }
         last = now;
         let now_us = k * PERIOD_US;
@@ -161,12 +165,14 @@ fn run(
         let c1 = meter::now();
         compiler_fence(Ordering::SeqCst);
         if SYSTICKS.load(Ordering::Relaxed) != now {
-            return Err(*failure("firmware tick overran its 1 ms period at tick ").u32(k));
+            failure("firmware tick overran its 1 ms period at tick ")
+                .u32(k)
+                .fail();
         }
         if let Err(e) = r {
-            return Err(*failure(e).str(" at tick ").u32(k));
+            failure(e).str(" at tick ").u32(k).fail();
         }
-        let counts = c0 - c1;
+        let counts = meter::elapsed(c0, c1);
         counts_sum += counts as u64;
         counts_max = counts_max.max(counts);
 
@@ -189,7 +195,9 @@ fn run(
             f_hi = f_hi.max(f_axis);
         }
         if plant.step(tau, y_hand, 1e-3, SUBSTEPS).is_err() {
-            return Err(*failure("the device left its workspace at tick ").u32(k));
+            failure("the device left its workspace at tick ")
+                .u32(k)
+                .fail();
         }
         board.encoders_mut().counts = plant.counts();
 
@@ -203,51 +211,77 @@ fn run(
         let mut frame = [0u8; MAX_FRAME];
         if let Some(f) = peer.send(now_us + PERIOD_US, &mut frame) {
             if board.serial_mut().rx.push(f) != f.len() {
-                return Err(*failure("serial receive buffer overflowed at tick ").u32(k));
+                failure("serial receive buffer overflowed at tick ")
+                    .u32(k)
+                    .fail();
             }
+            last_frame_len = f.len();
+            last_frame[..last_frame_len].copy_from_slice(f);
         }
     }
+    #[cfg(feature = "sections")]
+    if let Some(m) = peer.last_master {
+        sections::report(
+            board,
+            syst,
+            TICKS * PERIOD_US,
+            protocol::Packet::MasterToHost(m),
+            &last_frame[..last_frame_len],
+        );
+    }
+    #[cfg(not(feature = "sections"))]
+    let _ = (last_frame, last_frame_len);
+
     // The session opened within the first few ticks.
     match session_tick {
         Some(k) if k < 5 => {}
-        _ => return Err(failure("no accepted HelloAck in the first 5 ticks")),
+        _ => failure("no accepted HelloAck in the first 5 ticks").fail(),
     }
     // Link: every master packet after the handshake arrived in order,
     // nothing refused on either side, round trip = one period.
     if peer.seq_gaps != 0 || peer.unexpected != 0 || board.decoder().stats().bad() != 0 {
-        return Err(*failure("link errors: master seq gaps ")
+        failure("link errors: master seq gaps ")
             .u32(peer.seq_gaps)
             .str(", unexpected packets ")
             .u32(peer.unexpected)
             .str(", frames refused by the board ")
-            .u32(board.decoder().stats().bad()));
+            .u32(board.decoder().stats().bad())
+            .fail();
     }
     let tel = board.core().telemetry();
     if tel.rtt_us != Some(PERIOD_US) {
-        return Err(*failure("round trip is not one period: ").i32(tel.rtt_us.map_or(-1, |r| r as i32)));
+        failure("round trip is not one period: ")
+            .i32(tel.rtt_us.map_or(-1, |r| r as i32))
+            .fail();
     }
     // No force in free space (paper eq. 4: x_proxy = x_m off the object).
     const FREE_TOL: f32 = 0.005;
     if free_ticks < 300 || free_force_max > FREE_TOL {
-        return Err(*failure("free-space force up to ")
+        failure("free-space force up to ")
             .i32(mn(free_force_max))
             .str(" mN over ")
             .u32(free_ticks)
-            .str(" ticks (limit 5 mN, at least 300 ticks)"));
+            .str(" ticks (limit 5 mN, at least 300 ticks)")
+            .fail();
     }
     // The device never passes through the wall: the deepest penetration
     // stays within 2 mm.
     if pen_max > 0.002 {
-        return Err(*failure("penetration reached ").i32(um(pen_max)).str(" um"));
+        failure("penetration reached ")
+            .i32(um(pen_max))
+            .str(" um")
+            .fail();
     }
     // Steady contact: F = -Kp_m * penetration (paper eq. 4), the hand's
     // push balances it, and the force has settled.
     let n = STEADY_TICKS as f32;
     let (f, pen, hand) = (f_sum / n, pen_sum / n, hand_sum / n);
     let expected = -kp * pen;
-    let tol = 0.01 * expected.abs() + 0.005;
+    // 5 mN is about two PWM duty steps at the 0.14 m lever; 0.1% covers
+    // the fixed-point J^T and the encoder quantisation.
+    let tol = 0.001 * expected.abs() + 0.005;
     if pen < 1e-4 || (f - expected).abs() > tol || (f + hand).abs() > tol || f_hi - f_lo > 0.01 {
-        return Err(*failure("steady contact: force ")
+        failure("steady contact: force ")
             .i32(mn(f))
             .str(" mN, Kp_m * penetration ")
             .i32(mn(expected))
@@ -257,23 +291,46 @@ fn run(
             .i32(mn(hand))
             .str(" mN, force range ")
             .i32(mn(f_hi - f_lo))
-            .str(" mN"));
+            .str(" mN")
+            .fail();
     }
     // The task sent to the host is the hand's push into the model
     // (paper section 2.4): F_task = Kp_m (x_m - x_proxy) = -F_m.
     let f_task = peer.last_master.map_or(0, |m| m.f_task.raw());
+    #[cfg(feature = "sections")]
+    Line::new()
+        .str("physics free_ticks=")
+        .u32(free_ticks)
+        .str(" free_force_max_uN=")
+        .i32(libm::roundf(free_force_max * 1e6) as i32)
+        .str(" pen_max_um=")
+        .i32(um(pen_max))
+        .str(" steady_force_uN=")
+        .i32(libm::roundf(f * 1e6) as i32)
+        .str(" kp_pen_uN=")
+        .i32(libm::roundf(expected * 1e6) as i32)
+        .str(" hand_uN=")
+        .i32(libm::roundf(hand * 1e6) as i32)
+        .str(" range_uN=")
+        .i32(libm::roundf((f_hi - f_lo) * 1e6) as i32)
+        .str(" pen_um=")
+        .i32(um(pen))
+        .str(" f_task_mN=")
+        .i32(f_task)
+        .print();
     if ((f_task as f32 * 1e-3) + f).abs() > tol {
-        return Err(*failure("F_task ")
+        failure("F_task ")
             .i32(f_task)
             .str(" mN differs from the contact force ")
             .i32(mn(-f))
-            .str(" mN"));
+            .str(" mN")
+            .fail();
     }
-    Ok(Outcome {
-        instr_mean: ((counts_sum * meter::INSTR_PER_COUNT as u64 + TICKS as u64 / 2)
-            / TICKS as u64) as u32,
+    Outcome {
+        instr_mean: ((counts_sum * meter::INSTR_PER_COUNT as u64 + TICKS as u64 / 2) / TICKS as u64)
+            as u32,
         instr_max: counts_max * meter::INSTR_PER_COUNT,
-    })
+    }
 }
 
 #[entry]
@@ -307,25 +364,21 @@ fn main() -> ! {
         failure("board already constructed").fail()
     };
 
-    match run(board, &cfg, &mut cp.SYST) {
-        Ok(o) => {
-            let ram = image::static_ram_bytes() + image::stack_peak_bytes();
-            Line::new()
-                .str("selftest ok ticks=")
-                .u32(TICKS)
-                .str(" instr_per_tick_mean=")
-                .u32(o.instr_mean)
-                .str(" instr_per_tick_max=")
-                .u32(o.instr_max)
-                .str(" flash_bytes=")
-                .u32(image::flash_bytes() as u32)
-                .str(" ram_bytes=")
-                .u32(ram as u32)
-                .print();
-            hio::exit(true)
-        }
-        Err(mut l) => l.fail(),
-    }
+    let o = run(board, &cfg, &mut cp.SYST);
+    let ram = image::static_ram_bytes() + image::stack_peak_bytes();
+    Line::new()
+        .str("selftest ok ticks=")
+        .u32(TICKS)
+        .str(" instr_per_tick_mean=")
+        .u32(o.instr_mean)
+        .str(" instr_per_tick_max=")
+        .u32(o.instr_max)
+        .str(" flash_bytes=")
+        .u32(image::flash_bytes() as u32)
+        .str(" ram_bytes=")
+        .u32(ram as u32)
+        .print();
+    hio::exit(true)
 }
 
 #[panic_handler]

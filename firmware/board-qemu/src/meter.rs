@@ -80,11 +80,22 @@ pub fn calibrate(syst: &mut SYST) -> Calibration {
     }
 }
 
+/// SysTick counts from reading `c0` to reading `c1` within one 1 kHz
+/// period. SysTick raises its exception on reaching 0, holds 0 for one
+/// count, then reloads: a period reads 0, RELOAD, RELOAD - 1, ..., 1.
+pub fn elapsed(c0: u32, c1: u32) -> u32 {
+    let pos = |c: u32| if c == 0 { 0 } else { RELOAD + 1 - c };
+    pos(c1).wrapping_sub(pos(c0))
+}
+
+/// Reload value of the 1 kHz tick.
+const RELOAD: u32 = CORE_HZ / 1000 - 1;
+
 /// Starts the 1 kHz control tick: SysTick reloads every `CORE_HZ / 1000`
 /// counts and raises its exception.
 pub fn start_1khz(syst: &mut SYST) {
     syst.set_clock_source(SystClkSource::Core);
-    syst.set_reload(CORE_HZ / 1000 - 1);
+    syst.set_reload(RELOAD);
     syst.clear_current();
     syst.enable_interrupt();
     syst.enable_counter();

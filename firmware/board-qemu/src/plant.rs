@@ -8,9 +8,9 @@
 //! `F_axis = tau . dq/dy` with `dq/dy = J(q)^-1 e_axis`. The operator's hand
 //! is a spring-damper pulling the tip toward a scripted hand position.
 
-use core::f32::consts::{FRAC_PI_2, TAU};
+use core::f32::consts::TAU;
 use firmware::config::BoardConfig;
-use libm::{atan2f, cosf, hypotf, roundf, sinf, sqrtf};
+use libm::{atan2f, hypotf, roundf, sqrtf};
 
 /// Physical constants of the plant.
 #[derive(Debug, Clone, Copy)]
@@ -37,14 +37,52 @@ pub struct Plant {
     /// Tip position along the rail (m from home) and velocity (m/s).
     pub y: f32,
     pub v: f32,
-    /// Joint angles of the current `y`.
-    pub q: [f32; 3],
+    /// Pose at the current `y`.
+    pub pose: Pose,
 }
 
 /// Tip position of the PHANToM arm (DESIGN.md section 6).
 fn forward(l1: f32, l2: f32, q: [f32; 3]) -> [f32; 3] {
-    let r = l1 * cosf(q[1]) + l2 * sinf(q[2]);
-    [cosf(q[0]) * r, sinf(q[0]) * r, l1 * sinf(q[1]) - l2 * cosf(q[2])]
+    let [(s1, c1), (s2, c2), (s3, c3)] = q.map(sincos);
+    let r = l1 * c2 + l2 * s3;
+    [c1 * r, s1 * r, l1 * s2 - l2 * c3]
+}
+
+/// Sine and cosine by their Taylor series in f64 (used once, for the home
+/// pose; the plant's steps need only square roots and `atan2`).
+fn sincos(x: f32) -> (f32, f32) {
+    let tau = core::f64::consts::TAU;
+    let mut a = x as f64 % tau;
+    if a > core::f64::consts::PI {
+        a -= tau;
+    } else if a < -core::f64::consts::PI {
+        a += tau;
+    }
+    // |a| <= pi: the terms after the 30th are below pi^30 / 30! (1e-17).
+    let (mut s, mut c) = (0.0f64, 0.0f64);
+    // a^n / n!
+    let mut term = 1.0f64;
+    for n in 0..30u32 {
+        match n % 4 {
+            0 => c += term,
+            1 => s += term,
+            2 => c -= term,
+            _ => s -= term,
+        }
+        term *= a / (n + 1) as f64;
+    }
+    (s as f32, c as f32)
+}
+
+/// One pose of the arm on the rail: joint angles plus the sines and cosines
+/// the Jacobian needs, all from the tip position by square roots.
+#[derive(Debug, Clone, Copy)]
+pub struct Pose {
+    pub q: [f32; 3],
+    /// `(sin, cos)` of each joint angle.
+    sc: [(f32, f32); 3],
+    /// `l1 cos q2 + l2 sin q3`, m.
+    r: f32,
 }
 
 /// Why the plant cannot place the tip.
@@ -52,7 +90,7 @@ fn forward(l1: f32, l2: f32, q: [f32; 3]) -> [f32; 3] {
 pub struct OutOfReach;
 
 impl Plant {
-    pub fn new(cfg: &BoardConfig, p: PlantParams) -> Self {
+    pub fn new(cfg: &BoardConfig, p: PlantParams) -> Result<Self, OutOfReach> {
         let mut counts_per_rad = [0.0; 3];
         for (c, &n) in counts_per_rad.iter_mut().zip(&cfg.encoder_counts_per_rev) {
             let n = if n == 0 {
@@ -63,7 +101,7 @@ impl Plant {
             *c = n as f32 / TAU;
         }
         let home_p = forward(cfg.l1, cfg.l2, cfg.home_q);
-        Self {
+        let plant = Self {
             p,
             l1: cfg.l1,
             l2: cfg.l2,
@@ -73,37 +111,59 @@ impl Plant {
             axis: cfg.axis.index(),
             y: 0.0,
             v: 0.0,
-            q: cfg.home_q,
-        }
+            pose: Pose {
+                q: cfg.home_q,
+                sc: [(0.0, 1.0); 3],
+                r: 0.0,
+            },
+        };
+        let pose = plant.pose_at(0.0)?;
+        Ok(Self { pose, ..plant })
     }
 
-    /// Inverse kinematics on the rail: joint angles with the tip `y` from
-    /// home along the axis, on the elbow branch of the home pose.
-    pub fn joints_at(&self, y: f32) -> Result<[f32; 3], OutOfReach> {
+    /// Inverse kinematics on the rail: the pose with the tip `y` from home
+    /// along the axis, on the elbow branch of the home pose.
+    pub fn pose_at(&self, y: f32) -> Result<Pose, OutOfReach> {
         let mut p = self.home_p;
         p[self.axis] += y;
-        let q1 = atan2f(p[1], p[0]);
         let r = hypotf(p[0], p[1]);
-        // With phi = q3 - pi/2 the arm is a planar two-link chain:
-        // l1 (cos q2, sin q2) + l2 (cos phi, sin phi) = (r, z).
-        let (l1, l2, z) = (self.l1, self.l2, p[2]);
-        let c = (r * r + z * z - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-        if !(-1.0..=1.0).contains(&c) {
+        if r <= 0.0 {
             return Err(OutOfReach);
         }
-        // Elbow angle phi - q2 is negative at home (-pi/2).
-        let elbow = -atan2f(sqrtf(1.0 - c * c), c);
-        let q2 = atan2f(z, r) - atan2f(l2 * sinf(elbow), l1 + l2 * cosf(elbow));
-        let q3 = q2 + elbow + FRAC_PI_2;
-        Ok([q1, q2, q3])
+        let (s1, c1) = (p[1] / r, p[0] / r);
+        // In the arm's vertical plane, with phi = q3 - pi/2, the arm is a
+        // two-link chain: elbow e = l1 (cos q2, sin q2), tip (r, z) =
+        // e + l2 (cos phi, sin phi). The elbow is where the circles of
+        // radius l1 about the shoulder and l2 about the tip intersect.
+        let (l1, l2, z) = (self.l1, self.l2, p[2]);
+        let d2 = r * r + z * z;
+        let d = sqrtf(d2);
+        let a = (l1 * l1 - l2 * l2 + d2) / (2.0 * d);
+        let h2 = l1 * l1 - a * a;
+        if d <= 0.0 || h2 < 0.0 {
+            return Err(OutOfReach);
+        }
+        let h = sqrtf(h2);
+        // The branch of the home pose: elbow on the (-z, r) side.
+        let er = (a * r - h * z) / d;
+        let ez = (a * z + h * r) / d;
+        let (c2, s2) = (er / l1, ez / l1);
+        // Forearm direction (cos phi, sin phi) = (sin q3, -cos q3).
+        let (s3, c3) = ((r - er) / l2, -(z - ez) / l2);
+        let q = [atan2f(s1, c1), atan2f(s2, c2), atan2f(s3, c3)];
+        Ok(Pose {
+            q,
+            sc: [(s1, c1), (s2, c2), (s3, c3)],
+            r: l1 * c2 + l2 * s3,
+        })
     }
 
     /// Encoder counts of the current joint angles (rounded, as a real
     /// encoder quantises).
     pub fn counts(&self) -> [i32; 3] {
         let mut c = [0; 3];
-        for j in 0..3 {
-            c[j] = roundf((self.q[j] - self.home_q[j]) * self.counts_per_rad[j]) as i32;
+        for (j, cj) in c.iter_mut().enumerate() {
+            *cj = roundf((self.pose.q[j] - self.home_q[j]) * self.counts_per_rad[j]) as i32;
         }
         c
     }
@@ -111,9 +171,8 @@ impl Plant {
     /// `dq/dy`: joint velocities per unit tip velocity along the rail
     /// (solves `J(q) w = e_axis` by Cramer's rule).
     fn dq_dy(&self) -> [f32; 3] {
-        let [q1, q2, q3] = self.q;
-        let (s1, c1, s2, c2, s3, c3) = (sinf(q1), cosf(q1), sinf(q2), cosf(q2), sinf(q3), cosf(q3));
-        let r = self.l1 * c2 + self.l2 * s3;
+        let [(s1, c1), (s2, c2), (s3, c3)] = self.pose.sc;
+        let r = self.pose.r;
         // Columns dp/dq1, dp/dq2, dp/dq3.
         let j = [
             [-s1 * r, c1 * r, 0.0],
@@ -159,7 +218,7 @@ impl Plant {
             let f = self.axis_force(torques) + self.hand_force(y_hand) - self.p.b_device * self.v;
             self.v += h * f / self.p.mass;
             self.y += h * self.v;
-            self.q = self.joints_at(self.y)?;
+            self.pose = self.pose_at(self.y)?;
         }
         Ok(())
     }
