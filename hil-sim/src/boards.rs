@@ -18,9 +18,7 @@ use embedded_io::{ErrorType as IoErrorType, Read, ReadReady, Write};
 use firmware::board::duty_to_torque;
 use firmware::{Board, BoardConfig, Encoders, MasterCore, Phantom, PwmDirMotors};
 use protocol::frame::{encode_array, Decoder};
-use protocol::{
-    DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION,
-};
+use protocol::{DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION};
 
 use crate::plant::SlaveArm;
 

@@ -700,7 +700,11 @@ impl SlaveArm {
     /// Set the actuator force for the coming tick (clipped at the limit).
     pub fn command(&mut self, f: f64) {
         let lim = self.params.force_limit;
-        self.f_cmd = if f.is_finite() { f.clamp(-lim, lim) } else { 0.0 };
+        self.f_cmd = if f.is_finite() {
+            f.clamp(-lim, lim)
+        } else {
+            0.0
+        };
     }
 
     /// Coupling force of the tool mount: spring outside the play, damping

@@ -23,12 +23,13 @@ use std::time::Instant;
 use firmware::BoardConfig;
 use host::config::architecture_serde;
 use host::engine::Engine;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 use crate::boards::{master_board, motor_torques, torque_limits_unm, SlaveBoard};
-use crate::plant::{EnvElement, Environment, MasterDevice, OutOfWorkspace, PhantomGeometry, SlaveArm};
-use crate::scenario::{LinkSpec, Scenario, ScenarioError};
+use crate::faults::{FaultStage, LinkFaults};
+use crate::plant::{
+    EnvElement, Environment, MasterDevice, OutOfWorkspace, PhantomGeometry, SlaveArm,
+};
+use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::{JumpEvent, RunInfo, Sample, Trace};
 
 /// Why a run could not be completed.
@@ -66,53 +67,49 @@ impl From<ScenarioError> for SimError {
     }
 }
 
-/// Frame-level impairments of one direction of one link, and its counters.
+/// Largest frame and frame count of a byte stream (as the sender wrote it).
+#[derive(Debug, Default)]
+struct FrameMeter {
+    len: usize,
+    max: usize,
+    frames: u64,
+}
+
+impl FrameMeter {
+    fn feed(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.len += 1;
+            if b == 0 {
+                self.max = self.max.max(self.len);
+                self.frames += 1;
+                self.len = 0;
+            }
+        }
+    }
+}
+
+/// One direction of one link: what the sender wrote, then the faults.
 #[derive(Debug)]
 struct Pipe {
-    spec: LinkSpec,
-    rng: ChaCha8Rng,
-    /// Bytes of the frame being assembled.
-    partial: Vec<u8>,
-    max_frame: usize,
-    frames: u64,
-    dropped: u64,
+    meter: FrameMeter,
+    stage: FaultStage,
 }
 
 impl Pipe {
-    fn new(spec: LinkSpec, seed: u64) -> Self {
+    fn new(faults: &LinkFaults, seed: u64) -> Self {
         Self {
-            spec,
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            partial: Vec::new(),
-            max_frame: 0,
-            frames: 0,
-            dropped: 0,
+            meter: FrameMeter::default(),
+            stage: FaultStage::new(faults.clone(), seed, 0),
         }
     }
 
-    /// Move `bytes` across, frame by frame, dropping or corrupting frames
-    /// with the configured probabilities; appends to `out`.
-    fn carry(&mut self, bytes: &[u8], out: &mut Vec<u8>) {
-        let impaired = self.spec.loss > 0.0 || self.spec.corrupt > 0.0;
-        for &b in bytes {
-            self.partial.push(b);
-            if b != 0 {
-                continue;
-            }
-            self.frames += 1;
-            self.max_frame = self.max_frame.max(self.partial.len());
-            if impaired && self.rng.gen::<f64>() < self.spec.loss {
-                self.dropped += 1;
-            } else {
-                if impaired && self.partial.len() > 1 && self.rng.gen::<f64>() < self.spec.corrupt {
-                    let i = self.rng.gen_range(0..self.partial.len() - 1);
-                    let bit = 1u8 << self.rng.gen_range(0..8);
-                    self.partial[i] ^= bit;
-                }
-                out.extend_from_slice(&self.partial);
-            }
-            self.partial.clear();
-        }
+    fn send(&mut self, now_us: u64, bytes: &[u8]) {
+        self.meter.feed(bytes);
+        self.stage.push(now_us, bytes);
+    }
+
+    fn recv(&mut self, now_us: u64, out: &mut Vec<u8>) {
+        self.stage.pop_ready(now_us, out);
     }
 }
 
@@ -140,13 +137,24 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
     let mut arm = SlaveArm::new(s.slave, s.seed);
     let mut slave_board = SlaveBoard::new(s.slave.command_timeout);
     let mut env = Environment::new(&s.environment);
-    let mut engine = Engine::new(cfg.clone());
+    let mut engine = Some(Engine::new(cfg.clone()));
+    // Host process kill and restart (lockstep stand-in for `mmt-host`).
+    let kill_us = s.faults.kill_host_at.map(|t| (t * 1e6).round() as u64);
+    let restart_us = kill_us.and_then(|k| {
+        s.faults
+            .restart_host_after
+            .map(|d| k + (d * 1e6).round() as u64)
+    });
+    let mut host_killed = false;
 
     let seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    let mut up_m = Pipe::new(s.link, seed ^ 1);
-    let mut down_m = Pipe::new(s.link, seed ^ 2);
-    let mut up_s = Pipe::new(s.link, seed ^ 3);
-    let mut down_s = Pipe::new(s.link, seed ^ 4);
+    let f = &s.faults;
+    let mut up_m = Pipe::new(&f.up, seed ^ 1);
+    let mut down_m = Pipe::new(&f.down, seed ^ 2);
+    let mut up_s = Pipe::new(&f.slave_up, seed ^ 3);
+    let mut down_s = Pipe::new(&f.slave_down, seed ^ 4);
+    // Counters of engines that were killed.
+    let (mut dead_lost, mut dead_bad, mut jumps_before) = (0u64, 0u64, (0u32, 0u32));
 
     let n_ticks = (s.duration * 1000.0).round() as u64;
     let n_sub = s.substeps.max(1);
@@ -154,7 +162,7 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
 
     let mut samples = Vec::with_capacity(n_ticks as usize);
     let mut events = Vec::new();
-    let mut to_master_next: Vec<u8> = Vec::new();
+    let mut rx: Vec<u8> = Vec::with_capacity(64);
     let mut slave_reply: Vec<u8> = Vec::new();
     let mut bytes_m = Vec::with_capacity(64);
     let mut bytes_s = Vec::with_capacity(64);
@@ -164,35 +172,58 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         let now_us = k * 1000;
         let t = k as f64 * 1e-3;
 
+        // Host process kill / restart.
+        if !host_killed && kill_us.is_some_and(|k| now_us >= k) {
+            if let Some(e) = engine.take() {
+                let st = e.stats();
+                dead_lost += st.master.seq.lost as u64 + st.slave.seq.lost as u64;
+                dead_bad += st.master.bad() as u64 + st.slave.bad() as u64;
+                let o = e.last_output();
+                jumps_before.0 += o.map_or(0, |o| o.detections);
+                jumps_before.1 += o.map_or(0, |o| o.removals);
+            }
+            host_killed = true;
+        }
+        if host_killed && engine.is_none() && restart_us.is_some_and(|r| now_us >= r) {
+            engine = Some(Engine::new(cfg.clone()));
+        }
+
         // 1. Master board.
         master.update_joints().map_err(|e| ws(e, t))?;
         board.encoders_mut().counts = master.encoder_counts();
-        board.serial_mut().rx.extend(to_master_next.drain(..));
+        rx.clear();
+        down_m.recv(now_us, &mut rx);
+        board.serial_mut().rx.extend(rx.iter().copied());
         // The emulated parts are infallible.
         let _ = board.tick(now_us as u32);
         master.set_torques(motor_torques(&mut board, limits));
-        bytes_m.clear();
-        up_m.carry(&std::mem::take(&mut board.serial_mut().tx), &mut bytes_m);
+        up_m.send(now_us, &std::mem::take(&mut board.serial_mut().tx));
 
         // 2. Slave board.
         let mut raw_s = std::mem::take(&mut slave_reply);
         let f_sensor = slave_board.tick(now_us, &mut arm, &mut raw_s);
-        bytes_s.clear();
-        up_s.carry(&raw_s, &mut bytes_s);
+        up_s.send(now_us, &raw_s);
 
-        // 3. Host.
-        engine.on_master_bytes(now_us, &bytes_m);
-        engine.on_slave_bytes(now_us, &bytes_s);
-        let out = engine.tick(now_us);
-        down_m.carry(&out.to_master, &mut to_master_next);
-        let mut cmd = Vec::new();
-        down_s.carry(&out.to_slave, &mut cmd);
-        slave_board.receive(now_us, &cmd, &mut arm, &mut slave_reply);
+        // 3. Host (its slave command reaches the board in this tick).
+        bytes_m.clear();
+        up_m.recv(now_us, &mut bytes_m);
+        bytes_s.clear();
+        up_s.recv(now_us, &mut bytes_s);
+        if let Some(e) = engine.as_mut() {
+            e.on_master_bytes(now_us, &bytes_m);
+            e.on_slave_bytes(now_us, &bytes_s);
+            let out = e.tick(now_us);
+            down_m.send(now_us, &out.to_master);
+            down_s.send(now_us, &out.to_slave);
+        }
+        rx.clear();
+        down_s.recv(now_us, &mut rx);
+        slave_board.receive(now_us, &rx, &mut arm, &mut slave_reply);
 
         // 4. Record.
         let tel = board.core().telemetry();
-        let so = engine.last_output().copied();
-        let detections = so.map_or(0, |o| o.detections);
+        let so = engine.as_ref().and_then(|e| e.last_output().copied());
+        let detections = jumps_before.0 + so.map_or(0, |o| o.detections);
         if detections > last_detections {
             events.push(JumpEvent {
                 t,
@@ -221,7 +252,7 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
             force_mode: so.is_some_and(|o| o.force_mode),
             f_cmd: arm.f_cmd,
             detections,
-            removals: so.map_or(0, |o| o.removals),
+            removals: jumps_before.1 + so.map_or(0, |o| o.removals),
             watchdog: tel.watchdog,
         });
 
@@ -238,13 +269,19 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         finite(t, arm.x_tool, "slave tool position")?;
     }
 
-    let st = engine.stats();
+    let (live_lost, live_bad) = engine.as_ref().map_or((0, 0), |e| {
+        let st = e.stats();
+        (
+            st.master.seq.lost as u64 + st.slave.seq.lost as u64,
+            st.master.bad() as u64 + st.slave.bad() as u64,
+        )
+    });
     let tel = board.core().telemetry();
-    let frames_bad = st.master.bad() as u64
-        + st.slave.bad() as u64
+    let frames_bad = dead_bad
+        + live_bad
         + board.decoder().stats().bad() as u64
         + slave_board.decoder().stats().bad() as u64;
-    let frames_lost = st.master.seq.lost as u64 + st.slave.seq.lost as u64 + tel.rx_lost as u64;
+    let frames_lost = dead_lost + live_lost + tel.rx_lost as u64;
     let true_stiffness = s.environment.iter().find_map(|e| match *e {
         EnvElement::Spring { stiffness, .. } => Some(stiffness),
         _ => None,
@@ -256,10 +293,10 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         true_stiffness,
         master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
         slave_force_limit: cfg.slave_force_limit.min(s.slave.force_limit),
-        frame_bytes_max_up: up_m.max_frame.max(up_s.max_frame),
-        frame_bytes_max_down: down_m.max_frame.max(down_s.max_frame),
-        frames_up: up_m.frames + up_s.frames,
-        frames_down: down_m.frames + down_s.frames,
+        frame_bytes_max_up: up_m.meter.max.max(up_s.meter.max),
+        frame_bytes_max_down: down_m.meter.max.max(down_s.meter.max),
+        frames_up: up_m.meter.frames + up_s.meter.frames,
+        frames_down: down_m.meter.frames + down_s.meter.frames,
         // Seen by the receivers as sequence gaps (includes the pipes' drops).
         frames_lost,
         frames_bad,
@@ -268,4 +305,84 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         wall_time: wall0.elapsed().as_secs_f64(),
     };
     Ok(Trace { info, samples })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn short(id: &str, secs: f64) -> Scenario {
+        let mut s = Scenario::builtin_by_id(id)
+            .expect("shipped")
+            .expect("parses");
+        s.duration = secs;
+        s
+    }
+
+    fn fingerprint(t: &Trace) -> Vec<String> {
+        t.samples.iter().map(|s| format!("{s:?}")).collect()
+    }
+
+    #[test]
+    fn same_scenario_and_seed_give_the_same_run() {
+        let s = short("fig3d", 1.5);
+        let a = run_lockstep(&s).expect("run");
+        let b = run_lockstep(&s).expect("run");
+        assert_eq!(a.samples.len(), 1500);
+        assert_eq!(fingerprint(&a), fingerprint(&b));
+        let mut s2 = s.clone();
+        s2.seed += 1;
+        let c = run_lockstep(&s2).expect("run");
+        assert_ne!(
+            fingerprint(&a),
+            fingerprint(&c),
+            "the seed drives the sensor noise"
+        );
+    }
+
+    #[test]
+    fn a_lossy_link_is_counted_and_the_run_goes_on() {
+        let mut s = short("fig2c", 1.5);
+        s.faults.up.loss = 0.05;
+        s.faults.down.corrupt = 0.002;
+        let t = run_lockstep(&s).expect("run");
+        assert!(t.info.frames_lost > 0, "{:?}", t.info);
+        assert!(t.info.frames_bad > 0, "{:?}", t.info);
+        // The firmware and host still hold the session: the master renders
+        // the object found in contact.
+        assert!(t.samples.last().is_some_and(|p| p.x_obj_master.is_some()));
+    }
+
+    #[test]
+    fn a_killed_host_trips_both_watchdogs_and_a_restarted_one_takes_over() {
+        let mut s = short("fig2c", 4.0);
+        s.faults.kill_host_at = Some(2.0);
+        s.faults.restart_host_after = Some(0.5);
+        let t = run_lockstep(&s).expect("run");
+        let at = |time: f64| &t.samples[(time * 1000.0).round() as usize];
+        // In contact and rendering the object before the kill.
+        assert!(at(1.9).x_obj_master.is_some() && at(1.9).f_m < -1.0);
+        // The master watchdog (50 ms) trips and fades the force out; the
+        // slave board (50 ms command timeout) zeroes the actuator.
+        assert!(at(2.1).watchdog, "master watchdog");
+        assert!(at(2.45).f_m.abs() < 0.05, "master force {}", at(2.45).f_m);
+        assert_eq!(at(2.1).f_cmd, 0.0);
+        // The new host opens new sessions, finds the object again and the
+        // master renders it.
+        assert!(!at(3.9).watchdog);
+        assert!(at(3.9).x_obj_master.is_some());
+        assert!(at(3.9).detections >= 2, "detections {}", at(3.9).detections);
+    }
+
+    #[test]
+    fn bad_scenarios_are_refused_before_running() {
+        let mut s = short("fig2c", 1.0);
+        s.operator.damping = f64::NAN;
+        match run_lockstep(&s) {
+            Err(SimError::Scenario(ScenarioError::Invalid { key, .. })) => {
+                assert_eq!(key, "operator.damping")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
 }

@@ -17,6 +17,8 @@
 //! kind = "wall"           # wall | spring | sliding
 //! x = 0.04
 //! removed_at = 6.0
+//! [faults.up]             # optional link faults (crate::faults::FaultConfig)
+//! loss = 0.01
 //! ```
 //! Unknown keys are refused; every value is validated and an error names
 //! its key and the reason.
@@ -27,6 +29,7 @@ use std::path::{Path, PathBuf};
 use host::config::{Config, ConfigError};
 use serde::Deserialize;
 
+use crate::faults::{FaultConfig, FaultError};
 use crate::plant::{EnvElement, Hand, MasterDeviceParams, SlaveArmParams, Waypoints};
 
 /// The operator: hand impedance and its script.
@@ -73,17 +76,6 @@ impl OperatorSpec {
     }
 }
 
-/// Link impairments on the byte pipes, per frame (on top of the host's
-/// delay line).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct LinkSpec {
-    /// Probability that a frame is dropped.
-    pub loss: f64,
-    /// Probability that one byte of a frame is flipped.
-    pub corrupt: f64,
-}
-
 /// One experiment.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -109,8 +101,11 @@ pub struct Scenario {
     pub slave: SlaveArmParams,
     #[serde(default)]
     pub environment: Vec<EnvElement>,
+    /// Link faults (the same `[faults]` table as real-time runs; in
+    /// lockstep `kill_host_at` stops the host engine and
+    /// `restart_host_after` starts a fresh one).
     #[serde(default)]
-    pub link: LinkSpec,
+    pub faults: FaultConfig,
 }
 
 fn default_substeps() -> u32 {
@@ -124,8 +119,14 @@ pub enum ScenarioError {
     /// the line and key).
     Parse(String),
     /// A value out of range: dotted key and reason.
-    Invalid { key: String, reason: String },
-    Io { path: PathBuf, reason: String },
+    Invalid {
+        key: String,
+        reason: String,
+    },
+    Io {
+        path: PathBuf,
+        reason: String,
+    },
 }
 
 impl fmt::Display for ScenarioError {
@@ -154,7 +155,10 @@ fn check(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
         return Err(invalid(key, format!("must be a finite number (got {v})")));
     }
     if v < lo || v > hi {
-        return Err(invalid(key, format!("must be between {lo} and {hi} (got {v})")));
+        return Err(invalid(
+            key,
+            format!("must be between {lo} and {hi} (got {v})"),
+        ));
     }
     Ok(())
 }
@@ -331,8 +335,122 @@ impl Scenario {
             ));
         }
 
-        check("link.loss", self.link.loss, 0.0, 1.0)?;
-        check("link.corrupt", self.link.corrupt, 0.0, 1.0)?;
+        self.faults
+            .validate()
+            .map_err(|FaultError { key, reason }| invalid(key, reason))?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn key_of(text: &str) -> String {
+        match Scenario::from_toml_str(text) {
+            Err(ScenarioError::Invalid { key, .. }) => key,
+            other => panic!("expected an invalid value, got {other:?}"),
+        }
+    }
+
+    fn parse_message(text: &str) -> String {
+        match Scenario::from_toml_str(text) {
+            Err(ScenarioError::Parse(m)) => m,
+            other => panic!("expected a parse error, got {other:?}"),
+        }
+    }
+
+    const MIN: &str = "id = \"t\"\nduration = 1.0\n";
+
+    #[test]
+    fn shipped_scenarios_parse_and_begin_out_of_contact() {
+        let ids: Vec<_> = Scenario::builtin().into_iter().map(|(i, _)| i).collect();
+        assert_eq!(
+            ids,
+            [
+                "fig2a",
+                "fig2b",
+                "fig2b-unstable",
+                "fig2c",
+                "fig2d",
+                "fig3a",
+                "fig3b",
+                "fig3c",
+                "fig3d"
+            ]
+        );
+        for (id, text) in Scenario::builtin() {
+            let s = Scenario::from_toml_str(text).unwrap_or_else(|e| panic!("{id}: {e}"));
+            assert_eq!(s.id, id);
+            assert!((8.0..=10.0).contains(&s.duration), "{id}: {} s", s.duration);
+            assert!(!s.environment.is_empty(), "{id}");
+            for el in &s.environment {
+                let x = match *el {
+                    EnvElement::Wall { x, .. }
+                    | EnvElement::Spring { x, .. }
+                    | EnvElement::Sliding { x, .. } => x,
+                };
+                assert!(x > s.master.x0 && x > s.slave.x0, "{id} starts in contact");
+            }
+        }
+    }
+
+    #[test]
+    fn unknown_keys_are_named() {
+        let m = parse_message(&format!("{MIN}[operator]\nstifness = 3.0\n"));
+        assert!(m.contains("stifness"), "{m}");
+        let m = parse_message(&format!("{MIN}[controller]\nkp = 3.0\n"));
+        assert!(m.contains("kp"), "{m}");
+        let m = parse_message(&format!("{MIN}[[environment]]\nkind = \"wal\"\nx = 0.1\n"));
+        assert!(m.contains("wal"), "{m}");
+        let m = parse_message(&format!(
+            "{MIN}[[environment]]\nkind = \"wall\"\nx = 0.1\nmass = 1.0\n"
+        ));
+        assert!(m.contains("mass"), "{m}");
+    }
+
+    #[test]
+    fn wrong_types_and_missing_keys_are_named() {
+        let m = parse_message(&format!("{MIN}[slave]\nmass = \"heavy\"\n"));
+        assert!(m.contains("mass"), "{m}");
+        let m = parse_message("id = \"t\"\n");
+        assert!(m.contains("duration"), "{m}");
+    }
+
+    #[test]
+    fn out_of_range_values_are_named_with_their_table() {
+        assert_eq!(
+            key_of(&format!("{MIN}[operator]\nstiffness = -1.0\n")),
+            "operator.stiffness"
+        );
+        assert_eq!(
+            key_of(&format!("{MIN}[controller]\nkp_s = -5.0\n")),
+            "controller.kp_s"
+        );
+        assert_eq!(
+            key_of(&format!(
+                "{MIN}[[environment]]\nkind = \"spring\"\nx = 5.0\n"
+            )),
+            "environment[0].x"
+        );
+        assert_eq!(
+            key_of(&format!(
+                "{MIN}[operator]\ntrajectory = [[1.0, 0.0], [0.5, 0.01]]\n"
+            )),
+            "operator.trajectory[1]"
+        );
+        assert_eq!(key_of("id = \"t\"\nduration = -1.0\n"), "duration");
+        assert_eq!(
+            key_of(&format!("{MIN}[slave]\ntool_mass = 0.0\n")),
+            "slave.tool_mass"
+        );
+    }
+
+    #[test]
+    fn too_few_substeps_for_a_stiff_wall_are_refused() {
+        let text = format!(
+            "{MIN}substeps = 1\n[[environment]]\nkind = \"wall\"\nx = 0.03\nstiffness = 100000.0\n"
+        );
+        assert_eq!(key_of(&text), "substeps");
     }
 }

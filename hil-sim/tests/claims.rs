@@ -37,7 +37,10 @@ fn position_position_is_stable_but_the_operator_feels_the_arm_in_free_space() {
     let f_mmt = get(mmt.free_space_force_rms, "fig2c free_space_force_rms");
     // The 7 kg, 3 N-friction arm is felt: several newtons, against nothing
     // measurable under model mediation.
-    assert!(f_pp > 1.0, "position-position free-space force only {f_pp} N");
+    assert!(
+        f_pp > 1.0,
+        "position-position free-space force only {f_pp} N"
+    );
     assert!(
         f_pp > f_mmt + 1.0 && f_pp > 10.0 * f_mmt,
         "position-position {f_pp} N vs model-mediated {f_mmt} N"
@@ -144,7 +147,10 @@ fn frames_fit_the_wire_budget_and_none_are_lost_on_a_clean_link() {
     for (id, _) in Scenario::builtin() {
         let m = metrics(id);
         assert!(m.frame_bytes_max_up <= protocol::MAX_PERIODIC_FRAME, "{id}");
-        assert!(m.frame_bytes_max_down <= protocol::MAX_PERIODIC_FRAME, "{id}");
+        assert!(
+            m.frame_bytes_max_down <= protocol::MAX_PERIODIC_FRAME,
+            "{id}"
+        );
         assert_eq!(m.frames_lost, 0, "{id}");
         assert_eq!(m.frames_bad, 0, "{id}");
         assert!(m.frames_up > 0 && m.frames_down > 0, "{id}");
