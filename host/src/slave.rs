@@ -9,7 +9,7 @@
 //! offset equal to the previous tick's command minus its own output, faded
 //! to zero over `t_switch`, so the commanded force never steps.
 
-use protocol::Architecture;
+use protocol::{Architecture, Force, Pos};
 
 use crate::config::Config;
 
@@ -116,8 +116,8 @@ pub struct SlaveCore {
     task_force_offset: Fade,
     /// Bumpless-transfer force offset.
     switch_offset: Fade,
-    /// Previous command before clamping; `None` before the first tick.
-    last_raw: Option<f64>,
+    /// Previous command; `None` before the first tick.
+    last_cmd: Option<f64>,
     /// Last finite inputs, used when an input is not finite.
     last_x: f64,
     last_v: f64,
@@ -193,7 +193,7 @@ impl SlaveCore {
             pos_offset: Fade::ZERO,
             task_force_offset: Fade::ZERO,
             switch_offset: Fade::ZERO,
-            last_raw: None,
+            last_cmd: None,
             last_x: 0.0,
             last_v: 0.0,
             last_f: 0.0,
@@ -222,9 +222,11 @@ impl SlaveCore {
         } else {
             NOMINAL_DT
         };
-        let x_s = finite_or(input.x_s, &mut self.last_x);
-        let v_s = finite_or(input.v_s, &mut self.last_v);
-        let f_sensor = finite_or(input.f_sensor, &mut self.last_f);
+        // Inputs limited to what the wire can carry (+-134 m, m/s, kN).
+        let (x_max, f_max) = (Pos::MAX.to_si(), Force::MAX.to_si());
+        let x_s = finite_or(input.x_s, &mut self.last_x).clamp(-x_max, x_max);
+        let v_s = finite_or(input.v_s, &mut self.last_v).clamp(-x_max, x_max);
+        let f_sensor = finite_or(input.f_sensor, &mut self.last_f).clamp(-f_max, f_max);
 
         // Contact detector on the low-passed force (paper eq. 1).
         let f_e = match &mut self.lpf {
@@ -286,26 +288,27 @@ impl SlaveCore {
         discontinuity |= mode != self.mode;
         self.mode = mode;
 
-        // Bumpless transfer: start the new law where the old command was.
+        // Bumpless transfer: start the new law where the old command was
+        // (the clamped one, so a saturated law hands over no windup).
         if discontinuity {
-            if let Some(prev) = self.last_raw {
+            if let Some(prev) = self.last_cmd {
                 self.switch_offset = Fade::start(prev - raw, self.p.t_switch);
             }
         }
         let raw = raw + self.switch_offset.value();
-        let raw = if raw.is_finite() {
-            raw
+        let f_cmd = if raw.is_finite() {
+            raw.clamp(-self.p.force_limit, self.p.force_limit)
         } else {
-            self.last_raw.unwrap_or(0.0)
+            self.last_cmd.unwrap_or(0.0)
         };
-        self.last_raw = Some(raw);
+        self.last_cmd = Some(f_cmd);
 
         self.pos_offset.advance(dt);
         self.task_force_offset.advance(dt);
         self.switch_offset.advance(dt);
 
         SlaveOutput {
-            f_cmd: raw.clamp(-self.p.force_limit, self.p.force_limit),
+            f_cmd,
             model: self.model,
             jump_epoch: self.jump_epoch,
             force_mode: mode == Mode::Force,
@@ -550,6 +553,36 @@ mod tests {
         };
         let out = core.step(&input(0.0, 0.0, Some(far)));
         assert_eq!(out.f_cmd, cfg.slave_force_limit);
+    }
+
+    #[test]
+    fn a_saturated_command_is_handed_over_without_windup() {
+        // Saturated toward a task 10 m away, then the link drops: the hold
+        // law starts at the limit and the hand-over fades from there.
+        let cfg = Config::default();
+        let mut core = SlaveCore::new(&cfg);
+        let far = MasterSample {
+            x_task: 10.0,
+            ..Default::default()
+        };
+        for _ in 0..10 {
+            core.step(&input(0.0, 0.0, Some(far)));
+        }
+        let mut prev = cfg.slave_force_limit;
+        let bound = cfg.slave_force_limit * std::f64::consts::FRAC_PI_2 * NOMINAL_DT / cfg.t_switch;
+        for i in 0..100 {
+            let out = core.step(&input(0.0, 0.0, None));
+            if i == 0 {
+                assert_eq!(out.f_cmd, prev);
+            }
+            assert!(
+                (out.f_cmd - prev).abs() <= bound + 1e-9,
+                "tick {i}: {prev} -> {}",
+                out.f_cmd
+            );
+            prev = out.f_cmd;
+        }
+        assert!(prev.abs() < 1e-9, "held at rest: {prev}");
     }
 
     #[test]
