@@ -13,7 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use hil_sim::metrics::{self, Metrics};
 use hil_sim::report::{self, Report};
 use hil_sim::runner;
-use hil_sim::scenario::Scenario;
+use hil_sim::scenario::{Scenario, ScenarioError};
 
 #[derive(Parser)]
 #[command(
@@ -260,7 +260,11 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
 }
 
 fn run(a: RunArgs) -> Result<ExitCode, String> {
-    let mut s = Scenario::load(&a.file).map_err(|e| e.to_string())?;
+    let mut s = Scenario::load(&a.file).map_err(|e| match e {
+        // Parse and I/O errors already name the file.
+        ScenarioError::Invalid { .. } => format!("{}: {e}", a.file.display()),
+        e => e.to_string(),
+    })?;
     cut(&mut s, a.duration)?;
     let trace = runner::run_lockstep(&s).map_err(|e| format!("{}: {e}", s.id))?;
     let m = metrics::compute(&trace);
