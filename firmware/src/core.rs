@@ -239,6 +239,10 @@ impl Outbox {
     }
 
     fn pop(&mut self) -> Option<Packet> {
+        // Usually empty: skip moving the 4 slots.
+        if self.q[0].is_none() {
+            return None;
+        }
         let p = self.q[0].take();
         self.q.rotate_left(1);
         p
@@ -601,6 +605,12 @@ impl<K: Kinematics> MasterCore<K> {
         let p = self.kin.forward(counts);
         match self.last_now.map(|t| now.wrapping_sub(t)) {
             // Velocity by difference; |dx| <= 2 mm keeps dx * 1000 in i32.
+            // At the nominal 1 ms, nm per tick is um/s: no division.
+            Some(1000) => {
+                for (i, &pi) in p.iter().enumerate() {
+                    self.v[i] = pi.saturating_sub(self.p[i]);
+                }
+            }
             Some(dt) if dt > 0 && dt <= 100_000 => {
                 for (i, &pi) in p.iter().enumerate() {
                     let dx = pi.saturating_sub(self.p[i]).clamp(-2_000_000, 2_000_000);

@@ -17,35 +17,47 @@ pub trait Kinematics {
     fn jt(&self, f_un: [i32; 3]) -> [i32; 3];
 }
 
-/// Nanometres per metre-Q30 unit: `nm = q30 * 1e9 >> 30`.
+/// Metres in Q30 to nm: `nm = q30 * 1e9 >> 30` (one multiply when `x`
+/// fits `i32`, which it does for links up to 2 m).
 #[inline]
 fn q30_to_nm(x: i64) -> i32 {
-    sat((x * 1_000_000_000 + (1 << 29)) >> 30)
+    sat((sat(x) as i64 * 1_000_000_000 + (1 << 29)) >> 30)
 }
 
 /// The PHANToM-style serial arm of DESIGN.md section 6: base yaw `q1`,
 /// shoulder `q2`, elbow `q3` through a parallelogram, with
 /// `x = cos q1 (l1 cos q2 + l2 sin q3)`, `y = sin q1 (l1 cos q2 + l2 sin q3)`,
 /// `z = l1 sin q2 - l2 cos q3`, and `q_i = home_q_i + 2 pi counts_i / cpr_i`.
+///
+/// Everything is stored as `i32` so each product is one 32x32->64 multiply
+/// (`SMULL`/`SMLAL` on a Cortex-M4). Link lengths up to 2 m.
 #[derive(Debug, Clone)]
 pub struct Phantom {
     /// Link lengths, m in Q30.
-    l1: i64,
-    l2: i64,
-    /// Binary-angle units per count, Q16 (`2^48 / cpr`).
+    l1: i32,
+    l2: i32,
+    /// Binary-angle units per count: exact `2^32 / cpr` when `cpr` is a
+    /// power of two (one wrapping multiply), else `2^48 / cpr` in Q16.
+    bam_per_count: [u32; 3],
     bam_per_count_q16: [i64; 3],
     /// Binary angle of `home_q`.
     home_bam: [u32; 3],
     /// sin and cos of the last configuration, Q30.
-    s: [i64; 3],
-    c: [i64; 3],
+    s: [i32; 3],
+    c: [i32; 3],
     /// `l1 cos q2 + l2 sin q3`, m in Q30.
-    r: i64,
+    r: i32,
+}
+
+#[inline]
+fn m(a: i32, b: i32) -> i64 {
+    a as i64 * b as i64
 }
 
 impl Phantom {
     /// Link lengths, resolution and home pose from `cfg` (converted once).
     pub fn new(cfg: &BoardConfig) -> Self {
+        let mut bam_per_count = [0u32; 3];
         let mut bam_per_count_q16 = [0i64; 3];
         let mut home_bam = [0u32; 3];
         for j in 0..3 {
@@ -53,6 +65,9 @@ impl Phantom {
                 0 => DEFAULT_COUNTS_PER_REV,
                 n => n,
             };
+            if cpr.is_power_of_two() && cpr > 1 {
+                bam_per_count[j] = ((1u64 << 32) / cpr as u64) as u32;
+            }
             bam_per_count_q16[j] = ((1u64 << 48) / cpr as u64) as i64;
             // Revolutions of home_q as a wrapping binary angle.
             let rev = cfg.home_q[j] as f64 / core::f64::consts::TAU;
@@ -60,10 +75,11 @@ impl Phantom {
             let frac = rev - (rev as i64) as f64;
             home_bam[j] = (frac * 4_294_967_296.0) as i64 as u32;
         }
-        let len = |l: f32| si_to_int(l.abs(), (1u64 << 30) as f64) as i64;
+        let len = |l: f32| si_to_int(l.abs(), (1u64 << 30) as f64);
         let mut k = Self {
             l1: len(cfg.l1),
             l2: len(cfg.l2),
+            bam_per_count,
             bam_per_count_q16,
             home_bam,
             s: [0; 3],
@@ -79,8 +95,11 @@ impl Phantom {
         let mut a = [0u32; 3];
         for j in 0..3 {
             // Wrapping: only the angle modulo one turn matters.
-            let t = (counts[j] as i64).wrapping_mul(self.bam_per_count_q16[j]) >> 16;
-            a[j] = self.home_bam[j].wrapping_add(t as u32);
+            let t = match self.bam_per_count[j] {
+                0 => ((counts[j] as i64).wrapping_mul(self.bam_per_count_q16[j]) >> 16) as u32,
+                k => (counts[j] as u32).wrapping_mul(k),
+            };
+            a[j] = self.home_bam[j].wrapping_add(t);
         }
         a
     }
@@ -90,31 +109,29 @@ impl Kinematics for Phantom {
     fn forward(&mut self, counts: [i32; 3]) -> [i32; 3] {
         let a = self.joint_angles(counts);
         for (j, &aj) in a.iter().enumerate() {
-            let (s, c) = sincos(aj);
-            self.s[j] = s as i64;
-            self.c[j] = c as i64;
+            (self.s[j], self.c[j]) = sincos(aj);
         }
         let [s1, s2, s3] = self.s;
         let [c1, c2, c3] = self.c;
-        self.r = (self.l1 * c2 + self.l2 * s3) >> 30;
-        let x = (c1 * self.r) >> 30;
-        let y = (s1 * self.r) >> 30;
-        let z = (self.l1 * s2 - self.l2 * c3) >> 30;
+        self.r = sat((m(self.l1, c2) + m(self.l2, s3)) >> 30);
+        let x = m(c1, self.r) >> 30;
+        let y = m(s1, self.r) >> 30;
+        let z = (m(self.l1, s2) - m(self.l2, c3)) >> 30;
         [q30_to_nm(x), q30_to_nm(y), q30_to_nm(z)]
     }
 
     fn jt(&self, f: [i32; 3]) -> [i32; 3] {
         let [s1, s2, s3] = self.s;
         let [c1, c2, c3] = self.c;
-        let (fx, fy, fz) = (f[0] as i64, f[1] as i64, f[2] as i64);
+        let [fx, fy, fz] = f;
         // Force components along the horizontal radius and its tangent, uN.
-        let f_rad = (c1 * fx + s1 * fy) >> 30;
-        let f_tan = (c1 * fy - s1 * fx) >> 30;
+        let f_rad = sat((m(c1, fx) + m(s1, fy)) >> 30);
+        let f_tan = sat((m(c1, fy) - m(s1, fx)) >> 30);
         // Columns of J: dp/dq1 = r (-s1, c1, 0),
         // dp/dq2 = l1 (-s2 c1, -s2 s1, c2), dp/dq3 = l2 (c3 c1, c3 s1, s3).
-        let t1 = (self.r * f_tan) >> 30;
-        let t2 = (self.l1 * ((c2 * fz - s2 * f_rad) >> 30)) >> 30;
-        let t3 = (self.l2 * ((s3 * fz + c3 * f_rad) >> 30)) >> 30;
+        let t1 = m(self.r, f_tan) >> 30;
+        let t2 = m(self.l1, sat((m(c2, fz) - m(s2, f_rad)) >> 30)) >> 30;
+        let t3 = m(self.l2, sat((m(s3, fz) + m(c3, f_rad)) >> 30)) >> 30;
         [sat(t1), sat(t2), sat(t3)]
     }
 }
