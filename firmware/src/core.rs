@@ -240,9 +240,7 @@ impl Outbox {
 
     fn pop(&mut self) -> Option<Packet> {
         // Usually empty: skip moving the 4 slots.
-        if self.q[0].is_none() {
-            return None;
-        }
+        self.q[0].as_ref()?;
         let p = self.q[0].take();
         self.q.rotate_left(1);
         p
