@@ -10,6 +10,27 @@
 //!   4.2), task estimation (section 2.4), the baselines, watchdog, safety.
 //! - [`board`]: [`board::Board`] and the hardware traits.
 //! - [`fixed`]: the integer formats and helpers the tick uses.
+//!
+//! # Numbers
+//! Inside the tick: positions in nm, velocities in um/s, forces in uN,
+//! torques in uNm (`i32`, saturating), gains in Q16, fades and trig in Q30
+//! (see [`fixed`]). Products go through one 32x32->64 multiply; there are
+//! no floats, no 64-bit divisions, no `i128` and no allocation in the tick
+//! (checked in the `thumbv7em-none-eabihf` release assembly). SI values
+//! from [`BoardConfig`] and the host's `MasterParams` are converted once, in
+//! [`MasterCore::new`] and when a `Hello` opens a session; reciprocals of
+//! `t_move` and `t_fade` are taken there too. Trigonometry is a 256-entry
+//! Q30 sine table plus a third-order angle-addition correction
+//! ([`fixed::sincos`], error below 3e-8), so neither `micromath` (f32) nor
+//! `cordic` is needed.
+//!
+//! # Driving it
+//! Each millisecond: pass every packet (or refused frame) the decoder
+//! produced to [`MasterCore::receive`] in arrival order, then call
+//! [`MasterCore::tick`] with the time and the encoder counts; apply the
+//! returned joint torques and send the returned packet. [`Board::tick`]
+//! does exactly this over `embedded-hal` / `embedded-io` hardware; the
+//! motor duty mapping a simulator must invert is in [`board`].
 #![no_std]
 #![forbid(unsafe_code)]
 
