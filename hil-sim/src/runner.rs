@@ -88,28 +88,37 @@ impl FrameMeter {
     }
 }
 
-/// One direction of one link: what the sender wrote, then the faults.
+/// One direction of one link: what the sender wrote, then the faults (a
+/// clean link passes the bytes straight through).
 #[derive(Debug)]
 struct Pipe {
     meter: FrameMeter,
-    stage: FaultStage,
+    stage: Option<FaultStage>,
+    clean: Vec<u8>,
 }
 
 impl Pipe {
     fn new(faults: &LinkFaults, seed: u64) -> Self {
         Self {
             meter: FrameMeter::default(),
-            stage: FaultStage::new(faults.clone(), seed, 0),
+            stage: (!faults.is_clean()).then(|| FaultStage::new(faults.clone(), seed, 0)),
+            clean: Vec::new(),
         }
     }
 
     fn send(&mut self, now_us: u64, bytes: &[u8]) {
         self.meter.feed(bytes);
-        self.stage.push(now_us, bytes);
+        match self.stage.as_mut() {
+            Some(st) => st.push(now_us, bytes),
+            None => self.clean.extend_from_slice(bytes),
+        }
     }
 
     fn recv(&mut self, now_us: u64, out: &mut Vec<u8>) {
-        self.stage.pop_ready(now_us, out);
+        match self.stage.as_mut() {
+            Some(st) => st.pop_ready(now_us, out),
+            None => out.append(&mut self.clean),
+        }
     }
 }
 
