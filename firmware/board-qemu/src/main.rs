@@ -21,6 +21,7 @@ mod peer;
 mod plant;
 #[cfg(feature = "sections")]
 mod sections;
+mod vectors;
 
 use core::sync::atomic::{compiler_fence, AtomicU32, Ordering};
 use cortex_m_rt::{entry, exception};

@@ -10,7 +10,7 @@
 
 use core::f32::consts::TAU;
 use firmware::config::BoardConfig;
-use libm::{atan2f, hypotf, roundf, sqrtf};
+use libm::{atan2f, roundf};
 
 /// Physical constants of the plant.
 #[derive(Debug, Clone, Copy)]
@@ -51,13 +51,11 @@ fn forward(l1: f32, l2: f32, q: [f32; 3]) -> [f32; 3] {
 /// Sine and cosine by their Taylor series in f64 (used once, for the home
 /// pose; the plant's steps need only square roots and `atan2`).
 fn sincos(x: f32) -> (f32, f32) {
+    // Reduce to |a| <= pi (by multiplication: `%` on f64 would link fmod).
     let tau = core::f64::consts::TAU;
-    let mut a = x as f64 % tau;
-    if a > core::f64::consts::PI {
-        a -= tau;
-    } else if a < -core::f64::consts::PI {
-        a += tau;
-    }
+    let turns = x as f64 * (1.0 / tau);
+    let whole = (turns + if turns >= 0.0 { 0.5 } else { -0.5 }) as i64;
+    let a = (turns - whole as f64) * tau;
     // |a| <= pi: the terms after the 30th are below pi^30 / 30! (1e-17).
     let (mut s, mut c) = (0.0f64, 0.0f64);
     // a^n / n!
@@ -72,6 +70,24 @@ fn sincos(x: f32) -> (f32, f32) {
         term *= a / (n + 1) as f64;
     }
     (s as f32, c as f32)
+}
+
+/// Square root by the FPU's `vsqrt` (libm's portable one is larger).
+fn sqrtf(x: f32) -> f32 {
+    let bits: u32;
+    // SAFETY: FPU instructions on registers only; s0 is declared clobbered.
+    unsafe {
+        core::arch::asm!(
+            "vmov s0, {x}",
+            "vsqrt.f32 s0, s0",
+            "vmov {r}, s0",
+            x = in(reg) x.to_bits(),
+            r = out(reg) bits,
+            out("s0") _,
+            options(pure, nomem, nostack),
+        );
+    }
+    f32::from_bits(bits)
 }
 
 /// One pose of the arm on the rail: joint angles plus the sines and cosines
@@ -126,7 +142,7 @@ impl Plant {
     pub fn pose_at(&self, y: f32) -> Result<Pose, OutOfReach> {
         let mut p = self.home_p;
         p[self.axis] += y;
-        let r = hypotf(p[0], p[1]);
+        let r = sqrtf(p[0] * p[0] + p[1] * p[1]);
         if r <= 0.0 {
             return Err(OutOfReach);
         }
