@@ -126,7 +126,7 @@ impl Default for Config {
             watchdog_ms: 50.0,
             alpha: 0.1,
             // 7 kg arm against a 0.4 kg master: the master's coupling mode
-            // sqrt(kp/m_red) is 63 rad/s (10 Hz) with damping ratio 0.41,
+            // sqrt(kp/m_red) is 63 rad/s (10 Hz) with damping ratio 0.42,
             // well inside 1 kHz sampling; the arm follows at 2.3 Hz.
             kp_pp: 1500.0,
             kv_pp: 20.0,

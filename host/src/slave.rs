@@ -7,7 +7,16 @@
 //! Continuity: every change of control law (mode switch, removal offset,
 //! link loss and recovery) is made bumpless: the new law starts with a force
 //! offset equal to the previous tick's command minus its own output, faded
-//! to zero over `t_switch`, so the commanded force never steps.
+//! to zero over `t_switch` (half cosine), so the commanded force never
+//! steps.
+//!
+//! Master link down (`SlaveInput::master == None`): position control at the
+//! place where the link went down. When it comes back, the position command
+//! glides from there to the task over `max(t_fade, |offset| /
+//! link_recovery_speed)`.
+//!
+//! The model estimator runs in every architecture (its jumps are counted in
+//! the baselines too); only model-mediated execution uses it.
 
 use protocol::{Architecture, Force, Pos};
 
