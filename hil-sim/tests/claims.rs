@@ -156,3 +156,21 @@ fn frames_fit_the_wire_budget_and_none_are_lost_on_a_clean_link() {
         assert!(m.frames_up > 0 && m.frames_down > 0, "{id}");
     }
 }
+
+#[test]
+fn without_the_force_low_pass_the_noisy_detector_escalates_at_150_ms() {
+    // DESIGN.md section 3: with 0.2 N rms sensor noise and a light tool the
+    // raw force chatters across the 1 N threshold and the jumps escalate;
+    // the 50 Hz low-pass keeps them to one (checked above).
+    let mut s = Scenario::builtin_by_id("fig2d")
+        .expect("shipped")
+        .expect("parses");
+    s.controller.force_lpf = false;
+    let m = compute(&run_lockstep(&s).expect("run"));
+    assert_eq!(m.contacts, 1);
+    assert!(
+        m.detections >= 3,
+        "raw-force detector gave {} detections for one contact",
+        m.detections
+    );
+}
