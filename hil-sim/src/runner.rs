@@ -20,7 +20,6 @@
 use std::fmt;
 use std::time::Instant;
 
-use firmware::BoardConfig;
 use host::config::architecture_serde;
 use host::engine::Engine;
 
@@ -135,7 +134,7 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
     s.validate()?;
     let wall0 = Instant::now();
     let cfg = &s.controller;
-    let bcfg = BoardConfig::default();
+    let bcfg = s.board.config()?;
     let geom = PhantomGeometry::from_board(&bcfg);
     let hand = s.operator.hand();
     let ws = |e: OutOfWorkspace, t: f64| SimError::Workspace { t, x: e.x };

@@ -6,6 +6,7 @@
 //! seed = 1                # sensor noise stream
 //! [controller]            # host::config::Config (architecture, delays, gains)
 //! architecture = "model-mediated"
+//! [board]                 # firmware::BoardConfig overrides (l1, l2, counts_per_rev, ...)
 //! [master]                # master device plant (plant::MasterDeviceParams)
 //! [operator]              # hand impedance and script
 //! stiffness = 500.0
@@ -26,11 +27,14 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use firmware::{Axis, BoardConfig};
 use host::config::{Config, ConfigError};
 use serde::Deserialize;
 
 use crate::faults::{FaultConfig, FaultError};
-use crate::plant::{EnvElement, Hand, MasterDeviceParams, SlaveArmParams, Waypoints};
+use crate::plant::{
+    EnvElement, Hand, MasterDeviceParams, PhantomGeometry, SlaveArmParams, Waypoints,
+};
 
 /// The operator: hand impedance and its script.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -76,6 +80,103 @@ impl OperatorSpec {
     }
 }
 
+/// The master board's device configuration (`firmware::BoardConfig`);
+/// absent keys keep the firmware's documented PHANToM-style default.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoardSpec {
+    /// Upper arm and forearm lengths, m.
+    pub l1: Option<f32>,
+    pub l2: Option<f32>,
+    /// Encoder counts per joint revolution (after gearing).
+    pub counts_per_rev: Option<[u32; 3]>,
+    /// Joint angles at encoder count 0, rad.
+    pub home_q: Option<[f32; 3]>,
+    /// Rendered Cartesian axis: "x", "y" or "z".
+    pub axis: Option<String>,
+    /// Centering spring-damper of the two other axes, N/m and Ns/m.
+    pub k_center: Option<f32>,
+    pub b_center: Option<f32>,
+    /// Joint torque at full PWM duty, Nm.
+    pub torque_limit: Option<[f32; 3]>,
+    /// Cartesian force limit of the board, N.
+    pub force_limit: Option<f32>,
+}
+
+impl BoardSpec {
+    /// The board configuration, or the key that is wrong.
+    pub fn config(&self) -> Result<BoardConfig, ScenarioError> {
+        let mut c = BoardConfig::default();
+        let pos = |key: &str, v: f32, hi: f32| {
+            let v = v as f64;
+            check(key, v, 0.0, hi as f64).and_then(|_| {
+                if v > 0.0 {
+                    Ok(())
+                } else {
+                    Err(invalid(key, "must be greater than zero"))
+                }
+            })
+        };
+        if let Some(v) = self.l1 {
+            pos("board.l1", v, 2.0)?;
+            c.l1 = v;
+        }
+        if let Some(v) = self.l2 {
+            pos("board.l2", v, 2.0)?;
+            c.l2 = v;
+        }
+        if let Some(v) = self.counts_per_rev {
+            for (i, &n) in v.iter().enumerate() {
+                if n < 16 {
+                    return Err(invalid(
+                        format!("board.counts_per_rev[{i}]"),
+                        format!("must be at least 16 (got {n})"),
+                    ));
+                }
+            }
+            c.encoder_counts_per_rev = v;
+        }
+        if let Some(v) = self.home_q {
+            for (i, &q) in v.iter().enumerate() {
+                check(&format!("board.home_q[{i}]"), q as f64, -7.0, 7.0)?;
+            }
+            c.home_q = v;
+        }
+        if let Some(a) = &self.axis {
+            c.axis = match a.as_str() {
+                "x" | "X" => Axis::X,
+                "y" | "Y" => Axis::Y,
+                "z" | "Z" => Axis::Z,
+                other => {
+                    return Err(invalid(
+                        "board.axis",
+                        format!("must be \"x\", \"y\" or \"z\" (got \"{other}\")"),
+                    ))
+                }
+            };
+        }
+        if let Some(v) = self.k_center {
+            check("board.k_center", v as f64, 0.0, 1e5)?;
+            c.k_center = v;
+        }
+        if let Some(v) = self.b_center {
+            check("board.b_center", v as f64, 0.0, 1e3)?;
+            c.b_center = v;
+        }
+        if let Some(v) = self.torque_limit {
+            for (i, &t) in v.iter().enumerate() {
+                pos(&format!("board.torque_limit[{i}]"), t, 100.0)?;
+            }
+            c.torque_limit = v;
+        }
+        if let Some(v) = self.force_limit {
+            pos("board.force_limit", v, 1000.0)?;
+            c.force_limit = v;
+        }
+        Ok(c)
+    }
+}
+
 /// One experiment.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -93,6 +194,8 @@ pub struct Scenario {
     pub substeps: u32,
     #[serde(default)]
     pub controller: Config,
+    #[serde(default)]
+    pub board: BoardSpec,
     #[serde(default)]
     pub master: MasterDeviceParams,
     #[serde(default)]
@@ -256,6 +359,21 @@ impl Scenario {
         check("master.damping", m.damping, 0.0, 1e4)?;
         check("master.travel", m.travel, 0.001, 0.2)?;
         check("master.x0", m.x0, -m.travel, m.travel)?;
+        // The whole travel must be reachable by the board's geometry.
+        let geom = PhantomGeometry::from_board(&self.board.config()?);
+        let mut q = geom.home_q;
+        for i in 0..=40 {
+            let x = -m.travel + 2.0 * m.travel * i as f64 / 40.0;
+            match geom.ik(geom.point_at(x), q) {
+                Some(next) => q = next,
+                None => {
+                    return Err(invalid(
+                        "master.travel",
+                        format!("the board geometry cannot reach x = {x:.3} m on its axis"),
+                    ))
+                }
+            }
+        }
 
         let o = &self.operator;
         check("operator.stiffness", o.stiffness, 0.0, 1e5)?;
