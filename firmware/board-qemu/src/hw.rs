@@ -68,45 +68,48 @@ impl Encoders for SimEncoders {
     }
 }
 
-/// A byte FIFO (a UART's receive or transmit buffer).
+/// A byte FIFO (a UART's receive or transmit buffer, filled and drained
+/// in whole frames, like a DMA buffer).
 pub struct Fifo<const N: usize> {
     buf: [u8; N],
-    head: usize,
-    len: usize,
+    start: usize,
+    end: usize,
 }
 
 impl<const N: usize> Fifo<N> {
     pub const fn new() -> Self {
         Self {
             buf: [0; N],
-            head: 0,
-            len: 0,
+            start: 0,
+            end: 0,
         }
     }
 
     pub fn len(&self) -> usize {
-        self.len
+        self.end - self.start
     }
 
     /// Appends as much of `bytes` as fits; returns how many.
     pub fn push(&mut self, bytes: &[u8]) -> usize {
-        let n = bytes.len().min(N - self.len);
-        // Byte by byte, like a UART FIFO (cheaper than memcpy calls for
-        // frames of a few dozen bytes).
-        for &b in &bytes[..n] {
-            self.buf[(self.head + self.len) % N] = b;
-            self.len += 1;
+        if self.end + bytes.len() > N && self.start > 0 {
+            self.buf.copy_within(self.start..self.end, 0);
+            self.end -= self.start;
+            self.start = 0;
         }
+        let n = bytes.len().min(N - self.end);
+        self.buf[self.end..self.end + n].copy_from_slice(&bytes[..n]);
+        self.end += n;
         n
     }
 
     /// Moves up to `out.len()` bytes out; returns how many.
     pub fn pop(&mut self, out: &mut [u8]) -> usize {
-        let n = out.len().min(self.len);
-        for o in &mut out[..n] {
-            *o = self.buf[self.head];
-            self.head = (self.head + 1) % N;
-            self.len -= 1;
+        let n = out.len().min(self.len());
+        out[..n].copy_from_slice(&self.buf[self.start..self.start + n]);
+        self.start += n;
+        if self.start == self.end {
+            self.start = 0;
+            self.end = 0;
         }
         n
     }

@@ -139,6 +139,10 @@ fn run(
 
     let mut counts_sum: u64 = 0;
     let mut counts_max: u32 = 0;
+    let mut counts_max_tick = 0u32;
+    // Histogram of tick costs in 40-instruction bins (feature sections).
+    #[cfg(feature = "sections")]
+    let mut hist = [0u32; 160];
     let mut free_force_max: f32 = 0.0;
     let mut free_ticks = 0u32;
     let mut pen_max: f32 = 0.0;
@@ -175,7 +179,14 @@ fn run(
         }
         let counts = meter::elapsed(c0, c1);
         counts_sum += counts as u64;
-        counts_max = counts_max.max(counts);
+        if counts > counts_max {
+            counts_max = counts;
+            counts_max_tick = k;
+        }
+        #[cfg(feature = "sections")]
+        {
+            hist[(counts as usize).min(159)] += 1;
+        }
 
         // The motors act on the plant for the next period.
         let tau = motor_torques(board, cfg.torque_limit);
@@ -298,6 +309,27 @@ fn run(
     // The task sent to the host is the hand's push into the model
     // (paper section 2.4): F_task = Kp_m (x_m - x_proxy) = -F_m.
     let f_task = peer.last_master.map_or(0, |m| m.f_task.raw());
+    #[cfg(feature = "sections")]
+    {
+        Line::new()
+            .str("slowest tick ")
+            .u32(counts_max_tick)
+            .str(" instr=")
+            .u32(counts_max * meter::INSTR_PER_COUNT)
+            .print();
+        for (c, &n) in hist.iter().enumerate() {
+            if n > 0 {
+                Line::new()
+                    .str("hist instr=")
+                    .u32(c as u32 * meter::INSTR_PER_COUNT)
+                    .str(" ticks=")
+                    .u32(n)
+                    .print();
+            }
+        }
+    }
+    #[cfg(not(feature = "sections"))]
+    let _ = counts_max_tick;
     #[cfg(feature = "sections")]
     Line::new()
         .str("physics free_ticks=")

@@ -6,27 +6,25 @@ use crate::meter::{self, INSTR_PER_COUNT};
 use crate::MasterBoard;
 use core::hint::black_box;
 use cortex_m::peripheral::SYST;
+use embedded_io::{Read, ReadReady, Write};
 use firmware::board::MotorDrive;
 use firmware::core::TickInput;
 use firmware::fixed::{div1000_round, sincos};
 use firmware::kinematics::Kinematics;
-use protocol::frame::{encode_array, Decoder};
+use protocol::frame::{encode_array, Decoder, CRC};
 use protocol::Packet;
 
 const REPS: u32 = 64;
 
-/// Mean instructions of `f` over `REPS` calls (loop overhead included,
-/// a few instructions per call).
-fn cost(mut f: impl FnMut()) -> u32 {
+/// Prints the mean instructions of `f` over `REPS` calls (loop overhead
+/// included: a few instructions per call).
+fn show(name: &str, mut f: impl FnMut()) {
     let t0 = meter::now();
     for _ in 0..REPS {
         f();
     }
     let t1 = meter::now();
-    (t0.wrapping_sub(t1) & 0x00FF_FFFF) * INSTR_PER_COUNT / REPS
-}
-
-fn show(name: &str, instr: u32) {
+    let instr = (t0.wrapping_sub(t1) & 0x00FF_FFFF) * INSTR_PER_COUNT / REPS;
     Line::new()
         .str("section ")
         .str(name)
@@ -35,6 +33,8 @@ fn show(name: &str, instr: u32) {
         .print();
 }
 
+/// `last_tx`: the newest packet the master sent; `last_rx`: the newest
+/// frame (delimiter included) the host sent to the master.
 pub fn report(
     board: &mut MasterBoard,
     syst: &mut SYST,
@@ -48,127 +48,108 @@ pub fn report(
     let counts = board.encoders_mut().counts;
 
     let mut kin = board.core().kinematics().clone();
-    show(
-        "kinematics_forward",
-        cost(|| {
-            black_box(kin.forward(black_box(counts)));
-        }),
-    );
-    show(
-        "kinematics_jt",
-        cost(|| {
-            black_box(kin.jt(black_box([1_000_000, -2_500_000, 300_000])));
-        }),
-    );
-    show(
-        "sincos",
-        cost(|| {
-            black_box(sincos(black_box(0x1234_5678)));
-        }),
-    );
-    show(
-        "div1000_round",
-        cost(|| {
-            black_box(div1000_round(black_box(-2_790_123)));
-        }),
-    );
+    show("kinematics_forward", || {
+        black_box(kin.forward(black_box(counts)));
+    });
+    show("kinematics_jt", || {
+        black_box(kin.jt(black_box([1_000_000, -2_500_000, 300_000])));
+    });
+    show("sincos", || {
+        black_box(sincos(black_box(0x1234_5678)));
+    });
+    show("div1000_round", || {
+        black_box(div1000_round(black_box(-2_790_123)));
+    });
     let mut core = board.core().clone();
     let mut t = now_us;
-    show(
-        "core_tick_no_rx",
-        cost(|| {
-            t += 1000;
-            black_box(core.tick(&TickInput {
-                now_us: t,
-                encoders: counts,
-                rx: None,
-            }));
-        }),
-    );
-    show(
-        "frame_encode_master_to_host",
-        cost(|| {
-            black_box(encode_array(black_box(&last_tx)));
-        }),
-    );
-    show(
-        "frame_decode_host_to_master",
-        cost(|| {
-            let mut d = Decoder::new();
-            for &b in black_box(last_rx) {
-                black_box(d.push(b));
-            }
-        }),
-    );
-    show(
-        "decoder_new",
-        cost(|| {
-            black_box(Decoder::new());
-        }),
-    );
-    show(
-        "motors_set_torques",
-        cost(|| {
-            let _ = black_box(
-                board
-                    .motors_mut()
-                    .set_torques(black_box([100_000, -2_000_000, 30_000])),
-            );
-        }),
-    );
+    show("core_tick_no_rx", || {
+        t += 1000;
+        black_box(core.tick(&TickInput {
+            now_us: t,
+            encoders: counts,
+            rx: None,
+        }));
+    });
+    show("motors_set_torques", || {
+        let m = board.motors_mut();
+        let _ = black_box(m.set_torques(black_box([100_000, -2_000_000, 30_000])));
+    });
+
+    show("frame_encode_master_to_host", || {
+        black_box(encode_array(black_box(&last_tx)));
+    });
+    show("frame_decode_host_to_master", || {
+        let mut d = Decoder::new();
+        for &b in black_box(last_rx) {
+            black_box(d.push(b));
+        }
+    });
+    show("decoder_new", || {
+        black_box(Decoder::new());
+    });
+    let mut d = Decoder::new();
+    let mut i = 0u32;
+    show("decoder_push_data_byte", || {
+        i += 1;
+        if i.is_multiple_of(32) {
+            d.reset();
+        }
+        black_box(d.push(black_box(0x55)));
+    });
+
     // The decoder's stages on the same frame.
     let body = &last_rx[..last_rx.len() - 1];
-    show(
-        "cobs_decode",
-        cost(|| {
-            let mut b = [0u8; 64];
-            b[..body.len()].copy_from_slice(black_box(body));
-            black_box(cobs::decode_in_place(&mut b[..body.len()]).ok());
-        }),
-    );
+    show("cobs_decode_in_place", || {
+        let mut b = [0u8; 64];
+        b[..body.len()].copy_from_slice(black_box(body));
+        black_box(cobs::decode_in_place(&mut b[..body.len()]).ok());
+    });
     let mut raw = [0u8; 64];
-    let n = cobs::decode(body, &mut raw).unwrap_or(0);
-    show(
-        "crc16",
-        cost(|| {
-            black_box(protocol::frame::CRC.checksum(black_box(&raw[..n - 2])));
-        }),
-    );
-    show(
-        "postcard_from_bytes_host_to_master",
-        cost(|| {
-            black_box(postcard::take_from_bytes::<Packet>(black_box(&raw[..n - 2])).ok());
-        }),
-    );
+    let n = cobs::decode(body, &mut raw).unwrap_or(2).max(2);
+    show("crc16_host_to_master", || {
+        black_box(CRC.checksum(black_box(&raw[..n - 2])));
+    });
+    show("postcard_from_bytes_host_to_master", || {
+        black_box(postcard::take_from_bytes::<Packet>(black_box(&raw[..n - 2])).ok());
+    });
     // The encoder's stages on the outgoing packet.
-    show(
-        "postcard_to_slice_master_to_host",
-        cost(|| {
-            let mut out = [0u8; 64];
-            black_box(
-                postcard::to_slice(black_box(&last_tx), &mut out)
-                    .map(|s| s.len())
-                    .ok(),
-            );
-        }),
-    );
+    show("postcard_to_slice_master_to_host", || {
+        let mut out = [0u8; 64];
+        black_box(
+            postcard::to_slice(black_box(&last_tx), &mut out)
+                .map(|s| s.len())
+                .ok(),
+        );
+    });
     let mut enc = [0u8; 64];
     let m = postcard::to_slice(&last_tx, &mut enc)
         .map(|s| s.len())
         .unwrap_or(0);
-    show(
-        "cobs_encode",
-        cost(|| {
-            let mut out = [0u8; 64];
-            black_box(cobs::encode(black_box(&enc[..m + 2]), &mut out));
-        }),
-    );
+    show("cobs_encode_master_to_host", || {
+        let mut out = [0u8; 64];
+        black_box(cobs::encode(black_box(&enc[..m + 2]), &mut out));
+    });
+
+    // The simulated UART (the HAL's share of the tick).
+    show("serial_rx_frame", || {
+        let s = board.serial_mut();
+        s.rx.push(last_rx);
+        let mut buf = [0u8; 64];
+        while s.read_ready().unwrap_or(false) {
+            let n = s.read(&mut buf).unwrap_or(0);
+            black_box(&buf[..n]);
+        }
+    });
+    show("serial_tx_frame", || {
+        let s = board.serial_mut();
+        let _ = s.write_all(black_box(last_rx));
+        let mut buf = [0u8; 64];
+        black_box(s.tx.pop(&mut buf));
+    });
     Line::new()
-        .str("section master_to_host_payload_bytes=")
+        .str("section sizes master_to_host_payload_bytes=")
         .u32(m as u32)
-        .print();
-    Line::new()
-        .str("section host_to_master_frame_bytes=")
+        .str(" host_to_master_frame_bytes=")
         .u32(last_rx.len() as u32)
         .print();
 }
