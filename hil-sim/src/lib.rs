@@ -7,6 +7,7 @@ pub mod faults;
 pub mod metrics;
 pub mod plant;
 pub mod plot;
+pub mod realtime;
 pub mod report;
 pub mod runner;
 pub mod scenario;
