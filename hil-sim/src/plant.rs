@@ -463,11 +463,16 @@ impl Default for SlaveArmParams {
             mass: 7.0,
             friction: 3.0,
             friction_static: 3.5,
+            // Joint damping of the arm; at 15 Ns/m or less the rebound after
+            // a 150 ms-delayed impact carries the arm more than dx0 back and
+            // the tool's inertial force on the wrist sensor reads as a new
+            // contact (measured: 2-4 detections in fig2d).
             damping: 30.0,
             force_limit: 60.0,
             tool_mass: 0.3,
             tool_stiffness: 10_000.0,
-            tool_damping: 20.0,
+            // Lossy gripper mount (pads): damps the impact bounce.
+            tool_damping: 60.0,
             backlash: 0.0,
             sensor_noise: 0.2,
             command_timeout: 0.05,
