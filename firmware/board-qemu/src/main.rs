@@ -398,7 +398,17 @@ fn main() -> ! {
     };
 
     let o = run(board, &cfg, &mut cp.SYST);
+    // Static RAM plus the deepest stack the run reached (painted stack).
     let ram = image::static_ram_bytes() + image::stack_peak_bytes();
+    #[cfg(feature = "sections")]
+    Line::new()
+        .str("memory static_ram=")
+        .u32(image::static_ram_bytes() as u32)
+        .str(" stack_peak=")
+        .u32(image::stack_peak_bytes() as u32)
+        .str(" board_state=")
+        .u32(core::mem::size_of::<MasterBoard>() as u32)
+        .print();
     Line::new()
         .str("selftest ok ticks=")
         .u32(TICKS)

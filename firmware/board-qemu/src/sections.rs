@@ -153,3 +153,4 @@ pub fn report(
         .u32(last_rx.len() as u32)
         .print();
 }
+
