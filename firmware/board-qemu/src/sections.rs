@@ -153,4 +153,3 @@ pub fn report(
         .u32(last_rx.len() as u32)
         .print();
 }
-
