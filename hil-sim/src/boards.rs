@@ -207,36 +207,36 @@ impl SlaveBoard {
 
     /// Bytes from the host; replies (HelloAck) are appended to `out`.
     pub fn receive(&mut self, now_us: u64, bytes: &[u8], arm: &mut SlaveArm, out: &mut Vec<u8>) {
-        let mut pkts = Vec::new();
-        self.decoder.feed(bytes, |r| {
-            if let Ok(p) = r {
-                pkts.push(p);
+        for &b in bytes {
+            if let Some(Ok(p)) = self.decoder.push(b) {
+                self.on_packet(now_us, p, arm, out);
             }
-        });
-        for p in pkts {
-            match p {
-                Packet::Hello(_) => {
-                    // A new session starts with every Hello (host restart).
-                    self.hellos += 1;
-                    self.session = true;
-                    self.seq = 0;
-                    let ack = Packet::HelloAck(HelloAck {
-                        version: PROTOCOL_VERSION,
-                        device: DeviceKind::Slave,
-                        device_id: SLAVE_DEVICE_ID,
-                        firmware: SLAVE_FIRMWARE,
-                        accepted: true,
-                    });
-                    let (f, n) = encode_array(&ack);
-                    out.extend_from_slice(&f[..n]);
-                }
-                Packet::SlaveCommand(c) if self.session => {
-                    self.commands += 1;
-                    arm.command(c.force.to_si());
-                    self.last_cmd_us = Some(now_us);
-                }
-                _ => {}
+        }
+    }
+
+    fn on_packet(&mut self, now_us: u64, p: Packet, arm: &mut SlaveArm, out: &mut Vec<u8>) {
+        match p {
+            Packet::Hello(_) => {
+                // A new session starts with every Hello (host restart).
+                self.hellos += 1;
+                self.session = true;
+                self.seq = 0;
+                let ack = Packet::HelloAck(HelloAck {
+                    version: PROTOCOL_VERSION,
+                    device: DeviceKind::Slave,
+                    device_id: SLAVE_DEVICE_ID,
+                    firmware: SLAVE_FIRMWARE,
+                    accepted: true,
+                });
+                let (f, n) = encode_array(&ack);
+                out.extend_from_slice(&f[..n]);
             }
+            Packet::SlaveCommand(c) if self.session => {
+                self.commands += 1;
+                arm.command(c.force.to_si());
+                self.last_cmd_us = Some(now_us);
+            }
+            _ => {}
         }
     }
 
@@ -264,5 +264,84 @@ impl SlaveBoard {
             out.extend_from_slice(&f[..n]);
         }
         f_sensor
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::SlaveArmParams;
+    use protocol::{Architecture, Hello, SlaveCommand};
+
+    fn frame(p: &Packet) -> Vec<u8> {
+        let (f, n) = encode_array(p);
+        f[..n].to_vec()
+    }
+
+    fn decode(bytes: &[u8]) -> Vec<Packet> {
+        let mut d = Decoder::new();
+        let mut v = Vec::new();
+        d.feed(bytes, |r| v.push(r.expect("valid frame")));
+        v
+    }
+
+    #[test]
+    fn slave_board_answers_hello_applies_commands_and_reports_state() {
+        let mut arm = SlaveArm::new(SlaveArmParams::default(), 1);
+        let mut board = SlaveBoard::new(0.05);
+        let mut out = Vec::new();
+        // No session: silent, and commands are ignored.
+        board.tick(0, &mut arm, &mut out);
+        assert!(out.is_empty());
+        let cmd = |seq, f| {
+            frame(&Packet::SlaveCommand(SlaveCommand {
+                seq,
+                t_host_us: 0,
+                force: Force::from_si(f),
+            }))
+        };
+        board.receive(0, &cmd(0, 5.0), &mut arm, &mut out);
+        assert_eq!(arm.f_cmd, 0.0);
+
+        let hello = Packet::Hello(Hello {
+            version: PROTOCOL_VERSION,
+            architecture: Architecture::ModelMediated,
+            params: firmware::core::default_master_params(),
+        });
+        board.receive(1000, &frame(&hello), &mut arm, &mut out);
+        match decode(&out).as_slice() {
+            [Packet::HelloAck(a)] => {
+                assert!(a.accepted);
+                assert_eq!(a.device, DeviceKind::Slave);
+            }
+            other => panic!("{other:?}"),
+        }
+        out.clear();
+        board.receive(2000, &cmd(0, 5.0), &mut arm, &mut out);
+        assert!((arm.f_cmd - 5.0).abs() < 1e-9);
+        board.tick(2000, &mut arm, &mut out);
+        assert!(matches!(decode(&out).as_slice(), [Packet::SlaveState(s)] if s.seq == 0));
+        // Commands stop: after the 50 ms timeout the actuator is off.
+        board.tick(40_000, &mut arm, &mut out);
+        assert!((arm.f_cmd - 5.0).abs() < 1e-9);
+        board.tick(60_000, &mut arm, &mut out);
+        assert_eq!(arm.f_cmd, 0.0);
+    }
+
+    #[test]
+    fn emulated_motors_invert_the_firmware_duty_mapping() {
+        let cfg = BoardConfig::default();
+        let limits = torque_limits_unm(&cfg);
+        let mut board = master_board(&cfg);
+        let want = [1_234_567, -2_000_000, 10];
+        firmware::MotorDrive::set_torques(board.motors_mut(), want).expect("infallible");
+        let got = motor_torques(&mut board, limits);
+        // One duty step of 3 Nm / 4200 is 714 uNm.
+        for j in 0..3 {
+            assert!(
+                (got[j] * 1e6 - want[j] as f64).abs() <= 715.0,
+                "joint {j}: {got:?}"
+            );
+        }
     }
 }
