@@ -19,8 +19,10 @@
 //!    frames go through the up fault stages onto the ptys;
 //! 4. record the sample of `t` and integrate the plants over one tick.
 //!
-//! The plants advance exactly 1 ms per tick whatever the tick's lateness
-//! (lateness is measured and reported, not folded into the physics).
+//! The boards' clock (`now_us`) and the plants advance exactly 1 ms per
+//! tick whatever the tick's lateness: lateness is measured and reported,
+//! and to the host it looks like link jitter, as a late UART interrupt
+//! would; it never stretches a firmware ramp against the physics step.
 //! Before `t = 0` the boards tick with the plants frozen until both
 //! handshakes are done (at most `[realtime] startup_timeout`).
 //!
@@ -323,12 +325,6 @@ impl Line {
         let mut sink = Vec::new();
         let mut errors = 0;
         read_ready(&mut self.far, &mut sink, &mut errors);
-    }
-
-    /// Let the next `mmt-host` open the far end even if the previous one
-    /// left it exclusive (TIOCEXCL outlives the process while we hold it).
-    fn release(&mut self) {
-        let _ = self.far.set_exclusive(false);
     }
 }
 
@@ -777,6 +773,7 @@ pub fn run_realtime(
     let mut started: Option<u64> = None;
     let mut preroll = 0u64;
     let mut k = 0u64;
+    let mut iter = 0u64;
 
     let mut samples = Vec::with_capacity(n_ticks as usize);
     let mut sample_cmd: Vec<Option<(usize, u64)>> = Vec::with_capacity(n_ticks as usize);
@@ -789,8 +786,12 @@ pub fn run_realtime(
     let mut slave_out = Vec::with_capacity(128);
 
     while k < n_ticks {
-        let now = pacer.wait();
-        let now_us = now.duration_since(start).as_micros() as u64;
+        pacer.wait();
+        // The boards keep their own clock, one tick per deadline, as a
+        // timer-driven board would: a late tick delays their I/O but never
+        // stretches their ramps and watchdogs against the 1 ms physics step.
+        iter += 1;
+        let now_us = iter * 1000;
         let running = started.is_some();
         let t = k as f64 * 1e-3;
         let host_index = hosts.len();
@@ -803,10 +804,10 @@ pub fn run_realtime(
                 }
             }
             if host.is_none() && restart_at.is_some_and(|ra| t >= ra) && next_host == 1 {
-                for l in lines.iter_mut() {
-                    l.discard_far();
-                    l.release();
-                }
+                // Fresh lines, like a replugged adapter: the old far ends
+                // may still be exclusive (TIOCEXCL outlives the dead host
+                // while we hold them open), which refuses a non-root open.
+                lines = [Line::open()?, Line::open()?];
                 host = Some(launcher.spawn(next_host, [&lines[0], &lines[1]], t)?);
                 next_host += 1;
             }

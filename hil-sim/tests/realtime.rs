@@ -59,6 +59,30 @@ fn run(rs: &RealtimeScenario) -> RealtimeRun {
         work_dir: dir,
     };
     let r = run_realtime(rs, &opts).unwrap_or_else(|e| panic!("{}: {e}", rs.scenario.id));
+    for h in &r.hosts {
+        let err = std::fs::read_to_string(&h.stderr).unwrap_or_default();
+        assert!(!err.contains("panicked"), "mmt-host panicked:\n{err}");
+        if h.killed_at.is_none() {
+            assert!(
+                h.exit.contains("exit status: 0"),
+                "mmt-host exit {}:\n{err}",
+                h.exit
+            );
+        }
+    }
+    if std::env::var_os("HIL_SIM_RT_KEEP").is_some() {
+        let files = hil_sim::report::write_run(&opts.work_dir, &r.trace).expect("plots");
+        eprintln!(
+            "{}: wrote {:?} in {}",
+            rs.scenario.id,
+            files,
+            opts.work_dir.display()
+        );
+    }
+    eprintln!(
+        "{}: detections at {:?}",
+        rs.scenario.id, r.trace.info.detection_events
+    );
     let l = &r.link;
     eprintln!(
         "{}: up {:?} down {:?} slave_up {:?} slave_down {:?} lateness {:?} rtt {:?} late {} skipped {}",
@@ -75,14 +99,17 @@ fn run(rs: &RealtimeScenario) -> RealtimeRun {
     r
 }
 
-/// Largest change of the master motor force between two 1 ms samples in
-/// `[t0, t1]`, N.
-fn max_step(r: &RealtimeRun, t0: f64, t1: f64) -> f64 {
+/// Largest force step on the master in `[t0, t1]`, N: the change of the
+/// motor force between two 1 ms samples beyond what the device's own motion
+/// through the rendered spring explains (`Kp_m |dx_m|`). A hand hitting the
+/// rendered wall fast changes the force quickly but continuously; a proxy
+/// jump or a switched-on gain shows up here in full.
+fn max_step(r: &RealtimeRun, kp_m: f64, t0: f64, t1: f64) -> f64 {
     r.trace
         .samples
         .windows(2)
         .filter(|w| w[0].t >= t0 && w[1].t <= t1)
-        .map(|w| (w[1].f_m - w[0].f_m).abs())
+        .map(|w| ((w[1].f_m - w[0].f_m).abs() - kp_m * (w[1].x_m - w[0].x_m).abs()).max(0.0))
         .fold(0.0, f64::max)
 }
 
@@ -111,4 +138,175 @@ fn clean_link_loses_nothing_and_agrees_with_lockstep() {
     for a in &rows {
         assert!(a.held, "{a:?}");
     }
+}
+
+/// Stability and force scale on the hard object with 10% frame loss and
+/// 0.1% corrupted bytes each way on the master link, and the corrupted
+/// frames' fate: each receiver decodes exactly the frames the fault stage
+/// left intact, so no corrupted frame is taken as valid.
+fn loss10(duration: f64) {
+    let rs = scenario("rt-loss10", duration);
+    let r = run(&rs);
+    let m = metrics::compute(&r.trace);
+    assert!(m.stable, "{m:?}");
+    let fs = m.force_scale.expect("settled contact in the run");
+    assert!((fs - 1.0).abs() < 0.15, "force scale {fs}");
+    assert_eq!(m.detections, 1, "one detection for one contact");
+
+    let [up, down, _, _] = r.faults;
+    for st in [up, down] {
+        let lost = st.dropped_random as f64 / st.frames_in as f64;
+        assert!((lost - 0.1).abs() < 0.03, "loss fraction {lost} {st:?}");
+        assert!(st.frames_corrupted > 10, "{st:?}");
+    }
+    // Host -> master board: the firmware board's own decoder.
+    assert_eq!(
+        r.master_rx.frames_ok as u64, down.frames_intact,
+        "{:?}",
+        r.master_rx
+    );
+    assert!(r.master_rx.crc > 0);
+    // Master board -> host: mmt-host's counters (frames still on the line
+    // when it was stopped are the only allowed difference).
+    let got = r.link.up.received;
+    assert!(
+        got <= up.frames_intact,
+        "host accepted {got} > {} intact",
+        up.frames_intact
+    );
+    assert!(
+        up.frames_intact - got <= 3,
+        "{got} of {} intact",
+        up.frames_intact
+    );
+    assert!(r.link.up.bad > 0);
+    // Frames lost to the stage show up as sequence gaps at the receivers.
+    assert!(r.link.up.lost >= up.dropped_random, "{:?}", r.link.up);
+}
+
+#[test]
+fn loss10_short_stable_and_corruption_rejected() {
+    loss10(5.0);
+}
+
+/// The full two-cycle scenario (10 s); run with `--ignored`.
+#[test]
+#[ignore]
+fn loss10_long_stable_and_corruption_rejected() {
+    loss10(10.0);
+}
+
+#[test]
+fn cut_fades_master_force_to_zero_then_resumes_smoothly() {
+    let rs = scenario("rt-cut200", 4.0);
+    let t_fade = rs.scenario.controller.t_fade;
+    let wd = rs.scenario.controller.watchdog_ms * 1e-3;
+    let [cut0, cut1] = rs.faults.down.cut[0];
+    let r = run(&rs);
+    let smp = &r.trace.samples;
+    let before = smp
+        .iter()
+        .find(|s| s.t >= cut0)
+        .expect("samples at the cut");
+    assert!(before.f_m.abs() > 2.0, "in contact at the cut: {before:?}");
+    let fired = smp
+        .iter()
+        .find(|s| s.t >= cut0 && s.watchdog)
+        .expect("watchdog fires in the cut");
+    // The last packet before the cut left up to one host tick before it.
+    assert!(
+        fired.t - cut0 <= wd + 0.01,
+        "watchdog at {:.3} s",
+        fired.t - cut0
+    );
+    let zero = smp
+        .iter()
+        .find(|s| s.t >= fired.t && s.f_m.abs() < 0.02)
+        .expect("force faded to zero");
+    assert!(
+        zero.t - fired.t <= t_fade + 0.005,
+        "zero {:.3} s after the watchdog",
+        zero.t - fired.t
+    );
+    let back = smp
+        .iter()
+        .find(|s| s.t > cut1 && !s.watchdog)
+        .expect("link recovered");
+    assert!(
+        back.t - cut1 < 0.05,
+        "recovered {:.3} s after the cut",
+        back.t - cut1
+    );
+    // Rendering is back: the hand, which fell into the object while the
+    // force was off, is held by the rendered wall again.
+    let held: Vec<f64> = smp
+        .iter()
+        .filter(|s| s.t >= back.t + 0.5 && s.t <= back.t + 1.0)
+        .map(|s| -s.f_m)
+        .collect();
+    let mean = held.iter().sum::<f64>() / held.len().max(1) as f64;
+    assert!(
+        mean > 2.0,
+        "mean displayed force {mean} N after the recovery"
+    );
+    assert!(smp.iter().filter(|s| s.t >= back.t).all(|s| !s.watchdog));
+    let step = max_step(
+        &r,
+        rs.scenario.controller.kp_m,
+        cut0 - 0.1,
+        back.t + 2.0 * t_fade,
+    );
+    assert!(step < 1.0, "largest 1 ms force step {step} N");
+    assert_eq!(r.trace.samples.last().map(|s| s.detections), Some(1));
+}
+
+#[test]
+fn host_restart_resynchronises_without_force_step_or_model_jump() {
+    let rs = scenario("rt-host-restart", 6.0);
+    let kill = rs.faults.kill_host_at.expect("kill time");
+    let restart = kill + rs.faults.restart_host_after.expect("restart delay");
+    let r = run(&rs);
+    assert_eq!(r.hosts.len(), 2);
+    assert_eq!(r.hosts[0].killed_at.map(|t| t >= kill), Some(true));
+    // Handshake again on both links.
+    assert!(
+        r.master_hellos.iter().any(|&t| t >= restart),
+        "{:?}",
+        r.master_hellos
+    );
+    assert!(
+        r.slave_hellos.iter().any(|&t| t >= restart),
+        "{:?}",
+        r.slave_hellos
+    );
+    let smp = &r.trace.samples;
+    let last = smp.last().expect("samples");
+    assert_eq!(r.host_of_sample.last().copied().flatten(), Some(1));
+    assert!(!last.watchdog);
+
+    // No force step on the master, across the kill and the restart.
+    let step = max_step(&r, rs.scenario.controller.kp_m, kill - 0.1, last.t);
+    assert!(step < 1.0, "largest 1 ms force step {step} N");
+    let slave_step = smp
+        .windows(2)
+        .filter(|w| w[0].t >= kill - 0.1)
+        .map(|w| (w[1].f_cmd - w[0].f_cmd).abs())
+        .fold(0.0, f64::max);
+    eprintln!("master force step {step} N, largest slave command change {slave_step} N per ms");
+    // The rendered object moves continuously while it exists.
+    let jump = smp
+        .windows(2)
+        .filter_map(|w| Some((w[1].x_obj_master? - w[0].x_obj_master?).abs()))
+        .fold(0.0, f64::max);
+    assert!(jump < 5e-4, "rendered object moved {jump} m in 1 ms");
+    // The new host finds the same object once: one more detection, no
+    // removal, near the true surface.
+    assert_eq!(last.detections, 2, "detections");
+    assert_eq!(last.removals, 0);
+    let x_env = last.x_env.expect("object");
+    let x_obj = last.x_obj_slave.expect("model after restart");
+    assert!(
+        (x_obj - x_env).abs() < 0.006,
+        "model {x_obj} vs surface {x_env}"
+    );
 }
