@@ -92,18 +92,24 @@ fn config(cli: &Cli) -> Result<Config, String> {
         cfg.delay_ms_down = d;
     }
     cfg.validate().map_err(|e| e.to_string())?;
-    if let Some(d) = cli.duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(format!(
-                "--duration: {d} is not a positive number of seconds"
-            ));
-        }
-    }
     Ok(cfg)
+}
+
+/// `--duration` as a `Duration`, refused unless positive and representable.
+fn duration(cli: &Cli) -> Result<Option<Duration>, String> {
+    cli.duration
+        .map(|d| match Duration::try_from_secs_f64(d) {
+            Ok(t) if !t.is_zero() => Ok(t),
+            _ => Err(format!(
+                "--duration: {d} is not a positive number of seconds"
+            )),
+        })
+        .transpose()
 }
 
 fn run(cli: &Cli) -> Result<(), String> {
     let cfg = config(cli)?;
+    let duration = duration(cli)?;
     let mut master =
         SerialLink::open(Peer::Master, &cli.master, cli.baud).map_err(|e| e.to_string())?;
     let mut slave =
@@ -140,7 +146,6 @@ fn run(cli: &Cli) -> Result<(), String> {
     let mut engine = Engine::new(cfg);
     let start = Instant::now();
     let mut pacer = Pacer::new(Duration::from_micros(TICK_US), start);
-    let duration = cli.duration.map(Duration::from_secs_f64);
     let mut status = Status::new(start);
     let mut rx = Vec::with_capacity(4096);
 

@@ -573,6 +573,14 @@ fn start_up_errors_name_the_problem_and_exit_non_zero() {
         .expect("run");
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--delay-ms"));
+
+    let out = Command::new(BIN)
+        .args(["--master", "/dev/null", "--slave", "/dev/null"])
+        .args(["--duration", "1e30"])
+        .output()
+        .expect("run");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--duration"));
 }
 
 /// Writes a stamped frame every 1 ms into one end of a pty pair and times
