@@ -146,10 +146,98 @@ pub fn report(
         let mut buf = [0u8; 64];
         black_box(s.tx.pop(&mut buf));
     });
+    pipeline(board, now_us, last_tx, last_rx);
     Line::new()
         .str("section sizes master_to_host_payload_bytes=")
         .u32(m as u32)
         .str(" host_to_master_frame_bytes=")
         .u32(last_rx.len() as u32)
         .print();
+}
+
+/// The stages of `Board::tick` in order, each timed, on a copy of the core
+/// fed fresh host frames (next sequence numbers) for `REPS` ticks; the
+/// stages add up to the whole tick.
+fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8]) {
+    let mut raw = [0u8; 64];
+    let body = &last_rx[..last_rx.len() - 1];
+    let n = cobs::decode(body, &mut raw).unwrap_or(2).max(2);
+    let Ok(Packet::HostToMaster(h)) = postcard::from_bytes::<Packet>(&raw[..n - 2]) else {
+        return;
+    };
+    let Packet::MasterToHost(m) = last_tx else {
+        return;
+    };
+    let mut core = board.core().clone();
+    let mut decoder = Decoder::new();
+    const STAGES: usize = 6;
+    let names = [
+        "encoders_read",
+        "serial_drain_decode_receive",
+        "core_tick",
+        "motors_set_torques",
+        "frame_encode",
+        "serial_write",
+    ];
+    let mut sum = [0u32; STAGES];
+    for i in 0..REPS {
+        let t = now_us + (i + 1) * 1000;
+        let reply = Packet::HostToMaster(protocol::HostToMaster {
+            seq: h.seq.wrapping_add(i as u16 + 1),
+            t_echo_us: m.t_master_us.wrapping_add(i * 1000),
+            ..h
+        });
+        let (frame, len) = encode_array(&reply);
+        board.serial_mut().rx.push(&frame[..len]);
+        let mut c = [0u32; STAGES + 1];
+        c[0] = meter::now();
+        let enc = black_box(board.encoders_mut().counts);
+        c[1] = meter::now();
+        let mut buf = [0u8; 64];
+        let s = board.serial_mut();
+        while s.read_ready().unwrap_or(false) {
+            let k = s.read(&mut buf).unwrap_or(0);
+            if k == 0 {
+                break;
+            }
+            for &b in &buf[..k] {
+                if let Some(r) = decoder.push(b) {
+                    core.receive(t, r);
+                }
+            }
+        }
+        c[2] = meter::now();
+        let out = core.tick(&TickInput {
+            now_us: t,
+            encoders: enc,
+            rx: None,
+        });
+        c[3] = meter::now();
+        let _ = board.motors_mut().set_torques(out.torques);
+        c[4] = meter::now();
+        let (tx, tx_len) = match out.tx {
+            Some(p) => encode_array(&p),
+            None => ([0; protocol::frame::MAX_FRAME], 0),
+        };
+        c[5] = meter::now();
+        let _ = board.serial_mut().write_all(&tx[..tx_len]);
+        c[6] = meter::now();
+        for k in 0..STAGES {
+            sum[k] += c[k].wrapping_sub(c[k + 1]) & 0x00FF_FFFF;
+        }
+        let mut sink = [0u8; 64];
+        board.serial_mut().tx.pop(&mut sink);
+    }
+    let mut total = 0;
+    for (name, &s) in names.iter().zip(&sum) {
+        let instr = s * INSTR_PER_COUNT / REPS;
+        total += instr;
+        Line::new()
+            .str("stage ")
+            .str(name)
+            .str(" instr=")
+            .u32(instr)
+            .print();
+    }
+    Line::new().str("stage total instr=").u32(total).print();
 }
