@@ -325,3 +325,51 @@ fn phantom_kinematics_in_the_loop() {
     let w = report("phantom_in_the_loop", rig.worst);
     assert!(w.max_force_n > 11.0 && w.transition_ticks >= 299);
 }
+
+/// A lossy, reordering link: 15% of host packets lost, some duplicated,
+/// some delivered a tick late (after their successor), through a
+/// detection and a removal; stale and duplicate packets must be ignored
+/// alike.
+#[test]
+fn lossy_reordering_link() {
+    let mut rig = linear_rig(Architecture::ModelMediated, default_master_params());
+    let mut held: Option<Packet> = None;
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    for k in 1..=2000u32 {
+        let now = k * 1000;
+        let t = now as f64 * 1e-6;
+        let x = 0.011 + 0.003 * (t * 4.0).sin();
+        let (model, epoch) = match k {
+            0..=299 => (None, 0),
+            300..=1199 => (Some(0.010 + 0.0005 * (t * 7.0).sin()), 1),
+            _ => (None, 2),
+        };
+        let p = h2m(k as u16, model, epoch, x, 0.0, 0.0);
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        let r = rng % 100;
+        let mut pk = vec![];
+        match r {
+            0..=14 => {}
+            15..=19 => pk.extend([p, p]),
+            20..=27 => {
+                // Hold this one back; it arrives after the next.
+                if let Some(h) = held.replace(p) {
+                    pk.push(h);
+                }
+            }
+            _ => pk.push(p),
+        }
+        if r > 27 {
+            if let Some(h) = held.take() {
+                pk.push(h);
+            }
+        }
+        rig.step(now, linear_counts(x), &pk);
+    }
+    let w = report("lossy_reordering_link", rig.worst);
+    let tel = rig.core.telemetry();
+    assert!(tel.rx_dropped > 50 && tel.rx_lost > 100, "{tel:?}");
+    assert!(w.max_force_n > 5.0 && w.transition_ticks > 300);
+}
