@@ -501,8 +501,9 @@ pub struct LinkFigures {
     pub host_lateness_p50_us: Option<f64>,
     pub host_lateness_p99_us: Option<f64>,
     pub host_lateness_max_us: Option<f64>,
-    /// Master board -> host -> master board, from `HostToMaster.t_echo_us`,
-    /// minus the configured delays: board write to board decode.
+    /// Master board -> host -> master board on the wall clock, from
+    /// `HostToMaster.t_echo_us` (the board tick that wrote the echoed
+    /// packet), minus the configured delays: board write to board decode.
     pub round_trip: Spread,
     /// One-way latency estimated as half the round trip (the host runs its
     /// own clock, so a one-way figure needs this symmetry assumption).
@@ -774,6 +775,7 @@ pub fn run_realtime(
     let mut preroll = 0u64;
     let mut k = 0u64;
     let mut iter = 0u64;
+    let mut tick_wall: Vec<u64> = Vec::with_capacity(n_ticks as usize + 1000);
 
     let mut samples = Vec::with_capacity(n_ticks as usize);
     let mut sample_cmd: Vec<Option<(usize, u64)>> = Vec::with_capacity(n_ticks as usize);
@@ -786,7 +788,8 @@ pub fn run_realtime(
     let mut slave_out = Vec::with_capacity(128);
 
     while k < n_ticks {
-        pacer.wait();
+        let wall_us = pacer.wait().duration_since(start).as_micros() as u64;
+        tick_wall.push(wall_us);
         // The boards keep their own clock, one tick per deadline, as a
         // timer-driven board would: a late tick delays their I/O but never
         // stretches their ramps and watchdogs against the 1 ms physics step.
@@ -835,9 +838,11 @@ pub fn run_realtime(
         stages[1].pop_ready(now_us, &mut passed);
         taps[1].feed(&passed, |p| match p {
             Packet::HostToMaster(h) if running => {
-                let rtt = (now_us as u32).wrapping_sub(h.t_echo_us) as f64;
-                if rtt < 1e7 {
-                    rtts.push(rtt - delay_us);
+                // Wall time from the board tick that wrote the echoed
+                // packet to this one.
+                let echo_tick = (h.t_echo_us / 1000) as usize;
+                if let Some(&sent) = echo_tick.checked_sub(1).and_then(|i| tick_wall.get(i)) {
+                    rtts.push(wall_us.saturating_sub(sent) as f64 - delay_us);
                 }
             }
             Packet::Hello(_) => master_hellos.push(t_hello),

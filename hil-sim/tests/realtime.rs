@@ -310,3 +310,59 @@ fn host_restart_resynchronises_without_force_step_or_model_jump() {
         "model {x_obj} vs surface {x_env}"
     );
 }
+
+#[test]
+fn cli_writes_metrics_link_figures_comparison_and_plots() {
+    let _guard = PTY.lock().unwrap_or_else(|e| e.into_inner());
+    host_bin();
+    let out = std::env::temp_dir().join(format!("hil-sim-rt-cli-{}", std::process::id()));
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/realtime/clean.toml");
+    hil_sim::realtime::cli_main(hil_sim::realtime::RealtimeArgs {
+        file,
+        duration: Some(2.0),
+        out: out.clone(),
+    })
+    .expect("hil-sim realtime");
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    assert!(report.contains("## Link figures"), "{report}");
+    assert!(report.contains("## Real time against lockstep"), "{report}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("rt-clean.json")).expect("json"))
+            .expect("valid JSON");
+    assert_eq!(json["link"]["up"]["lost"], 0);
+    assert!(json["link"]["up"]["received"].as_u64() > Some(1900));
+    assert_eq!(json["metrics"]["sim_time"], 2.0);
+    assert!(out.join("rt-clean.png").is_file());
+    assert!(out.join("rt-clean-host0.csv").is_file());
+}
+
+/// The issue's target run: 1 kHz for 30 s without faults. Run it in
+/// release with `cargo test --release -p hil-sim --test realtime --
+/// --ignored clean_30s`; it prints the figures the report quotes.
+#[test]
+#[ignore]
+fn clean_30s_loses_no_frame() {
+    let rs = scenario("rt-clean", 30.0);
+    let r = run(&rs);
+    let l = &r.link;
+    eprintln!(
+        "30 s clean: tick lateness p50/p99/max {:?}/{:?}/{:?} us, late {} skipped {}, \
+         round trip p50/p99/max {:?}/{:?}/{:?} us, host lateness p50/p99/max {:?}/{:?}/{:?} us",
+        l.tick_lateness.p50_us,
+        l.tick_lateness.p99_us,
+        l.tick_lateness.max_us,
+        l.late_ticks,
+        l.skipped_ticks,
+        l.round_trip.p50_us,
+        l.round_trip.p99_us,
+        l.round_trip.max_us,
+        l.host_lateness_p50_us,
+        l.host_lateness_p99_us,
+        l.host_lateness_max_us
+    );
+    for d in [l.up, l.down, l.slave_up, l.slave_down] {
+        assert_eq!(d.lost, 0, "{d:?}");
+        assert_eq!(d.bad, 0, "{d:?}");
+    }
+    assert_eq!(r.trace.samples.len(), 30_000);
+}
