@@ -26,26 +26,27 @@ impl Line {
         }
     }
 
+    #[inline(never)]
     pub fn str(&mut self, s: &str) -> &mut Self {
         s.bytes().for_each(|b| self.byte(b));
         self
     }
 
-    pub fn u32(&mut self, mut v: u32) -> &mut Self {
-        let mut digits = [0u8; 10];
-        let mut n = 0;
-        loop {
-            digits[n] = b'0' + (v % 10) as u8;
-            n += 1;
-            v /= 10;
-            if v == 0 {
-                break;
-            }
+    #[inline(never)]
+    pub fn u32(&mut self, v: u32) -> &mut Self {
+        // Largest power of ten not above v, then one digit per power.
+        let mut p = 1u32;
+        while v / p >= 10 {
+            p *= 10;
         }
-        digits[..n].iter().rev().for_each(|&d| self.byte(d));
+        while p > 0 {
+            self.byte(b'0' + (v / p % 10) as u8);
+            p /= 10;
+        }
         self
     }
 
+    #[inline(never)]
     pub fn i32(&mut self, v: i32) -> &mut Self {
         if v < 0 {
             self.byte(b'-');
@@ -54,6 +55,7 @@ impl Line {
     }
 
     /// Writes the line plus a newline to the host's stdout.
+    #[inline(never)]
     pub fn print(&mut self) {
         self.byte(b'\n');
         if let Ok(mut out) = hio::hstdout() {
@@ -63,6 +65,7 @@ impl Line {
     }
 
     /// Prints the line and leaves QEMU with a non-zero status.
+    #[inline(never)]
     pub fn fail(&mut self) -> ! {
         self.print();
         exit(false)
@@ -70,6 +73,8 @@ impl Line {
 }
 
 /// A line that starts with the failure marker the CI greps for.
+#[cold]
+#[inline(never)]
 pub fn failure(what: &str) -> Line {
     let mut l = Line::new();
     l.str("selftest FAILED: ").str(what);

@@ -117,11 +117,11 @@ struct Outcome {
 }
 
 fn mn(f: f32) -> i32 {
-    libm::roundf(f * 1000.0) as i32
+    plant::round(f * 1000.0)
 }
 
 fn um(x: f32) -> i32 {
-    libm::roundf(x * 1e6) as i32
+    plant::round(x * 1e6)
 }
 
 fn run(
@@ -335,17 +335,17 @@ fn run(
         .str("physics free_ticks=")
         .u32(free_ticks)
         .str(" free_force_max_uN=")
-        .i32(libm::roundf(free_force_max * 1e6) as i32)
+        .i32(plant::round(free_force_max * 1e6))
         .str(" pen_max_um=")
         .i32(um(pen_max))
         .str(" steady_force_uN=")
-        .i32(libm::roundf(f * 1e6) as i32)
+        .i32(plant::round(f * 1e6))
         .str(" kp_pen_uN=")
-        .i32(libm::roundf(expected * 1e6) as i32)
+        .i32(plant::round(expected * 1e6))
         .str(" hand_uN=")
-        .i32(libm::roundf(hand * 1e6) as i32)
+        .i32(plant::round(hand * 1e6))
         .str(" range_uN=")
-        .i32(libm::roundf((f_hi - f_lo) * 1e6) as i32)
+        .i32(plant::round((f_hi - f_lo) * 1e6))
         .str(" pen_um=")
         .i32(um(pen))
         .str(" f_task_mN=")
@@ -385,7 +385,7 @@ fn main() -> ! {
     let cfg = BoardConfig::default();
     let mut limit_unm = [0u32; 3];
     for (l, &t) in limit_unm.iter_mut().zip(&cfg.torque_limit) {
-        *l = libm::roundf(t.abs() * 1e6) as u32;
+        *l = plant::round(t.abs() * 1e6).unsigned_abs();
     }
     let motors = PwmDirMotors::new(Default::default(), Default::default(), limit_unm);
     let core = MasterCore::new(&cfg, Phantom::new(&cfg));

@@ -48,6 +48,7 @@ impl Peer {
     }
 
     /// Takes the bytes the master sent during this period.
+    #[inline(never)]
     pub fn receive(&mut self, bytes: &[u8]) {
         for &b in bytes {
             match self.decoder.push(b) {
@@ -68,6 +69,7 @@ impl Peer {
     }
 
     /// The frame to send to the master at `now_us`, if any.
+    #[inline(never)]
     pub fn send<'a>(&mut self, now_us: u32, out: &'a mut [u8; MAX_FRAME]) -> Option<&'a [u8]> {
         let packet = match (self.ack, self.last_master) {
             (Some(a), Some(m)) if a.accepted => {

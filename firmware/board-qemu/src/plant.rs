@@ -10,7 +10,7 @@
 
 use core::f32::consts::TAU;
 use firmware::config::BoardConfig;
-use libm::{atan2f, roundf};
+use libm::atan2f;
 
 /// Physical constants of the plant.
 #[derive(Debug, Clone, Copy)]
@@ -48,28 +48,29 @@ fn forward(l1: f32, l2: f32, q: [f32; 3]) -> [f32; 3] {
     [c1 * r, s1 * r, l1 * s2 - l2 * c3]
 }
 
-/// Sine and cosine by their Taylor series in f64 (used once, for the home
-/// pose; the plant's steps need only square roots and `atan2`).
+/// Sine and cosine by their Taylor series (used once, for the home pose;
+/// the plant's steps need only square roots and `atan2`). f32 keeps
+/// soft-float doubles out of the harness; the error, a few 1e-7, moves the
+/// home tip by a few tens of nanometres.
 fn sincos(x: f32) -> (f32, f32) {
-    // Reduce to |a| <= pi (by multiplication: `%` on f64 would link fmod).
-    let tau = core::f64::consts::TAU;
-    let turns = x as f64 * (1.0 / tau);
-    let whole = (turns + if turns >= 0.0 { 0.5 } else { -0.5 }) as i64;
-    let a = (turns - whole as f64) * tau;
-    // |a| <= pi: the terms after the 30th are below pi^30 / 30! (1e-17).
-    let (mut s, mut c) = (0.0f64, 0.0f64);
+    // Reduce to |a| <= pi (by multiplication: `%` would link fmodf).
+    let turns = x * (1.0 / TAU);
+    let whole = (turns + if turns >= 0.0 { 0.5 } else { -0.5 }) as i32;
+    let a = (turns - whole as f32) * TAU;
+    // |a| <= pi: the terms after the 24th are below pi^24 / 24! (1e-12).
+    let (mut s, mut c) = (0.0f32, 0.0f32);
     // a^n / n!
-    let mut term = 1.0f64;
-    for n in 0..30u32 {
+    let mut term = 1.0f32;
+    for n in 0..24u32 {
         match n % 4 {
             0 => c += term,
             1 => s += term,
             2 => c -= term,
             _ => s -= term,
         }
-        term *= a / (n + 1) as f64;
+        term *= a / (n + 1) as f32;
     }
-    (s as f32, c as f32)
+    (s, c)
 }
 
 /// Square root by the FPU's `vsqrt` (libm's portable one is larger).
@@ -99,6 +100,11 @@ pub struct Pose {
     sc: [(f32, f32); 3],
     /// `l1 cos q2 + l2 sin q3`, m.
     r: f32,
+}
+
+/// Nearest integer, half away from zero (saturating, as `as` does).
+pub fn round(x: f32) -> i32 {
+    (if x >= 0.0 { x + 0.5 } else { x - 0.5 }) as i32
 }
 
 /// Why the plant cannot place the tip.
@@ -139,6 +145,7 @@ impl Plant {
 
     /// Inverse kinematics on the rail: the pose with the tip `y` from home
     /// along the axis, on the elbow branch of the home pose.
+    #[inline(never)]
     pub fn pose_at(&self, y: f32) -> Result<Pose, OutOfReach> {
         let mut p = self.home_p;
         p[self.axis] += y;
@@ -176,10 +183,11 @@ impl Plant {
 
     /// Encoder counts of the current joint angles (rounded, as a real
     /// encoder quantises).
+    #[inline(never)]
     pub fn counts(&self) -> [i32; 3] {
         let mut c = [0; 3];
         for (j, cj) in c.iter_mut().enumerate() {
-            *cj = roundf((self.pose.q[j] - self.home_q[j]) * self.counts_per_rad[j]) as i32;
+            *cj = round((self.pose.q[j] - self.home_q[j]) * self.counts_per_rad[j]);
         }
         c
     }
@@ -210,6 +218,7 @@ impl Plant {
     }
 
     /// Force the motors exert along the rail, N (virtual work).
+    #[inline(never)]
     pub fn axis_force(&self, torques: [f32; 3]) -> f32 {
         let w = self.dq_dy();
         torques[0] * w[0] + torques[1] * w[1] + torques[2] * w[2]
@@ -222,6 +231,7 @@ impl Plant {
 
     /// Advances `dt` with constant motor torques (zero-order hold over the
     /// control period) in `substeps` semi-implicit Euler steps.
+    #[inline(never)]
     pub fn step(
         &mut self,
         torques: [f32; 3],
