@@ -1278,7 +1278,7 @@ pub fn link_markdown(run: &RealtimeRun) -> String {
     s += &row("frames intact", &|x| x.frames_intact);
     for (i, h) in run.hosts.iter().enumerate() {
         s += &format!(
-            "\nmmt-host process {i}: started at t = {:.3} s{}, exit {}.",
+            "\nmmt-host process {i}: started at t = {:.3} s{}, {}.",
             h.started_at,
             h.killed_at
                 .map_or(String::new(), |t| format!(", killed at t = {t:.3} s")),
@@ -1375,6 +1375,10 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
             (
                 "Real time against lockstep".into(),
                 comparison_markdown(&agreement),
+            ),
+            (
+                "Every metric, real time and lockstep".into(),
+                report::compare_table("real time", &m, "lockstep", &lm),
             ),
         ],
     };
