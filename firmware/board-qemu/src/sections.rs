@@ -84,6 +84,33 @@ pub fn report(
             black_box(d.push(b));
         }
     });
+    // The same frame split into its data bytes and its delimiter.
+    let (mut body_sum, mut delim_sum) = (0u32, 0u32);
+    for _ in 0..REPS {
+        let mut d = Decoder::new();
+        let mut got = None;
+        let t0 = meter::now();
+        for &b in black_box(&last_rx[..last_rx.len() - 1]) {
+            got = d.push(b).or(got);
+        }
+        let t1 = meter::now();
+        got = d.push(black_box(0)).or(got);
+        let t2 = meter::now();
+        black_box(got);
+        body_sum += t0.wrapping_sub(t1) & 0x00FF_FFFF;
+        delim_sum += t1.wrapping_sub(t2) & 0x00FF_FFFF;
+    }
+    for (name, sum) in [
+        ("decoder_push_data_bytes", body_sum),
+        ("decoder_push_delimiter", delim_sum),
+    ] {
+        Line::new()
+            .str("section ")
+            .str(name)
+            .str(" instr=")
+            .u32(sum * INSTR_PER_COUNT / REPS)
+            .print();
+    }
     show("decoder_new", || {
         black_box(Decoder::new());
     });
@@ -170,10 +197,11 @@ fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8
     };
     let mut core = board.core().clone();
     let mut decoder = Decoder::new();
-    const STAGES: usize = 6;
+    const STAGES: usize = 7;
     let names = [
         "encoders_read",
-        "serial_drain_decode_receive",
+        "serial_drain_decode",
+        "core_receive",
         "core_tick",
         "motors_set_torques",
         "frame_encode",
@@ -195,6 +223,7 @@ fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8
         c[1] = meter::now();
         let mut buf = [0u8; 64];
         let s = board.serial_mut();
+        let mut got = None;
         while s.read_ready().unwrap_or(false) {
             let k = s.read(&mut buf).unwrap_or(0);
             if k == 0 {
@@ -202,26 +231,30 @@ fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8
             }
             for &b in &buf[..k] {
                 if let Some(r) = decoder.push(b) {
-                    core.receive(t, r);
+                    got = Some(r);
                 }
             }
         }
         c[2] = meter::now();
+        if let Some(r) = black_box(got) {
+            core.receive(t, r);
+        }
+        c[3] = meter::now();
         let out = core.tick(&TickInput {
             now_us: t,
             encoders: enc,
             rx: None,
         });
-        c[3] = meter::now();
-        let _ = board.motors_mut().set_torques(out.torques);
         c[4] = meter::now();
+        let _ = board.motors_mut().set_torques(out.torques);
+        c[5] = meter::now();
         let (tx, tx_len) = match out.tx {
             Some(p) => encode_array(&p),
             None => ([0; protocol::frame::MAX_FRAME], 0),
         };
-        c[5] = meter::now();
-        let _ = board.serial_mut().write_all(&tx[..tx_len]);
         c[6] = meter::now();
+        let _ = board.serial_mut().write_all(&tx[..tx_len]);
+        c[7] = meter::now();
         for k in 0..STAGES {
             sum[k] += c[k].wrapping_sub(c[k + 1]) & 0x00FF_FFFF;
         }
