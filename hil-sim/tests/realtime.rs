@@ -366,3 +366,63 @@ fn clean_30s_loses_no_frame() {
     }
     assert_eq!(r.trace.samples.len(), 30_000);
 }
+
+#[test]
+fn garbage_between_frames_costs_no_frame_on_any_link() {
+    let rs = scenario("rt-garbage", 3.0);
+    let r = run(&rs);
+    let [up, down, slave_up, slave_down] = r.faults;
+    for st in [up, down, slave_up, slave_down] {
+        assert!(st.garbage_bursts > 50, "{st:?}");
+        assert_eq!(st.frames_intact, st.frames_out, "{st:?}");
+    }
+    // The boards' decoders resynchronise after every burst: every real
+    // frame decodes, the garbage is refused.
+    assert_eq!(r.master_rx.frames_ok as u64, down.frames_intact);
+    assert_eq!(r.slave_rx.frames_ok as u64, slave_down.frames_intact);
+    assert!(r.master_rx.bad() > 0 && r.slave_rx.bad() > 0);
+    // So does mmt-host's; frames still on the line at the stop aside.
+    assert!(
+        up.frames_intact - r.link.up.received <= 3,
+        "{:?}",
+        r.link.up
+    );
+    assert!(slave_up.frames_intact - r.link.slave_up.received <= 3);
+    assert!(r.link.up.bad > 0 && r.link.slave_up.bad > 0);
+    for d in [r.link.up, r.link.down, r.link.slave_up, r.link.slave_down] {
+        assert_eq!(d.lost, 0, "{d:?}");
+    }
+    assert!(metrics::compute(&r.trace).stable);
+}
+
+#[test]
+fn burst_loss_is_counted_and_control_stays_stable() {
+    let rs = scenario("rt-burst", 4.0);
+    let r = run(&rs);
+    let [up, down, _, _] = r.faults;
+    assert!(
+        up.dropped_burst > 20 && down.dropped_burst > 20,
+        "{up:?} {down:?}"
+    );
+    // Every frame lost in a burst is a sequence gap at the receiver.
+    assert!(r.link.up.lost >= up.dropped_burst, "{:?} {up:?}", r.link.up);
+    assert!(r.link.down.lost >= down.dropped_burst.saturating_sub(3));
+    let m = metrics::compute(&r.trace);
+    assert!(m.stable, "{m:?}");
+    assert_eq!(m.detections, 1);
+}
+
+#[test]
+fn jitter_keeps_order_so_nothing_is_lost() {
+    let rs = scenario("rt-jitter", 3.0);
+    let jitter_us = rs.faults.down.jitter_ms * 1e3;
+    let r = run(&rs);
+    for d in [r.link.up, r.link.down] {
+        assert_eq!(d.lost, 0, "{d:?}");
+        assert_eq!(d.bad, 0, "{d:?}");
+    }
+    // The jitter shows in the round trip: both ways add up to 2 x 3 ms.
+    let p99 = r.link.round_trip.p99_us.expect("round trips");
+    assert!(p99 > jitter_us, "round trip p99 {p99} us");
+    assert!(metrics::compute(&r.trace).stable);
+}
