@@ -70,6 +70,15 @@ pub fn report(
             rx: None,
         }));
     });
+    let hello = Packet::Hello(protocol::Hello {
+        version: protocol::PROTOCOL_VERSION,
+        architecture: protocol::Architecture::ModelMediated,
+        params: firmware::core::default_master_params(),
+    });
+    let mut fresh = board.core().clone();
+    show("core_receive_hello", || {
+        fresh.receive(t, Ok(black_box(hello)));
+    });
     show("motors_set_torques", || {
         let m = board.motors_mut();
         let _ = black_box(m.set_torques(black_box([100_000, -2_000_000, 30_000])));
