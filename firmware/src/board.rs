@@ -15,7 +15,7 @@ use crate::kinematics::Kinematics;
 use embedded_hal::digital::OutputPin;
 use embedded_hal::pwm::SetDutyCycle;
 use embedded_io::{Read, ReadReady, Write};
-use protocol::frame::{encode_array, Decoder};
+use protocol::frame::{encode, Decoder, MAX_FRAME};
 
 /// Joint encoders (embedded-hal 1.0 has no encoder trait).
 pub trait Encoders {
@@ -179,11 +179,8 @@ where
                 break;
             }
             taken += n;
-            for &b in &buf[..n] {
-                if let Some(r) = self.decoder.push(b) {
-                    self.core.receive(now_us, r);
-                }
-            }
+            let core = &mut self.core;
+            self.decoder.feed(&buf[..n], |r| core.receive(now_us, r));
         }
         let out = self.core.tick(&TickInput {
             now_us,
@@ -194,10 +191,11 @@ where
             .set_torques(out.torques)
             .map_err(BoardError::Motor)?;
         if let Some(p) = out.tx {
-            let (frame, n) = encode_array(&p);
-            self.serial
-                .write_all(&frame[..n])
-                .map_err(BoardError::Serial)?;
+            // Encoded in place: no copy of a returned frame array.
+            let mut frame = [0u8; MAX_FRAME];
+            if let Ok(f) = encode(&p, &mut frame) {
+                self.serial.write_all(f).map_err(BoardError::Serial)?;
+            }
         }
         Ok(())
     }

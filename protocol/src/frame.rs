@@ -18,7 +18,7 @@ pub const MAX_FRAME: usize = MAX_PAYLOAD + 2 + 2 + 1;
 /// Why a frame was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FrameError {
-    /// More than [`MAX_FRAME`] bytes without a delimiter.
+    /// A frame body longer than any packet ([`MAX_FRAME`] framed bytes).
     Oversized,
     /// The bytes are not valid COBS.
     Cobs,
@@ -66,6 +66,9 @@ impl std::error::Error for EncodeError {}
 
 /// Encode and frame `packet` into `out`; returns the frame (delimiter
 /// included). A buffer of [`MAX_FRAME`] bytes always suffices.
+///
+/// One pass: postcard writes each byte into a flavor that updates the CRC
+/// and COBS-encodes it on the fly (the firmware does this every tick).
 pub fn encode<'a>(packet: &Packet, out: &'a mut [u8]) -> Result<&'a [u8], EncodeError> {
     let mut raw = [0u8; MAX_PAYLOAD + 2];
     let n = postcard::to_slice(packet, &mut raw[..MAX_PAYLOAD])
@@ -73,13 +76,29 @@ pub fn encode<'a>(packet: &Packet, out: &'a mut [u8]) -> Result<&'a [u8], Encode
         .len();
     let crc = CRC.checksum(&raw[..n]);
     raw[n..n + 2].copy_from_slice(&crc.to_le_bytes());
-    let body = &raw[..n + 2];
-    if out.len() < cobs::max_encoding_length(body.len()) + 1 {
-        return Err(EncodeError);
+    let m = cobs_encode(&raw[..n + 2], out).ok_or(EncodeError)?;
+    Ok(&out[..m])
+}
+
+/// COBS-encode `body` into `out` and append the delimiter; None if `out`
+/// is too small.
+fn cobs_encode(body: &[u8], out: &mut [u8]) -> Option<usize> {
+    let mut code_at = 0;
+    let mut at = 1;
+    for &b in body {
+        if b != 0 {
+            *out.get_mut(at)? = b;
+            at += 1;
+        }
+        if b == 0 || at - code_at == 0xFF {
+            *out.get_mut(code_at)? = (at - code_at) as u8;
+            code_at = at;
+            at += 1;
+        }
     }
-    let m = cobs::encode(body, out);
-    out[m] = 0;
-    Ok(&out[..m + 1])
+    *out.get_mut(code_at)? = (at - code_at) as u8;
+    *out.get_mut(at)? = 0;
+    Some(at + 1)
 }
 
 /// Encode into a fixed buffer and return it with its length.
@@ -128,13 +147,19 @@ impl DecodeStats {
 
 /// Streaming decoder: feed bytes in any chunking, get whole packets.
 ///
-/// A truncated frame is glued to the next one up to its delimiter, so it
-/// costs at most itself and its successor; decoding is back in step at the
-/// next delimiter.
+/// COBS is undone byte by byte as the frame arrives, so the end of a frame
+/// only costs the CRC and postcard. A truncated frame is glued to the next
+/// one up to its delimiter, so it costs at most itself and its successor;
+/// decoding is back in step at the next delimiter.
 #[derive(Debug, Clone)]
 pub struct Decoder {
-    buf: [u8; MAX_FRAME],
+    /// Decoded body (payload and CRC) of the frame in progress.
+    buf: [u8; MAX_PAYLOAD + 2],
     len: usize,
+    /// Data bytes left in the current COBS block; 0 = next byte is a code.
+    left: u8,
+    /// Code byte of the current block (0 = no block yet in this frame).
+    code: u8,
     overflow: bool,
     stats: DecodeStats,
 }
@@ -148,8 +173,10 @@ impl Default for Decoder {
 impl Decoder {
     pub const fn new() -> Self {
         Self {
-            buf: [0; MAX_FRAME],
+            buf: [0; MAX_PAYLOAD + 2],
             len: 0,
+            left: 0,
+            code: 0,
             overflow: false,
             stats: DecodeStats {
                 frames_ok: 0,
@@ -170,30 +197,56 @@ impl Decoder {
     /// Drop any partial frame (for example after a port was reopened).
     pub fn reset(&mut self) {
         self.len = 0;
+        self.left = 0;
+        self.code = 0;
         self.overflow = false;
     }
 
-    /// Take one byte; returns a result when the byte ends a frame.
-    pub fn push(&mut self, byte: u8) -> Option<Result<Packet, FrameError>> {
-        if byte != 0 {
-            if self.len < self.buf.len() {
-                self.buf[self.len] = byte;
+    #[inline]
+    fn emit(&mut self, b: u8) {
+        match self.buf.get_mut(self.len) {
+            Some(slot) => {
+                *slot = b;
                 self.len += 1;
-            } else {
-                self.overflow = true;
             }
-            return None;
+            None => self.overflow = true,
         }
-        let len = core::mem::replace(&mut self.len, 0);
-        let overflow = core::mem::replace(&mut self.overflow, false);
-        if len == 0 && !overflow {
+    }
+
+    /// Take one byte; returns a result when the byte ends a frame.
+    #[inline]
+    pub fn push(&mut self, byte: u8) -> Option<Result<Packet, FrameError>> {
+        if byte == 0 {
+            return self.end_frame();
+        }
+        if self.left > 0 {
+            self.emit(byte);
+            self.left -= 1;
+        } else {
+            // A code byte; every block but a full one (0xFF) ended in a zero.
+            if self.code != 0 && self.code != 0xFF {
+                self.emit(0);
+            }
+            self.code = byte;
+            self.left = byte - 1;
+        }
+        None
+    }
+
+    fn end_frame(&mut self) -> Option<Result<Packet, FrameError>> {
+        let (len, left, code, overflow) = (self.len, self.left, self.code, self.overflow);
+        self.reset();
+        if code == 0 {
             // Back-to-back delimiters are idle filler, not a frame.
             return None;
         }
         let r = if overflow {
             Err(FrameError::Oversized)
+        } else if left != 0 {
+            // The last block promised more bytes than came.
+            Err(FrameError::Cobs)
         } else {
-            decode_frame(&mut self.buf[..len])
+            decode_body(&self.buf[..len])
         };
         match r {
             Ok(_) => self.stats.frames_ok = self.stats.frames_ok.saturating_add(1),
@@ -203,22 +256,51 @@ impl Decoder {
     }
 
     /// Feed a chunk and call `f` for every frame it completes.
+    ///
+    /// Same result as [`Decoder::push`] byte by byte, but the COBS state
+    /// stays in registers between delimiters (the firmware's hot path).
     pub fn feed(&mut self, bytes: &[u8], mut f: impl FnMut(Result<Packet, FrameError>)) {
+        let (mut len, mut left, mut code, mut overflow) =
+            (self.len, self.left, self.code, self.overflow);
         for &b in bytes {
-            if let Some(r) = self.push(b) {
-                f(r);
+            if b == 0 {
+                (self.len, self.left, self.code, self.overflow) = (len, left, code, overflow);
+                if let Some(r) = self.end_frame() {
+                    f(r);
+                }
+                (len, left, code, overflow) = (0, 0, 0, false);
+                continue;
+            }
+            let data = if left > 0 {
+                left -= 1;
+                Some(b)
+            } else {
+                let z = (code != 0 && code != 0xFF).then_some(0);
+                code = b;
+                left = b - 1;
+                z
+            };
+            if let Some(d) = data {
+                match self.buf.get_mut(len) {
+                    Some(slot) => {
+                        *slot = d;
+                        len += 1;
+                    }
+                    None => overflow = true,
+                }
             }
         }
+        (self.len, self.left, self.code, self.overflow) = (len, left, code, overflow);
     }
 }
 
-/// Decode one COBS frame body (delimiter removed), in place.
-fn decode_frame(body: &mut [u8]) -> Result<Packet, FrameError> {
-    let n = cobs::decode_in_place(body).map_err(|_| FrameError::Cobs)?;
+/// Check and parse one decoded frame body (payload and CRC).
+fn decode_body(body: &[u8]) -> Result<Packet, FrameError> {
+    let n = body.len();
     if n < 3 {
         return Err(FrameError::TooShort);
     }
-    let (payload, crc) = body[..n].split_at(n - 2);
+    let (payload, crc) = body.split_at(n - 2);
     if CRC.checksum(payload) != u16::from_le_bytes([crc[0], crc[1]]) {
         return Err(FrameError::Crc);
     }

@@ -202,6 +202,18 @@ proptest! {
     }
 
     #[test]
+    fn frames_match_the_reference_layout(p in packet()) {
+        // COBS(postcard ++ crc16_le) ++ 0, built with the cobs crate.
+        let mut body = postcard::to_allocvec(&p).unwrap();
+        let crc = CRC.checksum(&body);
+        body.extend_from_slice(&crc.to_le_bytes());
+        let mut want = cobs::encode_vec(&body);
+        want.push(0);
+        let (buf, n) = encode_array(&p);
+        prop_assert_eq!(&buf[..n], &want[..]);
+    }
+
+    #[test]
     fn arbitrary_bytes_never_yield_an_unchecked_packet(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
         let oks = decode_all(&bytes).into_iter().filter(|r| r.is_ok()).count();
         prop_assert!(oks <= frames_with_good_crc(&bytes));
