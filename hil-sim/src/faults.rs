@@ -23,6 +23,26 @@
 //! 5. delay: the frame leaves `delay_ms` plus a uniform `[0, jitter_ms]`
 //!    later, never before the previous frame (a serial line keeps order).
 //!
+//! In a real-time scenario file the faults sit in a `[faults]` table (see
+//! [`FaultConfig`]; every key is optional, the defaults inject nothing):
+//! ```toml
+//! [faults]
+//! kill_host_at = 2.5          # s: SIGKILL mmt-host
+//! restart_host_after = 0.5    # s after the kill: start a new one
+//! [faults.up]                 # master board -> host
+//! loss = 0.1                  # random frame loss
+//! corrupt = 0.001             # per byte
+//! [faults.down]               # host -> master board
+//! jitter_ms = 3.0
+//! burst_enter = 0.005         # Gilbert-Elliott bursts
+//! burst_exit = 0.1
+//! cut = [[2.5, 2.7]]          # s: link cut
+//! [faults.slave_up]           # slave board -> host
+//! garbage = 0.05
+//! garbage_len = [1, 40]
+//! [faults.slave_down]         # host -> slave board
+//! ```
+//!
 //! [`FaultStats`] counts what was injected, so tests can compare it with
 //! what the decoders at the far end counted: a receiver that decodes every
 //! frame it can must report exactly [`FaultStats::frames_intact`] good

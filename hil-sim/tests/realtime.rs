@@ -70,6 +70,7 @@ fn run(rs: &RealtimeScenario) -> RealtimeRun {
             );
         }
     }
+    // HIL_SIM_RT_KEEP=1 keeps the host's files and adds the CSV and plot.
     if std::env::var_os("HIL_SIM_RT_KEEP").is_some() {
         let files = hil_sim::report::write_run(&opts.work_dir, &r.trace).expect("plots");
         eprintln!(
@@ -78,10 +79,21 @@ fn run(rs: &RealtimeScenario) -> RealtimeRun {
             files,
             opts.work_dir.display()
         );
+    } else {
+        let _ = std::fs::remove_dir_all(&opts.work_dir);
     }
+    let m = metrics::compute(&r.trace);
     eprintln!(
-        "{}: detections at {:?}",
-        rs.scenario.id, r.trace.info.detection_events
+        "{}: stable {} force_scale {:?} contact_force_error_rms {:?} detections {} removals {} \
+         max_force_rate {:.0} N/s, detections at {:?}",
+        rs.scenario.id,
+        m.stable,
+        m.force_scale,
+        m.contact_force_error_rms,
+        m.detections,
+        m.removals,
+        m.max_force_rate,
+        r.trace.info.detection_events
     );
     let l = &r.link;
     eprintln!(
@@ -151,7 +163,10 @@ fn loss10(duration: f64) {
     assert!(m.stable, "{m:?}");
     let fs = m.force_scale.expect("settled contact in the run");
     assert!((fs - 1.0).abs() < 0.15, "force scale {fs}");
-    assert_eq!(m.detections, 1, "one detection for one contact");
+    assert_eq!(
+        m.detections, 1,
+        "one detection; the model stays between contacts"
+    );
 
     let [up, down, _, _] = r.faults;
     for st in [up, down] {
@@ -334,6 +349,7 @@ fn cli_writes_metrics_link_figures_comparison_and_plots() {
     assert_eq!(json["metrics"]["sim_time"], 2.0);
     assert!(out.join("rt-clean.png").is_file());
     assert!(out.join("rt-clean-host0.csv").is_file());
+    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// The issue's target run: 1 kHz for 30 s without faults. Run it in
