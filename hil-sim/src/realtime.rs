@@ -437,6 +437,17 @@ struct HostProc {
     run: HostRun,
 }
 
+/// A run that ends early (an error, a panic) must not leave `mmt-host`
+/// running: it has no `--duration`.
+impl Drop for HostProc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
 /// Percentiles of a set of microsecond values.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct Spread {
@@ -686,19 +697,21 @@ fn stop_host(mut p: HostProc) -> HostRun {
         let _ = p.child.kill();
         status = p.child.wait().ok();
     }
-    p.run.exit = status.map_or("unknown".into(), |s| s.to_string());
-    p.run.summary = parse_summary(&p.run.stderr);
-    p.run
+    let mut run = std::mem::take(&mut p.run);
+    run.exit = status.map_or("unknown".into(), |s| s.to_string());
+    run.summary = parse_summary(&run.stderr);
+    run
 }
 
 fn kill_host(mut p: HostProc, t: f64) -> HostRun {
     let _ = p.child.kill();
-    p.run.exit = p
+    let mut run = std::mem::take(&mut p.run);
+    run.exit = p
         .child
         .wait()
         .map_or("unknown".into(), |s| format!("{s} (killed)"));
-    p.run.killed_at = Some(t);
-    p.run
+    run.killed_at = Some(t);
+    run
 }
 
 /// Run `rs` in real time against the `mmt-host` at `opts.host_bin`.

@@ -442,3 +442,17 @@ fn jitter_keeps_order_so_nothing_is_lost() {
     assert!(p99 > jitter_us, "round trip p99 {p99} us");
     assert!(metrics::compute(&r.trace).stable);
 }
+
+#[test]
+fn a_missing_host_binary_is_a_clear_error() {
+    let _guard = PTY.lock().unwrap_or_else(|e| e.into_inner());
+    let rs = scenario("rt-clean", 1.0);
+    let opts = RealtimeOptions {
+        host_bin: PathBuf::from("/nonexistent/mmt-host"),
+        work_dir: std::env::temp_dir().join(format!("hil-sim-rt-missing-{}", std::process::id())),
+    };
+    let e = run_realtime(&rs, &opts).expect_err("no host to run");
+    let msg = e.to_string();
+    assert!(msg.contains("cannot start /nonexistent/mmt-host"), "{msg}");
+    let _ = std::fs::remove_dir_all(&opts.work_dir);
+}
