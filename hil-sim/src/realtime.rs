@@ -72,6 +72,12 @@ pub const HOST_BIN_ENV: &str = "MMT_HOST_BIN";
 /// nobody listening loses its bytes; a pty would block instead).
 const MAX_BACKLOG: usize = 4096;
 
+/// Every this many ticks the loop watches the lines for the rest of the
+/// tick and stamps when the host's next frame arrives (see [`LinkFigures`]).
+const PROBE_EVERY: u64 = 10;
+/// A probe stops this long before the next deadline.
+const PROBE_MARGIN: Duration = Duration::from_micros(100);
+
 /// How long a stopped `mmt-host` gets to flush its log and exit.
 const STOP_GRACE: Duration = Duration::from_secs(3);
 
@@ -301,6 +307,11 @@ impl Line {
         read_ready(&mut self.port, out, &mut self.errors);
     }
 
+    /// Bytes are waiting (without taking them).
+    fn pending(&self) -> bool {
+        self.port.bytes_to_read().is_ok_and(|n| n > 0)
+    }
+
     /// Queue `bytes` and put as much on the line as it takes.
     fn write(&mut self, bytes: &[u8]) {
         self.backlog.extend_from_slice(bytes);
@@ -516,9 +527,21 @@ pub struct LinkFigures {
     /// `HostToMaster.t_echo_us` (the board tick that wrote the echoed
     /// packet), minus the configured delays: board write to board decode.
     pub round_trip: Spread,
-    /// One-way latency estimated as half the round trip (the host runs its
-    /// own clock, so a one-way figure needs this symmetry assumption).
-    pub one_way: Spread,
+    /// One-way legs of that round trip, split where the host's reply
+    /// reaches the board's line. Every [`PROBE_EVERY`] ticks the loop spins
+    /// on the lines for the rest of the tick and stamps the arrival of the
+    /// host's next frame, so each probe yields one sample of each leg.
+    ///
+    /// Up: master board write to the arrival of the host reply echoing it,
+    /// minus the configured delays (the host's wait for its own tick and
+    /// its processing included).
+    pub up_one_way: Spread,
+    /// Down: arrival of a `HostToMaster` on the board's line to its decode
+    /// in a board tick (the wait for the board tick, plus any injected
+    /// delay or jitter).
+    pub down_one_way: Spread,
+    /// The same for `SlaveCommand` on the slave board's line.
+    pub slave_down_one_way: Spread,
     /// Bytes dropped because a pty would not take them.
     pub pty_tx_dropped: u64,
     pub pty_errors: u64,
@@ -797,6 +820,15 @@ pub fn run_realtime(
     let mut master_hellos = Vec::new();
     let mut slave_hellos = Vec::new();
     let mut rx = Vec::with_capacity(1024);
+    let mut probe: [Option<u64>; 2] = [None, None];
+    let mut probe_in = PROBE_EVERY;
+    let mut up_lat = Vec::new();
+    let mut down_lat = Vec::new();
+    let mut slave_down_lat = Vec::new();
+    // Arrival on the pty of each periodic host frame, by sequence number,
+    // decoded before the fault stage.
+    let mut pre = [Decoder::new(), Decoder::new()];
+    let mut arrivals: [HashMap<u16, u64>; 2] = [HashMap::new(), HashMap::new()];
     let mut passed = Vec::with_capacity(1024);
     let mut slave_out = Vec::with_capacity(128);
 
@@ -846,16 +878,39 @@ pub fn run_realtime(
         // 2. Host -> boards.
         rx.clear();
         lines[0].read(&mut rx);
+        // The first frame of what arrived after a probe arrived at the
+        // probe's stamp.
+        if let Some(at) = probe[0].take() {
+            pre[0].reset();
+            let arr = &mut arrivals[0];
+            let mut first = true;
+            pre[0].feed(&rx, |r| {
+                if let (Ok(Packet::HostToMaster(h)), true) = (r, first) {
+                    arr.insert(h.seq, at);
+                    first = false;
+                }
+            });
+        }
         stages[1].push(now_us, &rx);
         passed.clear();
         stages[1].pop_ready(now_us, &mut passed);
         taps[1].feed(&passed, |p| match p {
             Packet::HostToMaster(h) if running => {
                 // Wall time from the board tick that wrote the echoed
-                // packet to this one.
+                // packet: to this tick (round trip), to the reply's
+                // arrival on the line (up, host included), and from there
+                // to this tick (down).
                 let echo_tick = (h.t_echo_us / 1000) as usize;
-                if let Some(&sent) = echo_tick.checked_sub(1).and_then(|i| tick_wall.get(i)) {
+                let sent = echo_tick.checked_sub(1).and_then(|i| tick_wall.get(i));
+                let arrived = arrivals[0].remove(&h.seq);
+                if let Some(&sent) = sent {
                     rtts.push(wall_us.saturating_sub(sent) as f64 - delay_us);
+                    if let Some(a) = arrived {
+                        up_lat.push(a.saturating_sub(sent) as f64 - delay_us);
+                    }
+                }
+                if let Some(a) = arrived {
+                    down_lat.push(wall_us.saturating_sub(a) as f64);
                 }
             }
             Packet::Hello(_) => master_hellos.push(t_hello),
@@ -865,11 +920,29 @@ pub fn run_realtime(
 
         rx.clear();
         lines[1].read(&mut rx);
+        if let Some(at) = probe[1].take() {
+            pre[1].reset();
+            let arr = &mut arrivals[1];
+            let mut first = true;
+            pre[1].feed(&rx, |r| {
+                if let (Ok(Packet::SlaveCommand(c)), true) = (r, first) {
+                    arr.insert(c.seq, at);
+                    first = false;
+                }
+            });
+        }
         stages[3].push(now_us, &rx);
         passed.clear();
         stages[3].pop_ready(now_us, &mut passed);
         taps[3].feed(&passed, |p| match p {
-            Packet::SlaveCommand(c) => last_cmd = Some((host_index, c.t_host_us as u64)),
+            Packet::SlaveCommand(c) => {
+                last_cmd = Some((host_index, c.t_host_us as u64));
+                if let Some(a) = arrivals[1].remove(&c.seq) {
+                    if running {
+                        slave_down_lat.push(wall_us.saturating_sub(a) as f64);
+                    }
+                }
+            }
             Packet::Hello(_) => slave_hellos.push(t_hello),
             _ => {}
         });
@@ -961,6 +1034,30 @@ pub fn run_realtime(
             )));
         }
         k += 1;
+
+        // Stamp the arrival of the host's next frames: watch the lines
+        // until shortly before the next deadline. A line that already has
+        // bytes waiting is left out (their arrival time is unknown).
+        probe_in -= 1;
+        if probe_in == 0 {
+            probe_in = PROBE_EVERY;
+            let next = start + Duration::from_micros(1000 * (pacer.ticks + pacer.skipped + 1));
+            let until = next.checked_sub(PROBE_MARGIN).unwrap_or(next);
+            let mut watch = [!lines[0].pending(), !lines[1].pending()];
+            while watch.iter().any(|w| *w) {
+                let now = Instant::now();
+                if now >= until {
+                    break;
+                }
+                for (i, w) in watch.iter_mut().enumerate() {
+                    if *w && lines[i].pending() {
+                        probe[i] = Some(now.duration_since(start).as_micros() as u64);
+                        *w = false;
+                    }
+                }
+                std::hint::spin_loop();
+            }
+        }
     }
     let wall = start.elapsed().as_secs_f64();
     if let Some(p) = host.take() {
@@ -1065,7 +1162,9 @@ pub fn run_realtime(
         host_lateness_p99_us: host_pct("lateness_p99_us"),
         host_lateness_max_us: host_pct("lateness_max_us"),
         round_trip: Spread::of(&rtts),
-        one_way: Spread::of(&rtts.iter().map(|r| r / 2.0).collect::<Vec<_>>()),
+        up_one_way: Spread::of(&up_lat),
+        down_one_way: Spread::of(&down_lat),
+        slave_down_one_way: Spread::of(&slave_down_lat),
         pty_tx_dropped: lines.iter().map(|l| l.tx_dropped).sum(),
         pty_errors: lines.iter().map(|l| l.errors).sum(),
     };
@@ -1256,7 +1355,15 @@ pub fn link_markdown(run: &RealtimeRun) -> String {
         "master link round trip (minus configured delay)",
         &l.round_trip,
     );
-    s += &sp("one-way latency (round trip / 2)", &l.one_way);
+    s += &sp(
+        "one way up: board write to the host's echo on the line",
+        &l.up_one_way,
+    );
+    s += &sp(
+        "one way down: arrival on the line to board decode",
+        &l.down_one_way,
+    );
+    s += &sp("one way down, slave link", &l.slave_down_one_way);
     s += &format!(
         "\nBoard ticks: {} ({} late by more than {} us, {} skipped). mmt-host tick lateness \
          p50/p99/max: {}/{}/{} us. Bytes a pty would not take: {}; pty errors: {}.\n",

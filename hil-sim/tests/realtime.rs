@@ -97,7 +97,7 @@ fn run(rs: &RealtimeScenario) -> RealtimeRun {
     );
     let l = &r.link;
     eprintln!(
-        "{}: up {:?} down {:?} slave_up {:?} slave_down {:?} lateness {:?} rtt {:?} late {} skipped {}",
+        "{}: up {:?} down {:?} slave_up {:?} slave_down {:?} lateness {:?} rtt {:?} up {:?} down {:?} late {} skipped {}",
         rs.scenario.id,
         l.up,
         l.down,
@@ -105,6 +105,8 @@ fn run(rs: &RealtimeScenario) -> RealtimeRun {
         l.slave_down,
         l.tick_lateness,
         l.round_trip,
+        l.up_one_way,
+        l.down_one_way,
         l.late_ticks,
         l.skipped_ticks
     );
