@@ -11,7 +11,7 @@ use firmware::board::MotorDrive;
 use firmware::core::TickInput;
 use firmware::fixed::{div1000_round, sincos};
 use firmware::kinematics::Kinematics;
-use protocol::frame::{encode_array, Decoder, CRC};
+use protocol::frame::{encode, encode_array, Decoder, CRC};
 use protocol::Packet;
 
 const REPS: u32 = 64;
@@ -85,7 +85,8 @@ pub fn report(
     });
 
     show("frame_encode_master_to_host", || {
-        black_box(encode_array(black_box(&last_tx)));
+        let mut out = [0u8; protocol::frame::MAX_FRAME];
+        black_box(encode(black_box(&last_tx), &mut out).map(|f| f.len()).ok());
     });
     show("frame_decode_host_to_master", || {
         let mut d = Decoder::new();
@@ -133,38 +134,23 @@ pub fn report(
         black_box(d.push(black_box(0x55)));
     });
 
-    // The decoder's stages on the same frame.
-    let body = &last_rx[..last_rx.len() - 1];
-    show("cobs_decode_in_place", || {
-        let mut b = [0u8; 64];
-        b[..body.len()].copy_from_slice(black_box(body));
-        black_box(cobs::decode_in_place(&mut b[..body.len()]).ok());
-    });
+    // The decoder's last two stages (after the streaming COBS decode):
+    // CRC and postcard on the received packet's payload.
     let mut raw = [0u8; 64];
-    let n = cobs::decode(body, &mut raw).unwrap_or(2).max(2);
-    show("crc16_host_to_master", || {
-        black_box(CRC.checksum(black_box(&raw[..n - 2])));
+    let rx_packet = decode_frame(last_rx);
+    let n = rx_packet
+        .and_then(|p| postcard::to_slice(&p, &mut raw).ok().map(|s| s.len()))
+        .unwrap_or(0);
+    show("crc16_host_to_master_payload", || {
+        black_box(CRC.checksum(black_box(&raw[..n])));
     });
-    show("postcard_from_bytes_host_to_master", || {
-        black_box(postcard::take_from_bytes::<Packet>(black_box(&raw[..n - 2])).ok());
-    });
-    // The encoder's stages on the outgoing packet.
-    show("postcard_to_slice_master_to_host", || {
-        let mut out = [0u8; 64];
-        black_box(
-            postcard::to_slice(black_box(&last_tx), &mut out)
-                .map(|s| s.len())
-                .ok(),
-        );
+    show("postcard_deserialize_host_to_master", || {
+        black_box(postcard::take_from_bytes::<Packet>(black_box(&raw[..n])).ok());
     });
     let mut enc = [0u8; 64];
     let m = postcard::to_slice(&last_tx, &mut enc)
         .map(|s| s.len())
         .unwrap_or(0);
-    show("cobs_encode_master_to_host", || {
-        let mut out = [0u8; 64];
-        black_box(cobs::encode(black_box(&enc[..m + 2]), &mut out));
-    });
 
     // The simulated UART (the HAL's share of the tick).
     show("serial_rx_frame", || {
@@ -191,14 +177,11 @@ pub fn report(
         .print();
 }
 
-/// The stages of `Board::tick` in order, each timed, on a copy of the core
-/// fed fresh host frames (next sequence numbers) for `REPS` ticks; the
-/// stages add up to the whole tick.
+/// The stages of `Board::tick` in order (as `firmware::board` does them),
+/// each timed, on a copy of the core fed fresh host frames (next sequence
+/// numbers) for `REPS` ticks; the stages add up to the whole tick.
 fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8]) {
-    let mut raw = [0u8; 64];
-    let body = &last_rx[..last_rx.len() - 1];
-    let n = cobs::decode(body, &mut raw).unwrap_or(2).max(2);
-    let Ok(Packet::HostToMaster(h)) = postcard::from_bytes::<Packet>(&raw[..n - 2]) else {
+    let Some(Packet::HostToMaster(h)) = decode_frame(last_rx) else {
         return;
     };
     let Packet::MasterToHost(m) = last_tx else {
@@ -238,11 +221,7 @@ fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8
             if k == 0 {
                 break;
             }
-            for &b in &buf[..k] {
-                if let Some(r) = decoder.push(b) {
-                    got = Some(r);
-                }
-            }
+            decoder.feed(&buf[..k], |r| got = Some(r));
         }
         c[2] = meter::now();
         if let Some(r) = black_box(got) {
@@ -257,9 +236,10 @@ fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8
         c[4] = meter::now();
         let _ = board.motors_mut().set_torques(out.torques);
         c[5] = meter::now();
-        let (tx, tx_len) = match out.tx {
-            Some(p) => encode_array(&p),
-            None => ([0; protocol::frame::MAX_FRAME], 0),
+        let mut tx = [0u8; protocol::frame::MAX_FRAME];
+        let tx_len = match out.tx {
+            Some(p) => protocol::frame::encode(&p, &mut tx).map_or(0, |f| f.len()),
+            None => 0,
         };
         c[6] = meter::now();
         let _ = board.serial_mut().write_all(&tx[..tx_len]);
@@ -282,4 +262,12 @@ fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8
             .print();
     }
     Line::new().str("stage total instr=").u32(total).print();
+}
+
+/// The packet in a whole frame.
+fn decode_frame(frame: &[u8]) -> Option<Packet> {
+    let mut d = Decoder::new();
+    let mut got = None;
+    d.feed(frame, |r| got = r.ok());
+    got
 }
