@@ -1301,7 +1301,11 @@ pub fn comparison_markdown(rows: &[Agreement]) -> String {
     let held = rows.iter().filter(|r| r.held).count();
     let mut s = format!(
         "{held} of {} metrics agree within their bounds. Same scenario file, same seed; \
-         the lockstep run has no link faults of the real-time `[faults]` table.\n\n\
+         the lockstep run has none of the real-time `[faults]`, so faults that change the \
+         course of the run (a link cut, a host restart) show up here as differences. The \
+         bounds allow for what real time adds: the host ticks on its own clock, so each hop \
+         gains up to one tick (1 ms) of latency and the loops meet at a phase lockstep \
+         does not have.\n\n\
          | metric | real time | lockstep | bound | result |\n| --- | --- | --- | --- | --- |\n",
         rows.len()
     );
@@ -1396,6 +1400,10 @@ pub fn link_markdown(run: &RealtimeRun) -> String {
     s += &row("bytes corrupted", &|x| x.bytes_corrupted);
     s += &row("garbage bursts", &|x| x.garbage_bursts);
     s += &row("frames intact", &|x| x.frames_intact);
+    if run.hosts.iter().any(|h| h.killed_at.is_some()) {
+        s += "\nThe host-side counts (sent down, received up) are those of the mmt-host \
+              processes that exited normally: a killed process takes its counters with it.\n";
+    }
     for (i, h) in run.hosts.iter().enumerate() {
         s += &format!(
             "\nmmt-host process {i}: started at t = {:.3} s{}, {}.",

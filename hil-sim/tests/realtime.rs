@@ -458,3 +458,36 @@ fn a_missing_host_binary_is_a_clear_error() {
     assert!(msg.contains("cannot start /nonexistent/mmt-host"), "{msg}");
     let _ = std::fs::remove_dir_all(&opts.work_dir);
 }
+
+/// Every shipped real-time scenario through `hil-sim realtime`, full
+/// length (about 70 s): run with `--ignored every_shipped`; the reports go
+/// to `$HIL_SIM_RT_OUT` (default: a temporary directory, removed).
+#[test]
+#[ignore]
+fn every_shipped_scenario_runs_through_the_cli() {
+    let _guard = PTY.lock().unwrap_or_else(|e| e.into_inner());
+    host_bin();
+    let keep = std::env::var_os("HIL_SIM_RT_OUT").map(PathBuf::from);
+    let root = keep.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("hil-sim-rt-all-{}", std::process::id()))
+    });
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/realtime");
+    for (id, _) in RealtimeScenario::builtin() {
+        let file = dir.join(format!("{}.toml", id.trim_start_matches("rt-")));
+        let out = root.join(id);
+        hil_sim::realtime::cli_main(hil_sim::realtime::RealtimeArgs {
+            file,
+            duration: None,
+            out: out.clone(),
+        })
+        .unwrap_or_else(|e| panic!("{id}: {e}"));
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("{id}.json"))).expect("json"),
+        )
+        .expect("valid JSON");
+        assert_eq!(json["metrics"]["stable"], true, "{id}");
+    }
+    if keep.is_none() {
+        let _ = std::fs::remove_dir_all(&root);
+    }
+}
