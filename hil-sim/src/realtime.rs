@@ -116,6 +116,7 @@ impl RealtimeScenario {
         let mut table: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| ScenarioError::Parse(e.to_string()))?;
+        let has_extra = table.contains_key("faults") || table.contains_key("realtime");
         let faults: FaultConfig = match table.remove("faults") {
             Some(v) => v
                 .try_into()
@@ -128,8 +129,14 @@ impl RealtimeScenario {
                 .map_err(|e: toml::de::Error| ScenarioError::Parse(format!("[realtime]: {e}")))?,
             None => RealtimeSpec::default(),
         };
-        let rest = toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))?;
-        let scenario = Scenario::from_toml_str(&rest)?;
+        // Without the extra tables the file itself is a lockstep scenario,
+        // and its errors point at its own lines.
+        let scenario = if has_extra {
+            let rest = toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+            Scenario::from_toml_str(&rest)?
+        } else {
+            Scenario::from_toml_str(text)?
+        };
         faults
             .validate()
             .map_err(|FaultError { key, reason }| ScenarioError::Invalid { key, reason })?;
