@@ -35,8 +35,17 @@
 //! continue from the last logged ones (a killed process loses the unflushed
 //! end of its log, at most its 64 KiB buffer, about 0.4 s).
 //!
-//! `mmt-host` is found through [`HOST_BIN_ENV`] or next to the current
-//! executable (see [`find_host_bin`]).
+//! A scenario file is a lockstep scenario plus an optional `[faults]` table
+//! ([`crate::faults`]) and `[realtime]` table ([`RealtimeSpec`]). `mmt-host`
+//! is found through [`HOST_BIN_ENV`] or next to the current executable (see
+//! [`find_host_bin`]); it gets the scenario's `[controller]` as its
+//! `--config`, is stopped with SIGINT (the `kill` command) so it flushes its
+//! log and prints its summary, and is restarted on fresh pty pairs.
+//!
+//! Timing on a shared machine: the loop and `mmt-host` are ordinary
+//! processes; other load shows as tick lateness. For the timing figures of
+//! the hardware case run under a real-time policy, for example
+//! `chrt -f 10 hil-sim realtime ...` (root or CAP_SYS_NICE).
 
 use std::collections::HashMap;
 use std::fmt;
