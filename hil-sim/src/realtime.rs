@@ -6,7 +6,7 @@
 //! deadlines ([`host::pacing::Pacer`]). Each board has its own
 //! pseudo-terminal pair; the real `mmt-host` binary runs as a child process
 //! on the far ends, exactly as it would against hardware. A
-//! [`FaultStage`](crate::faults::FaultStage) sits on each direction of each
+//! [`FaultStage`](crate::faults) sits on each direction of each
 //! link, between the board and its pty.
 //!
 //! Per tick (board clock `now_us`, run time `t = k ms`):
@@ -544,7 +544,7 @@ pub struct LinkFigures {
     /// packet), minus the configured delays: board write to board decode.
     pub round_trip: Spread,
     /// One-way legs of that round trip, split where the host's reply
-    /// reaches the board's line. Every [`PROBE_EVERY`] ticks the loop spins
+    /// reaches the board's line. Every 10th tick the loop spins
     /// on the lines for the rest of the tick and stamps the arrival of the
     /// host's next frame, so each probe yields one sample of each leg.
     ///
