@@ -165,7 +165,7 @@ where
                 return Err(BoardError::Encoder(e));
             }
         };
-        let mut buf = [0u8; 64];
+        let mut buf = [0u8; 32];
         let mut taken = 0;
         while taken < MAX_RX_BYTES_PER_TICK
             && self.serial.read_ready().map_err(BoardError::Serial)?

@@ -154,9 +154,18 @@ struct Params {
     f_max: i32,
 }
 
-/// Stiffness mN/m -> Q16 uN/nm (`* 65536 / 1e6`), saturated.
+/// Stiffness mN/m -> Q16 uN/nm (`* 65536 / 1e6` = `* 8192 / 125000`),
+/// rounded and saturated. Split so that only 32-bit divisions are needed:
+/// a 64-bit one is a ~1 KB library routine on the M4.
 fn stiffness_q16(mn_per_m: u32) -> i32 {
-    sat(((mn_per_m as u64 * 65_536 + 500_000) / 1_000_000) as i64)
+    let (q, r) = (mn_per_m / 125_000, mn_per_m % 125_000);
+    sat(q as i64 * 8192 + ((r * 8192 + 62_500) / 125_000) as i64)
+}
+
+/// `x * 65536 / 1000`, rounded and saturated, with 32-bit divisions only.
+fn milli_to_q16(x: u32) -> i32 {
+    let (q, r) = (x / 1000, x % 1000);
+    sat(q as i64 * 65_536 + ((r * 65_536 + 500) / 1000) as i64)
 }
 
 impl Params {
@@ -169,8 +178,8 @@ impl Params {
             kp_m: stiffness_q16(p.kp_m),
             kp_pp: stiffness_q16(p.kp_pp),
             // mNs/m -> Q16 (Ns/m = uN per um/s).
-            kv_pp: sat(((p.kv_pp as u64 * 65_536 + 500) / 1000) as i64),
-            alpha: sat(((p.alpha_milli as u64 * 65_536 + 500) / 1000) as i64),
+            kv_pp: milli_to_q16(p.kv_pp),
+            alpha: milli_to_q16(p.alpha_milli as u32),
             t_move: Ramp::new(p.t_move_ms as u32 * 1000),
             t_fade: Ramp::new(p.t_fade_ms as u32 * 1000),
             watchdog_us: p.watchdog_ms as u32 * 1000,
@@ -488,6 +497,7 @@ impl<K: Kinematics> MasterCore<K> {
                 if self.tripped {
                     self.tripped = false;
                     self.status(StatusCode::LinkRecovered, 0);
+                    self.reintroduce_at_hand(now, x_m, &params);
                 }
             }
         } else if self.link_up && now.wrapping_sub(self.last_rx_us) > params.watchdog_us {
@@ -514,10 +524,14 @@ impl<K: Kinematics> MasterCore<K> {
             // Environment force pushes the hand back, scaled by alpha.
             Architecture::PositionForce => mul_shr::<16>(self.f_e, params.alpha).saturating_neg(),
         };
-        // Task estimation (paper section 2.4): F_task = Kp_m (x_m - x_proxy).
-        self.f_task = mul_shr::<16>(x_m.saturating_sub(self.proxy), params.kp_m);
-
         let g = self.wd.gain(now, &params.t_fade);
+        // Task estimation (paper section 2.4): F_task = Kp_m (x_m - x_proxy),
+        // faded and limited like the force actually displayed, so a hand
+        // that sank in while the watchdog had the force off does not ask
+        // the slave for a push the operator never felt.
+        let f_task = mul_shr::<16>(x_m.saturating_sub(self.proxy), params.kp_m);
+        self.f_task = limit(mul_shr::<30>(f_task, g), params.f_max);
+
         let mut f = mul_shr::<30>(f_arch, g);
         if let Some(c) = self.carry {
             let s = params.t_fade.progress(now.wrapping_sub(c.t0));
@@ -655,6 +669,27 @@ impl<K: Kinematics> MasterCore<K> {
         };
     }
 
+    /// After a watchdog outage the hand may be deep in the object (its
+    /// force was faded out). Rather than fading the gain back in on that
+    /// depth, render it like a detection while beyond the object (paper
+    /// 4.2): the object is re-introduced where it gives, at full gain, the
+    /// force shown now, and moves to the received location over `t_move`.
+    #[cold]
+    #[inline(never)]
+    fn reintroduce_at_hand(&mut self, now: u32, x_m: i32, params: &Params) {
+        if params.arch != Architecture::ModelMediated || self.target.is_none() {
+            return;
+        }
+        if let Some(c) = self.rendered_at(now, x_m, params).filter(|&c| c < x_m) {
+            let g = self.wd.gain(now, &params.t_fade);
+            self.trans = Transition::Move {
+                start: x_m.saturating_sub(mul_shr::<30>(x_m.saturating_sub(c), g)),
+                t0: now,
+            };
+            self.wd = Fade::at(ONE_Q30, now, true);
+        }
+    }
+
     /// Rendered object location at `now` for the current transition.
     fn rendered_at(&self, now: u32, x_m: i32, params: &Params) -> Option<i32> {
         match self.trans {
@@ -747,5 +782,26 @@ impl<K: Kinematics> MasterCore<K> {
 impl Params {
     fn watchdog_ms_detail(&self) -> u32 {
         self.watchdog_us / 1000
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{milli_to_q16, stiffness_q16};
+    use crate::fixed::sat;
+
+    #[test]
+    fn handshake_conversions_equal_the_64_bit_formulas() {
+        let mut x = 0u32;
+        loop {
+            let k = sat(((x as u64 * 65_536 + 500_000) / 1_000_000) as i64);
+            assert_eq!(stiffness_q16(x), k, "kp {x}");
+            let m = sat(((x as u64 * 65_536 + 500) / 1000) as i64);
+            assert_eq!(milli_to_q16(x), m, "milli {x}");
+            if x == u32::MAX {
+                break;
+            }
+            x = x.saturating_mul(7).saturating_add(13);
+        }
     }
 }

@@ -67,14 +67,35 @@ pub struct Ramp {
 }
 
 impl Ramp {
-    /// A ramp of `dur_us` microseconds; 0 means "instantaneous".
+    /// Longest ramp, us (268 s); longer durations are capped.
+    pub const MAX_US: u32 = (1 << 28) - 1;
+
+    /// A ramp of `dur_us` microseconds (at most [`Ramp::MAX_US`]); 0 means
+    /// "instantaneous".
     pub const fn new(dur_us: u32) -> Self {
-        let inv_q46 = if dur_us == 0 {
-            0
+        let dur_us = if dur_us > Self::MAX_US {
+            Self::MAX_US
         } else {
-            (1u64 << 46) / dur_us as u64
+            dur_us
         };
-        Self { dur_us, inv_q46 }
+        if dur_us == 0 {
+            return Self { dur_us, inv_q46: 0 };
+        }
+        // 2^46 / d as 2^30 / d followed by four base-16 long-division
+        // digits: 32-bit divisions only (the M4 has them in hardware; a
+        // 64-bit one is a ~1 KB library routine). r < d < 2^28 keeps
+        // r * 16 within u32.
+        let d = dur_us;
+        let mut q = ((1u32 << 30) / d) as u64;
+        let mut r = (1u32 << 30) % d;
+        let mut k = 0;
+        while k < 4 {
+            r <<= 4;
+            q = (q << 4) | (r / d) as u64;
+            r %= d;
+            k += 1;
+        }
+        Self { dur_us, inv_q46: q }
     }
 
     pub const fn duration_us(&self) -> u32 {
@@ -409,6 +430,19 @@ mod tests {
         let half = r.progress(250_000) as f64 / ONE_Q30 as f64;
         assert!((half - 0.5).abs() < 1e-7, "{half}");
         assert_eq!(Ramp::new(0).progress(0), ONE_Q30);
+    }
+
+    #[test]
+    fn ramp_reciprocal_equals_the_64_bit_division() {
+        let mut d = 1u32;
+        while d <= Ramp::MAX_US {
+            assert_eq!(Ramp::new(d).inv_q46, (1u64 << 46) / d as u64, "d = {d}");
+            d = d * 3 + 1;
+        }
+        for d in [2, 7, 1000, 300_000, 500_000, 65_535_000, Ramp::MAX_US] {
+            assert_eq!(Ramp::new(d).inv_q46, (1u64 << 46) / d as u64, "d = {d}");
+        }
+        assert_eq!(Ramp::new(u32::MAX), Ramp::new(Ramp::MAX_US));
     }
 
     #[test]

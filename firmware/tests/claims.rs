@@ -270,9 +270,19 @@ fn task_is_consistent_with_the_model() {
         }
         assert!(t.x_proxy_nm <= t.x_m_nm);
         let expect = (KP * (t.x_m_nm - t.x_proxy_nm) as f64 * 1e-9 * 1e6).round() as i32;
+        // Once the session's fade-in is over, F_task = Kp_m (x_m - x_proxy);
+        // during it, F_task is what the operator is shown, -F_m.
+        if k >= 300 && expect < 19_990_000 {
+            assert!(
+                (t.f_task_un - expect).abs() <= 1,
+                "F_task = Kp_m (x_m - x_proxy)"
+            );
+        }
         assert!(
-            (t.f_task_un - expect).abs() <= 1,
-            "F_task = Kp_m (x_m - x_proxy)"
+            (t.f_task_un + t.f_m_un).abs() <= 2,
+            "F_task is the displayed push: {} vs {}",
+            t.f_task_un,
+            -t.f_m_un
         );
         if let Some(Packet::MasterToHost(m)) = out.tx {
             assert_eq!(m.x_task, t.x_proxy);
@@ -309,14 +319,21 @@ fn watchdog_fades_out_and_back_in_without_a_step() {
     // 50 ms + 300 ms fade would be 350; after 200 ms of silence 150 ms of
     // fade: half the force is left.
     assert!((b.f() - f_full * 0.5).abs() < 0.05, "{}", b.f());
-    for _ in 0..400 {
+    // Recovery: the object comes back where it gives the force shown now,
+    // at full gain, and moves to 10 mm over t_move (paper 4.2).
+    let mut first = None;
+    for _ in 0..600 {
         b.tick(Some(0.010), 1);
         let f = b.f();
+        first.get_or_insert(f);
         max_step = max_step.max((f - prev).abs());
         prev = f;
     }
     assert!(!b.core.telemetry().watchdog);
     assert!((b.f() - f_full).abs() < 1e-3, "renders fully again");
+    // The recovery starts from the force shown when the link came back.
+    let first = first.unwrap();
+    assert!((first - f_full * 0.5).abs() < 0.05, "first force {first}");
     println!(
         "watchdog: largest per-tick force change {:.3} mN",
         max_step * 1e3

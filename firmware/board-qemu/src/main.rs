@@ -360,8 +360,13 @@ fn run(
             .fail();
     }
     Outcome {
-        instr_mean: ((counts_sum * meter::INSTR_PER_COUNT as u64 + TICKS as u64 / 2) / TICKS as u64)
-            as u32,
+        // 32-bit arithmetic (2000 ticks * < 25000 counts * 40 < 2^32): a
+        // 64-bit division would link a ~1 KB library routine.
+        instr_mean: (u32::try_from(counts_sum)
+            .unwrap_or(u32::MAX)
+            .saturating_mul(meter::INSTR_PER_COUNT)
+            .saturating_add(TICKS / 2))
+            / TICKS,
         instr_max: counts_max * meter::INSTR_PER_COUNT,
     }
 }

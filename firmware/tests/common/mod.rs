@@ -34,6 +34,7 @@ pub struct RefMaster {
     // link
     last_rx: f64,
     link_up: bool,
+    tripped: bool,
     wd_g0: f64,
     wd_t0: f64,
     wd_up: bool,
@@ -82,6 +83,7 @@ impl RefMaster {
             f_max: 0.0,
             last_rx: 0.0,
             link_up: false,
+            tripped: false,
             wd_g0: 0.0,
             wd_t0: 0.0,
             wd_up: false,
@@ -135,6 +137,7 @@ impl RefMaster {
                 self.watchdog = q.watchdog_ms as f64 * 1e-3;
                 self.f_max = (q.f_max.to_si().abs()).min(self.board_f_max);
                 self.link_up = false;
+                self.tripped = false;
                 self.wd_g0 = 0.0;
                 self.wd_t0 = t;
                 self.wd_up = false;
@@ -230,13 +233,30 @@ impl RefMaster {
                 };
             }
             if !self.link_up {
+                // Back from a watchdog outage with the hand in the object:
+                // re-introduce it as a detection, with the same displayed
+                // force but at full gain.
+                let mut g0 = self.wd_gain(t);
+                if std::mem::take(&mut self.tripped)
+                    && self.arch == Architecture::ModelMediated
+                    && self.target.is_some()
+                {
+                    if let Some(c) = self.rendered_now(t).filter(|&c| c < x_m) {
+                        self.trans = Trans::Move {
+                            start: x_m - g0 * (x_m - c),
+                            t0: t,
+                        };
+                        g0 = 1.0;
+                    }
+                }
                 self.link_up = true;
-                self.wd_g0 = self.wd_gain(t);
+                self.wd_g0 = g0;
                 self.wd_t0 = t;
                 self.wd_up = true;
             }
         } else if self.link_up && t - self.last_rx > self.watchdog + 1e-9 {
             self.link_up = false;
+            self.tripped = true;
             self.wd_g0 = self.wd_gain(t);
             self.wd_t0 = t;
             self.wd_up = false;
@@ -265,7 +285,8 @@ impl RefMaster {
             }
             Architecture::PositionForce => -self.alpha * self.f_e,
         };
-        self.f_task = self.kp * (x_m - self.proxy);
+        // The task force is what is displayed: faded and limited.
+        self.f_task = (self.kp * (x_m - self.proxy) * self.wd_gain(t)).min(self.f_max);
         let mut f = f_arch * self.wd_gain(t);
         if let Some((f0, t0, wall)) = self.carry {
             let s = ramp(t - t0, self.t_fade);
