@@ -165,6 +165,10 @@ pub fn motor_torques(board: &mut SimMasterBoard, limits_unm: [u32; 3]) -> [f64; 
 
 /// Identity the emulated slave board reports.
 pub const SLAVE_DEVICE_ID: u32 = 0x5052_0002;
+
+/// Time over which the slave board ramps its actuator to zero once
+/// commands have stopped, us.
+pub const STOP_RAMP_US: u64 = 100_000;
 /// "Firmware" version of the emulated slave board.
 pub const SLAVE_FIRMWARE: u16 = 0x0100;
 
@@ -174,8 +178,9 @@ pub struct SlaveBoard {
     decoder: Decoder,
     session: bool,
     seq: u16,
-    /// Time of the newest command, us.
+    /// Time and force of the newest command, us and N.
     last_cmd_us: Option<u64>,
+    last_force: f64,
     timeout_us: u64,
     /// Commands applied and Hellos answered.
     pub commands: u64,
@@ -191,6 +196,7 @@ impl SlaveBoard {
             session: false,
             seq: 0,
             last_cmd_us: None,
+            last_force: 0.0,
             timeout_us: (timeout * 1e6).round().max(1.0) as u64,
             commands: 0,
             hellos: 0,
@@ -233,7 +239,8 @@ impl SlaveBoard {
             }
             Packet::SlaveCommand(c) if self.session => {
                 self.commands += 1;
-                arm.command(c.force.to_si());
+                self.last_force = c.force.to_si();
+                arm.command(self.last_force);
                 self.last_cmd_us = Some(now_us);
             }
             _ => {}
@@ -243,12 +250,16 @@ impl SlaveBoard {
     /// One board tick: the command watchdog, then the state report (with a
     /// fresh sensor sample) appended to `out` while a session is open.
     pub fn tick(&mut self, now_us: u64, arm: &mut SlaveArm, out: &mut Vec<u8>) -> f64 {
-        let stale = match self.last_cmd_us {
-            Some(t) => now_us.saturating_sub(t) > self.timeout_us,
-            None => true,
-        };
-        if stale {
-            arm.command(0.0);
+        // Commands stopped: like a real drive, ramp the force down over
+        // STOP_RAMP_US instead of cutting it (a cut is a step on the arm).
+        match self.last_cmd_us {
+            Some(t) if now_us.saturating_sub(t) > self.timeout_us => {
+                let since = now_us.saturating_sub(t + self.timeout_us);
+                let s = (since as f64 / STOP_RAMP_US as f64).min(1.0);
+                arm.command(self.last_force * (1.0 - s));
+            }
+            Some(_) => {}
+            None => arm.command(0.0),
         }
         let f_sensor = arm.sensor();
         if self.session {
@@ -321,10 +332,16 @@ mod tests {
         assert!((arm.f_cmd - 5.0).abs() < 1e-9);
         board.tick(2000, &mut arm, &mut out);
         assert!(matches!(decode(&out).as_slice(), [Packet::SlaveState(s)] if s.seq == 0));
-        // Commands stop: after the 50 ms timeout the actuator is off.
+        // Commands stop: after the 50 ms timeout the actuator ramps down
+        // over 100 ms, without a step, and is then off.
         board.tick(40_000, &mut arm, &mut out);
         assert!((arm.f_cmd - 5.0).abs() < 1e-9);
-        board.tick(60_000, &mut arm, &mut out);
+        let mut prev = arm.f_cmd;
+        for t in (53_000..=160_000).step_by(1000) {
+            board.tick(t, &mut arm, &mut out);
+            assert!(arm.f_cmd <= prev && prev - arm.f_cmd <= 5.0 * 1000.0 / 100_000.0 + 1e-9);
+            prev = arm.f_cmd;
+        }
         assert_eq!(arm.f_cmd, 0.0);
     }
 

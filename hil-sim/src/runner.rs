@@ -371,10 +371,11 @@ mod tests {
         // In contact and rendering the object before the kill.
         assert!(at(1.9).x_obj_master.is_some() && at(1.9).f_m < -1.0);
         // The master watchdog (50 ms) trips and fades the force out; the
-        // slave board (50 ms command timeout) zeroes the actuator.
+        // slave board (50 ms command timeout) ramps the actuator to zero
+        // over the next 100 ms.
         assert!(at(2.1).watchdog, "master watchdog");
         assert!(at(2.45).f_m.abs() < 0.05, "master force {}", at(2.45).f_m);
-        assert_eq!(at(2.1).f_cmd, 0.0);
+        assert_eq!(at(2.16).f_cmd, 0.0);
         // The new host opens new sessions, finds the object again and the
         // master renders it.
         assert!(!at(3.9).watchdog);
