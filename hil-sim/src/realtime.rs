@@ -56,7 +56,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use clap::Args;
-use firmware::BoardConfig;
 use host::config::architecture_serde;
 use host::pacing::Pacer;
 use protocol::frame::{DecodeStats, Decoder};
@@ -72,7 +71,7 @@ use crate::plant::{EnvElement, Environment, MasterDevice, PhantomGeometry, Slave
 use crate::report;
 use crate::runner;
 use crate::scenario::{Scenario, ScenarioError};
-use crate::trace::{JumpEvent, RunInfo, Sample, Trace};
+use crate::trace::{JumpEvent, RunInfo, Trace};
 
 /// Environment variable naming the `mmt-host` binary to run.
 pub const HOST_BIN_ENV: &str = "MMT_HOST_BIN";
@@ -776,7 +775,10 @@ pub fn run_realtime(
     };
 
     // Plants and boards, as the lockstep runner builds them.
-    let bcfg = BoardConfig::default();
+    let bcfg = s
+        .board
+        .config()
+        .map_err(|e| RealtimeError::Sim(e.to_string()))?;
     let geom = PhantomGeometry::from_board(&bcfg);
     let hand = s.operator.hand();
     let ws = |x: f64, t: f64| {
@@ -813,8 +815,6 @@ pub fn run_realtime(
     let mut next_host = 1;
 
     let n_ticks = (s.duration * 1000.0).round() as u64;
-    let n_sub = s.substeps.max(1);
-    let dt = 1e-3 / n_sub as f64;
     let delay_us = (s.controller.delay_ms_up + s.controller.delay_ms_down) * 1e3;
     let kill_at = rs.faults.kill_host_at;
     let restart_at = kill_at
@@ -1013,37 +1013,12 @@ pub fn run_realtime(
 
         // 4. Record, then integrate over [t, t + 1 ms).
         let tel = board.core().telemetry();
-        samples.push(Sample {
-            t,
-            x_hand_ref: hand.target(t),
-            f_hand: hand.force(t, master.x, master.v),
-            x_m: master.x,
-            v_m: master.v,
-            f_m: master.f_motor,
-            x_proxy: tel.x_proxy.to_si(),
-            x_obj_master: tel.x_obj.map(|p| p.to_si()),
-            x_s: arm.x,
-            v_s: arm.v,
-            f_e: env.force(arm.x_tool, arm.v_tool),
-            f_sensor,
-            x_obj_slave: None,
-            x_env: env.surface(),
-            x_task: tel.x_proxy.to_si(),
-            f_task: tel.f_task.to_si(),
-            force_mode: false,
-            f_cmd: arm.f_cmd,
-            detections: 0,
-            removals: 0,
-            watchdog: tel.watchdog,
-        });
+        // The slave-side fields come from the host's log afterwards.
+        samples.push(runner::plant_sample(
+            t, &hand, &master, &arm, &env, &tel, f_sensor,
+        ));
         sample_cmd.push(last_cmd);
-        for i in 0..n_sub {
-            let ts = t + i as f64 * dt;
-            env.update_presence(ts);
-            let f_hand = hand.force(ts, master.x, master.v);
-            master.step(dt, f_hand);
-            arm.step(dt, &mut env);
-        }
+        runner::step_plants(t, s.substeps, &hand, &mut master, &mut arm, &mut env);
         if !(master.x.is_finite() && arm.x.is_finite() && arm.x_tool.is_finite()) {
             return Err(RealtimeError::Sim(format!(
                 "plant diverged at t = {t:.3} s"

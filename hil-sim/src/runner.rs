@@ -26,10 +26,11 @@ use host::engine::Engine;
 use crate::boards::{master_board, motor_torques, torque_limits_unm, SlaveBoard};
 use crate::faults::{FaultStage, LinkFaults};
 use crate::plant::{
-    EnvElement, Environment, MasterDevice, OutOfWorkspace, PhantomGeometry, SlaveArm,
+    EnvElement, Environment, Hand, MasterDevice, OutOfWorkspace, PhantomGeometry, SlaveArm,
 };
 use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::{JumpEvent, RunInfo, Sample, Trace};
+use firmware::core::Telemetry;
 
 /// Why a run could not be completed.
 #[derive(Debug, Clone, PartialEq)]
@@ -129,6 +130,61 @@ fn finite(t: f64, v: f64, what: &'static str) -> Result<(), SimError> {
     }
 }
 
+/// The plant side of one tick's sample (master device, firmware telemetry,
+/// arm, environment); the slave-controller fields stay at their defaults
+/// for the caller to fill. Shared by the lockstep and real-time runners.
+pub(crate) fn plant_sample(
+    t: f64,
+    hand: &Hand,
+    master: &MasterDevice,
+    arm: &SlaveArm,
+    env: &Environment,
+    tel: &Telemetry,
+    f_sensor: f64,
+) -> Sample {
+    Sample {
+        t,
+        x_hand_ref: hand.target(t),
+        f_hand: hand.force(t, master.x, master.v),
+        x_m: master.x,
+        v_m: master.v,
+        f_m: master.f_motor,
+        x_proxy: tel.x_proxy.to_si(),
+        x_obj_master: tel.x_obj.map(|p| p.to_si()),
+        x_s: arm.x,
+        v_s: arm.v,
+        f_e: env.force(arm.x_tool, arm.v_tool),
+        f_sensor,
+        x_env: env.surface(),
+        x_task: tel.x_proxy.to_si(),
+        f_task: tel.f_task.to_si(),
+        f_cmd: arm.f_cmd,
+        watchdog: tel.watchdog,
+        ..Sample::default()
+    }
+}
+
+/// Physics over `[t, t + 1 ms)` in `n_sub` substeps. Shared by the
+/// lockstep and real-time runners.
+pub(crate) fn step_plants(
+    t: f64,
+    n_sub: u32,
+    hand: &Hand,
+    master: &mut MasterDevice,
+    arm: &mut SlaveArm,
+    env: &mut Environment,
+) {
+    let n_sub = n_sub.max(1);
+    let dt = 1e-3 / n_sub as f64;
+    for i in 0..n_sub {
+        let ts = t + i as f64 * dt;
+        env.update_presence(ts);
+        let f_hand = hand.force(ts, master.x, master.v);
+        master.step(dt, f_hand);
+        arm.step(dt, env);
+    }
+}
+
 /// Run `s` in lockstep and record every tick.
 pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
     s.validate()?;
@@ -165,9 +221,6 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
     let (mut dead_lost, mut dead_bad, mut jumps_before) = (0u64, 0u64, (0u32, 0u32));
 
     let n_ticks = (s.duration * 1000.0).round() as u64;
-    let n_sub = s.substeps.max(1);
-    let dt = 1e-3 / n_sub as f64;
-
     let mut samples = Vec::with_capacity(n_ticks as usize);
     let mut events = Vec::new();
     let mut rx: Vec<u8> = Vec::with_capacity(64);
@@ -241,37 +294,15 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         }
         last_detections = detections;
         samples.push(Sample {
-            t,
-            x_hand_ref: hand.target(t),
-            f_hand: hand.force(t, master.x, master.v),
-            x_m: master.x,
-            v_m: master.v,
-            f_m: master.f_motor,
-            x_proxy: tel.x_proxy.to_si(),
-            x_obj_master: tel.x_obj.map(|p| p.to_si()),
-            x_s: arm.x,
-            v_s: arm.v,
-            f_e: env.force(arm.x_tool, arm.v_tool),
-            f_sensor,
             x_obj_slave: so.and_then(|o| o.model),
-            x_env: env.surface(),
-            x_task: tel.x_proxy.to_si(),
-            f_task: tel.f_task.to_si(),
             force_mode: so.is_some_and(|o| o.force_mode),
-            f_cmd: arm.f_cmd,
             detections,
             removals: jumps_before.1 + so.map_or(0, |o| o.removals),
-            watchdog: tel.watchdog,
+            ..plant_sample(t, &hand, &master, &arm, &env, &tel, f_sensor)
         });
 
         // 5. Physics over [t_k, t_k+1).
-        for i in 0..n_sub {
-            let ts = t + i as f64 * dt;
-            env.update_presence(ts);
-            let f_hand = hand.force(ts, master.x, master.v);
-            master.step(dt, f_hand);
-            arm.step(dt, &mut env);
-        }
+        step_plants(t, s.substeps, &hand, &mut master, &mut arm, &mut env);
         finite(t, master.x, "master position")?;
         finite(t, arm.x, "slave arm position")?;
         finite(t, arm.x_tool, "slave tool position")?;
