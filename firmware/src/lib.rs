@@ -10,6 +10,8 @@
 //!   4.2), task estimation (section 2.4), the baselines, watchdog, safety.
 //! - [`board`]: [`board::Board`] and the hardware traits.
 //! - [`fixed`]: the integer formats and helpers the tick uses.
+//! - [`emulated`]: in-memory encoders, PWM channels and pins for
+//!   simulators and bench tests.
 //!
 //! # Numbers
 //! Inside the tick: positions in nm, velocities in um/s, forces in uN,
@@ -37,6 +39,7 @@
 pub mod board;
 pub mod config;
 pub mod core;
+pub mod emulated;
 pub mod fixed;
 pub mod kinematics;
 

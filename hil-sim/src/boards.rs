@@ -12,11 +12,10 @@
 use core::convert::Infallible;
 use std::collections::VecDeque;
 
-use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
-use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
 use embedded_io::{ErrorType as IoErrorType, Read, ReadReady, Write};
 use firmware::board::duty_to_torque;
-use firmware::{Board, BoardConfig, Encoders, MasterCore, Phantom, PwmDirMotors};
+use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
+use firmware::{Board, BoardConfig, MasterCore, Phantom, PwmDirMotors};
 use protocol::frame::{encode_array, Decoder};
 use protocol::{DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION};
 
@@ -24,70 +23,6 @@ use crate::plant::SlaveArm;
 
 /// PWM resolution of the emulated motor drivers (an 84 MHz timer at 20 kHz).
 pub const PWM_MAX_DUTY: u16 = 4200;
-
-/// Joint encoders whose counts the simulator sets before every tick.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct SimEncoders {
-    pub counts: [i32; 3],
-}
-
-impl Encoders for SimEncoders {
-    type Error = Infallible;
-    fn read(&mut self) -> Result<[i32; 3], Infallible> {
-        Ok(self.counts)
-    }
-}
-
-/// One PWM channel.
-#[derive(Debug, Clone, Copy)]
-pub struct SimPwm {
-    pub duty: u16,
-    pub max: u16,
-}
-
-impl Default for SimPwm {
-    fn default() -> Self {
-        Self {
-            duty: 0,
-            max: PWM_MAX_DUTY,
-        }
-    }
-}
-
-impl PwmErrorType for SimPwm {
-    type Error = Infallible;
-}
-
-impl SetDutyCycle for SimPwm {
-    fn max_duty_cycle(&self) -> u16 {
-        self.max
-    }
-    fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Infallible> {
-        self.duty = duty.min(self.max);
-        Ok(())
-    }
-}
-
-/// A direction pin.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct SimPin {
-    pub high: bool,
-}
-
-impl PinErrorType for SimPin {
-    type Error = Infallible;
-}
-
-impl OutputPin for SimPin {
-    fn set_low(&mut self) -> Result<(), Infallible> {
-        self.high = false;
-        Ok(())
-    }
-    fn set_high(&mut self) -> Result<(), Infallible> {
-        self.high = true;
-        Ok(())
-    }
-}
 
 /// A serial port: bytes the host sent wait in `rx`, bytes the board wrote
 /// collect in `tx`.
@@ -127,10 +62,10 @@ impl Write for SimSerial {
     }
 }
 
-pub type SimMotors = PwmDirMotors<SimPwm, SimPin>;
+pub type SimMotors = PwmDirMotors<EmulatedPwm, EmulatedPin>;
 
 /// The real firmware board on emulated hardware.
-pub type SimMasterBoard = Board<Phantom, SimEncoders, SimMotors, SimSerial>;
+pub type SimMasterBoard = Board<Phantom, EmulatedEncoders, SimMotors, SimSerial>;
 
 /// Full-duty torque of each joint, uNm (what the firmware core also uses).
 pub fn torque_limits_unm(cfg: &BoardConfig) -> [u32; 3] {
@@ -145,11 +80,16 @@ pub fn torque_limits_unm(cfg: &BoardConfig) -> [u32; 3] {
 pub fn master_board(cfg: &BoardConfig) -> SimMasterBoard {
     let core = MasterCore::new(cfg, Phantom::new(cfg));
     let motors = PwmDirMotors::new(
-        [SimPwm::default(); 3],
-        [SimPin::default(); 3],
+        [EmulatedPwm::new(PWM_MAX_DUTY); 3],
+        [EmulatedPin::default(); 3],
         torque_limits_unm(cfg),
     );
-    Board::new(core, SimEncoders::default(), motors, SimSerial::default())
+    Board::new(
+        core,
+        EmulatedEncoders::default(),
+        motors,
+        SimSerial::default(),
+    )
 }
 
 /// Joint torques (Nm) the emulated motors produce now: the inverse of the

@@ -1,72 +1,11 @@
 //! Simulated board peripherals behind the traits the firmware's `Board`
 //! adapter is generic over: what a real board's HAL would provide.
 
-use core::convert::Infallible;
-use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
-use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
 use embedded_io::{ErrorKind, ErrorType, Read, ReadReady, Write};
-use firmware::board::Encoders;
 
 /// PWM resolution of the simulated motor drive (a 20 kHz PWM from a
 /// 200 MHz timer has 10 000 steps).
 pub const MAX_DUTY: u16 = 10_000;
-
-/// One PWM channel: remembers the duty the firmware set.
-#[derive(Debug, Default)]
-pub struct SimPwm {
-    pub duty: u16,
-}
-
-impl PwmErrorType for SimPwm {
-    type Error = Infallible;
-}
-
-impl SetDutyCycle for SimPwm {
-    fn max_duty_cycle(&self) -> u16 {
-        MAX_DUTY
-    }
-
-    fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Infallible> {
-        self.duty = duty.min(MAX_DUTY);
-        Ok(())
-    }
-}
-
-/// A direction output pin.
-#[derive(Debug, Default)]
-pub struct SimPin {
-    pub high: bool,
-}
-
-impl PinErrorType for SimPin {
-    type Error = Infallible;
-}
-
-impl OutputPin for SimPin {
-    fn set_low(&mut self) -> Result<(), Infallible> {
-        self.high = false;
-        Ok(())
-    }
-
-    fn set_high(&mut self) -> Result<(), Infallible> {
-        self.high = true;
-        Ok(())
-    }
-}
-
-/// Joint encoders whose counts the plant sets.
-#[derive(Debug, Default)]
-pub struct SimEncoders {
-    pub counts: [i32; 3],
-}
-
-impl Encoders for SimEncoders {
-    type Error = Infallible;
-
-    fn read(&mut self) -> Result<[i32; 3], Infallible> {
-        Ok(self.counts)
-    }
-}
 
 /// A byte FIFO (a UART's receive or transmit buffer, filled and drained
 /// in whole frames, like a DMA buffer).

@@ -28,9 +28,10 @@ use cortex_m_rt::{entry, exception};
 use firmware::board::{Board, BoardError, PwmDirMotors};
 use firmware::config::BoardConfig;
 use firmware::core::{default_master_params, MasterCore};
+use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::kinematics::Phantom;
 use hio::{failure, Line};
-use hw::{MemSerial, SimEncoders, SimPin, SimPwm, MAX_DUTY};
+use hw::{MemSerial, MAX_DUTY};
 use plant::{Plant, PlantParams};
 use protocol::frame::MAX_FRAME;
 use protocol::Pos;
@@ -57,8 +58,8 @@ const PLANT: PlantParams = PlantParams {
     b_hand: 10.0,
 };
 
-type Motors = PwmDirMotors<SimPwm, SimPin>;
-pub(crate) type MasterBoard = Board<Phantom, SimEncoders, Motors, MemSerial>;
+type Motors = PwmDirMotors<EmulatedPwm, EmulatedPin>;
+pub(crate) type MasterBoard = Board<Phantom, EmulatedEncoders, Motors, MemSerial>;
 
 static SYSTICKS: AtomicU32 = AtomicU32::new(0);
 
@@ -392,12 +393,16 @@ fn main() -> ! {
     for (l, &t) in limit_unm.iter_mut().zip(&cfg.torque_limit) {
         *l = plant::round(t.abs() * 1e6).unsigned_abs();
     }
-    let motors = PwmDirMotors::new(Default::default(), Default::default(), limit_unm);
+    let motors = PwmDirMotors::new(
+        [EmulatedPwm::new(MAX_DUTY); 3],
+        Default::default(),
+        limit_unm,
+    );
     let core = MasterCore::new(&cfg, Phantom::new(&cfg));
     // The board state lives in .bss like on a real board, so the static
     // RAM figure covers it.
     let Some(board) = cortex_m::singleton!(
-        : MasterBoard = Board::new(core, SimEncoders::default(), motors, MemSerial::new())
+        : MasterBoard = Board::new(core, EmulatedEncoders::default(), motors, MemSerial::new())
     ) else {
         failure("board already constructed").fail()
     };
