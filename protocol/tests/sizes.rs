@@ -2,6 +2,9 @@
 use protocol::frame::{encode_array, Decoder};
 use protocol::*;
 
+mod common;
+use common::typical;
+
 fn extremes() -> Vec<Packet> {
     let mut v = Vec::new();
     for &(p, f, vel) in &[
@@ -62,43 +65,9 @@ fn periodic_frames_fit_32_bytes_at_worst_values() {
 
 #[test]
 fn typical_frames_are_smaller_than_worst() {
-    let typical = [
-        Packet::MasterToHost(MasterToHost {
-            seq: 40_000,
-            t_master_us: 8_000_000,
-            x_task: Pos::from_si(0.0512),
-            f_task: Force::from_si(4.2),
-            x_m: Pos::from_si(0.0523),
-            v_m: Vel::from_si(-0.031),
-            architecture: Architecture::ModelMediated,
-        }),
-        Packet::HostToMaster(HostToMaster {
-            seq: 40_000,
-            t_echo_us: 7_925_000,
-            model: Model::Wall {
-                x_obj: Pos::from_si(0.0512),
-            },
-            jump_epoch: 3,
-            x_s: Pos::from_si(0.0515),
-            v_s: Vel::from_si(0.002),
-            f_e: Force::from_si(4.0),
-        }),
-        Packet::SlaveCommand(SlaveCommand {
-            seq: 40_000,
-            t_host_us: 8_000_000,
-            force: Force::from_si(-12.5),
-        }),
-        Packet::SlaveState(SlaveState {
-            seq: 40_000,
-            t_slave_us: 8_000_000,
-            x_s: Pos::from_si(0.0515),
-            v_s: Vel::from_si(0.002),
-            f_sensor: Force::from_si(4.0),
-        }),
-    ];
-    for p in typical {
+    for (name, p) in typical::periodic() {
         let (_, n) = encode_array(&p);
-        println!("typical {:?}: {} bytes", core::mem::discriminant(&p), n);
+        println!("typical {name}: {n} bytes");
         assert!(n > 0 && n <= MAX_PERIODIC_FRAME);
     }
 }
