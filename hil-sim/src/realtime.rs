@@ -56,7 +56,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use clap::Args;
-use host::config::architecture_serde;
 use host::pacing::Pacer;
 use protocol::frame::{DecodeStats, Decoder};
 use protocol::seq::SeqTracker;
@@ -67,7 +66,7 @@ use serialport::{SerialPort, TTYPort};
 use crate::boards::{master_board, motor_torques, torque_limits_unm, SlaveBoard};
 use crate::faults::{FaultConfig, FaultError, FaultStage, FaultStats, LinkFaults};
 use crate::metrics::{self, Metrics};
-use crate::plant::{EnvElement, Environment, MasterDevice, PhantomGeometry, SlaveArm};
+use crate::plant::{Environment, MasterDevice, PhantomGeometry, SlaveArm};
 use crate::report;
 use crate::runner;
 use crate::scenario::{Scenario, ScenarioError};
@@ -1160,18 +1159,7 @@ pub fn run_realtime(
         pty_errors: lines.iter().map(|l| l.errors).sum(),
     };
 
-    let cfg = &s.controller;
-    let true_stiffness = s.environment.iter().find_map(|e| match *e {
-        EnvElement::Spring { stiffness, .. } => Some(stiffness),
-        _ => None,
-    });
     let info = RunInfo {
-        id: s.id.clone(),
-        architecture: architecture_serde::name(cfg.architecture).to_string(),
-        round_trip_delay: s.round_trip_delay(),
-        true_stiffness,
-        master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
-        slave_force_limit: cfg.slave_force_limit.min(s.slave.force_limit),
         frame_bytes_max_up: taps[0].max_frame.max(taps[2].max_frame),
         frame_bytes_max_down: taps[1].max_frame.max(taps[3].max_frame),
         frames_up: link.up.sent + link.slave_up.sent,
@@ -1181,6 +1169,7 @@ pub fn run_realtime(
         detection_events: events,
         sim_time: n_ticks as f64 * 1e-3,
         wall_time: wall,
+        ..runner::scenario_info(s, &bcfg)
     };
     let faults = [
         *stages[0].stats(),

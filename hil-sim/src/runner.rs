@@ -31,6 +31,7 @@ use crate::plant::{
 use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::{JumpEvent, RunInfo, Sample, Trace};
 use firmware::core::Telemetry;
+use firmware::BoardConfig;
 
 /// Why a run could not be completed.
 #[derive(Debug, Clone, PartialEq)]
@@ -321,17 +322,7 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         + board.decoder().stats().bad() as u64
         + slave_board.decoder().stats().bad() as u64;
     let frames_lost = dead_lost + live_lost + tel.rx_lost as u64;
-    let true_stiffness = s.environment.iter().find_map(|e| match *e {
-        EnvElement::Spring { stiffness, .. } => Some(stiffness),
-        _ => None,
-    });
     let info = RunInfo {
-        id: s.id.clone(),
-        architecture: architecture_serde::name(cfg.architecture).to_string(),
-        round_trip_delay: s.round_trip_delay(),
-        true_stiffness,
-        master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
-        slave_force_limit: cfg.slave_force_limit.min(s.slave.force_limit),
         frame_bytes_max_up: up_m.meter.max.max(up_s.meter.max),
         frame_bytes_max_down: down_m.meter.max.max(down_s.meter.max),
         frames_up: up_m.meter.frames + up_s.meter.frames,
@@ -342,8 +333,27 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         detection_events: events,
         sim_time: n_ticks as f64 * 1e-3,
         wall_time: wall0.elapsed().as_secs_f64(),
+        ..scenario_info(s, &bcfg)
     };
     Ok(Trace { info, samples })
+}
+
+/// The facts of a run that come from its scenario (id, architecture, delay,
+/// true stiffness, force limits); the runners add the link figures.
+pub(crate) fn scenario_info(s: &Scenario, bcfg: &BoardConfig) -> RunInfo {
+    let cfg = &s.controller;
+    RunInfo {
+        id: s.id.clone(),
+        architecture: architecture_serde::name(cfg.architecture).to_string(),
+        round_trip_delay: s.round_trip_delay(),
+        true_stiffness: s.environment.iter().find_map(|e| match *e {
+            EnvElement::Spring { stiffness, .. } => Some(stiffness),
+            _ => None,
+        }),
+        master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
+        slave_force_limit: cfg.slave_force_limit.min(s.slave.force_limit),
+        ..RunInfo::default()
+    }
 }
 
 #[cfg(test)]
