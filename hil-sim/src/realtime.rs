@@ -586,6 +586,9 @@ pub struct RealtimeOptions {
     pub host_bin: PathBuf,
     /// Directory for the host config, logs and stderr.
     pub work_dir: PathBuf,
+    /// SCHED_FIFO priority for the board emulators and `mmt-host`
+    /// (`--rt-priority`); None = normal scheduling.
+    pub rt_priority: Option<u8>,
 }
 
 /// Slave-side state of one host tick, from the host's CSV log.
@@ -664,12 +667,32 @@ fn tail(path: &Path, n: usize) -> String {
     lines[lines.len().saturating_sub(n)..].join("\n")
 }
 
+/// SCHED_FIFO for the current thread while it lives.
+struct RtGuard;
+
+impl RtGuard {
+    fn enter(priority: u8) -> Self {
+        match host::pacing::set_realtime_priority(priority) {
+            Ok(()) => eprintln!("hil-sim realtime: board emulators under SCHED_FIFO {priority}"),
+            Err(e) => eprintln!("hil-sim realtime: warning: {e}; running at normal priority"),
+        }
+        RtGuard
+    }
+}
+
+impl Drop for RtGuard {
+    fn drop(&mut self) {
+        host::pacing::clear_realtime_priority();
+    }
+}
+
 struct HostLauncher<'a> {
     bin: &'a Path,
     dir: &'a Path,
     id: &'a str,
     config: PathBuf,
     baud: u32,
+    rt_priority: Option<u8>,
 }
 
 impl HostLauncher<'_> {
@@ -678,7 +701,11 @@ impl HostLauncher<'_> {
         let stderr = self.dir.join(format!("{}-host{index}.log", self.id));
         let err_file = File::create(&stderr)
             .map_err(|e| RealtimeError::Io(format!("creating {}: {e}", stderr.display())))?;
-        let child = Command::new(self.bin)
+        let mut cmd = Command::new(self.bin);
+        if let Some(p) = self.rt_priority {
+            cmd.arg("--rt-priority").arg(p.to_string());
+        }
+        let child = cmd
             .arg("--master")
             .arg(&lines[0].path)
             .arg("--slave")
@@ -771,7 +798,11 @@ pub fn run_realtime(
         id: &s.id,
         config: config_path,
         baud: rs.realtime.baud,
+        rt_priority: opts.rt_priority,
     };
+    // The board emulators run on this thread: give it the same real-time
+    // priority as the host for the run, and normal scheduling afterwards.
+    let _rt = opts.rt_priority.map(RtGuard::enter);
 
     // Plants and boards, as the lockstep runner builds them.
     let bcfg = s
@@ -1410,6 +1441,12 @@ pub struct RealtimeArgs {
     /// Output directory: metrics, CSV, plots, report and the host's logs.
     #[arg(long, value_name = "DIR", default_value = "out/realtime")]
     pub out: PathBuf,
+    /// Run the board emulators and mmt-host under SCHED_FIFO with this
+    /// priority (1-99; needs root or CAP_SYS_NICE), so other load on the
+    /// machine does not show up as tick lateness. If refused, a warning is
+    /// printed and the run goes on at normal priority.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub rt_priority: Option<u8>,
 }
 
 /// `hil-sim realtime FILE.toml [--duration S] [--out DIR]`: run the
@@ -1432,6 +1469,7 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let opts = RealtimeOptions {
         host_bin,
         work_dir: args.out.clone(),
+        rt_priority: args.rt_priority,
     };
     eprintln!(
         "hil-sim realtime: {} for {} s at 1 kHz against {}",

@@ -47,6 +47,10 @@ fn scenario(id: &str, duration: f64) -> RealtimeScenario {
 }
 
 fn run(rs: &RealtimeScenario) -> RealtimeRun {
+    run_with(rs, None)
+}
+
+fn run_with(rs: &RealtimeScenario, rt_priority: Option<u8>) -> RealtimeRun {
     let _guard = PTY.lock().unwrap_or_else(|e| e.into_inner());
     let bin = host_bin();
     let dir = std::env::temp_dir().join(format!(
@@ -57,6 +61,7 @@ fn run(rs: &RealtimeScenario) -> RealtimeRun {
     let opts = RealtimeOptions {
         host_bin: bin,
         work_dir: dir,
+        rt_priority,
     };
     let r = run_realtime(rs, &opts).unwrap_or_else(|e| panic!("{}: {e}", rs.scenario.id));
     for h in &r.hosts {
@@ -129,8 +134,9 @@ fn max_step(r: &RealtimeRun, kp_m: f64, t0: f64, t1: f64) -> f64 {
 
 #[test]
 fn clean_link_loses_nothing_and_agrees_with_lockstep() {
+    // With --rt-priority (granted when run as root, a warning otherwise).
     let rs = scenario("rt-clean", 5.0);
-    let r = run(&rs);
+    let r = run_with(&rs, Some(10));
     let l = &r.link;
     for d in [l.up, l.down, l.slave_up, l.slave_down] {
         assert_eq!(d.lost, 0, "{d:?}");
@@ -338,6 +344,7 @@ fn cli_writes_metrics_link_figures_comparison_and_plots() {
         file,
         duration: Some(2.0),
         out: out.clone(),
+        rt_priority: None,
     })
     .expect("hil-sim realtime");
     let report = std::fs::read_to_string(out.join("report.md")).expect("report.md");
@@ -452,6 +459,7 @@ fn a_missing_host_binary_is_a_clear_error() {
     let opts = RealtimeOptions {
         host_bin: PathBuf::from("/nonexistent/mmt-host"),
         work_dir: std::env::temp_dir().join(format!("hil-sim-rt-missing-{}", std::process::id())),
+        rt_priority: None,
     };
     let e = run_realtime(&rs, &opts).expect_err("no host to run");
     let msg = e.to_string();
@@ -479,6 +487,7 @@ fn every_shipped_scenario_runs_through_the_cli() {
             file,
             duration: None,
             out: out.clone(),
+            rt_priority: None,
         })
         .unwrap_or_else(|e| panic!("{id}: {e}"));
         let json: serde_json::Value = serde_json::from_str(

@@ -58,6 +58,13 @@ struct Cli {
     /// Stop after this many seconds (default: run until Ctrl-C).
     #[arg(long, value_name = "SECONDS")]
     duration: Option<f64>,
+
+    /// Run the 1 kHz loop under the SCHED_FIFO real-time policy with this
+    /// priority (1-99; needs root or CAP_SYS_NICE). Keeps tick lateness in
+    /// the tens of microseconds on a busy machine. If refused, a warning is
+    /// printed and the host runs at normal priority.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99))]
+    rt_priority: Option<u8>,
 }
 
 fn main() -> ExitCode {
@@ -125,6 +132,13 @@ fn run(cli: &Cli) -> Result<(), String> {
         }
         None => None,
     };
+
+    if let Some(p) = cli.rt_priority {
+        match host::pacing::set_realtime_priority(p) {
+            Ok(()) => eprintln!("mmt-host: running under SCHED_FIFO priority {p}"),
+            Err(e) => eprintln!("mmt-host: warning: {e}; running at normal priority"),
+        }
+    }
 
     let stop = Arc::new(AtomicBool::new(false));
     {

@@ -135,6 +135,57 @@ impl Pacer {
     }
 }
 
+/// Highest SCHED_FIFO priority accepted by [`set_realtime_priority`].
+pub const MAX_RT_PRIORITY: u8 = 99;
+
+/// Run the calling thread (and the threads it starts later) under the
+/// SCHED_FIFO real-time policy at `priority` (1..=99), so a busy machine
+/// cannot delay the 1 kHz loop by whole scheduler slices. Needs root or
+/// CAP_SYS_NICE; the error says why it was refused.
+pub fn set_realtime_priority(priority: u8) -> Result<(), String> {
+    if !(1..=MAX_RT_PRIORITY).contains(&priority) {
+        return Err(format!(
+            "real-time priority {priority} is outside 1..={MAX_RT_PRIORITY}"
+        ));
+    }
+    fifo(priority)
+}
+
+/// Back to normal (SCHED_OTHER) scheduling for the calling thread; a
+/// no-op where it was never raised.
+pub fn clear_realtime_priority() {
+    #[cfg(unix)]
+    {
+        let param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: as in `fifo`. Lowering one's own priority cannot fail
+        // for lack of privilege, and a failure leaves the policy as it was.
+        unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+    }
+}
+
+#[cfg(unix)]
+fn fifo(priority: u8) -> Result<(), String> {
+    let param = libc::sched_param {
+        sched_priority: priority as libc::c_int,
+    };
+    // SAFETY: pid 0 is the calling thread, and `param` is a valid
+    // sched_param that outlives the call.
+    let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "SCHED_FIFO priority {priority} refused: {} (needs root or CAP_SYS_NICE)",
+            std::io::Error::last_os_error()
+        ))
+    }
+}
+
+#[cfg(not(unix))]
+fn fifo(_priority: u8) -> Result<(), String> {
+    Err("real-time scheduling is only supported on Unix".into())
+}
+
 #[cfg(test)]
 mod tests {
     use super::Histogram;
@@ -153,5 +204,12 @@ mod tests {
         assert_eq!(h.max(), 5_000);
         assert_eq!(h.percentile(1.0), Some(5_000));
         assert_eq!(h.count(), 101);
+    }
+
+    #[test]
+    fn realtime_priority_out_of_range_is_refused_with_the_range() {
+        let e = super::set_realtime_priority(0).unwrap_err();
+        assert!(e.contains("1..=99"), "{e}");
+        assert!(super::set_realtime_priority(100).is_err());
     }
 }
