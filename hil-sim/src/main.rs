@@ -253,7 +253,7 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
     }
     println!(
         "Wrote {}/{{summary.json, report.md, <id>.csv, <id>.png}} for {} scenarios in {wall:.1} s",
-        a.out.display(),
+        a.out.display().to_string().trim_end_matches('/'),
         rep.results.len()
     );
     if failures.is_empty() {
