@@ -2,7 +2,7 @@
 //! kinematics, rendering in contact, task, `J^T`, encode the reply.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use firmware::core::{default_master_params, MasterCore, TickInput};
+use firmware::master::{default_master_params, MasterCore, TickInput};
 use firmware::{BoardConfig, Phantom};
 use protocol::frame::{encode_array, Decoder, MAX_FRAME};
 use protocol::{

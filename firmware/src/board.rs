@@ -10,8 +10,9 @@
 //! is high, negative when low ([`duty_to_torque`]), with `tau` in the
 //! joint's positive direction (the direction of increasing encoder counts).
 
-use crate::core::{MasterCore, TickInput};
+use crate::config::BoardConfig;
 use crate::kinematics::Kinematics;
+use crate::master::{MasterCore, TickInput};
 use embedded_hal::digital::OutputPin;
 use embedded_hal::pwm::SetDutyCycle;
 use embedded_io::{Read, ReadReady, Write};
@@ -49,8 +50,13 @@ pub struct PwmDirMotors<P, D> {
 }
 
 impl<P: SetDutyCycle, D: OutputPin> PwmDirMotors<P, D> {
-    /// `torque_limit_unm[j]` is the torque of joint `j` at full duty; use
-    /// the same limits as the core's `BoardConfig::torque_limit`.
+    /// Motors whose full-duty torques are the board's torque limits (the
+    /// limits [`MasterCore`] clips its commands to).
+    pub fn from_config(pwm: [P; 3], dir: [D; 3], cfg: &BoardConfig) -> Self {
+        Self::new(pwm, dir, cfg.torque_limits_unm())
+    }
+
+    /// `torque_limit_unm[j]` is the torque of joint `j` at full duty.
     pub fn new(pwm: [P; 3], dir: [D; 3], torque_limit_unm: [u32; 3]) -> Self {
         let mut scale_q32 = [0u64; 3];
         for j in 0..3 {
@@ -74,6 +80,11 @@ impl<P: SetDutyCycle, D: OutputPin> PwmDirMotors<P, D> {
         let mag = tau_unm.unsigned_abs().min(self.limit[j]) as u64;
         let d = (mag * self.scale_q32[j] + (1 << 31)) >> 32;
         d.min(u16::MAX as u64) as u16
+    }
+
+    /// Full-duty torque of each joint, uNm.
+    pub fn torque_limits_unm(&self) -> [u32; 3] {
+        self.limit
     }
 
     pub fn channels(&self) -> (&[P; 3], &[D; 3]) {

@@ -1,5 +1,7 @@
-//! Board configuration in SI units, converted to integers once in
-//! [`crate::core::MasterCore::new`] and [`crate::kinematics::Phantom::new`].
+//! Board configuration in SI units, converted to the tick's integer units
+//! once, by the methods below (DESIGN.md section 6), when
+//! [`crate::master::MasterCore::new`], [`crate::kinematics::Phantom::new`]
+//! and [`crate::board::PwmDirMotors::from_config`] build the board.
 
 /// A Cartesian axis of the device.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -79,8 +81,40 @@ impl Default for BoardConfig {
     }
 }
 
+impl BoardConfig {
+    /// Full-duty torque of each motor, uNm: the limit the core clips its
+    /// torque commands to and the torque the motor driver maps to full duty.
+    // Always inlined: a board's constant configuration then folds to
+    // constants instead of linking soft-float f64 routines.
+    #[inline(always)]
+    pub fn torque_limits_unm(&self) -> [u32; 3] {
+        let mut l = [0u32; 3];
+        for (l, &t) in l.iter_mut().zip(self.torque_limit.iter()) {
+            *l = si_to_int(t.abs(), 1e6).unsigned_abs();
+        }
+        l
+    }
+
+    /// Cartesian force limit per axis, uN.
+    #[inline]
+    pub fn force_limit_un(&self) -> i32 {
+        si_to_int(self.force_limit.abs(), 1e6)
+    }
+
+    /// Centering stiffness, Q16 uN/nm, and damping, Q16 uN per um/s
+    /// (N/m -> Q16 uN/nm is `* 65536 / 1000`; Ns/m -> Q16 is `* 65536`).
+    #[inline]
+    pub fn centering_q16(&self) -> (i32, i32) {
+        (
+            si_to_int(self.k_center.abs(), 65.536),
+            si_to_int(self.b_center.abs(), 65_536.0),
+        )
+    }
+}
+
 /// SI to a saturated integer in `per_unit` units, rounded to nearest; NaN
 /// becomes 0. Used only at initialisation.
+#[inline]
 pub(crate) fn si_to_int(x: f32, per_unit: f64) -> i32 {
     let v = x as f64 * per_unit;
     if v.is_nan() {

@@ -6,8 +6,9 @@
 //! - [`config`]: the board's SI configuration ([`config::BoardConfig`]).
 //! - [`kinematics`]: [`kinematics::Kinematics`], the PHANToM-style default
 //!   [`kinematics::Phantom`] and [`kinematics::Linear1Dof`].
-//! - [`core`]: [`core::MasterCore`], model rendering (paper eq. 4, section
-//!   4.2), task estimation (section 2.4), the baselines, watchdog, safety.
+//! - [`master`]: [`master::MasterCore`], model rendering (paper eq. 4,
+//!   section 4.2), task estimation (section 2.4), the baselines, watchdog,
+//!   safety; one module per part of the tick.
 //! - [`board`]: [`board::Board`] and the hardware traits.
 //! - [`fixed`]: the integer formats and helpers the tick uses.
 //! - [`emulated`]: in-memory encoders, PWM channels and pins for
@@ -38,12 +39,12 @@
 
 pub mod board;
 pub mod config;
-pub mod core;
 pub mod emulated;
 pub mod fixed;
 pub mod kinematics;
+pub mod master;
 
 pub use crate::board::{Board, BoardError, Encoders, MotorDrive, PwmDirMotors};
 pub use crate::config::{Axis, BoardConfig};
-pub use crate::core::{MasterCore, Telemetry, TickInput, TickOutput};
 pub use crate::kinematics::{Kinematics, Linear1Dof, Phantom};
+pub use crate::master::{default_master_params, MasterCore, Telemetry, TickInput, TickOutput};

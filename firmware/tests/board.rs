@@ -3,7 +3,7 @@
 
 use core::convert::Infallible;
 use firmware::board::{duty_to_torque, Board, Encoders, PwmDirMotors};
-use firmware::core::{default_master_params, MasterCore};
+use firmware::master::{default_master_params, MasterCore};
 use firmware::{BoardConfig, Phantom};
 use protocol::frame::{encode_array, Decoder};
 use protocol::{
@@ -93,14 +93,14 @@ fn send(serial: &mut Serial, p: &Packet) {
 #[test]
 fn board_answers_renders_and_drives_the_motors_as_documented() {
     let cfg = BoardConfig::default();
-    let limits_unm = cfg.torque_limit.map(|t| (t as f64 * 1e6) as u32);
+    let limits_unm = cfg.torque_limits_unm();
     let counts = Rc::new(Cell::new([0; 3]));
     let pwm = [0, 1, 2].map(|_| Pwm { max: 4000, duty: 0 });
     let dir = [0, 1, 2].map(|_| Pin(false));
     let mut board = Board::new(
         MasterCore::new(&cfg, Phantom::new(&cfg)),
         Enc(counts.clone()),
-        PwmDirMotors::new(pwm, dir, limits_unm),
+        PwmDirMotors::from_config(pwm, dir, &cfg),
         Serial::default(),
     );
     send(
@@ -147,7 +147,7 @@ fn board_answers_renders_and_drives_the_motors_as_documented() {
         "{} vs {expect} uN",
         t.f_m_un
     );
-    let tq = t.torques;
+    let tq = t.torques_unm;
     let (pwm, dir) = board.motors_mut().channels();
     for j in 0..3 {
         let back = duty_to_torque(pwm[j].duty, pwm[j].max, dir[j].0, limits_unm[j]);

@@ -1,7 +1,7 @@
 //! Physical claims of the master core, each measured (issue 3 item 9 and
 //! the safety items of item 6).
 
-use firmware::core::{default_master_params, MasterCore, TickInput, TickOutput};
+use firmware::master::{default_master_params, MasterCore, TickInput, TickOutput};
 use firmware::{Axis, BoardConfig, Linear1Dof};
 use protocol::frame::FrameError;
 use protocol::{
@@ -176,11 +176,11 @@ fn removal_while_pressing_fades_to_the_hand_over_t_fade() {
         prev = f;
         let t = b.core.telemetry();
         if k < 301 {
-            assert!(t.x_obj.is_some() && f < 0.0, "still fading at {k} ms");
+            assert!(t.x_obj().is_some() && f < 0.0, "still fading at {k} ms");
         }
     }
     let t = b.core.telemetry();
-    assert_eq!(t.x_obj, None, "object removed after t_fade");
+    assert_eq!(t.x_obj(), None, "object removed after t_fade");
     assert_eq!(b.f(), 0.0);
     println!(
         "removal: largest per-tick force change {:.3} mN",
@@ -195,10 +195,10 @@ fn removal_out_of_contact_is_immediate_and_placement_in_front_is_immediate() {
     let mut b = Bench::new();
     b.set_x(0.005);
     b.tick(Some(0.010), 1);
-    assert_eq!(b.core.telemetry().x_obj, Some(Pos::from_raw(10_000)));
+    assert_eq!(b.core.telemetry().x_obj(), Some(Pos::from_raw(10_000)));
     assert!(!b.core.telemetry().transition);
     b.tick(None, 2);
-    assert_eq!(b.core.telemetry().x_obj, None);
+    assert_eq!(b.core.telemetry().x_obj(), None);
     assert!(!b.core.telemetry().transition);
 }
 
@@ -285,8 +285,8 @@ fn task_is_consistent_with_the_model() {
             -t.f_m_un
         );
         if let Some(Packet::MasterToHost(m)) = out.tx {
-            assert_eq!(m.x_task, t.x_proxy);
-            assert_eq!(m.f_task, t.f_task);
+            assert_eq!(m.x_task, t.x_proxy());
+            assert_eq!(m.f_task, t.f_task());
         }
     }
 }
@@ -496,7 +496,7 @@ fn force_and_torque_limits_hold() {
         assert!(out.torques[0].abs() <= 500_000, "torque limit 0.5");
     }
     assert_eq!(core.telemetry().f_m_un, -20_000_000);
-    assert_eq!(core.telemetry().torques[0], -500_000);
+    assert_eq!(core.telemetry().torques_unm[0], -500_000);
 }
 
 #[test]

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{hello, Rig, Worst};
-use firmware::core::{default_master_params, MasterCore};
+use firmware::master::{default_master_params, MasterCore};
 use firmware::{Axis, BoardConfig, Linear1Dof, Phantom};
 use protocol::{Architecture, Force, HostToMaster, MasterParams, Model, Packet, Pos, Vel};
 

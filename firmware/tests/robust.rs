@@ -1,7 +1,7 @@
 //! No input makes the core panic or break its limits: arbitrary encoder
 //! counts, clocks, packets, refused frames and raw bytes (proptest).
 
-use firmware::core::{MasterCore, TickInput};
+use firmware::master::{MasterCore, TickInput};
 use firmware::{Axis, BoardConfig, Kinematics, Linear1Dof, Phantom};
 use proptest::prelude::*;
 use protocol::frame::{Decoder, FrameError};

@@ -69,20 +69,16 @@ pub type SimMasterBoard = Board<Phantom, EmulatedEncoders, SimMotors, SimSerial>
 
 /// Full-duty torque of each joint, uNm (what the firmware core also uses).
 pub fn torque_limits_unm(cfg: &BoardConfig) -> [u32; 3] {
-    let mut l = [0u32; 3];
-    for (o, &t) in l.iter_mut().zip(cfg.torque_limit.iter()) {
-        *o = (t.abs() as f64 * 1e6).round().min(u32::MAX as f64) as u32;
-    }
-    l
+    cfg.torque_limits_unm()
 }
 
 /// The firmware's board with the PHANToM kinematics of `cfg`.
 pub fn master_board(cfg: &BoardConfig) -> SimMasterBoard {
     let core = MasterCore::new(cfg, Phantom::new(cfg));
-    let motors = PwmDirMotors::new(
+    let motors = PwmDirMotors::from_config(
         [EmulatedPwm::new(PWM_MAX_DUTY); 3],
         [EmulatedPin::default(); 3],
-        torque_limits_unm(cfg),
+        cfg,
     );
     Board::new(
         core,
@@ -257,7 +253,7 @@ mod tests {
         let hello = Packet::Hello(Hello {
             version: PROTOCOL_VERSION,
             architecture: Architecture::ModelMediated,
-            params: firmware::core::default_master_params(),
+            params: firmware::master::default_master_params(),
         });
         board.receive(1000, &frame(&hello), &mut arm, &mut out);
         match decode(&out).as_slice() {

@@ -30,7 +30,7 @@ use crate::plant::{
 };
 use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::{JumpEvent, RunInfo, Sample, Trace};
-use firmware::core::Telemetry;
+use firmware::master::Telemetry;
 use firmware::BoardConfig;
 
 /// Why a run could not be completed.
@@ -150,15 +150,15 @@ pub(crate) fn plant_sample(
         x_m: master.x,
         v_m: master.v,
         f_m: master.f_motor,
-        x_proxy: tel.x_proxy.to_si(),
-        x_obj_master: tel.x_obj.map(|p| p.to_si()),
+        x_proxy: tel.x_proxy().to_si(),
+        x_obj_master: tel.x_obj().map(|p| p.to_si()),
         x_s: arm.x,
         v_s: arm.v,
         f_e: env.force(arm.x_tool, arm.v_tool),
         f_sensor,
         x_env: env.surface(),
-        x_task: tel.x_proxy.to_si(),
-        f_task: tel.f_task.to_si(),
+        x_task: tel.x_proxy().to_si(),
+        f_task: tel.f_task().to_si(),
         f_cmd: arm.f_cmd,
         watchdog: tel.watchdog,
         ..Sample::default()

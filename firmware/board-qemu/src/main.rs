@@ -27,7 +27,7 @@ use core::sync::atomic::{compiler_fence, AtomicU32, Ordering};
 use cortex_m_rt::{entry, exception};
 use firmware::board::{Board, BoardError, PwmDirMotors};
 use firmware::config::BoardConfig;
-use firmware::core::{default_master_params, MasterCore};
+use firmware::master::{default_master_params, MasterCore};
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::kinematics::Phantom;
 use hio::{failure, Line};
@@ -389,15 +389,7 @@ fn main() -> ! {
     }
 
     let cfg = BoardConfig::default();
-    let mut limit_unm = [0u32; 3];
-    for (l, &t) in limit_unm.iter_mut().zip(&cfg.torque_limit) {
-        *l = plant::round(t.abs() * 1e6).unsigned_abs();
-    }
-    let motors = PwmDirMotors::new(
-        [EmulatedPwm::new(MAX_DUTY); 3],
-        Default::default(),
-        limit_unm,
-    );
+    let motors = PwmDirMotors::from_config([EmulatedPwm::new(MAX_DUTY); 3], Default::default(), &cfg);
     let core = MasterCore::new(&cfg, Phantom::new(&cfg));
     // The board state lives in .bss like on a real board, so the static
     // RAM figure covers it.

@@ -8,7 +8,7 @@ use core::hint::black_box;
 use cortex_m::peripheral::SYST;
 use embedded_io::{Read, ReadReady, Write};
 use firmware::board::MotorDrive;
-use firmware::core::TickInput;
+use firmware::master::TickInput;
 use firmware::fixed::{div1000_round, sincos};
 use firmware::kinematics::Kinematics;
 use protocol::frame::{encode, encode_array, Decoder, CRC};
@@ -73,7 +73,7 @@ pub fn report(
     let hello = Packet::Hello(protocol::Hello {
         version: protocol::PROTOCOL_VERSION,
         architecture: protocol::Architecture::ModelMediated,
-        params: firmware::core::default_master_params(),
+        params: firmware::master::default_master_params(),
     });
     let mut fresh = board.core().clone();
     show("core_receive_hello", || {

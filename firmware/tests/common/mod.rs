@@ -3,7 +3,7 @@
 //! independent of the fixed-point core, plus a rig that drives both.
 #![allow(dead_code)]
 
-use firmware::core::{MasterCore, TickInput};
+use firmware::master::{MasterCore, TickInput};
 use firmware::Kinematics;
 use protocol::{Architecture, Hello, HostToMaster, MasterParams, Model, Packet, PROTOCOL_VERSION};
 

@@ -1,0 +1,388 @@
+//! The pure master control core: one [`MasterCore::tick`] per millisecond.
+//!
+//! Per tick ([`MasterCore::tick`] is this pipeline, one module per part):
+//! kinematics ([`measure`]) -> the newest host packet and the link watchdog
+//! ([`session`], [`watchdog`]) -> the object rendered through model jumps
+//! (paper section 4.2, [`jump`]) -> haptic proxy (paper eq. 4) or a
+//! baseline coupling, and the task (paper 2.4) ([`render`]) -> session
+//! fades, force limit and centering of the two other axes ([`force`]) ->
+//! `J^T` -> torque limit -> the outgoing packet ([`packet`]).
+//!
+//! Units inside: nm, um/s, uN, uNm (see [`crate::fixed`]). Every gain and
+//! time is converted to these units once, in [`MasterCore::new`] and when a
+//! `Hello` opens a session; the tick only multiplies, shifts and compares.
+//!
+//! # Receiving
+//! Packets reach the core either through [`TickInput::rx`] (one per tick)
+//! or through [`MasterCore::receive`] (any number, in arrival order, before
+//! the tick; this is what [`crate::board::Board`] does). A handshake is
+//! answered at once; of the `HostToMaster` packets only the newest in-order
+//! one is applied, at the next tick, after the encoders are read. A model
+//! jump is recognised by a change of `jump_epoch` (or, defensively, of the
+//! model kind); several jumps between two ticks render as one.
+//!
+//! # Sessions
+//! Until a `Hello` with our protocol version is accepted the core commands
+//! zero torque and sends nothing but answers. A `Hello` (first or re-sent
+//! after a host restart) opens a new session: parameters from the `Hello`,
+//! model `NoObject`, sequence numbers restart. A new session never steps
+//! the force: the force commanded at the switch (`f_carry`) fades out
+//! linearly over the new `t_fade`, while the new session's force fades in
+//! over `t_fade` from its first `HostToMaster` (the watchdog ramp below
+//! starts at 0 in a new session). If the old session rendered a model,
+//! the fading push is also capped by the old wall, `Kp_m,old (x_proxy,old -
+//! x_m)`: a hand that backs off the old contact point feels nothing, as in
+//! a removal (paper 4.2), instead of being pushed by a frozen force. The
+//! centering spring fades in over `t_fade` at the first session (and after
+//! a safe state).
+//!
+//! # Watchdog
+//! `watchdog_ms` without a valid `HostToMaster` trips the watchdog: the
+//! architecture's force fades to zero over `t_fade` (the model stays as it
+//! was). When packets resume it fades back in over `t_fade`, starting from
+//! wherever the fade out had got to, so neither edge steps the force.
+//!
+//! # Safe state
+//! A handshake with another protocol version (`FrameError::VersionMismatch`
+//! from the decoder, or a `Hello` whose version differs) closes the session
+//! and commands zero torque at once (motors off), answers
+//! `HelloAck{accepted: false}` and `Status{VersionMismatch, detail: peer
+//! version}`, then `Status{SafeState}` once a second. Only a `Hello` with
+//! our version leaves the safe state.
+
+mod force;
+mod jump;
+mod measure;
+mod packet;
+mod params;
+mod render;
+mod session;
+mod telemetry;
+mod watchdog;
+
+pub use params::default_master_params;
+pub use session::FIRMWARE_VERSION;
+pub use telemetry::Telemetry;
+
+use crate::config::{Axis, BoardConfig};
+use crate::fixed::{limit, mul_shr};
+use crate::kinematics::Kinematics;
+use force::{Carry, Centering, ForceLimit};
+use jump::JumpRenderer;
+use measure::Measurement;
+use packet::{Outgoing, TaskReport};
+use params::SessionParams;
+use protocol::frame::FrameError;
+use protocol::{Architecture, MasterParams, Model, Packet, StatusCode, PROTOCOL_VERSION};
+use render::{architecture_force_un, haptic_proxy_nm, task_force_un, SlaveState};
+use session::{hello_ack, Session};
+use watchdog::{LinkEvent, LinkWatchdog};
+
+/// Inputs of one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickInput {
+    /// Board clock, us (wraps).
+    pub now_us: u32,
+    /// Joint encoder counts.
+    pub encoders: [i32; 3],
+    /// A packet (or refused frame) that arrived since the last tick.
+    pub rx: Option<Result<Packet, FrameError>>,
+}
+
+/// Outputs of one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickOutput {
+    /// Joint torque commands, uNm, within the configured torque limits.
+    pub torques: [i32; 3],
+    /// The packet to send this tick.
+    pub tx: Option<Packet>,
+}
+
+/// What the last tick rendered (telemetry, and the force a new session
+/// carries over).
+#[derive(Debug, Clone, Copy)]
+struct Shown {
+    proxy_nm: i32,
+    f_task_un: i32,
+    /// Force along the rendered axis, uN.
+    f_m_un: i32,
+    torques_unm: [i32; 3],
+}
+
+/// The master-side controller of the paper (sections 2.3, 2.4, 4.2).
+#[derive(Debug, Clone)]
+pub struct MasterCore<K: Kinematics> {
+    kin: K,
+    /// The axis that renders the model (an enum, so indexing with it
+    /// needs no bounds check).
+    axis: Axis,
+    /// Tip position at encoder counts 0, nm.
+    home_nm: [i32; 3],
+    torque_limit_unm: [i32; 3],
+    board_f_max_un: i32,
+    device_id: u32,
+    meas: Measurement,
+    session: Session,
+    watchdog: LinkWatchdog,
+    jump: JumpRenderer,
+    slave: SlaveState,
+    carry: Option<Carry>,
+    force_limit: ForceLimit,
+    centering: Centering,
+    out: Outgoing,
+    shown: Shown,
+}
+
+/// Received object of a model, nm.
+fn target_nm(model: &Model) -> Option<i32> {
+    match *model {
+        Model::NoObject => None,
+        Model::Wall { x_obj } => Some(x_obj.raw().saturating_mul(1000)),
+    }
+}
+
+impl<K: Kinematics> MasterCore<K> {
+    /// A core for the device `cfg` with kinematics `kin`; no session yet.
+    pub fn new(cfg: &BoardConfig, mut kin: K) -> Self {
+        let home_nm = kin.forward([0; 3]);
+        let axis = cfg.axis;
+        let (k_center_q16, b_center_q16) = cfg.centering_q16();
+        let mut torque_limit_unm = [0i32; 3];
+        for (t, &l) in torque_limit_unm
+            .iter_mut()
+            .zip(cfg.torque_limits_unm().iter())
+        {
+            *t = l.min(i32::MAX as u32) as i32;
+        }
+        Self {
+            kin,
+            axis,
+            home_nm,
+            torque_limit_unm,
+            board_f_max_un: cfg.force_limit_un(),
+            device_id: cfg.device_id,
+            meas: Measurement::new(),
+            session: Session::new(),
+            watchdog: LinkWatchdog::new(0),
+            jump: JumpRenderer::new(),
+            slave: SlaveState::at(0),
+            carry: None,
+            force_limit: ForceLimit::new(),
+            centering: Centering::new(axis, home_nm, k_center_q16, b_center_q16),
+            out: Outgoing::new(),
+            shown: Shown {
+                proxy_nm: 0,
+                f_task_un: 0,
+                f_m_un: 0,
+                torques_unm: [0; 3],
+            },
+        }
+    }
+
+    /// The kinematics (for example to read its configuration).
+    pub fn kinematics(&self) -> &K {
+        &self.kin
+    }
+
+    /// Take one received packet or refused frame (see the module docs).
+    pub fn receive(&mut self, now_us: u32, rx: Result<Packet, FrameError>) {
+        match rx {
+            Err(FrameError::VersionMismatch { got }) => self.enter_safe(now_us, got),
+            // Other refused frames are counted by the decoder; the watchdog
+            // covers a link that only delivers garbage.
+            Err(_) => {}
+            Ok(Packet::Hello(h)) if h.version != PROTOCOL_VERSION => {
+                self.enter_safe(now_us, h.version)
+            }
+            Ok(Packet::Hello(h)) => self.open_session(now_us, h.architecture, &h.params),
+            Ok(Packet::HostToMaster(h)) => {
+                if self.session.receive(now_us, h) {
+                    self.watchdog.heard(now_us);
+                }
+            }
+            Ok(_) => {}
+        }
+    }
+
+    /// One control period.
+    pub fn tick(&mut self, input: &TickInput) -> TickOutput {
+        let now = input.now_us;
+        if let Some(rx) = input.rx {
+            self.receive(now, rx);
+        }
+        self.meas.update(&mut self.kin, now, input.encoders);
+        let Some(params) = self.session.params() else {
+            return self.idle(now);
+        };
+        let x_m = self.x_m_nm();
+        self.apply_host(now, x_m, &params);
+        let x_obj = self.jump.render(now, x_m, &params);
+        let proxy = haptic_proxy_nm(x_obj, x_m);
+        let v_m = self.meas.v_um_s[self.axis.index()];
+        let f_arch = architecture_force_un(&params, x_m, v_m, proxy, &self.slave);
+        let gain = self.watchdog.gain_q30(now, &params.t_fade);
+        let f_task = task_force_un(&params, x_m, proxy, gain);
+        let f_m = self.axis_force_un(now, x_m, mul_shr::<30>(f_arch, gain), &params);
+        let f = self
+            .centering
+            .forces_un(now, &params.t_fade, f_m, params.f_max_un, &self.meas);
+        let torques = self.joint_torques_unm(f);
+        self.shown = Shown {
+            proxy_nm: proxy,
+            f_task_un: f_task,
+            f_m_un: f_m,
+            torques_unm: torques,
+        };
+        let report = TaskReport {
+            x_task_nm: proxy,
+            f_task_un: f_task,
+            x_m_nm: x_m,
+            v_m_um_s: v_m,
+            arch: params.arch,
+        };
+        TickOutput {
+            torques,
+            tx: Some(self.out.next(now, &report)),
+        }
+    }
+
+    /// No session: zero torque, only answers (and the safe state's status).
+    #[cold]
+    #[inline(never)]
+    fn idle(&mut self, now_us: u32) -> TickOutput {
+        self.shown = Shown {
+            proxy_nm: self.x_m_nm(),
+            f_task_un: 0,
+            f_m_un: 0,
+            torques_unm: [0; 3],
+        };
+        if self.session.safe_status_due(now_us) {
+            self.out.status(StatusCode::SafeState, 0);
+        }
+        TickOutput {
+            torques: [0; 3],
+            tx: self.out.pop_event(),
+        }
+    }
+
+    fn x_m_nm(&self) -> i32 {
+        self.meas.p_nm[self.axis.index()].saturating_sub(self.home_nm[self.axis.index()])
+    }
+
+    /// Applies the newest host packet (slave state, and the model of paper
+    /// eq. 3 through the jump renderer) and runs the watchdog.
+    fn apply_host(&mut self, now_us: u32, x_m_nm: i32, p: &SessionParams) {
+        let applied = match self.session.take_pending() {
+            Some(h) => {
+                self.slave = SlaveState::from_host(&h);
+                let target = target_nm(&h.model);
+                self.jump.receive(now_us, x_m_nm, h.jump_epoch, target, p);
+                true
+            }
+            None => false,
+        };
+        match self
+            .watchdog
+            .on_tick(now_us, applied, p.watchdog_us, &p.t_fade)
+        {
+            LinkEvent::None => {}
+            LinkEvent::Recovered => {
+                self.out.status(StatusCode::LinkRecovered, 0);
+                let gain = self.watchdog.gain_q30(now_us, &p.t_fade);
+                if self.jump.reintroduce_at_hand(now_us, x_m_nm, gain, p) {
+                    self.watchdog.restore_full(now_us);
+                }
+            }
+            LinkEvent::TimedOut => self
+                .out
+                .status(StatusCode::WatchdogTimeout, p.watchdog_us / 1000),
+        }
+    }
+
+    /// The faded architecture force plus a closed session's fading force,
+    /// within the force limit: the force shown along the rendered axis.
+    fn axis_force_un(&mut self, now_us: u32, x_m_nm: i32, f_un: i32, p: &SessionParams) -> i32 {
+        let mut f = f_un;
+        if let Some(c) = self.carry {
+            let (f_carry, done) = c.force_un(now_us, x_m_nm, &p.t_fade);
+            f = f.saturating_add(f_carry);
+            if done {
+                self.carry = None;
+            }
+        }
+        let (f, status) = self.force_limit.apply(now_us, f, p.f_max_un);
+        if let Some(detail) = status {
+            self.out.status(StatusCode::ForceLimit, detail);
+        }
+        f
+    }
+
+    /// `J^T` and the torque limit.
+    fn joint_torques_unm(&self, f_un: [i32; 3]) -> [i32; 3] {
+        let mut tq = self.kin.jt(f_un);
+        for (t, &l) in tq.iter_mut().zip(self.torque_limit_unm.iter()) {
+            *t = limit(*t, l);
+        }
+        tq
+    }
+
+    /// Model `NoObject`, slave at the hand.
+    fn reset_model(&mut self) {
+        self.jump = JumpRenderer::new();
+        self.slave = SlaveState::at(self.x_m_nm());
+    }
+
+    fn enter_safe(&mut self, now_us: u32, got: u16) {
+        self.session.enter_safe(now_us);
+        self.centering.stop();
+        self.carry = None;
+        self.reset_model();
+        self.out.clear_events();
+        self.out.push(hello_ack(self.device_id, false));
+        self.out.status(StatusCode::VersionMismatch, got as u32);
+    }
+
+    fn open_session(&mut self, now_us: u32, arch: Architecture, p: &MasterParams) {
+        let params = SessionParams::from_hello(arch, p, self.board_f_max_un);
+        // Whatever was commanded fades out over the new t_fade.
+        self.carry = match self.session.params() {
+            Some(old) if self.shown.f_m_un != 0 => Some(Carry::new(
+                self.shown.f_m_un,
+                now_us,
+                old.model_mediated()
+                    .then_some((self.shown.proxy_nm, old.kp_m_q16)),
+            )),
+            _ => None,
+        };
+        self.centering.start(now_us);
+        self.session.open(params);
+        self.out.restart_seq();
+        self.watchdog.restart(now_us);
+        self.reset_model();
+        self.out.push(hello_ack(self.device_id, true));
+    }
+
+    /// Current state for logs and tests.
+    pub fn telemetry(&self) -> Telemetry {
+        let (rx_applied, rx_dropped, rx_lost) = self.session.rx_counters();
+        let params = self.session.params();
+        Telemetry {
+            x_m_nm: self.x_m_nm(),
+            v_m_um_s: self.meas.v_um_s[self.axis.index()],
+            f_m_un: self.shown.f_m_un,
+            x_proxy_nm: self.shown.proxy_nm,
+            x_obj_nm: self.jump.rendered_nm(),
+            f_task_un: self.shown.f_task_un,
+            torques_unm: self.shown.torques_unm,
+            watchdog: self.watchdog.tripped(),
+            safe: self.session.safe(),
+            rtt_us: self.session.rtt_us(),
+            session: params.is_some(),
+            architecture: params.map_or(Architecture::ModelMediated, |p| p.arch),
+            transition: self.jump.in_transition(),
+            rx_applied,
+            rx_dropped,
+            rx_lost,
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! The outgoing packet: event packets (handshake answers and status) first,
+//! else the periodic `MasterToHost` with the task (paper section 2.4).
+
+use crate::fixed::div1000_round;
+use protocol::{
+    Architecture, DeviceKind, Force, MasterToHost, Packet, Pos, Status, StatusCode, Vel,
+};
+
+/// What the periodic packet reports, in internal units.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TaskReport {
+    pub x_task_nm: i32,
+    pub f_task_un: i32,
+    pub x_m_nm: i32,
+    pub v_m_um_s: i32,
+    pub arch: Architecture,
+}
+
+/// Event packets waiting to be sent, and the periodic packets' sequence.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Outgoing {
+    events: [Option<Packet>; 4],
+    seq: u16,
+}
+
+impl Outgoing {
+    pub const fn new() -> Self {
+        Self {
+            events: [None; 4],
+            seq: 0,
+        }
+    }
+
+    /// Queues an event packet; when full the newest replaces the last.
+    pub fn push(&mut self, p: Packet) {
+        if let Some(slot) = self.events.iter_mut().find(|s| s.is_none()) {
+            *slot = Some(p);
+        } else {
+            self.events[3] = Some(p);
+        }
+    }
+
+    pub fn status(&mut self, code: StatusCode, detail: u32) {
+        self.push(Packet::Status(Status {
+            device: DeviceKind::Master,
+            code,
+            detail,
+        }));
+    }
+
+    /// Drops the queued events (the safe state answers afresh).
+    pub fn clear_events(&mut self) {
+        self.events = [None; 4];
+    }
+
+    /// A new session numbers its periodic packets from 0.
+    pub fn restart_seq(&mut self) {
+        self.seq = 0;
+    }
+
+    /// The oldest queued event.
+    #[inline]
+    pub fn pop_event(&mut self) -> Option<Packet> {
+        // Usually empty: skip moving the 4 slots.
+        self.events[0].as_ref()?;
+        let p = self.events[0].take();
+        self.events.rotate_left(1);
+        p
+    }
+
+    /// The packet of a tick in a session: an event, else the periodic one.
+    #[inline]
+    pub fn next(&mut self, now_us: u32, r: &TaskReport) -> Packet {
+        match self.pop_event() {
+            Some(p) => p,
+            None => self.periodic(now_us, r),
+        }
+    }
+
+    fn periodic(&mut self, now_us: u32, r: &TaskReport) -> Packet {
+        let seq = self.seq;
+        self.seq = seq.wrapping_add(1);
+        Packet::MasterToHost(MasterToHost {
+            seq,
+            t_master_us: now_us,
+            x_task: Pos::from_raw(div1000_round(r.x_task_nm)),
+            f_task: Force::from_raw(div1000_round(r.f_task_un)),
+            x_m: Pos::from_raw(div1000_round(r.x_m_nm)),
+            v_m: Vel::from_raw(r.v_m_um_s),
+            architecture: r.arch,
+        })
+    }
+}

@@ -1,0 +1,98 @@
+//! Session parameters: the paper's defaults in wire units, and their
+//! conversion to the tick's internal units, done once per `Hello`.
+
+use crate::fixed::{sat, Ramp};
+use protocol::{Architecture, Force, MasterParams};
+
+/// The paper's master parameters (Table 1, DESIGN.md section 3) in the
+/// wire units of [`MasterParams`]; the host normally sends its own.
+pub const fn default_master_params() -> MasterParams {
+    MasterParams {
+        kp_m: 4_000_000,
+        t_move_ms: 500,
+        t_fade_ms: 300,
+        watchdog_ms: 50,
+        alpha_milli: 100,
+        kp_pp: 2_000_000,
+        kv_pp: 10_000,
+        f_max: Force::from_raw(20_000),
+    }
+}
+
+/// Session parameters in internal units (DESIGN.md section 6).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SessionParams {
+    pub arch: Architecture,
+    /// Model stiffness `Kp_m`, Q16 uN/nm.
+    pub kp_m_q16: i32,
+    /// Position-position baseline gains: Q16 uN/nm and Q16 uN per um/s.
+    pub kp_pp_q16: i32,
+    pub kv_pp_q16: i32,
+    /// Position-force force scale `alpha`, Q16.
+    pub alpha_q16: i32,
+    /// Duration of a detection move (`t_move`) and of every fade (`t_fade`).
+    pub t_move: Ramp,
+    pub t_fade: Ramp,
+    pub watchdog_us: u32,
+    /// Cartesian force limit: the smaller of the host's and the board's, uN.
+    pub f_max_un: i32,
+}
+
+/// Stiffness mN/m -> Q16 uN/nm (`* 65536 / 1e6` = `* 8192 / 125000`),
+/// rounded and saturated. Split so that only 32-bit divisions are needed:
+/// a 64-bit one is a ~1 KB library routine on the M4.
+fn stiffness_q16(mn_per_m: u32) -> i32 {
+    let (q, r) = (mn_per_m / 125_000, mn_per_m % 125_000);
+    sat(q as i64 * 8192 + ((r * 8192 + 62_500) / 125_000) as i64)
+}
+
+/// `x * 65536 / 1000`, rounded and saturated, with 32-bit divisions only.
+fn milli_to_q16(x: u32) -> i32 {
+    let (q, r) = (x / 1000, x % 1000);
+    sat(q as i64 * 65_536 + ((r * 65_536 + 500) / 1000) as i64)
+}
+
+impl SessionParams {
+    pub fn from_hello(arch: Architecture, p: &MasterParams, board_f_max_un: i32) -> Self {
+        let f_host_un = (p.f_max.raw() as i64 * 1000)
+            .unsigned_abs()
+            .min(i32::MAX as u64) as i32;
+        Self {
+            arch,
+            kp_m_q16: stiffness_q16(p.kp_m),
+            kp_pp_q16: stiffness_q16(p.kp_pp),
+            // mNs/m -> Q16 (Ns/m = uN per um/s).
+            kv_pp_q16: milli_to_q16(p.kv_pp),
+            alpha_q16: milli_to_q16(p.alpha_milli as u32),
+            t_move: Ramp::new(p.t_move_ms as u32 * 1000),
+            t_fade: Ramp::new(p.t_fade_ms as u32 * 1000),
+            watchdog_us: p.watchdog_ms as u32 * 1000,
+            f_max_un: f_host_un.min(board_f_max_un),
+        }
+    }
+
+    pub fn model_mediated(&self) -> bool {
+        self.arch == Architecture::ModelMediated
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{milli_to_q16, stiffness_q16};
+    use crate::fixed::sat;
+
+    #[test]
+    fn handshake_conversions_equal_the_64_bit_formulas() {
+        let mut x = 0u32;
+        loop {
+            let k = sat(((x as u64 * 65_536 + 500_000) / 1_000_000) as i64);
+            assert_eq!(stiffness_q16(x), k, "kp {x}");
+            let m = sat(((x as u64 * 65_536 + 500) / 1000) as i64);
+            assert_eq!(milli_to_q16(x), m, "milli {x}");
+            if x == u32::MAX {
+                break;
+            }
+            x = x.saturating_mul(7).saturating_add(13);
+        }
+    }
+}

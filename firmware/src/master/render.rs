@@ -1,0 +1,76 @@
+//! Proxy and task rendering: the haptic proxy of paper eq. (4), the task
+//! estimate of paper section 2.4, and the two baseline couplings the paper
+//! compares against (position-position, position-force).
+
+use super::params::SessionParams;
+use crate::fixed::{limit, mul_shr};
+use protocol::{Architecture, HostToMaster};
+
+/// The slave's state from the newest applied `HostToMaster`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SlaveState {
+    pub x_s_nm: i32,
+    pub v_s_um_s: i32,
+    pub f_e_un: i32,
+}
+
+impl SlaveState {
+    /// At rest at the hand (no slave heard yet in this session).
+    pub const fn at(x_m_nm: i32) -> Self {
+        Self {
+            x_s_nm: x_m_nm,
+            v_s_um_s: 0,
+            f_e_un: 0,
+        }
+    }
+
+    pub fn from_host(h: &HostToMaster) -> Self {
+        Self {
+            x_s_nm: h.x_s.raw().saturating_mul(1000),
+            v_s_um_s: h.v_s.raw(),
+            f_e_un: h.f_e.raw().saturating_mul(1000),
+        }
+    }
+}
+
+/// Haptic proxy, paper eq. (4): the hand's position clipped to the rendered
+/// object (`None` = free space, the proxy is the hand).
+#[inline]
+pub(crate) fn haptic_proxy_nm(x_obj_nm: Option<i32>, x_m_nm: i32) -> i32 {
+    match x_obj_nm {
+        Some(o) => o.min(x_m_nm),
+        None => x_m_nm,
+    }
+}
+
+/// The architecture's force on the hand along the rendered axis, uN,
+/// before fades and limits (`<= 0` pushes the hand back).
+#[inline]
+pub(crate) fn architecture_force_un(
+    p: &SessionParams,
+    x_m_nm: i32,
+    v_m_um_s: i32,
+    proxy_nm: i32,
+    slave: &SlaveState,
+) -> i32 {
+    match p.arch {
+        Architecture::ModelMediated => mul_shr::<16>(proxy_nm.saturating_sub(x_m_nm), p.kp_m_q16),
+        Architecture::PositionPosition => {
+            let fp = mul_shr::<16>(slave.x_s_nm.saturating_sub(x_m_nm), p.kp_pp_q16);
+            let fv = mul_shr::<16>(slave.v_s_um_s.saturating_sub(v_m_um_s), p.kv_pp_q16);
+            fp.saturating_add(fv)
+        }
+        // Environment force pushes the hand back, scaled by alpha.
+        Architecture::PositionForce => mul_shr::<16>(slave.f_e_un, p.alpha_q16).saturating_neg(),
+    }
+}
+
+/// Task estimate (paper section 2.4): `F_task = Kp_m (x_m - x_proxy)`,
+/// faded by the watchdog gain and limited like the force actually
+/// displayed, so a hand that sank in while the watchdog had the force off
+/// does not ask the slave for a push the operator never felt.
+#[inline]
+pub(crate) fn task_force_un(p: &SessionParams, x_m_nm: i32, proxy_nm: i32, gain_q30: i32) -> i32 {
+    let f = mul_shr::<16>(x_m_nm.saturating_sub(proxy_nm), p.kp_m_q16);
+    limit(mul_shr::<30>(f, gain_q30), p.f_max_un)
+}
