@@ -11,6 +11,7 @@
 //! joint's positive direction (the direction of increasing encoder counts).
 
 use crate::config::BoardConfig;
+use crate::emulated::{EmulatedPin, EmulatedPwm};
 use crate::kinematics::Kinematics;
 use crate::master::{MasterCore, TickInput};
 use embedded_hal::digital::OutputPin;
@@ -49,6 +50,26 @@ pub struct PwmDirMotors<P, D> {
     scale_q32: [u64; 3],
 }
 
+/// `(max_duty << 32) / limit` (0 for a zero limit) by shift and subtract:
+/// a 64-bit division is a ~1 KB library routine on the M4.
+fn duty_scale_q32(max_duty: u16, limit: u32) -> u64 {
+    if limit == 0 {
+        return 0;
+    }
+    let l = limit as u64;
+    let mut q = (max_duty as u32 / limit) as u64;
+    let mut r = (max_duty as u32 % limit) as u64;
+    for _ in 0..32 {
+        r <<= 1;
+        q <<= 1;
+        if r >= l {
+            r -= l;
+            q |= 1;
+        }
+    }
+    q
+}
+
 impl<P: SetDutyCycle, D: OutputPin> PwmDirMotors<P, D> {
     /// Motors whose full-duty torques are the board's torque limits (the
     /// limits [`MasterCore`] clips its commands to).
@@ -60,11 +81,7 @@ impl<P: SetDutyCycle, D: OutputPin> PwmDirMotors<P, D> {
     pub fn new(pwm: [P; 3], dir: [D; 3], torque_limit_unm: [u32; 3]) -> Self {
         let mut scale_q32 = [0u64; 3];
         for j in 0..3 {
-            let max = pwm[j].max_duty_cycle() as u64;
-            scale_q32[j] = match torque_limit_unm[j] {
-                0 => 0,
-                l => (max << 32) / l as u64,
-            };
+            scale_q32[j] = duty_scale_q32(pwm[j].max_duty_cycle(), torque_limit_unm[j]);
         }
         Self {
             pwm,
@@ -113,6 +130,19 @@ impl<P: SetDutyCycle, D: OutputPin> MotorDrive for PwmDirMotors<P, D> {
     }
 }
 
+impl PwmDirMotors<EmulatedPwm, EmulatedPin> {
+    /// Torques the emulated motors produce now, uNm ([`duty_to_torque`] of
+    /// each channel): what a simulator applies to its plant.
+    pub fn torques_unm(&self) -> [i32; 3] {
+        let mut t = [0; 3];
+        for (j, tj) in t.iter_mut().enumerate() {
+            let (pwm, dir) = (&self.pwm[j], &self.dir[j]);
+            *tj = duty_to_torque(pwm.duty, pwm.max, dir.high, self.limit[j]);
+        }
+        t
+    }
+}
+
 /// Inverse of the PWM mapping: the torque (uNm) a motor with full-duty
 /// torque `limit_unm` produces at `duty` of `max_duty`, direction pin
 /// `dir_high`. Exact within half a duty step.
@@ -120,7 +150,11 @@ pub fn duty_to_torque(duty: u16, max_duty: u16, dir_high: bool, limit_unm: u32) 
     if max_duty == 0 {
         return 0;
     }
-    let mag = (duty.min(max_duty) as u64 * limit_unm as u64 / max_duty as u64) as i64;
+    // duty * limit / max as duty * (limit / max) + duty * (limit % max) / max:
+    // the same floor with 32-bit divisions only (duty * r < 2^32).
+    let (duty, max) = (duty.min(max_duty) as u32, max_duty as u32);
+    let (q, r) = (limit_unm / max, limit_unm % max);
+    let mag = (duty as u64 * q as u64 + (duty * r / max) as u64) as i64;
     let t = if dir_high { mag } else { -mag };
     t.clamp(i32::MIN as i64, i32::MAX as i64) as i32
 }
@@ -145,6 +179,35 @@ pub struct Board<K: Kinematics, E, M, S> {
     motors: M,
     serial: S,
     decoder: Decoder,
+}
+
+impl<K, E, P, D, S> Board<K, E, PwmDirMotors<P, D>, S>
+where
+    K: Kinematics,
+    P: SetDutyCycle,
+    D: OutputPin,
+{
+    /// The board of the device `cfg`: its core, and PWM/direction motors
+    /// whose full-duty torques are the core's torque limits (converted once,
+    /// by [`MasterCore::new`]).
+    pub fn from_config(
+        cfg: &BoardConfig,
+        kin: K,
+        encoders: E,
+        pwm: [P; 3],
+        dir: [D; 3],
+        serial: S,
+    ) -> Self {
+        let core = MasterCore::new(cfg, kin);
+        let motors = PwmDirMotors::new(pwm, dir, core.torque_limits_unm());
+        Self {
+            core,
+            encoders,
+            motors,
+            serial,
+            decoder: Decoder::new(),
+        }
+    }
 }
 
 impl<K, E, M, S> Board<K, E, M, S>
@@ -233,5 +296,42 @@ where
 
     pub fn serial_mut(&mut self) -> &mut S {
         &mut self.serial
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::duty_scale_q32;
+
+    #[test]
+    fn duty_scale_equals_the_64_bit_division() {
+        for max in [0u16, 1, 4000, 10_000, u16::MAX] {
+            for l in [1u32, 7, 714, 3_000_000, 20_000_001, u32::MAX] {
+                assert_eq!(
+                    duty_scale_q32(max, l),
+                    ((max as u64) << 32) / l as u64,
+                    "{max} {l}"
+                );
+            }
+            assert_eq!(duty_scale_q32(max, 0), 0);
+        }
+    }
+
+    #[test]
+    fn duty_to_torque_equals_the_64_bit_formula() {
+        for max in [1u16, 4000, 10_000, u16::MAX] {
+            for duty in [0u16, 1, max / 3, max - 1, max, u16::MAX] {
+                for l in [0u32, 1, 714, 3_000_000, u32::MAX] {
+                    let d = duty.min(max) as u64;
+                    let want = (d * l as u64 / max as u64) as i64;
+                    let want = want.min(i32::MAX as i64) as i32;
+                    assert_eq!(
+                        super::duty_to_torque(duty, max, true, l),
+                        want,
+                        "{duty}/{max} {l}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -27,12 +27,13 @@ use core::sync::atomic::{compiler_fence, AtomicU32, Ordering};
 use cortex_m_rt::{entry, exception};
 use firmware::board::{Board, BoardError, PwmDirMotors};
 use firmware::config::BoardConfig;
-use firmware::master::{default_master_params, MasterCore};
+use firmware::master::default_master_params;
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::kinematics::Phantom;
 use hio::{failure, Line};
 use hw::{MemSerial, MAX_DUTY};
 use plant::{Plant, PlantParams};
+use micromath::F32Ext;
 use protocol::frame::MAX_FRAME;
 use protocol::Pos;
 
@@ -94,16 +95,9 @@ fn firmware_tick(board: &mut MasterBoard, now_us: u32) -> Result<(), &'static st
 }
 
 /// Joint torques (Nm) the motors produce, from the PWM duty and direction
-/// pins (the inverse of `firmware::board`'s documented mapping:
-/// `tau = duty / max_duty * torque_limit`, positive iff the pin is high).
-fn motor_torques(board: &mut MasterBoard, limit: [f32; 3]) -> [f32; 3] {
-    let (pwm, dir) = board.motors_mut().channels();
-    let mut t = [0.0; 3];
-    for j in 0..3 {
-        let mag = pwm[j].duty as f32 / MAX_DUTY as f32 * limit[j];
-        t[j] = if dir[j].high { mag } else { -mag };
-    }
-    t
+/// pins (the inverse of `firmware::board`'s documented mapping).
+fn motor_torques(board: &mut MasterBoard) -> [f32; 3] {
+    board.motors_mut().torques_unm().map(|t| t as f32 * 1e-6)
 }
 
 fn hand_position(t: f32, wall: f32) -> f32 {
@@ -117,208 +111,74 @@ struct Outcome {
     instr_max: u32,
 }
 
+/// Nearest integer (micromath: no libm, no soft-float doubles).
+fn round(x: f32) -> i32 {
+    x.round() as i32
+}
+
 fn mn(f: f32) -> i32 {
-    plant::round(f * 1000.0)
+    round(f * 1000.0)
 }
 
 fn um(x: f32) -> i32 {
-    plant::round(x * 1e6)
+    round(x * 1e6)
 }
 
-fn run(
-    board: &mut MasterBoard,
-    cfg: &BoardConfig,
-    syst: &mut cortex_m::peripheral::SYST,
-) -> Outcome {
-    let params = default_master_params();
-    let kp = params.kp_m as f32 / 1000.0;
-    let wall = WALL_UM as f32 * 1e-6;
-    let Ok(mut plant) = Plant::new(cfg, PLANT) else {
-        failure("the home pose is out of the arm's reach").fail();
-    };
-    let mut peer = peer::Peer::new(params, Pos::from_raw(WALL_UM));
-
-    let mut counts_sum: u64 = 0;
-    let mut counts_max: u32 = 0;
-    let mut counts_max_tick = 0u32;
-    // Histogram of tick costs in 40-instruction bins (feature sections).
+/// Instruction counts of the measured ticks.
+struct Cost {
+    sum: u64,
+    max: u32,
+    max_tick: u32,
+    /// Histogram of tick costs in 40-instruction bins.
     #[cfg(feature = "sections")]
-    let mut hist = [0u32; 160];
-    let mut free_force_max: f32 = 0.0;
-    let mut free_ticks = 0u32;
-    let mut pen_max: f32 = 0.0;
-    let (mut f_sum, mut pen_sum, mut hand_sum) = (0.0f32, 0.0f32, 0.0f32);
-    let (mut f_lo, mut f_hi) = (f32::MAX, f32::MIN);
-    let mut session_tick = None;
-    let mut last_frame = [0u8; MAX_FRAME];
-    let mut last_frame_len = 0;
+    hist: [u32; 160],
+}
 
-    meter::start_1khz(syst);
-    let mut last = SYSTICKS.load(Ordering::Relaxed);
-    for k in 0..TICKS {
-        let now = wait_tick(last);
-        if now != last.wrapping_add(1) {
-            failure("a period was missed before tick ").u32(k).fail();
+impl Cost {
+    fn new() -> Self {
+        Self {
+            sum: 0,
+            max: 0,
+            max_tick: 0,
+            #[cfg(feature = "sections")]
+            hist: [0; 160],
         }
-        last = now;
-        let now_us = k * PERIOD_US;
+    }
 
-        compiler_fence(Ordering::SeqCst);
-        let c0 = meter::now();
-        compiler_fence(Ordering::SeqCst);
-        let r = firmware_tick(core::hint::black_box(&mut *board), now_us);
-        compiler_fence(Ordering::SeqCst);
-        let c1 = meter::now();
-        compiler_fence(Ordering::SeqCst);
-        if SYSTICKS.load(Ordering::Relaxed) != now {
-            failure("firmware tick overran its 1 ms period at tick ")
-                .u32(k)
-                .fail();
-        }
-        if let Err(e) = r {
-            failure(e).str(" at tick ").u32(k).fail();
-        }
-        let counts = meter::elapsed(c0, c1);
-        counts_sum += counts as u64;
-        if counts > counts_max {
-            counts_max = counts;
-            counts_max_tick = k;
+    fn record(&mut self, k: u32, counts: u32) {
+        self.sum += counts as u64;
+        if counts > self.max {
+            self.max = counts;
+            self.max_tick = k;
         }
         #[cfg(feature = "sections")]
         {
-            hist[(counts as usize).min(159)] += 1;
-        }
-
-        // The motors act on the plant for the next period.
-        let tau = motor_torques(board, cfg.torque_limit);
-        let f_axis = plant.axis_force(tau);
-        let t = k as f32 * 1e-3;
-        let y_hand = hand_position(t, wall);
-        let pen = plant.y - wall;
-        if pen < -1e-4 {
-            free_force_max = free_force_max.max(f_axis.abs());
-            free_ticks += 1;
-        }
-        pen_max = pen_max.max(pen);
-        if k >= TICKS - STEADY_TICKS {
-            f_sum += f_axis;
-            pen_sum += pen;
-            hand_sum += plant.hand_force(y_hand);
-            f_lo = f_lo.min(f_axis);
-            f_hi = f_hi.max(f_axis);
-        }
-        if plant.step(tau, y_hand, 1e-3, SUBSTEPS).is_err() {
-            failure("the device left its workspace at tick ")
-                .u32(k)
-                .fail();
-        }
-        board.encoders_mut().counts = plant.counts();
-
-        // The host reads what the master sent and answers for the next tick.
-        let mut bytes = [0u8; 128];
-        let n = board.serial_mut().tx.pop(&mut bytes);
-        peer.receive(&bytes[..n]);
-        if session_tick.is_none() && peer.ack().is_some_and(|a| a.accepted) {
-            session_tick = Some(k);
-        }
-        let mut frame = [0u8; MAX_FRAME];
-        if let Some(f) = peer.send(now_us + PERIOD_US, &mut frame) {
-            if board.serial_mut().rx.push(f) != f.len() {
-                failure("serial receive buffer overflowed at tick ")
-                    .u32(k)
-                    .fail();
-            }
-            last_frame_len = f.len();
-            last_frame[..last_frame_len].copy_from_slice(f);
+            self.hist[(counts as usize).min(159)] += 1;
         }
     }
+
+    fn outcome(&self) -> Outcome {
+        Outcome {
+            // 32-bit arithmetic (2000 ticks * < 25000 counts * 40 < 2^32): a
+            // 64-bit division would link a ~1 KB library routine.
+            instr_mean: (u32::try_from(self.sum)
+                .unwrap_or(u32::MAX)
+                .saturating_mul(meter::INSTR_PER_COUNT)
+                .saturating_add(TICKS / 2))
+                / TICKS,
+            instr_max: self.max * meter::INSTR_PER_COUNT,
+        }
+    }
+
     #[cfg(feature = "sections")]
-    if let Some(m) = peer.last_master {
-        sections::report(
-            board,
-            syst,
-            TICKS * PERIOD_US,
-            protocol::Packet::MasterToHost(m),
-            &last_frame[..last_frame_len],
-        );
-    }
-    #[cfg(not(feature = "sections"))]
-    let _ = (last_frame, last_frame_len);
-
-    // The session opened within the first few ticks.
-    match session_tick {
-        Some(k) if k < 5 => {}
-        _ => failure("no accepted HelloAck in the first 5 ticks").fail(),
-    }
-    // Link: every master packet after the handshake arrived in order,
-    // nothing refused on either side, round trip = one period.
-    if peer.seq_gaps != 0 || peer.unexpected != 0 || board.decoder().stats().bad() != 0 {
-        failure("link errors: master seq gaps ")
-            .u32(peer.seq_gaps)
-            .str(", unexpected packets ")
-            .u32(peer.unexpected)
-            .str(", frames refused by the board ")
-            .u32(board.decoder().stats().bad())
-            .fail();
-    }
-    let tel = board.core().telemetry();
-    if tel.rtt_us != Some(PERIOD_US) {
-        failure("round trip is not one period: ")
-            .i32(tel.rtt_us.map_or(-1, |r| r as i32))
-            .fail();
-    }
-    // No force in free space (paper eq. 4: x_proxy = x_m off the object).
-    const FREE_TOL: f32 = 0.005;
-    if free_ticks < 300 || free_force_max > FREE_TOL {
-        failure("free-space force up to ")
-            .i32(mn(free_force_max))
-            .str(" mN over ")
-            .u32(free_ticks)
-            .str(" ticks (limit 5 mN, at least 300 ticks)")
-            .fail();
-    }
-    // The device never passes through the wall: the deepest penetration
-    // stays within 2 mm.
-    if pen_max > 0.002 {
-        failure("penetration reached ")
-            .i32(um(pen_max))
-            .str(" um")
-            .fail();
-    }
-    // Steady contact: F = -Kp_m * penetration (paper eq. 4), the hand's
-    // push balances it, and the force has settled.
-    let n = STEADY_TICKS as f32;
-    let (f, pen, hand) = (f_sum / n, pen_sum / n, hand_sum / n);
-    let expected = -kp * pen;
-    // 5 mN is about two PWM duty steps at the 0.14 m lever; 0.1% covers
-    // the fixed-point J^T and the encoder quantisation.
-    let tol = 0.001 * expected.abs() + 0.005;
-    if pen < 1e-4 || (f - expected).abs() > tol || (f + hand).abs() > tol || f_hi - f_lo > 0.01 {
-        failure("steady contact: force ")
-            .i32(mn(f))
-            .str(" mN, Kp_m * penetration ")
-            .i32(mn(expected))
-            .str(" mN (penetration ")
-            .i32(um(pen))
-            .str(" um), hand ")
-            .i32(mn(hand))
-            .str(" mN, force range ")
-            .i32(mn(f_hi - f_lo))
-            .str(" mN")
-            .fail();
-    }
-    // The task sent to the host is the hand's push into the model
-    // (paper section 2.4): F_task = Kp_m (x_m - x_proxy) = -F_m.
-    let f_task = peer.last_master.map_or(0, |m| m.f_task.raw());
-    #[cfg(feature = "sections")]
-    {
+    fn print(&self) {
         Line::new()
             .str("slowest tick ")
-            .u32(counts_max_tick)
+            .u32(self.max_tick)
             .str(" instr=")
-            .u32(counts_max * meter::INSTR_PER_COUNT)
+            .u32(self.max * meter::INSTR_PER_COUNT)
             .print();
-        for (c, &n) in hist.iter().enumerate() {
+        for (c, &n) in self.hist.iter().enumerate() {
             if n > 0 {
                 Line::new()
                     .str("hist instr=")
@@ -329,47 +189,301 @@ fn run(
             }
         }
     }
-    #[cfg(not(feature = "sections"))]
-    let _ = counts_max_tick;
-    #[cfg(feature = "sections")]
-    Line::new()
-        .str("physics free_ticks=")
-        .u32(free_ticks)
-        .str(" free_force_max_uN=")
-        .i32(plant::round(free_force_max * 1e6))
-        .str(" pen_max_um=")
-        .i32(um(pen_max))
-        .str(" steady_force_uN=")
-        .i32(plant::round(f * 1e6))
-        .str(" kp_pen_uN=")
-        .i32(plant::round(expected * 1e6))
-        .str(" hand_uN=")
-        .i32(plant::round(hand * 1e6))
-        .str(" range_uN=")
-        .i32(plant::round((f_hi - f_lo) * 1e6))
-        .str(" pen_um=")
-        .i32(um(pen))
-        .str(" f_task_mN=")
-        .i32(f_task)
-        .print();
-    if ((f_task as f32 * 1e-3) + f).abs() > tol {
-        failure("F_task ")
-            .i32(f_task)
-            .str(" mN differs from the contact force ")
-            .i32(mn(-f))
-            .str(" mN")
+}
+
+/// Waits for the next SysTick period, runs one metered firmware tick and
+/// returns its SysTick counts and the period count it ran in.
+fn metered_tick(board: &mut MasterBoard, last: u32, k: u32) -> (u32, u32) {
+    let now = wait_tick(last);
+    if now != last.wrapping_add(1) {
+        failure("a period was missed before tick ").u32(k).fail();
+    }
+    compiler_fence(Ordering::SeqCst);
+    let c0 = meter::now();
+    compiler_fence(Ordering::SeqCst);
+    let r = firmware_tick(core::hint::black_box(&mut *board), k * PERIOD_US);
+    compiler_fence(Ordering::SeqCst);
+    let c1 = meter::now();
+    compiler_fence(Ordering::SeqCst);
+    if SYSTICKS.load(Ordering::Relaxed) != now {
+        failure("firmware tick overran its 1 ms period at tick ")
+            .u32(k)
             .fail();
     }
-    Outcome {
-        // 32-bit arithmetic (2000 ticks * < 25000 counts * 40 < 2^32): a
-        // 64-bit division would link a ~1 KB library routine.
-        instr_mean: (u32::try_from(counts_sum)
-            .unwrap_or(u32::MAX)
-            .saturating_mul(meter::INSTR_PER_COUNT)
-            .saturating_add(TICKS / 2))
-            / TICKS,
-        instr_max: counts_max * meter::INSTR_PER_COUNT,
+    if let Err(e) = r {
+        failure(e).str(" at tick ").u32(k).fail();
     }
+    (meter::elapsed(c0, c1), now)
+}
+
+/// What the plant saw: free-space force, penetration, steady contact.
+struct Physics {
+    free_force_max: f32,
+    free_ticks: u32,
+    pen_max: f32,
+    f_sum: f32,
+    pen_sum: f32,
+    hand_sum: f32,
+    f_lo: f32,
+    f_hi: f32,
+}
+
+/// Steady-contact means and tolerance.
+struct Steady {
+    f: f32,
+    pen: f32,
+    hand: f32,
+    expected: f32,
+    tol: f32,
+}
+
+impl Physics {
+    fn new() -> Self {
+        Self {
+            free_force_max: 0.0,
+            free_ticks: 0,
+            pen_max: 0.0,
+            f_sum: 0.0,
+            pen_sum: 0.0,
+            hand_sum: 0.0,
+            f_lo: f32::MAX,
+            f_hi: f32::MIN,
+        }
+    }
+
+    fn record(&mut self, k: u32, f_axis: f32, pen: f32, hand: f32) {
+        if pen < -1e-4 {
+            self.free_force_max = self.free_force_max.max(f_axis.abs());
+            self.free_ticks += 1;
+        }
+        self.pen_max = self.pen_max.max(pen);
+        if k >= TICKS - STEADY_TICKS {
+            self.f_sum += f_axis;
+            self.pen_sum += pen;
+            self.hand_sum += hand;
+            self.f_lo = self.f_lo.min(f_axis);
+            self.f_hi = self.f_hi.max(f_axis);
+        }
+    }
+
+    /// No force in free space, no pass through the wall, and steady contact
+    /// at `F = -Kp_m * penetration` (paper eq. 4).
+    fn check(&self, kp: f32) -> Steady {
+        // No force in free space (paper eq. 4: x_proxy = x_m off the object).
+        const FREE_TOL: f32 = 0.005;
+        if self.free_ticks < 300 || self.free_force_max > FREE_TOL {
+            failure("free-space force up to ")
+                .i32(mn(self.free_force_max))
+                .str(" mN over ")
+                .u32(self.free_ticks)
+                .str(" ticks (limit 5 mN, at least 300 ticks)")
+                .fail();
+        }
+        // The deepest penetration stays within 2 mm.
+        if self.pen_max > 0.002 {
+            failure("penetration reached ")
+                .i32(um(self.pen_max))
+                .str(" um")
+                .fail();
+        }
+        let n = STEADY_TICKS as f32;
+        let (f, pen, hand) = (self.f_sum / n, self.pen_sum / n, self.hand_sum / n);
+        let expected = -kp * pen;
+        // 5 mN is about two PWM duty steps at the 0.14 m lever; 0.1% covers
+        // the fixed-point J^T and the encoder quantisation.
+        let tol = 0.001 * expected.abs() + 0.005;
+        let range = self.f_hi - self.f_lo;
+        if pen < 1e-4 || (f - expected).abs() > tol || (f + hand).abs() > tol || range > 0.01 {
+            failure("steady contact: force ")
+                .i32(mn(f))
+                .str(" mN, Kp_m * penetration ")
+                .i32(mn(expected))
+                .str(" mN (penetration ")
+                .i32(um(pen))
+                .str(" um), hand ")
+                .i32(mn(hand))
+                .str(" mN, force range ")
+                .i32(mn(range))
+                .str(" mN")
+                .fail();
+        }
+        Steady {
+            f,
+            pen,
+            hand,
+            expected,
+            tol,
+        }
+    }
+
+    #[cfg(feature = "sections")]
+    fn print(&self, s: &Steady, f_task_mn: i32) {
+        let un = |x: f32| round(x * 1e6);
+        Line::new()
+            .str("physics free_ticks=")
+            .u32(self.free_ticks)
+            .str(" free_force_max_uN=")
+            .i32(un(self.free_force_max))
+            .str(" pen_max_um=")
+            .i32(um(self.pen_max))
+            .str(" steady_force_uN=")
+            .i32(un(s.f))
+            .str(" kp_pen_uN=")
+            .i32(un(s.expected))
+            .str(" hand_uN=")
+            .i32(un(s.hand))
+            .str(" range_uN=")
+            .i32(un(self.f_hi - self.f_lo))
+            .str(" pen_um=")
+            .i32(um(s.pen))
+            .str(" f_task_mN=")
+            .i32(f_task_mn)
+            .print();
+    }
+}
+
+/// The world around the board: the device and hand, and the host.
+struct Sim {
+    plant: Plant,
+    peer: peer::Peer,
+    wall: f32,
+    session_tick: Option<u32>,
+    /// The newest frame the host sent (for the `sections` profile).
+    last_frame: [u8; MAX_FRAME],
+    last_frame_len: usize,
+}
+
+impl Sim {
+    fn new(cfg: &BoardConfig) -> Self {
+        let Ok(plant) = Plant::new(cfg, PLANT) else {
+            failure("the home pose is out of the arm's reach").fail();
+        };
+        Self {
+            plant,
+            peer: peer::Peer::new(default_master_params(), Pos::from_raw(WALL_UM)),
+            wall: WALL_UM as f32 * 1e-6,
+            session_tick: None,
+            last_frame: [0; MAX_FRAME],
+            last_frame_len: 0,
+        }
+    }
+
+    /// The motors act on the plant for the next period; the encoders read
+    /// where it ends.
+    fn step_plant(&mut self, board: &mut MasterBoard, k: u32, physics: &mut Physics) {
+        let tau = motor_torques(board);
+        let f_axis = self.plant.axis_force(tau);
+        let y_hand = hand_position(k as f32 * 1e-3, self.wall);
+        let pen = self.plant.y - self.wall;
+        physics.record(k, f_axis, pen, self.plant.hand_force(y_hand));
+        if self.plant.step(tau, y_hand, 1e-3, SUBSTEPS).is_err() {
+            failure("the device left its workspace at tick ")
+                .u32(k)
+                .fail();
+        }
+        board.encoders_mut().counts = self.plant.counts();
+    }
+
+    /// The host reads what the master sent and answers for the next tick.
+    fn exchange(&mut self, board: &mut MasterBoard, k: u32) {
+        let mut bytes = [0u8; 128];
+        let n = board.serial_mut().tx.pop(&mut bytes);
+        self.peer.receive(&bytes[..n]);
+        if self.session_tick.is_none() && self.peer.ack().is_some_and(|a| a.accepted) {
+            self.session_tick = Some(k);
+        }
+        let mut frame = [0u8; MAX_FRAME];
+        if let Some(f) = self.peer.send((k + 1) * PERIOD_US, &mut frame) {
+            if board.serial_mut().rx.push(f) != f.len() {
+                failure("serial receive buffer overflowed at tick ")
+                    .u32(k)
+                    .fail();
+            }
+            self.last_frame_len = f.len();
+            self.last_frame[..f.len()].copy_from_slice(f);
+        }
+    }
+
+    /// The session opened within the first few ticks; every master packet
+    /// after the handshake arrived in order, nothing was refused on either
+    /// side, and the round trip is one period.
+    fn check_link(&self, board: &MasterBoard) {
+        match self.session_tick {
+            Some(k) if k < 5 => {}
+            _ => failure("no accepted HelloAck in the first 5 ticks").fail(),
+        }
+        let peer = &self.peer;
+        let refused = board.decoder().stats().bad();
+        if peer.seq_gaps != 0 || peer.unexpected != 0 || refused != 0 {
+            failure("link errors: master seq gaps ")
+                .u32(peer.seq_gaps)
+                .str(", unexpected packets ")
+                .u32(peer.unexpected)
+                .str(", frames refused by the board ")
+                .u32(refused)
+                .fail();
+        }
+        let rtt = board.core().telemetry().rtt_us;
+        if rtt != Some(PERIOD_US) {
+            failure("round trip is not one period: ")
+                .i32(rtt.map_or(-1, |r| r as i32))
+                .fail();
+        }
+    }
+
+    /// The task sent to the host is the hand's push into the model (paper
+    /// section 2.4): `F_task = Kp_m (x_m - x_proxy) = -F_m`. Returns it, mN.
+    fn check_task(&self, s: &Steady) -> i32 {
+        let f_task = self.peer.last_master.map_or(0, |m| m.f_task.raw());
+        if ((f_task as f32 * 1e-3) + s.f).abs() > s.tol {
+            failure("F_task ")
+                .i32(f_task)
+                .str(" mN differs from the contact force ")
+                .i32(mn(-s.f))
+                .str(" mN")
+                .fail();
+        }
+        f_task
+    }
+}
+
+fn run(
+    board: &mut MasterBoard,
+    cfg: &BoardConfig,
+    syst: &mut cortex_m::peripheral::SYST,
+) -> Outcome {
+    let kp = default_master_params().kp_m as f32 / 1000.0;
+    let mut sim = Sim::new(cfg);
+    let mut cost = Cost::new();
+    let mut physics = Physics::new();
+    meter::start_1khz(syst);
+    let mut last = SYSTICKS.load(Ordering::Relaxed);
+    for k in 0..TICKS {
+        let (counts, now) = metered_tick(board, last, k);
+        last = now;
+        cost.record(k, counts);
+        sim.step_plant(board, k, &mut physics);
+        sim.exchange(board, k);
+    }
+    #[cfg(feature = "sections")]
+    if let Some(m) = sim.peer.last_master {
+        sections::report(
+            board,
+            syst,
+            TICKS * PERIOD_US,
+            protocol::Packet::MasterToHost(m),
+            &sim.last_frame[..sim.last_frame_len],
+        );
+    }
+    sim.check_link(board);
+    let steady = physics.check(kp);
+    let _f_task_mn = sim.check_task(&steady);
+    #[cfg(feature = "sections")]
+    {
+        cost.print();
+        physics.print(&steady, _f_task_mn);
+    }
+    cost.outcome()
 }
 
 #[entry]
@@ -389,12 +503,17 @@ fn main() -> ! {
     }
 
     let cfg = BoardConfig::default();
-    let motors = PwmDirMotors::from_config([EmulatedPwm::new(MAX_DUTY); 3], Default::default(), &cfg);
-    let core = MasterCore::new(&cfg, Phantom::new(&cfg));
     // The board state lives in .bss like on a real board, so the static
     // RAM figure covers it.
     let Some(board) = cortex_m::singleton!(
-        : MasterBoard = Board::new(core, EmulatedEncoders::default(), motors, MemSerial::new())
+        : MasterBoard = Board::from_config(
+            &cfg,
+            Phantom::new(&cfg),
+            EmulatedEncoders::default(),
+            [EmulatedPwm::new(MAX_DUTY); 3],
+            Default::default(),
+            MemSerial::new(),
+        )
     ) else {
         failure("board already constructed").fail()
     };

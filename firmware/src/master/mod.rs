@@ -179,6 +179,15 @@ impl<K: Kinematics> MasterCore<K> {
         }
     }
 
+    /// Joint torque limits, uNm (`BoardConfig::torque_limit`, converted).
+    pub fn torque_limits_unm(&self) -> [u32; 3] {
+        let mut l = [0u32; 3];
+        for (l, &t) in l.iter_mut().zip(self.torque_limit_unm.iter()) {
+            *l = t.unsigned_abs();
+        }
+        l
+    }
+
     /// The kinematics (for example to read its configuration).
     pub fn kinematics(&self) -> &K {
         &self.kin
