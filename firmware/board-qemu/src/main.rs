@@ -228,7 +228,8 @@ struct Physics {
     f_hi: f32,
 }
 
-/// Steady-contact means and tolerance.
+/// Steady-contact means and tolerance (all printed by `sections`).
+#[cfg_attr(not(feature = "sections"), allow(dead_code))]
 struct Steady {
     f: f32,
     pen: f32,
