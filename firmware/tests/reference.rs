@@ -1,6 +1,6 @@
-//! The fixed-point core against the f64 reference (tests/common) on the
-//! input sequences of issue 3 item 8: force within 5 mN and proxy within
-//! 2 um at every tick. Run with `--nocapture` to see the worst deviations.
+//! The fixed-point core against the f64 reference (tests/common) on
+//! contact, jump, watchdog and session input sequences (DESIGN.md sections
+//! 3 and 6): force within 5 mN and proxy within 2 um at every tick. Run with `--nocapture` to see the worst deviations.
 
 mod common;
 

@@ -27,13 +27,13 @@ use core::sync::atomic::{compiler_fence, AtomicU32, Ordering};
 use cortex_m_rt::{entry, exception};
 use firmware::board::{Board, BoardError, PwmDirMotors};
 use firmware::config::BoardConfig;
-use firmware::master::default_master_params;
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::kinematics::Phantom;
+use firmware::master::default_master_params;
 use hio::{failure, Line};
 use hw::{MemSerial, MAX_DUTY};
-use plant::{Plant, PlantParams};
 use micromath::F32Ext;
+use plant::{Plant, PlantParams};
 use protocol::frame::MAX_FRAME;
 use protocol::Pos;
 

@@ -8,9 +8,9 @@ use core::hint::black_box;
 use cortex_m::peripheral::SYST;
 use embedded_io::{Read, ReadReady, Write};
 use firmware::board::MotorDrive;
-use firmware::master::TickInput;
 use firmware::fixed::{div1000_round, sincos};
 use firmware::kinematics::Kinematics;
+use firmware::master::TickInput;
 use protocol::frame::{encode, encode_array, Decoder, CRC};
 use protocol::Packet;
 
@@ -84,6 +84,12 @@ pub fn report(
         let _ = black_box(m.set_torques(black_box([100_000, -2_000_000, 30_000])));
     });
 
+    codec(last_tx, last_rx);
+    serial_and_pipeline(board, now_us, last_tx, last_rx);
+}
+
+/// The frame codec's parts: encode, streaming decode, CRC, postcard.
+fn codec(last_tx: Packet, last_rx: &[u8]) {
     show("frame_encode_master_to_host", || {
         let mut out = [0u8; protocol::frame::MAX_FRAME];
         black_box(encode(black_box(&last_tx), &mut out).map(|f| f.len()).ok());
@@ -147,12 +153,14 @@ pub fn report(
     show("postcard_deserialize_host_to_master", || {
         black_box(postcard::take_from_bytes::<Packet>(black_box(&raw[..n])).ok());
     });
+}
+
+/// The simulated UART (the HAL's share of the tick), then the stages.
+fn serial_and_pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8]) {
     let mut enc = [0u8; 64];
     let m = postcard::to_slice(&last_tx, &mut enc)
         .map(|s| s.len())
         .unwrap_or(0);
-
-    // The simulated UART (the HAL's share of the tick).
     show("serial_rx_frame", || {
         let s = board.serial_mut();
         s.rx.push(last_rx);
