@@ -29,7 +29,6 @@
 //!   retried, so a board that was reset is picked up again.
 
 use std::fmt;
-use std::io::{self, Write};
 
 use protocol::frame::{encode_array, DecodeStats, Decoder, FrameError};
 use protocol::seq::{SeqEvent, SeqStats, SeqTracker};
@@ -40,7 +39,8 @@ use protocol::{
 
 use crate::config::Config;
 use crate::delay::DelayLine;
-use crate::slave::{MasterSample, Mode, SlaveCore, SlaveInput, SlaveOutput, NOMINAL_DT};
+pub use crate::log::LogRow;
+use crate::slave::{MasterSample, SlaveCore, SlaveInput, SlaveOutput, NOMINAL_DT};
 
 /// Control period, us (1 kHz).
 pub const TICK_US: u64 = 1_000;
@@ -723,108 +723,4 @@ impl Engine {
 /// Packets worth acting on: in order or after a gap, not repeated or late.
 fn fresh(e: SeqEvent) -> bool {
     matches!(e, SeqEvent::InOrder | SeqEvent::Gap { .. })
-}
-
-/// One tick of the CSV log. SI units; an empty field means "none" (no
-/// slave state yet, master link down, no object, controller not stepped).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct LogRow {
-    /// Host clock, s.
-    pub t: f64,
-    /// Newest slave state: position m, velocity m/s, sensor force N.
-    pub x_s: Option<f64>,
-    pub v_s: Option<f64>,
-    pub f_sensor: Option<f64>,
-    /// Actuator force commanded this tick, N.
-    pub f_cmd: f64,
-    /// Master task and state acted on (after the delay); `None` = link down.
-    pub x_task: Option<f64>,
-    pub f_task: Option<f64>,
-    pub x_m: Option<f64>,
-    pub v_m: Option<f64>,
-    /// Slave model `x_obj`, m; `None` = no object.
-    pub x_obj: Option<f64>,
-    pub jump_epoch: u8,
-    /// The control law this tick; `None` = not stepped (slave silent).
-    pub mode: Option<Mode>,
-    pub x_cmd: Option<f64>,
-    pub f_e_filtered: Option<f64>,
-    pub in_contact: bool,
-    pub detections: u32,
-    pub removals: u32,
-    pub master_session: bool,
-    pub slave_session: bool,
-    pub master_in: u64,
-    pub master_out: u64,
-    pub master_bad: u32,
-    pub master_lost: u32,
-    pub slave_in: u64,
-    pub slave_out: u64,
-    pub slave_bad: u32,
-    pub slave_lost: u32,
-    /// Round trip seen by the host, us (see [`LinkStats::rtt_us`]).
-    pub rtt_us: Option<u64>,
-}
-
-impl LogRow {
-    /// Header line of the CSV log (no trailing newline).
-    pub const CSV_HEADER: &'static str = "t,x_s,v_s,f_sensor,f_cmd,x_task,f_task,x_m,v_m,\
-        x_obj,jump_epoch,mode,x_cmd,f_e_filtered,in_contact,detections,removals,\
-        master_session,slave_session,master_in,master_out,master_bad,master_lost,\
-        slave_in,slave_out,slave_bad,slave_lost,rtt_us";
-
-    /// Write this row as one CSV line, newline included. Positions to 1 um,
-    /// forces to 1 mN, matching the wire resolution.
-    pub fn write_csv<W: Write>(&self, w: &mut W) -> io::Result<()> {
-        let mode = match self.mode {
-            None => "off",
-            Some(Mode::Position) => "position",
-            Some(Mode::Force) => "force",
-            Some(Mode::Hold) => "hold",
-        };
-        writeln!(
-            w,
-            "{:.6},{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            self.t,
-            Opt(self.x_s, 6),
-            Opt(self.v_s, 6),
-            Opt(self.f_sensor, 3),
-            self.f_cmd,
-            Opt(self.x_task, 6),
-            Opt(self.f_task, 3),
-            Opt(self.x_m, 6),
-            Opt(self.v_m, 6),
-            Opt(self.x_obj, 6),
-            self.jump_epoch,
-            mode,
-            Opt(self.x_cmd, 6),
-            Opt(self.f_e_filtered, 3),
-            u8::from(self.in_contact),
-            self.detections,
-            self.removals,
-            u8::from(self.master_session),
-            u8::from(self.slave_session),
-            self.master_in,
-            self.master_out,
-            self.master_bad,
-            self.master_lost,
-            self.slave_in,
-            self.slave_out,
-            self.slave_bad,
-            self.slave_lost,
-            self.rtt_us.map(|r| r.to_string()).unwrap_or_default(),
-        )
-    }
-}
-
-/// An optional value with a fixed number of decimals; empty when `None`.
-struct Opt(Option<f64>, usize);
-
-impl fmt::Display for Opt {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.0 {
-            Some(v) => write!(f, "{:.*}", self.1, v),
-            None => Ok(()),
-        }
-    }
 }

@@ -1,7 +1,7 @@
 //! `mmt-host`: the slave-side controller and link manager on real ports.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -10,8 +10,9 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 use host::config::{architecture_serde, Config, MAX_DELAY_MS};
-use host::engine::{Engine, LinkStats, LogRow, Peer, TICK_US};
+use host::engine::{Engine, LinkStats, Peer, TICK_US};
 use host::link::SerialLink;
+use host::log::{LogWriter, PeerSummary, Summary};
 use host::pacing::Pacer;
 
 /// Model-mediated teleoperation host: runs the slave-side controller (model
@@ -54,6 +55,11 @@ struct Cli {
     /// task, mode, link counters) to this file.
     #[arg(long, value_name = "FILE.csv")]
     log: Option<PathBuf>,
+
+    /// At exit, also write the summary (the numbers of the `summary` line)
+    /// to this file as JSON, for programs.
+    #[arg(long, value_name = "FILE.json")]
+    summary: Option<PathBuf>,
 
     /// Stop after this many seconds (default: run until Ctrl-C).
     #[arg(long, value_name = "SECONDS")]
@@ -125,8 +131,7 @@ fn run(cli: &Cli) -> Result<(), String> {
         Some(path) => {
             let f = File::create(path)
                 .map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
-            let mut w = BufWriter::with_capacity(1 << 16, f);
-            writeln!(w, "{}", LogRow::CSV_HEADER)
+            let w = LogWriter::new(BufWriter::with_capacity(1 << 16, f))
                 .map_err(|e| format!("cannot write the log {}: {e}", path.display()))?;
             Some(w)
         }
@@ -191,7 +196,7 @@ fn run(cli: &Cli) -> Result<(), String> {
         slave.write(&out.to_slave, now);
 
         if let Some(w) = &mut log {
-            if let Err(e) = out.log.write_csv(w) {
+            if let Err(e) = w.write(&out.log) {
                 eprintln!("mmt-host: log write failed ({e}); logging stopped, control goes on");
                 log = None;
             }
@@ -218,15 +223,18 @@ fn run(cli: &Cli) -> Result<(), String> {
             result = Err(format!("log flush failed: {e}"));
         }
     }
-    eprintln!(
-        "{}",
-        summary(
-            now.duration_since(start),
-            &pacer,
-            engine.stats(),
-            [&master, &slave]
-        )
+    let sum = summary(
+        now.duration_since(start),
+        &pacer,
+        engine.stats(),
+        [&master, &slave],
     );
+    eprintln!("{sum}");
+    if let Some(path) = &cli.summary {
+        if let Err(e) = sum.write_json(path) {
+            result = result.and(Err(e));
+        }
+    }
     result
 }
 
@@ -283,46 +291,35 @@ impl Status {
     }
 }
 
-/// The exit line, `key=value` pairs (tests and scripts parse it).
-fn summary(elapsed: Duration, pacer: &Pacer, st: &LinkStats, links: [&SerialLink; 2]) -> String {
+/// The exit figures (printed as the `summary` line, see [`Summary`]).
+fn summary(elapsed: Duration, pacer: &Pacer, st: &LinkStats, links: [&SerialLink; 2]) -> Summary {
     let h = &pacer.lateness;
-    let pct = |p| h.percentile(p).map_or("-".to_owned(), |v| v.to_string());
-    let opt = |v: Option<u64>| v.map_or("-".to_owned(), |v| v.to_string());
-    let mut s = format!(
-        "mmt-host: summary elapsed_s={:.3} ticks={} rate_hz={:.2} late={} skipped={} \
-         lateness_p50_us={} lateness_p99_us={} lateness_max_us={}",
-        elapsed.as_secs_f64(),
-        st.ticks,
-        st.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
-        pacer.late,
-        pacer.skipped,
-        pct(0.5),
-        pct(0.99),
-        h.max()
-    );
-    for (link, p) in links.into_iter().zip([&st.master, &st.slave]) {
-        let n = link.peer();
-        s += &format!(
-            " {n}_in={} {n}_out={} {n}_bad={} {n}_lost={} {n}_duplicates={} {n}_sessions={} \
-             {n}_refusals={} {n}_port_errors={} {n}_reopens={} {n}_tx_dropped={}",
-            p.frames_in,
-            p.frames_out,
-            p.bad(),
-            p.seq.lost,
-            p.seq.duplicates,
-            p.sessions,
-            p.refusals,
-            link.stats().errors,
-            link.stats().reopens,
-            link.stats().tx_dropped
-        );
+    let peer = |link: &SerialLink, p: &host::engine::PeerStats| PeerSummary {
+        frames_in: p.frames_in,
+        frames_out: p.frames_out,
+        bad: p.bad(),
+        lost: p.seq.lost,
+        duplicates: p.seq.duplicates,
+        sessions: p.sessions,
+        refusals: p.refusals,
+        port_errors: link.stats().errors,
+        reopens: link.stats().reopens,
+        tx_dropped: link.stats().tx_dropped,
+    };
+    Summary {
+        elapsed_s: elapsed.as_secs_f64(),
+        ticks: st.ticks,
+        rate_hz: st.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
+        late: pacer.late,
+        skipped: pacer.skipped,
+        lateness_p50_us: h.percentile(0.5),
+        lateness_p99_us: h.percentile(0.99),
+        lateness_max_us: h.max(),
+        master: peer(links[0], &st.master),
+        slave: peer(links[1], &st.slave),
+        master_down_ticks: st.master_down_ticks,
+        slave_silent_ticks: st.slave_silent_ticks,
+        rtt_min_us: st.rtt_min_us,
+        rtt_max_us: st.rtt_max_us,
     }
-    s += &format!(
-        " master_down_ticks={} slave_silent_ticks={} rtt_min_us={} rtt_max_us={}",
-        st.master_down_ticks,
-        st.slave_silent_ticks,
-        opt(st.rtt_min_us),
-        opt(st.rtt_max_us)
-    );
-    s
 }

@@ -506,19 +506,21 @@ fn a_silent_session_is_closed_and_the_hello_retried() {
 #[test]
 fn every_csv_row_has_one_field_per_header_column() {
     let mut rig = Rig::new(Config::default());
-    let cols = LogRow::CSV_HEADER.split(',').count();
-    let mut buf = Vec::new();
+    let cols = LogRow::csv_header().split(',').count();
+    let mut w = host::log::LogWriter::new(Vec::new()).unwrap();
     let (_, before) = rig.tick();
-    before.write_csv(&mut buf).unwrap();
+    w.write(&before).unwrap();
     rig.eng
         .on_master_bytes(rig.now, &frame(&ack(DeviceKind::Master)));
     rig.eng
         .on_slave_bytes(rig.now, &frame(&ack(DeviceKind::Slave)));
     for _ in 0..20 {
-        rig.tick().1.write_csv(&mut buf).unwrap();
+        w.write(&rig.tick().1).unwrap();
     }
-    let text = String::from_utf8(buf).unwrap();
-    assert_eq!(text.lines().count(), 21);
+    w.flush().unwrap();
+    let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+    assert_eq!(text.lines().count(), 22);
+    assert_eq!(text.lines().next(), Some(LogRow::csv_header().as_str()));
     for line in text.lines() {
         assert_eq!(line.split(',').count(), cols, "{line}");
     }

@@ -284,8 +284,9 @@ fn temp_dir(name: &str) -> PathBuf {
 fn csv_rows(path: &Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(path).expect("log");
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some(LogRow::CSV_HEADER));
-    let cols = LogRow::CSV_HEADER.split(',').count();
+    let header = LogRow::csv_header();
+    assert_eq!(lines.next(), Some(header.as_str()));
+    let cols = header.split(',').count();
     assert!(text.ends_with('\n'), "last row cut off: log not flushed");
     lines
         .map(|l| {
@@ -526,10 +527,7 @@ fn a_hung_up_master_port_is_reopened_and_ctrl_c_stops_cleanly() {
     // master was away, and the log was flushed at Ctrl-C.
     assert_eq!(s.seq.stats().lost, 0);
     let rows = csv_rows(&log_path);
-    let mode = LogRow::CSV_HEADER
-        .split(',')
-        .position(|c| c == "mode")
-        .unwrap();
+    let mode = LogRow::column("mode").unwrap();
     let hold = rows.iter().filter(|r| r[mode] == "hold").count();
     assert!(hold > 100, "{hold} ticks in hold");
     assert_eq!(rows.last().unwrap()[mode], "position");

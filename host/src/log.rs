@@ -1,0 +1,306 @@
+//! What `mmt-host` records: one [`LogRow`] per tick in the `--log` CSV,
+//! and one [`Summary`] at exit (stderr line for people, `--summary` JSON
+//! for programs). The columns are the fields, by serde; hil-sim reads the
+//! same files through these same types.
+
+use std::fmt;
+use std::io::{self, Write};
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::slave::Mode;
+
+/// One tick of the CSV log. SI units; an empty field means "none" (no
+/// slave state yet, master link down, no object, controller not stepped).
+/// Numbers are written in the shortest form that reads back to the same
+/// bits; booleans are 0/1.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct LogRow {
+    /// Host clock, s.
+    pub t: f64,
+    /// Newest slave state: position m, velocity m/s, sensor force N.
+    pub x_s: Option<f64>,
+    pub v_s: Option<f64>,
+    pub f_sensor: Option<f64>,
+    /// Actuator force commanded this tick, N.
+    pub f_cmd: f64,
+    /// Master task and state acted on (after the delay); `None` = link down.
+    pub x_task: Option<f64>,
+    pub f_task: Option<f64>,
+    pub x_m: Option<f64>,
+    pub v_m: Option<f64>,
+    /// Slave model `x_obj`, m; `None` = no object.
+    pub x_obj: Option<f64>,
+    pub jump_epoch: u8,
+    /// The control law this tick; `None` (`off`) = not stepped (slave silent).
+    #[serde(with = "mode_name")]
+    pub mode: Option<Mode>,
+    pub x_cmd: Option<f64>,
+    pub f_e_filtered: Option<f64>,
+    #[serde(with = "bit")]
+    pub in_contact: bool,
+    pub detections: u32,
+    pub removals: u32,
+    #[serde(with = "bit")]
+    pub master_session: bool,
+    #[serde(with = "bit")]
+    pub slave_session: bool,
+    pub master_in: u64,
+    pub master_out: u64,
+    pub master_bad: u32,
+    pub master_lost: u32,
+    pub slave_in: u64,
+    pub slave_out: u64,
+    pub slave_bad: u32,
+    pub slave_lost: u32,
+    /// Round trip seen by the host, us (see [`crate::engine::LinkStats::rtt_us`]).
+    pub rtt_us: Option<u64>,
+}
+
+impl LogRow {
+    /// The header row, derived from the fields (no line end).
+    pub fn csv_header() -> String {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        // Serializing into memory cannot fail.
+        let _ = w.serialize(LogRow::default());
+        let bytes = w.into_inner().unwrap_or_default();
+        let text = String::from_utf8_lossy(&bytes);
+        text.lines().next().unwrap_or_default().to_owned()
+    }
+
+    /// Column index of the field `name`, for readers of raw rows.
+    pub fn column(name: &str) -> Option<usize> {
+        Self::csv_header().split(',').position(|c| c == name)
+    }
+}
+
+/// `None` = `off`, else the law's name.
+mod mode_name {
+    use super::Mode;
+    use serde::{de::Error, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(m: &Option<Mode>, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(match m {
+            None => "off",
+            Some(Mode::Position) => "position",
+            Some(Mode::Force) => "force",
+            Some(Mode::Hold) => "hold",
+        })
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Mode>, D::Error> {
+        match String::deserialize(d)?.as_str() {
+            "off" => Ok(None),
+            "position" => Ok(Some(Mode::Position)),
+            "force" => Ok(Some(Mode::Force)),
+            "hold" => Ok(Some(Mode::Hold)),
+            other => Err(D::Error::custom(format!(
+                "mode `{other}` is not off, position, force or hold"
+            ))),
+        }
+    }
+}
+
+/// Booleans as 0/1, as spreadsheet users expect.
+pub mod bit {
+    use serde::{de::Error, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(b: &bool, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u8(u8::from(*b))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<bool, D::Error> {
+        match u8::deserialize(d)? {
+            0 => Ok(false),
+            1 => Ok(true),
+            v => Err(D::Error::custom(format!("`{v}` is not 0 or 1"))),
+        }
+    }
+}
+
+/// The `--log` file as it is written: the header, then a row per tick.
+pub struct LogWriter<W: Write> {
+    csv: csv::Writer<W>,
+}
+
+impl<W: Write> LogWriter<W> {
+    /// Write the header at once, so even a log without ticks names its
+    /// columns.
+    pub fn new(w: W) -> io::Result<Self> {
+        let mut csv = csv::WriterBuilder::new().has_headers(false).from_writer(w);
+        csv.write_record(LogRow::csv_header().split(','))?;
+        Ok(Self { csv })
+    }
+
+    pub fn write(&mut self, row: &LogRow) -> io::Result<()> {
+        self.csv.serialize(row).map_err(io::Error::other)
+    }
+
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.csv.flush()
+    }
+
+    /// The underlying writer, flushed.
+    pub fn into_inner(self) -> io::Result<W> {
+        self.csv.into_inner().map_err(|e| e.into_error())
+    }
+}
+
+/// Read a log written by [`LogWriter`]. A missing file is an empty log; a
+/// last row cut short (a killed process loses the unflushed end of its
+/// log) is left out; any other bad row is an error naming its line.
+pub fn read_log(path: &Path) -> Result<Vec<LogRow>, String> {
+    let file = match std::fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(format!("reading {}: {e}", path.display())),
+    };
+    let mut rd = csv::ReaderBuilder::new().flexible(true).from_reader(file);
+    let mut rows = Vec::new();
+    let mut bad: Option<String> = None;
+    for r in rd.deserialize::<LogRow>() {
+        if let Some(e) = bad.take() {
+            return Err(e);
+        }
+        match r {
+            Ok(row) => rows.push(row),
+            Err(e) => bad = Some(format!("{}: {e}", path.display())),
+        }
+    }
+    Ok(rows)
+}
+
+/// Counters of one link at exit.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PeerSummary {
+    /// Valid frames received and frames sent.
+    pub frames_in: u64,
+    pub frames_out: u64,
+    /// Refused frames.
+    pub bad: u32,
+    /// Sequence gaps and repeats of periodic packets received.
+    pub lost: u32,
+    pub duplicates: u32,
+    pub sessions: u32,
+    pub refusals: u32,
+    /// Port errors, reopens and bytes the port would not take.
+    pub port_errors: u32,
+    pub reopens: u32,
+    pub tx_dropped: u64,
+}
+
+/// What `mmt-host` reports at exit.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub elapsed_s: f64,
+    pub ticks: u64,
+    pub rate_hz: f64,
+    /// Ticks later than `pacing::LATE_US`, and deadlines given up.
+    pub late: u64,
+    pub skipped: u64,
+    /// Tick lateness against the absolute deadlines, us.
+    pub lateness_p50_us: Option<u64>,
+    pub lateness_p99_us: Option<u64>,
+    pub lateness_max_us: u64,
+    pub master: PeerSummary,
+    pub slave: PeerSummary,
+    pub master_down_ticks: u64,
+    pub slave_silent_ticks: u64,
+    pub rtt_min_us: Option<u64>,
+    pub rtt_max_us: Option<u64>,
+}
+
+impl Summary {
+    /// Write as JSON to `path`.
+    pub fn write_json(&self, path: &Path) -> Result<(), String> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| e.to_string())?;
+        std::fs::write(path, text + "\n").map_err(|e| format!("writing {}: {e}", path.display()))
+    }
+
+    /// Read a file written by [`Summary::write_json`].
+    pub fn read_json(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("reading {}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+/// The stderr line: `mmt-host: summary key=value ...` (`-` = none).
+impl fmt::Display for Summary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let opt = |v: Option<u64>| v.map_or("-".to_owned(), |v| v.to_string());
+        write!(
+            f,
+            "mmt-host: summary elapsed_s={:.3} ticks={} rate_hz={:.2} late={} skipped={} \
+             lateness_p50_us={} lateness_p99_us={} lateness_max_us={}",
+            self.elapsed_s,
+            self.ticks,
+            self.rate_hz,
+            self.late,
+            self.skipped,
+            opt(self.lateness_p50_us),
+            opt(self.lateness_p99_us),
+            self.lateness_max_us
+        )?;
+        for (n, p) in [("master", &self.master), ("slave", &self.slave)] {
+            write!(
+                f,
+                " {n}_in={} {n}_out={} {n}_bad={} {n}_lost={} {n}_duplicates={} \
+                 {n}_sessions={} {n}_refusals={} {n}_port_errors={} {n}_reopens={} \
+                 {n}_tx_dropped={}",
+                p.frames_in,
+                p.frames_out,
+                p.bad,
+                p.lost,
+                p.duplicates,
+                p.sessions,
+                p.refusals,
+                p.port_errors,
+                p.reopens,
+                p.tx_dropped
+            )?;
+        }
+        write!(
+            f,
+            " master_down_ticks={} slave_silent_ticks={} rtt_min_us={} rtt_max_us={}",
+            self.master_down_ticks,
+            self.slave_silent_ticks,
+            opt(self.rtt_min_us),
+            opt(self.rtt_max_us)
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_row_reads_back_bit_for_bit_under_its_header() {
+        let row = LogRow {
+            t: 0.001234,
+            x_s: Some(0.1 + 0.2),
+            f_cmd: -1.0 / 3.0,
+            mode: Some(Mode::Hold),
+            in_contact: true,
+            rtt_us: Some(151_000),
+            ..LogRow::default()
+        };
+        let dir = std::env::temp_dir().join(format!("host-log-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("log.csv");
+        let mut w = LogWriter::new(std::fs::File::create(&path).unwrap()).unwrap();
+        w.write(&row).unwrap();
+        w.flush().unwrap();
+        drop(w);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().next(), Some(LogRow::csv_header().as_str()));
+        assert_eq!(LogRow::csv_header().split(',').count(), 28);
+        assert_eq!(read_log(&path).unwrap(), vec![row]);
+        // A row cut short by a kill is left out.
+        std::fs::write(&path, format!("{text}0.002,0.1,")).unwrap();
+        assert_eq!(read_log(&path).unwrap(), vec![row]);
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
