@@ -1,77 +1,33 @@
 //! One CSV file per run: a header row, then one row per [`Sample`], every
-//! field, SI units in the column names. Numbers are written in Rust's
-//! shortest round-trip form, so reading the file back gives the same bits;
-//! `None` is an empty cell, booleans are 0/1.
+//! field, SI units in the column names (the serde names of [`Sample`], so
+//! a column cannot drift from its field). Numbers are written in the
+//! shortest form that reads back to the same bits; `None` is an empty
+//! cell, booleans are 0/1, as in the `mmt-host` log ([`host::log`]).
 
 use std::fmt;
-use std::io::{self, BufRead, Write};
+use std::io::{self, Read, Write};
 use std::path::Path;
 
 use crate::trace::Sample;
 
-/// `(Sample field, column name with unit)`, in file order.
-pub const COLUMNS: [(&str, &str); 21] = [
-    ("t", "t_s"),
-    ("x_hand_ref", "x_hand_ref_m"),
-    ("f_hand", "f_hand_N"),
-    ("x_m", "x_m_m"),
-    ("v_m", "v_m_m_per_s"),
-    ("f_m", "f_m_N"),
-    ("x_proxy", "x_proxy_m"),
-    ("x_obj_master", "x_obj_master_m"),
-    ("x_s", "x_s_m"),
-    ("v_s", "v_s_m_per_s"),
-    ("f_e", "f_e_N"),
-    ("f_sensor", "f_sensor_N"),
-    ("x_obj_slave", "x_obj_slave_m"),
-    ("x_env", "x_env_m"),
-    ("x_task", "x_task_m"),
-    ("f_task", "f_task_N"),
-    ("force_mode", "force_mode"),
-    ("f_cmd", "f_cmd_N"),
-    ("detections", "detections"),
-    ("removals", "removals"),
-    ("watchdog", "watchdog"),
-];
-
 /// The header row (without the line end).
 pub fn header() -> String {
-    COLUMNS.map(|(_, c)| c).join(",")
+    let mut w = csv::Writer::from_writer(Vec::new());
+    // Serializing into memory cannot fail.
+    let _ = w.serialize(Sample::default());
+    let bytes = w.into_inner().unwrap_or_default();
+    let text = String::from_utf8_lossy(&bytes);
+    text.lines().next().unwrap_or_default().to_owned()
 }
 
 /// Write the header and one row per sample.
-pub fn write<W: Write>(mut w: W, samples: &[Sample]) -> io::Result<()> {
-    writeln!(w, "{}", header())?;
-    for p in samples {
-        let o = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
-        let b = |v: bool| u8::from(v);
-        writeln!(
-            w,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            p.t,
-            p.x_hand_ref,
-            p.f_hand,
-            p.x_m,
-            p.v_m,
-            p.f_m,
-            p.x_proxy,
-            o(p.x_obj_master),
-            p.x_s,
-            p.v_s,
-            p.f_e,
-            p.f_sensor,
-            o(p.x_obj_slave),
-            o(p.x_env),
-            p.x_task,
-            p.f_task,
-            b(p.force_mode),
-            p.f_cmd,
-            p.detections,
-            p.removals,
-            b(p.watchdog),
-        )?;
+pub fn write<W: Write>(w: W, samples: &[Sample]) -> io::Result<()> {
+    let mut csv = csv::WriterBuilder::new().has_headers(false).from_writer(w);
+    csv.write_record(header().split(','))?;
+    for s in samples {
+        csv.serialize(s).map_err(io::Error::other)?;
     }
-    w.flush()
+    csv.flush()
 }
 
 /// Write `samples` to a file at `path`.
@@ -88,8 +44,8 @@ pub enum CsvError {
     Header(String),
     /// Line number (1-based), column name, reason.
     Cell {
-        line: usize,
-        column: &'static str,
+        line: u64,
+        column: String,
         reason: String,
     },
 }
@@ -116,83 +72,52 @@ impl From<io::Error> for CsvError {
     }
 }
 
-/// Read a file written by [`write`] back into samples.
-pub fn read<R: BufRead>(r: R) -> Result<Vec<Sample>, CsvError> {
-    let mut lines = r.lines();
-    let head = lines.next().transpose()?.unwrap_or_default();
-    if head.trim_end() != header() {
-        return Err(CsvError::Header(head));
+/// The error of one row, with its line and, where known, its column.
+fn cell_error(e: csv::Error, columns: &[String]) -> CsvError {
+    let line = e.position().map_or(0, |p| p.line());
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => CsvError::Io(e),
+        csv::ErrorKind::Deserialize { err, .. } => CsvError::Cell {
+            line,
+            column: err
+                .field()
+                .and_then(|i| columns.get(i as usize))
+                .cloned()
+                .unwrap_or_else(|| "?".into()),
+            reason: err.kind().to_string(),
+        },
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => CsvError::Cell {
+            line,
+            column: columns
+                .get((len as usize).min(columns.len().saturating_sub(1)))
+                .cloned()
+                .unwrap_or_default(),
+            reason: format!("{len} cells, expected {expected_len}"),
+        },
+        other => CsvError::Cell {
+            line,
+            column: "?".into(),
+            reason: format!("{other:?}"),
+        },
     }
-    let mut out = Vec::new();
-    for (k, line) in lines.enumerate() {
-        let line = line?;
-        if line.is_empty() {
-            continue;
-        }
-        out.push(parse_row(&line, k + 2)?);
-    }
-    Ok(out)
 }
 
-fn parse_row(line: &str, lineno: usize) -> Result<Sample, CsvError> {
-    let cells: Vec<&str> = line.trim_end().split(',').collect();
-    if cells.len() != COLUMNS.len() {
-        return Err(CsvError::Cell {
-            line: lineno,
-            column: COLUMNS[cells.len().min(COLUMNS.len() - 1)].1,
-            reason: format!("{} cells, expected {}", cells.len(), COLUMNS.len()),
-        });
+/// Read a file written by [`write`] back into samples.
+pub fn read<R: Read>(r: R) -> Result<Vec<Sample>, CsvError> {
+    let mut rd = csv::Reader::from_reader(r);
+    let head = rd
+        .headers()
+        .map_err(|e| cell_error(e, &[]))?
+        .iter()
+        .collect::<Vec<_>>()
+        .join(",");
+    if head != header() {
+        return Err(CsvError::Header(head));
     }
-    let err = |i: usize, reason: String| CsvError::Cell {
-        line: lineno,
-        column: COLUMNS[i].1,
-        reason,
-    };
-    let f = |i: usize| -> Result<f64, CsvError> {
-        cells[i]
-            .parse::<f64>()
-            .map_err(|e| err(i, format!("`{}`: {e}", cells[i])))
-    };
-    let o = |i: usize| -> Result<Option<f64>, CsvError> {
-        if cells[i].is_empty() {
-            Ok(None)
-        } else {
-            f(i).map(Some)
-        }
-    };
-    let u = |i: usize| -> Result<u32, CsvError> {
-        cells[i]
-            .parse::<u32>()
-            .map_err(|e| err(i, format!("`{}`: {e}", cells[i])))
-    };
-    let b = |i: usize| -> Result<bool, CsvError> {
-        match cells[i] {
-            "0" => Ok(false),
-            "1" => Ok(true),
-            c => Err(err(i, format!("`{c}` is not 0 or 1"))),
-        }
-    };
-    Ok(Sample {
-        t: f(0)?,
-        x_hand_ref: f(1)?,
-        f_hand: f(2)?,
-        x_m: f(3)?,
-        v_m: f(4)?,
-        f_m: f(5)?,
-        x_proxy: f(6)?,
-        x_obj_master: o(7)?,
-        x_s: f(8)?,
-        v_s: f(9)?,
-        f_e: f(10)?,
-        f_sensor: f(11)?,
-        x_obj_slave: o(12)?,
-        x_env: o(13)?,
-        x_task: f(14)?,
-        f_task: f(15)?,
-        force_mode: b(16)?,
-        f_cmd: f(17)?,
-        detections: u(18)?,
-        removals: u(19)?,
-        watchdog: b(20)?,
-    })
+    let columns: Vec<String> = header().split(',').map(str::to_owned).collect();
+    rd.deserialize()
+        .map(|r| r.map_err(|e| cell_error(e, &columns)))
+        .collect()
 }

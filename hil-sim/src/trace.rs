@@ -2,49 +2,69 @@
 //! plus run-level facts. The runners (lockstep and real time) fill it; the
 //! metrics, CSV and plots read it.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One control tick of a run. Signs follow DESIGN.md section 2: `x` grows
 /// toward the object, contact forces are `>= 0`, `f_m` is signed along `x`.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
+/// The serde names are the CSV columns ([`crate::csv`]), SI unit in the name.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct Sample {
     /// Simulated time, s.
+    #[serde(rename = "t_s")]
     pub t: f64,
     /// Scripted hand target position, m (NaN when the hand presses by force).
+    #[serde(rename = "x_hand_ref_m")]
     pub x_hand_ref: f64,
     /// Force the operator's hand applies to the device along `x`, N.
+    #[serde(rename = "f_hand_N")]
     pub f_hand: f64,
     /// Master device position and velocity along the rendered axis.
+    #[serde(rename = "x_m_m")]
     pub x_m: f64,
+    #[serde(rename = "v_m_m_per_s")]
     pub v_m: f64,
     /// Master motor force along `x` actually applied to the device, N.
+    #[serde(rename = "f_m_N")]
     pub f_m: f64,
     /// Firmware proxy position, m.
+    #[serde(rename = "x_proxy_m")]
     pub x_proxy: f64,
     /// Object location rendered at the master; None = no object.
+    #[serde(rename = "x_obj_master_m")]
     pub x_obj_master: Option<f64>,
     /// Slave tool position and velocity, m and m/s.
+    #[serde(rename = "x_s_m")]
     pub x_s: f64,
+    #[serde(rename = "v_s_m_per_s")]
     pub v_s: f64,
     /// True contact force between tool and environment, N (>= 0).
+    #[serde(rename = "f_e_N")]
     pub f_e: f64,
     /// Wrist sensor reading (with noise), N.
+    #[serde(rename = "f_sensor_N")]
     pub f_sensor: f64,
     /// Object location estimated on the slave; None = no object.
+    #[serde(rename = "x_obj_slave_m")]
     pub x_obj_slave: Option<f64>,
     /// True surface location of the environment object; None = none there.
+    #[serde(rename = "x_env_m")]
     pub x_env: Option<f64>,
     /// Task as sent by the master.
+    #[serde(rename = "x_task_m")]
     pub x_task: f64,
+    #[serde(rename = "f_task_N")]
     pub f_task: f64,
     /// Slave task-execution mode: false = position, true = force.
+    #[serde(with = "host::log::bit")]
     pub force_mode: bool,
     /// Slave actuator force command, N.
+    #[serde(rename = "f_cmd_N")]
     pub f_cmd: f64,
     /// Cumulative model jumps counted on the slave.
     pub detections: u32,
     pub removals: u32,
     /// Master link watchdog has faded the force out.
+    #[serde(with = "host::log::bit")]
     pub watchdog: bool,
 }
 

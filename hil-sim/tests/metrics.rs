@@ -346,15 +346,9 @@ fn metrics_without_samples_are_null_in_json() {
 
 #[test]
 fn csv_has_every_sample_field_and_reads_back_bit_exact() {
-    let fields: Vec<String> = match serde_json::to_value(Sample::default()).unwrap() {
-        serde_json::Value::Object(m) => m.keys().cloned().collect(),
-        _ => unreachable!(),
-    };
-    let mut cols: Vec<String> = csv::COLUMNS.iter().map(|(f, _)| f.to_string()).collect();
-    cols.sort();
-    let mut fields_sorted = fields.clone();
-    fields_sorted.sort();
-    assert_eq!(cols, fields_sorted);
+    // Users' scripts read these names.
+    assert!(csv::header().starts_with("t_s,x_hand_ref_m,f_hand_N,x_m_m,"));
+    assert_eq!(csv::header().split(',').count(), 21);
 
     let mut s = free_then_contact().samples;
     s[10].x_hand_ref = f64::NAN;
