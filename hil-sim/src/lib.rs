@@ -9,6 +9,7 @@ pub mod plant;
 pub mod plot;
 pub mod realtime;
 pub mod report;
+pub mod rig;
 pub mod runner;
 pub mod scenario;
 pub mod trace;

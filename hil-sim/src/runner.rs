@@ -23,14 +23,11 @@ use std::time::Instant;
 use host::config::architecture_serde;
 use host::engine::Engine;
 
-use crate::boards::{master_board, motor_torques, torque_limits_unm, SlaveBoard};
 use crate::faults::{FaultStage, LinkFaults};
-use crate::plant::{
-    EnvElement, Environment, Hand, MasterDevice, OutOfWorkspace, PhantomGeometry, SlaveArm,
-};
+use crate::plant::EnvElement;
+use crate::rig::{JumpLog, Rig};
 use crate::scenario::{Scenario, ScenarioError};
-use crate::trace::{JumpEvent, RunInfo, Sample, Trace};
-use firmware::core::Telemetry;
+use crate::trace::{RunInfo, Sample, Trace};
 use firmware::BoardConfig;
 
 /// Why a run could not be completed.
@@ -123,214 +120,184 @@ impl Pipe {
     }
 }
 
-fn finite(t: f64, v: f64, what: &'static str) -> Result<(), SimError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(SimError::Diverged { t, what })
+/// A host process that the fault script kills and restarts (lockstep
+/// stand-in for `mmt-host`); the counters of killed engines are kept.
+struct Host {
+    cfg: host::config::Config,
+    engine: Option<Engine>,
+    kill_us: Option<u64>,
+    restart_us: Option<u64>,
+    killed: bool,
+    dead_lost: u64,
+    dead_bad: u64,
+    /// Detections and removals of the killed engines.
+    jumps_before: (u32, u32),
+}
+
+impl Host {
+    fn new(s: &Scenario) -> Self {
+        let kill_us = s.faults.kill_host_at.map(|t| (t * 1e6).round() as u64);
+        let restart_us = kill_us.and_then(|k| {
+            s.faults
+                .restart_host_after
+                .map(|d| k + (d * 1e6).round() as u64)
+        });
+        Self {
+            cfg: s.controller.clone(),
+            engine: Some(Engine::new(s.controller.clone())),
+            kill_us,
+            restart_us,
+            killed: false,
+            dead_lost: 0,
+            dead_bad: 0,
+            jumps_before: (0, 0),
+        }
+    }
+
+    /// Kill or restart the engine when the fault script says so.
+    fn faults(&mut self, now_us: u64) {
+        if !self.killed && self.kill_us.is_some_and(|k| now_us >= k) {
+            if let Some(e) = self.engine.take() {
+                let (lost, bad) = link_counts(&e);
+                self.dead_lost += lost;
+                self.dead_bad += bad;
+                let o = e.last_output();
+                self.jumps_before.0 += o.map_or(0, |o| o.detections);
+                self.jumps_before.1 += o.map_or(0, |o| o.removals);
+            }
+            self.killed = true;
+        }
+        if self.killed && self.engine.is_none() && self.restart_us.is_some_and(|r| now_us >= r) {
+            self.engine = Some(Engine::new(self.cfg.clone()));
+        }
+    }
+
+    /// The slave-controller fields of a sample.
+    fn fill(&self, smp: &mut Sample) {
+        let so = self.engine.as_ref().and_then(|e| e.last_output().copied());
+        smp.x_obj_slave = so.and_then(|o| o.model);
+        smp.force_mode = so.is_some_and(|o| o.force_mode);
+        smp.detections = self.jumps_before.0 + so.map_or(0, |o| o.detections);
+        smp.removals = self.jumps_before.1 + so.map_or(0, |o| o.removals);
+    }
+
+    /// Sequence gaps and refused frames seen by every engine of the run.
+    fn lost_and_bad(&self) -> (u64, u64) {
+        let (lost, bad) = self.engine.as_ref().map_or((0, 0), link_counts);
+        (self.dead_lost + lost, self.dead_bad + bad)
     }
 }
 
-/// The plant side of one tick's sample (master device, firmware telemetry,
-/// arm, environment); the slave-controller fields stay at their defaults
-/// for the caller to fill. Shared by the lockstep and real-time runners.
-pub(crate) fn plant_sample(
-    t: f64,
-    hand: &Hand,
-    master: &MasterDevice,
-    arm: &SlaveArm,
-    env: &Environment,
-    tel: &Telemetry,
-    f_sensor: f64,
-) -> Sample {
-    Sample {
-        t,
-        x_hand_ref: hand.target(t),
-        f_hand: hand.force(t, master.x, master.v),
-        x_m: master.x,
-        v_m: master.v,
-        f_m: master.f_motor,
-        x_proxy: tel.x_proxy.to_si(),
-        x_obj_master: tel.x_obj.map(|p| p.to_si()),
-        x_s: arm.x,
-        v_s: arm.v,
-        f_e: env.force(arm.x_tool, arm.v_tool),
-        f_sensor,
-        x_env: env.surface(),
-        x_task: tel.x_proxy.to_si(),
-        f_task: tel.f_task.to_si(),
-        f_cmd: arm.f_cmd,
-        watchdog: tel.watchdog,
-        ..Sample::default()
+fn link_counts(e: &Engine) -> (u64, u64) {
+    let st = e.stats();
+    (
+        st.master.seq.lost as u64 + st.slave.seq.lost as u64,
+        st.master.bad() as u64 + st.slave.bad() as u64,
+    )
+}
+
+/// The four link directions of a lockstep run.
+struct Pipes {
+    up_m: Pipe,
+    down_m: Pipe,
+    up_s: Pipe,
+    down_s: Pipe,
+}
+
+impl Pipes {
+    fn new(s: &Scenario) -> Self {
+        let seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let f = &s.faults;
+        Self {
+            up_m: Pipe::new(&f.up, seed ^ 1),
+            down_m: Pipe::new(&f.down, seed ^ 2),
+            up_s: Pipe::new(&f.slave_up, seed ^ 3),
+            down_s: Pipe::new(&f.slave_down, seed ^ 4),
+        }
     }
 }
 
-/// Physics over `[t, t + 1 ms)` in `n_sub` substeps. Shared by the
-/// lockstep and real-time runners.
-pub(crate) fn step_plants(
-    t: f64,
-    n_sub: u32,
-    hand: &Hand,
-    master: &mut MasterDevice,
-    arm: &mut SlaveArm,
-    env: &mut Environment,
-) {
-    let n_sub = n_sub.max(1);
-    let dt = 1e-3 / n_sub as f64;
-    for i in 0..n_sub {
-        let ts = t + i as f64 * dt;
-        env.update_presence(ts);
-        let f_hand = hand.force(ts, master.x, master.v);
-        master.step(dt, f_hand);
-        arm.step(dt, env);
+/// One tick `k` in the order of the module comment, steps 1 to 4;
+/// returns the sample of `t_k`.
+fn tick(
+    k: u64,
+    rig: &mut Rig,
+    host: &mut Host,
+    p: &mut Pipes,
+    slave_reply: &mut Vec<u8>,
+) -> Result<Sample, SimError> {
+    let now_us = k * 1000;
+    let t = k as f64 * 1e-3;
+    host.faults(now_us);
+
+    // 1. Master board.
+    let mut rx = Vec::new();
+    p.down_m.recv(now_us, &mut rx);
+    let tx = rig.master_tick(now_us, t, &rx)?;
+    p.up_m.send(now_us, &tx);
+
+    // 2. Slave board.
+    let mut raw_s = std::mem::take(slave_reply);
+    let f_sensor = rig.slave_tick(now_us, &mut raw_s);
+    p.up_s.send(now_us, &raw_s);
+
+    // 3. Host (its slave command reaches the board in this tick).
+    let (mut bytes_m, mut bytes_s) = (Vec::new(), Vec::new());
+    p.up_m.recv(now_us, &mut bytes_m);
+    p.up_s.recv(now_us, &mut bytes_s);
+    if let Some(e) = host.engine.as_mut() {
+        e.on_master_bytes(now_us, &bytes_m);
+        e.on_slave_bytes(now_us, &bytes_s);
+        let out = e.tick(now_us);
+        p.down_m.send(now_us, &out.to_master);
+        p.down_s.send(now_us, &out.to_slave);
     }
+    rx.clear();
+    p.down_s.recv(now_us, &mut rx);
+    rig.slave_receive(now_us, &rx, slave_reply);
+
+    // 4. Record.
+    let mut smp = rig.sample(t, f_sensor);
+    host.fill(&mut smp);
+    Ok(smp)
 }
 
 /// Run `s` in lockstep and record every tick.
 pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
     s.validate()?;
     let wall0 = Instant::now();
-    let cfg = &s.controller;
     let bcfg = s.board.config()?;
-    let geom = PhantomGeometry::from_board(&bcfg);
-    let hand = s.operator.hand();
-    let ws = |e: OutOfWorkspace, t: f64| SimError::Workspace { t, x: e.x };
-
-    let mut master = MasterDevice::new(s.master, geom, hand.mass).map_err(|e| ws(e, 0.0))?;
-    let mut board = master_board(&bcfg);
-    let limits = torque_limits_unm(&bcfg);
-    let mut arm = SlaveArm::new(s.slave, s.seed);
-    let mut slave_board = SlaveBoard::new(s.slave.command_timeout);
-    let mut env = Environment::new(&s.environment);
-    let mut engine = Some(Engine::new(cfg.clone()));
-    // Host process kill and restart (lockstep stand-in for `mmt-host`).
-    let kill_us = s.faults.kill_host_at.map(|t| (t * 1e6).round() as u64);
-    let restart_us = kill_us.and_then(|k| {
-        s.faults
-            .restart_host_after
-            .map(|d| k + (d * 1e6).round() as u64)
-    });
-    let mut host_killed = false;
-
-    let seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    let f = &s.faults;
-    let mut up_m = Pipe::new(&f.up, seed ^ 1);
-    let mut down_m = Pipe::new(&f.down, seed ^ 2);
-    let mut up_s = Pipe::new(&f.slave_up, seed ^ 3);
-    let mut down_s = Pipe::new(&f.slave_down, seed ^ 4);
-    // Counters of engines that were killed.
-    let (mut dead_lost, mut dead_bad, mut jumps_before) = (0u64, 0u64, (0u32, 0u32));
+    let mut rig = Rig::new(s, &bcfg)?;
+    let mut host = Host::new(s);
+    let mut pipes = Pipes::new(s);
 
     let n_ticks = (s.duration * 1000.0).round() as u64;
     let mut samples = Vec::with_capacity(n_ticks as usize);
-    let mut events = Vec::new();
-    let mut rx: Vec<u8> = Vec::with_capacity(64);
+    let mut jumps = JumpLog::default();
     let mut slave_reply: Vec<u8> = Vec::new();
-    let mut bytes_m = Vec::with_capacity(64);
-    let mut bytes_s = Vec::with_capacity(64);
-    let mut last_detections = 0u32;
-
     for k in 0..n_ticks {
-        let now_us = k * 1000;
-        let t = k as f64 * 1e-3;
-
-        // Host process kill / restart.
-        if !host_killed && kill_us.is_some_and(|k| now_us >= k) {
-            if let Some(e) = engine.take() {
-                let st = e.stats();
-                dead_lost += st.master.seq.lost as u64 + st.slave.seq.lost as u64;
-                dead_bad += st.master.bad() as u64 + st.slave.bad() as u64;
-                let o = e.last_output();
-                jumps_before.0 += o.map_or(0, |o| o.detections);
-                jumps_before.1 += o.map_or(0, |o| o.removals);
-            }
-            host_killed = true;
-        }
-        if host_killed && engine.is_none() && restart_us.is_some_and(|r| now_us >= r) {
-            engine = Some(Engine::new(cfg.clone()));
-        }
-
-        // 1. Master board.
-        master.update_joints().map_err(|e| ws(e, t))?;
-        board.encoders_mut().counts = master.encoder_counts();
-        rx.clear();
-        down_m.recv(now_us, &mut rx);
-        board.serial_mut().rx.extend(rx.iter().copied());
-        // The emulated parts are infallible.
-        let _ = board.tick(now_us as u32);
-        master.set_torques(motor_torques(&mut board, limits));
-        up_m.send(now_us, &std::mem::take(&mut board.serial_mut().tx));
-
-        // 2. Slave board.
-        let mut raw_s = std::mem::take(&mut slave_reply);
-        let f_sensor = slave_board.tick(now_us, &mut arm, &mut raw_s);
-        up_s.send(now_us, &raw_s);
-
-        // 3. Host (its slave command reaches the board in this tick).
-        bytes_m.clear();
-        up_m.recv(now_us, &mut bytes_m);
-        bytes_s.clear();
-        up_s.recv(now_us, &mut bytes_s);
-        if let Some(e) = engine.as_mut() {
-            e.on_master_bytes(now_us, &bytes_m);
-            e.on_slave_bytes(now_us, &bytes_s);
-            let out = e.tick(now_us);
-            down_m.send(now_us, &out.to_master);
-            down_s.send(now_us, &out.to_slave);
-        }
-        rx.clear();
-        down_s.recv(now_us, &mut rx);
-        slave_board.receive(now_us, &rx, &mut arm, &mut slave_reply);
-
-        // 4. Record.
-        let tel = board.core().telemetry();
-        let so = engine.as_ref().and_then(|e| e.last_output().copied());
-        let detections = jumps_before.0 + so.map_or(0, |o| o.detections);
-        if detections > last_detections {
-            events.push(JumpEvent {
-                t,
-                x_m: master.x,
-                x_s: arm.x,
-            });
-        }
-        last_detections = detections;
-        samples.push(Sample {
-            x_obj_slave: so.and_then(|o| o.model),
-            force_mode: so.is_some_and(|o| o.force_mode),
-            detections,
-            removals: jumps_before.1 + so.map_or(0, |o| o.removals),
-            ..plant_sample(t, &hand, &master, &arm, &env, &tel, f_sensor)
-        });
-
+        let smp = tick(k, &mut rig, &mut host, &mut pipes, &mut slave_reply)?;
+        jumps.record(&smp);
+        samples.push(smp);
         // 5. Physics over [t_k, t_k+1).
-        step_plants(t, s.substeps, &hand, &mut master, &mut arm, &mut env);
-        finite(t, master.x, "master position")?;
-        finite(t, arm.x, "slave arm position")?;
-        finite(t, arm.x_tool, "slave tool position")?;
+        rig.step(k as f64 * 1e-3)?;
     }
 
-    let (live_lost, live_bad) = engine.as_ref().map_or((0, 0), |e| {
-        let st = e.stats();
-        (
-            st.master.seq.lost as u64 + st.slave.seq.lost as u64,
-            st.master.bad() as u64 + st.slave.bad() as u64,
-        )
-    });
-    let tel = board.core().telemetry();
-    let frames_bad = dead_bad
-        + live_bad
-        + board.decoder().stats().bad() as u64
-        + slave_board.decoder().stats().bad() as u64;
-    let frames_lost = dead_lost + live_lost + tel.rx_lost as u64;
+    let (lost, bad) = host.lost_and_bad();
+    let tel = rig.telemetry();
+    let frames_bad = bad
+        + rig.board.decoder().stats().bad() as u64
+        + rig.slave_board.decoder().stats().bad() as u64;
+    let p = &pipes;
     let info = RunInfo {
-        frame_bytes_max_up: up_m.meter.max.max(up_s.meter.max),
-        frame_bytes_max_down: down_m.meter.max.max(down_s.meter.max),
-        frames_up: up_m.meter.frames + up_s.meter.frames,
-        frames_down: down_m.meter.frames + down_s.meter.frames,
+        frame_bytes_max_up: p.up_m.meter.max.max(p.up_s.meter.max),
+        frame_bytes_max_down: p.down_m.meter.max.max(p.down_s.meter.max),
+        frames_up: p.up_m.meter.frames + p.up_s.meter.frames,
+        frames_down: p.down_m.meter.frames + p.down_s.meter.frames,
         // Seen by the receivers as sequence gaps (includes the pipes' drops).
-        frames_lost,
+        frames_lost: lost + tel.rx_lost as u64,
         frames_bad,
-        detection_events: events,
+        detection_events: jumps.events,
         sim_time: n_ticks as f64 * 1e-3,
         wall_time: wall0.elapsed().as_secs_f64(),
         ..scenario_info(s, &bcfg)

@@ -1,0 +1,161 @@
+//! `hil-sim realtime FILE.toml`: the command line and its output files.
+
+use std::io::{self, Write};
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::comparison::{compare, comparison_markdown, link_markdown, us};
+use super::host_process::find_host_bin;
+use super::run::run_realtime;
+use super::{RealtimeOptions, RealtimeScenario};
+use crate::metrics;
+use crate::report;
+use crate::runner;
+
+/// Arguments of `hil-sim realtime`.
+#[derive(Debug, Clone, Args)]
+pub struct RealtimeArgs {
+    /// Real-time scenario file (TOML: a lockstep scenario plus optional
+    /// `[faults]` and `[realtime]` tables, see hil-sim/scenarios/realtime/).
+    #[arg(value_name = "FILE.toml")]
+    pub file: PathBuf,
+    /// Cut the scenario to at most this many seconds.
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Output directory: metrics, CSV, plots, report and the host's logs.
+    #[arg(long, value_name = "DIR", default_value = "out/realtime")]
+    pub out: PathBuf,
+    /// Run the board emulators and mmt-host under SCHED_FIFO with this
+    /// priority (1-99; needs root or CAP_SYS_NICE), so other load on the
+    /// machine does not show up as tick lateness. If refused, a warning is
+    /// printed and the run goes on at normal priority.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub rt_priority: Option<u8>,
+}
+
+/// `hil-sim realtime FILE.toml [--duration S] [--out DIR]`: run the
+/// scenario in real time against `mmt-host`, then the same scenario in
+/// lockstep, and write `DIR/<id>.json` (metrics and link figures),
+/// `<id>.csv`, `<id>.png`, `report.md` and the host's files.
+pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
+    let mut rs = RealtimeScenario::load(&args.file).map_err(|e| e.to_string())?;
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(format!(
+                "--duration must be a positive number of seconds (got {d})"
+            ));
+        }
+        rs.scenario.duration = rs.scenario.duration.min(d);
+    }
+    let host_bin = find_host_bin().map_err(|e| format!("mmt-host: {e}"))?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("creating {}: {e}", args.out.display()))?;
+    let opts = RealtimeOptions {
+        host_bin,
+        work_dir: args.out.clone(),
+        rt_priority: args.rt_priority,
+    };
+    eprintln!(
+        "hil-sim realtime: {} for {} s at 1 kHz against {}",
+        rs.scenario.id,
+        rs.scenario.duration,
+        opts.host_bin.display()
+    );
+    let run = run_realtime(&rs, &opts).map_err(|e| e.to_string())?;
+    let m = metrics::compute(&run.trace);
+    let files = report::write_run(&args.out, &run.trace)?;
+
+    let lock = runner::run_lockstep(&rs.scenario).map_err(|e| format!("lockstep: {e}"))?;
+    let lm = metrics::compute(&lock);
+    let agreement = compare(&m, &lm);
+
+    let json = serde_json::json!({
+        "metrics": m,
+        "link": run.link,
+        "faults": {
+            "up": run.faults[0], "down": run.faults[1],
+            "slave_up": run.faults[2], "slave_down": run.faults[3],
+        },
+        "hosts": run.hosts,
+        "lockstep": lm,
+        "agreement": agreement,
+    });
+    let json_path = args.out.join(format!("{}.json", rs.scenario.id));
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(&json).map_err(|e| e.to_string())? + "\n",
+    )
+    .map_err(|e| format!("writing {}: {e}", json_path.display()))?;
+
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let rep = report::Report {
+        title: format!("hil-sim realtime: {}", rs.scenario.id),
+        intro: format!(
+            "Real-time run of `{}` at 1 kHz on the wall clock against the `mmt-host` binary \
+             over pseudo-terminals, {:.1} s, on a machine with {cores} cores shared with \
+             other work (timing figures depend on its load).",
+            args.file.display(),
+            rs.scenario.duration
+        ),
+        results: vec![(rs.scenario.id.clone(), m.clone())],
+        claims: Vec::new(),
+        plots: vec![(rs.scenario.id.clone(), files.plots.clone())],
+        sections: vec![
+            ("Link figures".into(), link_markdown(&run)),
+            (
+                "Real time against lockstep".into(),
+                comparison_markdown(&agreement),
+            ),
+            (
+                "Every metric, real time and lockstep".into(),
+                report::compare_table("real time", &m, "lockstep", &lm),
+            ),
+        ],
+    };
+    rep.write(&args.out)
+        .map_err(|e| format!("writing {}: {e}", args.out.join("report.md").display()))?;
+
+    print!("{}", report::metrics_text(&m));
+    let l = &run.link;
+    println!(
+        "link: up {}/{} (bad {}, lost {}), down {}/{} (bad {}, lost {}), slave up {}/{} \
+         (bad {}, lost {}), slave down {}/{} (bad {}, lost {})",
+        l.up.received,
+        l.up.sent,
+        l.up.bad,
+        l.up.lost,
+        l.down.received,
+        l.down.sent,
+        l.down.bad,
+        l.down.lost,
+        l.slave_up.received,
+        l.slave_up.sent,
+        l.slave_up.bad,
+        l.slave_up.lost,
+        l.slave_down.received,
+        l.slave_down.sent,
+        l.slave_down.bad,
+        l.slave_down.lost
+    );
+    println!(
+        "tick lateness p50/p99/max {}/{}/{} us ({} late, {} skipped); round trip p50/p99/max \
+         {}/{}/{} us",
+        us(l.tick_lateness.p50_us),
+        us(l.tick_lateness.p99_us),
+        us(l.tick_lateness.max_us),
+        l.late_ticks,
+        l.skipped_ticks,
+        us(l.round_trip.p50_us),
+        us(l.round_trip.p99_us),
+        us(l.round_trip.max_us)
+    );
+    let agree = agreement.iter().filter(|a| a.held).count();
+    println!(
+        "agreement with lockstep: {agree} of {} metrics; wrote {}",
+        agreement.len(),
+        args.out.join("report.md").display()
+    );
+    let _ = io::stdout().flush();
+    Ok(())
+}

@@ -1,0 +1,216 @@
+//! The `mmt-host` child processes of a real-time run: finding the binary,
+//! starting it on the lines, stopping it so it flushes its log and writes
+//! its summary, and killing it when the fault script says so.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use host::log::Summary;
+use serde::Serialize;
+
+use super::pty::Line;
+use super::RealtimeError;
+
+/// Environment variable naming the `mmt-host` binary to run.
+pub const HOST_BIN_ENV: &str = "MMT_HOST_BIN";
+
+/// How long a stopped `mmt-host` gets to flush its log and exit.
+const STOP_GRACE: Duration = Duration::from_secs(3);
+
+/// Locate `mmt-host`: `$MMT_HOST_BIN`, else next to the current executable
+/// or one directory up (a test binary lives in `target/<profile>/deps/`,
+/// the binaries in `target/<profile>/`). Build it with
+/// `cargo build -p host --bin mmt-host` (same profile and target dir).
+pub fn find_host_bin() -> Result<PathBuf, String> {
+    if let Some(p) = std::env::var_os(HOST_BIN_ENV) {
+        let p = PathBuf::from(p);
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(format!("{HOST_BIN_ENV}={} is not a file", p.display()))
+        };
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("current executable unknown: {e}"))?;
+    let name = format!("mmt-host{}", std::env::consts::EXE_SUFFIX);
+    let mut tried = Vec::new();
+    for dir in exe
+        .parent()
+        .into_iter()
+        .flat_map(|d| [Some(d), d.parent()])
+        .flatten()
+    {
+        let c = dir.join(&name);
+        if c.is_file() {
+            return Ok(c);
+        }
+        tried.push(c.display().to_string());
+    }
+    Err(format!(
+        "binary not found (tried {}); build it with `cargo build -p host --bin mmt-host` \
+         (same profile) or set {HOST_BIN_ENV}=/path/to/mmt-host",
+        tried.join(", ")
+    ))
+}
+
+/// One `mmt-host` process of the run.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct HostRun {
+    pub log: PathBuf,
+    pub stderr: PathBuf,
+    /// Where it writes its exit summary.
+    pub summary_file: PathBuf,
+    /// Run time it was started at, s (negative: before `t = 0`).
+    pub started_at: f64,
+    /// Run time it was killed at, s (`None`: stopped at the end with SIGINT).
+    pub killed_at: Option<f64>,
+    /// Exit status as text.
+    pub exit: String,
+    /// Its exit summary (`--summary` JSON; `None` when killed).
+    pub summary: Option<Summary>,
+}
+
+pub(super) struct HostProc {
+    pub child: Child,
+    pub run: HostRun,
+}
+
+/// A run that ends early (an error, a panic) must not leave `mmt-host`
+/// running: it has no `--duration`.
+impl Drop for HostProc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+pub(super) fn tail(path: &Path, n: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(n)..].join("\n")
+}
+
+/// SCHED_FIFO for the current thread while it lives.
+pub(super) struct RtGuard;
+
+impl RtGuard {
+    pub fn enter(priority: u8) -> Self {
+        match host::pacing::set_realtime_priority(priority) {
+            Ok(()) => eprintln!("hil-sim realtime: board emulators under SCHED_FIFO {priority}"),
+            Err(e) => eprintln!("hil-sim realtime: warning: {e}; running at normal priority"),
+        }
+        RtGuard
+    }
+}
+
+impl Drop for RtGuard {
+    fn drop(&mut self) {
+        host::pacing::clear_realtime_priority();
+    }
+}
+
+pub(super) struct HostLauncher<'a> {
+    pub bin: &'a Path,
+    pub dir: &'a Path,
+    pub id: &'a str,
+    pub config: PathBuf,
+    pub baud: u32,
+    pub rt_priority: Option<u8>,
+}
+
+impl HostLauncher<'_> {
+    pub fn spawn(
+        &self,
+        index: usize,
+        lines: [&Line; 2],
+        t: f64,
+    ) -> Result<HostProc, RealtimeError> {
+        let log = self.dir.join(format!("{}-host{index}.csv", self.id));
+        let stderr = self.dir.join(format!("{}-host{index}.log", self.id));
+        let summary = self
+            .dir
+            .join(format!("{}-host{index}-summary.json", self.id));
+        let err_file = File::create(&stderr)
+            .map_err(|e| RealtimeError::Io(format!("creating {}: {e}", stderr.display())))?;
+        let mut cmd = Command::new(self.bin);
+        if let Some(p) = self.rt_priority {
+            cmd.arg("--rt-priority").arg(p.to_string());
+        }
+        let child = cmd
+            .arg("--master")
+            .arg(&lines[0].path)
+            .arg("--slave")
+            .arg(&lines[1].path)
+            .arg("--baud")
+            .arg(self.baud.to_string())
+            .arg("--config")
+            .arg(&self.config)
+            .arg("--log")
+            .arg(&log)
+            .arg("--summary")
+            .arg(&summary)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(err_file)
+            .spawn()
+            .map_err(|e| {
+                RealtimeError::Host(format!("cannot start {}: {e}", self.bin.display()))
+            })?;
+        Ok(HostProc {
+            child,
+            run: HostRun {
+                log,
+                stderr,
+                summary_file: summary,
+                started_at: t,
+                ..Default::default()
+            },
+        })
+    }
+}
+
+/// SIGINT (Ctrl-C) so the host flushes its log and prints its summary;
+/// SIGKILL if it has not exited after [`STOP_GRACE`].
+pub(super) fn stop_host(mut p: HostProc) -> HostRun {
+    let pid = p.child.id().to_string();
+    let interrupted = Command::new("kill")
+        .args(["-INT", &pid])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    let deadline = Instant::now() + STOP_GRACE;
+    let mut status = None;
+    while interrupted && Instant::now() < deadline {
+        match p.child.try_wait() {
+            Ok(Some(s)) => {
+                status = Some(s);
+                break;
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
+            Err(_) => break,
+        }
+    }
+    if status.is_none() {
+        let _ = p.child.kill();
+        status = p.child.wait().ok();
+    }
+    let mut run = std::mem::take(&mut p.run);
+    run.exit = status.map_or("unknown".into(), |s| s.to_string());
+    run.summary = Summary::read_json(&run.summary_file).ok();
+    run
+}
+
+pub(super) fn kill_host(mut p: HostProc, t: f64) -> HostRun {
+    let _ = p.child.kill();
+    let mut run = std::mem::take(&mut p.run);
+    run.exit = p
+        .child
+        .wait()
+        .map_or("unknown".into(), |s| format!("{s} (killed)"));
+    run.killed_at = Some(t);
+    run
+}

@@ -1,0 +1,185 @@
+//! A real-time scenario file: a lockstep [`Scenario`] (checked by its own
+//! loader) plus the `[faults]` ([`crate::faults`]) and `[realtime]` tables.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::faults::{FaultConfig, FaultError};
+use crate::scenario::{Scenario, ScenarioError};
+
+/// The `[realtime]` table of a scenario file.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RealtimeSpec {
+    /// Baud rate passed to `mmt-host` (a pty carries bytes at any rate).
+    pub baud: u32,
+    /// Longest wait for both handshakes after `mmt-host` starts, s.
+    pub startup_timeout: f64,
+}
+
+impl Default for RealtimeSpec {
+    fn default() -> Self {
+        Self {
+            baud: 460_800,
+            startup_timeout: 5.0,
+        }
+    }
+}
+
+impl RealtimeSpec {
+    /// Check the ranges, naming the key.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        if !(self.startup_timeout.is_finite() && (0.1..=60.0).contains(&self.startup_timeout)) {
+            return Err(ScenarioError::Invalid {
+                key: "realtime.startup_timeout".into(),
+                reason: format!(
+                    "must be between 0.1 and 60 s (got {})",
+                    self.startup_timeout
+                ),
+            });
+        }
+        if self.baud == 0 {
+            return Err(ScenarioError::Invalid {
+                key: "realtime.baud".into(),
+                reason: "must be positive".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A scenario for a real-time run: the lockstep [`Scenario`] plus the
+/// `[faults]` and `[realtime]` tables.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RealtimeScenario {
+    pub scenario: Scenario,
+    pub faults: FaultConfig,
+    pub realtime: RealtimeSpec,
+}
+
+impl RealtimeScenario {
+    /// Parse a scenario file: `[faults]` and `[realtime]` are taken out, the
+    /// rest must be a valid [`Scenario`].
+    pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
+        let mut table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ScenarioError::Parse(e.to_string()))?;
+        let has_extra = table.contains_key("faults") || table.contains_key("realtime");
+        let faults: FaultConfig = match table.remove("faults") {
+            Some(v) => v
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Parse(format!("[faults]: {e}")))?,
+            None => FaultConfig::default(),
+        };
+        let realtime: RealtimeSpec = match table.remove("realtime") {
+            Some(v) => v
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Parse(format!("[realtime]: {e}")))?,
+            None => RealtimeSpec::default(),
+        };
+        // Without the extra tables the file itself is a lockstep scenario,
+        // and its errors point at its own lines.
+        let scenario = if has_extra {
+            let rest = toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+            Scenario::from_toml_str(&rest)?
+        } else {
+            Scenario::from_toml_str(text)?
+        };
+        faults
+            .validate()
+            .map_err(|FaultError { key, reason }| ScenarioError::Invalid { key, reason })?;
+        realtime.validate()?;
+        Ok(Self {
+            scenario,
+            faults,
+            realtime,
+        })
+    }
+
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml_str(&text).map_err(|e| match e {
+            ScenarioError::Parse(m) => ScenarioError::Parse(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// The real-time scenarios shipped in `hil-sim/scenarios/realtime/`.
+    pub fn builtin() -> Vec<(&'static str, &'static str)> {
+        vec![
+            (
+                "rt-clean",
+                include_str!("../../scenarios/realtime/clean.toml"),
+            ),
+            (
+                "rt-jitter",
+                include_str!("../../scenarios/realtime/jitter.toml"),
+            ),
+            (
+                "rt-loss10",
+                include_str!("../../scenarios/realtime/loss10.toml"),
+            ),
+            (
+                "rt-burst",
+                include_str!("../../scenarios/realtime/burst.toml"),
+            ),
+            (
+                "rt-garbage",
+                include_str!("../../scenarios/realtime/garbage.toml"),
+            ),
+            (
+                "rt-cut200",
+                include_str!("../../scenarios/realtime/cut200.toml"),
+            ),
+            (
+                "rt-host-restart",
+                include_str!("../../scenarios/realtime/host-restart.toml"),
+            ),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_realtime_scenarios_parse() {
+        for (id, text) in RealtimeScenario::builtin() {
+            let rs = RealtimeScenario::from_toml_str(text).unwrap_or_else(|e| panic!("{id}: {e}"));
+            assert_eq!(rs.scenario.id, id);
+        }
+    }
+
+    #[test]
+    fn fault_tables_are_checked_with_their_key() {
+        let base = "id = \"x\"\nduration = 1.0\n";
+        let e = RealtimeScenario::from_toml_str(&format!("{base}[faults.up]\nloss = 2.0\n"))
+            .unwrap_err();
+        assert!(e.to_string().contains("faults.up.loss"), "{e}");
+        let e =
+            RealtimeScenario::from_toml_str(&format!("{base}[faults]\nkill = 1.0\n")).unwrap_err();
+        assert!(e.to_string().contains("kill"), "{e}");
+        let e =
+            RealtimeScenario::from_toml_str(&format!("{base}[realtime]\nbaud = 0\n")).unwrap_err();
+        assert!(e.to_string().contains("realtime.baud"), "{e}");
+        let e = RealtimeScenario::from_toml_str(&format!("{base}bogus = 1\n")).unwrap_err();
+        assert!(e.to_string().contains("bogus"), "{e}");
+    }
+
+    #[test]
+    fn host_config_round_trips_through_toml() {
+        let rs = RealtimeScenario::from_toml_str(
+            "id = \"x\"\nduration = 1.0\n[controller]\ndelay_ms_up = 75\nt_fade = 0.12\n",
+        )
+        .unwrap();
+        let text = toml::to_string(&rs.scenario.controller).unwrap();
+        let back = host::config::Config::from_toml_str(&text).unwrap();
+        assert_eq!(back, rs.scenario.controller);
+    }
+}

@@ -1,0 +1,155 @@
+//! The simulated bench both runners drive: the plants (hand, master
+//! device, slave arm, environment), the emulated master board (the real
+//! firmware on simulated encoders, motors and serial) and the emulated
+//! slave board, with one physics step and one way to record a tick. The
+//! lockstep runner ([`crate::runner`]) connects the boards to the host
+//! engine in memory; the real-time runner ([`crate::realtime`]) connects
+//! them to `mmt-host` over pseudo-terminals. The host side is theirs.
+
+use firmware::core::Telemetry;
+use firmware::BoardConfig;
+
+use crate::boards::{master_board, motor_torques, torque_limits_unm, SimMasterBoard, SlaveBoard};
+use crate::plant::{Environment, Hand, MasterDevice, OutOfWorkspace, PhantomGeometry, SlaveArm};
+use crate::runner::SimError;
+use crate::scenario::Scenario;
+use crate::trace::{JumpEvent, Sample};
+
+/// Plants and boards of one run.
+pub struct Rig {
+    pub hand: Hand,
+    pub master: MasterDevice,
+    pub board: SimMasterBoard,
+    limits_unm: [u32; 3],
+    pub arm: SlaveArm,
+    pub slave_board: SlaveBoard,
+    pub env: Environment,
+    substeps: u32,
+}
+
+fn workspace(e: OutOfWorkspace, t: f64) -> SimError {
+    SimError::Workspace { t, x: e.x }
+}
+
+fn finite(t: f64, v: f64, what: &'static str) -> Result<(), SimError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::Diverged { t, what })
+    }
+}
+
+impl Rig {
+    /// The bench of scenario `s` (already validated), master board built
+    /// from `bcfg`, everything at rest at `t = 0`.
+    pub fn new(s: &Scenario, bcfg: &BoardConfig) -> Result<Self, SimError> {
+        let geom = PhantomGeometry::from_board(bcfg);
+        let hand = s.operator.hand();
+        let master = MasterDevice::new(s.master, geom, hand.mass).map_err(|e| workspace(e, 0.0))?;
+        Ok(Self {
+            hand,
+            master,
+            board: master_board(bcfg),
+            limits_unm: torque_limits_unm(bcfg),
+            arm: SlaveArm::new(s.slave, s.seed),
+            slave_board: SlaveBoard::new(s.slave.command_timeout),
+            env: Environment::new(&s.environment),
+            substeps: s.substeps,
+        })
+    }
+
+    /// One master board tick at `now_us` (run time `t`): encoders from the
+    /// plant, `rx` into its serial line, the firmware tick, the motor
+    /// torques back to the plant. Returns the bytes the board wrote.
+    pub fn master_tick(&mut self, now_us: u64, t: f64, rx: &[u8]) -> Result<Vec<u8>, SimError> {
+        self.master.update_joints().map_err(|e| workspace(e, t))?;
+        self.board.encoders_mut().counts = self.master.encoder_counts();
+        self.board.serial_mut().rx.extend(rx.iter().copied());
+        // The emulated parts are infallible.
+        let _ = self.board.tick(now_us as u32);
+        self.master
+            .set_torques(motor_torques(&mut self.board, self.limits_unm));
+        Ok(std::mem::take(&mut self.board.serial_mut().tx))
+    }
+
+    /// One slave board tick: command watchdog, sensor sample, state frame
+    /// appended to `out`. Returns the sensor reading, N.
+    pub fn slave_tick(&mut self, now_us: u64, out: &mut Vec<u8>) -> f64 {
+        self.slave_board.tick(now_us, &mut self.arm, out)
+    }
+
+    /// Bytes from the host reach the slave board; replies go to `out`.
+    pub fn slave_receive(&mut self, now_us: u64, bytes: &[u8], out: &mut Vec<u8>) {
+        self.slave_board.receive(now_us, bytes, &mut self.arm, out);
+    }
+
+    /// Firmware telemetry of the master board.
+    pub fn telemetry(&self) -> Telemetry {
+        self.board.core().telemetry()
+    }
+
+    /// The plant side of the sample of `t` (master device, firmware
+    /// telemetry, arm, environment); the slave-controller fields stay at
+    /// their defaults for the runner to fill.
+    pub fn sample(&self, t: f64, f_sensor: f64) -> Sample {
+        let (master, arm, tel) = (&self.master, &self.arm, self.telemetry());
+        Sample {
+            t,
+            x_hand_ref: self.hand.target(t),
+            f_hand: self.hand.force(t, master.x, master.v),
+            x_m: master.x,
+            v_m: master.v,
+            f_m: master.f_motor,
+            x_proxy: tel.x_proxy.to_si(),
+            x_obj_master: tel.x_obj.map(|p| p.to_si()),
+            x_s: arm.x,
+            v_s: arm.v,
+            f_e: self.env.force(arm.x_tool, arm.v_tool),
+            f_sensor,
+            x_env: self.env.surface(),
+            x_task: tel.x_proxy.to_si(),
+            f_task: tel.f_task.to_si(),
+            f_cmd: arm.f_cmd,
+            watchdog: tel.watchdog,
+            ..Sample::default()
+        }
+    }
+
+    /// Physics over `[t, t + 1 ms)` in `substeps` steps, torques and
+    /// actuator force held (zero-order hold); refuses a non-finite state.
+    pub fn step(&mut self, t: f64) -> Result<(), SimError> {
+        let n_sub = self.substeps.max(1);
+        let dt = 1e-3 / n_sub as f64;
+        for i in 0..n_sub {
+            let ts = t + i as f64 * dt;
+            self.env.update_presence(ts);
+            let f_hand = self.hand.force(ts, self.master.x, self.master.v);
+            self.master.step(dt, f_hand);
+            self.arm.step(dt, &mut self.env);
+        }
+        finite(t, self.master.x, "master position")?;
+        finite(t, self.arm.x, "slave arm position")?;
+        finite(t, self.arm.x_tool, "slave tool position")
+    }
+}
+
+/// Detection jumps as the samples show them: one event where the slave's
+/// detection count grows.
+#[derive(Debug, Default)]
+pub struct JumpLog {
+    last: u32,
+    pub events: Vec<JumpEvent>,
+}
+
+impl JumpLog {
+    pub fn record(&mut self, s: &Sample) {
+        if s.detections > self.last {
+            self.events.push(JumpEvent {
+                t: s.t,
+                x_m: s.x_m,
+                x_s: s.x_s,
+            });
+        }
+        self.last = s.detections;
+    }
+}
