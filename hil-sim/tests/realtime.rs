@@ -1,5 +1,5 @@
 //! Real-time runs against the real `mmt-host` binary over pseudo-terminal
-//! pairs, with link faults injected (issue 6).
+//! pairs, with link faults injected (DESIGN.md section 8, `hil-sim realtime`).
 //!
 //! `mmt-host` must exist next to the test binary's directory
 //! (`target/<profile>/mmt-host`); `cargo test --workspace` builds it. When

@@ -540,48 +540,8 @@ impl Engine {
         self.handshake(Peer::Master, now_us, &mut to_master);
         self.handshake(Peer::Slave, now_us, &mut to_slave);
 
-        // The newest master packet whose delay has elapsed (paper 5.1, T_d).
-        while let Some(m) = self.up.pop_ready(now_us) {
-            self.acted_on = Some(m);
-        }
-        let delay_up = self.up.delay_us();
-        let master_up = self.master.session
-            && self
-                .acted_on
-                .is_some_and(|m| now_us.saturating_sub(m.at_us + delay_up) <= MASTER_TIMEOUT_US);
-        if master_up != self.master_up {
-            self.master_up = master_up;
-            self.event(if master_up {
-                Event::MasterLinkUp
-            } else {
-                Event::MasterLinkDown
-            });
-        }
-        if !master_up {
-            self.stats.master_down_ticks += 1;
-        }
-        let master = self.acted_on.filter(|_| master_up).map(|m| MasterSample {
-            x_task: m.pkt.x_task.to_si(),
-            f_task: m.pkt.f_task.to_si(),
-            x_m: m.pkt.x_m.to_si(),
-            v_m: m.pkt.v_m.to_si(),
-        });
-
-        let slave_alive = self.slave.session
-            && self
-                .newest_slave
-                .is_some_and(|s| now_us.saturating_sub(s.at_us) <= SLAVE_TIMEOUT_US);
-        if slave_alive != self.slave_alive {
-            // Report silence only after the board has spoken once.
-            if slave_alive || self.newest_slave.is_some() {
-                self.event(if slave_alive {
-                    Event::SlaveBack
-                } else {
-                    Event::SlaveSilent
-                });
-            }
-            self.slave_alive = slave_alive;
-        }
+        let master = self.master_sample(now_us);
+        let slave_alive = self.slave_alive(now_us);
 
         let mut out = None;
         if let (true, Some(s)) = (slave_alive, self.newest_slave) {
@@ -612,6 +572,69 @@ impl Engine {
             self.send(Peer::Slave, &cmd, &mut to_slave);
         }
 
+        self.send_down(now_us, &mut to_master);
+
+        let log = self.log_row(now_us, master, out, f_cmd);
+        TickOut {
+            to_master,
+            to_slave,
+            log,
+        }
+    }
+
+    /// The newest master packet whose delay has elapsed (paper 5.1, T_d),
+    /// `None` while the master link is down.
+    fn master_sample(&mut self, now_us: u64) -> Option<MasterSample> {
+        while let Some(m) = self.up.pop_ready(now_us) {
+            self.acted_on = Some(m);
+        }
+        let delay_up = self.up.delay_us();
+        let master_up = self.master.session
+            && self
+                .acted_on
+                .is_some_and(|m| now_us.saturating_sub(m.at_us + delay_up) <= MASTER_TIMEOUT_US);
+        if master_up != self.master_up {
+            self.master_up = master_up;
+            self.event(if master_up {
+                Event::MasterLinkUp
+            } else {
+                Event::MasterLinkDown
+            });
+        }
+        if !master_up {
+            self.stats.master_down_ticks += 1;
+        }
+        self.acted_on.filter(|_| master_up).map(|m| MasterSample {
+            x_task: m.pkt.x_task.to_si(),
+            f_task: m.pkt.f_task.to_si(),
+            x_m: m.pkt.x_m.to_si(),
+            v_m: m.pkt.v_m.to_si(),
+        })
+    }
+
+    /// Whether the slave board spoke recently; reports the changes.
+    fn slave_alive(&mut self, now_us: u64) -> bool {
+        let slave_alive = self.slave.session
+            && self
+                .newest_slave
+                .is_some_and(|s| now_us.saturating_sub(s.at_us) <= SLAVE_TIMEOUT_US);
+        if slave_alive != self.slave_alive {
+            // Report silence only after the board has spoken once.
+            if slave_alive || self.newest_slave.is_some() {
+                self.event(if slave_alive {
+                    Event::SlaveBack
+                } else {
+                    Event::SlaveSilent
+                });
+            }
+            self.slave_alive = slave_alive;
+        }
+        slave_alive
+    }
+
+    /// Model and slave state into the down delay line; what it releases
+    /// now goes to the master.
+    fn send_down(&mut self, now_us: u64, to_master: &mut Vec<u8>) {
         // Model and slave state go back to the master once the host has
         // acted on a master packet, so `t_echo_us` is always a real echo.
         if let (true, Some(m)) = (self.master.session, self.acted_on) {
@@ -646,20 +669,13 @@ impl Engine {
         while let Some(h) = self.down.pop_ready(now_us) {
             // A packet made in a closed session is stale for the master.
             if self.master.session {
-                self.send(Peer::Master, &Packet::HostToMaster(h.pkt), &mut to_master);
+                self.send(Peer::Master, &Packet::HostToMaster(h.pkt), to_master);
                 let rtt = now_us.saturating_sub(h.at_us);
                 let st = &mut self.stats;
                 st.rtt_us = Some(rtt);
                 st.rtt_min_us = Some(st.rtt_min_us.map_or(rtt, |r| r.min(rtt)));
                 st.rtt_max_us = Some(st.rtt_max_us.map_or(rtt, |r| r.max(rtt)));
             }
-        }
-
-        let log = self.log_row(now_us, master, out, f_cmd);
-        TickOut {
-            to_master,
-            to_slave,
-            log,
         }
     }
 

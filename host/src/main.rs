@@ -120,6 +120,30 @@ fn duration(cli: &Cli) -> Result<Option<Duration>, String> {
         .transpose()
 }
 
+/// The `--log` writer, header written.
+fn open_log(cli: &Cli) -> Result<Option<LogWriter<BufWriter<File>>>, String> {
+    let Some(path) = &cli.log else {
+        return Ok(None);
+    };
+    let f =
+        File::create(path).map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
+    LogWriter::new(BufWriter::with_capacity(1 << 16, f))
+        .map(Some)
+        .map_err(|e| format!("cannot write the log {}: {e}", path.display()))
+}
+
+/// Set by Ctrl-C (SIGINT): the loop stops, flushes the log and reports.
+fn stop_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst)) {
+            eprintln!("mmt-host: warning: Ctrl-C handler not installed ({e}); use --duration");
+        }
+    }
+    stop
+}
+
 fn run(cli: &Cli) -> Result<(), String> {
     let cfg = config(cli)?;
     let duration = duration(cli)?;
@@ -127,16 +151,7 @@ fn run(cli: &Cli) -> Result<(), String> {
         SerialLink::open(Peer::Master, &cli.master, cli.baud).map_err(|e| e.to_string())?;
     let mut slave =
         SerialLink::open(Peer::Slave, &cli.slave, cli.baud).map_err(|e| e.to_string())?;
-    let mut log = match &cli.log {
-        Some(path) => {
-            let f = File::create(path)
-                .map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
-            let w = LogWriter::new(BufWriter::with_capacity(1 << 16, f))
-                .map_err(|e| format!("cannot write the log {}: {e}", path.display()))?;
-            Some(w)
-        }
-        None => None,
-    };
+    let mut log = open_log(cli)?;
 
     if let Some(p) = cli.rt_priority {
         match host::pacing::set_realtime_priority(p) {
@@ -145,13 +160,7 @@ fn run(cli: &Cli) -> Result<(), String> {
         }
     }
 
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst)) {
-            eprintln!("mmt-host: warning: Ctrl-C handler not installed ({e}); use --duration");
-        }
-    }
+    let stop = stop_flag();
 
     eprintln!(
         "mmt-host: {} | master {} | slave {} | {} baud | delay {} ms up, {} ms down",

@@ -5,11 +5,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::comparison::{compare, comparison_markdown, link_markdown, us};
+use super::comparison::{compare, comparison_markdown, link_markdown, us, Agreement};
 use super::host_process::find_host_bin;
 use super::run::run_realtime;
-use super::{RealtimeOptions, RealtimeScenario};
-use crate::metrics;
+use super::{RealtimeOptions, RealtimeRun, RealtimeScenario};
+use crate::metrics::{self, Metrics};
 use crate::report;
 use crate::runner;
 
@@ -88,6 +88,20 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     )
     .map_err(|e| format!("writing {}: {e}", json_path.display()))?;
 
+    write_report(&args, &rs, &run, (&m, &lm), &agreement, &files.plots)?;
+    print_summary(&args, &run, &m, &agreement);
+    Ok(())
+}
+
+/// `DIR/report.md`: the metrics, the link figures and the comparison.
+fn write_report(
+    args: &RealtimeArgs,
+    rs: &RealtimeScenario,
+    run: &RealtimeRun,
+    (m, lm): (&Metrics, &Metrics),
+    agreement: &[Agreement],
+    plots: &[String],
+) -> Result<(), String> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let rep = report::Report {
         title: format!("hil-sim realtime: {}", rs.scenario.id),
@@ -100,23 +114,28 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
         ),
         results: vec![(rs.scenario.id.clone(), m.clone())],
         claims: Vec::new(),
-        plots: vec![(rs.scenario.id.clone(), files.plots.clone())],
+        plots: vec![(rs.scenario.id.clone(), plots.to_vec())],
         sections: vec![
-            ("Link figures".into(), link_markdown(&run)),
+            ("Link figures".into(), link_markdown(run)),
             (
                 "Real time against lockstep".into(),
-                comparison_markdown(&agreement),
+                comparison_markdown(agreement),
             ),
             (
                 "Every metric, real time and lockstep".into(),
-                report::compare_table("real time", &m, "lockstep", &lm),
+                report::compare_table("real time", m, "lockstep", lm),
             ),
         ],
     };
     rep.write(&args.out)
         .map_err(|e| format!("writing {}: {e}", args.out.join("report.md").display()))?;
 
-    print!("{}", report::metrics_text(&m));
+    Ok(())
+}
+
+/// The console lines: metrics, link counts, timing, agreement.
+fn print_summary(args: &RealtimeArgs, run: &RealtimeRun, m: &Metrics, agreement: &[Agreement]) {
+    print!("{}", report::metrics_text(m));
     let l = &run.link;
     println!(
         "link: up {}/{} (bad {}, lost {}), down {}/{} (bad {}, lost {}), slave up {}/{} \
@@ -157,5 +176,4 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
         args.out.join("report.md").display()
     );
     let _ = io::stdout().flush();
-    Ok(())
 }
