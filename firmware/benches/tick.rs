@@ -2,9 +2,10 @@
 //! kinematics, rendering in contact, task, `J^T`, encode the reply.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use firmware::core::{default_master_params, MasterCore, TickInput};
+use firmware::core::{MasterCore, TickInput};
 use firmware::{BoardConfig, Phantom};
-use protocol::frame::{encode_array, Decoder, MAX_FRAME};
+use protocol::defaults::MASTER_PARAMS;
+use protocol::frame::{Decoder, Frame};
 use protocol::{
     Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, Vel, PROTOCOL_VERSION,
 };
@@ -15,7 +16,7 @@ fn bench_tick(c: &mut Criterion) {
     let hello = Packet::Hello(Hello {
         version: PROTOCOL_VERSION,
         architecture: Architecture::ModelMediated,
-        params: default_master_params(),
+        params: MASTER_PARAMS,
     });
     core.tick(&TickInput {
         now_us: 0,
@@ -30,9 +31,9 @@ fn bench_tick(c: &mut Criterion) {
     ];
     // Host frames made beforehand (the host's work, not the master's), one
     // per sequence number so the stream stays in order as it wraps.
-    let frames: Vec<([u8; MAX_FRAME], usize)> = (0..=u16::MAX)
+    let frames: Vec<Frame> = (0..=u16::MAX)
         .map(|seq| {
-            encode_array(&Packet::HostToMaster(HostToMaster {
+            Frame::encode(&Packet::HostToMaster(HostToMaster {
                 seq,
                 t_echo_us: 0,
                 model: Model::Wall {
@@ -52,21 +53,17 @@ fn bench_tick(c: &mut Criterion) {
     c.bench_function("tick_with_decode_and_encode", |b| {
         b.iter(|| {
             now = now.wrapping_add(1000);
-            let (frame, n) = &frames[k & 0xFFFF];
+            let frame = &frames[k & 0xFFFF];
             k += 1;
             let mut rx = None;
-            for &byte in &frame[..*n] {
-                if let Some(r) = dec.push(byte) {
-                    rx = Some(r);
-                }
-            }
+            dec.feed(frame.as_bytes(), |r| rx = Some(r));
             let out = core.tick(black_box(&TickInput {
                 now_us: now,
                 encoders: counts,
                 rx,
             }));
             if let Some(p) = out.tx {
-                out_bytes += encode_array(&p).1;
+                out_bytes += Frame::encode(&p).len();
             }
             black_box(out.torques)
         })

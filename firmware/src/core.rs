@@ -34,7 +34,7 @@
 //! a safe state).
 //!
 //! # Watchdog
-//! `watchdog_ms` without a valid `HostToMaster` trips the watchdog: the
+//! `watchdog` without a valid `HostToMaster` trips the watchdog: the
 //! architecture's force fades to zero over `t_fade` (the model stays as it
 //! was). When packets resume it fades back in over `t_fade`, starting from
 //! wherever the fade out had got to, so neither edge steps the force.
@@ -63,21 +63,6 @@ pub const FIRMWARE_VERSION: u16 = 0x0100;
 /// Period of `Status{SafeState}` while safe, and the shortest interval
 /// between two `Status{ForceLimit}`, us.
 const STATUS_PERIOD_US: u32 = 1_000_000;
-
-/// The paper's master parameters (Table 1, DESIGN.md section 3) in the
-/// wire units of [`MasterParams`]; the host normally sends its own.
-pub const fn default_master_params() -> MasterParams {
-    MasterParams {
-        kp_m: 4_000_000,
-        t_move_ms: 500,
-        t_fade_ms: 300,
-        watchdog_ms: 50,
-        alpha_milli: 100,
-        kp_pp: 2_000_000,
-        kv_pp: 10_000,
-        f_max: Force::from_raw(20_000),
-    }
-}
 
 /// Inputs of one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -175,14 +160,14 @@ impl Params {
             .min(i32::MAX as u64) as i32;
         Self {
             arch,
-            kp_m: stiffness_q16(p.kp_m),
-            kp_pp: stiffness_q16(p.kp_pp),
+            kp_m: stiffness_q16(p.kp_m.raw()),
+            kp_pp: stiffness_q16(p.kp_pp.raw()),
             // mNs/m -> Q16 (Ns/m = uN per um/s).
-            kv_pp: milli_to_q16(p.kv_pp),
-            alpha: milli_to_q16(p.alpha_milli as u32),
-            t_move: Ramp::new(p.t_move_ms as u32 * 1000),
-            t_fade: Ramp::new(p.t_fade_ms as u32 * 1000),
-            watchdog_us: p.watchdog_ms as u32 * 1000,
+            kv_pp: milli_to_q16(p.kv_pp.raw()),
+            alpha: milli_to_q16(p.alpha.raw() as u32),
+            t_move: Ramp::new(p.t_move.to_us()),
+            t_fade: Ramp::new(p.t_fade.to_us()),
+            watchdog_us: p.watchdog.to_us(),
             f_max: f_host.min(board_f_max),
         }
     }

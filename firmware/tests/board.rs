@@ -3,9 +3,10 @@
 
 use core::convert::Infallible;
 use firmware::board::{duty_to_torque, Board, Encoders, PwmDirMotors};
-use firmware::core::{default_master_params, MasterCore};
+use firmware::core::MasterCore;
 use firmware::{BoardConfig, Phantom};
-use protocol::frame::{encode_array, Decoder};
+use protocol::defaults::MASTER_PARAMS;
+use protocol::frame::{Decoder, Frame};
 use protocol::{
     Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, Vel, PROTOCOL_VERSION,
 };
@@ -86,8 +87,8 @@ impl embedded_io::Write for Serial {
 }
 
 fn send(serial: &mut Serial, p: &Packet) {
-    let (f, n) = encode_array(p);
-    serial.rx.extend(&f[..n]);
+    let f = Frame::encode(p);
+    serial.rx.extend(f.as_bytes());
 }
 
 #[test]
@@ -108,7 +109,7 @@ fn board_answers_renders_and_drives_the_motors_as_documented() {
         &Packet::Hello(Hello {
             version: PROTOCOL_VERSION,
             architecture: Architecture::ModelMediated,
-            params: default_master_params(),
+            params: MASTER_PARAMS,
         }),
     );
     board.tick(0).unwrap();

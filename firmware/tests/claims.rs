@@ -1,12 +1,13 @@
 //! Physical claims of the master core, each measured (issue 3 item 9 and
 //! the safety items of item 6).
 
-use firmware::core::{default_master_params, MasterCore, TickInput, TickOutput};
+use firmware::core::{MasterCore, TickInput, TickOutput};
 use firmware::{Axis, BoardConfig, Linear1Dof};
+use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::FrameError;
 use protocol::{
-    Architecture, Force, Hello, HostToMaster, MasterParams, Model, Packet, Pos, StatusCode, Vel,
-    PROTOCOL_VERSION,
+    Architecture, Damping, Force, Hello, HostToMaster, MasterParams, Model, Packet, Pos, Scale,
+    StatusCode, Stiffness, Vel, PROTOCOL_VERSION,
 };
 
 const KP: f64 = 4000.0;
@@ -21,7 +22,7 @@ struct Bench {
 
 impl Bench {
     fn new() -> Self {
-        Self::with(Architecture::ModelMediated, default_master_params())
+        Self::with(Architecture::ModelMediated, MASTER_PARAMS)
     }
 
     fn with(arch: Architecture, params: MasterParams) -> Self {
@@ -350,7 +351,7 @@ fn a_new_session_removes_the_old_rendering_smoothly() {
     b.settle(Some(0.010), 1);
     let mut prev = b.f();
     let mut max_step = 0.0f64;
-    let out = b.hello(Architecture::ModelMediated, default_master_params());
+    let out = b.hello(Architecture::ModelMediated, MASTER_PARAMS);
     assert!(matches!(out.tx, Some(Packet::HelloAck(a)) if a.accepted));
     for k in 0..700 {
         if k < 100 {
@@ -408,7 +409,7 @@ fn version_mismatch_is_a_safe_state() {
         Ok(Packet::Hello(Hello {
             version: PROTOCOL_VERSION + 6,
             architecture: Architecture::ModelMediated,
-            params: default_master_params(),
+            params: MASTER_PARAMS,
         })),
     ] {
         let mut b = Bench::new();
@@ -434,7 +435,7 @@ fn version_mismatch_is_a_safe_state() {
         assert_eq!(safe_status, 2, "one SafeState status per second");
         assert!(b.core.telemetry().safe);
         // A Hello with our version leaves the safe state.
-        let out = b.hello(Architecture::ModelMediated, default_master_params());
+        let out = b.hello(Architecture::ModelMediated, MASTER_PARAMS);
         assert!(matches!(out.tx, Some(Packet::HelloAck(a)) if a.accepted));
         assert!(!b.core.telemetry().safe);
     }
@@ -442,7 +443,7 @@ fn version_mismatch_is_a_safe_state() {
 
 #[test]
 fn force_and_torque_limits_hold() {
-    let mut p = default_master_params();
+    let mut p = MASTER_PARAMS;
     p.f_max = Force::from_si(5.0);
     let mut b = Bench::with(Architecture::ModelMediated, p);
     b.tick(Some(0.010), 1);
@@ -465,7 +466,7 @@ fn force_and_torque_limits_hold() {
         ..BoardConfig::default()
     };
     let mut core = MasterCore::new(&cfg, Linear1Dof::new(Axis::Y, 1));
-    let mut p = default_master_params();
+    let mut p = MASTER_PARAMS;
     p.f_max = Force::MAX;
     let hello = Packet::Hello(Hello {
         version: PROTOCOL_VERSION,
@@ -501,10 +502,10 @@ fn force_and_torque_limits_hold() {
 
 #[test]
 fn baselines_render_their_couplings() {
-    let mut p = default_master_params();
-    p.kp_pp = 1_000_000; // 1000 N/m
-    p.kv_pp = 5_000; // 5 Ns/m
-    p.alpha_milli = 100;
+    let mut p = MASTER_PARAMS;
+    p.kp_pp = Stiffness::from_si(1000.0);
+    p.kv_pp = Damping::from_si(5.0);
+    p.alpha = Scale::from_si(0.1);
     let mut b = Bench::with(Architecture::PositionPosition, p);
     b.set_x(0.004);
     for k in 0..400u16 {
@@ -561,7 +562,7 @@ fn after_a_restart_backing_off_the_old_wall_releases_the_hand() {
     b.tick(Some(0.010), 1);
     b.set_x(0.013);
     b.settle(Some(0.010), 1);
-    b.hello(Architecture::ModelMediated, default_master_params());
+    b.hello(Architecture::ModelMediated, MASTER_PARAMS);
     // No packets of the new session yet: only the old force, fading.
     for k in 1..=100 {
         b.set_x(0.013 - 0.00004 * k as f64); // back off 4 mm in 100 ms

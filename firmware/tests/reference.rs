@@ -5,8 +5,9 @@
 mod common;
 
 use common::{hello, Rig, Worst};
-use firmware::core::{default_master_params, MasterCore};
+use firmware::core::MasterCore;
 use firmware::{Axis, BoardConfig, Linear1Dof, Phantom};
+use protocol::defaults::MASTER_PARAMS;
 use protocol::{Architecture, Force, HostToMaster, MasterParams, Model, Packet, Pos, Vel};
 
 /// Linear rig resolution: 50 nm per count.
@@ -63,7 +64,7 @@ struct Script {
 }
 
 fn run_linear(name: &str, s: &Script) -> Worst {
-    let mut rig = linear_rig(Architecture::ModelMediated, default_master_params());
+    let mut rig = linear_rig(Architecture::ModelMediated, MASTER_PARAMS);
     let mut now = 0u32;
     let mut seq = 0u16;
     let mut k = 0u32;
@@ -210,7 +211,7 @@ fn updates_and_jumps_during_transitions() {
 
 #[test]
 fn new_session_while_pressing() {
-    let mut rig = linear_rig(Architecture::ModelMediated, default_master_params());
+    let mut rig = linear_rig(Architecture::ModelMediated, MASTER_PARAMS);
     let mut seq = 0u16;
     for k in 1..=1800u32 {
         let now = k * 1000;
@@ -221,17 +222,14 @@ fn new_session_while_pressing() {
         let mut pk = vec![];
         if k == 600 {
             // Host restarted: new session, new sequence numbers, epoch 0.
-            let mut p = default_master_params();
-            p.t_fade_ms = 200;
+            let mut p = MASTER_PARAMS;
+            p.t_fade = protocol::Millis::from_raw(200);
             pk.push(hello(Architecture::ModelMediated, p));
             seq = 100;
         }
         if k == 1200 {
             // And again, into the position-position baseline.
-            pk.push(hello(
-                Architecture::PositionPosition,
-                default_master_params(),
-            ));
+            pk.push(hello(Architecture::PositionPosition, MASTER_PARAMS));
             seq = 7;
         }
         if !(600..700).contains(&k) {
@@ -247,7 +245,7 @@ fn new_session_while_pressing() {
 
 #[test]
 fn position_position_baseline() {
-    let mut rig = linear_rig(Architecture::PositionPosition, default_master_params());
+    let mut rig = linear_rig(Architecture::PositionPosition, MASTER_PARAMS);
     for k in 1..=1200u32 {
         let now = k * 1000;
         let t = now as f64 * 1e-6;
@@ -268,7 +266,7 @@ fn position_position_baseline() {
 
 #[test]
 fn position_force_baseline() {
-    let mut rig = linear_rig(Architecture::PositionForce, default_master_params());
+    let mut rig = linear_rig(Architecture::PositionForce, MASTER_PARAMS);
     for k in 1..=1000u32 {
         let now = k * 1000;
         let t = now as f64 * 1e-6;
@@ -299,7 +297,7 @@ fn phantom_kinematics_in_the_loop() {
     rig.step(
         0,
         [0; 3],
-        &[hello(Architecture::ModelMediated, default_master_params())],
+        &[hello(Architecture::ModelMediated, MASTER_PARAMS)],
     );
     for k in 1..=1500u32 {
         let now = k * 1000;
@@ -332,7 +330,7 @@ fn phantom_kinematics_in_the_loop() {
 /// alike.
 #[test]
 fn lossy_reordering_link() {
-    let mut rig = linear_rig(Architecture::ModelMediated, default_master_params());
+    let mut rig = linear_rig(Architecture::ModelMediated, MASTER_PARAMS);
     let mut held: Option<Packet> = None;
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     for k in 1..=2000u32 {

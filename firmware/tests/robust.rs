@@ -6,8 +6,8 @@ use firmware::{Axis, BoardConfig, Kinematics, Linear1Dof, Phantom};
 use proptest::prelude::*;
 use protocol::frame::{Decoder, FrameError};
 use protocol::{
-    Architecture, Force, Hello, HostToMaster, MasterParams, Model, Packet, Pos, Vel,
-    PROTOCOL_VERSION,
+    Architecture, Damping, Force, Hello, HostToMaster, MasterParams, Millis, Model, Packet, Pos,
+    Scale, Stiffness, Vel, PROTOCOL_VERSION,
 };
 
 #[derive(Debug, Clone)]
@@ -36,13 +36,15 @@ fn hello() -> impl Strategy<Value = Packet> {
                 version,
                 architecture,
                 params: MasterParams {
-                    kp_m: p.0,
-                    t_move_ms: p.1,
-                    t_fade_ms: p.2,
-                    watchdog_ms: p.3,
-                    alpha_milli: p.4,
-                    kp_pp: p.5,
-                    kv_pp: p.6,
+                    // Saturated to each type's wire range, as decoding
+                    // guarantees.
+                    kp_m: Stiffness::from_raw(p.0),
+                    t_move: Millis::from_raw(p.1),
+                    t_fade: Millis::from_raw(p.2),
+                    watchdog: Millis::from_raw(p.3),
+                    alpha: Scale::from_raw(p.4),
+                    kp_pp: Stiffness::from_raw(p.5),
+                    kv_pp: Damping::from_raw(p.6),
                     f_max: Force::from_raw(p.7),
                 },
             })

@@ -16,7 +16,7 @@ use embedded_io::{ErrorType as IoErrorType, Read, ReadReady, Write};
 use firmware::board::duty_to_torque;
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::{Board, BoardConfig, MasterCore, Phantom, PwmDirMotors};
-use protocol::frame::{encode_array, Decoder};
+use protocol::frame::{Decoder, Frame};
 use protocol::{DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION};
 
 use crate::plant::SlaveArm;
@@ -174,8 +174,8 @@ impl SlaveBoard {
                     firmware: SLAVE_FIRMWARE,
                     accepted: true,
                 });
-                let (f, n) = encode_array(&ack);
-                out.extend_from_slice(&f[..n]);
+                let f = Frame::encode(&ack);
+                out.extend_from_slice(f.as_bytes());
             }
             Packet::SlaveCommand(c) if self.session => {
                 self.commands += 1;
@@ -211,8 +211,8 @@ impl SlaveBoard {
                 f_sensor: Force::from_si(f_sensor),
             });
             self.seq = self.seq.wrapping_add(1);
-            let (f, n) = encode_array(&st);
-            out.extend_from_slice(&f[..n]);
+            let f = Frame::encode(&st);
+            out.extend_from_slice(f.as_bytes());
         }
         f_sensor
     }
@@ -225,8 +225,8 @@ mod tests {
     use protocol::{Architecture, Hello, SlaveCommand};
 
     fn frame(p: &Packet) -> Vec<u8> {
-        let (f, n) = encode_array(p);
-        f[..n].to_vec()
+        let f = Frame::encode(p);
+        f.as_bytes().to_vec()
     }
 
     fn decode(bytes: &[u8]) -> Vec<Packet> {
@@ -257,7 +257,7 @@ mod tests {
         let hello = Packet::Hello(Hello {
             version: PROTOCOL_VERSION,
             architecture: Architecture::ModelMediated,
-            params: firmware::core::default_master_params(),
+            params: protocol::defaults::MASTER_PARAMS,
         });
         board.receive(1000, &frame(&hello), &mut arm, &mut out);
         match decode(&out).as_slice() {

@@ -407,7 +407,7 @@ impl FaultStage {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::frame::{encode_array, Decoder};
+    use protocol::frame::{Decoder, Frame};
     use protocol::{Force, Packet, Pos, SlaveState, Vel};
 
     fn frame(seq: u16) -> Vec<u8> {
@@ -418,8 +418,8 @@ mod tests {
             v_s: Vel::from_si(-0.05),
             f_sensor: Force::from_si(1.5),
         });
-        let (b, n) = encode_array(&p);
-        b[..n].to_vec()
+        let b = Frame::encode(&p);
+        b.as_bytes().to_vec()
     }
 
     /// Send `n` frames at 1 kHz through a stage into a decoder.

@@ -20,7 +20,6 @@
 use std::fmt;
 use std::time::Instant;
 
-use host::config::architecture_serde;
 use host::engine::Engine;
 
 use crate::boards::{master_board, motor_torques, torque_limits_unm, SlaveBoard};
@@ -344,7 +343,7 @@ pub(crate) fn scenario_info(s: &Scenario, bcfg: &BoardConfig) -> RunInfo {
     let cfg = &s.controller;
     RunInfo {
         id: s.id.clone(),
-        architecture: architecture_serde::name(cfg.architecture).to_string(),
+        architecture: cfg.architecture.name().to_string(),
         round_trip_delay: s.round_trip_delay(),
         true_stiffness: s.environment.iter().find_map(|e| match *e {
             EnvElement::Spring { stiffness, .. } => Some(stiffness),

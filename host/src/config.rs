@@ -8,7 +8,7 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use protocol::{Architecture, Force, MasterParams};
+use protocol::{defaults, Architecture, Damping, Force, MasterParams, Millis, Scale, Stiffness};
 use serde::{Deserialize, Serialize};
 
 /// Largest one-way delay accepted, ms.
@@ -117,20 +117,19 @@ impl Default for Config {
             friction_comp: true,
             friction_comp_force: 3.0,
             friction_comp_width: 0.5,
-            t_fade: 0.3,
-            t_move: 0.5,
+            t_fade: defaults::T_FADE.to_si(),
+            t_move: defaults::T_MOVE.to_si(),
             detection_force_offset: false,
             t_switch: 0.02,
             link_recovery_speed: 0.05,
-            kp_m: 4000.0,
-            watchdog_ms: 50.0,
-            alpha: 0.1,
-            // 7 kg arm against a 0.4 kg master: the master's coupling mode
-            // sqrt(kp/m_red) is 63 rad/s (10 Hz) with damping ratio 0.42,
-            // well inside 1 kHz sampling; the arm follows at 2.3 Hz.
-            kp_pp: 1500.0,
-            kv_pp: 20.0,
-            master_force_limit: 20.0,
+            // The master's parameters come from the one table the
+            // firmware also uses.
+            kp_m: defaults::KP_M.to_si(),
+            watchdog_ms: f64::from(defaults::WATCHDOG.raw()),
+            alpha: defaults::ALPHA.to_si(),
+            kp_pp: defaults::KP_PP.to_si(),
+            kv_pp: defaults::KV_PP.to_si(),
+            master_force_limit: defaults::MASTER_F_MAX.to_si(),
             slave_force_limit: 50.0,
         }
     }
@@ -262,12 +261,14 @@ impl Config {
         within("t_switch", self.t_switch, 0.001, MAX_TIME_S, "s")?;
         positive("link_recovery_speed", self.link_recovery_speed)?;
 
-        // Handshake integers: mN/m in u32 (4.29e6 N/m), ms in u16.
-        within("kp_m", self.kp_m, 0.0, 4.0e6, "N/m")?;
-        within("watchdog_ms", self.watchdog_ms, 1.0, 60_000.0, "ms")?;
-        within("alpha", self.alpha, 0.0, 10.0, "")?;
-        within("kp_pp", self.kp_pp, 0.0, 4.0e6, "N/m")?;
-        within("kv_pp", self.kv_pp, 0.0, 4.0e6, "Ns/m")?;
+        // The handshake's ranges (protocol::units).
+        let (k_max, d_max) = (Stiffness::MAX.to_si(), Damping::MAX.to_si());
+        within("kp_m", self.kp_m, 0.0, k_max, "N/m")?;
+        let wd_max = f64::from(Millis::MAX.raw());
+        within("watchdog_ms", self.watchdog_ms, 1.0, wd_max, "ms")?;
+        within("alpha", self.alpha, 0.0, Scale::MAX.to_si(), "")?;
+        within("kp_pp", self.kp_pp, 0.0, k_max, "N/m")?;
+        within("kv_pp", self.kv_pp, 0.0, d_max, "Ns/m")?;
 
         positive("master_force_limit", self.master_force_limit)?;
         within(
@@ -303,18 +304,18 @@ impl Config {
         ms_to_us(self.delay_ms_down)
     }
 
-    /// The master's gains and times in the handshake's integer units
+    /// The master's gains and times in the handshake's wire units
     /// (rounded to nearest, saturated; [`Config::validate`] keeps them in
     /// range).
     pub fn master_params(&self) -> MasterParams {
         MasterParams {
-            kp_m: to_u32(self.kp_m * 1e3),
-            t_move_ms: to_u16(self.t_move * 1e3),
-            t_fade_ms: to_u16(self.t_fade * 1e3),
-            watchdog_ms: to_u16(self.watchdog_ms),
-            alpha_milli: to_u16(self.alpha * 1e3),
-            kp_pp: to_u32(self.kp_pp * 1e3),
-            kv_pp: to_u32(self.kv_pp * 1e3),
+            kp_m: Stiffness::from_si(self.kp_m),
+            t_move: Millis::from_si(self.t_move),
+            t_fade: Millis::from_si(self.t_fade),
+            watchdog: Millis::from_si(self.watchdog_ms * 1e-3),
+            alpha: Scale::from_si(self.alpha),
+            kp_pp: Stiffness::from_si(self.kp_pp),
+            kv_pp: Damping::from_si(self.kv_pp),
             f_max: Force::from_si(self.master_force_limit),
         }
     }
@@ -328,61 +329,19 @@ fn ms_to_us(ms: f64) -> u64 {
     }
 }
 
-fn to_u32(v: f64) -> u32 {
-    if v.is_nan() || v <= 0.0 {
-        0
-    } else if v >= u32::MAX as f64 {
-        u32::MAX
-    } else {
-        v.round() as u32
-    }
-}
-
-fn to_u16(v: f64) -> u16 {
-    if v.is_nan() || v <= 0.0 {
-        0
-    } else if v >= u16::MAX as f64 {
-        u16::MAX
-    } else {
-        v.round() as u16
-    }
-}
-
-/// The architecture's TOML/CLI names (DESIGN.md section 8).
+/// The architecture as its name in TOML (DESIGN.md section 8); the names
+/// and their parsing are [`Architecture`]'s own.
 pub mod architecture_serde {
     use protocol::Architecture;
     use serde::{Deserialize, Deserializer, Serializer};
 
-    pub const NAMES: [(&str, Architecture); 3] = [
-        ("model-mediated", Architecture::ModelMediated),
-        ("position-position", Architecture::PositionPosition),
-        ("position-force", Architecture::PositionForce),
-    ];
-
-    /// Name of an architecture.
-    pub fn name(a: Architecture) -> &'static str {
-        match a {
-            Architecture::ModelMediated => "model-mediated",
-            Architecture::PositionPosition => "position-position",
-            Architecture::PositionForce => "position-force",
-        }
-    }
-
-    /// Architecture of a name, `None` if unknown.
-    pub fn parse(s: &str) -> Option<Architecture> {
-        NAMES.iter().find(|(n, _)| *n == s).map(|(_, a)| *a)
-    }
-
     pub fn serialize<S: Serializer>(a: &Architecture, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(name(*a))
+        s.serialize_str(a.name())
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Architecture, D::Error> {
         let s = String::deserialize(d)?;
-        parse(&s).ok_or_else(|| {
-            serde::de::Error::custom(format!(
-                "unknown architecture `{s}`, expected model-mediated, position-position or position-force"
-            ))
-        })
+        s.parse()
+            .map_err(|e| serde::de::Error::custom(format!("`{s}`: {e}")))
     }
 }

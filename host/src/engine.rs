@@ -31,7 +31,7 @@
 use std::fmt;
 use std::io::{self, Write};
 
-use protocol::frame::{encode_array, DecodeStats, Decoder, FrameError};
+use protocol::frame::{DecodeStats, Decoder, Frame, FrameError};
 use protocol::seq::{SeqEvent, SeqStats, SeqTracker};
 use protocol::{
     DeviceKind, Force, Hello, HelloAck, HostToMaster, MasterToHost, Model, Packet, Pos,
@@ -525,11 +525,11 @@ impl Engine {
     }
 
     fn send(&mut self, peer: Peer, pkt: &Packet, out: &mut Vec<u8>) {
-        let (buf, n) = encode_array(pkt);
-        out.extend_from_slice(&buf[..n]);
+        let buf = Frame::encode(pkt);
+        out.extend_from_slice(buf.as_bytes());
         let s = self.stats.peer_mut(peer);
         s.frames_out += 1;
-        s.bytes_out += n as u64;
+        s.bytes_out += buf.len() as u64;
     }
 
     /// One control tick at `now_us` (call at 1 kHz).

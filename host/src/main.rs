@@ -8,11 +8,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::Parser;
-use host::config::{architecture_serde, Config, MAX_DELAY_MS};
+use host::config::{Config, MAX_DELAY_MS};
 use host::engine::{Engine, LinkStats, LogRow, Peer, TICK_US};
 use host::link::SerialLink;
 use host::pacing::Pacer;
+use protocol::Architecture;
 
 /// Model-mediated teleoperation host: runs the slave-side controller (model
 /// estimation and task execution, or a classical baseline) at 1 kHz between
@@ -42,8 +44,9 @@ struct Cli {
     config: Option<PathBuf>,
 
     /// Bilateral architecture; overrides `architecture` of the config file.
-    #[arg(long, value_parser = ["model-mediated", "position-position", "position-force"])]
-    architecture: Option<String>,
+    #[arg(long, value_parser = PossibleValuesParser::new(Architecture::NAMES)
+        .try_map(|s| s.parse::<Architecture>()))]
+    architecture: Option<Architecture>,
 
     /// Artificial one-way delay in ms, applied in both directions (the paper
     /// uses 75); overrides `delay_ms_up` and `delay_ms_down` of the config.
@@ -84,10 +87,8 @@ fn config(cli: &Cli) -> Result<Config, String> {
         Some(path) => Config::load(path).map_err(|e| e.to_string())?,
         None => Config::default(),
     };
-    if let Some(name) = &cli.architecture {
-        // clap already limited the value to the three names.
-        cfg.architecture = architecture_serde::parse(name)
-            .ok_or_else(|| format!("--architecture: unknown `{name}`"))?;
+    if let Some(a) = cli.architecture {
+        cfg.architecture = a;
     }
     if let Some(d) = cli.delay_ms {
         if !(d.is_finite() && (0.0..=MAX_DELAY_MS).contains(&d)) {
@@ -150,12 +151,7 @@ fn run(cli: &Cli) -> Result<(), String> {
 
     eprintln!(
         "mmt-host: {} | master {} | slave {} | {} baud | delay {} ms up, {} ms down",
-        architecture_serde::name(cfg.architecture),
-        cli.master,
-        cli.slave,
-        cli.baud,
-        cfg.delay_ms_up,
-        cfg.delay_ms_down
+        cfg.architecture, cli.master, cli.slave, cli.baud, cfg.delay_ms_up, cfg.delay_ms_down
     );
     let mut engine = Engine::new(cfg);
     let start = Instant::now();

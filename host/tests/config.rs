@@ -64,6 +64,10 @@ fn architecture_names() {
         msg.contains("force-force") && msg.contains("architecture"),
         "{msg}"
     );
+    // The refusal lists the accepted names.
+    for name in Architecture::NAMES {
+        assert!(msg.contains(name), "{msg}");
+    }
 }
 
 fn refused(text: &str) -> (Option<&'static str>, String) {
@@ -163,11 +167,38 @@ fn load_names_a_missing_file() {
 }
 
 #[test]
-fn master_params_in_integer_units() {
+fn master_params_are_the_shared_table_in_wire_units() {
     let p = Config::default().master_params();
-    assert_eq!(p.kp_m, 4_000_000); // mN/m
-    assert_eq!((p.t_move_ms, p.t_fade_ms, p.watchdog_ms), (500, 300, 50));
-    assert_eq!(p.alpha_milli, 100);
-    assert_eq!((p.kp_pp, p.kv_pp), (1_500_000, 20_000));
+    // The firmware starts from the same table, so a host with the default
+    // configuration changes nothing when its Hello arrives.
+    assert_eq!(p, protocol::defaults::MASTER_PARAMS);
+    assert_eq!(p.kp_m.raw(), 4_000_000); // 4000 N/m in mN/m
+    assert_eq!(
+        (p.t_move.raw(), p.t_fade.raw(), p.watchdog.raw()),
+        (500, 300, 50)
+    );
+    assert_eq!(p.alpha.raw(), 100);
+    assert_eq!((p.kp_pp.raw(), p.kv_pp.raw()), (1_500_000, 20_000));
     assert_eq!(p.f_max, Force::from_si(20.0));
+}
+
+#[test]
+fn handshake_ranges_come_from_the_wire_types() {
+    // Just inside and just outside the wire range of each integer.
+    Config::from_toml_str(
+        "kp_m = 4000000.0
+kv_pp = 4000000.0
+watchdog_ms = 60000",
+    )
+    .unwrap();
+    for (text, key) in [
+        ("kp_m = 4000001.0", "kp_m"),
+        ("kp_pp = 4000001.0", "kp_pp"),
+        ("kv_pp = 4000001.0", "kv_pp"),
+        ("watchdog_ms = 60001", "watchdog_ms"),
+        ("alpha = 10.001", "alpha"),
+    ] {
+        let (k, msg) = refused(text);
+        assert_eq!(k, Some(key), "{msg}");
+    }
 }

@@ -7,15 +7,15 @@ use host::engine::{
     SLAVE_TIMEOUT_US, TICK_US,
 };
 use host::slave::Mode;
-use protocol::frame::{encode_array, Decoder};
+use protocol::frame::{Decoder, Frame};
 use protocol::{
     Architecture, DeviceKind, Force, HelloAck, HostToMaster, MasterToHost, Model, Packet, Pos,
     SlaveState, Vel, PROTOCOL_VERSION,
 };
 
 fn frame(p: &Packet) -> Vec<u8> {
-    let (buf, n) = encode_array(p);
-    buf[..n].to_vec()
+    let buf = Frame::encode(p);
+    buf.as_bytes().to_vec()
 }
 
 fn ack(device: DeviceKind) -> Packet {

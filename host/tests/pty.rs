@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use host::config::Config;
 use host::engine::LogRow;
-use protocol::frame::{encode_array, Decoder};
+use protocol::frame::{Decoder, Frame};
 use protocol::seq::SeqTracker;
 use protocol::{
     Architecture, DeviceKind, Force, Hello, HelloAck, MasterToHost, Packet, Pos, SlaveState, Vel,
@@ -128,8 +128,8 @@ fn pty_name(fd: &OwnedFd) -> String {
 }
 
 fn frame(p: &Packet) -> Vec<u8> {
-    let (buf, n) = encode_array(p);
-    buf[..n].to_vec()
+    let buf = Frame::encode(p);
+    buf.as_bytes().to_vec()
 }
 
 fn run_board(

@@ -25,9 +25,9 @@ pub extern "C" fn _start() -> ! {
         code: protocol::StatusCode::Ok,
         detail: 0,
     });
-    let (buf, n) = protocol::frame::encode_array(&p);
+    let buf = protocol::frame::Frame::encode(&p);
     let mut d = protocol::frame::Decoder::new();
-    d.feed(&buf[..n], |r| {
+    d.feed(buf.as_bytes(), |r| {
         core::hint::black_box(r.is_ok());
     });
     loop {}

@@ -104,12 +104,48 @@ fn cobs_encode(body: &[u8], out: &mut [u8]) -> Option<usize> {
     Some(at + 1)
 }
 
-/// Encode into a fixed buffer and return it with its length.
-pub fn encode_array(packet: &Packet) -> ([u8; MAX_FRAME], usize) {
-    let mut buf = [0u8; MAX_FRAME];
-    // MAX_FRAME holds every packet, so this cannot fail; 0 marks a bug.
-    let n = encode(packet, &mut buf).map(|f| f.len()).unwrap_or(0);
-    (buf, n)
+/// One framed packet, delimiter included, in a buffer that fits any packet.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct Frame {
+    bytes: [u8; MAX_FRAME],
+    len: usize,
+}
+
+impl Frame {
+    /// Encode and frame `packet`.
+    pub fn encode(packet: &Packet) -> Frame {
+        let mut bytes = [0u8; MAX_FRAME];
+        // MAX_FRAME holds every packet (checked by the size tests), so this
+        // cannot fail; an empty frame would mark a bug.
+        let len = encode(packet, &mut bytes).map_or(0, |f| f.len());
+        Frame { bytes, len }
+    }
+
+    /// The framed bytes, delimiter included.
+    pub fn as_bytes(&self) -> &[u8] {
+        &self.bytes[..self.len]
+    }
+
+    /// Framed length, delimiter included.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+impl AsRef<[u8]> for Frame {
+    fn as_ref(&self) -> &[u8] {
+        self.as_bytes()
+    }
+}
+
+impl fmt::Debug for Frame {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_tuple("Frame").field(&self.as_bytes()).finish()
+    }
 }
 
 /// Counters of everything a [`Decoder`] has seen.
@@ -205,35 +241,14 @@ impl Decoder {
         self.overflow = false;
     }
 
-    #[inline]
-    fn emit(&mut self, b: u8) {
-        match self.buf.get_mut(self.len) {
-            Some(slot) => {
-                *slot = b;
-                self.len += 1;
-            }
-            None => self.overflow = true,
-        }
-    }
-
     /// Take one byte; returns a result when the byte ends a frame.
+    ///
+    /// The same state machine as [`Decoder::feed`], one byte at a time.
     #[inline]
     pub fn push(&mut self, byte: u8) -> Option<Result<Packet, FrameError>> {
-        if byte == 0 {
-            return self.end_frame();
-        }
-        if self.left > 0 {
-            self.emit(byte);
-            self.left -= 1;
-        } else {
-            // A code byte; every block but a full one (0xFF) ended in a zero.
-            if self.code != 0 && self.code != 0xFF {
-                self.emit(0);
-            }
-            self.code = byte;
-            self.left = byte - 1;
-        }
-        None
+        let mut out = None;
+        self.feed(&[byte], |r| out = Some(r));
+        out
     }
 
     fn end_frame(&mut self) -> Option<Result<Packet, FrameError>> {
@@ -258,10 +273,11 @@ impl Decoder {
         Some(r)
     }
 
-    /// Feed a chunk and call `f` for every frame it completes.
+    /// Feed a chunk and call `f` for every frame it completes, in order.
     ///
-    /// Same result as [`Decoder::push`] byte by byte, but the COBS state
-    /// stays in registers between delimiters (the firmware's hot path).
+    /// The one COBS state machine: the state stays in registers between
+    /// delimiters (the firmware's hot path); [`Decoder::push`] is this with
+    /// a one-byte chunk.
     pub fn feed(&mut self, bytes: &[u8], mut f: impl FnMut(Result<Packet, FrameError>)) {
         let (mut len, mut left, mut code, mut overflow) =
             (self.len, self.left, self.code, self.overflow);

@@ -7,12 +7,15 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 
+pub mod defaults;
 pub mod frame;
 pub mod seq;
 pub mod units;
 
+use core::fmt;
+use core::str::FromStr;
 use serde::{Deserialize, Serialize};
-pub use units::{Force, Pos, Vel};
+pub use units::{Damping, Force, Millis, Pos, Scale, Stiffness, Vel};
 
 /// Protocol version carried in every handshake; bump on any wire change.
 pub const PROTOCOL_VERSION: u16 = 1;
@@ -34,6 +37,64 @@ pub enum Architecture {
     PositionForce,
 }
 
+impl Architecture {
+    /// Every architecture, in the order of [`Architecture::NAMES`].
+    pub const ALL: [Architecture; 3] = [
+        Architecture::ModelMediated,
+        Architecture::PositionPosition,
+        Architecture::PositionForce,
+    ];
+    /// The configuration and command-line names (DESIGN.md section 8).
+    pub const NAMES: [&'static str; 3] = [
+        Architecture::ModelMediated.name(),
+        Architecture::PositionPosition.name(),
+        Architecture::PositionForce.name(),
+    ];
+
+    /// Configuration and command-line name, e.g. `model-mediated`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Architecture::ModelMediated => "model-mediated",
+            Architecture::PositionPosition => "position-position",
+            Architecture::PositionForce => "position-force",
+        }
+    }
+}
+
+impl fmt::Display for Architecture {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A name that is none of [`Architecture::NAMES`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UnknownArchitecture;
+
+impl fmt::Display for UnknownArchitecture {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "unknown architecture, expected {}, {} or {}",
+            Architecture::NAMES[0],
+            Architecture::NAMES[1],
+            Architecture::NAMES[2]
+        )
+    }
+}
+
+impl core::error::Error for UnknownArchitecture {}
+
+impl FromStr for Architecture {
+    type Err = UnknownArchitecture;
+    fn from_str(s: &str) -> Result<Self, UnknownArchitecture> {
+        Architecture::ALL
+            .into_iter()
+            .find(|a| a.name() == s)
+            .ok_or(UnknownArchitecture)
+    }
+}
+
 /// The environment model: a rigid wall at `x_obj`, or no object at all.
 /// "No object" is its own variant, never a magic position.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -52,27 +113,32 @@ pub enum DeviceKind {
     Slave,
 }
 
-/// Gains and times the master needs, sent by the host in the handshake.
-/// Integer units: stiffness mN/m (= N/km), damping mNs/m, times ms,
-/// dimensionless scales in 1/1000.
+/// Gains and times the master needs, sent by the host in the handshake
+/// (units and ranges in [`units`], the paper's values in [`defaults`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MasterParams {
-    /// Proxy stiffness `Kp_m` (paper eq. 4), mN/m.
-    pub kp_m: u32,
-    /// Detection rendering time `t_move`, ms.
-    pub t_move_ms: u16,
-    /// Removal rendering time `t_fade`, ms.
-    pub t_fade_ms: u16,
-    /// Link watchdog: host silence after which the force fades out, ms.
-    pub watchdog_ms: u16,
-    /// Position-force feedback scale `alpha`, 1/1000.
-    pub alpha_milli: u16,
-    /// Position-position coupling stiffness, mN/m.
-    pub kp_pp: u32,
-    /// Position-position coupling damping, mNs/m.
-    pub kv_pp: u32,
+    /// Proxy stiffness `Kp_m` (paper eq. 4).
+    pub kp_m: Stiffness,
+    /// Detection rendering time `t_move` (paper section 4.2).
+    pub t_move: Millis,
+    /// Removal rendering time `t_fade` (paper section 4.2).
+    pub t_fade: Millis,
+    /// Link watchdog: host silence after which the force fades out.
+    pub watchdog: Millis,
+    /// Position-force feedback scale `alpha`.
+    pub alpha: Scale,
+    /// Position-position coupling stiffness.
+    pub kp_pp: Stiffness,
+    /// Position-position coupling damping.
+    pub kv_pp: Damping,
     /// Motor force limit along the rendered axis.
     pub f_max: Force,
+}
+
+impl Default for MasterParams {
+    fn default() -> Self {
+        defaults::MASTER_PARAMS
+    }
 }
 
 /// Host -> board: opens (or re-opens) a session.

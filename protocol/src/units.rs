@@ -8,6 +8,16 @@
 //!
 //! Every value is limited to `+-(2^27 - 1)` so that its zig-zag varint takes
 //! at most 4 bytes, which keeps every periodic frame within 32 bytes.
+//!
+//! The handshake's [`crate::MasterParams`] carry unsigned gains and times:
+//!
+//! | type          | unit   | resolution | range              |
+//! |---------------|--------|------------|--------------------|
+//! | [`Stiffness`] | mN/m   | 1 mN/m     | 0 ..= 4e6 N/m      |
+//! | [`Damping`]   | mNs/m  | 1 mNs/m    | 0 ..= 4e6 Ns/m     |
+//! | [`Millis`]    | ms     | 1 ms       | 0 ..= 60 s         |
+//! | [`Scale`]     | 1/1000 | 0.001      | 0 ..= 10           |
+//!
 //! Conversions from SI round to nearest and saturate; a wire value outside
 //! the range is refused on decode.
 
@@ -119,6 +129,117 @@ wire_scalar!(
     Force, 1e3, "mN"
 );
 
+/// Round to nearest and saturate to `0..=max` (no `std` needed).
+fn si_to_unsigned(si: f64, per_unit: f64, max: u32) -> u32 {
+    let x = si * per_unit;
+    if x.is_nan() || x <= 0.0 {
+        return 0;
+    }
+    let r = x + 0.5;
+    if r >= max as f64 {
+        max
+    } else {
+        r as u32
+    }
+}
+
+/// A raw unsigned value above its type's `MAX`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AboveMax {
+    pub raw: u32,
+    pub max: u32,
+}
+
+impl fmt::Display for AboveMax {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "wire value {} above its maximum {}", self.raw, self.max)
+    }
+}
+
+macro_rules! wire_param {
+    ($(#[$m:meta])* $name:ident, $repr:ty, $repr_name:literal, $max:expr, $per_si:expr, $unit:literal) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
+        #[serde(try_from = $repr_name, into = $repr_name)]
+        pub struct $name($repr);
+
+        impl $name {
+            /// Wire units per SI unit.
+            pub const PER_SI: f64 = $per_si;
+            pub const ZERO: Self = Self(0);
+            pub const MAX: Self = Self($max);
+
+            /// From raw wire units, saturating at [`Self::MAX`].
+            pub const fn from_raw(raw: $repr) -> Self {
+                if raw > $max {
+                    Self($max)
+                } else {
+                    Self(raw)
+                }
+            }
+
+            /// Raw wire units (
+            #[doc = $unit]
+            /// ).
+            pub const fn raw(self) -> $repr {
+                self.0
+            }
+
+            /// From SI, rounded to the nearest wire unit and saturated to
+            /// `0..=MAX` (NaN gives zero).
+            pub fn from_si(si: f64) -> Self {
+                Self(si_to_unsigned(si, Self::PER_SI, $max as u32) as $repr)
+            }
+
+            /// To SI.
+            pub fn to_si(self) -> f64 {
+                self.0 as f64 / Self::PER_SI
+            }
+        }
+
+        impl TryFrom<$repr> for $name {
+            type Error = AboveMax;
+            fn try_from(raw: $repr) -> Result<Self, AboveMax> {
+                if raw <= $max {
+                    Ok(Self(raw))
+                } else {
+                    Err(AboveMax { raw: raw as u32, max: $max as u32 })
+                }
+            }
+        }
+
+        impl From<$name> for $repr {
+            fn from(v: $name) -> $repr {
+                v.0
+            }
+        }
+    };
+}
+
+wire_param!(
+    /// Stiffness, millinewtons per metre (= uN/mm).
+    Stiffness, u32, "u32", 4_000_000_000, 1e3, "mN/m"
+);
+wire_param!(
+    /// Damping, millinewton-seconds per metre.
+    Damping, u32, "u32", 4_000_000_000, 1e3, "mNs/m"
+);
+wire_param!(
+    /// A duration, milliseconds (SI: seconds).
+    Millis, u16, "u16", 60_000, 1e3, "ms"
+);
+wire_param!(
+    /// A dimensionless scale, thousandths.
+    Scale, u16, "u16", 10_000, 1e3, "1/1000"
+);
+
+impl Millis {
+    /// The same duration in microseconds (exact).
+    pub const fn to_us(self) -> u32 {
+        self.0 as u32 * 1000
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -141,5 +262,22 @@ mod tests {
         assert_eq!(Force::from_raw(i32::MAX), Force::MAX);
         assert_eq!(Force::from_raw(i32::MIN), Force::MIN);
         assert!(Vel::try_from(WIRE_MAX + 1).is_err());
+    }
+
+    #[test]
+    fn params_round_saturate_and_refuse_above_max() {
+        assert_eq!(Stiffness::from_si(4000.0).raw(), 4_000_000);
+        assert_eq!(Stiffness::from_si(1e12), Stiffness::MAX);
+        assert_eq!(Stiffness::from_si(-5.0), Stiffness::ZERO);
+        assert_eq!(Damping::from_si(f64::NAN), Damping::ZERO);
+        assert_eq!(Damping::from_si(0.0204).raw(), 20);
+        assert_eq!(Millis::from_si(0.3).raw(), 300);
+        assert_eq!(Millis::from_si(0.3).to_us(), 300_000);
+        assert_eq!(Millis::from_raw(u16::MAX), Millis::MAX);
+        assert_eq!(Scale::from_si(0.1).raw(), 100);
+        assert!((Scale::from_raw(100).to_si() - 0.1).abs() < 1e-15);
+        assert!(Millis::try_from(60_001).is_err());
+        assert!(Stiffness::try_from(u32::MAX).is_err());
+        assert_eq!(Scale::try_from(10_000), Ok(Scale::MAX));
     }
 }

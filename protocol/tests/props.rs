@@ -1,7 +1,7 @@
 //! Property tests of the codec: round trips over full ranges, and hostile
 //! byte streams that must never panic nor yield a packet without a good CRC.
 use proptest::prelude::*;
-use protocol::frame::{encode_array, Decoder, FrameError, CRC};
+use protocol::frame::{Decoder, Frame, FrameError, CRC};
 use protocol::units::WIRE_MAX;
 use protocol::*;
 
@@ -42,28 +42,27 @@ fn status_code() -> impl Strategy<Value = StatusCode> {
 }
 
 fn packet() -> impl Strategy<Value = Packet> {
+    let ms = || (0..=Millis::MAX.raw()).prop_map(Millis::from_raw);
     let params = (
-        any::<u32>(),
-        any::<u16>(),
-        any::<u16>(),
-        any::<u16>(),
-        any::<u16>(),
-        any::<u32>(),
-        any::<u32>(),
+        (0..=Stiffness::MAX.raw()).prop_map(Stiffness::from_raw),
+        ms(),
+        ms(),
+        ms(),
+        (0..=Scale::MAX.raw()).prop_map(Scale::from_raw),
+        (0..=Stiffness::MAX.raw()).prop_map(Stiffness::from_raw),
+        (0..=Damping::MAX.raw()).prop_map(Damping::from_raw),
         force(),
     )
         .prop_map(
-            |(kp_m, t_move_ms, t_fade_ms, watchdog_ms, alpha_milli, kp_pp, kv_pp, f_max)| {
-                MasterParams {
-                    kp_m,
-                    t_move_ms,
-                    t_fade_ms,
-                    watchdog_ms,
-                    alpha_milli,
-                    kp_pp,
-                    kv_pp,
-                    f_max,
-                }
+            |(kp_m, t_move, t_fade, watchdog, alpha, kp_pp, kv_pp, f_max)| MasterParams {
+                kp_m,
+                t_move,
+                t_fade,
+                watchdog,
+                alpha,
+                kp_pp,
+                kv_pp,
+                f_max,
             },
         );
     prop_oneof![
@@ -152,9 +151,9 @@ fn packet() -> impl Strategy<Value = Packet> {
 fn frames(packets: &[Packet]) -> Vec<u8> {
     let mut out = Vec::new();
     for p in packets {
-        let (buf, n) = encode_array(p);
-        assert!(n > 0, "encoding failed for {p:?}");
-        out.extend_from_slice(&buf[..n]);
+        let buf = Frame::encode(p);
+        assert!(!buf.is_empty(), "encoding failed for {p:?}");
+        out.extend_from_slice(buf.as_bytes());
     }
     out
 }
@@ -194,10 +193,10 @@ proptest! {
 
     #[test]
     fn round_trip_every_packet(p in packet()) {
-        let (buf, n) = encode_array(&p);
-        prop_assert_eq!(decode_all(&buf[..n]), vec![Ok(p)]);
+        let buf = Frame::encode(&p);
+        prop_assert_eq!(decode_all(buf.as_bytes()), vec![Ok(p)]);
         if p.periodic_seq().is_some() {
-            prop_assert!(n <= MAX_PERIODIC_FRAME, "{:?} is {} bytes", p, n);
+            prop_assert!(buf.len() <= MAX_PERIODIC_FRAME, "{:?} is {} bytes", p, buf.len());
         }
     }
 
@@ -209,8 +208,8 @@ proptest! {
         body.extend_from_slice(&crc.to_le_bytes());
         let mut want = cobs::encode_vec(&body);
         want.push(0);
-        let (buf, n) = encode_array(&p);
-        prop_assert_eq!(&buf[..n], &want[..]);
+        let buf = Frame::encode(&p);
+        prop_assert_eq!(buf.as_bytes(), &want[..]);
     }
 
     #[test]
@@ -236,11 +235,11 @@ proptest! {
         let k = which.index(ps.len());
         let mut bytes = Vec::new();
         for (j, p) in ps.iter().enumerate() {
-            let (buf, n) = encode_array(p);
+            let buf = Frame::encode(p);
             if j == k {
-                bytes.extend_from_slice(&buf[..cut.index(n - 1)]);
+                bytes.extend_from_slice(&buf.as_bytes()[..cut.index(buf.len() - 1)]);
             } else {
-                bytes.extend_from_slice(&buf[..n]);
+                bytes.extend_from_slice(buf.as_bytes());
             }
         }
         let got: Vec<Packet> = decode_all(&bytes).into_iter().filter_map(Result::ok).collect();
@@ -291,9 +290,9 @@ fn every_error_kind_is_reported_and_counted() {
         t_host_us: 2,
         force: Force::from_raw(3),
     });
-    let (mut buf, n) = encode_array(&p);
+    let mut buf = Frame::encode(&p).as_bytes().to_vec();
     buf[2] ^= 0x40;
-    push(&mut d, &buf[..n]);
+    push(&mut d, &buf);
     // Undecodable: good CRC over an unknown variant tag.
     let payload = [200u8, 1, 2];
     let mut body = payload.to_vec();
@@ -342,8 +341,8 @@ fn every_error_kind_is_reported_and_counted() {
     );
     assert_eq!(s.bad(), 6);
     // And the decoder is back in step for the next good frame.
-    let (buf, n) = encode_array(&p);
+    let buf = Frame::encode(&p);
     let mut ok = Vec::new();
-    d.feed(&buf[..n], |r| ok.push(r));
+    d.feed(buf.as_bytes(), |r| ok.push(r));
     assert_eq!(ok, vec![Ok(p)]);
 }

@@ -1,5 +1,5 @@
 //! Every periodic frame fits in MAX_PERIODIC_FRAME bytes over the full value ranges.
-use protocol::frame::{encode_array, Decoder};
+use protocol::frame::{Decoder, Frame};
 use protocol::*;
 
 mod common;
@@ -52,13 +52,14 @@ fn extremes() -> Vec<Packet> {
 #[test]
 fn periodic_frames_fit_32_bytes_at_worst_values() {
     for p in extremes() {
-        let (buf, n) = encode_array(&p);
+        let buf = Frame::encode(&p);
+        let n = buf.len();
         assert!(n > 0);
         println!("{:?}: {} bytes", core::mem::discriminant(&p), n);
         assert!(n <= MAX_PERIODIC_FRAME, "{p:?} framed to {n} bytes");
         let mut d = Decoder::new();
         let mut got = Vec::new();
-        d.feed(&buf[..n], |r| got.push(r));
+        d.feed(buf.as_bytes(), |r| got.push(r));
         assert_eq!(got, vec![Ok(p)]);
     }
 }
@@ -66,7 +67,7 @@ fn periodic_frames_fit_32_bytes_at_worst_values() {
 #[test]
 fn typical_frames_are_smaller_than_worst() {
     for (name, p) in typical::periodic() {
-        let (_, n) = encode_array(&p);
+        let n = Frame::encode(&p).len();
         println!("typical {name}: {n} bytes");
         assert!(n > 0 && n <= MAX_PERIODIC_FRAME);
     }

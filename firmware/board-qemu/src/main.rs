@@ -27,12 +27,13 @@ use core::sync::atomic::{compiler_fence, AtomicU32, Ordering};
 use cortex_m_rt::{entry, exception};
 use firmware::board::{Board, BoardError, PwmDirMotors};
 use firmware::config::BoardConfig;
-use firmware::core::{default_master_params, MasterCore};
+use firmware::core::MasterCore;
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::kinematics::Phantom;
 use hio::{failure, Line};
 use hw::{MemSerial, MAX_DUTY};
 use plant::{Plant, PlantParams};
+use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::MAX_FRAME;
 use protocol::Pos;
 
@@ -130,8 +131,8 @@ fn run(
     cfg: &BoardConfig,
     syst: &mut cortex_m::peripheral::SYST,
 ) -> Outcome {
-    let params = default_master_params();
-    let kp = params.kp_m as f32 / 1000.0;
+    let params = MASTER_PARAMS;
+    let kp = params.kp_m.to_si() as f32;
     let wall = WALL_UM as f32 * 1e-6;
     let Ok(mut plant) = Plant::new(cfg, PLANT) else {
         failure("the home pose is out of the arm's reach").fail();

@@ -11,7 +11,7 @@ use firmware::board::MotorDrive;
 use firmware::core::TickInput;
 use firmware::fixed::{div1000_round, sincos};
 use firmware::kinematics::Kinematics;
-use protocol::frame::{encode, encode_array, Decoder, CRC};
+use protocol::frame::{encode, Decoder, Frame, CRC};
 use protocol::Packet;
 
 const REPS: u32 = 64;
@@ -73,7 +73,7 @@ pub fn report(
     let hello = Packet::Hello(protocol::Hello {
         version: protocol::PROTOCOL_VERSION,
         architecture: protocol::Architecture::ModelMediated,
-        params: firmware::core::default_master_params(),
+        params: protocol::defaults::MASTER_PARAMS,
     });
     let mut fresh = board.core().clone();
     show("core_receive_hello", || {
@@ -207,8 +207,8 @@ fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8
             t_echo_us: m.t_master_us.wrapping_add(i * 1000),
             ..h
         });
-        let (frame, len) = encode_array(&reply);
-        board.serial_mut().rx.push(&frame[..len]);
+        let frame = Frame::encode(&reply);
+        board.serial_mut().rx.push(frame.as_bytes());
         let mut c = [0u32; STAGES + 1];
         c[0] = meter::now();
         let enc = black_box(board.encoders_mut().counts);

@@ -128,13 +128,13 @@ impl RefMaster {
                 }
                 self.session = true;
                 self.arch = h.architecture;
-                self.kp = q.kp_m as f64 * 1e-3;
-                self.kp_pp = q.kp_pp as f64 * 1e-3;
-                self.kv_pp = q.kv_pp as f64 * 1e-3;
-                self.alpha = q.alpha_milli as f64 * 1e-3;
-                self.t_move = q.t_move_ms as f64 * 1e-3;
-                self.t_fade = q.t_fade_ms as f64 * 1e-3;
-                self.watchdog = q.watchdog_ms as f64 * 1e-3;
+                self.kp = q.kp_m.to_si();
+                self.kp_pp = q.kp_pp.to_si();
+                self.kv_pp = q.kv_pp.to_si();
+                self.alpha = q.alpha.to_si();
+                self.t_move = q.t_move.to_si();
+                self.t_fade = q.t_fade.to_si();
+                self.watchdog = q.watchdog.to_si();
                 self.f_max = (q.f_max.to_si().abs()).min(self.board_f_max);
                 self.link_up = false;
                 self.tripped = false;
