@@ -1,11 +1,13 @@
 //! In-memory peripherals behind the traits [`crate::Board`] is generic
-//! over: the encoders, PWM channels and direction pins a simulator or a
-//! bench test sets and reads instead of a HAL. Used by hil-sim's emulated
-//! master board and by the QEMU self-test in `board-qemu`.
+//! over: the encoders, PWM channels, direction pins and serial port a
+//! simulator or a bench test sets and reads instead of a HAL. Used by
+//! hil-sim's emulated master board, the QEMU self-test in `board-qemu` and
+//! the firmware's board tests.
 
 use ::core::convert::Infallible;
 use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
 use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
+use embedded_io::{ErrorKind, ErrorType as IoErrorType, Read, ReadReady, Write};
 
 use crate::board::Encoders;
 
@@ -70,6 +72,132 @@ impl OutputPin for EmulatedPin {
 
     fn set_high(&mut self) -> Result<(), Infallible> {
         self.high = true;
+        Ok(())
+    }
+}
+
+/// A byte FIFO of fixed capacity (a UART's receive or transmit buffer).
+#[derive(Debug, Clone)]
+pub struct Fifo<const N: usize> {
+    buf: [u8; N],
+    start: usize,
+    end: usize,
+}
+
+impl<const N: usize> Default for Fifo<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> Fifo<N> {
+    pub const fn new() -> Self {
+        Self {
+            buf: [0; N],
+            start: 0,
+            end: 0,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.end - self.start
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.start == self.end
+    }
+
+    /// Appends as much of `bytes` as fits; returns how many (a full UART
+    /// buffer drops the rest).
+    pub fn push(&mut self, bytes: &[u8]) -> usize {
+        if self.end + bytes.len() > N && self.start > 0 {
+            self.buf.copy_within(self.start..self.end, 0);
+            self.end -= self.start;
+            self.start = 0;
+        }
+        let n = bytes.len().min(N - self.end);
+        self.buf[self.end..self.end + n].copy_from_slice(&bytes[..n]);
+        self.end += n;
+        n
+    }
+
+    /// Moves up to `out.len()` bytes out; returns how many.
+    pub fn pop(&mut self, out: &mut [u8]) -> usize {
+        let n = out.len().min(self.len());
+        out[..n].copy_from_slice(&self.buf[self.start..self.start + n]);
+        self.start += n;
+        if self.start == self.end {
+            self.clear();
+        }
+        n
+    }
+
+    /// The bytes waiting, oldest first.
+    pub fn as_slice(&self) -> &[u8] {
+        &self.buf[self.start..self.end]
+    }
+
+    pub fn clear(&mut self) {
+        self.start = 0;
+        self.end = 0;
+    }
+}
+
+/// A serial port in memory: bytes the host sent wait in `rx` for the
+/// firmware, bytes the firmware wrote wait in `tx` for the host; each holds
+/// `N` bytes.
+#[derive(Debug, Clone, Default)]
+pub struct MemSerial<const N: usize> {
+    /// Host -> board bytes not yet read by the firmware.
+    pub rx: Fifo<N>,
+    /// Board -> host bytes not yet taken by the host.
+    pub tx: Fifo<N>,
+}
+
+impl<const N: usize> MemSerial<N> {
+    pub const fn new() -> Self {
+        Self {
+            rx: Fifo::new(),
+            tx: Fifo::new(),
+        }
+    }
+}
+
+/// The transmit buffer was full (the host stopped draining it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TxOverflow;
+
+impl embedded_io::Error for TxOverflow {
+    fn kind(&self) -> ErrorKind {
+        ErrorKind::OutOfMemory
+    }
+}
+
+impl<const N: usize> IoErrorType for MemSerial<N> {
+    type Error = TxOverflow;
+}
+
+impl<const N: usize> ReadReady for MemSerial<N> {
+    fn read_ready(&mut self) -> Result<bool, TxOverflow> {
+        Ok(!self.rx.is_empty())
+    }
+}
+
+impl<const N: usize> Read for MemSerial<N> {
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, TxOverflow> {
+        Ok(self.rx.pop(buf))
+    }
+}
+
+impl<const N: usize> Write for MemSerial<N> {
+    fn write(&mut self, buf: &[u8]) -> Result<usize, TxOverflow> {
+        match self.tx.push(buf) {
+            0 if !buf.is_empty() => Err(TxOverflow),
+            n => Ok(n),
+        }
+    }
+
+    fn flush(&mut self) -> Result<(), TxOverflow> {
         Ok(())
     }
 }

@@ -4,6 +4,7 @@
 use core::convert::Infallible;
 use firmware::board::{duty_to_torque, Board, Encoders, PwmDirMotors};
 use firmware::core::MasterCore;
+use firmware::emulated::MemSerial;
 use firmware::{BoardConfig, Phantom};
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::{Decoder, Frame};
@@ -11,7 +12,6 @@ use protocol::{
     Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, Vel, PROTOCOL_VERSION,
 };
 use std::cell::Cell;
-use std::collections::VecDeque;
 use std::rc::Rc;
 
 struct Enc(Rc<Cell<[i32; 3]>>);
@@ -54,41 +54,12 @@ impl embedded_hal::digital::OutputPin for Pin {
     }
 }
 
-#[derive(Default)]
-struct Serial {
-    rx: VecDeque<u8>,
-    tx: Vec<u8>,
-}
-impl embedded_io::ErrorType for Serial {
-    type Error = Infallible;
-}
-impl embedded_io::Read for Serial {
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
-        let n = buf.len().min(self.rx.len());
-        for b in buf.iter_mut().take(n) {
-            *b = self.rx.pop_front().unwrap_or(0);
-        }
-        Ok(n)
-    }
-}
-impl embedded_io::ReadReady for Serial {
-    fn read_ready(&mut self) -> Result<bool, Infallible> {
-        Ok(!self.rx.is_empty())
-    }
-}
-impl embedded_io::Write for Serial {
-    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
-        self.tx.extend_from_slice(buf);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> Result<(), Infallible> {
-        Ok(())
-    }
-}
+/// Room for a few frames each way; the test drains `tx` every tick.
+type Serial = MemSerial<256>;
 
 fn send(serial: &mut Serial, p: &Packet) {
     let f = Frame::encode(p);
-    serial.rx.extend(f.as_bytes());
+    assert_eq!(serial.rx.push(f.as_bytes()), f.len(), "rx overflow");
 }
 
 #[test]
@@ -115,7 +86,9 @@ fn board_answers_renders_and_drives_the_motors_as_documented() {
     board.tick(0).unwrap();
     let mut dec = Decoder::new();
     let mut got = vec![];
-    dec.feed(&board.serial_mut().tx, |r| got.push(r.unwrap()));
+    let mut sent = board.serial_mut().tx.as_slice().to_vec();
+    board.serial_mut().tx.clear();
+    dec.feed(&sent, |r| got.push(r.unwrap()));
     assert!(matches!(got[..], [Packet::HelloAck(a)] if a.accepted));
 
     // Joint 1 turned 3 mm along y beyond a wall at 1 mm, plus off-axis.
@@ -138,6 +111,8 @@ fn board_answers_renders_and_drives_the_motors_as_documented() {
             }),
         );
         board.tick(k * 1000).unwrap();
+        sent.extend_from_slice(board.serial_mut().tx.as_slice());
+        board.serial_mut().tx.clear();
     }
     let t = board.core().telemetry();
     let q = [c1, 20_000, -15_000].map(|c| c as f64 * std::f64::consts::TAU / (1u32 << 21) as f64);
@@ -168,7 +143,7 @@ fn board_answers_renders_and_drives_the_motors_as_documented() {
     assert!(!dir[0].0);
     assert_eq!(board.decoder().stats().frames_ok, 701);
     let mut periodic = 0;
-    dec.feed(&board.serial_mut().tx, |r| {
+    dec.feed(&sent, |r| {
         periodic += matches!(r, Ok(Packet::MasterToHost(_))) as u32
     });
     assert!(periodic >= 690, "one MasterToHost per tick: {periodic}");

@@ -4,17 +4,13 @@
 //!   encoders ([`firmware::Encoders`]), three PWM channels and direction
 //!   pins (embedded-hal 1.0 `SetDutyCycle` and `OutputPin`, driven by the
 //!   firmware's own [`PwmDirMotors`]) and a serial port (embedded-io
-//!   `Read + ReadReady + Write`) backed by in-memory byte queues.
+//!   `Read + ReadReady + Write`, [`firmware::emulated::MemSerial`]).
 //! - Slave board: there is no slave firmware; [`SlaveBoard`] is the robot's
 //!   side of the host link: it answers `Hello`, applies each
 //!   `SlaveCommand.force` to the arm and sends a `SlaveState` every tick.
 
-use core::convert::Infallible;
-use std::collections::VecDeque;
-
-use embedded_io::{ErrorType as IoErrorType, Read, ReadReady, Write};
 use firmware::board::duty_to_torque;
-use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
+use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm, MemSerial};
 use firmware::{Board, BoardConfig, MasterCore, Phantom, PwmDirMotors};
 use protocol::frame::{Decoder, Frame};
 use protocol::{DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION};
@@ -24,43 +20,13 @@ use crate::plant::SlaveArm;
 /// PWM resolution of the emulated motor drivers (an 84 MHz timer at 20 kHz).
 pub const PWM_MAX_DUTY: u16 = 4200;
 
-/// A serial port: bytes the host sent wait in `rx`, bytes the board wrote
-/// collect in `tx`.
-#[derive(Debug, Clone, Default)]
-pub struct SimSerial {
-    pub rx: VecDeque<u8>,
-    pub tx: Vec<u8>,
-}
+/// Bytes each way the emulated UART holds: far more than one period
+/// brings (the firmware reads at most 256 a tick, hil-sim drains `tx` every
+/// tick), so no run overruns it.
+pub const SIM_SERIAL_BYTES: usize = 8192;
 
-impl IoErrorType for SimSerial {
-    type Error = Infallible;
-}
-
-impl Read for SimSerial {
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
-        let n = buf.len().min(self.rx.len());
-        for (b, v) in buf.iter_mut().zip(self.rx.drain(..n)) {
-            *b = v;
-        }
-        Ok(n)
-    }
-}
-
-impl ReadReady for SimSerial {
-    fn read_ready(&mut self) -> Result<bool, Infallible> {
-        Ok(!self.rx.is_empty())
-    }
-}
-
-impl Write for SimSerial {
-    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
-        self.tx.extend_from_slice(buf);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> Result<(), Infallible> {
-        Ok(())
-    }
-}
+/// The master board's serial port, in memory.
+pub type SimSerial = MemSerial<SIM_SERIAL_BYTES>;
 
 pub type SimMotors = PwmDirMotors<EmulatedPwm, EmulatedPin>;
 

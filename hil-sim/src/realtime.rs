@@ -962,7 +962,7 @@ pub fn run_realtime(
             Packet::Hello(_) => master_hellos.push(t_hello),
             _ => {}
         });
-        board.serial_mut().rx.extend(passed.iter().copied());
+        board.serial_mut().rx.push(&passed);
 
         rx.clear();
         lines[1].read(&mut rx);
@@ -1001,7 +1001,8 @@ pub fn run_realtime(
         // The emulated parts are infallible.
         let _ = board.tick(now_us as u32);
         master.set_torques(motor_torques(&mut board, limits));
-        let tx = std::mem::take(&mut board.serial_mut().tx);
+        let tx = board.serial_mut().tx.as_slice().to_vec();
+        board.serial_mut().tx.clear();
         stages[0].push(now_us, &tx);
         passed.clear();
         stages[0].pop_ready(now_us, &mut passed);

@@ -254,11 +254,13 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         board.encoders_mut().counts = master.encoder_counts();
         rx.clear();
         down_m.recv(now_us, &mut rx);
-        board.serial_mut().rx.extend(rx.iter().copied());
+        board.serial_mut().rx.push(&rx);
         // The emulated parts are infallible.
         let _ = board.tick(now_us as u32);
         master.set_torques(motor_torques(&mut board, limits));
-        up_m.send(now_us, &std::mem::take(&mut board.serial_mut().tx));
+        let serial = board.serial_mut();
+        up_m.send(now_us, serial.tx.as_slice());
+        serial.tx.clear();
 
         // 2. Slave board.
         let mut raw_s = std::mem::take(&mut slave_reply);

@@ -261,14 +261,13 @@ impl Config {
         within("t_switch", self.t_switch, 0.001, MAX_TIME_S, "s")?;
         positive("link_recovery_speed", self.link_recovery_speed)?;
 
-        // The handshake's ranges (protocol::units).
-        let (k_max, d_max) = (Stiffness::MAX.to_si(), Damping::MAX.to_si());
-        within("kp_m", self.kp_m, 0.0, k_max, "N/m")?;
-        let wd_max = f64::from(Millis::MAX.raw());
-        within("watchdog_ms", self.watchdog_ms, 1.0, wd_max, "ms")?;
-        within("alpha", self.alpha, 0.0, Scale::MAX.to_si(), "")?;
-        within("kp_pp", self.kp_pp, 0.0, k_max, "N/m")?;
-        within("kv_pp", self.kv_pp, 0.0, d_max, "Ns/m")?;
+        // Inside the handshake's wire ranges (protocol::units: 4.29e6 N/m,
+        // 65.5 s, 65.5), so the conversion never saturates.
+        within("kp_m", self.kp_m, 0.0, 4.0e6, "N/m")?;
+        within("watchdog_ms", self.watchdog_ms, 1.0, 60_000.0, "ms")?;
+        within("alpha", self.alpha, 0.0, 10.0, "")?;
+        within("kp_pp", self.kp_pp, 0.0, 4.0e6, "N/m")?;
+        within("kv_pp", self.kv_pp, 0.0, 4.0e6, "Ns/m")?;
 
         positive("master_force_limit", self.master_force_limit)?;
         within(

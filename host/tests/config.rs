@@ -183,18 +183,19 @@ fn master_params_are_the_shared_table_in_wire_units() {
 }
 
 #[test]
-fn handshake_ranges_come_from_the_wire_types() {
-    // Just inside and just outside the wire range of each integer.
-    Config::from_toml_str(
-        "kp_m = 4000000.0
-kv_pp = 4000000.0
-watchdog_ms = 60000",
+fn the_largest_accepted_values_fit_the_handshake_unsaturated() {
+    let c = Config::from_toml_str(
+        "kp_m = 4000000.0\nkp_pp = 4000000.0\nkv_pp = 4000000.0\nwatchdog_ms = 60000\nalpha = 10.0\nt_move = 10.0\nt_fade = 10.0",
     )
     .unwrap();
+    let p = c.master_params();
+    assert_eq!(p.kp_m.to_si(), 4.0e6);
+    assert_eq!((p.kp_pp.to_si(), p.kv_pp.to_si()), (4.0e6, 4.0e6));
+    assert_eq!(p.watchdog.raw(), 60_000);
+    assert_eq!(p.alpha.to_si(), 10.0);
+    assert_eq!((p.t_move.to_si(), p.t_fade.to_si()), (10.0, 10.0));
     for (text, key) in [
         ("kp_m = 4000001.0", "kp_m"),
-        ("kp_pp = 4000001.0", "kp_pp"),
-        ("kv_pp = 4000001.0", "kv_pp"),
         ("watchdog_ms = 60001", "watchdog_ms"),
         ("alpha = 10.001", "alpha"),
     ] {

@@ -3,7 +3,8 @@
 //! Every byte that crosses a serial link (master board <-> host <-> slave
 //! board) is a [`Packet`], encoded with postcard, followed by a CRC-16 and
 //! COBS-framed with a `0x00` delimiter (see [`frame`]). Values are integers
-//! on the wire (see [`units`]); SI conversions live in that one module.
+//! on the wire (see [`units`]); SI conversions live in that one module, and
+//! the paper's master parameters in [`defaults`].
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 

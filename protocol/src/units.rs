@@ -9,17 +9,21 @@
 //! Every value is limited to `+-(2^27 - 1)` so that its zig-zag varint takes
 //! at most 4 bytes, which keeps every periodic frame within 32 bytes.
 //!
-//! The handshake's [`crate::MasterParams`] carry unsigned gains and times:
-//!
-//! | type          | unit   | resolution | range              |
-//! |---------------|--------|------------|--------------------|
-//! | [`Stiffness`] | mN/m   | 1 mN/m     | 0 ..= 4e6 N/m      |
-//! | [`Damping`]   | mNs/m  | 1 mNs/m    | 0 ..= 4e6 Ns/m     |
-//! | [`Millis`]    | ms     | 1 ms       | 0 ..= 60 s         |
-//! | [`Scale`]     | 1/1000 | 0.001      | 0 ..= 10           |
-//!
 //! Conversions from SI round to nearest and saturate; a wire value outside
 //! the range is refused on decode.
+//!
+//! The handshake's [`crate::MasterParams`] carry unsigned gains and times
+//! whose range is that of their integer, so every wire value is valid and
+//! decoding them costs no check on the board:
+//!
+//! | type          | unit   | resolution | range               |
+//! |---------------|--------|------------|---------------------|
+//! | [`Stiffness`] | mN/m   | 1 mN/m     | 0 ..= 4.29e6 N/m    |
+//! | [`Damping`]   | mNs/m  | 1 mNs/m    | 0 ..= 4.29e6 Ns/m   |
+//! | [`Millis`]    | ms     | 1 ms       | 0 ..= 65.5 s        |
+//! | [`Scale`]     | 1/1000 | 0.001      | 0 ..= 65.5          |
+//!
+//! Their conversions from SI round to nearest and saturate at 0 and `MAX`.
 
 use core::fmt;
 use serde::{Deserialize, Serialize};
@@ -143,39 +147,22 @@ fn si_to_unsigned(si: f64, per_unit: f64, max: u32) -> u32 {
     }
 }
 
-/// A raw unsigned value above its type's `MAX`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct AboveMax {
-    pub raw: u32,
-    pub max: u32,
-}
-
-impl fmt::Display for AboveMax {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "wire value {} above its maximum {}", self.raw, self.max)
-    }
-}
-
 macro_rules! wire_param {
-    ($(#[$m:meta])* $name:ident, $repr:ty, $repr_name:literal, $max:expr, $per_si:expr, $unit:literal) => {
+    ($(#[$m:meta])* $name:ident, $repr:ty, $repr_name:literal, $per_si:expr, $unit:literal) => {
         $(#[$m])*
         #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
-        #[serde(try_from = $repr_name, into = $repr_name)]
+        #[serde(from = $repr_name, into = $repr_name)]
         pub struct $name($repr);
 
         impl $name {
             /// Wire units per SI unit.
             pub const PER_SI: f64 = $per_si;
             pub const ZERO: Self = Self(0);
-            pub const MAX: Self = Self($max);
+            pub const MAX: Self = Self(<$repr>::MAX);
 
-            /// From raw wire units, saturating at [`Self::MAX`].
+            /// From raw wire units (every value of the integer is valid).
             pub const fn from_raw(raw: $repr) -> Self {
-                if raw > $max {
-                    Self($max)
-                } else {
-                    Self(raw)
-                }
+                Self(raw)
             }
 
             /// Raw wire units (
@@ -188,7 +175,7 @@ macro_rules! wire_param {
             /// From SI, rounded to the nearest wire unit and saturated to
             /// `0..=MAX` (NaN gives zero).
             pub fn from_si(si: f64) -> Self {
-                Self(si_to_unsigned(si, Self::PER_SI, $max as u32) as $repr)
+                Self(si_to_unsigned(si, Self::PER_SI, <$repr>::MAX as u32) as $repr)
             }
 
             /// To SI.
@@ -197,14 +184,9 @@ macro_rules! wire_param {
             }
         }
 
-        impl TryFrom<$repr> for $name {
-            type Error = AboveMax;
-            fn try_from(raw: $repr) -> Result<Self, AboveMax> {
-                if raw <= $max {
-                    Ok(Self(raw))
-                } else {
-                    Err(AboveMax { raw: raw as u32, max: $max as u32 })
-                }
+        impl From<$repr> for $name {
+            fn from(raw: $repr) -> Self {
+                Self(raw)
             }
         }
 
@@ -217,20 +199,20 @@ macro_rules! wire_param {
 }
 
 wire_param!(
-    /// Stiffness, millinewtons per metre (= uN/mm).
-    Stiffness, u32, "u32", 4_000_000_000, 1e3, "mN/m"
+    /// Stiffness, millinewtons per metre.
+    Stiffness, u32, "u32", 1e3, "mN/m"
 );
 wire_param!(
     /// Damping, millinewton-seconds per metre.
-    Damping, u32, "u32", 4_000_000_000, 1e3, "mNs/m"
+    Damping, u32, "u32", 1e3, "mNs/m"
 );
 wire_param!(
     /// A duration, milliseconds (SI: seconds).
-    Millis, u16, "u16", 60_000, 1e3, "ms"
+    Millis, u16, "u16", 1e3, "ms"
 );
 wire_param!(
     /// A dimensionless scale, thousandths.
-    Scale, u16, "u16", 10_000, 1e3, "1/1000"
+    Scale, u16, "u16", 1e3, "1/1000"
 );
 
 impl Millis {
@@ -265,7 +247,7 @@ mod tests {
     }
 
     #[test]
-    fn params_round_saturate_and_refuse_above_max() {
+    fn params_round_to_nearest_and_saturate() {
         assert_eq!(Stiffness::from_si(4000.0).raw(), 4_000_000);
         assert_eq!(Stiffness::from_si(1e12), Stiffness::MAX);
         assert_eq!(Stiffness::from_si(-5.0), Stiffness::ZERO);
@@ -273,11 +255,9 @@ mod tests {
         assert_eq!(Damping::from_si(0.0204).raw(), 20);
         assert_eq!(Millis::from_si(0.3).raw(), 300);
         assert_eq!(Millis::from_si(0.3).to_us(), 300_000);
-        assert_eq!(Millis::from_raw(u16::MAX), Millis::MAX);
+        assert_eq!(Millis::from_si(1e6), Millis::MAX);
         assert_eq!(Scale::from_si(0.1).raw(), 100);
         assert!((Scale::from_raw(100).to_si() - 0.1).abs() < 1e-15);
-        assert!(Millis::try_from(60_001).is_err());
-        assert!(Stiffness::try_from(u32::MAX).is_err());
-        assert_eq!(Scale::try_from(10_000), Ok(Scale::MAX));
+        assert_eq!(Scale::from_si(65.5349).raw(), 65_535);
     }
 }

@@ -42,15 +42,15 @@ fn status_code() -> impl Strategy<Value = StatusCode> {
 }
 
 fn packet() -> impl Strategy<Value = Packet> {
-    let ms = || (0..=Millis::MAX.raw()).prop_map(Millis::from_raw);
+    let ms = || any::<u16>().prop_map(Millis::from_raw);
     let params = (
-        (0..=Stiffness::MAX.raw()).prop_map(Stiffness::from_raw),
+        any::<u32>().prop_map(Stiffness::from_raw),
         ms(),
         ms(),
         ms(),
-        (0..=Scale::MAX.raw()).prop_map(Scale::from_raw),
-        (0..=Stiffness::MAX.raw()).prop_map(Stiffness::from_raw),
-        (0..=Damping::MAX.raw()).prop_map(Damping::from_raw),
+        any::<u16>().prop_map(Scale::from_raw),
+        any::<u32>().prop_map(Stiffness::from_raw),
+        any::<u32>().prop_map(Damping::from_raw),
         force(),
     )
         .prop_map(
@@ -158,10 +158,17 @@ fn frames(packets: &[Packet]) -> Vec<u8> {
     out
 }
 
+/// Decode along both paths the stack uses, `feed` of a chunk (firmware,
+/// hil-sim) and `push` of one byte at a time (host), and check that they
+/// give the same packets, errors and counters.
 fn decode_all(bytes: &[u8]) -> Vec<Result<Packet, FrameError>> {
-    let mut d = Decoder::new();
+    let mut fed = Decoder::new();
     let mut out = Vec::new();
-    d.feed(bytes, |r| out.push(r));
+    fed.feed(bytes, |r| out.push(r));
+    let mut pushed = Decoder::new();
+    let by_byte: Vec<_> = bytes.iter().filter_map(|&b| pushed.push(b)).collect();
+    assert_eq!(out, by_byte, "push and feed disagree");
+    assert_eq!(fed.stats(), pushed.stats());
     out
 }
 

@@ -33,13 +33,13 @@ fn hello_with_the_paper_defaults_is_pinned() {
 }
 
 #[test]
-fn hello_at_the_range_limits_is_pinned() {
+fn hello_with_large_and_negative_values_is_pinned() {
     let params = MasterParams {
-        kp_m: Stiffness::MAX,
-        t_move: Millis::MAX,
+        kp_m: Stiffness::from_raw(4_000_000_000),
+        t_move: Millis::from_raw(60_000),
         t_fade: Millis::ZERO,
         watchdog: Millis::from_raw(1),
-        alpha: Scale::MAX,
+        alpha: Scale::from_raw(10_000),
         kp_pp: Stiffness::ZERO,
         kv_pp: Damping::from_raw(123_456),
         f_max: Force::from_raw(-5_000),
@@ -51,33 +51,6 @@ fn hello_at_the_range_limits_is_pinned() {
     assert_eq!(
         framed(Architecture::PositionForce, params).as_bytes(),
         &want[..]
-    );
-}
-
-#[test]
-fn a_gain_above_its_range_is_refused_on_decode() {
-    // The pinned default Hello with kp_m = 4e9 + 1 mN/m, one over the
-    // maximum: re-encode the payload by hand with a good CRC.
-    let mut payload = vec![0x00, 0x01, 0x00];
-    let mut v = 4_000_000_001u32;
-    loop {
-        let b = (v & 0x7F) as u8;
-        v >>= 7;
-        if v == 0 {
-            payload.push(b);
-            break;
-        }
-        payload.push(b | 0x80);
-    }
-    payload.extend_from_slice(&[0xF4, 0x03, 0xAC, 0x02, 0x32, 0x64, 0x01, 0x01, 0x02]);
-    let crc = frame::CRC.checksum(&payload);
-    payload.extend_from_slice(&crc.to_le_bytes());
-    let mut framed = cobs::encode_vec(&payload);
-    framed.push(0);
-    let mut d = Decoder::new();
-    assert_eq!(
-        d.push_all(&framed),
-        Some(Err(frame::FrameError::Undecodable))
     );
 }
 

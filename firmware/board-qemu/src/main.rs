@@ -31,7 +31,7 @@ use firmware::core::MasterCore;
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::kinematics::Phantom;
 use hio::{failure, Line};
-use hw::{MemSerial, MAX_DUTY};
+use hw::{Serial, MAX_DUTY};
 use plant::{Plant, PlantParams};
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::MAX_FRAME;
@@ -60,7 +60,7 @@ const PLANT: PlantParams = PlantParams {
 };
 
 type Motors = PwmDirMotors<EmulatedPwm, EmulatedPin>;
-pub(crate) type MasterBoard = Board<Phantom, EmulatedEncoders, Motors, MemSerial>;
+pub(crate) type MasterBoard = Board<Phantom, EmulatedEncoders, Motors, Serial>;
 
 static SYSTICKS: AtomicU32 = AtomicU32::new(0);
 
@@ -403,7 +403,7 @@ fn main() -> ! {
     // The board state lives in .bss like on a real board, so the static
     // RAM figure covers it.
     let Some(board) = cortex_m::singleton!(
-        : MasterBoard = Board::new(core, EmulatedEncoders::default(), motors, MemSerial::new())
+        : MasterBoard = Board::new(core, EmulatedEncoders::default(), motors, Serial::new())
     ) else {
         failure("board already constructed").fail()
     };
