@@ -47,4 +47,4 @@ pub mod master;
 pub use crate::board::{Board, BoardError, Encoders, MotorDrive, PwmDirMotors};
 pub use crate::config::{Axis, BoardConfig};
 pub use crate::kinematics::{Kinematics, Linear1Dof, Phantom};
-pub use crate::master::{default_master_params, MasterCore, Telemetry, TickInput, TickOutput};
+pub use crate::master::{MasterCore, Telemetry, TickInput, TickOutput};

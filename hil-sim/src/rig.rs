@@ -64,12 +64,15 @@ impl Rig {
     pub fn master_tick(&mut self, now_us: u64, t: f64, rx: &[u8]) -> Result<Vec<u8>, SimError> {
         self.master.update_joints().map_err(|e| workspace(e, t))?;
         self.board.encoders_mut().counts = self.master.encoder_counts();
-        self.board.serial_mut().rx.extend(rx.iter().copied());
+        self.board.serial_mut().rx.push(rx);
         // The emulated parts are infallible.
         let _ = self.board.tick(now_us as u32);
         self.master
             .set_torques(motor_torques(&mut self.board, self.limits_unm));
-        Ok(std::mem::take(&mut self.board.serial_mut().tx))
+        let serial = self.board.serial_mut();
+        let tx = serial.tx.as_slice().to_vec();
+        serial.tx.clear();
+        Ok(tx)
     }
 
     /// One slave board tick: command watchdog, sensor sample, state frame

@@ -29,9 +29,9 @@ use firmware::board::{Board, BoardError, PwmDirMotors};
 use firmware::config::BoardConfig;
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::kinematics::Phantom;
-use firmware::master::default_master_params;
+use protocol::defaults::MASTER_PARAMS;
 use hio::{failure, Line};
-use hw::{MemSerial, MAX_DUTY};
+use hw::{Serial, MAX_DUTY};
 use micromath::F32Ext;
 use plant::{Plant, PlantParams};
 use protocol::frame::MAX_FRAME;
@@ -60,7 +60,7 @@ const PLANT: PlantParams = PlantParams {
 };
 
 type Motors = PwmDirMotors<EmulatedPwm, EmulatedPin>;
-pub(crate) type MasterBoard = Board<Phantom, EmulatedEncoders, Motors, MemSerial>;
+pub(crate) type MasterBoard = Board<Phantom, EmulatedEncoders, Motors, Serial>;
 
 static SYSTICKS: AtomicU32 = AtomicU32::new(0);
 
@@ -361,7 +361,7 @@ impl Sim {
         };
         Self {
             plant,
-            peer: peer::Peer::new(default_master_params(), Pos::from_raw(WALL_UM)),
+            peer: peer::Peer::new(MASTER_PARAMS, Pos::from_raw(WALL_UM)),
             wall: WALL_UM as f32 * 1e-6,
             session_tick: None,
             last_frame: [0; MAX_FRAME],
@@ -453,7 +453,7 @@ fn run(
     cfg: &BoardConfig,
     syst: &mut cortex_m::peripheral::SYST,
 ) -> Outcome {
-    let kp = default_master_params().kp_m as f32 / 1000.0;
+    let kp = MASTER_PARAMS.kp_m.to_si() as f32;
     let mut sim = Sim::new(cfg);
     let mut cost = Cost::new();
     let mut physics = Physics::new();
@@ -513,7 +513,7 @@ fn main() -> ! {
             EmulatedEncoders::default(),
             [EmulatedPwm::new(MAX_DUTY); 3],
             Default::default(),
-            MemSerial::new(),
+            Serial::new(),
         )
     ) else {
         failure("board already constructed").fail()

@@ -37,7 +37,7 @@
 //! a safe state).
 //!
 //! # Watchdog
-//! `watchdog_ms` without a valid `HostToMaster` trips the watchdog: the
+//! `watchdog` without a valid `HostToMaster` trips the watchdog: the
 //! architecture's force fades to zero over `t_fade` (the model stays as it
 //! was). When packets resume it fades back in over `t_fade`, starting from
 //! wherever the fade out had got to, so neither edge steps the force.
@@ -60,7 +60,6 @@ mod session;
 mod telemetry;
 mod watchdog;
 
-pub use params::default_master_params;
 pub use session::FIRMWARE_VERSION;
 pub use telemetry::Telemetry;
 

@@ -1,23 +1,9 @@
-//! Session parameters: the paper's defaults in wire units, and their
-//! conversion to the tick's internal units, done once per `Hello`.
+//! Session parameters: the `Hello`'s wire units converted to the tick's
+//! internal units, once per `Hello` (the defaults live in
+//! `protocol::defaults`).
 
 use crate::fixed::{sat, Ramp};
-use protocol::{Architecture, Force, MasterParams};
-
-/// The paper's master parameters (Table 1, DESIGN.md section 3) in the
-/// wire units of [`MasterParams`]; the host normally sends its own.
-pub const fn default_master_params() -> MasterParams {
-    MasterParams {
-        kp_m: 4_000_000,
-        t_move_ms: 500,
-        t_fade_ms: 300,
-        watchdog_ms: 50,
-        alpha_milli: 100,
-        kp_pp: 2_000_000,
-        kv_pp: 10_000,
-        f_max: Force::from_raw(20_000),
-    }
-}
+use protocol::{Architecture, MasterParams};
 
 /// Session parameters in internal units (DESIGN.md section 6).
 #[derive(Debug, Clone, Copy)]
@@ -59,14 +45,14 @@ impl SessionParams {
             .min(i32::MAX as u64) as i32;
         Self {
             arch,
-            kp_m_q16: stiffness_q16(p.kp_m),
-            kp_pp_q16: stiffness_q16(p.kp_pp),
+            kp_m_q16: stiffness_q16(p.kp_m.raw()),
+            kp_pp_q16: stiffness_q16(p.kp_pp.raw()),
             // mNs/m -> Q16 (Ns/m = uN per um/s).
-            kv_pp_q16: milli_to_q16(p.kv_pp),
-            alpha_q16: milli_to_q16(p.alpha_milli as u32),
-            t_move: Ramp::new(p.t_move_ms as u32 * 1000),
-            t_fade: Ramp::new(p.t_fade_ms as u32 * 1000),
-            watchdog_us: p.watchdog_ms as u32 * 1000,
+            kv_pp_q16: milli_to_q16(p.kv_pp.raw()),
+            alpha_q16: milli_to_q16(p.alpha.raw() as u32),
+            t_move: Ramp::new(p.t_move.to_us()),
+            t_fade: Ramp::new(p.t_fade.to_us()),
+            watchdog_us: p.watchdog.to_us(),
             f_max_un: f_host_un.min(board_f_max_un),
         }
     }

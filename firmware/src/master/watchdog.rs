@@ -1,4 +1,4 @@
-//! Link watchdog (DESIGN.md section 3): `watchdog_ms` without a valid
+//! Link watchdog (DESIGN.md section 3): `watchdog` without a valid
 //! `HostToMaster` fades the architecture's force out over `t_fade`; when
 //! packets resume it fades back in from wherever the fade had got to, so
 //! neither edge steps the force.
