@@ -361,17 +361,13 @@ impl Scenario {
         check("master.x0", m.x0, -m.travel, m.travel)?;
         // The whole travel must be reachable by the board's geometry.
         let geom = PhantomGeometry::from_board(&self.board.config()?);
-        let mut q = geom.home_q;
         for i in 0..=40 {
             let x = -m.travel + 2.0 * m.travel * i as f64 / 40.0;
-            match geom.ik(geom.point_at(x), q) {
-                Some(next) => q = next,
-                None => {
-                    return Err(invalid(
-                        "master.travel",
-                        format!("the board geometry cannot reach x = {x:.3} m on its axis"),
-                    ))
-                }
+            if geom.pose_at(x).is_err() {
+                return Err(invalid(
+                    "master.travel",
+                    format!("the board geometry cannot reach x = {x:.3} m on its axis"),
+                ));
             }
         }
 

@@ -134,11 +134,10 @@ fn plant_geometry_matches_the_firmware_kinematics() {
     let geom = PhantomGeometry::from_board(&cfg);
     let mut kin = Phantom::new(&cfg);
     let home = kin.forward([0; 3]);
-    let mut q = geom.home_q;
     for i in -10..=10 {
         let x = i as f64 * 0.01;
-        q = geom.ik(geom.point_at(x), q).expect("reachable");
-        let counts = geom.counts(q);
+        let pose = geom.pose_at(x).expect("reachable");
+        let counts = geom.counts(&pose);
         let p = kin.forward(counts);
         // Firmware position along the axis, relative to home, nm.
         let ax = cfg.axis.index();
