@@ -48,11 +48,13 @@ impl Plant {
     }
 
     /// Encoder counts of the current joint angles.
+    #[inline(never)]
     pub fn counts(&self) -> [i32; 3] {
         self.rail.counts(&self.pose)
     }
 
     /// Force the motors exert along the rail, N (virtual work).
+    #[inline(never)]
     pub fn axis_force(&self, torques: [f32; 3]) -> f32 {
         self.rail.axis_force(&self.pose, torques)
     }
