@@ -14,6 +14,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::trace::{Sample, Trace};
+pub use host::slave::filter::Biquad;
 
 /// Tool is in contact when the true contact force exceeds this, N.
 pub const CONTACT_FORCE: f64 = 0.2;
@@ -475,60 +476,6 @@ fn finite_or_zero(v: f64) -> f64 {
     }
 }
 
-/// Second-order section (direct form II transposed), normalised `a0 = 1`.
-#[derive(Debug, Clone, Copy)]
-pub struct Biquad {
-    b: [f64; 3],
-    a: [f64; 2],
-}
-
-impl Biquad {
-    /// Butterworth low-pass by the bilinear transform, corner `fc` Hz.
-    pub fn lowpass(fc: f64, fs: f64) -> Self {
-        let k = (std::f64::consts::PI * fc / fs).tan();
-        let q = std::f64::consts::FRAC_1_SQRT_2;
-        let norm = 1.0 / (1.0 + k / q + k * k);
-        let b0 = k * k * norm;
-        Biquad {
-            b: [b0, 2.0 * b0, b0],
-            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
-        }
-    }
-
-    /// Butterworth high-pass by the bilinear transform, corner `fc` Hz.
-    pub fn highpass(fc: f64, fs: f64) -> Self {
-        let k = (std::f64::consts::PI * fc / fs).tan();
-        let q = std::f64::consts::FRAC_1_SQRT_2;
-        let norm = 1.0 / (1.0 + k / q + k * k);
-        Biquad {
-            b: [norm, -2.0 * norm, norm],
-            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
-        }
-    }
-
-    /// Filter `x`, starting from the steady state of a constant `x[0]` so the
-    /// first samples carry no start-up transient.
-    pub fn run(&self, x: &[f64]) -> Vec<f64> {
-        let Some(&x0) = x.first() else {
-            return Vec::new();
-        };
-        let [b0, b1, b2] = self.b;
-        let [a1, a2] = self.a;
-        let gain = (b0 + b1 + b2) / (1.0 + a1 + a2);
-        let y0 = gain * x0;
-        let mut z2 = b2 * x0 - a2 * y0;
-        let mut z1 = b1 * x0 - a1 * y0 + z2;
-        x.iter()
-            .map(|&v| {
-                let y = b0 * v + z1;
-                z1 = b1 * v - a1 * y + z2;
-                z2 = b2 * v - a2 * y;
-                y
-            })
-            .collect()
-    }
-}
-
 /// Forward-backward filtering squares a Butterworth magnitude; moving each
 /// pass's corner by this factor puts the -3 dB point of the pair at the
 /// nominal corner ((sqrt(2) - 1)^(-1/4)).
@@ -537,12 +484,18 @@ const ZERO_PHASE_CORNER: f64 = 1.246_505_5;
 /// High-pass with no phase lag, -3 dB at `fc` Hz (2nd-order Butterworth run
 /// forward and backward).
 pub fn highpass_zero_phase(x: &[f64], fc: f64, fs: f64) -> Vec<f64> {
-    filtfilt(&Biquad::highpass(fc / ZERO_PHASE_CORNER, fs), x)
+    filtfilt(
+        &Biquad::butterworth_highpass(fc / ZERO_PHASE_CORNER, 1.0 / fs),
+        x,
+    )
 }
 
 /// Low-pass with no phase lag, -3 dB at `fc` Hz.
 pub fn lowpass_zero_phase(x: &[f64], fc: f64, fs: f64) -> Vec<f64> {
-    filtfilt(&Biquad::lowpass(fc * ZERO_PHASE_CORNER, fs), x)
+    filtfilt(
+        &Biquad::butterworth_lowpass(fc * ZERO_PHASE_CORNER, 1.0 / fs),
+        x,
+    )
 }
 
 /// Zero-phase filtering: forward, then backward over the result.

@@ -449,36 +449,49 @@ impl Fade {
     }
 }
 
-/// Filters used by the core.
+/// Filters used by the core (and by hil-sim's metrics).
 pub mod filter {
-    /// Second-order IIR section (transposed direct form II).
+    /// Response of a [`Biquad`].
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum Pass {
+        Low,
+        High,
+    }
+
+    /// Second-order Butterworth IIR section (bilinear transform, direct
+    /// form II transposed, `a0 = 1`), streaming ([`Biquad::filter`]) or
+    /// over a whole record ([`Biquad::run`]).
     #[derive(Debug, Clone, Copy)]
     pub struct Biquad {
+        pass: Pass,
         cutoff_hz: f64,
         dt: f64,
-        b0: f64,
-        b1: f64,
-        b2: f64,
-        a1: f64,
-        a2: f64,
+        b: [f64; 3],
+        a: [f64; 2],
         z1: f64,
         z2: f64,
         primed: bool,
     }
 
     impl Biquad {
-        /// Butterworth low-pass (bilinear transform, pre-warped) at
-        /// `cutoff_hz` for sample period `dt`; the cut-off is kept below
-        /// 0.45 of the sample rate.
+        /// Low-pass at `cutoff_hz` for sample period `dt`; the cut-off is
+        /// kept below 0.45 of the sample rate.
         pub fn butterworth_lowpass(cutoff_hz: f64, dt: f64) -> Biquad {
+            Self::new(Pass::Low, cutoff_hz, dt)
+        }
+
+        /// High-pass at `cutoff_hz` for sample period `dt`.
+        pub fn butterworth_highpass(cutoff_hz: f64, dt: f64) -> Biquad {
+            Self::new(Pass::High, cutoff_hz, dt)
+        }
+
+        fn new(pass: Pass, cutoff_hz: f64, dt: f64) -> Biquad {
             let mut b = Biquad {
+                pass,
                 cutoff_hz,
                 dt,
-                b0: 1.0,
-                b1: 0.0,
-                b2: 0.0,
-                a1: 0.0,
-                a2: 0.0,
+                b: [1.0, 0.0, 0.0],
+                a: [0.0, 0.0],
                 z1: 0.0,
                 z2: 0.0,
                 primed: false,
@@ -493,11 +506,24 @@ pub mod filter {
             let k = (std::f64::consts::PI * fc * dt).tan();
             let sq2 = std::f64::consts::SQRT_2;
             let norm = 1.0 / (1.0 + sq2 * k + k * k);
-            self.b0 = k * k * norm;
-            self.b1 = 2.0 * self.b0;
-            self.b2 = self.b0;
-            self.a1 = 2.0 * (k * k - 1.0) * norm;
-            self.a2 = (1.0 - sq2 * k + k * k) * norm;
+            self.b = match self.pass {
+                Pass::Low => {
+                    let b0 = k * k * norm;
+                    [b0, 2.0 * b0, b0]
+                }
+                Pass::High => [norm, -2.0 * norm, norm],
+            };
+            self.a = [2.0 * (k * k - 1.0) * norm, (1.0 - sq2 * k + k * k) * norm];
+        }
+
+        /// Steady state of a constant input `x0`, so the first samples
+        /// carry no start-up transient.
+        fn prime(&mut self, x0: f64) {
+            let ([b0, b1, b2], [a1, a2]) = (self.b, self.a);
+            let y0 = (b0 + b1 + b2) / (1.0 + a1 + a2) * x0;
+            self.z2 = b2 * x0 - a2 * y0;
+            self.z1 = b1 * x0 - a1 * y0 + self.z2;
+            self.primed = true;
         }
 
         /// Filter one sample taken `dt` after the previous one. The first
@@ -507,14 +533,21 @@ pub mod filter {
                 self.design(dt);
             }
             if !self.primed {
-                self.primed = true;
-                self.z2 = (self.b2 - self.a2) * x;
-                self.z1 = (self.b1 - self.a1) * x + self.z2;
+                self.prime(x);
             }
-            let y = self.b0 * x + self.z1;
-            self.z1 = self.b1 * x - self.a1 * y + self.z2;
-            self.z2 = self.b2 * x - self.a2 * y;
+            let ([b0, b1, b2], [a1, a2]) = (self.b, self.a);
+            let y = b0 * x + self.z1;
+            self.z1 = b1 * x - a1 * y + self.z2;
+            self.z2 = b2 * x - a2 * y;
             y
+        }
+
+        /// Filter a whole record sampled every `dt` of the design, from a
+        /// fresh state primed at its first sample.
+        pub fn run(&self, x: &[f64]) -> Vec<f64> {
+            let mut f = *self;
+            f.primed = false;
+            x.iter().map(|&v| f.filter(v, self.dt)).collect()
         }
     }
 }
