@@ -1,4 +1,4 @@
-//! The paper's claims (DESIGN.md section 4, issue 5 item 7) judged on
+//! The paper's claims (DESIGN.md section 4; paper section 5) judged on
 //! measured metrics, and `report.md`: claims, per-scenario metrics, metric
 //! definitions, the stability rule and the plots.
 
@@ -46,83 +46,123 @@ pub struct Claim {
 /// `(scenario id, metrics)`. A missing scenario or a metric without
 /// samples makes its claim not held, saying which.
 pub fn claims<S: AsRef<str>>(results: &[(S, Metrics)]) -> Vec<Claim> {
-    let get = |id: &str| {
+    let r = Results(
         results
             .iter()
-            .find(|(k, _)| k.as_ref() == id)
-            .map(|(_, m)| m)
-    };
-    let mut out = Vec::new();
-    let mut push = |key, text: String, r: Result<(String, bool), String>| {
+            .map(|(id, m)| (id.as_ref(), m))
+            .collect::<Vec<_>>(),
+    );
+    let mut out = architectures_claims(&r);
+    out.extend(hard_object_claims(&r));
+    out.extend(soft_and_sliding_claims(&r));
+    out
+}
+
+/// The metrics of a `paper` run by scenario id.
+struct Results<'a>(Vec<(&'a str, &'a Metrics)>);
+
+impl<'a> Results<'a> {
+    fn get(&self, id: &str) -> Option<&'a Metrics> {
+        self.0.iter().find(|(k, _)| *k == id).map(|(_, m)| *m)
+    }
+
+    fn need(&self, id: &str) -> Result<&'a Metrics, String> {
+        self.get(id)
+            .ok_or_else(|| format!("scenario `{id}` missing"))
+    }
+
+    fn val(&self, id: &str, name: &str, v: Option<f64>) -> Result<f64, String> {
+        v.ok_or_else(|| format!("`{name}` of {id} has no samples"))
+    }
+}
+
+impl Claim {
+    /// A claim judged by `r`: the measured text and whether it held, or
+    /// why it could not be judged (then not held).
+    fn judge(key: &'static str, text: String, r: Result<(String, bool), String>) -> Claim {
         let (measured, held) = r.unwrap_or_else(|why| (why, false));
-        out.push(Claim {
+        Claim {
             key,
             text,
             measured,
             held,
-        });
-    };
-    let need = |id: &'static str| get(id).ok_or_else(|| format!("scenario `{id}` missing"));
-    let val = |id: &'static str, name: &'static str, v: Option<f64>| {
-        v.ok_or_else(|| format!("`{name}` of {id} has no samples"))
-    };
+        }
+    }
+}
 
-    push(
+/// Position-position and position-force (paper section 5.2, fig. 2a, 2b).
+fn architectures_claims(r: &Results) -> Vec<Claim> {
+    let mut out = Vec::new();
+    out.push(Claim::judge(
         "pp-stable",
         "Position-position (fig2a) is stable.".into(),
-        need("fig2a").map(|m| (format!("fig2a {}", stable_text(m)), m.stable)),
-    );
-    push(
+        r.need("fig2a")
+            .map(|m| (format!("fig2a {}", stable_text(m)), m.stable)),
+    ));
+
+    out.push(Claim::judge(
         "pp-feels-arm",
         format!(
             "Position-position lets the operator feel the arm in free space: \
              `free_space_force_rms` of fig2a at least {CLEARLY_ABOVE}x that of model-mediated fig2c."
         ),
         (|| {
-            let pp = val("fig2a", "free_space_force_rms", need("fig2a")?.free_space_force_rms)?;
-            let mm = val("fig2c", "free_space_force_rms", need("fig2c")?.free_space_force_rms)?;
+            let pp = r.val("fig2a", "free_space_force_rms", r.need("fig2a")?.free_space_force_rms)?;
+            let mm = r.val("fig2c", "free_space_force_rms", r.need("fig2c")?.free_space_force_rms)?;
             Ok((
                 format!("fig2a {pp:.3} N, fig2c {mm:.3} N ({})", ratio(pp, mm)),
                 pp >= CLEARLY_ABOVE * mm,
             ))
         })(),
-    );
-    push(
+    ));
+
+    out.push(Claim::judge(
         "pf-unstable-alpha1",
         "Position-force with alpha 1.0 (fig2b-unstable) is unstable on the hard object.".into(),
-        need("fig2b-unstable").map(|m| (format!("fig2b-unstable {}", stable_text(m)), !m.stable)),
-    );
-    push(
+        r.need("fig2b-unstable")
+            .map(|m| (format!("fig2b-unstable {}", stable_text(m)), !m.stable)),
+    ));
+
+    out.push(Claim::judge(
         "pf-stable-alpha0.1",
         format!(
             "Position-force with alpha 0.1 (fig2b) is stable with `force_scale` within {:.0}% of 0.1.",
             PF_SCALE_TOL * 100.0
         ),
         (|| {
-            let m = need("fig2b")?;
-            let k = val("fig2b", "force_scale", m.force_scale)?;
+            let m = r.need("fig2b")?;
+            let k = r.val("fig2b", "force_scale", m.force_scale)?;
             Ok((
                 format!("fig2b {}, force_scale {k:.3}", stable_text(m)),
                 m.stable && (k - 0.1).abs() <= PF_SCALE_TOL * 0.1,
             ))
         })(),
-    );
-    push(
+    ));
+    out
+}
+
+/// Model-mediated on the hard object: stability, force scale, free space,
+/// one model jump per event and the master's lead at contact (paper
+/// sections 4.2 and 5.2, fig. 2c, 2d).
+fn hard_object_claims(r: &Results) -> Vec<Claim> {
+    let mut out = Vec::new();
+    out.push(Claim::judge(
         "mmt-hard-stable",
         "Model-mediated on the hard object is stable at 0 ms (fig2c) and 150 ms (fig2d) round trip.".into(),
         (|| {
-            let (a, b) = (need("fig2c")?, need("fig2d")?);
+            let (a, b) = (r.need("fig2c")?, r.need("fig2d")?);
             Ok((
                 format!("fig2c {}; fig2d {}", stable_text(a), stable_text(b)),
                 a.stable && b.stable,
             ))
         })(),
-    );
+    ));
+
     for (key, id, tol) in [
         ("mmt-force-scale-0ms", "fig2c", MMT_SCALE_TOL_0),
         ("mmt-force-scale-150ms", "fig2d", MMT_SCALE_TOL_150),
     ] {
-        push(
+        out.push(Claim::judge(
             key,
             format!(
                 "Model-mediated {id} ({} ms) renders contact force near 1:1: `force_scale` within {:.0}% of 1.",
@@ -130,8 +170,8 @@ pub fn claims<S: AsRef<str>>(results: &[(S, Metrics)]) -> Vec<Claim> {
                 tol * 100.0
             ),
             (|| {
-                let m = need(id)?;
-                let k = val(id, "force_scale", m.force_scale)?;
+                let m = r.need(id)?;
+                let k = r.val(id, "force_scale", m.force_scale)?;
                 let hand = m
                     .force_scale_hand
                     .map_or("n/a".to_string(), |h| format!("{h:.3}"));
@@ -140,51 +180,54 @@ pub fn claims<S: AsRef<str>>(results: &[(S, Metrics)]) -> Vec<Claim> {
                     (k - 1.0).abs() <= tol,
                 ))
             })(),
-        );
+        ));
     }
-    push(
+
+    out.push(Claim::judge(
         "mmt-free-space",
         format!(
             "Model-mediated free space feels free: `free_space_force_rms` under {MMT_FREE_FORCE} N \
              at 0 ms (fig2c) and 150 ms (fig2d)."
         ),
         (|| {
-            let a = val(
+            let a = r.val(
                 "fig2c",
                 "free_space_force_rms",
-                need("fig2c")?.free_space_force_rms,
+                r.need("fig2c")?.free_space_force_rms,
             )?;
-            let b = val(
+            let b = r.val(
                 "fig2d",
                 "free_space_force_rms",
-                need("fig2d")?.free_space_force_rms,
+                r.need("fig2d")?.free_space_force_rms,
             )?;
             Ok((
                 format!("fig2c {a:.3} N, fig2d {b:.3} N"),
                 a < MMT_FREE_FORCE && b < MMT_FREE_FORCE,
             ))
         })(),
-    );
-    push(
+    ));
+
+    out.push(Claim::judge(
         "one-detection-per-contact",
         "Exactly one detection per contact (no escalation), in every model-mediated scenario."
             .into(),
-        per_mmt(&get, |m| (m.detections, m.contacts)),
-    );
-    push(
+        per_mmt(r, |m| (m.detections, m.contacts)),
+    ));
+
+    out.push(Claim::judge(
         "one-removal-per-removed-object",
         "Exactly one removal per removed object (no escalation), in every model-mediated scenario."
             .into(),
-        per_mmt(&get, |m| (m.removals, m.objects_removed)),
-    );
-    push(
+        per_mmt(r, |m| (m.removals, m.objects_removed)),
+    ));
+    out.push(Claim::judge(
         "master-leads-at-detection",
         "At first contact the master leads the slave, more with delay (paper: about 5 mm at 0 ms, \
          15 mm at 150 ms): first `detection_lag` of fig2c > 0 and fig2d's larger."
             .into(),
         (|| {
             let first = |id: &'static str| -> Result<f64, String> {
-                need(id)?
+                r.need(id)?
                     .detection_lag
                     .first()
                     .copied()
@@ -196,67 +239,75 @@ pub fn claims<S: AsRef<str>>(results: &[(S, Metrics)]) -> Vec<Claim> {
                 a > 0.0 && b > a,
             ))
         })(),
-    );
-    push(
+    ));
+
+    out
+}
+
+/// Soft and sliding objects under delay (paper section 5.3, fig. 3).
+fn soft_and_sliding_claims(r: &Results) -> Vec<Claim> {
+    let mut out = Vec::new();
+    out.push(Claim::judge(
         "soft-oscillation",
         format!(
             "Soft object at 150 ms (fig3d) clearly worse than at 0 ms (fig3b): \
              `contact_force_oscillation` at least {SOFT_OSC_RATIO}x."
         ),
         (|| {
-            let a = val(
+            let a = r.val(
                 "fig3b",
                 "contact_force_oscillation",
-                need("fig3b")?.contact_force_oscillation,
+                r.need("fig3b")?.contact_force_oscillation,
             )?;
-            let b = val(
+            let b = r.val(
                 "fig3d",
                 "contact_force_oscillation",
-                need("fig3d")?.contact_force_oscillation,
+                r.need("fig3d")?.contact_force_oscillation,
             )?;
             Ok((
                 format!("fig3b {a:.3} N, fig3d {b:.3} N ({})", ratio(b, a)),
                 b >= SOFT_OSC_RATIO * a,
             ))
         })(),
-    );
-    push(
+    ));
+
+    out.push(Claim::judge(
         "soft-stiffness",
         "Soft object: `felt_stiffness` at 150 ms (fig3d) further from the true stiffness than at 0 ms (fig3b).".into(),
         (|| {
-            let (mb, md) = (need("fig3b")?, need("fig3d")?);
-            let a = val("fig3b", "felt_stiffness", mb.felt_stiffness)?;
-            let b = val("fig3d", "felt_stiffness", md.felt_stiffness)?;
+            let (mb, md) = (r.need("fig3b")?, r.need("fig3d")?);
+            let a = r.val("fig3b", "felt_stiffness", mb.felt_stiffness)?;
+            let b = r.val("fig3d", "felt_stiffness", md.felt_stiffness)?;
             let k = md.true_stiffness.or(mb.true_stiffness).unwrap_or(SOFT_STIFFNESS);
             Ok((
                 format!("true {k:.0} N/m; fig3b {a:.0} N/m, fig3d {b:.0} N/m"),
                 (b - k).abs() > (a - k).abs(),
             ))
         })(),
-    );
-    push(
+    ));
+    out.push(Claim::judge(
         "sliding-worse",
         "Sliding object at 150 ms (fig3c) worse than at 0 ms (fig3a) in `contact_force_error_rms` \
          or `contact_force_oscillation`."
             .into(),
         (|| {
-            let (ma, mc) = (need("fig3a")?, need("fig3c")?);
-            let ea = val(
+            let (ma, mc) = (r.need("fig3a")?, r.need("fig3c")?);
+            let ea = r.val(
                 "fig3a",
                 "contact_force_error_rms",
                 ma.contact_force_error_rms,
             )?;
-            let ec = val(
+            let ec = r.val(
                 "fig3c",
                 "contact_force_error_rms",
                 mc.contact_force_error_rms,
             )?;
-            let oa = val(
+            let oa = r.val(
                 "fig3a",
                 "contact_force_oscillation",
                 ma.contact_force_oscillation,
             )?;
-            let oc = val(
+            let oc = r.val(
                 "fig3c",
                 "contact_force_oscillation",
                 mc.contact_force_oscillation,
@@ -268,7 +319,7 @@ pub fn claims<S: AsRef<str>>(results: &[(S, Metrics)]) -> Vec<Claim> {
                 ec > ea || oc > oa,
             ))
         })(),
-    );
+    ));
     out
 }
 
@@ -291,14 +342,11 @@ fn ratio(a: f64, b: f64) -> String {
 }
 
 /// Per model-mediated scenario, compare (jumps counted, events in the run).
-fn per_mmt<'a>(
-    get: &impl Fn(&str) -> Option<&'a Metrics>,
-    pick: impl Fn(&Metrics) -> (u32, u32),
-) -> Result<(String, bool), String> {
+fn per_mmt(r: &Results, pick: impl Fn(&Metrics) -> (u32, u32)) -> Result<(String, bool), String> {
     let mut parts = Vec::new();
     let mut held = true;
     for id in MMT_IDS {
-        let m = get(id).ok_or_else(|| format!("scenario `{id}` missing"))?;
+        let m = r.need(id)?;
         let (jumps, events) = pick(m);
         held &= jumps == events;
         parts.push(format!("{id} {jumps}/{events}"));
