@@ -141,8 +141,8 @@ fn run_one(s: &Scenario, dir: &Path) -> Outcome {
     Ok((m, files.plots))
 }
 
-fn paper(a: PaperArgs) -> Result<ExitCode, String> {
-    let start = Instant::now();
+/// The shipped scenarios `--only` selects, cut to `--duration`.
+fn paper_scenarios(a: &PaperArgs) -> Result<Vec<Scenario>, String> {
     let mut scenarios = Vec::new();
     for (id, text) in Scenario::builtin() {
         if !a.only.is_empty() && !a.only.iter().any(|o| o == id) {
@@ -160,10 +160,16 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
             ids.join(", ")
         ));
     }
-    create_dir(&a.out)?;
+    Ok(scenarios)
+}
 
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let workers = a.jobs.unwrap_or(cores).clamp(1, scenarios.len());
+/// Run `scenarios` on `workers` threads with a progress bar; one outcome
+/// per scenario, in order (None if its worker panicked).
+fn run_all(
+    scenarios: &[Scenario],
+    workers: usize,
+    out: &Path,
+) -> Result<Vec<Option<Outcome>>, String> {
     let bar = ProgressBar::new(scenarios.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{elapsed:>4} [{bar:30}] {pos}/{len} scenarios {msg}")
@@ -179,7 +185,7 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(s) = scenarios.get(i) else { break };
-                let r = run_one(s, &a.out);
+                let r = run_one(s, out);
                 bar.inc(1);
                 bar.set_message(format!("{} done", s.id));
                 if let Ok(mut v) = results.lock() {
@@ -189,10 +195,37 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
         }
     });
     bar.finish_and_clear();
-
-    let results = results
+    results
         .into_inner()
-        .map_err(|_| "a worker panicked".to_string())?;
+        .map_err(|_| "a worker panicked".to_string())
+}
+
+/// Print the claims and what was written where.
+fn print_claims(claims: &[report::Claim], out: &Path, n_results: usize, wall: f64) {
+    let held = claims.iter().filter(|c| c.held).count();
+    println!("Claims: {held} of {} held", claims.len());
+    for c in claims {
+        println!(
+            "  {:9} {:32} {}",
+            if c.held { "held" } else { "NOT HELD" },
+            c.key,
+            c.measured
+        );
+    }
+    println!(
+        "Wrote {}/{{summary.json, report.md, <id>.csv, <id>.png}} for {n_results} scenarios in {wall:.1} s",
+        out.display().to_string().trim_end_matches('/'),
+    );
+}
+
+fn paper(a: PaperArgs) -> Result<ExitCode, String> {
+    let start = Instant::now();
+    let scenarios = paper_scenarios(&a)?;
+    create_dir(&a.out)?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = a.jobs.unwrap_or(cores).clamp(1, scenarios.len());
+    let results = run_all(&scenarios, workers, &a.out)?;
+
     let mut ok: Vec<(String, Metrics)> = Vec::new();
     let mut plots = Vec::new();
     let mut failures = Vec::new();
@@ -230,6 +263,7 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
             failures.join("; ")
         ));
     }
+    let n_results = ok.len();
     let rep = Report {
         title: "hil-sim: the paper's experiments reproduced".into(),
         intro,
@@ -240,22 +274,7 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
     };
     rep.write(&a.out)
         .map_err(|e| format!("writing {}: {e}", a.out.join("report.md").display()))?;
-
-    let held = claims.iter().filter(|c| c.held).count();
-    println!("Claims: {held} of {} held", claims.len());
-    for c in &claims {
-        println!(
-            "  {:9} {:32} {}",
-            if c.held { "held" } else { "NOT HELD" },
-            c.key,
-            c.measured
-        );
-    }
-    println!(
-        "Wrote {}/{{summary.json, report.md, <id>.csv, <id>.png}} for {} scenarios in {wall:.1} s",
-        a.out.display().to_string().trim_end_matches('/'),
-        rep.results.len()
-    );
+    print_claims(&claims, &a.out, n_results, wall);
     if failures.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
