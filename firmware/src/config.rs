@@ -1,8 +1,10 @@
 //! Board configuration in SI units, converted to integers once in
 //! [`crate::core::MasterCore::new`] and [`crate::kinematics::Phantom::new`].
 
-/// A Cartesian axis of the device.
+/// A Cartesian axis of the device (`"x"`, `"y"` or `"z"` in a file).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum Axis {
     X,
     #[default]
@@ -34,7 +36,13 @@ pub const DEFAULT_COUNTS_PER_REV: u32 = 1 << 21;
 /// `q = [0, 0, 0]` (upper arm horizontal, forearm hanging down, tip at
 /// `(l1, 0, -l2)`), where the Jacobian is diagonal: joint 1 moves the tip
 /// along y, joint 2 along z, joint 3 along x, each with a 0.14 m lever.
+///
+/// In a file (feature `serde`) every key is optional, absent keys keep
+/// the default and unknown keys are refused; [`BoardConfig::validate`]
+/// then checks the ranges.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 pub struct BoardConfig {
     /// Upper arm length, m.
     pub l1: f32,
@@ -76,6 +84,98 @@ impl Default for BoardConfig {
             force_limit: 20.0,
             device_id: 1,
         }
+    }
+}
+
+/// A configuration value outside the range the code can run with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutOfRange {
+    /// Key of the value, and its index for an array.
+    pub key: &'static str,
+    pub index: Option<usize>,
+    pub value: f64,
+    /// Accepted range, inclusive; a `lo` of 0 with `positive` excludes 0.
+    pub lo: f64,
+    pub hi: f64,
+    pub positive: bool,
+}
+
+impl core::fmt::Display for OutOfRange {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        if !self.value.is_finite() {
+            return write!(f, "must be a finite number (got {})", self.value);
+        }
+        if self.positive && self.value <= 0.0 {
+            return f.write_str("must be greater than zero");
+        }
+        write!(
+            f,
+            "must be between {} and {} (got {})",
+            self.lo, self.hi, self.value
+        )
+    }
+}
+
+/// `value` must be finite and within `lo..=hi`.
+pub fn check_range(key: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), OutOfRange> {
+    check_at(key, None, value, lo, hi, false)
+}
+
+/// `value` must be finite, above 0 and at most `hi`.
+pub fn check_positive(key: &'static str, value: f64, hi: f64) -> Result<(), OutOfRange> {
+    check_at(key, None, value, 0.0, hi, true)
+}
+
+fn check_at(
+    key: &'static str,
+    index: Option<usize>,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    positive: bool,
+) -> Result<(), OutOfRange> {
+    let ok = value.is_finite() && value >= lo && value <= hi && !(positive && value <= 0.0);
+    if ok {
+        Ok(())
+    } else {
+        Err(OutOfRange {
+            key,
+            index,
+            value,
+            lo,
+            hi,
+            positive,
+        })
+    }
+}
+
+impl BoardConfig {
+    /// Refuse values the firmware and the simulated device cannot run with.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        check_positive("l1", self.l1 as f64, 2.0)?;
+        check_positive("l2", self.l2 as f64, 2.0)?;
+        for (i, &n) in self.encoder_counts_per_rev.iter().enumerate() {
+            // 0 stands for the default resolution.
+            if n != 0 {
+                check_at(
+                    "encoder_counts_per_rev",
+                    Some(i),
+                    n as f64,
+                    16.0,
+                    u32::MAX as f64,
+                    false,
+                )?;
+            }
+        }
+        for (i, &q) in self.home_q.iter().enumerate() {
+            check_at("home_q", Some(i), q as f64, -7.0, 7.0, false)?;
+        }
+        check_range("k_center", self.k_center as f64, 0.0, 1e5)?;
+        check_range("b_center", self.b_center as f64, 0.0, 1e3)?;
+        for (i, &t) in self.torque_limit.iter().enumerate() {
+            check_at("torque_limit", Some(i), t as f64, 0.0, 100.0, true)?;
+        }
+        check_positive("force_limit", self.force_limit as f64, 1000.0)
     }
 }
 

@@ -6,7 +6,7 @@
 //! seed = 1                # sensor noise stream
 //! [controller]            # host::config::Config (architecture, delays, gains)
 //! architecture = "model-mediated"
-//! [board]                 # firmware::BoardConfig overrides (l1, l2, counts_per_rev, ...)
+//! [board]                 # firmware::BoardConfig keys (l1, l2, encoder_counts_per_rev, ...)
 //! [master]                # master device plant (plant::MasterDeviceParams)
 //! [operator]              # hand impedance and script
 //! stiffness = 500.0
@@ -27,7 +27,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use firmware::{Axis, BoardConfig};
+use firmware::config::OutOfRange;
+use firmware::BoardConfig;
 use host::config::{Config, ConfigError};
 use serde::Deserialize;
 
@@ -68,6 +69,15 @@ impl Default for OperatorSpec {
 }
 
 impl OperatorSpec {
+    /// Refuse a hand or script the simulation cannot run with.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        check("operator.stiffness", self.stiffness, 0.0, 1e5)?;
+        check("operator.damping", self.damping, 0.0, 1e4)?;
+        check("operator.mass", self.mass, 0.0, 100.0)?;
+        check_waypoints("operator.trajectory", &self.trajectory, -0.5, 0.5)?;
+        check_waypoints("operator.force", &self.force, -1e3, 1e3)
+    }
+
     pub fn hand(&self) -> Hand {
         let pts = |v: &[[f64; 2]]| v.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>();
         Hand {
@@ -80,100 +90,18 @@ impl OperatorSpec {
     }
 }
 
-/// The master board's device configuration (`firmware::BoardConfig`);
-/// absent keys keep the firmware's documented PHANToM-style default.
-#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct BoardSpec {
-    /// Upper arm and forearm lengths, m.
-    pub l1: Option<f32>,
-    pub l2: Option<f32>,
-    /// Encoder counts per joint revolution (after gearing).
-    pub counts_per_rev: Option<[u32; 3]>,
-    /// Joint angles at encoder count 0, rad.
-    pub home_q: Option<[f32; 3]>,
-    /// Rendered Cartesian axis: "x", "y" or "z".
-    pub axis: Option<String>,
-    /// Centering spring-damper of the two other axes, N/m and Ns/m.
-    pub k_center: Option<f32>,
-    pub b_center: Option<f32>,
-    /// Joint torque at full PWM duty, Nm.
-    pub torque_limit: Option<[f32; 3]>,
-    /// Cartesian force limit of the board, N.
-    pub force_limit: Option<f32>,
-}
+/// The master board's device configuration: a `firmware::BoardConfig`
+/// table (its own keys, each optional; absent keys keep the firmware's
+/// documented PHANToM-style default).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
+#[serde(transparent)]
+pub struct BoardSpec(pub BoardConfig);
 
 impl BoardSpec {
     /// The board configuration, or the key that is wrong.
     pub fn config(&self) -> Result<BoardConfig, ScenarioError> {
-        let mut c = BoardConfig::default();
-        let pos = |key: &str, v: f32, hi: f32| {
-            let v = v as f64;
-            check(key, v, 0.0, hi as f64).and_then(|_| {
-                if v > 0.0 {
-                    Ok(())
-                } else {
-                    Err(invalid(key, "must be greater than zero"))
-                }
-            })
-        };
-        if let Some(v) = self.l1 {
-            pos("board.l1", v, 2.0)?;
-            c.l1 = v;
-        }
-        if let Some(v) = self.l2 {
-            pos("board.l2", v, 2.0)?;
-            c.l2 = v;
-        }
-        if let Some(v) = self.counts_per_rev {
-            for (i, &n) in v.iter().enumerate() {
-                if n < 16 {
-                    return Err(invalid(
-                        format!("board.counts_per_rev[{i}]"),
-                        format!("must be at least 16 (got {n})"),
-                    ));
-                }
-            }
-            c.encoder_counts_per_rev = v;
-        }
-        if let Some(v) = self.home_q {
-            for (i, &q) in v.iter().enumerate() {
-                check(&format!("board.home_q[{i}]"), q as f64, -7.0, 7.0)?;
-            }
-            c.home_q = v;
-        }
-        if let Some(a) = &self.axis {
-            c.axis = match a.as_str() {
-                "x" | "X" => Axis::X,
-                "y" | "Y" => Axis::Y,
-                "z" | "Z" => Axis::Z,
-                other => {
-                    return Err(invalid(
-                        "board.axis",
-                        format!("must be \"x\", \"y\" or \"z\" (got \"{other}\")"),
-                    ))
-                }
-            };
-        }
-        if let Some(v) = self.k_center {
-            check("board.k_center", v as f64, 0.0, 1e5)?;
-            c.k_center = v;
-        }
-        if let Some(v) = self.b_center {
-            check("board.b_center", v as f64, 0.0, 1e3)?;
-            c.b_center = v;
-        }
-        if let Some(v) = self.torque_limit {
-            for (i, &t) in v.iter().enumerate() {
-                pos(&format!("board.torque_limit[{i}]"), t, 100.0)?;
-            }
-            c.torque_limit = v;
-        }
-        if let Some(v) = self.force_limit {
-            pos("board.force_limit", v, 1000.0)?;
-            c.force_limit = v;
-        }
-        Ok(c)
+        self.0.validate().map_err(|e| out_of_range("board", e))?;
+        Ok(self.0)
     }
 }
 
@@ -251,6 +179,15 @@ fn invalid(key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
         key: key.into(),
         reason: reason.into(),
     }
+}
+
+/// A value a plant or the board refused, under its table `table`.
+fn out_of_range(table: &str, e: OutOfRange) -> ScenarioError {
+    let key = match e.index {
+        Some(i) => format!("{table}.{}[{i}]", e.key),
+        None => format!("{table}.{}", e.key),
+    };
+    invalid(key, e.to_string())
 }
 
 fn check(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
@@ -335,7 +272,8 @@ impl Scenario {
         (self.controller.delay_ms_up + self.controller.delay_ms_down) * 1e-3
     }
 
-    /// Refuse values the simulation cannot run with.
+    /// Refuse values the simulation cannot run with: each table by its
+    /// own type's rules, then what depends on several tables.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         if self.id.trim().is_empty() {
             return Err(invalid("id", "must not be empty"));
@@ -351,16 +289,30 @@ impl Scenario {
             ConfigError::Invalid { key, reason } => invalid(format!("controller.{key}"), reason),
             other => invalid("controller", other.to_string()),
         })?;
+        let board = self.board.config()?;
+        self.master
+            .validate()
+            .map_err(|e| out_of_range("master", e))?;
+        self.check_travel(&board)?;
+        self.operator.validate()?;
+        self.slave
+            .validate()
+            .map_err(|e| out_of_range("slave", e))?;
+        for (i, el) in self.environment.iter().enumerate() {
+            el.validate()
+                .map_err(|e| out_of_range(&format!("environment[{i}]"), e))?;
+        }
+        self.check_integration()?;
+        self.faults
+            .validate()
+            .map_err(|FaultError { key, reason }| invalid(key, reason))?;
+        Ok(())
+    }
 
+    /// The whole travel must be reachable by the board's geometry.
+    fn check_travel(&self, board: &BoardConfig) -> Result<(), ScenarioError> {
         let m = &self.master;
-        check("master.mass", m.mass, 1e-3, 100.0)?;
-        check("master.friction", m.friction, 0.0, 100.0)?;
-        check("master.friction_static", m.friction_static, 0.0, 100.0)?;
-        check("master.damping", m.damping, 0.0, 1e4)?;
-        check("master.travel", m.travel, 0.001, 0.2)?;
-        check("master.x0", m.x0, -m.travel, m.travel)?;
-        // The whole travel must be reachable by the board's geometry.
-        let geom = PhantomGeometry::from_board(&self.board.config()?);
+        let geom = PhantomGeometry::from_board(board);
         for i in 0..=40 {
             let x = -m.travel + 2.0 * m.travel * i as f64 / 40.0;
             if geom.pose_at(x).is_err() {
@@ -370,68 +322,12 @@ impl Scenario {
                 ));
             }
         }
+        Ok(())
+    }
 
-        let o = &self.operator;
-        check("operator.stiffness", o.stiffness, 0.0, 1e5)?;
-        check("operator.damping", o.damping, 0.0, 1e4)?;
-        check("operator.mass", o.mass, 0.0, 100.0)?;
-        check_waypoints("operator.trajectory", &o.trajectory, -0.5, 0.5)?;
-        check_waypoints("operator.force", &o.force, -1e3, 1e3)?;
-
+    /// The stiffest contact must be integrable at the chosen rate.
+    fn check_integration(&self) -> Result<(), ScenarioError> {
         let s = &self.slave;
-        check("slave.mass", s.mass, 1e-3, 1e3)?;
-        check("slave.friction", s.friction, 0.0, 1e3)?;
-        check("slave.friction_static", s.friction_static, 0.0, 1e3)?;
-        check("slave.damping", s.damping, 0.0, 1e5)?;
-        check("slave.force_limit", s.force_limit, 0.0, 1e4)?;
-        check("slave.tool_mass", s.tool_mass, 1e-3, 100.0)?;
-        check("slave.tool_stiffness", s.tool_stiffness, 1.0, 1e7)?;
-        check("slave.tool_damping", s.tool_damping, 0.0, 1e5)?;
-        check("slave.backlash", s.backlash, 0.0, 0.05)?;
-        check("slave.sensor_noise", s.sensor_noise, 0.0, 100.0)?;
-        check("slave.command_timeout", s.command_timeout, 0.001, 10.0)?;
-        check("slave.x0", s.x0, -1.0, 1.0)?;
-
-        for (i, el) in self.environment.iter().enumerate() {
-            let k = |f: &str| format!("environment[{i}].{f}");
-            match *el {
-                EnvElement::Wall {
-                    x,
-                    stiffness,
-                    damping,
-                    removed_at,
-                }
-                | EnvElement::Spring {
-                    x,
-                    stiffness,
-                    damping,
-                    removed_at,
-                } => {
-                    check(&k("x"), x, -1.0, 1.0)?;
-                    check(&k("stiffness"), stiffness, 0.0, 1e7)?;
-                    check(&k("damping"), damping, 0.0, 1e5)?;
-                    if let Some(t) = removed_at {
-                        check(&k("removed_at"), t, 0.0, 1e4)?;
-                    }
-                }
-                EnvElement::Sliding {
-                    x,
-                    mass,
-                    friction,
-                    friction_static,
-                    stiffness,
-                    damping,
-                } => {
-                    check(&k("x"), x, -1.0, 1.0)?;
-                    check(&k("mass"), mass, 1e-3, 1e3)?;
-                    check(&k("friction"), friction, 0.0, 1e4)?;
-                    check(&k("friction_static"), friction_static, 0.0, 1e4)?;
-                    check(&k("stiffness"), stiffness, 0.0, 1e7)?;
-                    check(&k("damping"), damping, 0.0, 1e5)?;
-                }
-            }
-        }
-        // The stiffest contact must be integrable at the chosen rate.
         let dt = 1e-3 / self.substeps as f64;
         let k_max = self
             .environment
@@ -449,9 +345,6 @@ impl Scenario {
             ));
         }
 
-        self.faults
-            .validate()
-            .map_err(|FaultError { key, reason }| invalid(key, reason))?;
         Ok(())
     }
 }
@@ -459,6 +352,7 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use firmware::Axis;
 
     fn key_of(text: &str) -> String {
         match Scenario::from_toml_str(text) {
@@ -529,6 +423,34 @@ mod tests {
         assert!(m.contains("mass"), "{m}");
         let m = parse_message("id = \"t\"\n");
         assert!(m.contains("duration"), "{m}");
+    }
+
+    #[test]
+    fn board_table_is_the_firmware_board_config() {
+        let s = Scenario::from_toml_str(&format!(
+            "{MIN}[board]\nl1 = 0.15\naxis = \"x\"\nencoder_counts_per_rev = [4096, 4096, 4096]\n[master]\ntravel = 0.02\n"
+        ))
+        .expect("valid board");
+        let c = s.board.config().expect("valid");
+        assert_eq!(
+            (c.l1, c.axis, c.encoder_counts_per_rev[0]),
+            (0.15, Axis::X, 4096)
+        );
+        assert_eq!(
+            c.l2,
+            BoardConfig::default().l2,
+            "absent keys keep the default"
+        );
+        let e = Scenario::from_toml_str(&format!("{MIN}[board]\ncounts_per_rev = [1, 1, 1]\n"));
+        assert!(
+            matches!(e, Err(ScenarioError::Parse(_))),
+            "unknown key refused"
+        );
+        let e = Scenario::from_toml_str(&format!("{MIN}[board]\ntorque_limit = [3.0, 0.0, 3.0]\n"));
+        assert!(
+            matches!(&e, Err(ScenarioError::Invalid { key, .. }) if key == "board.torque_limit[1]"),
+            "{e:?}"
+        );
     }
 
     #[test]

@@ -3,6 +3,7 @@
 
 use crate::rail::{OutOfReach, Pose, Rail};
 use crate::real::Real;
+use firmware::config::{check_range, OutOfRange};
 
 /// Velocity after one step of `m dv/dt = f - friction` with Coulomb
 /// friction `f_kin` and stiction `f_static` (>= `f_kin`).
@@ -55,6 +56,19 @@ impl<R: Real> Default for MasterDeviceParams<R> {
             x0: R::ZERO,
             travel: R::of(0.12),
         }
+    }
+}
+
+impl<R: Real> MasterDeviceParams<R> {
+    /// Refuse values the device model cannot run with.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        check_range("mass", self.mass.to_f64(), 1e-3, 100.0)?;
+        check_range("friction", self.friction.to_f64(), 0.0, 100.0)?;
+        check_range("friction_static", self.friction_static.to_f64(), 0.0, 100.0)?;
+        check_range("damping", self.damping.to_f64(), 0.0, 1e4)?;
+        let travel = self.travel.to_f64();
+        check_range("travel", travel, 0.001, 0.2)?;
+        check_range("x0", self.x0.to_f64(), -travel, travel)
     }
 }
 

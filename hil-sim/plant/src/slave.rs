@@ -4,6 +4,7 @@
 use crate::master::friction_step;
 use crate::real::Real;
 use alloc::vec::Vec;
+use firmware::config::{check_range, OutOfRange};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -95,6 +96,24 @@ impl Default for SlaveArmParams {
     }
 }
 
+impl SlaveArmParams {
+    /// Refuse values the arm model cannot run with.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        check_range("mass", self.mass, 1e-3, 1e3)?;
+        check_range("friction", self.friction, 0.0, 1e3)?;
+        check_range("friction_static", self.friction_static, 0.0, 1e3)?;
+        check_range("damping", self.damping, 0.0, 1e5)?;
+        check_range("force_limit", self.force_limit, 0.0, 1e4)?;
+        check_range("tool_mass", self.tool_mass, 1e-3, 100.0)?;
+        check_range("tool_stiffness", self.tool_stiffness, 1.0, 1e7)?;
+        check_range("tool_damping", self.tool_damping, 0.0, 1e5)?;
+        check_range("backlash", self.backlash, 0.0, 0.05)?;
+        check_range("sensor_noise", self.sensor_noise, 0.0, 100.0)?;
+        check_range("command_timeout", self.command_timeout, 0.001, 10.0)?;
+        check_range("x0", self.x0, -1.0, 1.0)
+    }
+}
+
 /// One element of the environment; several may be combined.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Deserialize))]
@@ -171,6 +190,47 @@ fn default_obj_fs() -> f64 {
 }
 
 impl EnvElement {
+    /// Refuse values the contact model cannot run with.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        match *self {
+            EnvElement::Wall {
+                x,
+                stiffness,
+                damping,
+                removed_at,
+            }
+            | EnvElement::Spring {
+                x,
+                stiffness,
+                damping,
+                removed_at,
+            } => {
+                check_range("x", x, -1.0, 1.0)?;
+                check_range("stiffness", stiffness, 0.0, 1e7)?;
+                check_range("damping", damping, 0.0, 1e5)?;
+                if let Some(t) = removed_at {
+                    check_range("removed_at", t, 0.0, 1e4)?;
+                }
+                Ok(())
+            }
+            EnvElement::Sliding {
+                x,
+                mass,
+                friction,
+                friction_static,
+                stiffness,
+                damping,
+            } => {
+                check_range("x", x, -1.0, 1.0)?;
+                check_range("mass", mass, 1e-3, 1e3)?;
+                check_range("friction", friction, 0.0, 1e4)?;
+                check_range("friction_static", friction_static, 0.0, 1e4)?;
+                check_range("stiffness", stiffness, 0.0, 1e7)?;
+                check_range("damping", damping, 0.0, 1e5)
+            }
+        }
+    }
+
     /// Contact stiffness of the element, N/m.
     pub fn stiffness(&self) -> f64 {
         match *self {
