@@ -39,9 +39,13 @@
 pub mod board;
 pub mod config;
 pub mod core;
+pub mod counts;
 pub mod emulated;
+pub mod estop;
 pub mod fixed;
 pub mod kinematics;
+pub mod motor_signs;
+pub mod serial_queue;
 
 pub use crate::board::{Board, BoardError, Encoders, MotorDrive, PwmDirMotors};
 pub use crate::config::{Axis, BoardConfig};
