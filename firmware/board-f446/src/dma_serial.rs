@@ -127,7 +127,15 @@ impl DmaTx {
             if !self.transfer.flags().is_transfer_complete() {
                 return false;
             }
-            self.transfer.clear_flags(DmaFlag::TransferComplete);
+            // The reference manual wants every event flag of the stream
+            // clear before it is enabled again.
+            self.transfer.clear_flags(
+                DmaFlag::TransferComplete
+                    | DmaFlag::HalfTransfer
+                    | DmaFlag::TransferError
+                    | DmaFlag::DirectModeError
+                    | DmaFlag::FifoError,
+            );
             self.busy = false;
         }
         let n = bytes.len().min(TX_BUF);
