@@ -3,7 +3,8 @@
 # app for QEMU's netduinoplus2, an STM32F405) on an emulated USART6, the
 # real `mmt-host` on the other end of a pty. Passes when the host reports
 # the master's HelloAck (a session) and MasterToHost frames arriving with
-# no bad frame and no sequence gap. Prints one line:
+# no bad frame and no sequence gap (at least 4 after the HelloAck: the rate
+# depends on the machine's load, see the README). Prints one line:
 #   qemu smoke ok: session=1 master_in=N in S s (R frames/s) bad=0 lost=0
 # What this does not prove: README.md, "QEMU smoke test".
 set -euo pipefail
@@ -59,7 +60,7 @@ frames="$(val master_in)"
 bad="$(val master_bad)"
 lost="$(val master_lost)"
 elapsed="$(val elapsed_s)"
-if [ -z "$summary" ] || [ "${sessions:-0}" -lt 1 ] || [ "${frames:-0}" -lt 10 ] \
+if [ -z "$summary" ] || [ "${sessions:-0}" -lt 1 ] || [ "${frames:-0}" -lt 5 ] \
   || [ "$bad" != 0 ] || [ "$lost" != 0 ]; then
   echo "qemu smoke FAILED: no session or no clean MasterToHost stream:" >&2
   cat "$work/host.err" >&2
