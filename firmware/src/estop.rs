@@ -12,8 +12,8 @@
 //! from zero like any first session.
 
 use crate::board::{Board, BoardError, Encoders, MotorDrive, MAX_RX_BYTES_PER_TICK};
-use crate::core::MasterCore;
 use crate::kinematics::Kinematics;
+use crate::master::MasterCore;
 use embedded_io::{Read, ReadReady, Write};
 use protocol::frame::{encode, MAX_FRAME};
 use protocol::{DeviceKind, Packet, Status, StatusCode};

@@ -2,10 +2,10 @@
 //! the safe-state report in the very tick that sees the input, no session
 //! while it is held, and no force step when it is released.
 
-use firmware::board::{duty_to_torque, Board, PwmDirMotors};
-use firmware::core::{default_master_params, MasterCore};
+use firmware::board::{Board, PwmDirMotors};
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::estop::{EmergencyStop, SAFE_DETAIL_EMERGENCY_STOP};
+use firmware::master::{default_master_params, MasterCore};
 use firmware::motor_signs::SignedMotors;
 use firmware::serial_queue::{Overflow, QueuedSerial, RxSink};
 use firmware::{BoardConfig, Phantom};
@@ -58,12 +58,12 @@ fn sent(board: &mut Rig<'_>, dec: &mut Decoder) -> Vec<Packet> {
 
 /// Joint torques (uNm) the motors produce, from duty and direction pins,
 /// in the joints' convention (motor 2 is mounted the other way round).
-fn motor_torques(board: &mut Rig<'_>, limits: [u32; 3], invert: [bool; 3]) -> [i32; 3] {
-    let (pwm, dir) = board.motors_mut().inner().channels();
-    let mut t = [0; 3];
-    for j in 0..3 {
-        let m = duty_to_torque(pwm[j].duty, pwm[j].max, dir[j].high, limits[j]);
-        t[j] = if invert[j] { -m } else { m };
+fn motor_torques(board: &mut Rig<'_>, invert: [bool; 3]) -> [i32; 3] {
+    let mut t = board.motors_mut().inner().torques_unm();
+    for (tj, &inv) in t.iter_mut().zip(invert.iter()) {
+        if inv {
+            *tj = -*tj;
+        }
     }
     t
 }
@@ -71,7 +71,6 @@ fn motor_torques(board: &mut Rig<'_>, limits: [u32; 3], invert: [bool; 3]) -> [i
 #[test]
 fn stop_zeroes_torque_in_its_tick_reports_and_releases_without_a_step() {
     let cfg = BoardConfig::default();
-    let limits = cfg.torque_limit.map(|t| (t as f64 * 1e6) as u32);
     let invert = [false, true, false];
     let mut q: Queue<u8, 512> = Queue::new();
     let overflow = Overflow::new();
@@ -79,10 +78,10 @@ fn stop_zeroes_torque_in_its_tick_reports_and_releases_without_a_step() {
     let mut sink = RxSink::new(p, &overflow);
     let core = MasterCore::new(&cfg, Phantom::new(&cfg));
     let mut stop = EmergencyStop::new(&core);
-    let motors = PwmDirMotors::new(
+    let motors = PwmDirMotors::from_config(
         [EmulatedPwm::new(MAX_DUTY); 3],
         [EmulatedPin::default(); 3],
-        limits,
+        &cfg,
     );
     let mut board: Rig<'_> = Board::new(
         core,
@@ -110,10 +109,10 @@ fn stop_zeroes_torque_in_its_tick_reports_and_releases_without_a_step() {
         tick(&mut board, &mut sink, false);
         board.serial_mut().clear_tx();
     }
-    let before = motor_torques(&mut board, limits, invert);
+    let before = motor_torques(&mut board, invert);
     // The signed drive reproduces the core's torques within half a duty
     // step (3 Nm / 9000 / 2), motor 2's sign included.
-    let cmd = board.core().telemetry().torques;
+    let cmd = board.core().telemetry().torques_unm;
     for j in 0..3 {
         assert!((before[j] - cmd[j]).abs() <= 167, "{before:?} vs {cmd:?}");
     }
@@ -121,7 +120,7 @@ fn stop_zeroes_torque_in_its_tick_reports_and_releases_without_a_step() {
 
     // The tick that sees the input: zero duty, and the report.
     assert!(tick(&mut board, &mut sink, true));
-    assert_eq!(motor_torques(&mut board, limits, invert), [0; 3]);
+    assert_eq!(motor_torques(&mut board, invert), [0; 3]);
     let out = sent(&mut board, &mut dec);
     assert!(
         matches!(out[..], [Packet::Status(s)]
@@ -137,7 +136,7 @@ fn stop_zeroes_torque_in_its_tick_reports_and_releases_without_a_step() {
             send(&mut sink, &hello());
         }
         tick(&mut board, &mut sink, true);
-        assert_eq!(motor_torques(&mut board, limits, invert), [0; 3]);
+        assert_eq!(motor_torques(&mut board, invert), [0; 3]);
         for p in sent(&mut board, &mut dec) {
             assert!(matches!(p, Packet::Status(s) if s.code == StatusCode::SafeState));
             reports += 1;
@@ -149,7 +148,7 @@ fn stop_zeroes_torque_in_its_tick_reports_and_releases_without_a_step() {
     // Released: silent and torque-free until a Hello...
     for _ in 0..100 {
         assert!(!tick(&mut board, &mut sink, false));
-        assert_eq!(motor_torques(&mut board, limits, invert), [0; 3]);
+        assert_eq!(motor_torques(&mut board, invert), [0; 3]);
         assert!(sent(&mut board, &mut dec).is_empty());
     }
     // ...then the force fades in: no tick changes joint 1's torque by
@@ -160,7 +159,7 @@ fn stop_zeroes_torque_in_its_tick_reports_and_releases_without_a_step() {
     for _ in 0..600 {
         tick(&mut board, &mut sink, false);
         board.serial_mut().clear_tx();
-        let t = motor_torques(&mut board, limits, invert)[0];
+        let t = motor_torques(&mut board, invert)[0];
         biggest_step = biggest_step.max((t - last).abs());
         last = t;
     }

@@ -6,7 +6,7 @@
 //! engine in memory; the real-time runner ([`crate::realtime`]) connects
 //! them to `mmt-host` over pseudo-terminals. The host side is theirs.
 
-use firmware::core::Telemetry;
+use firmware::master::Telemetry;
 use firmware::BoardConfig;
 
 use crate::boards::{master_board, motor_torques, torque_limits_unm, SimMasterBoard, SlaveBoard};
@@ -100,15 +100,15 @@ impl Rig {
             x_m: master.x,
             v_m: master.v,
             f_m: master.f_motor,
-            x_proxy: tel.x_proxy.to_si(),
-            x_obj_master: tel.x_obj.map(|p| p.to_si()),
+            x_proxy: tel.x_proxy().to_si(),
+            x_obj_master: tel.x_obj().map(|p| p.to_si()),
             x_s: arm.x,
             v_s: arm.v,
             f_e: self.env.force(arm.x_tool, arm.v_tool),
             f_sensor,
             x_env: self.env.surface(),
-            x_task: tel.x_proxy.to_si(),
-            f_task: tel.f_task.to_si(),
+            x_task: tel.x_proxy().to_si(),
+            f_task: tel.f_task().to_si(),
             f_cmd: arm.f_cmd,
             watchdog: tel.watchdog,
             ..Sample::default()

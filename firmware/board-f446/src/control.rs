@@ -2,15 +2,15 @@
 //! frame handed to the transmitter, the LED, and a log line a second.
 
 use crate::cycles::CycleStats;
-use crate::device::{device, home_tip_mm, torque_limits_unm};
+use crate::device::{device, home_tip_mm};
 use crate::hw::{Hw, OutPin, Pwm, TxOut};
 use crate::{Port, RX_OVERFLOW, RX_QUEUE};
 use cortex_m::peripheral::DWT;
 use firmware::board::{Board, PwmDirMotors};
-use firmware::core::MasterCore;
 use firmware::counts::ExtendedEncoders;
 use firmware::estop::EmergencyStop;
 use firmware::kinematics::Phantom;
+use firmware::master::MasterCore;
 use firmware::motor_signs::SignedMotors;
 use firmware::serial_queue::QueuedSerial;
 use heapless::spsc::Consumer;
@@ -62,10 +62,12 @@ impl Control {
             float,
             fixed
         );
-        let limits = torque_limits_unm(&cfg);
         let core = MasterCore::new(&cfg, Phantom::new(&cfg));
         let estop = EmergencyStop::new(&core);
-        let motors = SignedMotors::new(PwmDirMotors::new(hw.pwm, hw.dir, limits), dev.motor_invert);
+        let motors = SignedMotors::new(
+            PwmDirMotors::from_config(hw.pwm, hw.dir, &cfg),
+            dev.motor_invert,
+        );
         let encoders = ExtendedEncoders::new(hw.counters, dev.encoder_invert);
         Self {
             board: Board::new(core, encoders, motors, QueuedSerial::new(rx)),
@@ -79,7 +81,7 @@ impl Control {
             cycles: CycleStats::default(),
             faults: Faults::default(),
             #[cfg(feature = "bringup")]
-            bringup: crate::bringup::Bringup::new(limits),
+            bringup: crate::bringup::Bringup::new(cfg.torque_limits_unm()),
         }
     }
 
@@ -188,8 +190,8 @@ impl Control {
             mean,
             max,
             t.session,
-            t.x_m.raw(),
-            t.f_m.raw(),
+            t.x_m().raw(),
+            t.f_m().raw(),
             t.rtt_us.unwrap_or(0),
             t.rx_applied,
             t.rx_lost,

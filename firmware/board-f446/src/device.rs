@@ -43,12 +43,6 @@ pub fn device() -> Device {
     }
 }
 
-/// Torque limits in the core's units (uNm), for the PWM scaling.
-pub fn torque_limits_unm(cfg: &BoardConfig) -> [u32; 3] {
-    cfg.torque_limit
-        .map(|t| (t.abs() * 1e6).min(u32::MAX as f32) as u32)
-}
-
 /// The tip at the home pose, mm, from the DESIGN.md section 6 formulas in
 /// f32 (`micromath`) and from the firmware's fixed-point kinematics. The
 /// start-up log prints both: a geometry typed in wrong shows up as a home
