@@ -13,6 +13,9 @@
 //! - [`fixed`]: the integer formats and helpers the tick uses.
 //! - [`emulated`]: in-memory encoders, PWM channels and pins for
 //!   simulators and bench tests.
+//! - Glue for real boards (DESIGN.md section 13): [`counts`] (16-bit
+//!   encoder timers extended to `i32`), [`motor_signs`], [`estop`] (the
+//!   emergency stop), [`serial_queue`] (UART interrupt -> tick bytes).
 //!
 //! # Numbers
 //! Inside the tick: positions in nm, velocities in um/s, forces in uN,
