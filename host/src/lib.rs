@@ -9,10 +9,12 @@
 //!   the hil-sim lockstep runner;
 //! - [`link`]: serial ports that reopen after errors;
 //! - [`pacing`]: the 1 kHz wall-clock loop and its lateness histogram.
+//! - [`net`]: the authenticated, encrypted UDP link of the two-site mode.
 
 pub mod config;
 pub mod delay;
 pub mod engine;
 pub mod link;
+pub mod net;
 pub mod pacing;
 pub mod slave;

@@ -7,6 +7,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 
+pub mod datagram;
 pub mod frame;
 pub mod seq;
 pub mod units;
@@ -15,7 +16,7 @@ use serde::{Deserialize, Serialize};
 pub use units::{Force, Pos, Vel};
 
 /// Protocol version carried in every handshake; bump on any wire change.
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Largest framed size (COBS, CRC and delimiter included) of any periodic
 /// packet; 1 kHz * 32 B * 10 bit = 320 kbit/s, under 70% of 460800 baud.
