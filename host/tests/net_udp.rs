@@ -1,0 +1,109 @@
+//! The link on real UDP sockets over 127.0.0.1: handshake, packets both
+//! ways, the slave site following the master site's address, the clock
+//! probes, and a stranger's datagrams refused. Bounded by a deadline, not
+//! timed.
+
+use host::net::{Config, Psk, Role, UdpLink};
+use protocol::{Architecture, Force, MasterToHost, Packet, Pos, Vel};
+use std::net::{SocketAddr, UdpSocket};
+use std::time::{Duration, Instant};
+
+fn up(seq: u16) -> Packet {
+    Packet::MasterToHost(MasterToHost {
+        seq,
+        t_master_us: seq as u32,
+        x_task: Pos::from_si(0.01),
+        f_task: Force::from_si(0.5),
+        x_m: Pos::from_si(0.01),
+        v_m: Vel::from_si(0.0),
+        architecture: Architecture::ModelMediated,
+    })
+}
+
+fn loopback() -> SocketAddr {
+    "127.0.0.1:0".parse().unwrap()
+}
+
+/// Poll both links until `done` or the deadline; false on the deadline.
+fn pump(
+    m: &mut UdpLink,
+    s: &mut UdpLink,
+    got_m: &mut Vec<Packet>,
+    got_s: &mut Vec<Packet>,
+    mut done: impl FnMut(&UdpLink, &UdpLink, &[Packet], &[Packet]) -> bool,
+) -> bool {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while Instant::now() < deadline {
+        m.poll(got_m).unwrap();
+        s.poll(got_s).unwrap();
+        if done(m, s, got_m, got_s) {
+            return true;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    false
+}
+
+#[test]
+fn loopback_link_carries_packets_both_ways_and_refuses_a_stranger() {
+    let key = Psk([0x5a; 32]);
+    let mut s =
+        UdpLink::slave_site(loopback(), key.clone(), Config::for_role(Role::SlaveSite)).unwrap();
+    let server = s.local_addr().unwrap();
+    let mut m = UdpLink::master_site(server, key, Config::for_role(Role::MasterSite)).unwrap();
+    let (mut got_m, mut got_s) = (Vec::new(), Vec::new());
+    let up_ok = pump(&mut m, &mut s, &mut got_m, &mut got_s, |m, s, _, _| {
+        m.endpoint().session().is_some() && s.endpoint().session().is_some()
+    });
+    assert!(
+        up_ok,
+        "no session within 10 s: {}",
+        m.endpoint().status_line()
+    );
+
+    for i in 0..200u16 {
+        m.send(&up(i)).unwrap();
+        s.send(&up(1000 + i)).unwrap();
+    }
+    let all = pump(&mut m, &mut s, &mut got_m, &mut got_s, |_, s, gm, gs| {
+        gm.len() == 200 && gs.len() == 200 && s.endpoint().clock().is_some()
+    });
+    assert!(all, "got {} and {}", got_m.len(), got_s.len());
+    assert_eq!(
+        got_s,
+        (0..200).map(up).collect::<Vec<_>>(),
+        "loopback keeps order"
+    );
+    assert_eq!(got_m, (1000..1200).map(up).collect::<Vec<_>>());
+    let e = s.endpoint().clock().unwrap();
+    assert!(e.round_trip_us >= 0.0 && e.round_trip_us < 1e6, "{e:?}");
+
+    // A stranger with another key: its hello and garbage are counted, not used.
+    let mut stranger =
+        UdpLink::master_site(server, Psk([0x33; 32]), Config::for_role(Role::MasterSite)).unwrap();
+    let raw = UdpSocket::bind(loopback()).unwrap();
+    raw.send_to(&[3u8; 40], server).unwrap();
+    let mut none = Vec::new();
+    let counted = pump(
+        &mut stranger,
+        &mut s,
+        &mut none,
+        &mut got_s,
+        |_, s, _, _| {
+            let c = s.counters();
+            c.wrong_key >= 1 && c.malformed + c.unauthenticated >= 1
+        },
+    );
+    assert!(counted, "{}", s.endpoint().status_line());
+    assert_eq!(got_s.len(), 200, "nothing from the stranger was delivered");
+    assert_eq!(s.take_notices().len(), 1, "the wrong key is said once");
+    assert!(stranger.endpoint().session().is_none());
+    m.send(&up(7)).unwrap();
+    assert!(pump(
+        &mut m,
+        &mut s,
+        &mut got_m,
+        &mut got_s,
+        |_, _, _, gs| gs.len() == 201
+    ));
+}
