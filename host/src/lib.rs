@@ -10,6 +10,7 @@
 //! - [`link`]: serial ports that reopen after errors;
 //! - [`pacing`]: the 1 kHz wall-clock loop and its lateness histogram.
 //! - [`net`]: the authenticated, encrypted UDP link of the two-site mode.
+//! - [`site`]: the `master-site`, `slave-site` and `keygen` commands.
 
 pub mod config;
 pub mod delay;
@@ -17,4 +18,5 @@ pub mod engine;
 pub mod link;
 pub mod net;
 pub mod pacing;
+pub mod site;
 pub mod slave;

@@ -20,7 +20,7 @@ use host::pacing::Pacer;
 /// artificial delay each way. Prints a status line every second to stderr
 /// and a `summary` line at exit; Ctrl-C stops cleanly.
 #[derive(Debug, Parser)]
-#[command(name = "mmt-host", version)]
+#[command(name = "mmt-host", version, after_help = host::site::ROLES_HELP)]
 struct Cli {
     /// Serial port of the master board (the haptic device), e.g. /dev/ttyACM0.
     #[arg(long, value_name = "PORT")]
@@ -68,7 +68,15 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let args = match host::site::dispatch(std::env::args_os().collect()) {
+        host::site::Dispatch::Local(args) => args,
+        host::site::Dispatch::Done(Ok(())) => return ExitCode::SUCCESS,
+        host::site::Dispatch::Done(Err(msg)) => {
+            eprintln!("mmt-host: error: {msg}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let cli = Cli::parse_from(args);
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(msg) => {

@@ -1,0 +1,140 @@
+//! `mmt-host master-site`: next to the haptic device. A relay with no
+//! controller: frames from the master board become datagrams to the slave
+//! site, datagrams from it become frames to the board (the board's
+//! handshake included, so its parameters are the slave site's). Its
+//! safety is the board's own watchdog: when the link is silent the board
+//! fades the force out (DESIGN.md section 6).
+
+use super::{link_status, resolve, stop_flag, Common};
+use crate::engine::Peer;
+use crate::link::SerialLink;
+use crate::net::{Config, Role, SendError, UdpLink};
+use crate::pacing::Pacer;
+use clap::Args;
+use protocol::frame::{encode_array, Decoder};
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+/// Poll period of the relay, us: a quarter tick, so relaying adds at most
+/// 0.25 ms each way.
+const POLL_US: u64 = 250;
+
+#[derive(Debug, Args)]
+pub struct MasterSiteArgs {
+    /// Serial port of the master board (the haptic device), e.g. /dev/ttyACM0.
+    #[arg(long, value_name = "PORT")]
+    pub master: String,
+
+    /// The slave site's UDP address (its `--listen`), HOST:PORT.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub peer: String,
+
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// What the relay counted.
+#[derive(Debug, Default, Clone, Copy)]
+struct Relay {
+    up: u64,
+    down: u64,
+    /// Board packets dropped while no session was up.
+    up_dropped: u64,
+}
+
+pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
+    let duration = a.common.duration()?;
+    let psk = a.common.key()?;
+    let peer = resolve("--peer", &a.peer)?;
+    let mut board =
+        SerialLink::open(Peer::Master, &a.master, a.common.baud).map_err(|e| e.to_string())?;
+    let mut link = UdpLink::master_site(peer, psk, Config::for_role(Role::MasterSite))
+        .map_err(|e| format!("UDP socket for --peer {peer}: {e}"))?;
+    let stop = stop_flag("mmt-host");
+    eprintln!(
+        "mmt-host master-site: board {} | slave site {peer} | from {}",
+        a.master,
+        link.local_addr().map_or("?".into(), |a| a.to_string())
+    );
+    let start = Instant::now();
+    let mut pacer = Pacer::new(Duration::from_micros(POLL_US), start);
+    let mut decoder = Decoder::new();
+    let (mut rx, mut up, mut down) = (Vec::new(), Vec::new(), Vec::new());
+    let mut relay = Relay::default();
+    let mut last_status = start;
+    while !stop.load(Ordering::SeqCst) {
+        let now = pacer.wait();
+        if duration.is_some_and(|d| now.duration_since(start) >= d) {
+            break;
+        }
+        if board.poll_reopen(now) {
+            decoder.reset();
+        }
+        rx.clear();
+        board.read(&mut rx, now);
+        decoder.feed(&rx, |r| {
+            if let Ok(p) = r {
+                up.push(p);
+            }
+        });
+        for p in up.drain(..) {
+            match link.send(&p) {
+                Ok(()) => relay.up += 1,
+                Err(SendError::NoSession | SendError::Exhausted) => relay.up_dropped += 1,
+                Err(SendError::TooLong) => {}
+            }
+        }
+        link.poll(&mut down)
+            .map_err(|e| format!("UDP receive failed: {e}"))?;
+        let mut tx = Vec::new();
+        for p in down.drain(..) {
+            relay.down += 1;
+            let (buf, n) = encode_array(&p);
+            tx.extend_from_slice(&buf[..n]);
+        }
+        board.write(&tx, now);
+        report(&mut board, &mut link);
+        if now.duration_since(last_status) >= Duration::from_secs(1) {
+            last_status = now;
+            eprintln!(
+                "mmt-host master-site: {:.0} s | board in {} bad {} | up {} down {} dropped {} | {}",
+                now.duration_since(start).as_secs_f64(),
+                decoder.stats().frames_ok,
+                decoder.stats().bad(),
+                relay.up,
+                relay.down,
+                relay.up_dropped,
+                link_status(&link)
+            );
+        }
+    }
+    let c = link.counters();
+    eprintln!(
+        "mmt-host master-site: summary elapsed_s={:.3} up={} down={} up_dropped={} \
+         accepted={} tampered={} replayed={} stale={} unauthenticated={} malformed={} \
+         wrong_key={} sessions={} send_errors={}",
+        start.elapsed().as_secs_f64(),
+        relay.up,
+        relay.down,
+        relay.up_dropped,
+        c.accepted,
+        c.tampered,
+        c.replayed,
+        c.stale,
+        c.unauthenticated,
+        c.malformed,
+        c.wrong_key,
+        c.sessions,
+        link.send_errors()
+    );
+    Ok(())
+}
+
+fn report(board: &mut SerialLink, link: &mut UdpLink) {
+    for e in board.take_events() {
+        eprintln!("mmt-host master-site: {e}");
+    }
+    for n in link.take_notices() {
+        eprintln!("mmt-host master-site: {n}");
+    }
+}

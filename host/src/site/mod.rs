@@ -1,0 +1,175 @@
+//! The two-site roles of `mmt-host` (DESIGN.md section 12) and `keygen`.
+//! The one-PC mode (both boards on this PC) stays in `main.rs`.
+//!
+//! - [`master`]: `master-site`, next to the haptic device: relays the
+//!   master board's packets over the link and the slave site's back;
+//! - [`slave`]: `slave-site`, next to the robot: the whole host engine,
+//!   its master port being the link.
+
+pub mod master;
+pub mod slave;
+
+use crate::net;
+use clap::{Args, Parser, Subcommand};
+use std::ffi::OsString;
+use std::net::{SocketAddr, ToSocketAddrs};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// The roles other than the one-PC mode.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Write a new 32-byte link key to FILE (mode 0600; never overwrites).
+    /// Copy the same file to both sites over a channel you trust (scp, a USB
+    /// stick), never over the link it protects.
+    Keygen {
+        /// Where to write the key.
+        file: PathBuf,
+    },
+    /// Run next to the robot: the slave controller (model estimation, task
+    /// execution) and the slave board on a serial port, reached by the master
+    /// site over UDP. Open ADDR:PORT (UDP, inbound) in the firewall.
+    SlaveSite(slave::SlaveSiteArgs),
+    /// Run next to the haptic device: relays the master board's task packets
+    /// to the slave site and the models back; the master board's handshake
+    /// parameters come from the slave site. Needs outbound UDP to the peer.
+    MasterSite(master::MasterSiteArgs),
+    /// Both boards on this PC (the default mode): `mmt-host local --master
+    /// PORT --slave PORT ...` is the same as `mmt-host --master PORT --slave
+    /// PORT ...`.
+    Local,
+}
+
+/// `mmt-host` with a role: `keygen`, `slave-site`, `master-site`, `local`.
+#[derive(Debug, Parser)]
+#[command(name = "mmt-host", version)]
+pub struct SiteCli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The roles, for the one-PC mode's `--help`.
+pub const ROLES_HELP: &str = "Two sites (DESIGN.md section 12):
+  mmt-host keygen FILE             write a link key (copy it to both sites)
+  mmt-host slave-site --help       next to the robot: controller and slave board
+  mmt-host master-site --help      next to the haptic device: relays the master board
+  mmt-host local ...               this one-PC mode, same flags as above";
+
+/// What `main` does with its arguments.
+pub enum Dispatch {
+    /// The one-PC mode: parse these arguments (`local` removed).
+    Local(Vec<OsString>),
+    /// A role ran; exit with this status.
+    Done(Result<(), String>),
+}
+
+/// Route `mmt-host ARGS`: a role word first runs that role; anything
+/// else (or `local`) is the one-PC mode.
+pub fn dispatch(mut args: Vec<OsString>) -> Dispatch {
+    let word = args.get(1).and_then(|a| a.to_str()).unwrap_or("");
+    match word {
+        "local" => {
+            args.remove(1);
+            Dispatch::Local(args)
+        }
+        "keygen" | "slave-site" | "master-site" => {
+            let cli = SiteCli::parse_from(args);
+            Dispatch::Done(run(&cli.command))
+        }
+        _ => Dispatch::Local(args),
+    }
+}
+
+/// Flags both roles share.
+#[derive(Debug, Args)]
+pub struct Common {
+    /// The link key file (from `mmt-host keygen`), the same on both sites;
+    /// refused if group or others may read it.
+    #[arg(long, value_name = "FILE")]
+    pub key: PathBuf,
+
+    /// Baud rate of the board's serial port (8N1).
+    #[arg(long, default_value_t = 460_800)]
+    pub baud: u32,
+
+    /// Stop after this many seconds (default: run until Ctrl-C).
+    #[arg(long, value_name = "SECONDS")]
+    pub duration: Option<f64>,
+}
+
+impl Common {
+    /// `--duration` as a `Duration`, refused unless positive.
+    pub fn duration(&self) -> Result<Option<Duration>, String> {
+        self.duration
+            .map(|d| match Duration::try_from_secs_f64(d) {
+                Ok(t) if !t.is_zero() => Ok(t),
+                _ => Err(format!(
+                    "--duration: {d} is not a positive number of seconds"
+                )),
+            })
+            .transpose()
+    }
+
+    pub fn key(&self) -> Result<net::Psk, String> {
+        net::load(&self.key).map_err(|e| e.to_string())
+    }
+}
+
+/// Resolve `HOST:PORT` to its first address.
+pub fn resolve(flag: &str, addr: &str) -> Result<SocketAddr, String> {
+    addr.to_socket_addrs()
+        .map_err(|e| format!("{flag} {addr}: {e} (give HOST:PORT)"))?
+        .next()
+        .ok_or_else(|| format!("{flag} {addr}: no address found"))
+}
+
+/// A flag set by Ctrl-C.
+pub fn stop_flag(tool: &str) -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    if let Err(e) = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst)) {
+        eprintln!("{tool}: warning: Ctrl-C handler not installed ({e}); use --duration");
+    }
+    stop
+}
+
+/// Run a two-site role or `keygen`. `Local` is handled by the caller.
+pub fn run(cmd: &Command) -> Result<(), String> {
+    match cmd {
+        Command::Keygen { file } => {
+            net::keygen(file).map_err(|e| e.to_string())?;
+            eprintln!(
+                "mmt-host: wrote a new key to {} (mode 0600); copy it to the other site",
+                file.display()
+            );
+            Ok(())
+        }
+        Command::SlaveSite(a) => slave::run(a),
+        Command::MasterSite(a) => master::run(a),
+        Command::Local => Err(
+            "`local` takes the one-PC flags: mmt-host local --master PORT \
+                               --slave PORT [...]"
+                .to_string(),
+        ),
+    }
+}
+
+/// The link part of a status line: session, counters, clock.
+pub fn link_status(link: &net::UdpLink) -> String {
+    let mut s = link.endpoint().status_line();
+    if let Some(e) = link.endpoint().clock() {
+        s += &format!(
+            " | round trip {:.2} ms (min {:.2}), one way {:.2} ms out {:.2} ms back, \
+             offset {:.3} ms, jitter {:.3} ms",
+            e.last_round_trip_us / 1e3,
+            e.round_trip_us / 1e3,
+            e.delay_out_us / 1e3,
+            e.delay_back_us / 1e3,
+            e.offset_us / 1e3,
+            e.jitter_us / 1e3
+        );
+    }
+    s
+}

@@ -1,0 +1,175 @@
+//! `mmt-host slave-site`: next to the robot. The whole host engine (slave
+//! controller, slave board handshake, master handshake, counters, CSV log)
+//! as in the one-PC mode, with the master port replaced by the link: each
+//! datagram's packet is framed into the engine, the engine's frames for
+//! the master are unframed into datagrams. The engine's timeouts give the
+//! fault behaviour of the serial links: the slave holds position while the
+//! master side is silent, and sessions reopen on their own.
+
+use super::{link_status, resolve, stop_flag, Common};
+use crate::config::{architecture_serde, Config};
+use crate::engine::{Engine, LogRow, Peer, TICK_US};
+use crate::link::SerialLink;
+use crate::net::{self, Role, UdpLink};
+use crate::pacing::Pacer;
+use clap::Args;
+use protocol::frame::{encode_array, Decoder};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Args)]
+pub struct SlaveSiteArgs {
+    /// Serial port of the slave board (robot arm and force sensor), e.g.
+    /// /dev/ttyUSB0.
+    #[arg(long, value_name = "PORT")]
+    pub slave: String,
+
+    /// UDP address to listen on for the master site, ADDR:PORT (e.g.
+    /// 0.0.0.0:47000).
+    #[arg(long, value_name = "ADDR:PORT")]
+    pub listen: String,
+
+    /// Controller configuration (TOML, as in the one-PC mode). Its delays
+    /// are added to the network's; leave them 0 for the real link alone.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+
+    /// Write one CSV row per tick (as in the one-PC mode) to this file.
+    #[arg(long, value_name = "FILE.csv")]
+    pub log: Option<PathBuf>,
+
+    #[command(flatten)]
+    pub common: Common,
+}
+
+fn open_log(path: &Option<PathBuf>) -> Result<Option<BufWriter<File>>, String> {
+    let Some(path) = path else {
+        return Ok(None);
+    };
+    let f =
+        File::create(path).map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
+    let mut w = BufWriter::with_capacity(1 << 16, f);
+    writeln!(w, "{}", LogRow::CSV_HEADER)
+        .map_err(|e| format!("cannot write the log {}: {e}", path.display()))?;
+    Ok(Some(w))
+}
+
+pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
+    let duration = a.common.duration()?;
+    let psk = a.common.key()?;
+    let cfg = match &a.config {
+        Some(p) => Config::load(p).map_err(|e| e.to_string())?,
+        None => Config::default(),
+    };
+    cfg.validate().map_err(|e| e.to_string())?;
+    let listen = resolve("--listen", &a.listen)?;
+    let mut slave =
+        SerialLink::open(Peer::Slave, &a.slave, a.common.baud).map_err(|e| e.to_string())?;
+    let mut link = UdpLink::slave_site(listen, psk, net::Config::for_role(Role::SlaveSite))
+        .map_err(|e| format!("--listen {listen}: {e}"))?;
+    let mut log = open_log(&a.log)?;
+    let stop = stop_flag("mmt-host");
+    eprintln!(
+        "mmt-host slave-site: {} | slave {} | listening on {listen} (UDP) | extra delay {} ms \
+         up, {} ms down",
+        architecture_serde::name(cfg.architecture),
+        a.slave,
+        cfg.delay_ms_up,
+        cfg.delay_ms_down
+    );
+    let mut engine = Engine::new(cfg);
+    let start = Instant::now();
+    let mut pacer = Pacer::new(Duration::from_micros(TICK_US), start);
+    let us = |t: Instant| t.duration_since(start).as_micros() as u64;
+    let (mut rx, mut packets) = (Vec::new(), Vec::new());
+    let mut decoder = Decoder::new();
+    let mut last_status = start;
+    while !stop.load(Ordering::SeqCst) {
+        let now = pacer.wait();
+        if duration.is_some_and(|d| now.duration_since(start) >= d) {
+            break;
+        }
+        if slave.poll_reopen(now) {
+            engine.reset_link(Peer::Slave);
+        }
+        rx.clear();
+        if slave.read(&mut rx, now) > 0 {
+            engine.on_slave_bytes(us(Instant::now()), &rx);
+        }
+        link.poll(&mut packets)
+            .map_err(|e| format!("UDP receive failed: {e}"))?;
+        let at = us(Instant::now());
+        for p in packets.drain(..) {
+            let (buf, n) = encode_array(&p);
+            engine.on_master_bytes(at, &buf[..n]);
+        }
+        let out = engine.tick(us(Instant::now()));
+        slave.write(&out.to_slave, now);
+        decoder.feed(&out.to_master, |r| {
+            if let Ok(p) = r {
+                // No session yet: dropped, as on a closed port.
+                let _ = link.send(&p);
+            }
+        });
+        if let Some(w) = &mut log {
+            if let Err(e) = out.log.write_csv(w) {
+                eprintln!("mmt-host slave-site: log write failed ({e}); logging stopped");
+                log = None;
+            }
+        }
+        for e in engine.take_events() {
+            eprintln!("mmt-host slave-site: {e}");
+        }
+        for e in slave.take_events() {
+            eprintln!("mmt-host slave-site: {e}");
+        }
+        for n in link.take_notices() {
+            eprintln!("mmt-host slave-site: {n}");
+        }
+        if now.duration_since(last_status) >= Duration::from_secs(1) {
+            last_status = now;
+            let st = engine.stats();
+            eprintln!(
+                "mmt-host slave-site: {:.0} s | late {} | master {} slave {} | {}",
+                now.duration_since(start).as_secs_f64(),
+                pacer.late,
+                if st.master.session {
+                    "up"
+                } else {
+                    "no session"
+                },
+                if st.slave.session { "up" } else { "no session" },
+                link_status(&link)
+            );
+        }
+    }
+    let now = Instant::now();
+    slave.write(&engine.shutdown(us(now)), now);
+    if let Some(mut w) = log {
+        w.flush().map_err(|e| format!("log flush failed: {e}"))?;
+    }
+    let c = link.counters();
+    let clock = link.endpoint().clock();
+    eprintln!(
+        "mmt-host slave-site: summary elapsed_s={:.3} ticks={} accepted={} tampered={} \
+         replayed={} stale={} unauthenticated={} malformed={} wrong_key={} sessions={} \
+         rtt_min_us={} offset_us={} jitter_us={}",
+        now.duration_since(start).as_secs_f64(),
+        engine.stats().ticks,
+        c.accepted,
+        c.tampered,
+        c.replayed,
+        c.stale,
+        c.unauthenticated,
+        c.malformed,
+        c.wrong_key,
+        c.sessions,
+        clock.map_or("-".into(), |e| format!("{:.0}", e.round_trip_us)),
+        clock.map_or("-".into(), |e| format!("{:.0}", e.offset_us)),
+        clock.map_or("-".into(), |e| format!("{:.1}", e.jitter_us)),
+    );
+    Ok(())
+}
