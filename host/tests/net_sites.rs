@@ -1,0 +1,287 @@
+//! The two-site roles of the real `mmt-host` binary: `keygen`, then a
+//! `slave-site` and a `master-site` process over 127.0.0.1, each with a
+//! scripted board on a pseudo-terminal. The master board's handshake comes
+//! from the slave site through the relay, its task packets reach the slave
+//! controller, the model comes back; a master site with another key gets
+//! nothing and is reported once. Bounded by deadlines, not timed.
+
+use std::collections::HashMap;
+use std::io::{Read, Write};
+use std::os::fd::{AsRawFd, FromRawFd, IntoRawFd, OwnedFd};
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::{self, JoinHandle};
+use std::time::{Duration, Instant};
+
+use protocol::frame::{encode_array, Decoder};
+use protocol::{
+    Architecture, DeviceKind, Force, HelloAck, MasterToHost, Packet, Pos, SlaveState, Vel,
+    PROTOCOL_VERSION,
+};
+use serialport::{SerialPort, TTYPort};
+
+const BIN: &str = env!("CARGO_BIN_EXE_mmt-host");
+static PTY: Mutex<()> = Mutex::new(());
+
+struct Board {
+    stop: Arc<AtomicBool>,
+    handle: JoinHandle<Vec<Packet>>,
+    _keep: OwnedFd,
+    path: String,
+}
+
+/// A board on a pty that answers every Hello and then sends its periodic
+/// packet each millisecond; returns every packet it received.
+fn spawn_board(kind: DeviceKind) -> Board {
+    let (ours, theirs) = TTYPort::pair().expect("pty pair");
+    // pair() descriptors lack O_CLOEXEC: duplicate them so children do not
+    // inherit them (see tests/pty.rs).
+    // SAFETY: into_raw_fd released each descriptor; nothing else owns it.
+    let ours = unsafe { OwnedFd::from_raw_fd(ours.into_raw_fd()) }
+        .try_clone()
+        .unwrap();
+    let theirs = unsafe { OwnedFd::from_raw_fd(theirs.into_raw_fd()) }
+        .try_clone()
+        .unwrap();
+    let path = std::fs::read_link(format!("/proc/self/fd/{}", theirs.as_raw_fd()))
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
+    // SAFETY: we own `ours` and hand it over.
+    let mut port = unsafe { TTYPort::from_raw_fd(ours.into_raw_fd()) };
+    port.set_timeout(Duration::ZERO).unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let handle = thread::spawn(move || {
+        let (mut dec, mut got, mut buf) = (Decoder::new(), Vec::new(), [0u8; 4096]);
+        let (mut session, mut seq, mut seen) = (false, 0u16, 0);
+        while !s.load(Ordering::SeqCst) {
+            thread::sleep(Duration::from_millis(1));
+            while let Ok(n @ 1..) = port.read(&mut buf) {
+                dec.feed(&buf[..n], |r| got.extend(r.ok()));
+            }
+            let hellos = got[seen..]
+                .iter()
+                .filter(|p| matches!(p, Packet::Hello(_)))
+                .count();
+            seen = got.len();
+            for _ in 0..hellos {
+                let ack = Packet::HelloAck(HelloAck {
+                    version: PROTOCOL_VERSION,
+                    device: kind,
+                    device_id: 7,
+                    firmware: 0x0100,
+                    accepted: true,
+                });
+                let (b, n) = encode_array(&ack);
+                let _ = port.write_all(&b[..n]);
+                session = true;
+            }
+            if !session {
+                continue;
+            }
+            seq = seq.wrapping_add(1);
+            let p = match kind {
+                DeviceKind::Master => Packet::MasterToHost(MasterToHost {
+                    seq,
+                    t_master_us: seq as u32 * 1000,
+                    x_task: Pos::from_si(0.01),
+                    f_task: Force::ZERO,
+                    x_m: Pos::from_si(0.01),
+                    v_m: Vel::ZERO,
+                    architecture: Architecture::ModelMediated,
+                }),
+                DeviceKind::Slave => Packet::SlaveState(SlaveState {
+                    seq,
+                    t_slave_us: seq as u32 * 1000,
+                    x_s: Pos::from_si(0.01),
+                    v_s: Vel::ZERO,
+                    f_sensor: Force::ZERO,
+                }),
+            };
+            let (b, n) = encode_array(&p);
+            let _ = port.write_all(&b[..n]);
+        }
+        got
+    });
+    Board {
+        stop,
+        handle,
+        _keep: theirs,
+        path,
+    }
+}
+
+impl Board {
+    fn finish(self) -> Vec<Packet> {
+        self.stop.store(true, Ordering::SeqCst);
+        self.handle.join().expect("board thread")
+    }
+}
+
+fn start(args: &[&str]) -> Child {
+    Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start mmt-host")
+}
+
+fn wait(mut child: Child, limit: Duration) -> Output {
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!("did not stop:\n{}", String::from_utf8_lossy(&out.stderr));
+        }
+        thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn summary(stderr: &str, role: &str) -> HashMap<String, String> {
+    let tag = format!("mmt-host {role}: summary ");
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with(&tag))
+        .unwrap_or_else(|| panic!("no summary in:\n{stderr}"));
+    line.split_whitespace()
+        .filter_map(|kv| kv.split_once('='))
+        .map(|(k, v)| (k.to_owned(), v.to_owned()))
+        .collect()
+}
+
+fn num(s: &HashMap<String, String>, k: &str) -> f64 {
+    s.get(k)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no `{k}` in {s:?}"))
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mmt-net-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn keygen(path: &std::path::Path) -> Output {
+    Command::new(BIN).arg("keygen").arg(path).output().unwrap()
+}
+
+fn free_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Run both sites for 3 s; returns (slave-site stderr, master-site stderr,
+/// master board rx, slave board rx).
+fn two_sites(slave_key: &str, master_key: &str) -> (String, String, Vec<Packet>, Vec<Packet>) {
+    let _g = PTY.lock().unwrap_or_else(|e| e.into_inner());
+    let (mb, sb) = (
+        spawn_board(DeviceKind::Master),
+        spawn_board(DeviceKind::Slave),
+    );
+    let listen = format!("127.0.0.1:{}", free_port());
+    let s = start(&[
+        "slave-site",
+        "--slave",
+        &sb.path,
+        "--listen",
+        &listen,
+        "--key",
+        slave_key,
+        "--duration",
+        "3",
+    ]);
+    let m = start(&[
+        "master-site",
+        "--master",
+        &mb.path,
+        "--peer",
+        &listen,
+        "--key",
+        master_key,
+        "--duration",
+        "3",
+    ]);
+    let (mo, so) = (
+        wait(m, Duration::from_secs(20)),
+        wait(s, Duration::from_secs(20)),
+    );
+    let (mrx, srx) = (mb.finish(), sb.finish());
+    assert!(so.status.success() && mo.status.success());
+    let text = |o: &Output| String::from_utf8_lossy(&o.stderr).into_owned();
+    (text(&so), text(&mo), mrx, srx)
+}
+
+#[test]
+fn keygen_then_two_sites_carry_the_handshake_tasks_and_models() {
+    let d = dir("sites");
+    let key = d.join("link.key");
+    assert!(keygen(&key).status.success());
+    let again = keygen(&key);
+    assert!(!again.status.success(), "keygen never overwrites");
+    assert!(String::from_utf8_lossy(&again.stderr).contains("refusing to overwrite"));
+    let key = key.to_str().unwrap();
+    let (s_err, m_err, master_rx, slave_rx) = two_sites(key, key);
+    let s = summary(&s_err, "slave-site");
+    let m = summary(&m_err, "master-site");
+    assert!(
+        master_rx.iter().any(|p| matches!(p, Packet::Hello(_))),
+        "relayed handshake"
+    );
+    let models = master_rx
+        .iter()
+        .filter(|p| matches!(p, Packet::HostToMaster(_)))
+        .count();
+    let commands = slave_rx
+        .iter()
+        .filter(|p| matches!(p, Packet::SlaveCommand(_)))
+        .count();
+    assert!(
+        models > 500,
+        "{models} models reached the master board:\n{s_err}\n{m_err}"
+    );
+    assert!(commands > 1000, "{commands} commands");
+    for sum in [&s, &m] {
+        assert_eq!(num(sum, "sessions"), 1.0);
+        for k in [
+            "tampered",
+            "replayed",
+            "stale",
+            "unauthenticated",
+            "malformed",
+            "wrong_key",
+        ] {
+            assert_eq!(num(sum, k), 0.0, "{k}: {sum:?}");
+        }
+    }
+    assert!(num(&s, "accepted") > 1000.0);
+    assert!(
+        num(&s, "rtt_min_us") < 50_000.0,
+        "loopback round trip: {s:?}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_master_site_with_another_key_gets_nothing_and_is_reported_once() {
+    let d = dir("wrong-key");
+    let (a, b) = (d.join("a.key"), d.join("b.key"));
+    assert!(keygen(&a).status.success() && keygen(&b).status.success());
+    let (s_err, _m_err, master_rx, _) = two_sites(a.to_str().unwrap(), b.to_str().unwrap());
+    let s = summary(&s_err, "slave-site");
+    assert!(num(&s, "wrong_key") >= 2.0, "{s:?}");
+    assert_eq!(num(&s, "accepted"), 0.0);
+    assert_eq!(num(&s, "sessions"), 0.0);
+    assert_eq!(s_err.matches("key file differs").count(), 1, "{s_err}");
+    assert!(!master_rx.iter().any(|p| matches!(p, Packet::Hello(_))));
+    let _ = std::fs::remove_dir_all(&d);
+}
