@@ -151,13 +151,19 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     if let Some(mut w) = log {
         w.flush().map_err(|e| format!("log flush failed: {e}"))?;
     }
+    eprintln!("{}", summary(now.duration_since(start), &engine, &link));
+    Ok(())
+}
+
+/// The exit line, `key=value` pairs (tests and scripts parse it).
+fn summary(elapsed: Duration, engine: &Engine, link: &UdpLink) -> String {
     let c = link.counters();
     let clock = link.endpoint().clock();
-    eprintln!(
+    format!(
         "mmt-host slave-site: summary elapsed_s={:.3} ticks={} accepted={} tampered={} \
          replayed={} stale={} unauthenticated={} malformed={} wrong_key={} sessions={} \
          rtt_min_us={} offset_us={} jitter_us={}",
-        now.duration_since(start).as_secs_f64(),
+        elapsed.as_secs_f64(),
         engine.stats().ticks,
         c.accepted,
         c.tampered,
@@ -170,6 +176,5 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
         clock.map_or("-".into(), |e| format!("{:.0}", e.round_trip_us)),
         clock.map_or("-".into(), |e| format!("{:.0}", e.offset_us)),
         clock.map_or("-".into(), |e| format!("{:.1}", e.jitter_us)),
-    );
-    Ok(())
+    )
 }
