@@ -8,14 +8,15 @@
 
 use super::{link_status, resolve, stop_flag, Common};
 use crate::config::{architecture_serde, Config};
-use crate::engine::{Engine, LogRow, Peer, TICK_US};
+use crate::engine::{Engine, Peer, TICK_US};
 use crate::link::SerialLink;
+use crate::log::LogWriter;
 use crate::net::{self, Role, UdpLink};
 use crate::pacing::Pacer;
 use clap::Args;
 use protocol::frame::{encode_array, Decoder};
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -45,16 +46,15 @@ pub struct SlaveSiteArgs {
     pub common: Common,
 }
 
-fn open_log(path: &Option<PathBuf>) -> Result<Option<BufWriter<File>>, String> {
+fn open_log(path: &Option<PathBuf>) -> Result<Option<LogWriter<BufWriter<File>>>, String> {
     let Some(path) = path else {
         return Ok(None);
     };
     let f =
         File::create(path).map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
-    let mut w = BufWriter::with_capacity(1 << 16, f);
-    writeln!(w, "{}", LogRow::CSV_HEADER)
-        .map_err(|e| format!("cannot write the log {}: {e}", path.display()))?;
-    Ok(Some(w))
+    LogWriter::new(BufWriter::with_capacity(1 << 16, f))
+        .map(Some)
+        .map_err(|e| format!("cannot write the log {}: {e}", path.display()))
 }
 
 pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
@@ -115,7 +115,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
             }
         });
         if let Some(w) = &mut log {
-            if let Err(e) = out.log.write_csv(w) {
+            if let Err(e) = w.write(&out.log) {
                 eprintln!("mmt-host slave-site: log write failed ({e}); logging stopped");
                 log = None;
             }
