@@ -58,6 +58,38 @@ fn packets() -> [(&'static str, Packet); 2] {
     [("MasterToHost", up), ("HostToMaster", down)]
 }
 
+/// Thread CPU time, ns: unlike criterion's wall time it leaves out the time
+/// other processes hold the core (2 cores shared by many builds here).
+fn cpu_ns() -> u64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid pointer to a timespec we own.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
+}
+
+/// Mean thread CPU time of sealing then opening `n` datagrams, ns each.
+fn cpu_per_op(tx: &mut Endpoint, rx: &mut Endpoint, packet: &Packet, n: u32) -> (f64, f64) {
+    let mut d = vec![[0u8; MAX_DATAGRAM]; n as usize];
+    let mut lens = vec![0usize; n as usize];
+    let t0 = cpu_ns();
+    for (buf, len) in d.iter_mut().zip(lens.iter_mut()) {
+        *len = tx.seal_packet(1, black_box(packet), buf).unwrap();
+    }
+    let t1 = cpu_ns();
+    let mut reply = [0u8; MAX_DATAGRAM];
+    for (buf, len) in d.iter().zip(&lens) {
+        assert!(matches!(
+            rx.receive(2, black_box(&buf[..*len]), &mut reply),
+            Rx::Packet(_)
+        ));
+    }
+    let t2 = cpu_ns();
+    ((t1 - t0) as f64 / n as f64, (t2 - t1) as f64 / n as f64)
+}
+
 fn bench(c: &mut Criterion) {
     for (name, packet) in packets() {
         let (m, s) = established();
@@ -72,6 +104,8 @@ fn bench(c: &mut Criterion) {
             "{name} datagram: {n} bytes = header {HEADER_LEN} + payload {} + tag {TAG_LEN}",
             n - HEADER_LEN - TAG_LEN
         );
+        let (seal_ns, open_ns) = cpu_per_op(&mut tx, &mut rx, &packet, 100_000);
+        println!("{name}: thread CPU time seal {seal_ns:.0} ns, open {open_ns:.0} ns");
         c.bench_function(&format!("seal {name}"), |b| {
             b.iter(|| black_box(tx.seal_packet(1, black_box(&packet), &mut out).unwrap()))
         });
