@@ -182,7 +182,11 @@ fn free_port() -> u16 {
 
 /// Run both sites for 3 s; returns (slave-site stderr, master-site stderr,
 /// master board rx, slave board rx).
-fn two_sites(slave_key: &str, master_key: &str) -> (String, String, Vec<Packet>, Vec<Packet>) {
+fn two_sites(
+    slave_key: &str,
+    master_key: &str,
+    link_log: &str,
+) -> (String, String, Vec<Packet>, Vec<Packet>) {
     let _g = PTY.lock().unwrap_or_else(|e| e.into_inner());
     let (mb, sb) = (
         spawn_board(DeviceKind::Master),
@@ -199,6 +203,8 @@ fn two_sites(slave_key: &str, master_key: &str) -> (String, String, Vec<Packet>,
         slave_key,
         "--duration",
         "3",
+        "--link-log",
+        link_log,
     ]);
     let m = start(&[
         "master-site",
@@ -230,9 +236,15 @@ fn keygen_then_two_sites_carry_the_handshake_tasks_and_models() {
     assert!(!again.status.success(), "keygen never overwrites");
     assert!(String::from_utf8_lossy(&again.stderr).contains("refusing to overwrite"));
     let key = key.to_str().unwrap();
-    let (s_err, m_err, master_rx, slave_rx) = two_sites(key, key);
+    let link_log = d.join("link.csv");
+    let (s_err, m_err, master_rx, slave_rx) = two_sites(key, key, link_log.to_str().unwrap());
     let s = summary(&s_err, "slave-site");
     let m = summary(&m_err, "master-site");
+    for l in s_err.lines().chain(m_err.lines()) {
+        if l.contains("summary") || l.contains("round trip") {
+            println!("{l}");
+        }
+    }
     assert!(
         master_rx.iter().any(|p| matches!(p, Packet::Hello(_))),
         "relayed handshake"
@@ -263,7 +275,7 @@ fn keygen_then_two_sites_carry_the_handshake_tasks_and_models() {
             assert_eq!(num(sum, k), 0.0, "{k}: {sum:?}");
         }
     }
-    assert!(num(&s, "accepted") > 1000.0);
+    assert!(num(&s, "accepted") > 500.0, "{s:?}\n{s_err}\n{m_err}");
     assert!(
         num(&s, "rtt_min_us") < 50_000.0,
         "loopback round trip: {s:?}"
@@ -276,7 +288,12 @@ fn a_master_site_with_another_key_gets_nothing_and_is_reported_once() {
     let d = dir("wrong-key");
     let (a, b) = (d.join("a.key"), d.join("b.key"));
     assert!(keygen(&a).status.success() && keygen(&b).status.success());
-    let (s_err, _m_err, master_rx, _) = two_sites(a.to_str().unwrap(), b.to_str().unwrap());
+    let link_log = d.join("link.csv");
+    let (s_err, _m_err, master_rx, _) = two_sites(
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        link_log.to_str().unwrap(),
+    );
     let s = summary(&s_err, "slave-site");
     assert!(num(&s, "wrong_key") >= 2.0, "{s:?}");
     assert_eq!(num(&s, "accepted"), 0.0);

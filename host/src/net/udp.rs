@@ -65,6 +65,13 @@ impl UdpLink {
         })
     }
 
+    /// Count this side's link clock from `epoch` (for example the start of
+    /// the host log, so probe times and log times share one clock).
+    pub fn with_epoch(mut self, epoch: Instant) -> Self {
+        self.epoch = epoch;
+        self
+    }
+
     /// The bound address.
     pub fn local_addr(&self) -> io::Result<SocketAddr> {
         self.socket.local_addr()

@@ -156,6 +156,65 @@ pub fn run(cmd: &Command) -> Result<(), String> {
     }
 }
 
+/// Once a second, the link's measured state (`slave-site --link-log`):
+/// the clock estimate and the per-kind counters, `t` on the host log's
+/// clock.
+pub struct LinkLog {
+    w: std::io::BufWriter<std::fs::File>,
+    path: PathBuf,
+}
+
+impl LinkLog {
+    pub const HEADER: &'static str = "t,session,round_trip_min_us,round_trip_us,\
+        delay_out_us,delay_back_us,offset_us,jitter_us,accepted,tampered,replayed,stale,\
+        unauthenticated,malformed,wrong_key";
+
+    pub fn create(path: &std::path::Path) -> Result<Self, String> {
+        use std::io::Write;
+        let f = std::fs::File::create(path)
+            .map_err(|e| format!("cannot create the link log {}: {e}", path.display()))?;
+        let mut w = std::io::BufWriter::new(f);
+        writeln!(w, "{}", Self::HEADER)
+            .map_err(|e| format!("cannot write the link log {}: {e}", path.display()))?;
+        Ok(LinkLog {
+            w,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// One row; empty clock fields until a probe came back.
+    pub fn write(&mut self, t_s: f64, link: &net::UdpLink) -> Result<(), String> {
+        use std::io::Write;
+        let ep = link.endpoint();
+        let c = ep.counters();
+        let clock = ep.clock().map_or(",,,,,".to_string(), |e| {
+            format!(
+                "{},{},{},{},{},{}",
+                e.round_trip_us,
+                e.last_round_trip_us,
+                e.delay_out_us,
+                e.delay_back_us,
+                e.offset_us,
+                e.jitter_us
+            )
+        });
+        let session = ep.session().map_or(String::new(), |s| format!("{s:08x}"));
+        writeln!(
+            self.w,
+            "{t_s},{session},{clock},{},{},{},{},{},{},{}",
+            c.accepted,
+            c.tampered,
+            c.replayed,
+            c.stale,
+            c.unauthenticated,
+            c.malformed,
+            c.wrong_key
+        )
+        .and_then(|_| self.w.flush())
+        .map_err(|e| format!("link log {}: {e}", self.path.display()))
+    }
+}
+
 /// The link part of a status line: session, counters, clock.
 pub fn link_status(link: &net::UdpLink) -> String {
     let mut s = link.endpoint().status_line();

@@ -6,7 +6,7 @@
 //! fault behaviour of the serial links: the slave holds position while the
 //! master side is silent, and sessions reopen on their own.
 
-use super::{link_status, resolve, stop_flag, Common};
+use super::{link_status, resolve, stop_flag, Common, LinkLog};
 use crate::config::{architecture_serde, Config};
 use crate::engine::{Engine, Peer, TICK_US};
 use crate::link::SerialLink;
@@ -42,6 +42,11 @@ pub struct SlaveSiteArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub log: Option<PathBuf>,
 
+    /// Write the link's measured state once a second (round trip, one-way
+    /// delays, clock offset, jitter, datagrams by kind) to this CSV file.
+    #[arg(long, value_name = "FILE.csv")]
+    pub link_log: Option<PathBuf>,
+
     #[command(flatten)]
     pub common: Common,
 }
@@ -68,9 +73,10 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let listen = resolve("--listen", &a.listen)?;
     let mut slave =
         SerialLink::open(Peer::Slave, &a.slave, a.common.baud).map_err(|e| e.to_string())?;
-    let mut link = UdpLink::slave_site(listen, psk, net::Config::for_role(Role::SlaveSite))
+    let link = UdpLink::slave_site(listen, psk, net::Config::for_role(Role::SlaveSite))
         .map_err(|e| format!("--listen {listen}: {e}"))?;
     let mut log = open_log(&a.log)?;
+    let mut link_log = a.link_log.as_deref().map(LinkLog::create).transpose()?;
     let stop = stop_flag("mmt-host");
     eprintln!(
         "mmt-host slave-site: {} | slave {} | listening on {listen} (UDP) | extra delay {} ms \
@@ -82,6 +88,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     );
     let mut engine = Engine::new(cfg);
     let start = Instant::now();
+    let mut link = link.with_epoch(start);
     let mut pacer = Pacer::new(Duration::from_micros(TICK_US), start);
     let us = |t: Instant| t.duration_since(start).as_micros() as u64;
     let (mut rx, mut packets) = (Vec::new(), Vec::new());
@@ -131,19 +138,16 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
         }
         if now.duration_since(last_status) >= Duration::from_secs(1) {
             last_status = now;
-            let st = engine.stats();
             eprintln!(
-                "mmt-host slave-site: {:.0} s | late {} | master {} slave {} | {}",
-                now.duration_since(start).as_secs_f64(),
-                pacer.late,
-                if st.master.session {
-                    "up"
-                } else {
-                    "no session"
-                },
-                if st.slave.session { "up" } else { "no session" },
-                link_status(&link)
+                "{}",
+                status(now.duration_since(start), &pacer, &engine, &link)
             );
+            if let Some(l) = &mut link_log {
+                if let Err(e) = l.write(us(now) as f64 * 1e-6, &link) {
+                    eprintln!("mmt-host slave-site: {e}; link log stopped");
+                    link_log = None;
+                }
+            }
         }
     }
     let now = Instant::now();
@@ -153,6 +157,20 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     }
     eprintln!("{}", summary(now.duration_since(start), &engine, &link));
     Ok(())
+}
+
+/// The once-a-second status line.
+fn status(elapsed: Duration, pacer: &Pacer, engine: &Engine, link: &UdpLink) -> String {
+    let st = engine.stats();
+    let up = |b: bool| if b { "up" } else { "no session" };
+    format!(
+        "mmt-host slave-site: {:.0} s | late {} | master {} slave {} | {}",
+        elapsed.as_secs_f64(),
+        pacer.late,
+        up(st.master.session),
+        up(st.slave.session),
+        link_status(link)
+    )
 }
 
 /// The exit line, `key=value` pairs (tests and scripts parse it).
