@@ -78,6 +78,12 @@ struct Net {
     at_master: Vec<Packet>,
     at_slave: Vec<Packet>,
     seq: u16,
+    /// Drop everything sent while set (a cut link).
+    cut: bool,
+    /// Per-datagram impairment: (loss, duplication) probabilities and the
+    /// largest extra delay, us, drawn per datagram (reordering).
+    impair: Option<(f64, f64, u64)>,
+    rng: TestEntropy,
 }
 
 impl Net {
@@ -94,6 +100,9 @@ impl Net {
             at_master: Vec::new(),
             at_slave: Vec::new(),
             seq: 0,
+            cut: false,
+            impair: None,
+            rng: TestEntropy(99),
         }
     }
 
@@ -129,7 +138,32 @@ impl Net {
             self.delay_to_master_us
         };
         self.tap.push((to_slave, bytes.clone()));
-        self.in_flight.push((self.t_us + d, to_slave, bytes));
+        if self.cut {
+            return;
+        }
+        let mut copies = 1;
+        let mut extra = [0u64; 2];
+        if let Some((loss, dup, spread_us)) = self.impair {
+            if self.uniform() < loss {
+                return;
+            }
+            if self.uniform() < dup {
+                copies = 2;
+            }
+            for e in &mut extra {
+                *e = (self.uniform() * spread_us as f64) as u64;
+            }
+        }
+        for e in &extra[..copies] {
+            self.in_flight
+                .push((self.t_us + d + e, to_slave, bytes.clone()));
+        }
+    }
+
+    fn uniform(&mut self) -> f64 {
+        let mut b = [0u8; 8];
+        self.rng.fill(&mut b).unwrap();
+        (u64::from_le_bytes(b) >> 11) as f64 / (1u64 << 53) as f64
     }
 
     /// Hand `bytes` to one side now; returns what it made of them.
@@ -746,4 +780,66 @@ fn the_slave_site_measures_round_trip_and_offset_over_the_link() {
     assert_eq!(e.delay_out_us, 20_000.0);
     assert_eq!(e.delay_back_us, 20_000.0);
     assert!(net.m.clock().is_none(), "the master site does not probe");
+}
+
+#[test]
+fn loss_reordering_and_duplication_deliver_each_packet_at_most_once() {
+    let mut net = Net::pair();
+    net.delay_to_slave_us = 20_000;
+    net.delay_to_master_us = 20_000;
+    net.run(100, true);
+    // 10% loss, 10% duplicated, up to 30 ms extra delay per datagram.
+    net.impair = Some((0.10, 0.10, 30_000));
+    let first = net.at_slave.len();
+    net.run(2_000, true);
+    net.impair = None;
+    net.run(100, true);
+    let seqs: Vec<u16> = net.at_slave[first..]
+        .iter()
+        .filter_map(|p| p.periodic_seq())
+        .collect();
+    let unique: HashSet<u16> = seqs.iter().copied().collect();
+    assert_eq!(unique.len(), seqs.len(), "no packet delivered twice");
+    let reordered = seqs.windows(2).filter(|w| w[1] < w[0]).count();
+    assert!(
+        reordered > 100,
+        "{reordered} out of order (accepted in the window)"
+    );
+    let sent = 2_100.0;
+    let got = seqs.len() as f64;
+    assert!(
+        (0.85 * sent..0.95 * sent).contains(&got),
+        "{got} of {sent} delivered at 10% loss"
+    );
+    let c = net.s.counters();
+    assert!(
+        c.replayed > 100,
+        "duplicates counted: {}",
+        net.s.status_line()
+    );
+    assert_eq!(c.tampered + c.stale + c.unauthenticated + c.malformed, 0);
+    assert_eq!(
+        net.s.counters().sessions,
+        1,
+        "no re-handshake for loss alone"
+    );
+}
+
+#[test]
+fn after_a_link_cut_longer_than_the_silence_timeout_the_link_resumes_itself() {
+    let mut net = Net::pair();
+    net.run(100, true);
+    let old = net.m.session().unwrap();
+    net.cut = true;
+    net.run(3_000, true);
+    net.cut = false;
+    let n = net.at_slave.len();
+    net.run(600, true);
+    let new = net.m.session().unwrap();
+    assert_ne!(
+        new, old,
+        "a silent peer: new handshake once the link is back"
+    );
+    assert_eq!(net.s.session(), Some(new));
+    assert!(net.at_slave.len() > n + 500, "data flows again");
 }
