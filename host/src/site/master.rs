@@ -48,7 +48,7 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
     let peer = resolve("--peer", &a.peer)?;
     let mut board =
         SerialLink::open(Peer::Master, &a.master, a.common.baud).map_err(|e| e.to_string())?;
-    let mut link = UdpLink::master_site(peer, psk, Config::for_role(Role::MasterSite))
+    let link = UdpLink::master_site(peer, psk, Config::for_role(Role::MasterSite))
         .map_err(|e| format!("UDP socket for --peer {peer}: {e}"))?;
     let stop = stop_flag("mmt-host");
     eprintln!(
@@ -57,6 +57,8 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
         link.local_addr().map_or("?".into(), |a| a.to_string())
     );
     let start = Instant::now();
+    // Probe times count from this start, as on the slave site.
+    let mut link = link.with_epoch(start);
     let mut pacer = Pacer::new(Duration::from_micros(POLL_US), start);
     let mut decoder = Decoder::new();
     let (mut rx, mut up, mut down) = (Vec::new(), Vec::new(), Vec::new());
