@@ -11,11 +11,15 @@
 //!   mmt-host writes and hil-sim reads;
 //! - [`link`]: serial ports that reopen after errors;
 //! - [`pacing`]: the 1 kHz wall-clock loop and its lateness histogram.
+//! - [`net`]: the authenticated, encrypted UDP link of the two-site mode.
+//! - [`site`]: the `master-site`, `slave-site` and `keygen` commands.
 
 pub mod config;
 pub mod delay;
 pub mod engine;
 pub mod link;
 pub mod log;
+pub mod net;
 pub mod pacing;
+pub mod site;
 pub mod slave;

@@ -8,6 +8,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 
+pub mod datagram;
 pub mod defaults;
 pub mod frame;
 pub mod seq;
@@ -19,7 +20,7 @@ use serde::{Deserialize, Serialize};
 pub use units::{Damping, Force, Millis, Pos, Scale, Stiffness, Vel};
 
 /// Protocol version carried in every handshake; bump on any wire change.
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Largest framed size (COBS, CRC and delimiter included) of any periodic
 /// packet; 1 kHz * 32 B * 10 bit = 320 kbit/s, under 70% of 460800 baud.

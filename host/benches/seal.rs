@@ -1,0 +1,139 @@
+//! Cost of sealing and opening one two-site datagram (target: each under
+//! 2 us, DESIGN.md section 12): a MasterToHost from the master site and a
+//! HostToMaster from the slave site, postcard and replay window included.
+//! Prints each datagram's size (header + payload + 16-byte tag).
+
+use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion};
+use host::net::{Config, Endpoint, OsEntropy, Psk, Role, Rx};
+use protocol::datagram::{HEADER_LEN, MAX_DATAGRAM, TAG_LEN};
+use protocol::{Architecture, Force, HostToMaster, MasterToHost, Model, Packet, Pos, Vel};
+use std::time::Duration;
+
+fn endpoint(role: Role) -> Endpoint {
+    Endpoint::new(
+        role,
+        Psk([0x42; 32]),
+        Config::for_role(role),
+        Box::new(OsEntropy),
+    )
+}
+
+/// Run the handshake between the two in memory.
+fn established() -> (Endpoint, Endpoint) {
+    let (mut m, mut s) = (endpoint(Role::MasterSite), endpoint(Role::SlaveSite));
+    let mut buf = [0u8; MAX_DATAGRAM];
+    let mut reply = [0u8; MAX_DATAGRAM];
+    for now in 0..10 {
+        while let Some(n) = m.poll_transmit(now, &mut buf) {
+            if let Rx::Reply(r) = s.receive(now, &buf[..n], &mut reply) {
+                m.receive(now, &reply[..r], &mut buf);
+            }
+        }
+    }
+    assert!(m.session().is_some() && m.session() == s.session());
+    (m, s)
+}
+
+fn packets() -> [(&'static str, Packet); 2] {
+    let up = Packet::MasterToHost(MasterToHost {
+        seq: 40_000,
+        t_master_us: 3_000_000_000,
+        x_task: Pos::from_si(0.0523),
+        f_task: Force::from_si(12.5),
+        x_m: Pos::from_si(0.0531),
+        v_m: Vel::from_si(-0.031),
+        architecture: Architecture::ModelMediated,
+    });
+    let down = Packet::HostToMaster(HostToMaster {
+        seq: 40_000,
+        t_echo_us: 3_000_000_000,
+        model: Model::Wall {
+            x_obj: Pos::from_si(0.05),
+        },
+        jump_epoch: 17,
+        x_s: Pos::from_si(0.0519),
+        v_s: Vel::from_si(-0.029),
+        f_e: Force::from_si(11.8),
+    });
+    [("MasterToHost", up), ("HostToMaster", down)]
+}
+
+/// Thread CPU time, ns: unlike criterion's wall time it leaves out the time
+/// other processes hold the core (2 cores shared by many builds here).
+fn cpu_ns() -> u64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid pointer to a timespec we own.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
+}
+
+/// Mean thread CPU time of sealing then opening `n` datagrams, ns each.
+fn cpu_per_op(tx: &mut Endpoint, rx: &mut Endpoint, packet: &Packet, n: u32) -> (f64, f64) {
+    let mut d = vec![[0u8; MAX_DATAGRAM]; n as usize];
+    let mut lens = vec![0usize; n as usize];
+    let t0 = cpu_ns();
+    for (buf, len) in d.iter_mut().zip(lens.iter_mut()) {
+        *len = tx.seal_packet(1, black_box(packet), buf).unwrap();
+    }
+    let t1 = cpu_ns();
+    let mut reply = [0u8; MAX_DATAGRAM];
+    for (buf, len) in d.iter().zip(&lens) {
+        assert!(matches!(
+            rx.receive(2, black_box(&buf[..*len]), &mut reply),
+            Rx::Packet(_)
+        ));
+    }
+    let t2 = cpu_ns();
+    ((t1 - t0) as f64 / n as f64, (t2 - t1) as f64 / n as f64)
+}
+
+fn bench(c: &mut Criterion) {
+    for (name, packet) in packets() {
+        let (m, s) = established();
+        let (mut tx, mut rx) = if name == "MasterToHost" {
+            (m, s)
+        } else {
+            (s, m)
+        };
+        let mut out = [0u8; MAX_DATAGRAM];
+        let n = tx.seal_packet(0, &packet, &mut out).unwrap();
+        println!(
+            "{name} datagram: {n} bytes = header {HEADER_LEN} + payload {} + tag {TAG_LEN}",
+            n - HEADER_LEN - TAG_LEN
+        );
+        let (seal_ns, open_ns) = cpu_per_op(&mut tx, &mut rx, &packet, 100_000);
+        println!("{name}: thread CPU time seal {seal_ns:.0} ns, open {open_ns:.0} ns");
+        c.bench_function(&format!("seal {name}"), |b| {
+            b.iter(|| black_box(tx.seal_packet(1, black_box(&packet), &mut out).unwrap()))
+        });
+        let mut reply = [0u8; MAX_DATAGRAM];
+        c.bench_function(&format!("open {name}"), |b| {
+            b.iter_batched(
+                || {
+                    let mut d = [0u8; MAX_DATAGRAM];
+                    let n = tx.seal_packet(1, &packet, &mut d).unwrap();
+                    (d, n)
+                },
+                |(d, n)| {
+                    let got = rx.receive(2, black_box(&d[..n]), &mut reply);
+                    assert!(matches!(got, Rx::Packet(_)));
+                    got
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .sample_size(30)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,197 @@
+//! `mmt-host slave-site`: next to the robot. The whole host engine (slave
+//! controller, slave board handshake, master handshake, counters, CSV log)
+//! as in the one-PC mode, with the master port replaced by the link: each
+//! datagram's packet is framed into the engine, the engine's frames for
+//! the master are unframed into datagrams. The engine's timeouts give the
+//! fault behaviour of the serial links: the slave holds position while the
+//! master side is silent, and sessions reopen on their own.
+
+use super::{link_status, resolve, stop_flag, Common, LinkLog};
+use crate::config::Config;
+use crate::engine::{Engine, Peer, TICK_US};
+use crate::link::SerialLink;
+use crate::log::LogWriter;
+use crate::net::{self, Role, UdpLink};
+use crate::pacing::Pacer;
+use clap::Args;
+use protocol::frame::{Decoder, Frame};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Args)]
+pub struct SlaveSiteArgs {
+    /// Serial port of the slave board (robot arm and force sensor), e.g.
+    /// /dev/ttyUSB0.
+    #[arg(long, value_name = "PORT")]
+    pub slave: String,
+
+    /// UDP address to listen on for the master site, ADDR:PORT (e.g.
+    /// 0.0.0.0:47000).
+    #[arg(long, value_name = "ADDR:PORT")]
+    pub listen: String,
+
+    /// Controller configuration (TOML, as in the one-PC mode). Its delays
+    /// are added to the network's; leave them 0 for the real link alone.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+
+    /// Write one CSV row per tick (as in the one-PC mode) to this file.
+    #[arg(long, value_name = "FILE.csv")]
+    pub log: Option<PathBuf>,
+
+    /// Write the link's measured state once a second (round trip, one-way
+    /// delays, clock offset, jitter, datagrams by kind) to this CSV file.
+    #[arg(long, value_name = "FILE.csv")]
+    pub link_log: Option<PathBuf>,
+
+    #[command(flatten)]
+    pub common: Common,
+}
+
+fn open_log(path: &Option<PathBuf>) -> Result<Option<LogWriter<BufWriter<File>>>, String> {
+    let Some(path) = path else {
+        return Ok(None);
+    };
+    let f =
+        File::create(path).map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
+    LogWriter::new(BufWriter::with_capacity(1 << 16, f))
+        .map(Some)
+        .map_err(|e| format!("cannot write the log {}: {e}", path.display()))
+}
+
+pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
+    let duration = a.common.duration()?;
+    let psk = a.common.key()?;
+    let cfg = match &a.config {
+        Some(p) => Config::load(p).map_err(|e| e.to_string())?,
+        None => Config::default(),
+    };
+    cfg.validate().map_err(|e| e.to_string())?;
+    let listen = resolve("--listen", &a.listen)?;
+    let mut slave =
+        SerialLink::open(Peer::Slave, &a.slave, a.common.baud).map_err(|e| e.to_string())?;
+    let link = UdpLink::slave_site(listen, psk, net::Config::for_role(Role::SlaveSite))
+        .map_err(|e| format!("--listen {listen}: {e}"))?;
+    let mut log = open_log(&a.log)?;
+    let mut link_log = a.link_log.as_deref().map(LinkLog::create).transpose()?;
+    let stop = stop_flag("mmt-host");
+    eprintln!(
+        "mmt-host slave-site: {} | slave {} | listening on {listen} (UDP) | extra delay {} ms \
+         up, {} ms down",
+        cfg.architecture.name(),
+        a.slave,
+        cfg.delay_ms_up,
+        cfg.delay_ms_down
+    );
+    let mut engine = Engine::new(cfg);
+    let start = Instant::now();
+    let mut link = link.with_epoch(start);
+    let mut pacer = Pacer::new(Duration::from_micros(TICK_US), start);
+    let us = |t: Instant| t.duration_since(start).as_micros() as u64;
+    let (mut rx, mut packets) = (Vec::new(), Vec::new());
+    let mut decoder = Decoder::new();
+    let mut last_status = start;
+    while !stop.load(Ordering::SeqCst) {
+        let now = pacer.wait();
+        if duration.is_some_and(|d| now.duration_since(start) >= d) {
+            break;
+        }
+        if slave.poll_reopen(now) {
+            engine.reset_link(Peer::Slave);
+        }
+        rx.clear();
+        if slave.read(&mut rx, now) > 0 {
+            engine.on_slave_bytes(us(Instant::now()), &rx);
+        }
+        link.poll(&mut packets)
+            .map_err(|e| format!("UDP receive failed: {e}"))?;
+        let at = us(Instant::now());
+        for p in packets.drain(..) {
+            engine.on_master_bytes(at, Frame::encode(&p).as_bytes());
+        }
+        let out = engine.tick(us(Instant::now()));
+        slave.write(&out.to_slave, now);
+        decoder.feed(&out.to_master, |r| {
+            if let Ok(p) = r {
+                // No session yet: dropped, as on a closed port.
+                let _ = link.send(&p);
+            }
+        });
+        if let Some(w) = &mut log {
+            if let Err(e) = w.write(&out.log) {
+                eprintln!("mmt-host slave-site: log write failed ({e}); logging stopped");
+                log = None;
+            }
+        }
+        for e in engine.take_events() {
+            eprintln!("mmt-host slave-site: {e}");
+        }
+        for e in slave.take_events() {
+            eprintln!("mmt-host slave-site: {e}");
+        }
+        for n in link.take_notices() {
+            eprintln!("mmt-host slave-site: {n}");
+        }
+        if now.duration_since(last_status) >= Duration::from_secs(1) {
+            last_status = now;
+            eprintln!(
+                "{}",
+                status(now.duration_since(start), &pacer, &engine, &link)
+            );
+            if let Some(l) = &mut link_log {
+                if let Err(e) = l.write(us(now) as f64 * 1e-6, &link) {
+                    eprintln!("mmt-host slave-site: {e}; link log stopped");
+                    link_log = None;
+                }
+            }
+        }
+    }
+    let now = Instant::now();
+    slave.write(&engine.shutdown(us(now)), now);
+    if let Some(mut w) = log {
+        w.flush().map_err(|e| format!("log flush failed: {e}"))?;
+    }
+    eprintln!("{}", summary(now.duration_since(start), &engine, &link));
+    Ok(())
+}
+
+/// The once-a-second status line.
+fn status(elapsed: Duration, pacer: &Pacer, engine: &Engine, link: &UdpLink) -> String {
+    let st = engine.stats();
+    let up = |b: bool| if b { "up" } else { "no session" };
+    format!(
+        "mmt-host slave-site: {:.0} s | late {} | master {} slave {} | {}",
+        elapsed.as_secs_f64(),
+        pacer.late,
+        up(st.master.session),
+        up(st.slave.session),
+        link_status(link)
+    )
+}
+
+/// The exit line, `key=value` pairs (tests and scripts parse it).
+fn summary(elapsed: Duration, engine: &Engine, link: &UdpLink) -> String {
+    let c = link.counters();
+    let clock = link.endpoint().clock();
+    format!(
+        "mmt-host slave-site: summary elapsed_s={:.3} ticks={} accepted={} tampered={} \
+         replayed={} stale={} unauthenticated={} malformed={} wrong_key={} sessions={} \
+         rtt_min_us={} offset_us={} jitter_us={}",
+        elapsed.as_secs_f64(),
+        engine.stats().ticks,
+        c.accepted,
+        c.tampered,
+        c.replayed,
+        c.stale,
+        c.unauthenticated,
+        c.malformed,
+        c.wrong_key,
+        c.sessions,
+        clock.map_or("-".into(), |e| format!("{:.0}", e.round_trip_us)),
+        clock.map_or("-".into(), |e| format!("{:.0}", e.offset_us)),
+        clock.map_or("-".into(), |e| format!("{:.1}", e.jitter_us)),
+    )
+}
