@@ -26,6 +26,8 @@ pub const WINDOW: f64 = 0.05;
 /// Contact gaps shorter than this merge into one contact when counting
 /// contacts (impact bounces), s.
 pub const CONTACT_MERGE_GAP: f64 = 0.3;
+/// A surface that moves more than this in one tick is another object, m.
+pub const JUMP_SURFACE: f64 = 1e-3;
 /// High-pass corner of the contact oscillation metric, Hz.
 pub const OSC_HIGHPASS_HZ: f64 = 2.0;
 /// Samples this close to the end of a contact are left out of the
@@ -81,6 +83,11 @@ pub struct Metrics {
     pub removals: u32,
     /// Contacts in the run (true contact, gaps under 0.3 s merged).
     pub contacts: u32,
+    /// Contacts with a surface new since the previous contact (bounces on a
+    /// known surface not counted).
+    pub objects_touched: u32,
+    /// `x_obj - x_env` just after each detection, m.
+    pub detection_offset: Vec<f64>,
     /// Times the environment object disappeared during the run.
     pub objects_removed: u32,
     /// Largest `|F_m|`, N.
@@ -117,7 +124,7 @@ pub struct Metrics {
 pub const DEFINITIONS: &str = "\
 - **contact**: the true tool/environment force `f_e` > 0.2 N; a *contact transition* is a change of that state. \
 `contacts` counts contacts with gaps under 0.3 s merged (impact bounces).
-- **free motion**: out of contact, at least 0.5 s from any contact transition, master speed `|v_m|` > 2 cm/s.
+- **free motion**: out of contact, at least 0.5 s before and after any contact transition and, after one, at least the host-to-master delay plus `t_fade` (the master cannot know of a removal before one one-way delay and then fades it out over `t_fade`), master speed `|v_m|` > 2 cm/s.
 - **settled contact**: in contact for at least 0.5 s since that contact began.
 - **windows**: settled-contact samples cut into consecutive 50 ms pieces (a partial last piece is dropped), each averaged.
 - `free_space_force_rms`: rms of the master force `F_m` over free motion, N.
@@ -128,6 +135,8 @@ pub const DEFINITIONS: &str = "\
 - `felt_stiffness`: least-squares slope (with intercept) of `|F_m|` against `x_m` over settled contact, N/m.
 - `position_error_rms`: rms of `x_m - x_s` over free motion, m.
 - `detections`, `removals`: the slave's model-jump counters at the end of the run.
+- `objects_touched`: contacts with a surface that is new since the previous contact (it appeared, or another object came forward); a bounce back onto a known surface does not count. Containment wants `detections == objects_touched`.
+- `detection_offset`: `x_obj - x_env` just after each detection, m; containment wants each within `dx0`.
 - `max_master_force`: largest `|F_m|`, N. `max_force_rate`: largest `|F_m[k] - F_m[k-1]| / dt` over the 1 kHz samples, N/s.
 - `detection_lag`: `x_m - x_s` at each slave detection, m (positive: the master leads).
 - `frame_bytes_max_up` / `_down`: largest framed packet master-to-host / host-to-master, bytes (COBS, CRC, delimiter included). `frames_lost`: sequence gaps seen.
@@ -158,13 +167,17 @@ pub fn compute(trace: &Trace) -> Metrics {
     let since = time_since_transition(s, &contact, false);
     let until = time_since_transition(s, &contact, true);
     let near_start = |i: usize| since[i].is_some_and(|d| d < SETTLE_TIME);
+    // The master learns of a removal one one-way delay late and fades it out
+    // over t_fade; free motion starts no earlier than that.
+    let free_guard = SETTLE_TIME.max(info.transition_render_time);
+    let rendered = |i: usize| since[i].is_none_or(|d| d >= free_guard);
     let near_end = |i: usize, lim: f64| until[i].is_some_and(|d| d < lim);
 
     // Free motion.
     let free: Vec<usize> = (0..n)
         .filter(|&i| {
             !contact[i]
-                && !near_start(i)
+                && rendered(i)
                 && !near_end(i, SETTLE_TIME)
                 && s[i].v_m.abs() > FREE_SPEED
         })
@@ -224,6 +237,8 @@ pub fn compute(trace: &Trace) -> Metrics {
         detections: last.map_or(0, |p| p.detections),
         removals: last.map_or(0, |p| p.removals),
         contacts: count_contacts(s, &contact),
+        objects_touched: count_objects_touched(s, &contact),
+        detection_offset: detection_offsets(s),
         objects_removed: s
             .windows(2)
             .filter(|w| w[0].x_env.is_some() && w[1].x_env.is_none())
@@ -292,6 +307,41 @@ fn time_since_transition(s: &[Sample], contact: &[bool], forward: bool) -> Vec<O
         out[i] = edge.map(|e| (s[i].t - e).abs());
     }
     out
+}
+
+/// Surfaces touched: a contact counts when its surface is new, that is, it
+/// appeared (or jumped by more than `JUMP_SURFACE`, another object coming
+/// forward) since the last contact; re-touching a known surface after a
+/// bounce does not count.
+fn count_objects_touched(s: &[Sample], contact: &[bool]) -> u32 {
+    let mut count = 0;
+    let mut known = false;
+    for i in 0..s.len() {
+        let changed = i > 0
+            && match (s[i - 1].x_env, s[i].x_env) {
+                (Some(a), Some(b)) => (a - b).abs() > JUMP_SURFACE,
+                (a, b) => a.is_some() != b.is_some(),
+            };
+        if changed {
+            known = false;
+        }
+        let rising = contact[i] && (i == 0 || !contact[i - 1]);
+        if rising && !known {
+            count += 1;
+            known = true;
+        }
+    }
+    count
+}
+
+/// `x_obj - x_env` just after each slave detection, m (detections in free
+/// space, with no surface, have no offset and are left out).
+fn detection_offsets(s: &[Sample]) -> Vec<f64> {
+    s.windows(2)
+        .filter(|w| w[1].detections != w[0].detections)
+        .filter_map(|w| Some(w[1].x_obj_slave? - w[1].x_env?))
+        .filter(|d| d.is_finite())
+        .collect()
 }
 
 fn count_contacts(s: &[Sample], contact: &[bool]) -> u32 {

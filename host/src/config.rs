@@ -40,6 +40,19 @@ pub struct Config {
     pub force_lpf_hz: f64,
     /// Model adjustment bandwidth, Hz: `lambda = 2 pi lambda_hz` (eq. 2).
     pub lambda_hz: f64,
+    /// Tool (gripper) mass beyond the wrist sensor, kg: its inertial force
+    /// is taken off the sensor force before contact is judged (0 = off).
+    pub tool_mass: f64,
+    /// The contact threshold is at least this many standard deviations of
+    /// the (online-estimated) sensor noise left after the low-pass.
+    pub contact_noise_sigmas: f64,
+    /// Contact ends below this fraction of the entry threshold (hysteresis).
+    pub contact_release: f64,
+    /// A removal needs free space beyond the object for this long, ms.
+    pub removal_confirm_ms: f64,
+    /// With a model in place, a new contact must last this long before it
+    /// is a detection, ms (the tool rings on its mount after an impact).
+    pub redetect_confirm_ms: f64,
     /// Position uncertainty `dx0` of the jumps and the grey zone, m.
     pub dx0: f64,
 
@@ -107,6 +120,15 @@ impl Default for Config {
             force_lpf: true,
             force_lpf_hz: 50.0,
             lambda_hz: 10.0,
+            // DESIGN.md section 5: a gripper of a few hundred grams.
+            tool_mass: 0.3,
+            // 5 sigma: a false contact from noise alone about once a day.
+            contact_noise_sigmas: 5.0,
+            contact_release: 0.5,
+            // Longer than an impact rebound off a hard object (a few ms).
+            removal_confirm_ms: 20.0,
+            // Longer than half a period of the tool ringing on its mount.
+            redetect_confirm_ms: 20.0,
             dx0: 0.004,
             k_task: 250.0,
             kp_s: 2000.0,
@@ -245,6 +267,22 @@ impl Config {
         within("force_lpf_hz", self.force_lpf_hz, 0.1, 450.0, "Hz")?;
         within("lambda_hz", self.lambda_hz, 0.01, 150.0, "Hz")?;
         within("dx0", self.dx0, 0.0, 0.1, "m")?;
+        within("tool_mass", self.tool_mass, 0.0, 100.0, "kg")?;
+        within(
+            "contact_noise_sigmas",
+            self.contact_noise_sigmas,
+            0.0,
+            20.0,
+            "",
+        )?;
+        within("contact_release", self.contact_release, 0.05, 1.0, "")?;
+        within(
+            "removal_confirm_ms",
+            self.removal_confirm_ms,
+            0.0,
+            1000.0,
+            "ms",
+        )?;
 
         non_negative("k_task", self.k_task)?;
         non_negative("kp_s", self.kp_s)?;

@@ -3,6 +3,7 @@
 //!
 //! - [`config`]: every parameter, from TOML, with the paper's defaults;
 //! - [`slave`]: the slave controller as a pure core;
+//! - [`contact`]: its contact detector (inertia, noise, hysteresis, onset);
 //! - [`delay`]: the artificial one-way delay (`T_d`);
 //! - [`engine`]: the whole host without ports (framing, handshake,
 //!   counters, delay lines, controller, CSV row), shared by `mmt-host` and
@@ -11,6 +12,7 @@
 //! - [`pacing`]: the 1 kHz wall-clock loop and its lateness histogram.
 
 pub mod config;
+pub mod contact;
 pub mod delay;
 pub mod engine;
 pub mod link;

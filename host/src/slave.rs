@@ -21,6 +21,7 @@
 use protocol::{Architecture, Force, Pos};
 
 use crate::config::Config;
+use crate::contact::{ContactDetector, ContactSettings};
 
 pub use filter::Biquad;
 
@@ -109,7 +110,11 @@ pub struct SlaveOutput {
 #[derive(Debug, Clone)]
 pub struct SlaveCore {
     p: Params,
-    lpf: Option<Biquad>,
+    detector: ContactDetector,
+    /// Time the removal condition has held without a break, s.
+    free_for: f64,
+    /// Time the present contact has lasted, s (0 out of contact).
+    contact_for: f64,
     /// `(dt, 1 - exp(-lambda dt))` of the last tick (eq. 2 discretised).
     adjust_gain: (f64, f64),
     model: Option<f64>,
@@ -136,9 +141,9 @@ pub struct SlaveCore {
 #[derive(Debug, Clone, Copy)]
 struct Params {
     architecture: Architecture,
-    f_threshold: f64,
-    lpf_hz: Option<f64>,
     lambda: f64,
+    removal_confirm: f64,
+    redetect_confirm: f64,
     dx0: f64,
     k_task: f64,
     kp_s: f64,
@@ -163,9 +168,9 @@ impl SlaveCore {
     pub fn new(cfg: &Config) -> Self {
         let p = Params {
             architecture: cfg.architecture,
-            f_threshold: cfg.f_threshold,
-            lpf_hz: cfg.force_lpf.then_some(cfg.force_lpf_hz),
             lambda: cfg.lambda(),
+            removal_confirm: cfg.removal_confirm_ms * 1e-3,
+            redetect_confirm: cfg.redetect_confirm_ms * 1e-3,
             dx0: cfg.dx0,
             k_task: cfg.k_task,
             kp_s: cfg.kp_s,
@@ -188,9 +193,16 @@ impl SlaveCore {
         };
         SlaveCore {
             p,
-            lpf: p
-                .lpf_hz
-                .map(|hz| Biquad::butterworth_lowpass(hz, NOMINAL_DT)),
+            detector: ContactDetector::new(ContactSettings {
+                f_threshold: cfg.f_threshold,
+                lpf_hz: cfg.force_lpf.then_some(cfg.force_lpf_hz),
+                tool_mass: cfg.tool_mass,
+                noise_sigmas: cfg.contact_noise_sigmas,
+                release: cfg.contact_release,
+                dt: NOMINAL_DT,
+            }),
+            free_for: 0.0,
+            contact_for: 0.0,
             adjust_gain: (NOMINAL_DT, 1.0 - (-p.lambda * NOMINAL_DT).exp()),
             model: None,
             jump_epoch: 0,
@@ -237,14 +249,12 @@ impl SlaveCore {
         let v_s = finite_or(input.v_s, &mut self.last_v).clamp(-x_max, x_max);
         let f_sensor = finite_or(input.f_sensor, &mut self.last_f).clamp(-f_max, f_max);
 
-        // Contact detector on the low-passed force (paper eq. 1).
-        let f_e = match &mut self.lpf {
-            Some(lpf) => lpf.filter(f_sensor, dt),
-            None => f_sensor,
-        };
-        let in_contact = f_e >= self.p.f_threshold;
+        // Contact detector (paper eq. 1), see crate::contact.
+        let contact = self.detector.step(dt, x_s, v_s, f_sensor);
+        let (f_e, in_contact) = (contact.f_sensor_filtered, contact.in_contact);
 
-        let jump = self.estimate(input.t, dt, x_s, in_contact);
+        let firm = contact.f_contact >= contact.threshold;
+        let jump = self.estimate(input.t, dt, x_s, (in_contact, firm), contact.x_onset);
 
         // Task execution: pick the law and its position command.
         let mut discontinuity = false;
@@ -332,25 +342,60 @@ impl SlaveCore {
     }
 
     /// Model estimation: continuous adjustment (paper eq. 2) and jumps
-    /// (paper 4.1).
-    fn estimate(&mut self, t: f64, dt: f64, x_s: f64, in_contact: bool) -> Option<Jump> {
+    /// (paper 4.1), with the jumps kept isolated (paper section 4):
+    /// - a detection places the object where the contact began (`x_onset`);
+    /// - only a new contact can be a detection: while one contact lasts the
+    ///   object is the same, and the model follows it continuously even when
+    ///   the arm, pressing through its compliant tool mount, is thrown back
+    ///   more than `dx0`;
+    /// - with a model in place, a new contact must last `redetect_confirm`
+    ///   before it moves the model: the tool ringing on its mount after an
+    ///   impact reads as a short contact;
+    /// - the model follows the contact (eq. 2) only while the force is above
+    ///   the entry threshold: inside the hysteresis band the contact is
+    ///   kept, but a tool ringing after a release must not drag the model
+    ///   along with an arm that moves on into free space;
+    /// - a removal needs free space beyond the object for `removal_confirm`
+    ///   without a break, so one dip of force during an impact rebound is
+    ///   not taken for a removed object.
+    fn estimate(
+        &mut self,
+        t: f64,
+        dt: f64,
+        x_s: f64,
+        (in_contact, firm): (bool, bool),
+        x_onset: f64,
+    ) -> Option<Jump> {
         let dx0 = self.p.dx0;
+        let confirm = if self.model.is_some() {
+            self.p.redetect_confirm
+        } else {
+            0.0
+        };
+        let before = self.contact_for;
+        self.contact_for = if in_contact { before + dt } else { 0.0 };
+        // True on the one tick at which the present contact has lasted `confirm`.
+        let new_contact = in_contact && before <= confirm && self.contact_for > confirm;
+        let beyond = matches!(self.model, Some(x_obj) if !in_contact && x_s > x_obj + dx0);
+        self.free_for = if beyond { self.free_for + dt } else { 0.0 };
         let jump = match (in_contact, self.model) {
             (true, None) => Some(Jump::Detection),
-            (true, Some(x_obj)) if x_s < x_obj - dx0 => Some(Jump::Detection),
-            (true, Some(x_obj)) => {
+            (true, Some(x_obj)) if new_contact && x_s < x_obj - dx0 => Some(Jump::Detection),
+            (true, Some(x_obj)) if firm => {
                 if self.adjust_gain.0 != dt {
                     self.adjust_gain = (dt, 1.0 - (-self.p.lambda * dt).exp());
                 }
                 self.model = Some(x_obj + self.adjust_gain.1 * (x_s - x_obj));
                 None
             }
-            (false, Some(x_obj)) if x_s > x_obj + dx0 => Some(Jump::Removal),
-            (false, _) => None,
+            (false, Some(_)) if beyond && self.free_for >= self.p.removal_confirm => {
+                Some(Jump::Removal)
+            }
+            _ => None,
         };
         match jump {
             Some(Jump::Detection) => {
-                self.model = Some(x_s);
+                self.model = Some(x_onset);
                 self.detections = self.detections.wrapping_add(1);
             }
             Some(Jump::Removal) => {
@@ -500,6 +545,13 @@ pub mod filter {
             self.a2 = (1.0 - sq2 * k + k * k) * norm;
         }
 
+        /// Forget the past: the next sample primes the filter again.
+        pub fn reset(&mut self) {
+            self.primed = false;
+            self.z1 = 0.0;
+            self.z2 = 0.0;
+        }
+
         /// Filter one sample taken `dt` after the previous one. The first
         /// sample sets the filter to steady state at that value.
         pub fn filter(&mut self, x: f64, dt: f64) -> f64 {
@@ -602,8 +654,10 @@ mod tests {
         for k in 0..300u32 {
             let x = if k % 2 == 0 { 0.0 } else { 1.0 };
             let f = if k % 2 == 0 { 50.0 } else { 0.0 };
-            for _ in 0..20 {
-                core.step(&input(x, f, None));
+            // The arm arrives, then the force begins (contact onset is
+            // where the force rose) or stays away long enough for a removal.
+            for i in 0..40 {
+                core.step(&input(x, if i < 10 { 0.0 } else { f }, None));
             }
         }
         assert_eq!(core.jump_epoch(), (300u32 % 256) as u8);

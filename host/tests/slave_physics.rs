@@ -498,12 +498,31 @@ fn contact_toggles(cfg: &Config, f_mean: f64, seed: u64) -> usize {
 
 #[test]
 fn the_force_filter_is_what_stops_the_detector_chattering() {
-    // Tool resting on the object at 1.3 N, 0.2 N rms noise, for 2 s.
-    let filtered = contact_toggles(&Config::default(), 1.3, 7);
-    let raw = contact_toggles(&with_cfg(|c| c.force_lpf = false), 1.3, 7);
-    println!("contact state changes in 2 s at 1.3 N: raw {raw}, 50 Hz filtered {filtered}");
+    // Tool resting on the object at 1.3 N, 0.2 N rms noise, for 2 s, with
+    // the paper's plain threshold detector (eq. 1: no hysteresis, no noise
+    // margin); then the raw signal with the default detector, whose
+    // hysteresis alone also holds the contact.
+    let plain = |c: &mut Config| {
+        c.contact_release = 1.0;
+        c.contact_noise_sigmas = 0.0;
+    };
+    let filtered = contact_toggles(&with_cfg(plain), 1.3, 7);
+    let raw = contact_toggles(
+        &with_cfg(|c| {
+            plain(c);
+            c.force_lpf = false;
+        }),
+        1.3,
+        7,
+    );
+    let raw_hysteresis = contact_toggles(&with_cfg(|c| c.force_lpf = false), 1.3, 7);
+    println!(
+        "contact state changes in 2 s at 1.3 N: plain raw {raw}, plain 50 Hz filtered \
+         {filtered}, raw with hysteresis {raw_hysteresis}"
+    );
     assert!(raw > 100, "{raw}");
     assert!(filtered <= 2, "{filtered}");
+    assert!(raw_hysteresis <= 2, "{raw_hysteresis}");
 }
 
 #[test]
