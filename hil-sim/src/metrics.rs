@@ -166,7 +166,6 @@ pub fn compute(trace: &Trace) -> Metrics {
     let contact: Vec<bool> = s.iter().map(|p| p.f_e > CONTACT_FORCE).collect();
     let since = time_since_transition(s, &contact, false);
     let until = time_since_transition(s, &contact, true);
-    let near_start = |i: usize| since[i].is_some_and(|d| d < SETTLE_TIME);
     // The master learns of a removal one one-way delay late and fades it out
     // over t_fade; free motion starts no earlier than that.
     let free_guard = SETTLE_TIME.max(info.transition_render_time);
