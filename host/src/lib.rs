@@ -6,8 +6,10 @@
 //! - [`contact`]: its contact detector (inertia, noise, hysteresis, onset);
 //! - [`delay`]: the artificial one-way delay (`T_d`);
 //! - [`engine`]: the whole host without ports (framing, handshake,
-//!   counters, delay lines, controller, CSV row), shared by `mmt-host` and
+//!   counters, delay lines, controller, log row), shared by `mmt-host` and
 //!   the hil-sim lockstep runner;
+//! - [`log`]: the per-tick CSV log row and the exit summary, the types
+//!   mmt-host writes and hil-sim reads;
 //! - [`link`]: serial ports that reopen after errors;
 //! - [`pacing`]: the 1 kHz wall-clock loop and its lateness histogram.
 
@@ -16,5 +18,6 @@ pub mod contact;
 pub mod delay;
 pub mod engine;
 pub mod link;
+pub mod log;
 pub mod pacing;
 pub mod slave;
