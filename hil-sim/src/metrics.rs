@@ -124,7 +124,7 @@ pub struct Metrics {
 pub const DEFINITIONS: &str = "\
 - **contact**: the true tool/environment force `f_e` > 0.2 N; a *contact transition* is a change of that state. \
 `contacts` counts contacts with gaps under 0.3 s merged (impact bounces).
-- **free motion**: out of contact, at least 0.5 s before and after any contact transition and, after one, at least the host-to-master delay plus `t_fade` (the master cannot know of a removal before one one-way delay and then fades it out over `t_fade`), master speed `|v_m|` > 2 cm/s.
+- **free motion**: out of contact, at least 0.5 s before and after any contact transition and, after one, at least the host-to-master delay plus the longer of `t_fade` and `t_move` (the master cannot know of a jump before one one-way delay, then renders a removal over `t_fade` and a detection over `t_move`, paper 4.2; a tool bouncing off a known object is rendered as in contact until then), master speed `|v_m|` > 2 cm/s.
 - **settled contact**: in contact for at least 0.5 s since that contact began.
 - **windows**: settled-contact samples cut into consecutive 50 ms pieces (a partial last piece is dropped), each averaged.
 - `free_space_force_rms`: rms of the master force `F_m` over free motion, N.
@@ -166,8 +166,9 @@ pub fn compute(trace: &Trace) -> Metrics {
     let contact: Vec<bool> = s.iter().map(|p| p.f_e > CONTACT_FORCE).collect();
     let since = time_since_transition(s, &contact, false);
     let until = time_since_transition(s, &contact, true);
-    // The master learns of a removal one one-way delay late and fades it out
-    // over t_fade; free motion starts no earlier than that.
+    // The master learns of a jump one one-way delay late and renders it over
+    // t_fade (removal) or t_move (detection, paper 4.2); free motion starts
+    // no earlier than that.
     let free_guard = SETTLE_TIME.max(info.transition_render_time);
     let rendered = |i: usize| since[i].is_none_or(|d| d >= free_guard);
     let near_end = |i: usize, lim: f64| until[i].is_some_and(|d| d < lim);
@@ -175,10 +176,7 @@ pub fn compute(trace: &Trace) -> Metrics {
     // Free motion.
     let free: Vec<usize> = (0..n)
         .filter(|&i| {
-            !contact[i]
-                && rendered(i)
-                && !near_end(i, SETTLE_TIME)
-                && s[i].v_m.abs() > FREE_SPEED
+            !contact[i] && rendered(i) && !near_end(i, SETTLE_TIME) && s[i].v_m.abs() > FREE_SPEED
         })
         .collect();
     let free_space_force_rms = rms(free.iter().map(|&i| s[i].f_m));

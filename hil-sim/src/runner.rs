@@ -313,7 +313,7 @@ pub(crate) fn scenario_info(s: &Scenario, bcfg: &BoardConfig) -> RunInfo {
         id: s.id.clone(),
         architecture: architecture_serde::name(cfg.architecture).to_string(),
         round_trip_delay: s.round_trip_delay(),
-        transition_render_time: cfg.delay_ms_down * 1e-3 + cfg.t_fade,
+        transition_render_time: cfg.delay_ms_down * 1e-3 + cfg.t_fade.max(cfg.t_move),
         true_stiffness: s.environment.iter().find_map(|e| match *e {
             EnvElement::Spring { stiffness, .. } => Some(stiffness),
             _ => None,

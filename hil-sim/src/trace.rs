@@ -84,8 +84,9 @@ pub struct RunInfo {
     pub architecture: String,
     /// Round-trip delay, s.
     pub round_trip_delay: f64,
-    /// Time after a slave model jump before the master has rendered it:
-    /// the host-to-master delay plus `t_fade`, s.
+    /// Time after a contact transition before the master has rendered the
+    /// jump it causes: the host-to-master delay plus the longer of `t_fade`
+    /// (removal) and `t_move` (detection), s.
     pub transition_render_time: f64,
     /// Stiffness of the environment where it is a spring (soft object), N/m.
     pub true_stiffness: Option<f64>,

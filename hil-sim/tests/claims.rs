@@ -162,16 +162,27 @@ fn without_the_force_low_pass_the_noisy_detector_escalates_at_150_ms() {
     // DESIGN.md section 3: with 0.2 N rms sensor noise and a light tool the
     // raw force chatters across the 1 N threshold and the jumps escalate
     // (measured: 2-3 detections over seeds 1-4); the 50 Hz low-pass keeps
-    // them to one (checked above).
+    // them to one (checked above). That is the paper's plain threshold
+    // detector (eq. 1); the default one also holds on the raw force, by its
+    // hysteresis, noise margin and confirmation times.
     let mut s = Scenario::builtin_by_id("fig2d")
         .expect("shipped")
         .expect("parses");
     s.controller.force_lpf = false;
-    let m = compute(&run_lockstep(&s).expect("run"));
-    assert_eq!(m.contacts, 1);
+    let robust = compute(&run_lockstep(&s).expect("run"));
+    let c = &mut s.controller;
+    (c.contact_release, c.contact_noise_sigmas, c.tool_mass) = (1.0, 0.0, 0.0);
+    (c.removal_confirm_ms, c.redetect_confirm_ms) = (0.0, 0.0);
+    let plain = compute(&run_lockstep(&s).expect("run"));
+    assert_eq!(plain.contacts, 1);
     assert!(
-        m.detections >= 2,
-        "raw-force detector gave {} detections for one contact",
-        m.detections
+        plain.detections >= 2,
+        "raw-force plain detector gave {} detections for one contact",
+        plain.detections
+    );
+    assert_eq!(
+        (robust.detections, robust.removals),
+        (1, 1),
+        "raw force, default detector"
     );
 }

@@ -1,0 +1,235 @@
+//! Model jumps stay contained across the operating envelope (paper section
+//! 4, DESIGN.md section 10): the shipped fig2d script (hard wall, touched
+//! once, secretly removed at 7 s) with one plant or operator number at a
+//! time moved to an edge of the envelope, and at every corner of it.
+//!
+//! Each point must give one detection per surface touched, one removal per
+//! object removed, the detection within `dx0` of the true surface, no
+//! master force in free motion (under 0.3 N rms) and a stable run.
+
+use std::thread;
+
+use hil_sim::metrics::{compute, Metrics};
+use hil_sim::plant::EnvElement;
+use hil_sim::runner::run_lockstep;
+use hil_sim::scenario::Scenario;
+
+/// One point of the envelope; `None` keeps the shipped value.
+#[derive(Debug, Clone, Copy, Default)]
+struct Point {
+    /// Slave arm viscous damping, Ns/m (5-60).
+    damping: Option<f64>,
+    /// Wrist sensor noise, N rms (0-1.0).
+    noise: Option<f64>,
+    /// One-way delays up and down, ms (round trip 0-1000).
+    delay_ms: Option<(f64, f64)>,
+    /// Wall stiffness, N/m (5e3-3e5).
+    wall_k: Option<f64>,
+    /// Hand stiffness, N/m (200-2000); the hand's targets beyond the wall
+    /// are scaled by 500 N/m / this, so its push stays what it was.
+    hand_k: Option<f64>,
+    /// Approach speed of the hand target to 5 cm, m/s (0.05-0.5).
+    approach: Option<f64>,
+}
+
+const WALL_X: f64 = 0.03;
+const SHIPPED_HAND_K: f64 = 500.0;
+
+fn scenario(p: Point) -> Scenario {
+    let mut s = Scenario::builtin_by_id("fig2d")
+        .expect("fig2d ships")
+        .expect("fig2d parses");
+    if let Some(d) = p.damping {
+        s.slave.damping = d;
+    }
+    if let Some(n) = p.noise {
+        s.slave.sensor_noise = n;
+    }
+    if let Some((up, down)) = p.delay_ms {
+        (s.controller.delay_ms_up, s.controller.delay_ms_down) = (up, down);
+    }
+    if let Some(k) = p.wall_k {
+        for e in &mut s.environment {
+            if let EnvElement::Wall { stiffness, .. } = e {
+                *stiffness = k;
+            }
+        }
+    }
+    if let Some(k) = p.hand_k {
+        s.operator.stiffness = k;
+        for w in &mut s.operator.trajectory {
+            if w[1] > WALL_X {
+                w[1] = WALL_X + (w[1] - WALL_X) * SHIPPED_HAND_K / k;
+            }
+        }
+    }
+    if let Some(v) = p.approach {
+        // The waypoint that reaches 5 cm after the start at 0.2 s.
+        let w = s
+            .operator
+            .trajectory
+            .iter_mut()
+            .find(|w| w[1] == 0.05)
+            .expect("fig2d approaches to 5 cm");
+        w[0] = 0.2 + 0.05 / v;
+    }
+    s.validate().expect("envelope point is a valid scenario");
+    s
+}
+
+fn run_all(points: &[Point]) -> Vec<Metrics> {
+    let workers = thread::available_parallelism().map_or(2, |n| n.get());
+    let chunk = points.len().div_ceil(workers).max(1);
+    thread::scope(|sc| {
+        let handles: Vec<_> = points
+            .chunks(chunk)
+            .map(|c| {
+                sc.spawn(move || {
+                    c.iter()
+                        .map(|&p| compute(&run_lockstep(&scenario(p)).expect("lockstep run")))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("worker"))
+            .collect()
+    })
+}
+
+/// The containment claims; `stable_required` is false only where the
+/// physics of the slave's actuator limit rules it out (see below).
+fn assert_contained(p: &Point, m: &Metrics, stable_required: bool) {
+    let dx0 = 0.004;
+    assert_eq!(m.detections, m.objects_touched, "detections {p:?}: {m:?}");
+    assert_eq!(m.objects_touched, 1, "surfaces touched {p:?}");
+    assert_eq!(m.removals, m.objects_removed, "removals {p:?}: {m:?}");
+    assert_eq!(m.objects_removed, 1, "objects removed {p:?}");
+    for off in &m.detection_offset {
+        assert!(off.abs() < dx0, "detection {off} m off the surface {p:?}");
+    }
+    let fsf = m
+        .free_space_force_rms
+        .expect("free motion after the removal");
+    assert!(fsf < 0.3, "free-space force {fsf} N {p:?}");
+    assert!(!m.diverged, "diverged {p:?}");
+    if stable_required {
+        assert!(m.stable, "unstable {p:?}: {m:?}");
+    }
+}
+
+#[test]
+fn every_edge_of_the_envelope_keeps_jumps_contained() {
+    let nominal = Point::default();
+    let edges = [
+        Point {
+            damping: Some(5.0),
+            ..nominal
+        },
+        Point {
+            damping: Some(60.0),
+            ..nominal
+        },
+        Point {
+            noise: Some(0.0),
+            ..nominal
+        },
+        Point {
+            noise: Some(1.0),
+            ..nominal
+        },
+        Point {
+            delay_ms: Some((0.0, 0.0)),
+            ..nominal
+        },
+        Point {
+            delay_ms: Some((500.0, 500.0)),
+            ..nominal
+        },
+        Point {
+            delay_ms: Some((0.0, 500.0)),
+            ..nominal
+        },
+        Point {
+            delay_ms: Some((500.0, 0.0)),
+            ..nominal
+        },
+        Point {
+            wall_k: Some(5e3),
+            ..nominal
+        },
+        Point {
+            wall_k: Some(3e5),
+            ..nominal
+        },
+        Point {
+            hand_k: Some(200.0),
+            ..nominal
+        },
+        Point {
+            hand_k: Some(2000.0),
+            ..nominal
+        },
+        Point {
+            approach: Some(0.05),
+            ..nominal
+        },
+    ];
+    for (p, m) in edges.iter().zip(run_all(&edges)) {
+        assert_contained(p, &m, true);
+    }
+}
+
+#[test]
+fn every_corner_of_the_envelope_keeps_jumps_contained() {
+    let mut corners = Vec::new();
+    for bits in 0..32u32 {
+        let pick = |bit: u32, lo: f64, hi: f64| Some(if bits & (1 << bit) == 0 { lo } else { hi });
+        corners.push(Point {
+            damping: pick(0, 5.0, 60.0),
+            noise: pick(1, 0.0, 1.0),
+            delay_ms: pick(2, 0.0, 500.0).map(|d| (d, d)),
+            wall_k: pick(3, 5e3, 3e5),
+            hand_k: pick(4, 200.0, 2000.0),
+            approach: None,
+        });
+    }
+    for (p, m) in corners.iter().zip(run_all(&corners)) {
+        assert_contained(p, &m, true);
+    }
+}
+
+#[test]
+fn a_half_metre_per_second_approach_saturates_the_arm_but_stays_contained() {
+    // The hand target jumps 5 cm in 0.1 s and the master follows at up to
+    // 0.6 m/s. A 7 kg arm with a 50 N limit needs at least
+    // 2 sqrt(0.056 m * 7 kg / 50 N) = 0.18 s to move 5.6 cm rest to rest, so
+    // any slave law that follows saturates for most of the move: `stable`
+    // (no saturation over 50 ms) cannot hold, with or without delay. The
+    // jumps stay contained and nothing oscillates.
+    let fast = [
+        Point {
+            approach: Some(0.5),
+            ..Point::default()
+        },
+        Point {
+            approach: Some(0.5),
+            delay_ms: Some((0.0, 0.0)),
+            ..Point::default()
+        },
+    ];
+    for (p, m) in fast.iter().zip(run_all(&fast)) {
+        assert_contained(p, &m, false);
+        assert!(
+            m.saturation_max < 0.15,
+            "saturated {} s {p:?}",
+            m.saturation_max
+        );
+        let osc = m.oscillation_rms_max.expect("master force samples");
+        assert!(
+            osc < hil_sim::metrics::STAB_MASTER_RMS,
+            "master oscillates {osc} N {p:?}"
+        );
+    }
+}
