@@ -4,6 +4,7 @@
 //! - [`config`]: every parameter, from TOML, with the paper's defaults;
 //! - [`slave`]: the slave controller as a pure core;
 //! - [`contact`]: its contact detector (inertia, noise, hysteresis, onset);
+//! - [`stiffness`]: online least-squares estimate of a spring model;
 //! - [`delay`]: the artificial one-way delay (`T_d`);
 //! - [`engine`]: the whole host without ports (framing, handshake,
 //!   counters, delay lines, controller, log row), shared by `mmt-host` and
@@ -21,3 +22,4 @@ pub mod link;
 pub mod log;
 pub mod pacing;
 pub mod slave;
+pub mod stiffness;
