@@ -3,6 +3,8 @@
 //!
 //! - [`config`]: every parameter, from TOML, with the paper's defaults;
 //! - [`slave`]: the slave controller as a pure core;
+//! - [`contact`]: its contact detector (inertia, noise, hysteresis, onset);
+//! - [`stiffness`]: online least-squares estimate of a spring model;
 //! - [`delay`]: the artificial one-way delay (`T_d`);
 //! - [`engine`]: the whole host without ports (framing, handshake,
 //!   counters, delay lines, controller, log row), shared by `mmt-host` and
@@ -15,6 +17,7 @@
 //! - [`site`]: the `master-site`, `slave-site` and `keygen` commands.
 
 pub mod config;
+pub mod contact;
 pub mod delay;
 pub mod engine;
 pub mod link;
@@ -23,3 +26,4 @@ pub mod net;
 pub mod pacing;
 pub mod site;
 pub mod slave;
+pub mod stiffness;
