@@ -11,4 +11,5 @@ pub mod realtime;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod sweep;
 pub mod trace;

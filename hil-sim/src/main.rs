@@ -63,6 +63,12 @@ enum Command {
         long_about = "Run a scenario in real time (1 kHz, wall clock): the master board (real firmware core) and the slave board (emulated arm and environment) each on their own pseudo-terminal pair, with the real mmt-host binary started as a child process on the other ends, exactly as against hardware. The [faults] table of the file injects delay jitter, loss, bursts, corruption, garbage, link cuts and host kills (see hil-sim/scenarios/realtime/). Writes the lockstep metrics and plots plus link figures and a realtime-versus-lockstep comparison into DIR.\n\nmmt-host is looked for next to this executable (cargo build --release -p host) or at $MMT_HOST_BIN."
     )]
     Realtime(hil_sim::realtime::RealtimeArgs),
+    /// Run a base scenario over a grid of one to three axes (a sweep file)
+    /// and map the metrics and the envelope verdict.
+    #[command(
+        long_about = "Run a sweep file (TOML, see hil-sim/scenarios/sweeps/): a base scenario and one to three axes, each setting one or more scenario keys (dotted paths such as slave.damping or operator.trajectory.2.0) to each of its values. Every grid point runs in lockstep, in parallel on all cores, and DIR gets:\n  sweep.csv   one row per point: axis values, every metric, the envelope verdict\n  sweep.json  the same rows with the axes and the speed\n  map-*.png   a heatmap per mapped metric and pair of axes (a sheet per value of a third axis)\n  report.md   the verdict (which points miss which requirement) and the maps\n\nA bad sweep file or a grid point that is not a valid scenario is refused before anything runs, naming the key or the point. Points whose run stops with an error are reported in the `error` column, not as a failure of the command."
+    )]
+    Sweep(hil_sim::sweep::SweepArgs),
 }
 
 #[derive(Args)]
@@ -104,6 +110,7 @@ fn main() -> ExitCode {
         Command::Paper(a) => paper(a),
         Command::Run(a) => run(a),
         Command::Realtime(a) => hil_sim::realtime::cli_main(a).map(|()| ExitCode::SUCCESS),
+        Command::Sweep(a) => hil_sim::sweep::cli_main(a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -26,6 +26,10 @@ pub const WINDOW: f64 = 0.05;
 /// Contact gaps shorter than this merge into one contact when counting
 /// contacts (impact bounces), s.
 pub const CONTACT_MERGE_GAP: f64 = 0.3;
+/// A real removal: the nearest surface present vanishes, or moves away by
+/// more than this within one sample (1 m/s at 1 kHz, far faster than any
+/// sliding object moves), m.
+pub const REMOVAL_JUMP: f64 = 1e-3;
 /// High-pass corner of the contact oscillation metric, Hz.
 pub const OSC_HIGHPASS_HZ: f64 = 2.0;
 /// Samples this close to the end of a contact are left out of the
@@ -79,10 +83,21 @@ pub struct Metrics {
     /// Model jumps counted on the slave at the end of the run.
     pub detections: u32,
     pub removals: u32,
-    /// Contacts in the run (true contact, gaps under 0.3 s merged).
+    /// Contacts in the run (true contact, gaps under 0.3 s merged unless an
+    /// object was removed in the gap).
     pub contacts: u32,
-    /// Times the environment object disappeared during the run.
+    /// Real removals: times the nearest surface present vanished or jumped
+    /// away by more than [`REMOVAL_JUMP`] (an object taken away; with
+    /// several objects the next one may be behind it).
     pub objects_removed: u32,
+    /// `detections / contacts` (None without contact); 1 is right.
+    pub detections_per_contact: Option<f64>,
+    /// `removals / objects_removed` (None without a real removal); 1 is right.
+    pub removals_per_removal: Option<f64>,
+    /// Largest distance between the slave's model surface just after a
+    /// detection and the nearest true surface, m (None without a detection
+    /// while an object is present).
+    pub detection_surface_error: Option<f64>,
     /// Largest `|F_m|`, N.
     pub max_master_force: f64,
     /// Largest `|dF_m/dt|` between consecutive 1 kHz samples, N/s.
@@ -116,7 +131,8 @@ pub struct Metrics {
 /// The definitions above as Markdown, for the report.
 pub const DEFINITIONS: &str = "\
 - **contact**: the true tool/environment force `f_e` > 0.2 N; a *contact transition* is a change of that state. \
-`contacts` counts contacts with gaps under 0.3 s merged (impact bounces).
+`contacts` counts contacts with gaps under 0.3 s merged (impact bounces), unless an object was removed in the gap.
+- **real removal** (`objects_removed`): the nearest surface present vanishes, or moves away from the tool by more than 1 mm from one sample to the next (an object taken away, possibly with another behind it).
 - **free motion**: out of contact, at least 0.5 s from any contact transition, master speed `|v_m|` > 2 cm/s.
 - **settled contact**: in contact for at least 0.5 s since that contact began.
 - **windows**: settled-contact samples cut into consecutive 50 ms pieces (a partial last piece is dropped), each averaged.
@@ -127,7 +143,8 @@ pub const DEFINITIONS: &str = "\
 - `contact_force_oscillation`: `F_m` high-passed at 2 Hz (2nd-order Butterworth run forward and backward, so no phase lag; -3 dB at 2 Hz), rms over settled contact except the last 0.25 s of each contact, N.
 - `felt_stiffness`: least-squares slope (with intercept) of `|F_m|` against `x_m` over settled contact, N/m.
 - `position_error_rms`: rms of `x_m - x_s` over free motion, m.
-- `detections`, `removals`: the slave's model-jump counters at the end of the run.
+- `detections`, `removals`: the slave's model-jump counters at the end of the run. `detections_per_contact` = `detections / contacts`, `removals_per_removal` = `removals / objects_removed` (1 is right).
+- `detection_surface_error`: largest `|x_obj - x_env|` over the slave's detections, the model surface just after the jump against the nearest true surface, m.
 - `max_master_force`: largest `|F_m|`, N. `max_force_rate`: largest `|F_m[k] - F_m[k-1]| / dt` over the 1 kHz samples, N/s.
 - `detection_lag`: `x_m - x_s` at each slave detection, m (positive: the master leads).
 - `frame_bytes_max_up` / `_down`: largest framed packet master-to-host / host-to-master, bytes (COBS, CRC, delimiter included). `frames_lost`: sequence gaps seen.
@@ -207,7 +224,13 @@ pub fn compute(trace: &Trace) -> Metrics {
 
     let stab = stability(trace, dt);
 
+    let removed_at = real_removals(s);
+    let contacts = count_contacts(s, &contact, &removed_at);
+    let objects_removed = removed_at.len() as u32;
     let last = s.last();
+    let detections = last.map_or(0, |p| p.detections);
+    let removals = last.map_or(0, |p| p.removals);
+    let per = |n: u32, d: u32| (d > 0).then(|| n as f64 / d as f64);
     Metrics {
         id: info.id.clone(),
         architecture: info.architecture.clone(),
@@ -221,13 +244,13 @@ pub fn compute(trace: &Trace) -> Metrics {
         felt_stiffness,
         true_stiffness: info.true_stiffness.filter(|k| k.is_finite()),
         position_error_rms,
-        detections: last.map_or(0, |p| p.detections),
-        removals: last.map_or(0, |p| p.removals),
-        contacts: count_contacts(s, &contact),
-        objects_removed: s
-            .windows(2)
-            .filter(|w| w[0].x_env.is_some() && w[1].x_env.is_none())
-            .count() as u32,
+        detections,
+        removals,
+        contacts,
+        objects_removed,
+        detections_per_contact: per(detections, contacts),
+        removals_per_removal: per(removals, objects_removed),
+        detection_surface_error: detection_surface_error(s),
         max_master_force: finite_or_zero(max_master_force),
         max_force_rate: finite_or_zero(max_force_rate),
         detection_lag: info
@@ -294,19 +317,53 @@ fn time_since_transition(s: &[Sample], contact: &[bool], forward: bool) -> Vec<O
     out
 }
 
-fn count_contacts(s: &[Sample], contact: &[bool]) -> u32 {
+/// Sample indices of the real removals (see [`REMOVAL_JUMP`]).
+fn real_removals(s: &[Sample]) -> Vec<usize> {
+    (1..s.len())
+        .filter(|&i| match (s[i - 1].x_env, s[i].x_env) {
+            (Some(_), None) => true,
+            (Some(a), Some(b)) => b - a > REMOVAL_JUMP,
+            _ => false,
+        })
+        .collect()
+}
+
+/// Contacts with short gaps merged (impact bounces); a contact that begins
+/// after a real removal is a new one however short the gap (the tool fell
+/// onto the next object).
+fn count_contacts(s: &[Sample], contact: &[bool], removed_at: &[usize]) -> u32 {
     let mut count = 0;
     let mut last_end: Option<f64> = None;
+    let mut removed = removed_at.iter().peekable();
+    let mut removal_in_gap = false;
     for i in 0..s.len() {
+        while removed.next_if(|&&r| r <= i).is_some() {
+            removal_in_gap = true;
+        }
         let rising = contact[i] && (i == 0 || !contact[i - 1]);
-        if rising && last_end.is_none_or(|e| s[i].t - e >= CONTACT_MERGE_GAP) {
+        let new_contact =
+            last_end.is_none_or(|e| s[i].t - e >= CONTACT_MERGE_GAP) || removal_in_gap;
+        if rising && new_contact {
             count += 1;
+        }
+        if rising {
+            removal_in_gap = false;
         }
         if !contact[i] && i > 0 && contact[i - 1] {
             last_end = Some(s[i].t);
         }
     }
     count
+}
+
+/// Largest `|x_obj_slave - x_env|` at the samples where the slave's
+/// detection counter steps (the model is the new one there).
+fn detection_surface_error(s: &[Sample]) -> Option<f64> {
+    (1..s.len())
+        .filter(|&i| s[i].detections > s[i - 1].detections)
+        .filter_map(|i| Some((s[i].x_obj_slave? - s[i].x_env?).abs()))
+        .filter(|e| e.is_finite())
+        .reduce(f64::max)
 }
 
 struct Window {

@@ -1,0 +1,193 @@
+//! A sweep's results as rows: point number, axis values, every metric of
+//! DESIGN.md section 8 (the `Metrics` serde serialization, so the columns
+//! follow the type), then the envelope verdict. Written as `sweep.csv` and
+//! `sweep.json`.
+
+use std::path::Path;
+
+use serde_json::{Map, Value as Json};
+
+use super::spec::{Sweep, SweepError};
+use crate::metrics::{self, Metrics};
+use crate::scenario::Scenario;
+use crate::trace::Trace;
+
+/// The envelope requirement on free-space force, N rms (DESIGN.md section 10).
+pub const FREE_SPACE_FORCE_MAX: f64 = 0.3;
+
+/// Columns after the metrics.
+pub const VERDICT_COLUMNS: [&str; 3] = ["envelope_ok", "envelope_failures", "error"];
+
+/// How the verdict is decided, as Markdown.
+pub const VERDICT_RULE: &str = "\
+A point passes the envelope (`envelope_ok`) when it ran and:
+- `stable` (every architecture);
+- model-mediated only: `detections == contacts` (one detection per real contact), `removals == objects_removed` \
+(one removal per real removal), `free_space_force_rms` < 0.3 N (or no free-motion samples), and \
+`detection_surface_error` <= the point's `controller.dx0` (every detection within dx0 of the true surface).
+
+`envelope_failures` lists the requirements missed: `stable`, `detections`, `removals`, `free_space_force`, \
+`detection_place`, or `run` (the run stopped with an error, in `error`). The baselines have no model, so only \
+stability is required of them; their free-space force is mapped, not judged (position-position feels the arm by design). \
+Caveat on `free_space_force_rms` with long delays: free motion starts 0.5 s after a contact transition, but the master \
+cannot know of a removal before one one-way delay and then fades over `t_fade` (0.3 s), so above about 400 ms round \
+trip the fade itself can fall inside the free-motion window.
+";
+
+/// Requirements `m` misses at a point with scenario `s`.
+pub fn failures(m: &Metrics, s: &Scenario) -> Vec<&'static str> {
+    let mut out = Vec::new();
+    if !m.stable {
+        out.push("stable");
+    }
+    if m.architecture == "model-mediated" {
+        if m.detections != m.contacts {
+            out.push("detections");
+        }
+        if m.removals != m.objects_removed {
+            out.push("removals");
+        }
+        if m.free_space_force_rms
+            .is_some_and(|f| f >= FREE_SPACE_FORCE_MAX)
+        {
+            out.push("free_space_force");
+        }
+        if m.detection_surface_error
+            .is_some_and(|e| e > s.controller.dx0)
+        {
+            out.push("detection_place");
+        }
+    }
+    out
+}
+
+/// The metric columns, in the order of the `Metrics` type.
+pub fn metric_columns() -> Vec<String> {
+    match serde_json::to_value(metrics::compute(&Trace::default())) {
+        Ok(Json::Object(m)) => m.keys().cloned().collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// Refuse map names that are not numeric or boolean columns.
+pub fn check_metrics(names: &[String]) -> Result<Vec<String>, SweepError> {
+    let known = metric_columns();
+    let mappable = |n: &str| {
+        n == "envelope_ok"
+            || (known.iter().any(|k| k == n)
+                && !matches!(n, "id" | "architecture" | "detection_lag"))
+    };
+    for (i, n) in names.iter().enumerate() {
+        if !mappable(n) {
+            return Err(SweepError::Invalid {
+                key: format!("metrics[{i}]"),
+                reason: format!(
+                    "`{n}` is not a numeric or true/false metric; known: {}, envelope_ok",
+                    known.join(", ")
+                ),
+            });
+        }
+    }
+    Ok(names.to_vec())
+}
+
+/// One row: every column by name, in column order.
+pub type Row = Map<String, Json>;
+
+/// The row of point `i`, from its metrics or the error that stopped it.
+pub fn row(sweep: &Sweep, i: usize, result: &Result<Metrics, String>) -> Row {
+    let p = &sweep.points[i];
+    let mut r = Row::new();
+    r.insert("point".into(), i.into());
+    for (a, &vi) in sweep.axes.iter().zip(&p.index) {
+        for (k, v) in a.keys.iter().zip(&a.values[vi]) {
+            r.insert(k.clone(), toml_to_json(v));
+        }
+    }
+    let (fails, error) = match result {
+        Ok(m) => {
+            if let Ok(Json::Object(mj)) = serde_json::to_value(m) {
+                r.extend(mj);
+            }
+            (failures(m, &p.scenario), Json::Null)
+        }
+        Err(e) => {
+            for c in metric_columns() {
+                r.insert(c, Json::Null);
+            }
+            (vec!["run"], Json::String(e.clone()))
+        }
+    };
+    r.insert("envelope_ok".into(), fails.is_empty().into());
+    r.insert("envelope_failures".into(), fails.join(";").into());
+    r.insert("error".into(), error);
+    r
+}
+
+fn toml_to_json(v: &toml::Value) -> Json {
+    serde_json::to_value(v).unwrap_or(Json::Null)
+}
+
+/// A cell as CSV text: empty for null, lists joined by `;`.
+pub fn cell(v: &Json) -> String {
+    match v {
+        Json::Null => String::new(),
+        Json::String(s) => s.clone(),
+        Json::Array(a) => a.iter().map(cell).collect::<Vec<_>>().join(";"),
+        other => other.to_string(),
+    }
+}
+
+/// A cell as a number for the maps: booleans are 1/0, else None.
+pub fn number(v: Option<&Json>) -> Option<f64> {
+    match v? {
+        Json::Bool(b) => Some(if *b { 1.0 } else { 0.0 }),
+        Json::Number(n) => n.as_f64(),
+        _ => None,
+    }
+}
+
+fn io(path: &Path, e: impl std::fmt::Display) -> String {
+    format!("writing {}: {e}", path.display())
+}
+
+/// Write `sweep.csv`: a header, then one record per row.
+pub fn write_csv(path: &Path, rows: &[Row]) -> Result<(), String> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| io(path, e))?;
+    let Some(first) = rows.first() else {
+        return w.flush().map_err(|e| io(path, e));
+    };
+    w.write_record(first.keys()).map_err(|e| io(path, e))?;
+    for r in rows {
+        w.write_record(r.values().map(cell))
+            .map_err(|e| io(path, e))?;
+    }
+    w.flush().map_err(|e| io(path, e))
+}
+
+/// Write `sweep.json`: the sweep's axes, its speed and every row.
+pub fn write_json(path: &Path, sweep: &Sweep, rows: &[Row], speed: &Json) -> Result<(), String> {
+    let axes: Vec<Json> = sweep
+        .axes
+        .iter()
+        .map(|a| {
+            serde_json::json!({
+                "name": a.name,
+                "keys": a.keys,
+                "values": a.values.iter().map(|v| v.iter().map(toml_to_json).collect::<Vec<_>>()).collect::<Vec<_>>(),
+                "labels": a.labels,
+            })
+        })
+        .collect();
+    let doc = serde_json::json!({
+        "sweep": sweep.id,
+        "description": sweep.description,
+        "base": sweep.base.display().to_string(),
+        "axes": axes,
+        "metrics_mapped": sweep.metrics,
+        "speed": speed,
+        "points": rows,
+    });
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| io(path, e))?;
+    std::fs::write(path, text + "\n").map_err(|e| io(path, e))
+}
