@@ -245,7 +245,7 @@ fn axes(files: &[AxisFile], base: &Value) -> Result<Vec<Axis>, SweepError> {
         return Err(invalid(
             "axis",
             format!(
-                "the grid has {} points, more than {MAX_POINTS}",
+                "the grid has {} = {total} points, more than {MAX_POINTS}",
                 sizes.join(" x ")
             ),
         ));
