@@ -165,9 +165,7 @@ fn colours(metric: &str, vals: &[Option<f64>]) -> (Vec<RGBColor>, String) {
 
 /// A value in at most 4 significant digits.
 fn short(v: f64) -> String {
-    if v == v.trunc() && v.abs() < 1e5 {
-        format!("{v:.0}")
-    } else if v.abs() >= 100.0 {
+    if (v == v.trunc() && v.abs() < 1e5) || v.abs() >= 100.0 {
         format!("{v:.0}")
     } else if v.abs() >= 1.0 {
         format!("{v:.2}")
