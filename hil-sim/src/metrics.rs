@@ -90,7 +90,11 @@ pub struct Metrics {
     /// away by more than [`REMOVAL_JUMP`] (an object taken away; with
     /// several objects the next one may be behind it).
     pub objects_removed: u32,
-    /// `detections / contacts` (None without contact); 1 is right.
+    /// Contacts that need a new model: the first, and the first after each
+    /// real removal. A re-touch of an object still there needs no jump (the
+    /// model keeps the object between contacts, DESIGN.md section 3).
+    pub real_contacts: u32,
+    /// `detections / real_contacts` (None without contact); 1 is right.
     pub detections_per_contact: Option<f64>,
     /// `removals / objects_removed` (None without a real removal); 1 is right.
     pub removals_per_removal: Option<f64>,
@@ -143,7 +147,9 @@ pub const DEFINITIONS: &str = "\
 - `contact_force_oscillation`: `F_m` high-passed at 2 Hz (2nd-order Butterworth run forward and backward, so no phase lag; -3 dB at 2 Hz), rms over settled contact except the last 0.25 s of each contact, N.
 - `felt_stiffness`: least-squares slope (with intercept) of `|F_m|` against `x_m` over settled contact, N/m.
 - `position_error_rms`: rms of `x_m - x_s` over free motion, m.
-- `detections`, `removals`: the slave's model-jump counters at the end of the run. `detections_per_contact` = `detections / contacts`, `removals_per_removal` = `removals / objects_removed` (1 is right).
+- `detections`, `removals`: the slave's model-jump counters at the end of the run. `real_contacts`: the contacts that need a new model, the first one and the first after each real removal (a re-touch \
+of an object still there needs none: the model keeps it between contacts). \
+`detections_per_contact` = `detections / real_contacts`, `removals_per_removal` = `removals / objects_removed` (1 is right).
 - `detection_surface_error`: largest `|x_obj - x_env|` over the slave's detections, the model surface just after the jump against the nearest true surface, m.
 - `max_master_force`: largest `|F_m|`, N. `max_force_rate`: largest `|F_m[k] - F_m[k-1]| / dt` over the 1 kHz samples, N/s.
 - `detection_lag`: `x_m - x_s` at each slave detection, m (positive: the master leads).
@@ -225,7 +231,7 @@ pub fn compute(trace: &Trace) -> Metrics {
     let stab = stability(trace, dt);
 
     let removed_at = real_removals(s);
-    let contacts = count_contacts(s, &contact, &removed_at);
+    let (contacts, real_contacts) = count_contacts(s, &contact, &removed_at);
     let objects_removed = removed_at.len() as u32;
     let last = s.last();
     let detections = last.map_or(0, |p| p.detections);
@@ -248,7 +254,8 @@ pub fn compute(trace: &Trace) -> Metrics {
         removals,
         contacts,
         objects_removed,
-        detections_per_contact: per(detections, contacts),
+        real_contacts,
+        detections_per_contact: per(detections, real_contacts),
         removals_per_removal: per(removals, objects_removed),
         detection_surface_error: detection_surface_error(s),
         max_master_force: finite_or_zero(max_master_force),
@@ -330,9 +337,11 @@ fn real_removals(s: &[Sample]) -> Vec<usize> {
 
 /// Contacts with short gaps merged (impact bounces); a contact that begins
 /// after a real removal is a new one however short the gap (the tool fell
-/// onto the next object).
-fn count_contacts(s: &[Sample], contact: &[bool], removed_at: &[usize]) -> u32 {
+/// onto the next object). Returns the contacts and the real contacts (the
+/// first, and the first after each removal).
+fn count_contacts(s: &[Sample], contact: &[bool], removed_at: &[usize]) -> (u32, u32) {
     let mut count = 0;
+    let mut real = 0;
     let mut last_end: Option<f64> = None;
     let mut removed = removed_at.iter().peekable();
     let mut removal_in_gap = false;
@@ -346,6 +355,9 @@ fn count_contacts(s: &[Sample], contact: &[bool], removed_at: &[usize]) -> u32 {
         if rising && new_contact {
             count += 1;
         }
+        if rising && (real == 0 || removal_in_gap) {
+            real += 1;
+        }
         if rising {
             removal_in_gap = false;
         }
@@ -353,7 +365,7 @@ fn count_contacts(s: &[Sample], contact: &[bool], removed_at: &[usize]) -> u32 {
             last_end = Some(s[i].t);
         }
     }
-    count
+    (count, real)
 }
 
 /// Largest `|x_obj_slave - x_env|` at the samples where the slave's

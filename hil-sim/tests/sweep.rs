@@ -241,7 +241,8 @@ fn a_removal_with_a_second_object_behind_is_one_real_removal() {
     assert_eq!(m.objects_removed, 1, "{m:?}");
     assert_eq!(m.contacts, 2, "first wall, then the one behind it");
     assert_eq!(m.removals, m.objects_removed, "slave removals");
-    assert_eq!(m.detections, m.contacts, "slave detections");
+    assert_eq!(m.real_contacts, 2);
+    assert_eq!(m.detections, m.real_contacts, "slave detections");
     assert_eq!(m.removals_per_removal, Some(1.0));
     let e = m.detection_surface_error.unwrap();
     assert!(e < 0.004, "detection {:.1} mm from the surface", e * 1e3);
@@ -250,8 +251,9 @@ fn a_removal_with_a_second_object_behind_is_one_real_removal() {
 #[test]
 fn a_surface_that_recedes_by_more_than_a_millimetre_at_once_is_a_removal() {
     // Synthetic trace: pressed on a wall at 30 mm, removed at 2 s, the tool
-    // lands on the wall at 41 mm 0.1 s later; a sliding object creeping at
-    // 0.1 m/s (0.1 mm per tick) is no removal.
+    // lands on the wall at 41 mm 0.1 s later, leaves it at 3 s and touches
+    // it again at 3.5 s while it creeps away at 0.1 m/s (0.1 mm per tick: a
+    // sliding object, no removal).
     let samples = (0..4000)
         .map(|k| {
             let t = k as f64 * 1e-3;
@@ -265,7 +267,7 @@ fn a_surface_that_recedes_by_more_than_a_millimetre_at_once_is_a_removal() {
             Sample {
                 t,
                 x_env: Some(x_env),
-                f_e: if (0.5..2.0).contains(&t) || t >= 2.1 {
+                f_e: if (0.5..2.0).contains(&t) || (2.1..3.0).contains(&t) || t >= 3.5 {
                     5.0
                 } else {
                     0.0
@@ -280,7 +282,9 @@ fn a_surface_that_recedes_by_more_than_a_millimetre_at_once_is_a_removal() {
     });
     assert_eq!(m.objects_removed, 1);
     assert_eq!(
-        m.contacts, 2,
+        m.contacts, 3,
         "a 0.1 s gap after a removal is a new contact"
     );
+    // The re-touch at 3.5 s needs no new model: two real contacts.
+    assert_eq!(m.real_contacts, 2);
 }

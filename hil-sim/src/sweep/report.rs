@@ -92,7 +92,7 @@ fn verdict(md: &mut String, sweep: &Sweep, rows: &[Row]) {
     }
     let _ = writeln!(
         md,
-        "\n| point | where | misses | detections / contacts | removals / real removals | \
+        "\n| point | where | misses | detections / real contacts | removals / real removals | \
          free-space force rms (N) | detection surface error (mm) |\n\
          | --- | --- | --- | --- | --- | --- | --- |"
     );
@@ -106,7 +106,7 @@ fn verdict(md: &mut String, sweep: &Sweep, rows: &[Row]) {
             sweep.describe(idx),
             fails(r).join(", "),
             num(r, "detections").unwrap_or(f64::NAN),
-            num(r, "contacts").unwrap_or(f64::NAN),
+            num(r, "real_contacts").unwrap_or(f64::NAN),
             num(r, "removals").unwrap_or(f64::NAN),
             num(r, "objects_removed").unwrap_or(f64::NAN),
             num(r, "free_space_force_rms").map_or("-".into(), |v| format!("{v:.3}")),

@@ -22,7 +22,8 @@ pub const VERDICT_COLUMNS: [&str; 3] = ["envelope_ok", "envelope_failures", "err
 pub const VERDICT_RULE: &str = "\
 A point passes the envelope (`envelope_ok`) when it ran and:
 - `stable` (every architecture);
-- model-mediated only: `detections == contacts` (one detection per real contact), `removals == objects_removed` \
+- model-mediated only: `detections == real_contacts` (one detection per real contact: the first contact and the \
+first after each real removal; a re-touch of an object the model still holds needs no jump), `removals == objects_removed` \
 (one removal per real removal), `free_space_force_rms` < 0.3 N (or no free-motion samples), and \
 `detection_surface_error` <= the point's `controller.dx0` (every detection within dx0 of the true surface).
 
@@ -41,7 +42,7 @@ pub fn failures(m: &Metrics, s: &Scenario) -> Vec<&'static str> {
         out.push("stable");
     }
     if m.architecture == "model-mediated" {
-        if m.detections != m.contacts {
+        if m.detections != m.real_contacts {
             out.push("detections");
         }
         if m.removals != m.objects_removed {
