@@ -198,10 +198,12 @@ fn point_of(sweep: &Sweep, idx: &[(usize, usize)]) -> usize {
 
 /// File name of a map.
 pub fn file_name(sweep: &Sweep, metric: &str, l: Layout) -> String {
+    // Letters and digits, other runs of characters as one dash.
     let clean = |s: &str| -> String {
-        s.chars()
-            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
-            .collect()
+        s.split(|c: char| !c.is_ascii_alphanumeric())
+            .filter(|w| !w.is_empty())
+            .collect::<Vec<_>>()
+            .join("-")
     };
     let mut name = format!("map-{metric}-{}", clean(&sweep.axes[l.x].name));
     if let Some(y) = l.y {
@@ -243,6 +245,7 @@ pub fn draw(
         }
     }
     let (fill, legend) = colours(metric, &vals);
+    let is_bool = matches!(scale_of(metric), Scale::Bool { .. });
 
     let root = BitMapBackend::new(path, (width as u32, height as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
@@ -300,7 +303,11 @@ pub fn draw(
                     c.filled(),
                 ))
                 .map_err(err)?;
-                let txt = vals[k].map_or("-".to_string(), short);
+                let txt = match vals[k] {
+                    None => "-".to_string(),
+                    Some(v) if is_bool => (if v > 0.5 { "yes" } else { "no" }).to_string(),
+                    Some(v) => short(v),
+                };
                 root.draw(&Text::new(
                     txt,
                     (cx + CELL_W / 2, cy + CELL_H / 2),
