@@ -129,12 +129,16 @@ fn toml_to_json(v: &toml::Value) -> Json {
     serde_json::to_value(v).unwrap_or(Json::Null)
 }
 
-/// A cell as CSV text: empty for null, lists joined by `;`.
+/// A cell as CSV text: empty for null, lists of numbers joined by `;`,
+/// tables and nested lists as JSON.
 pub fn cell(v: &Json) -> String {
     match v {
         Json::Null => String::new(),
         Json::String(s) => s.clone(),
-        Json::Array(a) => a.iter().map(cell).collect::<Vec<_>>().join(";"),
+        Json::Array(a) if a.iter().all(|v| !v.is_array() && !v.is_object()) => {
+            a.iter().map(cell).collect::<Vec<_>>().join(";")
+        }
+        Json::Array(_) | Json::Object(_) => v.to_string(),
         other => other.to_string(),
     }
 }
