@@ -1,12 +1,14 @@
-//! Physical claims of the master core, each measured (issue 3 item 9 and
-//! the safety items of item 6).
+//! Physical claims of the master core, each measured: the paper's
+//! rendering (eq. 4, sections 2.4 and 4.2) and the safety behaviour of
+//! DESIGN.md section 3 (watchdog, safe state, force and torque limits).
 
-use firmware::core::{default_master_params, MasterCore, TickInput, TickOutput};
+use firmware::master::{MasterCore, TickInput, TickOutput};
 use firmware::{Axis, BoardConfig, Linear1Dof};
+use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::FrameError;
 use protocol::{
-    Architecture, Force, Hello, HostToMaster, MasterParams, Model, Packet, Pos, StatusCode, Vel,
-    PROTOCOL_VERSION,
+    Architecture, Damping, Force, Hello, HostToMaster, MasterParams, Model, Packet, Pos, Scale,
+    StatusCode, Stiffness, Vel, PROTOCOL_VERSION,
 };
 
 const KP: f64 = 4000.0;
@@ -21,7 +23,7 @@ struct Bench {
 
 impl Bench {
     fn new() -> Self {
-        Self::with(Architecture::ModelMediated, default_master_params())
+        Self::with(Architecture::ModelMediated, MASTER_PARAMS)
     }
 
     fn with(arch: Architecture, params: MasterParams) -> Self {
@@ -176,11 +178,11 @@ fn removal_while_pressing_fades_to_the_hand_over_t_fade() {
         prev = f;
         let t = b.core.telemetry();
         if k < 301 {
-            assert!(t.x_obj.is_some() && f < 0.0, "still fading at {k} ms");
+            assert!(t.x_obj().is_some() && f < 0.0, "still fading at {k} ms");
         }
     }
     let t = b.core.telemetry();
-    assert_eq!(t.x_obj, None, "object removed after t_fade");
+    assert_eq!(t.x_obj(), None, "object removed after t_fade");
     assert_eq!(b.f(), 0.0);
     println!(
         "removal: largest per-tick force change {:.3} mN",
@@ -195,10 +197,10 @@ fn removal_out_of_contact_is_immediate_and_placement_in_front_is_immediate() {
     let mut b = Bench::new();
     b.set_x(0.005);
     b.tick(Some(0.010), 1);
-    assert_eq!(b.core.telemetry().x_obj, Some(Pos::from_raw(10_000)));
+    assert_eq!(b.core.telemetry().x_obj(), Some(Pos::from_raw(10_000)));
     assert!(!b.core.telemetry().transition);
     b.tick(None, 2);
-    assert_eq!(b.core.telemetry().x_obj, None);
+    assert_eq!(b.core.telemetry().x_obj(), None);
     assert!(!b.core.telemetry().transition);
 }
 
@@ -285,8 +287,8 @@ fn task_is_consistent_with_the_model() {
             -t.f_m_un
         );
         if let Some(Packet::MasterToHost(m)) = out.tx {
-            assert_eq!(m.x_task, t.x_proxy);
-            assert_eq!(m.f_task, t.f_task);
+            assert_eq!(m.x_task, t.x_proxy());
+            assert_eq!(m.f_task, t.f_task());
         }
     }
 }
@@ -350,7 +352,7 @@ fn a_new_session_removes_the_old_rendering_smoothly() {
     b.settle(Some(0.010), 1);
     let mut prev = b.f();
     let mut max_step = 0.0f64;
-    let out = b.hello(Architecture::ModelMediated, default_master_params());
+    let out = b.hello(Architecture::ModelMediated, MASTER_PARAMS);
     assert!(matches!(out.tx, Some(Packet::HelloAck(a)) if a.accepted));
     for k in 0..700 {
         if k < 100 {
@@ -408,7 +410,7 @@ fn version_mismatch_is_a_safe_state() {
         Ok(Packet::Hello(Hello {
             version: PROTOCOL_VERSION + 6,
             architecture: Architecture::ModelMediated,
-            params: default_master_params(),
+            params: MASTER_PARAMS,
         })),
     ] {
         let mut b = Bench::new();
@@ -434,7 +436,7 @@ fn version_mismatch_is_a_safe_state() {
         assert_eq!(safe_status, 2, "one SafeState status per second");
         assert!(b.core.telemetry().safe);
         // A Hello with our version leaves the safe state.
-        let out = b.hello(Architecture::ModelMediated, default_master_params());
+        let out = b.hello(Architecture::ModelMediated, MASTER_PARAMS);
         assert!(matches!(out.tx, Some(Packet::HelloAck(a)) if a.accepted));
         assert!(!b.core.telemetry().safe);
     }
@@ -442,7 +444,7 @@ fn version_mismatch_is_a_safe_state() {
 
 #[test]
 fn force_and_torque_limits_hold() {
-    let mut p = default_master_params();
+    let mut p = MASTER_PARAMS;
     p.f_max = Force::from_si(5.0);
     let mut b = Bench::with(Architecture::ModelMediated, p);
     b.tick(Some(0.010), 1);
@@ -465,7 +467,7 @@ fn force_and_torque_limits_hold() {
         ..BoardConfig::default()
     };
     let mut core = MasterCore::new(&cfg, Linear1Dof::new(Axis::Y, 1));
-    let mut p = default_master_params();
+    let mut p = MASTER_PARAMS;
     p.f_max = Force::MAX;
     let hello = Packet::Hello(Hello {
         version: PROTOCOL_VERSION,
@@ -496,15 +498,15 @@ fn force_and_torque_limits_hold() {
         assert!(out.torques[0].abs() <= 500_000, "torque limit 0.5");
     }
     assert_eq!(core.telemetry().f_m_un, -20_000_000);
-    assert_eq!(core.telemetry().torques[0], -500_000);
+    assert_eq!(core.telemetry().torques_unm[0], -500_000);
 }
 
 #[test]
 fn baselines_render_their_couplings() {
-    let mut p = default_master_params();
-    p.kp_pp = 1_000_000; // 1000 N/m
-    p.kv_pp = 5_000; // 5 Ns/m
-    p.alpha_milli = 100;
+    let mut p = MASTER_PARAMS;
+    p.kp_pp = Stiffness::from_si(1000.0);
+    p.kv_pp = Damping::from_si(5.0);
+    p.alpha = Scale::from_si(0.1);
     let mut b = Bench::with(Architecture::PositionPosition, p);
     b.set_x(0.004);
     for k in 0..400u16 {
@@ -561,7 +563,7 @@ fn after_a_restart_backing_off_the_old_wall_releases_the_hand() {
     b.tick(Some(0.010), 1);
     b.set_x(0.013);
     b.settle(Some(0.010), 1);
-    b.hello(Architecture::ModelMediated, default_master_params());
+    b.hello(Architecture::ModelMediated, MASTER_PARAMS);
     // No packets of the new session yet: only the old force, fading.
     for k in 1..=100 {
         b.set_x(0.013 - 0.00004 * k as f64); // back off 4 mm in 100 ms

@@ -4,19 +4,15 @@
 //!   encoders ([`firmware::Encoders`]), three PWM channels and direction
 //!   pins (embedded-hal 1.0 `SetDutyCycle` and `OutputPin`, driven by the
 //!   firmware's own [`PwmDirMotors`]) and a serial port (embedded-io
-//!   `Read + ReadReady + Write`) backed by in-memory byte queues.
+//!   `Read + ReadReady + Write`, [`firmware::emulated::MemSerial`]).
 //! - Slave board: there is no slave firmware; [`SlaveBoard`] is the robot's
 //!   side of the host link: it answers `Hello`, applies each
 //!   `SlaveCommand.force` to the arm and sends a `SlaveState` every tick.
 
-use core::convert::Infallible;
-use std::collections::VecDeque;
-
-use embedded_io::{ErrorType as IoErrorType, Read, ReadReady, Write};
 use firmware::board::duty_to_torque;
-use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
+use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm, MemSerial};
 use firmware::{Board, BoardConfig, MasterCore, Phantom, PwmDirMotors};
-use protocol::frame::{encode_array, Decoder};
+use protocol::frame::{Decoder, Frame};
 use protocol::{DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION};
 
 use crate::plant::SlaveArm;
@@ -24,43 +20,13 @@ use crate::plant::SlaveArm;
 /// PWM resolution of the emulated motor drivers (an 84 MHz timer at 20 kHz).
 pub const PWM_MAX_DUTY: u16 = 4200;
 
-/// A serial port: bytes the host sent wait in `rx`, bytes the board wrote
-/// collect in `tx`.
-#[derive(Debug, Clone, Default)]
-pub struct SimSerial {
-    pub rx: VecDeque<u8>,
-    pub tx: Vec<u8>,
-}
+/// Bytes each way the emulated UART holds: far more than one period
+/// brings (the firmware reads at most 256 a tick, hil-sim drains `tx` every
+/// tick), so no run overruns it.
+pub const SIM_SERIAL_BYTES: usize = 8192;
 
-impl IoErrorType for SimSerial {
-    type Error = Infallible;
-}
-
-impl Read for SimSerial {
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Infallible> {
-        let n = buf.len().min(self.rx.len());
-        for (b, v) in buf.iter_mut().zip(self.rx.drain(..n)) {
-            *b = v;
-        }
-        Ok(n)
-    }
-}
-
-impl ReadReady for SimSerial {
-    fn read_ready(&mut self) -> Result<bool, Infallible> {
-        Ok(!self.rx.is_empty())
-    }
-}
-
-impl Write for SimSerial {
-    fn write(&mut self, buf: &[u8]) -> Result<usize, Infallible> {
-        self.tx.extend_from_slice(buf);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> Result<(), Infallible> {
-        Ok(())
-    }
-}
+/// The master board's serial port, in memory.
+pub type SimSerial = MemSerial<SIM_SERIAL_BYTES>;
 
 pub type SimMotors = PwmDirMotors<EmulatedPwm, EmulatedPin>;
 
@@ -69,20 +35,16 @@ pub type SimMasterBoard = Board<Phantom, EmulatedEncoders, SimMotors, SimSerial>
 
 /// Full-duty torque of each joint, uNm (what the firmware core also uses).
 pub fn torque_limits_unm(cfg: &BoardConfig) -> [u32; 3] {
-    let mut l = [0u32; 3];
-    for (o, &t) in l.iter_mut().zip(cfg.torque_limit.iter()) {
-        *o = (t.abs() as f64 * 1e6).round().min(u32::MAX as f64) as u32;
-    }
-    l
+    cfg.torque_limits_unm()
 }
 
 /// The firmware's board with the PHANToM kinematics of `cfg`.
 pub fn master_board(cfg: &BoardConfig) -> SimMasterBoard {
     let core = MasterCore::new(cfg, Phantom::new(cfg));
-    let motors = PwmDirMotors::new(
+    let motors = PwmDirMotors::from_config(
         [EmulatedPwm::new(PWM_MAX_DUTY); 3],
         [EmulatedPin::default(); 3],
-        torque_limits_unm(cfg),
+        cfg,
     );
     Board::new(
         core,
@@ -174,8 +136,8 @@ impl SlaveBoard {
                     firmware: SLAVE_FIRMWARE,
                     accepted: true,
                 });
-                let (f, n) = encode_array(&ack);
-                out.extend_from_slice(&f[..n]);
+                let f = Frame::encode(&ack);
+                out.extend_from_slice(f.as_bytes());
             }
             Packet::SlaveCommand(c) if self.session => {
                 self.commands += 1;
@@ -211,8 +173,8 @@ impl SlaveBoard {
                 f_sensor: Force::from_si(f_sensor),
             });
             self.seq = self.seq.wrapping_add(1);
-            let (f, n) = encode_array(&st);
-            out.extend_from_slice(&f[..n]);
+            let f = Frame::encode(&st);
+            out.extend_from_slice(f.as_bytes());
         }
         f_sensor
     }
@@ -225,8 +187,8 @@ mod tests {
     use protocol::{Architecture, Hello, SlaveCommand};
 
     fn frame(p: &Packet) -> Vec<u8> {
-        let (f, n) = encode_array(p);
-        f[..n].to_vec()
+        let f = Frame::encode(p);
+        f.as_bytes().to_vec()
     }
 
     fn decode(bytes: &[u8]) -> Vec<Packet> {
@@ -257,7 +219,7 @@ mod tests {
         let hello = Packet::Hello(Hello {
             version: PROTOCOL_VERSION,
             architecture: Architecture::ModelMediated,
-            params: firmware::core::default_master_params(),
+            params: protocol::defaults::MASTER_PARAMS,
         });
         board.receive(1000, &frame(&hello), &mut arm, &mut out);
         match decode(&out).as_slice() {

@@ -6,7 +6,7 @@
 //! engine in memory; the real-time runner ([`crate::realtime`]) connects
 //! them to `mmt-host` over pseudo-terminals. The host side is theirs.
 
-use firmware::core::Telemetry;
+use firmware::master::Telemetry;
 use firmware::BoardConfig;
 
 use crate::boards::{master_board, motor_torques, torque_limits_unm, SimMasterBoard, SlaveBoard};
@@ -64,12 +64,15 @@ impl Rig {
     pub fn master_tick(&mut self, now_us: u64, t: f64, rx: &[u8]) -> Result<Vec<u8>, SimError> {
         self.master.update_joints().map_err(|e| workspace(e, t))?;
         self.board.encoders_mut().counts = self.master.encoder_counts();
-        self.board.serial_mut().rx.extend(rx.iter().copied());
+        self.board.serial_mut().rx.push(rx);
         // The emulated parts are infallible.
         let _ = self.board.tick(now_us as u32);
         self.master
             .set_torques(motor_torques(&mut self.board, self.limits_unm));
-        Ok(std::mem::take(&mut self.board.serial_mut().tx))
+        let serial = self.board.serial_mut();
+        let tx = serial.tx.as_slice().to_vec();
+        serial.tx.clear();
+        Ok(tx)
     }
 
     /// One slave board tick: command watchdog, sensor sample, state frame
@@ -100,15 +103,15 @@ impl Rig {
             x_m: master.x,
             v_m: master.v,
             f_m: master.f_motor,
-            x_proxy: tel.x_proxy.to_si(),
-            x_obj_master: tel.x_obj.map(|p| p.to_si()),
+            x_proxy: tel.x_proxy().to_si(),
+            x_obj_master: tel.x_obj().map(|p| p.to_si()),
             x_s: arm.x,
             v_s: arm.v,
             f_e: self.env.force(arm.x_tool, arm.v_tool),
             f_sensor,
             x_env: self.env.surface(),
-            x_task: tel.x_proxy.to_si(),
-            f_task: tel.f_task.to_si(),
+            x_task: tel.x_proxy().to_si(),
+            f_task: tel.f_task().to_si(),
             f_cmd: arm.f_cmd,
             watchdog: tel.watchdog,
             ..Sample::default()
