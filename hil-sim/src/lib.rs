@@ -12,4 +12,5 @@ pub mod report;
 pub mod rig;
 pub mod runner;
 pub mod scenario;
+pub mod sweep;
 pub mod trace;

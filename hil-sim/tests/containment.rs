@@ -102,13 +102,12 @@ fn run_all(points: &[Point]) -> Vec<Metrics> {
 /// physics of the slave's actuator limit rules it out (see below).
 fn assert_contained(p: &Point, m: &Metrics, stable_required: bool) {
     let dx0 = 0.004;
-    assert_eq!(m.detections, m.objects_touched, "detections {p:?}: {m:?}");
-    assert_eq!(m.objects_touched, 1, "surfaces touched {p:?}");
+    assert_eq!(m.detections, m.real_contacts, "detections {p:?}: {m:?}");
+    assert_eq!(m.real_contacts, 1, "contacts needing a model {p:?}");
     assert_eq!(m.removals, m.objects_removed, "removals {p:?}: {m:?}");
     assert_eq!(m.objects_removed, 1, "objects removed {p:?}");
-    for off in &m.detection_offset {
-        assert!(off.abs() < dx0, "detection {off} m off the surface {p:?}");
-    }
+    let off = m.detection_surface_error.expect("a detection on the wall");
+    assert!(off < dx0, "detection {off} m off the surface {p:?}");
     let fsf = m
         .free_space_force_rms
         .expect("free motion after the removal");
