@@ -651,7 +651,7 @@ impl Engine {
             };
             let h = HostToMaster {
                 seq: self.master.next_seq(),
-                t_echo_us: m.pkt.t_master_us,
+                t_echo_us: m.pkt.t_master_us & protocol::ECHO_MASK,
                 model,
                 jump_epoch: self.core.jump_epoch(),
                 x_s,

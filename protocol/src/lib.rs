@@ -17,10 +17,15 @@ pub mod units;
 use core::fmt;
 use core::str::FromStr;
 use serde::{Deserialize, Serialize};
-pub use units::{Damping, Force, Millis, Pos, Scale, Stiffness, Vel};
+pub use units::{
+    Damping, Force, Millis, Pos, Scale, SpringStiffness, Stiffness, Vel, SPRING_K_MAX,
+};
 
 /// Protocol version carried in every handshake; bump on any wire change.
-pub const PROTOCOL_VERSION: u16 = 2;
+pub const PROTOCOL_VERSION: u16 = 3;
+
+/// Bits of the master clock echoed in `HostToMaster::t_echo_us`.
+pub const ECHO_MASK: u32 = (1 << 28) - 1;
 
 /// Largest framed size (COBS, CRC and delimiter included) of any periodic
 /// packet; 1 kHz * 32 B * 10 bit = 320 kbit/s, under 70% of 460800 baud.
@@ -97,14 +102,19 @@ impl FromStr for Architecture {
     }
 }
 
-/// The environment model: a rigid wall at `x_obj`, or no object at all.
-/// "No object" is its own variant, never a magic position.
+/// The environment model: a rigid wall at `x_obj`, a spring whose force
+/// `k (x - x_obj)` starts at `x_obj` (DESIGN.md section 11), or no object at
+/// all. "No object" is its own variant, never a magic position.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum Model {
     #[default]
     NoObject,
     Wall {
         x_obj: Pos,
+    },
+    Spring {
+        x_obj: Pos,
+        k: SpringStiffness,
     },
 }
 
@@ -183,8 +193,11 @@ pub struct MasterToHost {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct HostToMaster {
     pub seq: u16,
-    /// `t_master_us` of the newest master packet the host has acted on;
-    /// `now - t_echo_us` on the master is the round trip.
+    /// Low 28 bits ([`ECHO_MASK`]) of the `t_master_us` of the newest
+    /// master packet the host has acted on; `(now - t_echo_us) & ECHO_MASK`
+    /// on the master is the round trip. 28 bits (a 268 s wrap, far above
+    /// any round trip) keep the varint at 4 bytes, which makes room for a
+    /// spring model within 32 framed bytes.
     pub t_echo_us: u32,
     /// Slave-side model (paper eq. 2 and section 4.1).
     pub model: Model,

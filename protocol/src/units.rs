@@ -215,6 +215,69 @@ wire_param!(
     Scale, u16, "u16", 1e3, "1/1000"
 );
 
+/// Stiffness of a spring model, newtons per metre, `0..=SPRING_K_MAX`.
+///
+/// Limited to 14 bits so its varint takes at most 2 bytes and a
+/// `HostToMaster` with a spring still frames within 32 bytes; anything
+/// stiffer than 16 kN/m is far above what a haptic master renders and is a
+/// wall model (DESIGN.md section 11).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
+)]
+#[serde(try_from = "u16", into = "u16")]
+pub struct SpringStiffness(u16);
+
+/// Largest [`SpringStiffness`], N/m.
+pub const SPRING_K_MAX: u16 = (1 << 14) - 1;
+
+impl SpringStiffness {
+    /// Wire units per SI unit.
+    pub const PER_SI: f64 = 1.0;
+    pub const ZERO: Self = Self(0);
+    pub const MAX: Self = Self(SPRING_K_MAX);
+
+    /// From raw N/m, saturating to the range.
+    pub const fn from_raw(raw: u16) -> Self {
+        if raw > SPRING_K_MAX {
+            Self(SPRING_K_MAX)
+        } else {
+            Self(raw)
+        }
+    }
+
+    /// Raw wire units (N/m).
+    pub const fn raw(self) -> u16 {
+        self.0
+    }
+
+    /// From SI (N/m), rounded to nearest and saturated (NaN gives zero).
+    pub fn from_si(si: f64) -> Self {
+        Self(si_to_unsigned(si, Self::PER_SI, SPRING_K_MAX as u32) as u16)
+    }
+
+    /// To SI (N/m).
+    pub fn to_si(self) -> f64 {
+        self.0 as f64
+    }
+}
+
+impl TryFrom<u16> for SpringStiffness {
+    type Error = OutOfRange;
+    fn try_from(raw: u16) -> Result<Self, OutOfRange> {
+        if raw <= SPRING_K_MAX {
+            Ok(Self(raw))
+        } else {
+            Err(OutOfRange(raw as i32))
+        }
+    }
+}
+
+impl From<SpringStiffness> for u16 {
+    fn from(v: SpringStiffness) -> u16 {
+        v.0
+    }
+}
+
 impl Millis {
     /// The same duration in microseconds (exact).
     pub const fn to_us(self) -> u32 {
@@ -234,6 +297,20 @@ mod tests {
         }
         assert_eq!(Force::from_si(1.2345).raw(), 1235);
         assert_eq!(Force::from_si(-1.2345).raw(), -1235);
+    }
+
+    #[test]
+    fn spring_stiffness_saturates_to_two_varint_bytes_and_refuses_more_on_decode() {
+        assert_eq!(SpringStiffness::from_si(600.4).raw(), 600);
+        assert_eq!(SpringStiffness::from_si(1e9), SpringStiffness::MAX);
+        assert_eq!(SpringStiffness::from_si(-5.0), SpringStiffness::ZERO);
+        assert_eq!(SpringStiffness::from_raw(u16::MAX), SpringStiffness::MAX);
+        assert!(SpringStiffness::try_from(SPRING_K_MAX + 1).is_err());
+        let mut buf = [0u8; 4];
+        let n = postcard::to_slice(&SpringStiffness::MAX, &mut buf)
+            .unwrap()
+            .len();
+        assert_eq!(n, 2);
     }
 
     #[test]

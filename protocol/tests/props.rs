@@ -24,7 +24,11 @@ fn arch() -> impl Strategy<Value = Architecture> {
 fn model() -> impl Strategy<Value = Model> {
     prop_oneof![
         Just(Model::NoObject),
-        pos().prop_map(|x_obj| Model::Wall { x_obj })
+        pos().prop_map(|x_obj| Model::Wall { x_obj }),
+        (pos(), 0..=SPRING_K_MAX).prop_map(|(x_obj, k)| Model::Spring {
+            x_obj,
+            k: SpringStiffness::from_raw(k),
+        })
     ]
 }
 fn device() -> impl Strategy<Value = DeviceKind> {
@@ -104,7 +108,7 @@ fn packet() -> impl Strategy<Value = Packet> {
             ),
         (
             any::<u16>(),
-            any::<u32>(),
+            0..=ECHO_MASK,
             model(),
             any::<u8>(),
             pos(),

@@ -22,15 +22,23 @@ fn extremes() -> Vec<Packet> {
                     v_m: vel,
                     architecture: Architecture::PositionForce,
                 }));
-                v.push(Packet::HostToMaster(HostToMaster {
-                    seq,
-                    t_echo_us: t,
-                    model: Model::Wall { x_obj: p },
-                    jump_epoch: u8::MAX,
-                    x_s: p,
-                    v_s: vel,
-                    f_e: f,
-                }));
+                for model in [
+                    Model::Wall { x_obj: p },
+                    Model::Spring {
+                        x_obj: p,
+                        k: SpringStiffness::MAX,
+                    },
+                ] {
+                    v.push(Packet::HostToMaster(HostToMaster {
+                        seq,
+                        t_echo_us: t & ECHO_MASK,
+                        model,
+                        jump_epoch: u8::MAX,
+                        x_s: p,
+                        v_s: vel,
+                        f_e: f,
+                    }));
+                }
                 v.push(Packet::SlaveCommand(SlaveCommand {
                     seq,
                     t_host_us: t,

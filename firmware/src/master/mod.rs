@@ -136,7 +136,9 @@ pub struct MasterCore<K: Kinematics> {
 fn target_nm(model: &Model) -> Option<i32> {
     match *model {
         Model::NoObject => None,
-        Model::Wall { x_obj } => Some(x_obj.raw().saturating_mul(1000)),
+        Model::Wall { x_obj } | Model::Spring { x_obj, .. } => {
+            Some(x_obj.raw().saturating_mul(1000))
+        }
     }
 }
 

@@ -97,7 +97,7 @@ impl Session {
         match self.rx_seq.observe(h.seq) {
             SeqEvent::InOrder | SeqEvent::Gap { .. } => {
                 self.pending = Some(h);
-                let rtt = now_us.wrapping_sub(h.t_echo_us);
+                let rtt = now_us.wrapping_sub(h.t_echo_us) & protocol::ECHO_MASK;
                 self.rtt_us = (rtt < RTT_MAX_US).then_some(rtt);
                 true
             }

@@ -211,7 +211,7 @@ impl RefMaster {
             self.f_e = h.f_e.to_si();
             let target = match h.model {
                 Model::NoObject => None,
-                Model::Wall { x_obj } => Some(x_obj.to_si()),
+                Model::Wall { x_obj } | Model::Spring { x_obj, .. } => Some(x_obj.to_si()),
             };
             let jump =
                 self.epoch != Some(h.jump_epoch) || target.is_some() != self.target.is_some();
