@@ -56,6 +56,27 @@ pub struct Config {
     /// Position uncertainty `dx0` of the jumps and the grey zone, m.
     pub dx0: f64,
 
+    // Model structure (DESIGN.md section 11, beyond the paper).
+    /// `wall` (the paper's rigid wall), `spring` (a spring estimated online)
+    /// or `auto` (per contact: wall above the threshold, spring below).
+    pub model: ModelChoice,
+    /// Forgetting factor of the stiffness estimator per update, (0.9, 1].
+    pub spring_forgetting: f64,
+    /// Smallest tool motion between two estimator updates (excitation), m.
+    pub spring_min_step: f64,
+    /// Stiffness of the tool mount in series with the object, N/m (the
+    /// estimate is the object's own stiffness); 0 = rigid mount.
+    pub tool_mount_stiffness: f64,
+    /// The estimate is trusted (and the model structure chosen) when its
+    /// standard deviation is below this fraction of the estimate.
+    pub spring_confidence: f64,
+    /// Fraction of `kp_m` above which `auto` takes the object for a wall.
+    pub auto_threshold: f64,
+    /// Hysteresis of that choice between contacts, as a fraction of the
+    /// threshold: from a wall, a spring needs `k < (1 - h) threshold`;
+    /// from a spring, a wall needs `k > (1 + h) threshold`.
+    pub auto_hysteresis: f64,
+
     // Task execution (paper 2.5, 4.3).
     /// Grey-zone slope `K_task`, N/m.
     pub k_task: f64,
@@ -130,6 +151,16 @@ impl Default for Config {
             // Longer than half a period of the tool ringing on its mount.
             redetect_confirm_ms: 20.0,
             dx0: 0.004,
+            model: ModelChoice::Wall,
+            // About 0.2 s of memory when every tick updates.
+            spring_forgetting: 0.995,
+            spring_min_step: 20e-6,
+            // DESIGN.md section 5: the tool on a 10 kN/m mount.
+            tool_mount_stiffness: 10_000.0,
+            spring_confidence: 0.03,
+            // What the master can render: the proxy stiffness Kp_m.
+            auto_threshold: 1.0,
+            auto_hysteresis: 0.2,
             k_task: 250.0,
             kp_s: 2000.0,
             kv_s: 10.0,
@@ -283,6 +314,31 @@ impl Config {
             "ms",
         )?;
 
+        within(
+            "spring_forgetting",
+            self.spring_forgetting,
+            0.9,
+            1.0,
+            "",
+        )?;
+        within("spring_min_step", self.spring_min_step, 0.0, 0.01, "m")?;
+        within(
+            "tool_mount_stiffness",
+            self.tool_mount_stiffness,
+            0.0,
+            1.0e9,
+            "N/m",
+        )?;
+        within(
+            "spring_confidence",
+            self.spring_confidence,
+            0.001,
+            1.0,
+            "",
+        )?;
+        within("auto_threshold", self.auto_threshold, 0.01, 100.0, "")?;
+        within("auto_hysteresis", self.auto_hysteresis, 0.0, 0.9, "")?;
+
         non_negative("k_task", self.k_task)?;
         non_negative("kp_s", self.kp_s)?;
         non_negative("kv_s", self.kv_s)?;
@@ -331,6 +387,11 @@ impl Config {
         2.0 * std::f64::consts::PI * self.lambda_hz
     }
 
+    /// Stiffness above which `auto` takes an object for a wall, N/m.
+    pub fn auto_threshold_n_per_m(&self) -> f64 {
+        self.auto_threshold * self.kp_m
+    }
+
     /// One-way delay master -> host, us.
     pub fn delay_up_us(&self) -> u64 {
         ms_to_us(self.delay_ms_up)
@@ -364,6 +425,20 @@ fn ms_to_us(ms: f64) -> u64 {
     } else {
         0
     }
+}
+
+/// The environment model the slave estimates (DESIGN.md section 11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelChoice {
+    /// A rigid wall at `x_obj` (the paper's model).
+    #[default]
+    Wall,
+    /// A spring `k (x - x_obj)`, stiffness and surface estimated online.
+    Spring,
+    /// Per contact: a wall when the stiffness estimate is above
+    /// `auto_threshold * kp_m`, a spring below, with hysteresis.
+    Auto,
 }
 
 /// The architecture as its name in TOML (DESIGN.md section 8); the names

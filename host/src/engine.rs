@@ -34,7 +34,7 @@ use protocol::frame::{DecodeStats, Decoder, Frame, FrameError};
 use protocol::seq::{SeqEvent, SeqStats, SeqTracker};
 use protocol::{
     DeviceKind, Force, Hello, HelloAck, HostToMaster, MasterToHost, Model, Packet, Pos,
-    SlaveCommand, SlaveState, Status, Vel, PROTOCOL_VERSION,
+    SlaveCommand, SlaveState, SpringStiffness, Status, Vel, PROTOCOL_VERSION,
 };
 
 use crate::config::Config;
@@ -643,11 +643,16 @@ impl Engine {
                 .map_or((Pos::ZERO, Vel::ZERO, Force::ZERO), |s| {
                     (s.pkt.x_s, s.pkt.v_s, s.pkt.f_sensor)
                 });
-            let model = match self.core.model() {
-                Some(x) => Model::Wall {
+            let model = match (self.core.model(), self.core.spring_k()) {
+                // DESIGN.md section 11: the spring estimated on the slave.
+                (Some(x), Some(k)) => Model::Spring {
+                    x_obj: Pos::from_si(x),
+                    k: SpringStiffness::from_si(k),
+                },
+                (Some(x), None) => Model::Wall {
                     x_obj: Pos::from_si(x),
                 },
-                None => Model::NoObject,
+                (None, _) => Model::NoObject,
             };
             let h = HostToMaster {
                 seq: self.master.next_seq(),

@@ -5,6 +5,7 @@
 //! - [`slave`]: the slave controller as a pure core;
 //! - [`contact`]: its contact detector (inertia, noise, hysteresis, onset);
 //! - [`stiffness`]: online least-squares estimate of a spring model;
+//! - [`selection`]: per-contact choice of wall or spring (DESIGN.md 11);
 //! - [`delay`]: the artificial one-way delay (`T_d`);
 //! - [`engine`]: the whole host without ports (framing, handshake,
 //!   counters, delay lines, controller, log row), shared by `mmt-host` and
@@ -24,6 +25,7 @@ pub mod link;
 pub mod log;
 pub mod net;
 pub mod pacing;
+pub mod selection;
 pub mod site;
 pub mod slave;
 pub mod stiffness;

@@ -22,6 +22,7 @@ use protocol::{Architecture, Force, Pos};
 
 use crate::config::Config;
 use crate::contact::{ContactDetector, ContactSettings};
+use crate::selection::{Choice, ModelSelector};
 
 pub use filter::Biquad;
 
@@ -65,6 +66,9 @@ pub enum Jump {
     Detection,
     /// The expected object is gone: no object.
     Removal,
+    /// The object's model changed structure, wall to spring (DESIGN.md
+    /// section 11): a jump for the master, but the same object.
+    Structure,
 }
 
 /// Which law produced the command.
@@ -86,6 +90,11 @@ pub struct SlaveOutput {
     pub f_cmd: f64,
     /// Slave model `x_obj`, m; `None` = no object.
     pub model: Option<f64>,
+    /// Stiffness of the model, N/m, when it is a spring (DESIGN.md section
+    /// 11); `None` = a wall (or no object).
+    pub spring_k: Option<f64>,
+    /// Newest online stiffness estimate, N/m (`model` = `spring` or `auto`).
+    pub k_estimate: Option<f64>,
     /// Incremented (wrapping) on every jump.
     pub jump_epoch: u8,
     /// Force mode (paper 2.5 grey zone) this tick.
@@ -100,6 +109,8 @@ pub struct SlaveOutput {
     /// Jumps so far.
     pub detections: u32,
     pub removals: u32,
+    /// Changes of model structure (wall to spring) so far.
+    pub structure_changes: u32,
     /// The jump of this tick, if any.
     pub jump: Option<Jump>,
     /// The law in charge.
@@ -118,9 +129,12 @@ pub struct SlaveCore {
     /// `(dt, 1 - exp(-lambda dt))` of the last tick (eq. 2 discretised).
     adjust_gain: (f64, f64),
     model: Option<f64>,
+    /// Structure of the model and the spring estimate (DESIGN.md 11).
+    selector: ModelSelector,
     jump_epoch: u8,
     detections: u32,
     removals: u32,
+    structure_changes: u32,
     last_jump_t: Option<f64>,
     mode: Mode,
     hold_pos: f64,
@@ -205,9 +219,11 @@ impl SlaveCore {
             contact_for: 0.0,
             adjust_gain: (NOMINAL_DT, 1.0 - (-p.lambda * NOMINAL_DT).exp()),
             model: None,
+            selector: ModelSelector::new(cfg),
             jump_epoch: 0,
             detections: 0,
             removals: 0,
+            structure_changes: 0,
             last_jump_t: None,
             mode: Mode::Position,
             hold_pos: 0.0,
@@ -224,6 +240,11 @@ impl SlaveCore {
     /// Current slave model, `None` = no object.
     pub fn model(&self) -> Option<f64> {
         self.model
+    }
+
+    /// Stiffness of the current model, N/m, when it is a spring.
+    pub fn spring_k(&self) -> Option<f64> {
+        self.model.and(self.selector.spring()).map(|e| e.k)
     }
 
     /// Current jump epoch.
@@ -255,6 +276,7 @@ impl SlaveCore {
 
         let firm = contact.f_contact >= contact.threshold;
         let jump = self.estimate(input.t, dt, x_s, (in_contact, firm), contact.x_onset);
+        let jump = jump.or_else(|| self.select(input.t, x_s, firm, contact.f_contact));
 
         // Task execution: pick the law and its position command.
         let mut discontinuity = false;
@@ -329,6 +351,8 @@ impl SlaveCore {
         SlaveOutput {
             f_cmd,
             model: self.model,
+            spring_k: self.spring_k(),
+            k_estimate: self.selector.k_estimate(),
             jump_epoch: self.jump_epoch,
             force_mode: mode == Mode::Force,
             x_cmd,
@@ -336,6 +360,7 @@ impl SlaveCore {
             in_contact,
             detections: self.detections,
             removals: self.removals,
+            structure_changes: self.structure_changes,
             jump,
             mode,
         }
@@ -381,6 +406,8 @@ impl SlaveCore {
         let jump = match (in_contact, self.model) {
             (true, None) => Some(Jump::Detection),
             (true, Some(x_obj)) if new_contact && x_s < x_obj - dx0 => Some(Jump::Detection),
+            // A spring's surface is its estimate (see `select`), not eq. 2.
+            (true, Some(_)) if self.selector.spring().is_some() => None,
             (true, Some(x_obj)) if firm => {
                 if self.adjust_gain.0 != dt {
                     self.adjust_gain = (dt, 1.0 - (-self.p.lambda * dt).exp());
@@ -396,17 +423,43 @@ impl SlaveCore {
         match jump {
             Some(Jump::Detection) => {
                 self.model = Some(x_onset);
+                self.selector.on_detection(x_onset);
                 self.detections = self.detections.wrapping_add(1);
             }
             Some(Jump::Removal) => {
                 self.model = None;
+                self.selector.on_removal();
                 self.removals = self.removals.wrapping_add(1);
             }
-            None => return None,
+            Some(Jump::Structure) | None => return None,
         }
+        self.mark_jump(t);
+        jump
+    }
+
+    fn mark_jump(&mut self, t: f64) {
         self.jump_epoch = self.jump_epoch.wrapping_add(1);
         self.last_jump_t = Some(t);
-        jump
+    }
+
+    /// Model structure and spring estimate (DESIGN.md section 11): in firm
+    /// contact the contact force and the arm position update the recursive
+    /// least-squares estimate (Ljung and Soderstrom 1983, with forgetting),
+    /// which chooses the structure once per object; while a spring, the
+    /// model surface is the estimate's. Wall to spring is a jump.
+    fn select(&mut self, t: f64, x_s: f64, firm: bool, f_contact: f64) -> Option<Jump> {
+        if !(firm && self.model.is_some()) {
+            return None;
+        }
+        let choice = self.selector.update(x_s, f_contact);
+        if let Some(e) = self.selector.spring() {
+            self.model = Some(e.x_obj);
+        }
+        (choice == Choice::BecameSpring).then(|| {
+            self.structure_changes = self.structure_changes.wrapping_add(1);
+            self.mark_jump(t);
+            Jump::Structure
+        })
     }
 
     /// Task-execution measures at a jump (paper 4.3).
@@ -419,12 +472,15 @@ impl SlaveCore {
             Jump::Detection if self.p.detection_force_offset => {
                 self.task_force_offset = Fade::start(f_e - m.f_task, self.p.t_fade)
             }
-            Jump::Detection => {}
+            Jump::Detection | Jump::Structure => {}
         }
     }
 
     /// Model-mediated task execution (paper 2.5): grey-zone switch, position
-    /// PD or natural admittance.
+    /// PD or natural admittance. The same grey zone serves a spring model:
+    /// the master's task lies on the spring (`F_task` its force at
+    /// `x_task`), so a task the model puts in contact is executed in force
+    /// mode with that `F_task` (DESIGN.md section 11).
     fn model_mediated(&self, m: &MasterSample, x_s: f64, v_s: f64, f_e: f64) -> (Mode, f64, f64) {
         let p = &self.p;
         let force_mode = match self.model {

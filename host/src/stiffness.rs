@@ -152,6 +152,13 @@ impl StiffnessEstimator {
         true
     }
 
+    /// Standard deviation of the stiffness estimate, N/m, for a force noise
+    /// of 1 N rms (the unit-variance scaling of the RLS covariance; a
+    /// quieter sensor makes it conservative).
+    pub fn k_sigma(&self) -> f64 {
+        self.p[0][0].max(0.0).sqrt()
+    }
+
     /// The estimate; `None` until the stiffness is positive.
     pub fn estimate(&self) -> Option<SpringEstimate> {
         let [k, c] = self.theta;

@@ -1,0 +1,148 @@
+//! Choice of the model structure per contact (DESIGN.md section 11, beyond
+//! the paper's section 5 and conclusion): a rigid wall (the paper's model)
+//! or a spring `k (x - x_obj)` estimated online by recursive least squares
+//! with forgetting ([`crate::stiffness`], Ljung and Soderstrom 1983).
+//!
+//! Every contact begins as the paper's wall (placed by the detection). Once
+//! the stiffness estimate is trusted (its standard deviation below
+//! `spring_confidence` of its value) the structure of that object is chosen
+//! once: `spring` always takes the spring, `auto` takes a wall above
+//! `auto_threshold * Kp_m` (what the master can render) and a spring below,
+//! with hysteresis against the choice of the previous contact. The choice is
+//! not revisited until the next detection, so it never flips during one
+//! contact; the change from wall to spring is a model jump for the master.
+
+use crate::config::{Config, ModelChoice};
+use crate::stiffness::{SpringEstimate, StiffnessEstimator, StiffnessSettings};
+
+/// Fewest estimator updates before the structure is chosen.
+pub const MIN_UPDATES: u32 = 50;
+
+/// What one firm-contact sample did to the structure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Choice {
+    /// Nothing decided or nothing changed.
+    Unchanged,
+    /// The object was just taken for a spring (a change of structure).
+    BecameSpring,
+    /// The object was just confirmed as a wall (no change of structure).
+    StaysWall,
+}
+
+/// Structure selection and the spring estimate of the present object.
+#[derive(Debug, Clone)]
+pub struct ModelSelector {
+    choice: ModelChoice,
+    threshold: f64,
+    hysteresis: f64,
+    confidence: f64,
+    est: StiffnessEstimator,
+    /// Structure of the present object chosen.
+    decided: bool,
+    /// The present object is a spring.
+    spring: bool,
+    /// Whether the previous chosen object was a wall (hysteresis).
+    previous_wall: Option<bool>,
+    /// The latest valid estimate while a spring (kept when a noisy sample
+    /// makes the estimate momentarily invalid).
+    current: Option<SpringEstimate>,
+}
+
+impl ModelSelector {
+    pub fn new(cfg: &Config) -> Self {
+        let mount = if cfg.tool_mount_stiffness > 0.0 {
+            cfg.tool_mount_stiffness
+        } else {
+            f64::INFINITY
+        };
+        ModelSelector {
+            choice: cfg.model,
+            threshold: cfg.auto_threshold_n_per_m(),
+            hysteresis: cfg.auto_hysteresis,
+            confidence: cfg.spring_confidence,
+            est: StiffnessEstimator::new(StiffnessSettings {
+                forgetting: cfg.spring_forgetting,
+                min_step: cfg.spring_min_step,
+                mount_stiffness: mount,
+                ..StiffnessSettings::default()
+            }),
+            decided: cfg.model == ModelChoice::Wall,
+            spring: false,
+            previous_wall: None,
+            current: None,
+        }
+    }
+
+    /// A detection: a new object with its surface at `x_surface`, a wall
+    /// until its structure is chosen; the estimator starts again.
+    pub fn on_detection(&mut self, x_surface: f64) {
+        self.est.reset(x_surface);
+        self.decided = self.choice == ModelChoice::Wall;
+        self.spring = false;
+    }
+
+    /// A removal: no object.
+    pub fn on_removal(&mut self) {
+        self.decided = self.choice == ModelChoice::Wall;
+        self.spring = false;
+    }
+
+    /// One sample in firm contact with the present object: arm position, m,
+    /// and contact force, N. The wall model skips the estimator altogether,
+    /// so the paper's experiments run unchanged.
+    pub fn update(&mut self, x_arm: f64, f: f64) -> Choice {
+        if self.choice == ModelChoice::Wall {
+            return Choice::Unchanged;
+        }
+        self.est.update(x_arm, f);
+        if self.spring {
+            self.current = self.est.estimate().or(self.current);
+        }
+        if self.decided {
+            return Choice::Unchanged;
+        }
+        let Some(e) = self.trusted() else {
+            return Choice::Unchanged;
+        };
+        self.decided = true;
+        let wall = match self.choice {
+            ModelChoice::Spring => false,
+            _ => {
+                let band = match self.previous_wall {
+                    Some(true) => 1.0 - self.hysteresis,
+                    Some(false) => 1.0 + self.hysteresis,
+                    None => 1.0,
+                };
+                e.k > self.threshold * band
+            }
+        };
+        self.previous_wall = Some(wall);
+        self.spring = !wall;
+        self.current = Some(e);
+        if wall {
+            Choice::StaysWall
+        } else {
+            Choice::BecameSpring
+        }
+    }
+
+    /// The estimate once it is trusted.
+    fn trusted(&self) -> Option<SpringEstimate> {
+        self.est
+            .estimate()
+            .filter(|e| e.updates >= MIN_UPDATES && self.est.k_sigma() < self.confidence * e.k)
+    }
+
+    /// The spring model of the present object, when it is one.
+    pub fn spring(&self) -> Option<SpringEstimate> {
+        self.current.filter(|_| self.spring)
+    }
+
+    /// The newest stiffness estimate (any structure), N/m.
+    pub fn k_estimate(&self) -> Option<f64> {
+        (self.choice != ModelChoice::Wall)
+            .then(|| self.est.estimate())
+            .flatten()
+            .map(|e| e.k)
+    }
+}
