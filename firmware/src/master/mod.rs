@@ -130,6 +130,8 @@ pub struct MasterCore<K: Kinematics> {
     centering: Centering,
     out: Outgoing,
     shown: Shown,
+    /// Stiffness of the received spring model, Q16 uN/nm, capped at Kp_m.
+    spring_k_q16: Option<i32>,
 }
 
 /// Received object of a model, nm.
@@ -177,6 +179,7 @@ impl<K: Kinematics> MasterCore<K> {
                 f_m_un: 0,
                 torques_unm: [0; 3],
             },
+            spring_k_q16: None,
         }
     }
 
@@ -286,6 +289,12 @@ impl<K: Kinematics> MasterCore<K> {
             Some(h) => {
                 self.slave = SlaveState::from_host(&h);
                 let target = target_nm(&h.model);
+                self.spring_k_q16 = match h.model {
+                    Model::Spring { k, .. } => {
+                        Some(params::stiffness_q16(k.raw() as u32 * 1000).min(p.kp_m_q16))
+                    }
+                    _ => None,
+                };
                 self.jump.receive(now_us, x_m_nm, h.jump_epoch, target, p);
                 true
             }
@@ -339,6 +348,7 @@ impl<K: Kinematics> MasterCore<K> {
     /// Model `NoObject`, slave at the hand.
     fn reset_model(&mut self) {
         self.jump = JumpRenderer::new();
+        self.spring_k_q16 = None;
         self.slave = SlaveState::at(self.x_m_nm());
     }
 
@@ -390,6 +400,7 @@ impl<K: Kinematics> MasterCore<K> {
             session: params.is_some(),
             architecture: params.map_or(Architecture::ModelMediated, |p| p.arch),
             transition: self.jump.in_transition(),
+            k_model_q16: self.jump.rendered_nm().and(self.spring_k_q16),
             rx_applied,
             rx_dropped,
             rx_lost,

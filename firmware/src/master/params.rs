@@ -27,7 +27,7 @@ pub(crate) struct SessionParams {
 /// Stiffness mN/m -> Q16 uN/nm (`* 65536 / 1e6` = `* 8192 / 125000`),
 /// rounded and saturated. Split so that only 32-bit divisions are needed:
 /// a 64-bit one is a ~1 KB library routine on the M4.
-fn stiffness_q16(mn_per_m: u32) -> i32 {
+pub(crate) fn stiffness_q16(mn_per_m: u32) -> i32 {
     let (q, r) = (mn_per_m / 125_000, mn_per_m % 125_000);
     sat(q as i64 * 8192 + ((r * 8192 + 62_500) / 125_000) as i64)
 }

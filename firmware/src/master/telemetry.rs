@@ -2,7 +2,7 @@
 //! tick's internal units; the wire-unit views round them.
 
 use crate::fixed::div1000_round;
-use protocol::{Architecture, Force, Pos, Vel};
+use protocol::{Architecture, Force, Pos, SpringStiffness, Vel};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Telemetry {
@@ -30,8 +30,12 @@ pub struct Telemetry {
     /// A session is open.
     pub session: bool,
     pub architecture: Architecture,
-    /// A detection or removal transition is being rendered.
+    /// A model jump (detection, removal, change of model structure) is
+    /// being rendered (paper section 4.2).
     pub transition: bool,
+    /// Stiffness rendered now when the rendered object is a spring, Q16
+    /// uN/nm (at most `Kp_m`); `None` for a wall or no object.
+    pub k_model_q16: Option<i32>,
     /// Counters: host packets applied, stale or duplicate dropped, seq gaps.
     pub rx_applied: u32,
     pub rx_dropped: u32,
@@ -66,5 +70,21 @@ impl Telemetry {
 
     pub fn f_task(&self) -> Force {
         Force::from_raw(div1000_round(self.f_task_un))
+    }
+
+    /// Stiffness rendered now, N/m (rounded), when the rendered object is a
+    /// spring; `None` for a wall or no object.
+    pub fn model_stiffness(&self) -> Option<SpringStiffness> {
+        self.k_model_q16.map(|k| {
+            // Q16 uN/nm -> N/m: * 1000 / 65536.
+            let n_per_m = (k.max(0) as i64 * 1000 + (1 << 15)) >> 16;
+            SpringStiffness::from_raw(n_per_m.min(u16::MAX as i64) as u16)
+        })
+    }
+
+    /// A detection, removal or change of model structure is being rendered
+    /// (paper section 4.2).
+    pub fn jump_in_progress(&self) -> bool {
+        self.transition
     }
 }
