@@ -37,12 +37,15 @@ enum Command {
     /// summary.json, report.md, a CSV and a PNG per scenario.
     #[command(
         long_about = "Run every shipped scenario of the paper (DESIGN.md section 4: \
-        fig2a, fig2b, fig2b-unstable, fig2c, fig2d, fig3a-fig3d) in lockstep, in parallel \
-        threads, and write into DIR:\n  \
+        fig2a, fig2b, fig2b-unstable, fig2c, fig2d, fig3a-fig3d) and the runs beyond the \
+        paper (DESIGN.md section 11: fig3b-spring, fig3d-spring, fig2d-auto and soft objects \
+        of 200 and 1500 N/m with the spring model and their wall-only twins) in lockstep, \
+        in parallel threads, and write into DIR:\n  \
         summary.json  an array with one object per scenario: its metrics plus id, \
         architecture, round_trip_delay\n  \
         report.md     the paper's claims, each measured and marked held or not held, \
-        metric definitions, the metrics table and the plots\n  \
+        metric definitions, the metrics table and the plots; then a \"Beyond the \
+        paper\" section with the spring model's targets beside the wall-only runs\n  \
         <id>.csv      every sample of the run, one row per 1 kHz tick\n  \
         <id>.png      (a) position, (b) force against time, (c) force against position\n\n\
         Exits non-zero when a scenario fails to run; claims not held are reported, \
@@ -151,7 +154,8 @@ fn run_one(s: &Scenario, dir: &Path) -> Outcome {
 /// The shipped scenarios `--only` selects, cut to `--duration`.
 fn paper_scenarios(a: &PaperArgs) -> Result<Vec<Scenario>, String> {
     let mut scenarios = Vec::new();
-    for (id, text) in Scenario::builtin() {
+    let beyond = Scenario::beyond().into_iter().map(|(i, t, _)| (i, t));
+    for (id, text) in Scenario::builtin().into_iter().chain(beyond) {
         if !a.only.is_empty() && !a.only.iter().any(|o| o == id) {
             continue;
         }
@@ -161,7 +165,12 @@ fn paper_scenarios(a: &PaperArgs) -> Result<Vec<Scenario>, String> {
         scenarios.push(s);
     }
     if scenarios.is_empty() {
-        let ids: Vec<_> = Scenario::builtin().into_iter().map(|(i, _)| i).collect();
+        let beyond = Scenario::beyond().into_iter().map(|(i, _, _)| i);
+        let ids: Vec<_> = Scenario::builtin()
+            .into_iter()
+            .map(|(i, _)| i)
+            .chain(beyond)
+            .collect();
         return Err(format!(
             "--only matched no scenario; known ids: {}",
             ids.join(", ")
@@ -248,10 +257,12 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
     }
 
     let summary: Vec<&Metrics> = ok.iter().map(|(_, m)| m).collect();
+
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     let summary_path = a.out.join("summary.json");
     std::fs::write(&summary_path, json + "\n")
         .map_err(|e| format!("writing {}: {e}", summary_path.display()))?;
+    let (ok, beyond_section, beyond_targets) = split_beyond(ok, &mut plots);
 
     let claims = report::claims(&ok);
     let wall = start.elapsed().as_secs_f64();
@@ -277,11 +288,22 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
         results: ok,
         claims: claims.clone(),
         plots,
-        sections: Vec::new(),
+        sections: beyond_section.into_iter().collect(),
     };
     rep.write(&a.out)
         .map_err(|e| format!("writing {}: {e}", a.out.join("report.md").display()))?;
     print_claims(&claims, &a.out, n_results, wall);
+    if !beyond_targets.is_empty() {
+        let held = beyond_targets.iter().filter(|c| c.held).count();
+        println!(
+            "Beyond the paper: {held} of {} targets held",
+            beyond_targets.len()
+        );
+        for c in &beyond_targets {
+            let mark = if c.held { "held" } else { "NOT HELD" };
+            println!("  {:9} {:32} {}", mark, c.key, c.measured);
+        }
+    }
     if failures.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
@@ -290,6 +312,38 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
         }
         Ok(ExitCode::FAILURE)
     }
+}
+
+/// The paper's runs, and the "Beyond the paper" section (DESIGN.md section
+/// 11) with its targets when any of its runs is there; the beyond plots
+/// move into the section.
+fn split_beyond(
+    all: Vec<(String, Metrics)>,
+    plots: &mut Vec<(String, Vec<String>)>,
+) -> (
+    Vec<(String, Metrics)>,
+    Option<(String, String)>,
+    Vec<report::Claim>,
+) {
+    let beyond = Scenario::beyond();
+    let is_beyond = |id: &str| beyond.iter().any(|(i, _, _)| *i == id);
+    let runs: Vec<(&str, &str)> = beyond
+        .iter()
+        .filter_map(|(i, _, twin)| Some((*i, (*twin)?)))
+        .filter(|(i, _)| all.iter().any(|(id, _)| id == i))
+        .collect();
+    let (extra_plots, paper_plots) = std::mem::take(plots)
+        .into_iter()
+        .partition(|(id, _)| is_beyond(id));
+    *plots = paper_plots;
+    if runs.is_empty() {
+        let paper = all.into_iter().filter(|(id, _)| !is_beyond(id)).collect();
+        return (paper, None, Vec::new());
+    }
+    let body = hil_sim::beyond::section(&all, &runs, &extra_plots);
+    let targets = hil_sim::beyond::targets(&all);
+    let paper = all.into_iter().filter(|(id, _)| !is_beyond(id)).collect();
+    (paper, Some(("Beyond the paper".to_string(), body)), targets)
 }
 
 fn run(a: RunArgs) -> Result<ExitCode, String> {

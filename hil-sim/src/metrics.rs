@@ -51,6 +51,10 @@ pub const STAB_WINDOWS: usize = 3;
 pub const SATURATION_TIME: f64 = 0.05;
 /// Saturation: an actuator counts as saturated at this fraction of its limit.
 pub const SATURATION_FRACTION: f64 = 0.98;
+/// The stiffness estimate is read this long after the first contact, s.
+pub const STIFFNESS_AT: f64 = 0.5;
+/// Master contacts closer than this merge into one for the model energy, s.
+pub const ENERGY_MERGE_GAP: f64 = CONTACT_MERGE_GAP;
 /// Divergence: positions beyond this are a runaway, m.
 pub const DIVERGED_POSITION: f64 = 1.0;
 
@@ -127,6 +131,19 @@ pub struct Metrics {
     pub slave_oscillation_rms_max: Option<f64>,
     /// A state went non-finite or beyond 1 m.
     pub diverged: bool,
+    /// Work done by model changes on the rendered model during jump
+    /// rendering (detection, removal, change of structure), J: the largest
+    /// cumulative `|W|` over one master contact (see [`model_energy`]).
+    pub model_energy_jumps: f64,
+    /// The same outside jump rendering: continuous model updates, J.
+    pub model_energy_updates: f64,
+    /// Slave stiffness estimate [`STIFFNESS_AT`] after the first contact
+    /// began, N/m (model `spring` or `auto`).
+    pub stiffness_estimate: Option<f64>,
+    /// Changes of model structure (wall to spring) on the slave.
+    pub structure_changes: u32,
+    /// Time the master rendered a spring model, s.
+    pub spring_rendered_time: f64,
     /// Samples behind the free-motion metrics.
     pub free_space_samples: usize,
     /// 50 ms windows behind the contact force metrics.
@@ -156,6 +173,8 @@ of an object still there needs none: the model keeps it between contacts). \
 - `detection_lag`: `x_m - x_s` at each slave detection, m (positive: the master leads).
 - `frame_bytes_max_up` / `_down`: largest framed packet master-to-host / host-to-master, bytes (COBS, CRC, delimiter included). `frames_lost`: sequence gaps seen.
 - `sim_speed`: simulated time / wall-clock time of the run.
+- `model_energy_jumps`, `model_energy_updates` (J): the hand's input at the rendering port splits as `-F_m v_m = dV/dt - P_model`, `V` the energy stored in the rendered model (a wall: the proxy spring, `Kp_m (x_m - x_obj)^2 / 2` beyond the surface; a spring: `k (x_m - x_obj)^2 / 2`), `P_model` the rate at which model changes (surface motion, stiffness change) alter it. Per 1 kHz sample `P_model dt = V(x_m, model[k]) - V(x_m, model[k-1])` at the new hand position (the exact discrete split). Summed while the master renders a jump (detection, removal, change of structure: `_jumps`) and otherwise (`_updates`), over each master contact (hand beyond the rendered surface, gaps under 0.3 s merged); each metric is the largest `|sum|` over one contact. Positive work raises the stored energy (active), negative lowers it.
+- `stiffness_estimate`: the slave's online stiffness estimate 0.5 s after the first contact began, N/m. `structure_changes`: the slave's wall-to-spring model changes. `spring_rendered_time`: time the master rendered a spring, s.
 ";
 
 /// How `stable` is decided, as Markdown, for the report.
@@ -239,6 +258,7 @@ pub fn compute(trace: &Trace) -> Metrics {
     let detections = last.map_or(0, |p| p.detections);
     let removals = last.map_or(0, |p| p.removals);
     let per = |n: u32, d: u32| (d > 0).then(|| n as f64 / d as f64);
+    let energy = model_energy(s, info.kp_m);
     Metrics {
         id: info.id.clone(),
         architecture: info.architecture.clone(),
@@ -281,9 +301,74 @@ pub fn compute(trace: &Trace) -> Metrics {
         oscillation_rms_max: stab.master_rms_max,
         slave_oscillation_rms_max: stab.slave_rms_max,
         diverged: stab.diverged,
+        model_energy_jumps: energy.jumps,
+        model_energy_updates: energy.updates,
+        stiffness_estimate: stiffness_after(s, &contact, STIFFNESS_AT),
+        structure_changes: last.map_or(0, |p| p.structure_changes),
+        spring_rendered_time: s.iter().filter(|p| p.k_master.is_some()).count() as f64 * dt,
         free_space_samples: free.len(),
         contact_windows: windows.len(),
     }
+}
+
+/// Energy stored in the model rendered at the master with the hand at
+/// `x_m`, J: the proxy spring of a wall (`Kp_m`, paper eq. 4) or the spring
+/// (DESIGN.md section 11), zero in front of the surface or without object.
+pub fn rendered_energy(x_m: f64, x_obj: Option<f64>, k_spring: Option<f64>, kp_m: f64) -> f64 {
+    let Some(x_obj) = x_obj else { return 0.0 };
+    let depth = (x_m - x_obj).max(0.0);
+    0.5 * k_spring.unwrap_or(kp_m) * depth * depth
+}
+
+/// The two model-energy metrics, J.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ModelEnergy {
+    pub jumps: f64,
+    pub updates: f64,
+}
+
+/// Work of model changes on the rendered model (see [`DEFINITIONS`]): per
+/// sample `V(x_m[k], model[k]) - V(x_m[k], model[k-1])`, summed per master
+/// contact into jump rendering and the rest; the largest `|sum|` of each.
+/// Ryu and Hannaford's passivity observer (2002) integrates the same port
+/// power; here the model's share of it is isolated.
+pub fn model_energy(s: &[Sample], kp_m: f64) -> ModelEnergy {
+    let v = |p: &Sample, q: &Sample| rendered_energy(p.x_m, q.x_obj_master, q.k_master, kp_m);
+    let mut best = ModelEnergy::default();
+    let mut cur = ModelEnergy::default();
+    let mut last_touch: Option<f64> = None;
+    for w in s.windows(2) {
+        let (prev, now) = (&w[0], &w[1]);
+        let (before, after) = (v(now, prev), v(now, now));
+        let touching = before > 0.0 || after > 0.0;
+        if touching && last_touch.is_some_and(|t| now.t - t >= ENERGY_MERGE_GAP) {
+            cur = ModelEnergy::default();
+        }
+        if touching {
+            last_touch = Some(now.t);
+        }
+        let dw = after - before;
+        if !dw.is_finite() {
+            continue;
+        }
+        if now.jump_rendering {
+            cur.jumps += dw;
+        } else {
+            cur.updates += dw;
+        }
+        best.jumps = best.jumps.max(cur.jumps.abs());
+        best.updates = best.updates.max(cur.updates.abs());
+    }
+    best
+}
+
+/// The slave's stiffness estimate `after` seconds past the first contact.
+fn stiffness_after(s: &[Sample], contact: &[bool], after: f64) -> Option<f64> {
+    let onset = s.iter().zip(contact).find(|(_, &c)| c)?.0.t;
+    s.iter()
+        .find(|p| p.t >= onset + after)
+        .and_then(|p| p.k_estimate)
+        .filter(|k| k.is_finite())
 }
 
 /// Median spacing of the samples, s (1 ms if there are too few).

@@ -105,6 +105,8 @@ impl Rig {
             f_m: master.f_motor,
             x_proxy: tel.x_proxy().to_si(),
             x_obj_master: tel.x_obj().map(|p| p.to_si()),
+            k_master: tel.model_stiffness().map(|k| k.to_si()),
+            jump_rendering: tel.jump_in_progress(),
             x_s: arm.x,
             v_s: arm.v,
             f_e: self.env.force(arm.x_tool, arm.v_tool),

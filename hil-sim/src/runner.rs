@@ -176,6 +176,8 @@ impl Host {
         let so = self.engine.as_ref().and_then(|e| e.last_output().copied());
         smp.x_obj_slave = so.and_then(|o| o.model);
         smp.force_mode = so.is_some_and(|o| o.force_mode);
+        smp.k_estimate = so.and_then(|o| o.k_estimate);
+        smp.structure_changes = so.map_or(0, |o| o.structure_changes);
         smp.detections = self.jumps_before.0 + so.map_or(0, |o| o.detections);
         smp.removals = self.jumps_before.1 + so.map_or(0, |o| o.removals);
     }
@@ -317,6 +319,7 @@ pub(crate) fn scenario_info(s: &Scenario, bcfg: &BoardConfig) -> RunInfo {
             EnvElement::Spring { stiffness, .. } => Some(stiffness),
             _ => None,
         }),
+        kp_m: cfg.kp_m,
         master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
         slave_force_limit: cfg.slave_force_limit.min(s.slave.force_limit),
         ..RunInfo::default()

@@ -259,10 +259,74 @@ impl Scenario {
         ]
     }
 
-    /// A shipped scenario by id, parsed.
+    /// The scenarios beyond the paper (DESIGN.md section 11): each spring or
+    /// auto run with the id of its wall-only twin, which is a paper scenario
+    /// or, for the extra soft objects, listed here too (twin `None`).
+    pub fn beyond() -> Vec<(&'static str, &'static str, Option<&'static str>)> {
+        vec![
+            (
+                "fig3b-spring",
+                include_str!("../scenarios/fig3b-spring.toml"),
+                Some("fig3b"),
+            ),
+            (
+                "fig3d-spring",
+                include_str!("../scenarios/fig3d-spring.toml"),
+                Some("fig3d"),
+            ),
+            (
+                "fig2d-auto",
+                include_str!("../scenarios/fig2d-auto.toml"),
+                Some("fig2d"),
+            ),
+            (
+                "soft200-spring",
+                include_str!("../scenarios/soft200-spring.toml"),
+                Some("soft200-wall"),
+            ),
+            (
+                "soft200-spring-150ms",
+                include_str!("../scenarios/soft200-spring-150ms.toml"),
+                Some("soft200-wall-150ms"),
+            ),
+            (
+                "soft1500-spring",
+                include_str!("../scenarios/soft1500-spring.toml"),
+                Some("soft1500-wall"),
+            ),
+            (
+                "soft1500-spring-150ms",
+                include_str!("../scenarios/soft1500-spring-150ms.toml"),
+                Some("soft1500-wall-150ms"),
+            ),
+            (
+                "soft200-wall",
+                include_str!("../scenarios/soft200-wall.toml"),
+                None,
+            ),
+            (
+                "soft200-wall-150ms",
+                include_str!("../scenarios/soft200-wall-150ms.toml"),
+                None,
+            ),
+            (
+                "soft1500-wall",
+                include_str!("../scenarios/soft1500-wall.toml"),
+                None,
+            ),
+            (
+                "soft1500-wall-150ms",
+                include_str!("../scenarios/soft1500-wall-150ms.toml"),
+                None,
+            ),
+        ]
+    }
+
+    /// A shipped scenario (paper or beyond) by id, parsed.
     pub fn builtin_by_id(id: &str) -> Option<Result<Scenario, ScenarioError>> {
         Self::builtin()
             .into_iter()
+            .chain(Self::beyond().into_iter().map(|(i, t, _)| (i, t)))
             .find(|(i, _)| *i == id)
             .map(|(_, text)| Scenario::from_toml_str(text))
     }

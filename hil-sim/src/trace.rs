@@ -32,6 +32,14 @@ pub struct Sample {
     /// Object location rendered at the master; None = no object.
     #[serde(rename = "x_obj_master_m")]
     pub x_obj_master: Option<f64>,
+    /// Stiffness of the spring rendered at the master, N/m; None = a wall
+    /// (the proxy, `Kp_m`) or no object (DESIGN.md section 11).
+    #[serde(rename = "k_master_N_per_m")]
+    pub k_master: Option<f64>,
+    /// The master is rendering a model jump (detection, removal or change
+    /// of structure, paper 4.2).
+    #[serde(with = "host::log::bit")]
+    pub jump_rendering: bool,
     /// Slave tool position and velocity, m and m/s.
     #[serde(rename = "x_s_m")]
     pub x_s: f64,
@@ -46,6 +54,9 @@ pub struct Sample {
     /// Object location estimated on the slave; None = no object.
     #[serde(rename = "x_obj_slave_m")]
     pub x_obj_slave: Option<f64>,
+    /// Online stiffness estimate on the slave, N/m (model `spring`/`auto`).
+    #[serde(rename = "k_estimate_N_per_m")]
+    pub k_estimate: Option<f64>,
     /// True surface location of the environment object; None = none there.
     #[serde(rename = "x_env_m")]
     pub x_env: Option<f64>,
@@ -63,6 +74,8 @@ pub struct Sample {
     /// Cumulative model jumps counted on the slave.
     pub detections: u32,
     pub removals: u32,
+    /// Cumulative changes of model structure (wall to spring) on the slave.
+    pub structure_changes: u32,
     /// Master link watchdog has faded the force out.
     #[serde(with = "host::log::bit")]
     pub watchdog: bool,
@@ -90,6 +103,8 @@ pub struct RunInfo {
     pub transition_render_time: f64,
     /// Stiffness of the environment where it is a spring (soft object), N/m.
     pub true_stiffness: Option<f64>,
+    /// The master's proxy stiffness `Kp_m`, N/m (the wall model's energy).
+    pub kp_m: f64,
     /// Actuator force limits, to detect saturation.
     pub master_force_limit: f64,
     pub slave_force_limit: f64,
