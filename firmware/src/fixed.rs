@@ -44,6 +44,32 @@ pub fn lerp(a: i32, b: i32, s_q30: i32) -> i32 {
     sat(a as i64 + ((d * s_q30 as i64 + (1i64 << 29)) >> 30))
 }
 
+/// `num / den` clamped to `0..=1`, in Q30, truncated: bitwise long
+/// division in 32 bits, so no 64-bit division routine is linked. Run when
+/// a model changes, not every tick.
+pub fn ratio_q30(num: i32, den: i32) -> i32 {
+    if num <= 0 {
+        return 0;
+    }
+    if num >= den {
+        return ONE_Q30;
+    }
+    // 0 < num < den < 2^31: `rem << 1 < 2 den` fits in a u32.
+    let (mut rem, den) = (num as u32, den as u32);
+    let mut q = 0u32;
+    let mut i = 0;
+    while i < 30 {
+        rem <<= 1;
+        q <<= 1;
+        if rem >= den {
+            rem -= den;
+            q |= 1;
+        }
+        i += 1;
+    }
+    q as i32
+}
+
 /// Divide by 1000 rounding to nearest (nm -> um, uN -> mN); a constant
 /// divisor compiles to a multiply on Cortex-M.
 #[inline]
@@ -419,6 +445,21 @@ mod tests {
             worst = worst.max(es).max(ec);
         }
         assert!(worst < 3e-8, "worst trig error {worst}");
+    }
+
+    #[test]
+    fn ratio_equals_the_64_bit_division() {
+        let mut n = 1i32;
+        while n < i32::MAX / 5 {
+            for d in [n + 1, n.saturating_mul(3), n.saturating_mul(1000), i32::MAX] {
+                let exact = ((n as i64) << 30) / d as i64;
+                assert_eq!(ratio_q30(n, d) as i64, exact, "{n} / {d}");
+            }
+            n = n * 5 + 3;
+        }
+        assert_eq!(ratio_q30(0, 7), 0);
+        assert_eq!(ratio_q30(7, 7), ONE_Q30);
+        assert_eq!(ratio_q30(9, 0), ONE_Q30);
     }
 
     #[test]

@@ -1,32 +1,52 @@
-//! Jump rendering (paper section 4.2): where the master renders its object
-//! `x_obj_m` while the received model jumps. A jump is recognised by a
-//! change of `jump_epoch` (or, defensively, of the model kind); several
-//! jumps between two ticks render as one. Every transition starts at the
-//! location rendered at that moment, so the rendered object never steps.
+//! Jump rendering (paper section 4.2): where and how stiff the master
+//! renders its object while the received model jumps. A jump is recognised
+//! by a change of `jump_epoch` (or, defensively, of the model structure:
+//! no object, wall, spring); several jumps between two ticks render as
+//! one. Every transition starts at the object rendered at that moment,
+//! surface and stiffness, so the rendered force never steps. Within one
+//! epoch a spring's stiffness changes by the passive rules of
+//! [`super::stiffness`]; surface adjustments pass through, as for a wall.
 
-use super::params::SessionParams;
-use crate::fixed::{lerp, mul_shr, ONE_Q30};
+use super::params::{stiffness_q16, SessionParams};
+use super::stiffness::StiffnessUpdate;
+use crate::fixed::{lerp, mul_shr, ratio_q30, ONE_Q30};
+use protocol::Model;
+
+/// An object as the master renders it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Object {
+    /// Surface, nm.
+    pub x_nm: i32,
+    /// Stiffness over `Kp_m`, Q30 (`ONE_Q30`: a wall, paper eq. 4).
+    pub r_q30: i32,
+}
 
 /// Jump rendering in progress.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Transition {
     /// Rendered object follows the received model.
     None,
-    /// Detection: from `start_nm` toward the current received object.
-    Move { start_nm: i32, t0_us: u32 },
-    /// Removal: from `start_nm` toward the current `x_m`, then no object.
-    Fade { start_nm: i32, t0_us: u32 },
+    /// Detection: from `start` toward the current received object, its
+    /// stiffness toward the one received at the jump.
+    Move { start: Object, t0_us: u32 },
+    /// Removal: from `start` toward the current `x_m`, then no object.
+    Fade { start: Object, t0_us: u32 },
 }
 
 /// The received model and the object the master renders from it.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct JumpRenderer {
     epoch: Option<u8>,
-    /// Received object, nm (`None` = no object).
-    target_nm: Option<i32>,
+    /// Received object (`None` = no object).
+    target: Option<Object>,
+    /// The rendered model is a spring (during a removal: the removed one).
+    spring: bool,
+    /// Last spring stiffness received, N/m, and its ratio to `Kp_m`, Q30.
+    k_cache: (u16, i32),
     trans: Transition,
-    /// Object rendered at the last tick, nm.
-    rendered_nm: Option<i32>,
+    stiff: StiffnessUpdate,
+    /// Object rendered at the last tick.
+    rendered: Option<Object>,
 }
 
 impl JumpRenderer {
@@ -34,15 +54,41 @@ impl JumpRenderer {
     pub const fn new() -> Self {
         Self {
             epoch: None,
-            target_nm: None,
+            target: None,
+            spring: false,
+            k_cache: (0, 0),
             trans: Transition::None,
-            rendered_nm: None,
+            stiff: StiffnessUpdate::at(ONE_Q30),
+            rendered: None,
         }
     }
 
-    /// A newly received model `target_nm` of `epoch` (paper eq. 3). With
-    /// model mediation a jump starts a transition (paper 4.2): detection
-    /// (hand beyond the new object, or pressing the old one) moves from the
+    /// The object of a received model, and whether it is a spring.
+    fn object(&mut self, model: &Model, params: &SessionParams) -> (Option<Object>, bool) {
+        match *model {
+            Model::NoObject => (None, false),
+            Model::Wall { x_obj } => (
+                Some(Object {
+                    x_nm: x_obj.raw().saturating_mul(1000),
+                    r_q30: ONE_Q30,
+                }),
+                false,
+            ),
+            Model::Spring { x_obj, k } => {
+                if k.raw() != self.k_cache.0 {
+                    let k_q16 = stiffness_q16(k.raw() as u32 * 1000);
+                    self.k_cache = (k.raw(), ratio_q30(k_q16, params.kp_m_q16));
+                }
+                let r_q30 = self.k_cache.1;
+                let x_nm = x_obj.raw().saturating_mul(1000);
+                (Some(Object { x_nm, r_q30 }), true)
+            }
+        }
+    }
+
+    /// A newly received model of `epoch` (paper eq. 3). With model
+    /// mediation a jump starts a transition (paper 4.2): detection (hand
+    /// beyond the new object, or pressing the old one) moves from the
     /// contact point to the new object over `t_move`; removal while in
     /// contact fades toward the hand over `t_fade`; out of contact the
     /// object is placed or removed at once.
@@ -51,28 +97,42 @@ impl JumpRenderer {
         now_us: u32,
         x_m_nm: i32,
         epoch: u8,
-        target_nm: Option<i32>,
+        model: &Model,
         params: &SessionParams,
     ) {
-        let jump = self.epoch != Some(epoch) || target_nm.is_some() != self.target_nm.is_some();
+        let (target, spring) = self.object(model, params);
+        let structure = target.is_some() != self.target.is_some()
+            || (target.is_some() && spring != self.spring);
+        let jump = self.epoch != Some(epoch) || structure;
         let cur = self.rendered_at(now_us, x_m_nm, params);
         self.epoch = Some(epoch);
-        self.target_nm = target_nm;
-        if !jump || !params.model_mediated() {
+        self.target = target;
+        if !jump {
             return;
         }
-        let in_contact = matches!(cur, Some(c) if c < x_m_nm);
-        self.trans = match (target_nm, cur) {
-            (Some(t), _) if x_m_nm > t || in_contact => Transition::Move {
-                start_nm: cur.map_or(x_m_nm, |c| c.min(x_m_nm)),
+        if !params.model_mediated() {
+            self.spring = spring;
+            return;
+        }
+        let in_contact = matches!(cur, Some(c) if c.x_nm < x_m_nm);
+        self.trans = match (target, cur) {
+            (Some(t), _) if x_m_nm > t.x_nm || in_contact => Transition::Move {
+                start: Object {
+                    x_nm: cur.map_or(x_m_nm, |c| c.x_nm.min(x_m_nm)),
+                    r_q30: cur.map_or(t.r_q30, |c| c.r_q30),
+                },
                 t0_us: now_us,
             },
             (None, Some(c)) if in_contact => Transition::Fade {
-                start_nm: c,
+                start: c,
                 t0_us: now_us,
             },
             _ => Transition::None,
         };
+        if !matches!(self.trans, Transition::Fade { .. }) {
+            self.spring = spring;
+        }
+        self.stiff = StiffnessUpdate::at(target.map_or(ONE_Q30, |t| t.r_q30));
     }
 
     /// After a watchdog outage the hand may be deep in the object (its
@@ -90,48 +150,66 @@ impl JumpRenderer {
         gain_q30: i32,
         params: &SessionParams,
     ) -> bool {
-        if !params.model_mediated() || self.target_nm.is_none() {
+        if !params.model_mediated() || self.target.is_none() {
             return false;
         }
         let Some(c) = self
             .rendered_at(now_us, x_m_nm, params)
-            .filter(|&c| c < x_m_nm)
+            .filter(|c| c.x_nm < x_m_nm)
         else {
             return false;
         };
+        let depth_nm = mul_shr::<30>(x_m_nm.saturating_sub(c.x_nm), gain_q30);
         self.trans = Transition::Move {
-            start_nm: x_m_nm.saturating_sub(mul_shr::<30>(x_m_nm.saturating_sub(c), gain_q30)),
+            start: Object {
+                x_nm: x_m_nm.saturating_sub(depth_nm),
+                r_q30: c.r_q30,
+            },
             t0_us: now_us,
         };
+        self.stiff = StiffnessUpdate::at(self.stiff.r_q30);
         true
     }
 
-    /// Rendered object location at `now_us` for the current transition.
-    fn rendered_at(&self, now_us: u32, x_m_nm: i32, params: &SessionParams) -> Option<i32> {
+    /// Rendered object at `now_us` for the current transition.
+    fn rendered_at(&self, now_us: u32, x_m_nm: i32, params: &SessionParams) -> Option<Object> {
         match self.trans {
-            Transition::None => self.target_nm,
-            Transition::Move { start_nm, t0_us } => {
+            Transition::None => self.target.map(|t| Object {
+                x_nm: t.x_nm.saturating_add(self.stiff.off_nm),
+                r_q30: self.stiff.r_at(now_us, &params.t_fade),
+            }),
+            Transition::Move { start, t0_us } => {
                 let s = params.t_move.progress(now_us.wrapping_sub(t0_us));
-                Some(match self.target_nm {
-                    Some(t) => lerp(start_nm, t, s),
-                    None => start_nm,
+                Some(Object {
+                    x_nm: match self.target {
+                        Some(t) => lerp(start.x_nm, t.x_nm, s),
+                        None => start.x_nm,
+                    },
+                    r_q30: lerp(start.r_q30, self.stiff.r_q30, s),
                 })
             }
-            Transition::Fade { start_nm, t0_us } => {
+            Transition::Fade { start, t0_us } => {
                 let s = params.t_fade.progress(now_us.wrapping_sub(t0_us));
-                Some(lerp(start_nm, x_m_nm, s))
+                Some(Object {
+                    x_nm: lerp(start.x_nm, x_m_nm, s),
+                    r_q30: start.r_q30,
+                })
             }
         }
     }
 
-    /// The object rendered this tick (ending a finished transition), nm;
+    /// The object rendered this tick (ending a finished transition);
     /// `None` without model mediation.
-    pub fn render(&mut self, now_us: u32, x_m_nm: i32, params: &SessionParams) -> Option<i32> {
+    pub fn render(&mut self, now_us: u32, x_m_nm: i32, params: &SessionParams) -> Option<Object> {
         if !params.model_mediated() {
-            self.rendered_nm = None;
+            self.rendered = None;
             return None;
         }
-        self.rendered_nm = self.rendered_at(now_us, x_m_nm, params);
+        if let (Transition::None, true, Some(t)) = (self.trans, self.spring, self.target) {
+            self.stiff
+                .update(now_us, x_m_nm, t.x_nm, t.r_q30, &params.t_fade);
+        }
+        self.rendered = self.rendered_at(now_us, x_m_nm, params);
         match self.trans {
             Transition::Move { t0_us, .. }
                 if params.t_move.progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 =>
@@ -142,16 +220,23 @@ impl JumpRenderer {
                 if params.t_fade.progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 =>
             {
                 self.trans = Transition::None;
-                self.rendered_nm = self.target_nm;
+                self.rendered = self.target;
             }
             _ => {}
         }
-        self.rendered_nm
+        self.rendered
     }
 
-    /// Object rendered at the last tick, nm.
-    pub fn rendered_nm(&self) -> Option<i32> {
-        self.rendered_nm
+    /// Object rendered at the last tick.
+    pub fn rendered(&self) -> Option<Object> {
+        self.rendered
+    }
+
+    /// Stiffness rendered at the last tick when it is a spring, Q16 uN/nm.
+    pub fn rendered_spring_k_q16(&self, kp_m_q16: i32) -> Option<i32> {
+        self.rendered
+            .filter(|_| self.spring)
+            .map(|o| mul_shr::<30>(kp_m_q16, o.r_q30))
     }
 
     pub fn in_transition(&self) -> bool {

@@ -57,6 +57,7 @@ mod packet;
 mod params;
 mod render;
 mod session;
+mod stiffness;
 mod telemetry;
 mod watchdog;
 
@@ -72,7 +73,7 @@ use measure::Measurement;
 use packet::{Outgoing, TaskReport};
 use params::SessionParams;
 use protocol::frame::FrameError;
-use protocol::{Architecture, MasterParams, Model, Packet, StatusCode, PROTOCOL_VERSION};
+use protocol::{Architecture, MasterParams, Packet, StatusCode, PROTOCOL_VERSION};
 use render::{architecture_force_un, haptic_proxy_nm, task_force_un, SlaveState};
 use session::{hello_ack, Session};
 use watchdog::{LinkEvent, LinkWatchdog};
@@ -130,18 +131,6 @@ pub struct MasterCore<K: Kinematics> {
     centering: Centering,
     out: Outgoing,
     shown: Shown,
-    /// Stiffness of the received spring model, Q16 uN/nm, capped at Kp_m.
-    spring_k_q16: Option<i32>,
-}
-
-/// Received object of a model, nm.
-fn target_nm(model: &Model) -> Option<i32> {
-    match *model {
-        Model::NoObject => None,
-        Model::Wall { x_obj } | Model::Spring { x_obj, .. } => {
-            Some(x_obj.raw().saturating_mul(1000))
-        }
-    }
 }
 
 impl<K: Kinematics> MasterCore<K> {
@@ -179,7 +168,6 @@ impl<K: Kinematics> MasterCore<K> {
                 f_m_un: 0,
                 torques_unm: [0; 3],
             },
-            spring_k_q16: None,
         }
     }
 
@@ -288,14 +276,7 @@ impl<K: Kinematics> MasterCore<K> {
         let applied = match self.session.take_pending() {
             Some(h) => {
                 self.slave = SlaveState::from_host(&h);
-                let target = target_nm(&h.model);
-                self.spring_k_q16 = match h.model {
-                    Model::Spring { k, .. } => {
-                        Some(params::stiffness_q16(k.raw() as u32 * 1000).min(p.kp_m_q16))
-                    }
-                    _ => None,
-                };
-                self.jump.receive(now_us, x_m_nm, h.jump_epoch, target, p);
+                self.jump.receive(now_us, x_m_nm, h.jump_epoch, &h.model, p);
                 true
             }
             None => false,
@@ -348,7 +329,6 @@ impl<K: Kinematics> MasterCore<K> {
     /// Model `NoObject`, slave at the hand.
     fn reset_model(&mut self) {
         self.jump = JumpRenderer::new();
-        self.spring_k_q16 = None;
         self.slave = SlaveState::at(self.x_m_nm());
     }
 
@@ -391,7 +371,7 @@ impl<K: Kinematics> MasterCore<K> {
             v_m_um_s: self.meas.v_um_s[self.axis.index()],
             f_m_un: self.shown.f_m_un,
             x_proxy_nm: self.shown.proxy_nm,
-            x_obj_nm: self.jump.rendered_nm(),
+            x_obj_nm: self.jump.rendered().map(|o| o.x_nm),
             f_task_un: self.shown.f_task_un,
             torques_unm: self.shown.torques_unm,
             watchdog: self.watchdog.tripped(),
@@ -400,7 +380,7 @@ impl<K: Kinematics> MasterCore<K> {
             session: params.is_some(),
             architecture: params.map_or(Architecture::ModelMediated, |p| p.arch),
             transition: self.jump.in_transition(),
-            k_model_q16: self.jump.rendered_nm().and(self.spring_k_q16),
+            k_model_q16: params.and_then(|p| self.jump.rendered_spring_k_q16(p.kp_m_q16)),
             rx_applied,
             rx_dropped,
             rx_lost,

@@ -2,8 +2,9 @@
 //! estimate of paper section 2.4, and the two baseline couplings the paper
 //! compares against (position-position, position-force).
 
+use super::jump::Object;
 use super::params::SessionParams;
-use crate::fixed::{limit, mul_shr};
+use crate::fixed::{limit, mul_shr, ONE_Q30};
 use protocol::{Architecture, HostToMaster};
 
 /// The slave's state from the newest applied `HostToMaster`.
@@ -34,12 +35,16 @@ impl SlaveState {
 }
 
 /// Haptic proxy, paper eq. (4): the hand's position clipped to the rendered
-/// object (`None` = free space, the proxy is the hand).
+/// wall (`None` = free space, the proxy is the hand). A spring of stiffness
+/// `k = r Kp_m` (`r < 1`) puts the proxy on its deformed surface,
+/// `x_m - r (x_m - x_obj)`: the proxy coupling `Kp_m (x_m - x_proxy)` then
+/// gives `k (x_m - x_obj)`, and the task (paper 2.4) is the spring's.
 #[inline]
-pub(crate) fn haptic_proxy_nm(x_obj_nm: Option<i32>, x_m_nm: i32) -> i32 {
-    match x_obj_nm {
-        Some(o) => o.min(x_m_nm),
+pub(crate) fn haptic_proxy_nm(obj: Option<Object>, x_m_nm: i32) -> i32 {
+    match obj {
         None => x_m_nm,
+        Some(o) if o.r_q30 == ONE_Q30 || x_m_nm <= o.x_nm => o.x_nm.min(x_m_nm),
+        Some(o) => x_m_nm.saturating_sub(mul_shr::<30>(x_m_nm.saturating_sub(o.x_nm), o.r_q30)),
     }
 }
 
