@@ -8,7 +8,9 @@ use common::{hello, Rig, Worst};
 use firmware::master::MasterCore;
 use firmware::{Axis, BoardConfig, Linear1Dof, Phantom};
 use protocol::defaults::MASTER_PARAMS;
-use protocol::{Architecture, Force, HostToMaster, MasterParams, Model, Packet, Pos, Vel};
+use protocol::{
+    Architecture, Force, HostToMaster, MasterParams, Model, Packet, Pos, SpringStiffness, Vel,
+};
 
 /// Linear rig resolution: 50 nm per count.
 const NM_PER_COUNT: i32 = 50;
@@ -29,16 +31,33 @@ fn linear_rig(arch: Architecture, params: MasterParams) -> Rig<Linear1Dof> {
     rig
 }
 
-/// A host packet: model, epoch and slave state in SI.
+/// A host packet: a wall at `model` (m) or no object, epoch and slave
+/// state in SI.
 fn h2m(seq: u16, model: Option<f64>, epoch: u8, x_s: f64, v_s: f64, f_e: f64) -> Packet {
+    h2m_spring(seq, model, None, epoch, x_s, v_s, f_e)
+}
+
+/// As [`h2m`], a spring of stiffness `k` (N/m) when `k` is given.
+fn h2m_spring(
+    seq: u16,
+    model: Option<f64>,
+    k: Option<f64>,
+    epoch: u8,
+    x_s: f64,
+    v_s: f64,
+    f_e: f64,
+) -> Packet {
+    let x_obj = model.map(Pos::from_si);
     Packet::HostToMaster(HostToMaster {
         seq,
         t_echo_us: 0,
-        model: match model {
-            Some(x) => Model::Wall {
-                x_obj: Pos::from_si(x),
+        model: match (x_obj, k) {
+            (Some(x_obj), Some(k)) => Model::Spring {
+                x_obj,
+                k: SpringStiffness::from_si(k),
             },
-            None => Model::NoObject,
+            (Some(x_obj), None) => Model::Wall { x_obj },
+            (None, _) => Model::NoObject,
         },
         jump_epoch: epoch,
         x_s: Pos::from_si(x_s),
@@ -58,6 +77,8 @@ struct Script {
     hand: fn(f64) -> f64,
     /// Model and epoch the host sends at time t; `None` = no packet.
     host: fn(f64) -> Option<(Option<f64>, u8)>,
+    /// Stiffness of the model at time t: `Some(k)` (N/m) makes it a spring.
+    spring: fn(f64) -> Option<f64>,
     duration: f64,
     /// Tick period jitter pattern (us added to 1000).
     jitter: bool,
@@ -80,7 +101,7 @@ fn run_linear(name: &str, s: &Script) -> Worst {
         let pk: Vec<Packet> = match (s.host)(t) {
             Some((model, epoch)) => {
                 seq = seq.wrapping_add(1);
-                vec![h2m(seq, model, epoch, x, 0.0, 0.0)]
+                vec![h2m_spring(seq, model, (s.spring)(t), epoch, x, 0.0, 0.0)]
             }
             None => vec![],
         };
@@ -111,6 +132,7 @@ fn approach_and_contact() {
         &Script {
             hand: |t| 0.014 * smooth(t, 0.1, 1.0) - 0.002 * smooth(t, 1.2, 1.4),
             host: |_| Some((Some(0.010), 1)),
+            spring: |_| None,
             duration: 1.6,
             jitter: false,
         },
@@ -133,6 +155,7 @@ fn detection_while_beyond_the_object() {
                     Some((Some(0.0105 - 0.0005 * (-a).exp()), 1))
                 }
             },
+            spring: |_| None,
             duration: 1.2,
             jitter: false,
         },
@@ -153,6 +176,7 @@ fn removal_while_pressing() {
                     Some((None, 2))
                 }
             },
+            spring: |_| None,
             duration: 1.0,
             jitter: false,
         },
@@ -173,6 +197,7 @@ fn watchdog_timeout_and_recovery() {
                     Some((Some(0.010), 1))
                 }
             },
+            spring: |_| None,
             duration: 1.5,
             jitter: true,
         },
@@ -202,11 +227,47 @@ fn updates_and_jumps_during_transitions() {
                     Some((Some(0.011 + wobble), 4))
                 }
             },
+            spring: |_| None,
             duration: 1.8,
             jitter: true,
         },
     );
     assert!(w.transition_ticks > 1000 && w.max_force_n > 10.0);
+}
+
+/// A spring through its life: detection beyond it, stiffness raised and
+/// lowered within the epoch while the hand presses and the surface is
+/// adjusted, a change to a wall and back while pressing, then removal.
+#[test]
+fn spring_updates_and_structure_changes() {
+    let w = run_linear(
+        "spring_updates_structure",
+        &Script {
+            hand: |t| 0.013 + 0.003 * (t * 4.0).sin() * smooth(t, 0.0, 0.3),
+            host: |t| {
+                let wobble = 0.0002 * (t * 15.0).sin();
+                match t {
+                    t if t < 0.2 => Some((None, 0)),
+                    t if t < 1.6 => Some((Some(0.010 + wobble), 1)),
+                    t if t < 2.0 => Some((Some(0.0105), 2)),
+                    t if t < 2.6 => Some((Some(0.010 + wobble), 3)),
+                    _ => Some((None, 4)),
+                }
+            },
+            spring: |t| match t {
+                t if t < 0.8 => Some(600.0),
+                // Raised, then lowered in steps, within one epoch.
+                t if t < 0.95 => Some(900.0),
+                t if t < 1.3 => Some(500.0),
+                t if t < 1.6 => Some(300.0 + 2000.0 * (t - 1.3)),
+                t if t < 2.0 => None,
+                _ => Some(450.0),
+            },
+            duration: 3.2,
+            jitter: true,
+        },
+    );
+    assert!(w.transition_ticks > 1000 && w.spring_ticks > 2000 && w.max_force_n > 3.0);
 }
 
 #[test]

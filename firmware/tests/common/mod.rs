@@ -10,8 +10,17 @@ use protocol::{Architecture, Hello, HostToMaster, MasterParams, Model, Packet, P
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Trans {
     None,
-    Move { start: f64, t0: f64 },
-    Fade { start: f64, t0: f64 },
+    /// Surface and stiffness (N/m) at the start.
+    Move {
+        start: f64,
+        k0: f64,
+        t0: f64,
+    },
+    Fade {
+        start: f64,
+        k: f64,
+        t0: f64,
+    },
 }
 
 /// A rendered wall: proxy (m) and stiffness (N/m).
@@ -45,8 +54,18 @@ pub struct RefMaster {
     // model
     epoch: Option<u8>,
     target: Option<f64>,
+    /// Received stiffness (N/m, at most `kp`; `kp` for a wall), and whether
+    /// the rendered model is a spring.
+    target_k: f64,
+    pub spring: bool,
+    /// Spring updates within an epoch: stiffness applied or ramped toward,
+    /// a decrease ramp (start stiffness, time), surface offset (m).
+    k_goal: f64,
+    k_ramp: Option<(f64, f64)>,
+    off: f64,
     trans: Trans,
     pub rendered: Option<f64>,
+    pub rendered_k: f64,
     x_s: f64,
     v_s: f64,
     f_e: f64,
@@ -92,8 +111,14 @@ impl RefMaster {
             last_seq: None,
             epoch: None,
             target: None,
+            target_k: 0.0,
+            spring: false,
+            k_goal: 0.0,
+            k_ramp: None,
+            off: 0.0,
             trans: Trans::None,
             rendered: None,
+            rendered_k: 0.0,
             x_s: 0.0,
             v_s: 0.0,
             f_e: 0.0,
@@ -145,6 +170,10 @@ impl RefMaster {
                 self.last_seq = None;
                 self.epoch = None;
                 self.target = None;
+                self.spring = false;
+                self.k_goal = self.kp;
+                self.k_ramp = None;
+                self.off = 0.0;
                 self.trans = Trans::None;
                 self.rendered = None;
                 self.x_s = self.x_m;
@@ -170,21 +199,62 @@ impl RefMaster {
         }
     }
 
-    fn rendered_now(&self, t: f64) -> Option<f64> {
+    fn k_now(&self, t: f64) -> f64 {
+        match self.k_ramp {
+            None => self.k_goal,
+            Some((k0, t0)) => k0 + (self.k_goal - k0) * ramp(t - t0, self.t_fade),
+        }
+    }
+
+    /// Rendered surface (m) and stiffness (N/m).
+    fn rendered_now(&self, t: f64) -> Option<(f64, f64)> {
         match self.trans {
-            Trans::None => self.target,
-            Trans::Move { start, t0 } => {
+            Trans::None => self.target.map(|x| (x + self.off, self.k_now(t))),
+            Trans::Move { start, k0, t0 } => {
                 let s = ramp(t - t0, self.t_move);
-                Some(match self.target {
+                let x = match self.target {
                     Some(x) => start + (x - start) * s,
                     None => start,
-                })
+                };
+                Some((x, k0 + (self.k_goal - k0) * s))
             }
-            Trans::Fade { start, t0 } => {
+            Trans::Fade { start, k, t0 } => {
                 let s = ramp(t - t0, self.t_fade);
-                Some(start + (self.x_m - start) * s)
+                Some((start + (self.x_m - start) * s, k))
             }
         }
+    }
+
+    /// A spring's stiffness change within an epoch: an increase keeps the
+    /// force `F = k d` by moving the surface (`d' = F / k'`), a decrease
+    /// ramps over `t_fade`, out of contact it is applied at once.
+    fn spring_update(&mut self, t: f64, x_m: f64) {
+        let (Some(x_t), Trans::None, true) = (self.target, self.trans, self.spring) else {
+            return;
+        };
+        if x_m <= x_t {
+            self.k_goal = self.target_k;
+            self.k_ramp = None;
+            self.off = 0.0;
+            return;
+        }
+        if self.k_ramp.is_some_and(|(_, t0)| t - t0 >= self.t_fade) {
+            self.k_ramp = None;
+        }
+        if self.target_k == self.k_goal {
+            return;
+        }
+        let k = self.k_now(t);
+        let d = x_m - x_t - self.off;
+        if self.target_k > k {
+            if d > 0.0 {
+                self.off = x_m - x_t - k * d / self.target_k;
+            }
+            self.k_ramp = None;
+        } else {
+            self.k_ramp = (d > 0.0).then_some((k, t));
+        }
+        self.k_goal = self.target_k;
     }
 
     /// One tick at time `t` with the hand at `x_m` (m).
@@ -209,28 +279,40 @@ impl RefMaster {
             self.x_s = h.x_s.to_si();
             self.v_s = h.v_s.to_si();
             self.f_e = h.f_e.to_si();
-            let target = match h.model {
-                Model::NoObject => None,
-                Model::Wall { x_obj } | Model::Spring { x_obj, .. } => Some(x_obj.to_si()),
+            let (target, k, spring) = match h.model {
+                Model::NoObject => (None, self.kp, false),
+                Model::Wall { x_obj } => (Some(x_obj.to_si()), self.kp, false),
+                Model::Spring { x_obj, k } => (Some(x_obj.to_si()), k.to_si().min(self.kp), true),
             };
-            let jump =
-                self.epoch != Some(h.jump_epoch) || target.is_some() != self.target.is_some();
+            let jump = self.epoch != Some(h.jump_epoch)
+                || target.is_some() != self.target.is_some()
+                || (target.is_some() && spring != self.spring);
             let cur = self.rendered_now(t);
             self.epoch = Some(h.jump_epoch);
             self.target = target;
+            self.target_k = k;
             if jump && self.arch == Architecture::ModelMediated {
-                let pressing = cur.is_some_and(|c| c < x_m);
+                let pressing = cur.is_some_and(|c| c.0 < x_m);
                 self.trans = match target {
                     Some(x) if x_m > x || pressing => Trans::Move {
-                        start: cur.map_or(x_m, |c| c.min(x_m)),
+                        start: cur.map_or(x_m, |c| c.0.min(x_m)),
+                        k0: cur.map_or(k, |c| c.1),
                         t0: t,
                     },
-                    None if pressing => Trans::Fade {
-                        start: cur.unwrap(),
-                        t0: t,
-                    },
+                    None if pressing => {
+                        let (start, k) = cur.unwrap();
+                        Trans::Fade { start, k, t0: t }
+                    }
                     _ => Trans::None,
                 };
+                if !matches!(self.trans, Trans::Fade { .. }) {
+                    self.spring = spring;
+                }
+                self.k_goal = k;
+                self.k_ramp = None;
+                self.off = 0.0;
+            } else if jump {
+                self.spring = spring;
             }
             if !self.link_up {
                 // Back from a watchdog outage with the hand in the object:
@@ -241,11 +323,14 @@ impl RefMaster {
                     && self.arch == Architecture::ModelMediated
                     && self.target.is_some()
                 {
-                    if let Some(c) = self.rendered_now(t).filter(|&c| c < x_m) {
+                    if let Some((c, k)) = self.rendered_now(t).filter(|c| c.0 < x_m) {
                         self.trans = Trans::Move {
                             start: x_m - g0 * (x_m - c),
+                            k0: k,
                             t0: t,
                         };
+                        self.k_ramp = None;
+                        self.off = 0.0;
                         g0 = 1.0;
                     }
                 }
@@ -263,17 +348,24 @@ impl RefMaster {
         }
 
         if self.arch == Architecture::ModelMediated {
-            self.rendered = self.rendered_now(t);
+            self.spring_update(t, x_m);
+            let mut obj = self.rendered_now(t);
             match self.trans {
                 Trans::Move { t0, .. } if t - t0 >= self.t_move => self.trans = Trans::None,
                 Trans::Fade { t0, .. } if t - t0 >= self.t_fade => {
                     self.trans = Trans::None;
-                    self.rendered = self.target;
+                    obj = self.target.map(|x| (x, self.target_k));
                 }
                 _ => {}
             }
-            // Paper eq. (4).
-            self.proxy = self.rendered.map_or(x_m, |o| o.min(x_m));
+            self.rendered = obj.map(|o| o.0);
+            self.rendered_k = obj.map_or(0.0, |o| o.1);
+            // Paper eq. (4) for a wall; a spring k pushes k (x_m - x_obj),
+            // so the proxy of the coupling Kp sits F / Kp inside the hand.
+            self.proxy = match obj {
+                None => x_m,
+                Some((x, k)) => x_m - k * (x_m - x).max(0.0) / self.kp,
+            };
         } else {
             self.rendered = None;
             self.proxy = x_m;
@@ -323,6 +415,8 @@ pub struct Worst {
     pub max_force_n: f64,
     pub transition_ticks: u64,
     pub watchdog_ticks: u64,
+    /// Ticks rendering a spring.
+    pub spring_ticks: u64,
 }
 
 /// Drives a core and the reference with the same inputs.
@@ -375,6 +469,17 @@ impl<K: Kinematics> Rig<K> {
         self.worst.max_force_n = self.worst.max_force_n.max(self.reference.f_m.abs());
         self.worst.transition_ticks += tel.transition as u64;
         self.worst.watchdog_ticks += tel.watchdog as u64;
+        self.worst.spring_ticks += tel.model_stiffness().is_some() as u64;
+        if let Some(k) = tel.k_model_q16 {
+            // The stiffness rendered, against the reference's, within 0.1%.
+            let k_core = k as f64 / 65536.0 * 1e3;
+            assert!(
+                (k_core - self.reference.rendered_k).abs()
+                    <= 1e-3 * self.reference.rendered_k + 0.1,
+                "t={t:.4}s: stiffness core {k_core} N/m vs ref {} N/m",
+                self.reference.rendered_k
+            );
+        }
         assert!(
             df <= 5e-3 && dp <= 2e-6,
             "t={t:.4}s: force core {} N vs ref {} N, proxy core {} m vs ref {} m",
