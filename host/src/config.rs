@@ -70,6 +70,11 @@ pub struct Config {
     /// The estimate is trusted (and the model structure chosen) when its
     /// standard deviation is below this fraction of the estimate.
     pub spring_confidence: f64,
+    /// The spring sent to the master is renewed only when the estimate's
+    /// stiffness, or its force at the present depth, is off by more than
+    /// this fraction (four times that under a push above twice
+    /// `f_threshold`: renewals under force cost the hand energy).
+    pub spring_update_band: f64,
     /// Fraction of `kp_m` above which `auto` takes the object for a wall.
     pub auto_threshold: f64,
     /// Hysteresis of that choice between contacts, as a fraction of the
@@ -158,6 +163,7 @@ impl Default for Config {
             // DESIGN.md section 5: the tool on a 10 kN/m mount.
             tool_mount_stiffness: 10_000.0,
             spring_confidence: 0.03,
+            spring_update_band: 0.05,
             // What the master can render: the proxy stiffness Kp_m.
             auto_threshold: 1.0,
             auto_hysteresis: 0.2,
@@ -333,6 +339,13 @@ impl Config {
             "spring_confidence",
             self.spring_confidence,
             0.001,
+            1.0,
+            "",
+        )?;
+        within(
+            "spring_update_band",
+            self.spring_update_band,
+            0.0,
             1.0,
             "",
         )?;

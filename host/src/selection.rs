@@ -18,6 +18,12 @@ use crate::stiffness::{SpringEstimate, StiffnessEstimator, StiffnessSettings};
 /// Fewest estimator updates before the structure is chosen.
 pub const MIN_UPDATES: u32 = 50;
 
+/// Under this many contact thresholds a touch is light: the master's spring
+/// is renewed in the narrow band (little stored energy to disturb).
+pub const LIGHT_TOUCH: f64 = 2.0;
+/// Under a firmer push the renewal band is this many times wider.
+pub const HEAVY_BAND: f64 = 4.0;
+
 /// What one firm-contact sample did to the structure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Choice {
@@ -43,9 +49,15 @@ pub struct ModelSelector {
     spring: bool,
     /// Whether the previous chosen object was a wall (hysteresis).
     previous_wall: Option<bool>,
-    /// The latest valid estimate while a spring (kept when a noisy sample
-    /// makes the estimate momentarily invalid).
+    /// The spring sent to the master: the estimate at the choice, renewed
+    /// only when the estimate leaves the band around it (every renewal
+    /// costs the master a passive but felt change, see below).
     current: Option<SpringEstimate>,
+    /// Relative band of that renewal (stiffness, and force at the present
+    /// depth), and the force under which it applies, N.
+    band: f64,
+    light_force: f64,
+    mount: f64,
 }
 
 impl ModelSelector {
@@ -70,6 +82,9 @@ impl ModelSelector {
             spring: false,
             previous_wall: None,
             current: None,
+            band: cfg.spring_update_band,
+            light_force: LIGHT_TOUCH * cfg.f_threshold,
+            mount,
         }
     }
 
@@ -95,8 +110,25 @@ impl ModelSelector {
             return Choice::Unchanged;
         }
         self.est.update(x_arm, f);
-        if self.spring {
-            self.current = self.est.estimate().or(self.current);
+        // The master keeps a stiffness increase force-continuous by moving
+        // its surface and ramps a decrease: both take energy out of the hand,
+        // about (F^2 / 2k) times the relative change at force F. So the
+        // spring is renewed only when the estimate leaves a band around it,
+        // a band HEAVY_BAND times wider under a firm push (DESIGN.md 11).
+        if let (true, Some(e), Some(sent)) = (self.spring, self.est.estimate(), self.current) {
+            let x_tool = x_arm - f / self.mount;
+            let force = |m: &SpringEstimate| m.k * (x_tool - m.x_obj).max(0.0);
+            let f_sent = force(&sent);
+            let off = ((e.k - sent.k).abs() / sent.k)
+                .max((force(&e) - f_sent).abs() / f_sent.max(self.light_force));
+            let band = if f > self.light_force {
+                HEAVY_BAND * self.band
+            } else {
+                self.band
+            };
+            if off > band {
+                self.current = Some(e);
+            }
         }
         if self.decided {
             return Choice::Unchanged;

@@ -76,6 +76,10 @@ pub struct StiffnessEstimator {
     p: [[f64; 2]; 2],
     last_x: Option<f64>,
     updates: u32,
+    /// Forgetting-weighted mean square of the a-priori errors, N^2, and its
+    /// weight (the force noise the covariance is scaled by).
+    err2: f64,
+    err2_weight: f64,
 }
 
 impl StiffnessEstimator {
@@ -87,6 +91,8 @@ impl StiffnessEstimator {
             p: [[0.0; 2]; 2],
             last_x: None,
             updates: 0,
+            err2: 0.0,
+            err2_weight: 0.0,
         };
         e.reset(0.0);
         e
@@ -102,6 +108,8 @@ impl StiffnessEstimator {
         ];
         self.last_x = None;
         self.updates = 0;
+        self.err2 = 0.0;
+        self.err2_weight = 0.0;
     }
 
     /// One sample in contact: arm position (m) and filtered contact force
@@ -131,6 +139,10 @@ impl StiffnessEstimator {
         }
         let gain = [p_phi[0] / denom, p_phi[1] / denom];
         let err = f - (self.theta[0] * phi[0] + self.theta[1] * phi[1]);
+        // The a-priori error has variance sigma^2 (1 + phi' P phi / lambda)
+        // for unit-scaled P; its running mean gives the noise scale.
+        self.err2_weight = lam * self.err2_weight + 1.0;
+        self.err2 += (err * err * lam / denom - self.err2) / self.err2_weight;
         self.theta[0] += gain[0] * err;
         self.theta[1] += gain[1] * err;
         // P := (P - K phi^T P) / lambda, kept symmetric.
@@ -152,11 +164,11 @@ impl StiffnessEstimator {
         true
     }
 
-    /// Standard deviation of the stiffness estimate, N/m, for a force noise
-    /// of 1 N rms (the unit-variance scaling of the RLS covariance; a
-    /// quieter sensor makes it conservative).
+    /// Standard deviation of the stiffness estimate, N/m: the covariance
+    /// scaled by the mean square of the a-priori errors (a poor fit or a
+    /// prior still far off reads as a large uncertainty).
     pub fn k_sigma(&self) -> f64 {
-        self.p[0][0].max(0.0).sqrt()
+        (self.p[0][0].max(0.0) * self.err2.max(0.0)).sqrt()
     }
 
     /// The estimate; `None` until the stiffness is positive.
