@@ -16,7 +16,7 @@ use crate::config::{Config, ModelChoice};
 use crate::stiffness::{SpringEstimate, StiffnessEstimator, StiffnessSettings};
 
 /// Fewest estimator updates before the structure is chosen.
-pub const MIN_UPDATES: u32 = 50;
+pub const MIN_UPDATES: u32 = 150;
 
 /// Under this many contact thresholds a touch is light: the master's spring
 /// is renewed in the narrow band (little stored energy to disturb).
@@ -58,6 +58,11 @@ pub struct ModelSelector {
     band: f64,
     light_force: f64,
     mount: f64,
+    /// The master renders the change of structure over `t_move` (paper
+    /// 4.2); renewals sent meanwhile join that jump. Time since the
+    /// choice in firm contact, s.
+    t_move: f64,
+    since_choice: f64,
 }
 
 impl ModelSelector {
@@ -85,6 +90,8 @@ impl ModelSelector {
             band: cfg.spring_update_band,
             light_force: LIGHT_TOUCH * cfg.f_threshold,
             mount,
+            t_move: cfg.t_move,
+            since_choice: 0.0,
         }
     }
 
@@ -102,26 +109,29 @@ impl ModelSelector {
         self.spring = false;
     }
 
-    /// One sample in firm contact with the present object: arm position, m,
-    /// and contact force, N. The wall model skips the estimator altogether,
+    /// One sample in firm contact with the present object: arm position and
+    /// velocity, m and m/s, contact force, N, time since the last, s. The wall model skips the estimator altogether,
     /// so the paper's experiments run unchanged.
-    pub fn update(&mut self, x_arm: f64, f: f64) -> Choice {
+    pub fn update(&mut self, (x_arm, v_arm): (f64, f64), f: f64, dt: f64) -> Choice {
         if self.choice == ModelChoice::Wall {
             return Choice::Unchanged;
         }
-        self.est.update(x_arm, f);
+        self.est.update(x_arm, v_arm, f);
         // The master keeps a stiffness increase force-continuous by moving
         // its surface and ramps a decrease: both take energy out of the hand,
         // about (F^2 / 2k) times the relative change at force F. So the
         // spring is renewed only when the estimate leaves a band around it,
-        // a band HEAVY_BAND times wider under a firm push (DESIGN.md 11).
+        // a band HEAVY_BAND times wider under a firm push (DESIGN.md 11),
+        // except while the master still renders the change of structure.
         if let (true, Some(e), Some(sent)) = (self.spring, self.est.estimate(), self.current) {
             let x_tool = x_arm - f / self.mount;
             let force = |m: &SpringEstimate| m.k * (x_tool - m.x_obj).max(0.0);
             let f_sent = force(&sent);
             let off = ((e.k - sent.k).abs() / sent.k)
                 .max((force(&e) - f_sent).abs() / f_sent.max(self.light_force));
-            let band = if f > self.light_force {
+            self.since_choice += dt;
+            let joins_jump = self.since_choice < self.t_move;
+            let band = if f > self.light_force && !joins_jump {
                 HEAVY_BAND * self.band
             } else {
                 self.band
@@ -151,6 +161,7 @@ impl ModelSelector {
         self.previous_wall = Some(wall);
         self.spring = !wall;
         self.current = Some(e);
+        self.since_choice = 0.0;
         if wall {
             Choice::StaysWall
         } else {

@@ -276,7 +276,7 @@ impl SlaveCore {
 
         let firm = contact.f_contact >= contact.threshold;
         let jump = self.estimate(input.t, dt, x_s, (in_contact, firm), contact.x_onset);
-        let jump = jump.or_else(|| self.select(input.t, x_s, firm, contact.f_contact));
+        let jump = jump.or_else(|| self.select(input.t, dt, (x_s, v_s), firm, contact.f_contact));
 
         // Task execution: pick the law and its position command.
         let mut discontinuity = false;
@@ -447,11 +447,18 @@ impl SlaveCore {
     /// least-squares estimate (Ljung and Soderstrom 1983, with forgetting),
     /// which chooses the structure once per object; while a spring, the
     /// model surface is the estimate's. Wall to spring is a jump.
-    fn select(&mut self, t: f64, x_s: f64, firm: bool, f_contact: f64) -> Option<Jump> {
+    fn select(
+        &mut self,
+        t: f64,
+        dt: f64,
+        arm: (f64, f64),
+        firm: bool,
+        f_contact: f64,
+    ) -> Option<Jump> {
         if !(firm && self.model.is_some()) {
             return None;
         }
-        let choice = self.selector.update(x_s, f_contact);
+        let choice = self.selector.update(arm, f_contact, dt);
         if let Some(e) = self.selector.spring() {
             self.model = Some(e.x_obj);
         }

@@ -3,8 +3,10 @@
 //!
 //! Recursive least squares with exponential forgetting (Ljung and
 //! Soderstrom, *Theory and Practice of Recursive Identification*, 1983;
-//! Astrom and Wittenmark, *Adaptive Control*, section 2.2) on the regressor
-//! `[x - x_ref, 1]`: `f = k (x - x_ref) + c`, so `x_obj = x_ref - c / k`.
+//! Astrom and Wittenmark, *Adaptive Control*, section 2.2) on the
+//! Kelvin-Voigt regressor `[x - x_ref, 1, v]`: `f = k (x - x_ref) + c + b v`,
+//! so `x_obj = x_ref - c / k`. The damping term keeps an object's viscous
+//! force at a fast first touch from biasing the stiffness.
 //! Centring on `x_ref` (the surface found at the detection) keeps the two
 //! columns of the regressor of the same size, so the covariance stays well
 //! conditioned in metres and newtons.
@@ -35,6 +37,8 @@ pub struct StiffnessSettings {
     pub k_prior_sigma: f64,
     /// Prior standard deviation of the force offset `c` at a reset, N.
     pub c_prior_sigma: f64,
+    /// Prior standard deviation of the damping `b` (prior 0), Ns/m.
+    pub b_prior_sigma: f64,
     /// Largest covariance trace (in the units of `k_prior_sigma^2`).
     pub max_trace: f64,
 }
@@ -49,6 +53,7 @@ impl Default for StiffnessSettings {
             k_prior: 1000.0,
             k_prior_sigma: 5000.0,
             c_prior_sigma: 5.0,
+            b_prior_sigma: 20.0,
             max_trace: 2.0 * 5000.0 * 5000.0,
         }
     }
@@ -65,15 +70,18 @@ pub struct SpringEstimate {
     pub updates: u32,
 }
 
-/// Recursive least squares on `f = k (x - x_ref) + c`.
+/// Number of parameters `[k, c, b]`.
+const N: usize = 3;
+
+/// Recursive least squares on `f = k (x - x_ref) + c + b v`.
 #[derive(Debug, Clone)]
 pub struct StiffnessEstimator {
     s: StiffnessSettings,
     x_ref: f64,
-    /// Parameters `[k, c]`.
-    theta: [f64; 2],
-    /// Covariance, symmetric 2x2.
-    p: [[f64; 2]; 2],
+    /// Parameters `[k, c, b]`.
+    theta: [f64; N],
+    /// Covariance, symmetric.
+    p: [[f64; N]; N],
     last_x: Option<f64>,
     updates: u32,
     /// Forgetting-weighted mean square of the a-priori errors, N^2, and its
@@ -87,8 +95,8 @@ impl StiffnessEstimator {
         let mut e = StiffnessEstimator {
             s,
             x_ref: 0.0,
-            theta: [s.k_prior, 0.0],
-            p: [[0.0; 2]; 2],
+            theta: [s.k_prior, 0.0, 0.0],
+            p: [[0.0; N]; N],
             last_x: None,
             updates: 0,
             err2: 0.0,
@@ -101,21 +109,26 @@ impl StiffnessEstimator {
     /// Forget everything: a new contact with its surface at `x_surface`.
     pub fn reset(&mut self, x_surface: f64) {
         self.x_ref = x_surface;
-        self.theta = [self.s.k_prior, 0.0];
-        self.p = [
-            [self.s.k_prior_sigma.powi(2), 0.0],
-            [0.0, self.s.c_prior_sigma.powi(2)],
+        self.theta = [self.s.k_prior, 0.0, 0.0];
+        self.p = [[0.0; N]; N];
+        let sigmas = [
+            self.s.k_prior_sigma,
+            self.s.c_prior_sigma,
+            self.s.b_prior_sigma,
         ];
+        for (i, sd) in sigmas.iter().enumerate() {
+            self.p[i][i] = sd * sd;
+        }
         self.last_x = None;
         self.updates = 0;
         self.err2 = 0.0;
         self.err2_weight = 0.0;
     }
 
-    /// One sample in contact: arm position (m) and filtered contact force
-    /// (N). Returns whether it updated the estimate.
-    pub fn update(&mut self, x_arm: f64, f: f64) -> bool {
-        if !(x_arm.is_finite() && f.is_finite()) {
+    /// One sample in contact: arm position (m) and velocity (m/s), and the
+    /// filtered contact force (N). Returns whether it updated the estimate.
+    pub fn update(&mut self, x_arm: f64, v: f64, f: f64) -> bool {
+        if !(x_arm.is_finite() && v.is_finite() && f.is_finite()) {
             return false;
         }
         let x = x_arm - f / self.s.mount_stiffness;
@@ -126,35 +139,38 @@ impl StiffnessEstimator {
             return false;
         }
         self.last_x = Some(x);
-        let phi = [x - self.x_ref, 1.0];
+        let phi = [x - self.x_ref, 1.0, v];
         let lam = self.s.forgetting;
         let p = self.p;
-        let p_phi = [
-            p[0][0] * phi[0] + p[0][1] * phi[1],
-            p[1][0] * phi[0] + p[1][1] * phi[1],
-        ];
-        let denom = lam + phi[0] * p_phi[0] + phi[1] * p_phi[1];
+        let dot = |a: &[f64; N], b: &[f64; N]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let p_phi: [f64; N] = std::array::from_fn(|i| dot(&p[i], &phi));
+        let denom = lam + dot(&phi, &p_phi);
         if !(denom.is_finite() && denom > 0.0) {
             return false;
         }
-        let gain = [p_phi[0] / denom, p_phi[1] / denom];
-        let err = f - (self.theta[0] * phi[0] + self.theta[1] * phi[1]);
+        let gain: [f64; N] = std::array::from_fn(|i| p_phi[i] / denom);
+        let err = f - dot(&self.theta, &phi);
         // The a-priori error has variance sigma^2 (1 + phi' P phi / lambda)
         // for unit-scaled P; its running mean gives the noise scale.
         self.err2_weight = lam * self.err2_weight + 1.0;
         self.err2 += (err * err * lam / denom - self.err2) / self.err2_weight;
-        self.theta[0] += gain[0] * err;
-        self.theta[1] += gain[1] * err;
+        for (t, g) in self.theta.iter_mut().zip(gain) {
+            *t += g * err;
+        }
         // P := (P - K phi^T P) / lambda, kept symmetric.
-        let mut next = [[0.0; 2]; 2];
-        for (i, row) in next.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = (p[i][j] - gain[i] * p_phi[j]) / lam;
+        let mut next = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..N {
+                next[i][j] = (p[i][j] - gain[i] * p_phi[j]) / lam;
             }
         }
-        let off = 0.5 * (next[0][1] + next[1][0]);
-        (next[0][1], next[1][0]) = (off, off);
-        let trace = next[0][0] + next[1][1];
+        for i in 0..N {
+            for j in 0..i {
+                let m = 0.5 * (next[i][j] + next[j][i]);
+                (next[i][j], next[j][i]) = (m, m);
+            }
+        }
+        let trace: f64 = (0..N).map(|i| next[i][i]).sum();
         if trace > self.s.max_trace {
             let scale = self.s.max_trace / trace;
             next.iter_mut().flatten().for_each(|v| *v *= scale);
@@ -173,7 +189,7 @@ impl StiffnessEstimator {
 
     /// The estimate; `None` until the stiffness is positive.
     pub fn estimate(&self) -> Option<SpringEstimate> {
-        let [k, c] = self.theta;
+        let [k, c, _] = self.theta;
         (k.is_finite() && k > 0.0).then(|| SpringEstimate {
             k,
             x_obj: self.x_ref - c / k,
@@ -208,7 +224,8 @@ mod tests {
             let t = n as f64 * 1e-3;
             let depth = 0.007 + 0.005 * (std::f64::consts::TAU * t).sin();
             let f = k * depth + noise * gauss(&mut st);
-            e.update(x_obj + depth, f);
+            let v = 0.005 * std::f64::consts::TAU * (std::f64::consts::TAU * t).cos();
+            e.update(x_obj + depth, v, f);
         }
         e
     }
@@ -241,10 +258,10 @@ mod tests {
         let mut e = StiffnessEstimator::new(StiffnessSettings::default());
         e.reset(0.03);
         for _ in 0..10_000 {
-            e.update(0.035, 3.0);
+            e.update(0.035, 0.0, 3.0);
         }
         assert!(e.updates <= 1, "{} updates without motion", e.updates);
-        let trace = e.p[0][0] + e.p[1][1];
+        let trace = e.p[0][0] + e.p[1][1] + e.p[2][2];
         assert!(trace <= StiffnessSettings::default().max_trace);
     }
 
@@ -260,7 +277,7 @@ mod tests {
         e.reset(0.03);
         for n in 0..2000 {
             let f = 10.0 + 8.0 * (n as f64 * 1e-3 * std::f64::consts::TAU).sin();
-            e.update(0.03 + f / k_obj + f / k_mount, f);
+            e.update(0.03 + f / k_obj + f / k_mount, 0.0, f);
         }
         let k = e.estimate().unwrap().k;
         assert!((k / k_obj - 1.0).abs() < 1e-6, "{k}");
