@@ -310,7 +310,8 @@ impl SlaveCore {
                             discontinuity = true;
                             self.on_jump_task(j, &m, x_s, f_e);
                         }
-                        self.model_mediated(&m, x_s, v_s, f_e)
+                        let out = self.model_mediated(&m, x_s, v_s, f_e);
+                        self.leave_spring(out, &m, x_s, v_s, f_e)
                     }
                     Architecture::PositionPosition => {
                         let x_cmd = m.x_m + self.pos_offset.value();
@@ -481,6 +482,28 @@ impl SlaveCore {
             }
             Jump::Detection | Jump::Structure => {}
         }
+    }
+
+    /// Leaving force mode on a spring: the arm is still as deep in the
+    /// object as the force it pushed with, while the hand has left the
+    /// spring (it may be centimetres out on a soft object); as at a removal
+    /// (paper 4.3) the position command starts where the arm is and fades
+    /// to the task over `t_fade`, instead of a PD step that saturates the
+    /// actuator. A wall keeps the paper's behaviour.
+    fn leave_spring(
+        &mut self,
+        out: (Mode, f64, f64),
+        m: &MasterSample,
+        x_s: f64,
+        v_s: f64,
+        f_e: f64,
+    ) -> (Mode, f64, f64) {
+        let leaving = self.mode == Mode::Force && out.0 == Mode::Position;
+        if !(leaving && self.selector.spring().is_some()) {
+            return out;
+        }
+        self.pos_offset = Fade::start(x_s - m.x_task, self.p.t_fade);
+        self.model_mediated(m, x_s, v_s, f_e)
     }
 
     /// Model-mediated task execution (paper 2.5): grey-zone switch, position
