@@ -312,7 +312,8 @@ pub fn section<S: AsRef<str>>(
             let _ = writeln!(s, "| {id} | {twin} | missing |||||||||||");
             continue;
         };
-        let pair = |a: Option<f64>, b: Option<f64>, d: usize| format!("{} / {}", opt(a, d), opt(b, d));
+        let pair =
+            |a: Option<f64>, b: Option<f64>, d: usize| format!("{} / {}", opt(a, d), opt(b, d));
         let _ = writeln!(
             s,
             "| {id} | {twin} | {} | {} | {} | {} | {} | {} / {} | {} / {} | {} | {} | {} |",
@@ -327,7 +328,11 @@ pub fn section<S: AsRef<str>>(
             w.detections,
             m.structure_changes,
             pair(Some(m.model_energy_jumps), Some(w.model_energy_jumps), 4),
-            pair(Some(m.model_energy_updates), Some(w.model_energy_updates), 4),
+            pair(
+                Some(m.model_energy_updates),
+                Some(w.model_energy_updates),
+                4
+            ),
         );
     }
     s.push_str("\n### Plots\n\n");

@@ -163,7 +163,7 @@ pub const DEFINITIONS: &str = "\
 - `force_scale_hand`: the same fit with the simulated hand force `f_hand` in place of `-F_m`.
 - `contact_force_error_rms`: rms over the same windows of `-F_m - f_e`, N.
 - `contact_force_oscillation`: `F_m` high-passed at 2 Hz (2nd-order Butterworth run forward and backward, so no phase lag; -3 dB at 2 Hz), rms over settled contact except the last 0.25 s of each contact, N.
-- `felt_stiffness`: least-squares slope (with intercept) of `|F_m|` against `x_m` over settled contact with the hand inside the rendered model (`x_m > x_obj` at the master), leaving out the samples where the master renders a model jump (paper 4.2), N/m.
+- `felt_stiffness`: least-squares slope (with intercept) of `|F_m|` against `x_m` over settled contact with the hand inside the rendered model (`x_m > x_obj` at the master, where the trace has the master's model), leaving out the samples where the master renders a model jump (paper 4.2), N/m.
 - `position_error_rms`: rms of `x_m - x_s` over free motion, m.
 - `detections`, `removals`: the slave's model-jump counters at the end of the run. `real_contacts`: the contacts that need a new model, the first one and the first after each real removal (a re-touch \
 of an object still there needs none: the model keeps it between contacts). \
@@ -239,8 +239,8 @@ pub fn compute(trace: &Trace) -> Metrics {
     // What the operator feels of the model: the hand in the rendered model
     // (a lagging slave still pressing while the hand has left it says
     // nothing about stiffness), not during a jump, a deliberate transition
-    // (paper 4.2).
-    let in_model = |p: &Sample| p.x_obj_master.is_some_and(|x| p.x_m > x);
+    // (paper 4.2). A trace without the master's model keeps every sample.
+    let in_model = |p: &Sample| p.x_obj_master.is_none_or(|x| p.x_m > x);
     let stiff_pts: Vec<(f64, f64)> = (0..n)
         .filter(|&i| settled[i] && !s[i].jump_rendering && in_model(&s[i]))
         .map(|i| (s[i].x_m, s[i].f_m.abs()))

@@ -337,6 +337,8 @@ fn metrics_without_samples_are_null_in_json() {
         "frame_bytes_max_down",
         "frames_lost",
         "sim_speed",
+        "model_energy_jumps",
+        "model_energy_updates",
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
@@ -348,7 +350,7 @@ fn metrics_without_samples_are_null_in_json() {
 fn csv_has_every_sample_field_and_reads_back_bit_exact() {
     // Users' scripts read these names.
     assert!(csv::header().starts_with("t_s,x_hand_ref_m,f_hand_N,x_m_m,"));
-    assert_eq!(csv::header().split(',').count(), 21);
+    assert_eq!(csv::header().split(',').count(), 25);
 
     let mut s = free_then_contact().samples;
     s[10].x_hand_ref = f64::NAN;
@@ -357,6 +359,10 @@ fn csv_has_every_sample_field_and_reads_back_bit_exact() {
     s[13].force_mode = true;
     s[13].watchdog = true;
     s[14].detections = u32::MAX;
+    s[15].k_master = Some(603.0);
+    s[15].jump_rendering = true;
+    s[16].k_estimate = Some(1e-7 / 3.0);
+    s[16].structure_changes = 7;
     let mut buf = Vec::new();
     csv::write(&mut buf, &s).unwrap();
     let back = csv::read(buf.as_slice()).unwrap();
@@ -557,4 +563,43 @@ fn comparison_table_lists_both_runs_and_the_difference() {
         "{row}"
     );
     assert!(t.contains("| `stable` | true | true | same |"), "{t}");
+}
+
+/// The hand held 10 mm inside a rendered model whose stiffness steps from
+/// 300 to 600 N/m at 1 s (an update) and whose surface then moves 2 mm
+/// toward the hand during a jump rendering at 2-2.5 s.
+fn model_changes() -> Trace {
+    let mut t = trace(3.0, |t| {
+        let k = if t < 1.0 { 300.0 } else { 600.0 };
+        let jump = (2.0..=2.5).contains(&t);
+        let x_obj = 0.03 - 0.002 * ((t - 2.0) / 0.5).clamp(0.0, 1.0);
+        Sample {
+            t,
+            x_m: 0.04,
+            x_obj_master: Some(x_obj),
+            k_master: Some(k),
+            jump_rendering: jump,
+            ..Sample::default()
+        }
+    });
+    t.info.kp_m = 4000.0;
+    t
+}
+
+#[test]
+fn model_energy_is_the_work_of_the_model_changes_split_by_jump_rendering() {
+    let m = compute(&model_changes());
+    // Update: V = k d^2 / 2 at d = 10 mm goes from 0.015 J to 0.030 J.
+    assert!((m.model_energy_updates - 0.015).abs() < 1e-9, "{m:?}");
+    // Jump: the surface 2 mm nearer the hand, V from 0.030 J at 10 mm to
+    // 600 * 0.012^2 / 2 = 0.0432 J.
+    assert!((m.model_energy_jumps - 0.0132).abs() < 1e-9, "{m:?}");
+}
+
+#[test]
+fn a_wall_is_the_proxy_spring_and_no_object_stores_nothing() {
+    use hil_sim::metrics::rendered_energy;
+    assert!((rendered_energy(0.04, Some(0.03), None, 4000.0) - 0.2).abs() < 1e-12);
+    assert_eq!(rendered_energy(0.02, Some(0.03), Some(600.0), 4000.0), 0.0);
+    assert_eq!(rendered_energy(0.04, None, Some(600.0), 4000.0), 0.0);
 }

@@ -43,7 +43,9 @@ fn soft_object_at_150_ms_feels_its_own_stiffness_with_the_spring_model() {
     let k = get(m.true_stiffness, "true stiffness");
     let felt = get(m.felt_stiffness, "fig3d-spring felt_stiffness");
     let felt_wall = get(wall.felt_stiffness, "fig3d felt_stiffness");
-    println!("fig3d: felt {felt:.0} N/m with the spring, {felt_wall:.0} N/m with the wall, true {k:.0}");
+    println!(
+        "fig3d: felt {felt:.0} N/m with the spring, {felt_wall:.0} N/m with the wall, true {k:.0}"
+    );
     assert!(rel(felt, k) <= FELT_TOL_FIG3D, "felt {felt} against {k}");
     // The wall model's staircase is what the spring removes.
     assert!(rel(felt, k) < rel(felt_wall, k));
@@ -59,7 +61,10 @@ fn the_spring_model_does_not_ring_with_delay() {
         metrics("fig3d-spring").contact_force_oscillation,
         "fig3d-spring oscillation",
     );
-    let wall150 = get(metrics("fig3d").contact_force_oscillation, "fig3d oscillation");
+    let wall150 = get(
+        metrics("fig3d").contact_force_oscillation,
+        "fig3d oscillation",
+    );
     println!("oscillation: spring {at0:.3} N at 0 ms, {at150:.3} N at 150 ms; wall {wall150:.3} N at 150 ms");
     assert!(at150 <= OSC_RATIO_MAX * at0, "{at150} against {at0}");
 }
@@ -71,7 +76,10 @@ fn the_spring_model_at_150_ms_is_stable_with_one_to_one_forces_and_one_detection
     assert!(m.stable, "{m:?}");
     assert!(rel(fs, 1.0) <= FORCE_SCALE_TOL, "force_scale {fs}");
     assert_eq!(m.detections, 1);
-    assert_eq!(m.structure_changes, 1, "one change of structure, wall to spring");
+    assert_eq!(
+        m.structure_changes, 1,
+        "one change of structure, wall to spring"
+    );
 }
 
 #[test]
@@ -82,8 +90,14 @@ fn soft_objects_are_estimated_within_half_a_second_and_felt_true() {
         let est = get(m.stiffness_estimate, "stiffness_estimate");
         let felt = get(m.felt_stiffness, "felt_stiffness");
         println!("{id}: true {k:.0}, estimate at 0.5 s {est:.0}, felt {felt:.0} N/m");
-        assert!(rel(est, k) <= ESTIMATE_TOL, "{id}: estimate {est} against {k}");
-        assert!(rel(felt, k) <= FELT_TOL_SOFT, "{id}: felt {felt} against {k}");
+        assert!(
+            rel(est, k) <= ESTIMATE_TOL,
+            "{id}: estimate {est} against {k}"
+        );
+        assert!(
+            rel(felt, k) <= FELT_TOL_SOFT,
+            "{id}: felt {felt} against {k}"
+        );
         assert!(m.stable, "{id} unstable");
     }
 }

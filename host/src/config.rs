@@ -320,13 +320,7 @@ impl Config {
             "ms",
         )?;
 
-        within(
-            "spring_forgetting",
-            self.spring_forgetting,
-            0.9,
-            1.0,
-            "",
-        )?;
+        within("spring_forgetting", self.spring_forgetting, 0.9, 1.0, "")?;
         within("spring_min_step", self.spring_min_step, 0.0, 0.01, "m")?;
         within(
             "tool_mount_stiffness",
@@ -335,20 +329,8 @@ impl Config {
             1.0e9,
             "N/m",
         )?;
-        within(
-            "spring_confidence",
-            self.spring_confidence,
-            0.001,
-            1.0,
-            "",
-        )?;
-        within(
-            "spring_update_band",
-            self.spring_update_band,
-            0.0,
-            1.0,
-            "",
-        )?;
+        within("spring_confidence", self.spring_confidence, 0.001, 1.0, "")?;
+        within("spring_update_band", self.spring_update_band, 0.0, 1.0, "")?;
         within("auto_threshold", self.auto_threshold, 0.01, 100.0, "")?;
         within("auto_hysteresis", self.auto_hysteresis, 0.0, 0.9, "")?;
 

@@ -189,3 +189,78 @@ impl ModelSelector {
             .map(|e| e.k)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Press an object of stiffness `k` (surface at 3 cm, rigid mount) from
+    /// 0 to 1 cm deep and back over a second at 1 kHz, and return the
+    /// choices made.
+    fn press(sel: &mut ModelSelector, k: f64) -> Vec<Choice> {
+        sel.on_detection(0.03);
+        (0..1000)
+            .map(|n| {
+                let t = n as f64 * 1e-3;
+                let w = std::f64::consts::PI;
+                let depth = 0.005 * (1.0 - (w * t * 2.0).cos());
+                let v = 0.005 * 2.0 * w * (w * t * 2.0).sin();
+                sel.update((0.03 + depth, v), k * depth, 1e-3)
+            })
+            .filter(|c| *c != Choice::Unchanged)
+            .collect()
+    }
+
+    fn selector(model: ModelChoice) -> ModelSelector {
+        ModelSelector::new(&Config {
+            model,
+            tool_mount_stiffness: 0.0,
+            ..Config::default()
+        })
+    }
+
+    #[test]
+    fn auto_takes_a_soft_object_for_a_spring_and_a_stiff_one_for_a_wall() {
+        let mut sel = selector(ModelChoice::Auto);
+        assert_eq!(press(&mut sel, 600.0), vec![Choice::BecameSpring]);
+        let k = sel.spring().expect("a spring").k;
+        assert!((k / 600.0 - 1.0).abs() < 0.03, "{k}");
+        // 10x Kp_m: a wall, and never a spring.
+        assert_eq!(press(&mut sel, 40_000.0), vec![Choice::StaysWall]);
+        assert!(sel.spring().is_none());
+    }
+
+    #[test]
+    fn the_wall_model_never_estimates() {
+        let mut sel = selector(ModelChoice::Wall);
+        assert!(press(&mut sel, 600.0).is_empty());
+        assert!(sel.k_estimate().is_none() && sel.spring().is_none());
+    }
+
+    #[test]
+    fn the_choice_has_hysteresis_between_contacts() {
+        let cfg = Config::default();
+        let threshold = cfg.auto_threshold_n_per_m();
+        let mut sel = selector(ModelChoice::Auto);
+        // From a wall, 0.9 of the threshold is still a wall (band 0.8).
+        press(&mut sel, 2.0 * threshold);
+        assert_eq!(press(&mut sel, 0.9 * threshold), vec![Choice::StaysWall]);
+        // Below the band it is a spring; from a spring 1.1 stays a spring.
+        assert_eq!(press(&mut sel, 0.5 * threshold), vec![Choice::BecameSpring]);
+        assert_eq!(press(&mut sel, 1.1 * threshold), vec![Choice::BecameSpring]);
+    }
+
+    #[test]
+    fn the_structure_does_not_flip_during_one_contact() {
+        let mut sel = selector(ModelChoice::Auto);
+        press(&mut sel, 600.0);
+        // The same contact goes on against something far stiffer: still a
+        // spring (its stiffness renewed), until the next detection.
+        for n in 0..2000 {
+            let depth = 0.01 + 1e-4 * (n as f64 * 0.01).sin();
+            let c = sel.update((0.03 + depth, 0.0), 40_000.0 * depth, 1e-3);
+            assert_eq!(c, Choice::Unchanged);
+            assert!(sel.spring().is_some());
+        }
+    }
+}

@@ -203,3 +203,39 @@ fn the_largest_accepted_values_fit_the_handshake_unsaturated() {
         assert_eq!(k, Some(key), "{msg}");
     }
 }
+
+#[test]
+fn model_structure_is_wall_by_default_and_named_in_toml() {
+    use host::config::ModelChoice;
+    assert_eq!(Config::default().model, ModelChoice::Wall);
+    for (name, want) in [
+        ("wall", ModelChoice::Wall),
+        ("spring", ModelChoice::Spring),
+        ("auto", ModelChoice::Auto),
+    ] {
+        let cfg = Config::from_toml_str(&format!("model = \"{name}\"")).unwrap();
+        assert_eq!(cfg.model, want);
+    }
+    let (_, msg) = refused("model = \"sprung\"");
+    assert!(msg.contains("model") && msg.contains("sprung"), "{msg}");
+    // The auto threshold is tied to what the master renders.
+    let cfg = Config::from_toml_str("kp_m = 3000.0\nauto_threshold = 0.5").unwrap();
+    assert_eq!(cfg.auto_threshold_n_per_m(), 1500.0);
+}
+
+#[test]
+fn estimator_keys_out_of_range_are_refused_by_name() {
+    for (key, bad) in [
+        ("spring_forgetting", "0.5"),
+        ("spring_forgetting", "1.5"),
+        ("spring_min_step", "-1.0"),
+        ("tool_mount_stiffness", "-5.0"),
+        ("spring_confidence", "0.0"),
+        ("spring_update_band", "2.0"),
+        ("auto_threshold", "0.0"),
+        ("auto_hysteresis", "1.0"),
+    ] {
+        let (k, msg) = refused(&format!("{key} = {bad}"));
+        assert_eq!(k, Some(key), "{msg}");
+    }
+}
