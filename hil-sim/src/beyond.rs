@@ -53,7 +53,10 @@ fn val(id: &str, name: &str, v: Option<f64>) -> Result<f64, String> {
     v.ok_or_else(|| format!("`{name}` of {id} has no samples"))
 }
 
-fn judge(key: &'static str, text: String, r: Result<(String, bool), String>) -> Claim {
+/// What was measured and whether it held, or why it could not be judged.
+type Judged = Result<(String, bool), String>;
+
+fn judge(key: &'static str, text: String, r: Judged) -> Claim {
     let (measured, held) = r.unwrap_or_else(|why| (why, false));
     Claim {
         key,
@@ -179,7 +182,7 @@ fn fig3d_targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
 }
 
 fn soft_targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
-    let each = |pick: &dyn Fn(&str, &Metrics) -> Result<(String, bool), String>| {
+    let each = |pick: &dyn Fn(&str, &Metrics) -> Judged| {
         let mut parts = Vec::new();
         let mut held = true;
         for id in SOFT_IDS {

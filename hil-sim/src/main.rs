@@ -314,17 +314,18 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
     }
 }
 
-/// The paper's runs, and the "Beyond the paper" section (DESIGN.md section
-/// 11) with its targets when any of its runs is there; the beyond plots
-/// move into the section.
-fn split_beyond(
-    all: Vec<(String, Metrics)>,
-    plots: &mut Vec<(String, Vec<String>)>,
-) -> (
+/// The paper's runs, the "Beyond the paper" section (heading, body) and its
+/// targets.
+type Split = (
     Vec<(String, Metrics)>,
     Option<(String, String)>,
     Vec<report::Claim>,
-) {
+);
+
+/// The paper's runs, and the "Beyond the paper" section (DESIGN.md section
+/// 11) with its targets when any of its runs is there; the beyond plots
+/// move into the section.
+fn split_beyond(all: Vec<(String, Metrics)>, plots: &mut Vec<(String, Vec<String>)>) -> Split {
     let beyond = Scenario::beyond();
     let is_beyond = |id: &str| beyond.iter().any(|(i, _, _)| *i == id);
     let runs: Vec<(&str, &str)> = beyond

@@ -158,18 +158,15 @@ impl StiffnessEstimator {
             *t += g * err;
         }
         // P := (P - K phi^T P) / lambda, kept symmetric.
-        let mut next = [[0.0; N]; N];
-        for i in 0..N {
-            for j in 0..N {
-                next[i][j] = (p[i][j] - gain[i] * p_phi[j]) / lam;
-            }
-        }
-        for i in 0..N {
-            for j in 0..i {
-                let m = 0.5 * (next[i][j] + next[j][i]);
-                (next[i][j], next[j][i]) = (m, m);
-            }
-        }
+        // Symmetrised: the mean of the update and its transpose.
+        let next: [[f64; N]; N] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                let a = p[i][j] - gain[i] * p_phi[j];
+                let b = p[j][i] - gain[j] * p_phi[i];
+                0.5 * (a + b) / lam
+            })
+        });
+        let mut next = next;
         let trace: f64 = (0..N).map(|i| next[i][i]).sum();
         if trace > self.s.max_trace {
             let scale = self.s.max_trace / trace;
