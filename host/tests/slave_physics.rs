@@ -1,139 +1,90 @@
 //! Physical claims of the slave core (paper 2.2, 2.5, 4.1, 4.3), each
-//! measured on a small 1-DOF simulated arm written here: 7 kg with 3 N
-//! Coulomb friction and stiction, a 0.3 kg tool on a flexible wrist
-//! (5000 N/m: 2 mm at 10 N), a wrist force sensor with seeded Gaussian
-//! noise, and a hard wall, a sliding object or an object that vanishes.
-//! The core is driven by a scripted task stream as the master would send it
-//! with no delay.
+//! measured on the simulated plants of the `plant` crate (the ones hil-sim
+//! runs): a 7 kg arm with 3 N Coulomb friction and stiction, a 0.3 kg tool
+//! on a flexible wrist (5000 N/m: 2 mm at 10 N), a wrist force sensor with
+//! seeded Gaussian noise, and a hard wall, a sliding object or an object
+//! that vanishes. The task stream comes from the shipped master firmware
+//! ([`MasterCore`]) on a 1-DOF device the hand holds, linked to the slave
+//! core with no delay unless a test adds one.
 
+use firmware::master::{MasterCore, TickInput};
+use firmware::{BoardConfig, Linear1Dof};
 use host::config::Config;
 use host::slave::{Jump, MasterSample, Mode, SlaveCore, SlaveInput, SlaveOutput};
-use protocol::Architecture;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use plant::{friction_step, EnvElement, Environment, Gaussian, SlaveArm, SlaveArmParams};
+use protocol::{
+    Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, Vel, ECHO_MASK, PROTOCOL_VERSION,
+};
 
 const DT: f64 = 1e-3;
 const SUBSTEPS: usize = 100;
 
-/// The object in front of the tool.
-#[derive(Debug, Clone, Copy)]
-struct Object {
-    /// Surface position, m.
-    x: f64,
-    v: f64,
-    mass: f64,
-    /// Coulomb friction of the object on its surface, N; infinite = fixed.
-    friction: f64,
-    present: bool,
+/// The arm of these tests: no joint damping and stiction equal to the
+/// kinetic friction, a soft, lightly damped tool mount without play, and
+/// an actuator these tests never saturate.
+fn arm_params() -> SlaveArmParams {
+    SlaveArmParams {
+        mass: 7.0,
+        friction: 3.0,
+        friction_static: 3.0,
+        damping: 0.0,
+        force_limit: 1e4,
+        tool_mass: 0.3,
+        tool_stiffness: 5000.0,
+        tool_damping: 20.0,
+        backlash: 0.0,
+        sensor_noise: 0.2,
+        ..SlaveArmParams::default()
+    }
+}
+
+/// A hard wall (1e5 N/m, 100 Ns/m) at `x`, taken away at `removed_at`.
+fn wall(x: f64, removed_at: Option<f64>) -> EnvElement {
+    EnvElement::Wall {
+        x,
+        stiffness: 1e5,
+        damping: 100.0,
+        removed_at,
+    }
 }
 
 /// Arm, flexible tool, wrist sensor and environment.
-struct Rig {
-    x_a: f64,
-    v_a: f64,
-    x_t: f64,
-    v_t: f64,
-    arm_mass: f64,
-    arm_friction: f64,
-    tool_mass: f64,
-    k_flex: f64,
-    b_flex: f64,
-    k_wall: f64,
-    b_wall: f64,
-    obj: Object,
-    noise_rms: f64,
-    rng: ChaCha8Rng,
+struct Slave {
+    arm: SlaveArm,
+    env: Environment,
 }
 
-impl Rig {
-    fn new(obj: Object, seed: u64) -> Rig {
-        Rig {
-            x_a: 0.0,
-            v_a: 0.0,
-            x_t: 0.0,
-            v_t: 0.0,
-            arm_mass: 7.0,
-            arm_friction: 3.0,
-            tool_mass: 0.3,
-            k_flex: 5000.0,
-            b_flex: 20.0,
-            k_wall: 1e5,
-            b_wall: 100.0,
-            obj,
-            noise_rms: 0.2,
-            rng: ChaCha8Rng::seed_from_u64(seed),
+impl Slave {
+    fn new(params: SlaveArmParams, env: &[EnvElement], seed: u64) -> Slave {
+        Slave {
+            arm: SlaveArm::new(params, seed),
+            env: Environment::new(env),
         }
     }
 
-    fn wall(x: f64, seed: u64) -> Rig {
-        Rig::new(
-            Object {
-                x,
-                v: 0.0,
-                mass: 1.0,
-                friction: f64::INFINITY,
-                present: true,
-            },
-            seed,
-        )
-    }
-
-    fn flex_force(&self) -> f64 {
-        self.k_flex * (self.x_a - self.x_t) + self.b_flex * (self.v_a - self.v_t)
-    }
-
-    /// True contact force between tool and object, N (>= 0).
-    fn contact_force(&self) -> f64 {
-        if !self.obj.present || self.x_t <= self.obj.x {
-            return 0.0;
-        }
-        (self.k_wall * (self.x_t - self.obj.x) + self.b_wall * (self.v_t - self.obj.v)).max(0.0)
-    }
-
-    fn gauss(&mut self) -> f64 {
-        // Box-Muller.
-        let u1: f64 = self.rng.gen_range(f64::EPSILON..1.0);
-        let u2: f64 = self.rng.gen();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    fn wall(x: f64, removed_at: Option<f64>, seed: u64) -> Slave {
+        Slave::new(arm_params(), &[wall(x, removed_at)], seed)
     }
 
     /// What the controller measures: arm position and velocity (the tool's
     /// flexibility is invisible to the encoders) and the wrist force.
     fn sense(&mut self) -> (f64, f64, f64) {
-        let f = self.flex_force() + self.noise_rms * self.gauss();
-        (self.x_a, self.v_a, f)
+        (self.arm.x, self.arm.v, self.arm.sensor())
     }
 
-    /// Apply actuator force `u` for one control period.
-    fn advance(&mut self, u: f64) {
+    /// Apply actuator force `u` for the control period starting at `t`.
+    fn advance(&mut self, t: f64, u: f64) {
+        self.arm.command(u);
         let h = DT / SUBSTEPS as f64;
-        for _ in 0..SUBSTEPS {
-            let f_flex = self.flex_force();
-            let f_c = self.contact_force();
-            self.v_a = coulomb(self.v_a, u - f_flex, self.arm_mass, self.arm_friction, h);
-            self.v_t += h * (f_flex - f_c) / self.tool_mass;
-            if self.obj.friction.is_finite() {
-                self.obj.v = coulomb(self.obj.v, f_c, self.obj.mass, self.obj.friction, h);
-                self.obj.x += h * self.obj.v;
-            }
-            self.x_a += h * self.v_a;
-            self.x_t += h * self.v_t;
+        for i in 0..SUBSTEPS {
+            self.env.update_presence(t + i as f64 * h);
+            self.arm.step(h, &mut self.env);
         }
     }
-}
 
-/// Velocity after `h` of a mass under `force` with Coulomb friction and
-/// stiction (static = kinetic = `friction`).
-fn coulomb(v: f64, force: f64, mass: f64, friction: f64, h: f64) -> f64 {
-    if v == 0.0 && force.abs() <= friction {
-        return 0.0;
-    }
-    let dir = if v != 0.0 { v.signum() } else { force.signum() };
-    let nv = v + h * (force - friction * dir) / mass;
-    if v != 0.0 && nv.signum() != v.signum() {
-        0.0
-    } else {
-        nv
+    /// True contact force between tool and environment, N (>= 0).
+    fn contact_force(&self) -> f64 {
+        self.env.force(self.arm.x_tool, self.arm.v_tool)
     }
 }
 
@@ -143,27 +94,29 @@ struct Rec {
     t: f64,
     out: SlaveOutput,
     task: Option<MasterSample>,
+    /// Arm state at the end of the tick.
     x_a: f64,
     v_a: f64,
+    /// Wrist sensor reading of the tick, N.
+    f_sensor: f64,
     f_env: f64,
 }
 
-/// Run the core against the rig for `duration`; `task(t, last output)`
-/// plays the master (no delay) and may change the environment.
+/// Run the core against the slave for `duration`; `task(t, previous
+/// tick)` plays the master side and its link.
 fn run(
     cfg: &Config,
-    rig: &mut Rig,
+    slave: &mut Slave,
     duration: f64,
-    mut task: impl FnMut(f64, &SlaveOutput, &mut Rig) -> Option<MasterSample>,
+    mut task: impl FnMut(f64, Option<&Rec>) -> Option<MasterSample>,
 ) -> Vec<Rec> {
     let mut core = SlaveCore::new(cfg);
-    let mut last = SlaveOutput::default();
     let n = (duration / DT).round() as usize;
-    let mut recs = Vec::with_capacity(n);
+    let mut recs: Vec<Rec> = Vec::with_capacity(n);
     for i in 0..n {
         let t = i as f64 * DT;
-        let m = task(t, &last, rig);
-        let (x_s, v_s, f_sensor) = rig.sense();
+        let m = task(t, recs.last());
+        let (x_s, v_s, f_sensor) = slave.sense();
         let out = core.step(&SlaveInput {
             t,
             dt: DT,
@@ -172,70 +125,107 @@ fn run(
             v_s,
             f_sensor,
         });
-        rig.advance(out.f_cmd);
+        slave.advance(t, out.f_cmd);
         recs.push(Rec {
             t,
             out,
             task: m,
-            x_a: rig.x_a,
-            v_a: rig.v_a,
-            f_env: rig.contact_force(),
+            x_a: slave.arm.x,
+            v_a: slave.arm.v,
+            f_sensor,
+            f_env: slave.contact_force(),
         });
-        last = out;
     }
     recs
 }
 
-/// The master side as the paper describes it (eq. 4, sections 2.4, 4.2),
-/// with no delay and a hand that holds the device at `x_m`: a test fixture
-/// that turns a scripted hand into the task stream a master would send.
-#[derive(Debug, Clone, Copy, Default)]
+/// The master board's control core, the shipped firmware, on a 1-DOF
+/// device (1 encoder count = 1 nm) at the hand's position `x_m`. The test
+/// plays the link in the wire's units: the host's packet from the slave's
+/// last tick in, the core's task (paper 2.4) out.
 struct Master {
-    x_obj: Option<f64>,
-    epoch: u8,
-    /// Transition in progress: (start value, elapsed, duration, removal).
-    fade: Option<(f64, f64, f64, bool)>,
+    core: MasterCore<Linear1Dof>,
+    now_us: u32,
+    seq: u16,
+    /// The newest task the core sent; a tick whose packet is an event
+    /// (status) leaves it standing, as the host engine does.
+    task: Option<MasterSample>,
+    t_master_us: u32,
+    /// Force the core commands along the axis, N.
+    f_m: f64,
 }
 
 impl Master {
-    const KP_M: f64 = 4000.0;
-    const T_MOVE: f64 = 0.5;
-    const T_FADE: f64 = 0.3;
+    fn new(cfg: &Config) -> Master {
+        Master::on(cfg, &BoardConfig::default())
+    }
 
-    fn task(&mut self, x_m: f64, slave: &SlaveOutput) -> MasterSample {
-        if slave.jump_epoch != self.epoch {
-            self.epoch = slave.jump_epoch;
-            self.fade = match (slave.model, self.x_obj) {
-                (Some(x), _) if x_m > x => Some((x_m, 0.0, Self::T_MOVE, false)),
-                (Some(_), _) => None,
-                (None, Some(x)) if x_m > x => Some((x, 0.0, Self::T_FADE, true)),
-                (None, _) => None,
-            };
-        }
-        self.x_obj = match self.fade {
-            Some((from, el, dur, removal)) => {
-                let u = (el / dur).min(1.0);
-                let to = if removal {
-                    x_m
-                } else {
-                    slave.model.unwrap_or(x_m)
-                };
-                self.fade = (u < 1.0).then_some((from, el + DT, dur, removal));
-                if removal && u >= 1.0 {
-                    None
-                } else {
-                    Some(from + u * (to - from))
-                }
-            }
-            None => slave.model,
+    /// A core of board `board` in a session opened with `cfg`'s `Hello`.
+    fn on(cfg: &Config, board: &BoardConfig) -> Master {
+        let mut core = MasterCore::new(board, Linear1Dof::new(board.axis, 1));
+        let hello = Hello {
+            version: PROTOCOL_VERSION,
+            architecture: cfg.architecture,
+            params: cfg.master_params(),
         };
-        let x_task = self.x_obj.map_or(x_m, |x| x_m.min(x));
-        MasterSample {
-            x_task,
-            f_task: Self::KP_M * (x_m - x_task),
-            x_m,
-            v_m: 0.0,
+        core.receive(0, Ok(Packet::Hello(hello)));
+        let mut m = Master {
+            core,
+            now_us: 0,
+            seq: 0,
+            task: None,
+            t_master_us: 0,
+            f_m: 0.0,
+        };
+        // Sends the HelloAck.
+        m.tick(0.0, None);
+        m
+    }
+
+    /// The host's packet with the model and the slave state of tick `r`.
+    fn host_packet(&mut self, r: &Rec) -> HostToMaster {
+        self.seq = self.seq.wrapping_add(1);
+        HostToMaster {
+            seq: self.seq,
+            t_echo_us: self.t_master_us & ECHO_MASK,
+            model: r.out.model.map_or(Model::NoObject, |x| Model::Wall {
+                x_obj: Pos::from_si(x),
+            }),
+            jump_epoch: r.out.jump_epoch,
+            x_s: Pos::from_si(r.x_a),
+            v_s: Vel::from_si(r.v_a),
+            f_e: Force::from_si(r.f_sensor),
         }
+    }
+
+    /// One millisecond with the device at `x_m` and `rx` from the host
+    /// (`None`: nothing arrived); returns the newest task.
+    fn tick(&mut self, x_m: f64, rx: Option<HostToMaster>) -> Option<MasterSample> {
+        self.now_us += 1000;
+        let out = self.core.tick(&TickInput {
+            now_us: self.now_us,
+            encoders: [(x_m * 1e9).round() as i32, 0, 0],
+            rx: rx.map(|h| Ok(Packet::HostToMaster(h))),
+        });
+        // Linear1Dof: joint 0 carries the axis force, uN.
+        self.f_m = out.torques[0] as f64 * 1e-6;
+        if let Some(Packet::MasterToHost(m)) = out.tx {
+            self.t_master_us = m.t_master_us;
+            self.task = Some(MasterSample {
+                x_task: m.x_task.to_si(),
+                f_task: m.f_task.to_si(),
+                x_m: m.x_m.to_si(),
+                v_m: m.v_m.to_si(),
+            });
+        }
+        self.task
+    }
+
+    /// No delay: the slave's previous tick reaches the core, its task the
+    /// slave, within the same millisecond.
+    fn follow(&mut self, x_m: f64, last: Option<&Rec>) -> Option<MasterSample> {
+        let rx = last.map(|r| self.host_packet(r));
+        self.tick(x_m, rx)
     }
 }
 
@@ -255,17 +245,22 @@ fn with_cfg(f: impl FnOnce(&mut Config)) -> Config {
 const WALL: f64 = 0.05;
 
 /// The operator moves to a hard wall at 5 cm in 1.5 s and presses (hand
-/// 4.5 mm into the rendered model, about 11 N); the object vanishes at
-/// `remove_at` if given.
+/// 4.5 mm past the wall, about 11 N); the object vanishes at `remove_at`
+/// if given.
 fn press_wall(cfg: &Config, seed: u64, duration: f64, remove_at: Option<f64>) -> Vec<Rec> {
-    let mut rig = Rig::wall(WALL, seed);
-    let mut master = Master::default();
-    run(cfg, &mut rig, duration, |t, last, rig| {
-        if remove_at.is_some_and(|tr| t >= tr) {
-            rig.obj.present = false;
-        }
-        Some(master.task(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0045), last))
+    let mut slave = Slave::wall(WALL, remove_at, seed);
+    let mut master = Master::new(cfg);
+    run(cfg, &mut slave, duration, |t, last| {
+        master.follow(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0045), last)
     })
+}
+
+/// A hand pushing with `f` into the model: it is held `f / Kp_m` beyond
+/// the object the master renders (the model as the wire carries it), so
+/// the master's `F_task` is `f`. Without a model it stays at `free`.
+fn pushing(cfg: &Config, f: f64, last: Option<&Rec>, free: f64) -> f64 {
+    last.and_then(|r| r.out.model)
+        .map_or(free, |x| Pos::from_si(x).to_si() + f / cfg.kp_m)
 }
 
 /// Largest per-tick change of the force command within `[t0, t1]`, N.
@@ -317,30 +312,26 @@ fn detection_happens_exactly_once_on_first_contact() {
 /// A light (0.1 kg) object with 6 N of friction: pressed lightly (3 N, it
 /// sticks) until 2 s, then pushed with a force-mode task `F_task` = 8 N.
 fn push_sliding(cfg: &Config, seed: u64, duration: f64) -> (Vec<Rec>, f64) {
-    let obj = Object {
+    let obj = EnvElement::Sliding {
         x: WALL,
-        v: 0.0,
         mass: 0.1,
         friction: 6.0,
-        present: true,
+        friction_static: 6.0,
+        stiffness: 1e5,
+        damping: 100.0,
     };
-    let mut rig = Rig::new(obj, seed);
-    let moving_mass = rig.arm_mass + rig.tool_mass + obj.mass;
-    let mut master = Master::default();
-    let recs = run(cfg, &mut rig, duration, |t, last, _| {
-        let m = master.task(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0015), last);
-        if t < 2.0 {
-            Some(m)
+    let arm = arm_params();
+    let moving_mass = arm.mass + arm.tool_mass + 0.1;
+    let mut slave = Slave::new(arm, &[obj], seed);
+    let mut master = Master::new(cfg);
+    let recs = run(cfg, &mut slave, duration, |t, last| {
+        let x = move_to(t, 0.0, 1.5, 0.0, WALL + 0.0015);
+        let x = if t < 2.0 {
+            x
         } else {
-            // The hand pushes with 8 N into the model: task on the model.
-            let x_obj = last.model.unwrap_or(m.x_task);
-            Some(MasterSample {
-                x_task: x_obj,
-                f_task: 8.0,
-                x_m: x_obj + 8.0 / Master::KP_M,
-                v_m: 0.0,
-            })
-        }
+            pushing(cfg, 8.0, last, x)
+        };
+        master.follow(x, last)
     });
     (recs, moving_mass)
 }
@@ -470,23 +461,31 @@ fn sensor_noise_does_not_escalate_jumps() {
     }
 }
 
+/// The paper's plain threshold detector (eq. 1): no hysteresis, no noise
+/// margin, no compensation of the tool's inertia, and jumps without a
+/// confirmation time.
+fn plain_detector(c: &mut Config) {
+    c.contact_release = 1.0;
+    c.contact_noise_sigmas = 0.0;
+    c.tool_mass = 0.0;
+    c.removal_confirm_ms = 0.0;
+    c.redetect_confirm_ms = 0.0;
+}
+
 fn contact_toggles(cfg: &Config, f_mean: f64, seed: u64) -> usize {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut rig = Rig::wall(WALL, 0);
+    let mut noise = Gaussian::new(seed);
+    let noise_rms = arm_params().sensor_noise;
     let mut core = SlaveCore::new(cfg);
     let mut last = None;
     let mut toggles = 0;
     for i in 0..2000 {
-        rig.rng = rng.clone();
-        let noise = rig.gauss();
-        rng = rig.rng.clone();
         let out = core.step(&SlaveInput {
             t: i as f64 * DT,
             dt: DT,
             master: None,
             x_s: WALL,
             v_s: 0.0,
-            f_sensor: f_mean + 0.2 * noise,
+            f_sensor: f_mean + noise_rms * noise.sample(),
         });
         if last.is_some_and(|l| l != out.in_contact) {
             toggles += 1;
@@ -502,10 +501,7 @@ fn the_force_filter_is_what_stops_the_detector_chattering() {
     // the paper's plain threshold detector (eq. 1: no hysteresis, no noise
     // margin); then the raw signal with the default detector, whose
     // hysteresis alone also holds the contact.
-    let plain = |c: &mut Config| {
-        c.contact_release = 1.0;
-        c.contact_noise_sigmas = 0.0;
-    };
+    let plain = plain_detector;
     let filtered = contact_toggles(&with_cfg(plain), 1.3, 7);
     let raw = contact_toggles(
         &with_cfg(|c| {
@@ -590,22 +586,17 @@ fn grey_zone_switch_matches_the_inequality() {
 fn force_mode_holds_f_task_on_a_stiff_wall() {
     // Light contact (3 N), then the task force steps to 10 N at 2 s.
     let cfg = Config::default();
-    let mut rig = Rig::wall(WALL, 6);
-    let k_flex = rig.k_flex;
-    let mut master = Master::default();
-    let recs = run(&cfg, &mut rig, 4.0, |t, last, _| {
-        let m = master.task(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0015), last);
-        if t < 2.0 {
-            Some(m)
+    let mut slave = Slave::wall(WALL, None, 6);
+    let k_flex = slave.arm.params.tool_stiffness;
+    let mut master = Master::new(&cfg);
+    let recs = run(&cfg, &mut slave, 4.0, |t, last| {
+        let x = move_to(t, 0.0, 1.5, 0.0, WALL + 0.0015);
+        let x = if t < 2.0 {
+            x
         } else {
-            let x_task = last.model.unwrap_or(m.x_task);
-            Some(MasterSample {
-                x_task,
-                f_task: 10.0,
-                x_m: x_task + 10.0 / Master::KP_M,
-                v_m: 0.0,
-            })
-        }
+            pushing(&cfg, 10.0, last, x)
+        };
+        master.follow(x, last)
     });
     assert!(recs.iter().filter(|r| r.t >= 2.0).all(|r| r.out.force_mode));
     let f0 = recs.iter().find(|r| r.t >= 2.0).unwrap().f_env;
@@ -700,16 +691,14 @@ fn mode_switches_never_step_the_force_command() {
 #[test]
 fn link_loss_holds_the_arm_without_a_step() {
     let cfg = Config::default();
-    let mut rig = Rig::wall(1.0, 9);
-    let recs = run(&cfg, &mut rig, 3.0, |t, _, _| {
-        let x = move_to(t, 0.0, 2.0, 0.0, 0.1);
-        let m = MasterSample {
-            x_task: x,
-            f_task: 0.0,
-            x_m: x,
-            v_m: 0.0,
-        };
-        (!(1.0..1.5).contains(&t)).then_some(m)
+    let mut slave = Slave::wall(1.0, None, 9);
+    let mut master = Master::new(&cfg);
+    let recs = run(&cfg, &mut slave, 3.0, |t, last| {
+        // The link is down both ways from 1.0 s to 1.5 s.
+        let up = !(1.0..1.5).contains(&t);
+        let rx = last.filter(|_| up).map(|r| master.host_packet(r));
+        let task = master.tick(move_to(t, 0.0, 2.0, 0.0, 0.1), rx);
+        task.filter(|_| up)
     });
     let down = recs.iter().find(|r| r.t >= 1.0).unwrap();
     let held: Vec<&Rec> = recs.iter().filter(|r| r.t > 1.3 && r.t < 1.5).collect();
@@ -743,14 +732,10 @@ fn link_loss_holds_the_arm_without_a_step() {
 #[test]
 fn position_force_slave_tracks_the_master_position() {
     let cfg = with_cfg(|c| c.architecture = Architecture::PositionForce);
-    let mut rig = Rig::wall(1.0, 11);
-    let recs = run(&cfg, &mut rig, 3.0, |t, _, _| {
-        Some(MasterSample {
-            x_task: 0.0,
-            f_task: 0.0,
-            x_m: move_to(t, 0.0, 1.5, 0.0, 0.08),
-            v_m: 0.0,
-        })
+    let mut slave = Slave::wall(1.0, None, 11);
+    let mut master = Master::new(&cfg);
+    let recs = run(&cfg, &mut slave, 3.0, |t, last| {
+        master.follow(move_to(t, 0.0, 1.5, 0.0, 0.08), last)
     });
     let end = recs.last().unwrap();
     // Stiction band of a PD: 3 N / Kp_s = 1.5 mm.
@@ -764,47 +749,43 @@ fn position_force_slave_tracks_the_master_position() {
 
 #[test]
 fn position_position_defaults_are_stable_with_a_light_master() {
-    // The master side of the coupling (a 0.4 kg device with 1 N friction
-    // under kp_pp, kv_pp toward the slave) is written here as the firmware
-    // applies it; the hand holds the master through a 200 N/m, 5 Ns/m grip
-    // and steps 5 cm. The coupled pair must settle together.
+    // The firmware couples a 0.4 kg device with 1 N friction to the slave
+    // under kp_pp, kv_pp (its joint force limit raised to the board's 20 N
+    // force limit: this linear joint has no lever); the hand holds the
+    // device through a 200 N/m, 5 Ns/m grip and steps 5 cm. The coupled
+    // pair must settle together.
     let cfg = with_cfg(|c| c.architecture = Architecture::PositionPosition);
-    let mut rig = Rig::wall(1.0, 12);
+    let board = BoardConfig {
+        torque_limit: [20.0; 3],
+        ..BoardConfig::default()
+    };
+    let mut master = Master::on(&cfg, &board);
+    let mut slave = Slave::wall(1.0, None, 12);
     let (mut x_m, mut v_m) = (0.0f64, 0.0f64);
-    let mut core = SlaveCore::new(&cfg);
-    let mut peak_late: f64 = 0.0;
-    for i in 0..4000 {
-        let t = i as f64 * DT;
-        let (x_s, v_s, f_sensor) = rig.sense();
-        let out = core.step(&SlaveInput {
-            t,
-            dt: DT,
-            master: Some(MasterSample {
-                x_task: x_m,
-                f_task: 0.0,
-                x_m,
-                v_m,
-            }),
-            x_s,
-            v_s,
-            f_sensor,
-        });
-        rig.advance(out.f_cmd);
+    let mut device = Vec::new();
+    let recs = run(&cfg, &mut slave, 4.0, |_, last| {
+        let task = master.follow(x_m, last);
+        // The grip and the core's force move the device over this tick.
         let f_hand = 200.0 * (0.05 - x_m) - 5.0 * v_m;
-        let f_m = cfg.kp_pp * (x_s - x_m) + cfg.kv_pp * (v_s - v_m);
-        v_m = coulomb(v_m, f_hand + f_m, 0.4, 1.0, DT);
+        v_m = friction_step(v_m, f_hand + master.f_m, 0.4, DT, 1.0, 1.0);
         x_m += DT * v_m;
-        if t > 3.0 {
-            peak_late = peak_late.max((x_m - x_s).abs()).max(v_m.abs() * 0.1);
-        }
-    }
+        device.push((x_m, v_m));
+        task
+    });
+    let peak_late = recs
+        .iter()
+        .zip(&device)
+        .filter(|(r, _)| r.t > 3.0)
+        .map(|(r, &(x, v))| (x - r.x_a).abs().max(v.abs() * 0.1))
+        .fold(0.0, f64::max);
+    let x_end = recs.last().unwrap().x_a;
     println!(
         "position-position: after 3 s |x_m - x_s| and |v_m|/10 stay below {:.3} mm; slave at {:.1} mm",
         peak_late * 1e3,
-        rig.x_a * 1e3
+        x_end * 1e3
     );
     assert!(peak_late < 2e-3, "{peak_late}");
-    assert!(rig.x_a > 0.02, "the slave followed ({})", rig.x_a);
+    assert!(x_end > 0.02, "the slave followed ({x_end})");
 }
 
 #[test]
@@ -812,30 +793,44 @@ fn a_ringing_tool_needs_the_filter_below_its_ringing() {
     // With a lightly damped tool (damping ratio 0.13 at 20 Hz) the sudden
     // release at a removal rings the wrist by +-2.5 N; what passes the
     // filter reads as contact and re-detects. Escalated runs out of 10
-    // seeds, for the raw signal, the default 50 Hz and a 20 Hz filter.
+    // seeds with the paper's plain detector, for the raw signal, the
+    // default 50 Hz and a 20 Hz filter; then the raw signal with the
+    // default detector (hysteresis, noise margin, tool inertia taken off,
+    // confirmation times), which holds without the filter.
     let escalated = |cfg: Config| {
         (0..10)
             .filter(|&seed| {
-                let mut rig = Rig::wall(WALL, seed);
-                rig.b_flex = 10.0;
-                let mut master = Master::default();
-                let recs = run(&cfg, &mut rig, 3.0, |t, last, rig| {
-                    if t >= 2.5 {
-                        rig.obj.present = false;
-                    }
-                    Some(master.task(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0045), last))
+                let arm = SlaveArmParams {
+                    tool_damping: 10.0,
+                    ..arm_params()
+                };
+                let mut slave = Slave::new(arm, &[wall(WALL, Some(2.5))], seed);
+                let mut master = Master::new(&cfg);
+                let recs = run(&cfg, &mut slave, 3.0, |t, last| {
+                    master.follow(move_to(t, 0.0, 1.5, 0.0, WALL + 0.0045), last)
                 });
                 let l = recs.last().unwrap().out;
                 (l.detections, l.removals) != (1, 1)
             })
             .count()
     };
-    let raw = escalated(with_cfg(|c| c.force_lpf = false));
-    let at_50 = escalated(Config::default());
-    let at_20 = escalated(with_cfg(|c| c.force_lpf_hz = 20.0));
-    println!("ringing tool, runs with extra jumps of 10: raw {raw}, 50 Hz {at_50}, 20 Hz {at_20}");
+    let raw = escalated(with_cfg(|c| {
+        plain_detector(c);
+        c.force_lpf = false;
+    }));
+    let at_50 = escalated(with_cfg(plain_detector));
+    let at_20 = escalated(with_cfg(|c| {
+        plain_detector(c);
+        c.force_lpf_hz = 20.0;
+    }));
+    let robust_raw = escalated(with_cfg(|c| c.force_lpf = false));
+    println!(
+        "ringing tool, runs with extra jumps of 10, plain detector: raw {raw}, 50 Hz {at_50}, \
+         20 Hz {at_20}; default detector on the raw signal {robust_raw}"
+    );
     assert!(raw > at_50, "{raw} vs {at_50}");
     assert_eq!(at_20, 0);
+    assert_eq!(robust_raw, 0);
 }
 
 #[test]
@@ -875,23 +870,20 @@ fn jumps_stay_isolated_with_a_150_ms_round_trip() {
     const DELAY: usize = 75;
     for seed in 20..23 {
         let cfg = Config::default();
-        let mut rig = Rig::wall(WALL, seed);
-        let mut master = Master::default();
-        let mut up: VecDeque<MasterSample> = VecDeque::new();
-        let mut down: VecDeque<SlaveOutput> = VecDeque::new();
-        let recs = run(&cfg, &mut rig, 5.5, |t, last, rig| {
-            if t >= 4.5 {
-                rig.obj.present = false;
-            }
-            down.push_back(*last);
-            let seen = if down.len() > DELAY {
-                down.pop_front().unwrap()
-            } else {
-                SlaveOutput::default()
-            };
+        let mut slave = Slave::wall(WALL, Some(4.5), seed);
+        let mut master = Master::new(&cfg);
+        let mut up: VecDeque<Option<MasterSample>> = VecDeque::new();
+        let mut down: VecDeque<HostToMaster> = VecDeque::new();
+        let recs = run(&cfg, &mut slave, 5.5, |t, last| {
+            down.extend(last.map(|r| master.host_packet(r)));
+            let rx = (down.len() > DELAY).then(|| down.pop_front().unwrap());
             let x_hand = move_to(t, 0.0, 2.0, 0.0, WALL + 0.0045);
-            up.push_back(master.task(x_hand, &seen));
-            (up.len() > DELAY).then(|| up.pop_front().unwrap())
+            up.push_back(master.tick(x_hand, rx));
+            if up.len() > DELAY {
+                up.pop_front().flatten()
+            } else {
+                None
+            }
         });
         let det = jump_times(&recs, Jump::Detection);
         let rem = jump_times(&recs, Jump::Removal);
