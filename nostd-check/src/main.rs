@@ -2,8 +2,9 @@
 #![no_std]
 #![no_main]
 
-// Load the whole firmware crate graph, used or not.
+// Load the whole firmware and plant crate graphs, used or not.
 extern crate firmware;
+extern crate plant;
 
 use core::panic::PanicInfo;
 
@@ -30,5 +31,10 @@ pub extern "C" fn _start() -> ! {
     d.feed(buf.as_bytes(), |r| {
         core::hint::black_box(r.is_ok());
     });
+    // The master plant in f32, as the board self-test runs it (its
+    // trigonometry comes from `libm`).
+    let rail = plant::Rail::<f32>::from_board(&firmware::BoardConfig::default());
+    let pose = rail.pose_at(core::hint::black_box(0.01));
+    core::hint::black_box(pose.map(|p| rail.counts(&p)).is_ok());
     loop {}
 }

@@ -1,6 +1,7 @@
-//! Proof that `protocol` and `firmware` are `no_std` with every dependency:
-//! `nostd-check/` is a `#![no_std] #![no_main]` binary with its own panic
-//! handler linking both. If `std` enters the graph the build fails with a
+//! Proof that `protocol`, `firmware` and `plant` (without its `alloc` and
+//! `std` features) are `no_std` with every dependency: `nostd-check/` is a
+//! `#![no_std] #![no_main]` binary with its own panic handler linking all
+//! three. If `std` enters the graph the build fails with a
 //! duplicate `panic_impl` lang item; the second test shows that it does.
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -21,7 +22,7 @@ fn build(manifest: &Path) -> Output {
 }
 
 #[test]
-fn protocol_and_firmware_link_without_std() {
+fn protocol_firmware_and_plant_link_without_std() {
     let out = build(&root().join("nostd-check/Cargo.toml"));
     assert!(
         out.status.success(),
