@@ -2,6 +2,3 @@
 //! self-test and the host tests), in f64.
 
 pub use plant::*;
-
-/// The master device's geometry on its rendered axis.
-pub type PhantomGeometry = plant::Rail<f64>;

@@ -10,7 +10,7 @@ use firmware::master::Telemetry;
 use firmware::BoardConfig;
 
 use crate::boards::{master_board, motor_torques, torque_limits_unm, SimMasterBoard, SlaveBoard};
-use crate::plant::{Environment, Hand, MasterDevice, OutOfWorkspace, PhantomGeometry, SlaveArm};
+use crate::plant::{Environment, Hand, MasterDevice, OutOfWorkspace, Rail, SlaveArm};
 use crate::runner::SimError;
 use crate::scenario::Scenario;
 use crate::trace::{JumpEvent, Sample};
@@ -43,7 +43,7 @@ impl Rig {
     /// The bench of scenario `s` (already validated), master board built
     /// from `bcfg`, everything at rest at `t = 0`.
     pub fn new(s: &Scenario, bcfg: &BoardConfig) -> Result<Self, SimError> {
-        let geom = PhantomGeometry::from_board(bcfg);
+        let geom = Rail::from_board(bcfg);
         let hand = s.operator.hand();
         let master = MasterDevice::new(s.master, geom, hand.mass).map_err(|e| workspace(e, 0.0))?;
         Ok(Self {

@@ -265,7 +265,7 @@ fn tick(
 pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
     s.validate()?;
     let wall0 = Instant::now();
-    let bcfg = s.board.config()?;
+    let bcfg = s.board_config()?;
     let mut rig = Rig::new(s, &bcfg)?;
     let mut host = Host::new(s);
     let mut pipes = Pipes::new(s);

@@ -33,9 +33,7 @@ use host::config::{Config, ConfigError};
 use serde::Deserialize;
 
 use crate::faults::{FaultConfig, FaultError};
-use crate::plant::{
-    EnvElement, Hand, MasterDeviceParams, PhantomGeometry, SlaveArmParams, Waypoints,
-};
+use crate::plant::{EnvElement, Hand, MasterDeviceParams, Rail, SlaveArmParams, Waypoints};
 
 /// The operator: hand impedance and its script.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -90,21 +88,6 @@ impl OperatorSpec {
     }
 }
 
-/// The master board's device configuration: a `firmware::BoardConfig`
-/// table (its own keys, each optional; absent keys keep the firmware's
-/// documented PHANToM-style default).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
-#[serde(transparent)]
-pub struct BoardSpec(pub BoardConfig);
-
-impl BoardSpec {
-    /// The board configuration, or the key that is wrong.
-    pub fn config(&self) -> Result<BoardConfig, ScenarioError> {
-        self.0.validate().map_err(|e| out_of_range("board", e))?;
-        Ok(self.0)
-    }
-}
-
 /// One experiment.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -122,8 +105,11 @@ pub struct Scenario {
     pub substeps: u32,
     #[serde(default)]
     pub controller: Config,
+    /// The master board's device configuration: `firmware::BoardConfig`'s
+    /// own keys, each optional (absent keys keep the firmware's documented
+    /// PHANToM-style default).
     #[serde(default)]
-    pub board: BoardSpec,
+    pub board: BoardConfig,
     #[serde(default)]
     pub master: MasterDeviceParams,
     #[serde(default)]
@@ -272,6 +258,14 @@ impl Scenario {
         (self.controller.delay_ms_up + self.controller.delay_ms_down) * 1e-3
     }
 
+    /// The master board's configuration, or the key that is wrong.
+    pub fn board_config(&self) -> Result<BoardConfig, ScenarioError> {
+        self.board
+            .validate()
+            .map_err(|e| out_of_range("board", e))?;
+        Ok(self.board)
+    }
+
     /// Refuse values the simulation cannot run with: each table by its
     /// own type's rules, then what depends on several tables.
     pub fn validate(&self) -> Result<(), ScenarioError> {
@@ -289,7 +283,7 @@ impl Scenario {
             ConfigError::Invalid { key, reason } => invalid(format!("controller.{key}"), reason),
             other => invalid("controller", other.to_string()),
         })?;
-        let board = self.board.config()?;
+        let board = self.board_config()?;
         self.master
             .validate()
             .map_err(|e| out_of_range("master", e))?;
@@ -312,7 +306,7 @@ impl Scenario {
     /// The whole travel must be reachable by the board's geometry.
     fn check_travel(&self, board: &BoardConfig) -> Result<(), ScenarioError> {
         let m = &self.master;
-        let geom = PhantomGeometry::from_board(board);
+        let geom = Rail::<f64>::from_board(board);
         for i in 0..=40 {
             let x = -m.travel + 2.0 * m.travel * i as f64 / 40.0;
             if geom.pose_at(x).is_err() {
@@ -431,7 +425,7 @@ mod tests {
             "{MIN}[board]\nl1 = 0.15\naxis = \"x\"\nencoder_counts_per_rev = [4096, 4096, 4096]\n[master]\ntravel = 0.02\n"
         ))
         .expect("valid board");
-        let c = s.board.config().expect("valid");
+        let c = s.board_config().expect("valid");
         assert_eq!(
             (c.l1, c.axis, c.encoder_counts_per_rev[0]),
             (0.15, Axis::X, 4096)

@@ -3,7 +3,7 @@
 use firmware::{BoardConfig, Kinematics, Phantom};
 use hil_sim::plant::{
     friction_step, symplectic_euler_spectral_radius, EnvElement, Environment, Gaussian,
-    MasterDevice, MasterDeviceParams, PhantomGeometry, SlaveArm, SlaveArmParams, Waypoints,
+    MasterDevice, MasterDeviceParams, Rail, SlaveArm, SlaveArmParams, Waypoints,
 };
 
 const DT: f64 = 1e-4;
@@ -131,7 +131,7 @@ fn soft_object_is_a_spring_and_a_removed_wall_is_gone() {
 #[test]
 fn plant_geometry_matches_the_firmware_kinematics() {
     let cfg = BoardConfig::default();
-    let geom = PhantomGeometry::from_board(&cfg);
+    let geom = Rail::from_board(&cfg);
     let mut kin = Phantom::new(&cfg);
     let home = kin.forward([0; 3]);
     for i in -10..=10 {
@@ -157,7 +157,7 @@ fn plant_geometry_matches_the_firmware_kinematics() {
 #[test]
 fn joint_torques_from_the_firmware_jt_become_the_axis_force() {
     let cfg = BoardConfig::default();
-    let geom = PhantomGeometry::from_board(&cfg);
+    let geom = Rail::from_board(&cfg);
     let mut kin = Phantom::new(&cfg);
     let mut dev = MasterDevice::new(
         MasterDeviceParams {
@@ -185,7 +185,7 @@ fn joint_torques_from_the_firmware_jt_become_the_axis_force() {
 
 #[test]
 fn master_device_moves_under_the_hand_against_its_friction() {
-    let geom = PhantomGeometry::from_board(&BoardConfig::default());
+    let geom = Rail::from_board(&BoardConfig::default());
     let mut dev = MasterDevice::new(MasterDeviceParams::default(), geom, 0.0).expect("home");
     for _ in 0..1000 {
         dev.step(DT, 2.0);

@@ -142,8 +142,7 @@ impl<'a> RtLoop<'a> {
     fn new(rs: &'a RealtimeScenario, launcher: HostLauncher<'a>) -> Result<Self, RealtimeError> {
         let s = &rs.scenario;
         let bcfg = s
-            .board
-            .config()
+            .board_config()
             .map_err(|e| RealtimeError::Sim(e.to_string()))?;
         let rig = Rig::new(s, &bcfg)?;
         let seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
@@ -464,8 +463,7 @@ impl<'a> RtLoop<'a> {
         let bcfg = self
             .rs
             .scenario
-            .board
-            .config()
+            .board_config()
             .map_err(|e| RealtimeError::Sim(e.to_string()))?;
         let info = RunInfo {
             frame_bytes_max_up: taps[0].max_frame.max(taps[2].max_frame),
