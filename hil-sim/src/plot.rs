@@ -35,7 +35,8 @@ impl fmt::Display for PlotError {
 
 impl std::error::Error for PlotError {}
 
-fn err<E: fmt::Display>(e: E) -> PlotError {
+/// A plotters error (of any backend) as a [`PlotError`].
+pub(crate) fn err<E: fmt::Display>(e: E) -> PlotError {
     PlotError(e.to_string())
 }
 

@@ -11,7 +11,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::spec::Sweep;
 use super::table::{number, Row, FREE_SPACE_FORCE_MAX};
-use crate::plot::{register_font, PlotError};
+use crate::plot::{err, register_font, PlotError};
 
 const CELL_W: i32 = 66;
 const CELL_H: i32 = 30;
@@ -83,10 +83,6 @@ fn scale_of(metric: &str) -> Scale {
         }
         _ => Scale::Continuous,
     }
-}
-
-fn err<E: std::fmt::Display>(e: E) -> PlotError {
-    PlotError(e.to_string())
 }
 
 fn lerp(a: RGBColor, b: RGBColor, t: f64) -> RGBColor {
@@ -212,6 +208,166 @@ pub fn file_name(sweep: &Sweep, metric: &str, l: Layout) -> String {
     name + ".png"
 }
 
+/// Size of a map: cells per sheet and sheets, in pixels.
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    nx: usize,
+    ny: usize,
+    ns: usize,
+    per_row: usize,
+    sheet_w: i32,
+    sheet_h: i32,
+}
+
+impl Grid {
+    fn new(sweep: &Sweep, l: Layout) -> Self {
+        let ax = &sweep.axes;
+        let nx = ax[l.x].values.len();
+        let ny = l.y.map_or(1, |y| ax[y].values.len());
+        let ns = l.sheet.map_or(1, |s| ax[s].values.len());
+        Self {
+            nx,
+            ny,
+            ns,
+            per_row: ns.min(MAX_SHEETS_PER_ROW),
+            sheet_w: LEFT + CELL_W * nx as i32 + GAP,
+            sheet_h: TOP + CELL_H * ny as i32 + BOTTOM,
+        }
+    }
+
+    fn size(&self) -> (u32, u32) {
+        let width = (self.sheet_w * self.per_row as i32 + GAP).max(640);
+        let height = HEADER + self.sheet_h * self.ns.div_ceil(self.per_row) as i32;
+        (width as u32, height as u32)
+    }
+
+    /// Top-left corner of sheet `s`.
+    fn origin(&self, s: usize) -> (i32, i32) {
+        (
+            GAP + self.sheet_w * (s % self.per_row) as i32,
+            HEADER + self.sheet_h * (s / self.per_row) as i32,
+        )
+    }
+
+    /// Index of cell `(i, j)` of sheet `s` in [`cell_values`]' order.
+    fn cell(&self, s: usize, j: usize, i: usize) -> usize {
+        (s * self.ny + j) * self.nx + i
+    }
+}
+
+/// Values of every cell, sheet-major, for one colour scale over all sheets.
+fn cell_values(sweep: &Sweep, rows: &[Row], metric: &str, l: Layout, g: &Grid) -> Vec<Option<f64>> {
+    let mut vals = Vec::with_capacity(g.nx * g.ny * g.ns);
+    for s in 0..g.ns {
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let mut idx = vec![(l.x, i)];
+                idx.extend(l.y.map(|y| (y, j)));
+                idx.extend(l.sheet.map(|a| (a, s)));
+                let p = point_of(sweep, &idx);
+                vals.push(rows.get(p).and_then(|r| number(r.get(metric))));
+            }
+        }
+    }
+    vals
+}
+
+fn centred(size: f64, c: &'static RGBColor) -> TextStyle<'static> {
+    TextStyle::from(("sans-serif", size).into_font())
+        .color(c)
+        .pos(Pos::new(HPos::Center, VPos::Center))
+}
+
+/// The cells' fill colours and values of one map.
+struct Cells {
+    fill: Vec<RGBColor>,
+    vals: Vec<Option<f64>>,
+    is_bool: bool,
+}
+
+impl Cells {
+    fn label(&self, k: usize) -> String {
+        match self.vals[k] {
+            None => "-".to_string(),
+            Some(v) if self.is_bool => (if v > 0.5 { "yes" } else { "no" }).to_string(),
+            Some(v) => short(v),
+        }
+    }
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// Sheet `s`: its heading, the cells with their values, the axis labels.
+fn draw_sheet(
+    root: &Area,
+    sweep: &Sweep,
+    l: Layout,
+    g: &Grid,
+    cells: &Cells,
+    s: usize,
+) -> Result<(), PlotError> {
+    let ax = &sweep.axes;
+    let (ox, oy) = g.origin(s);
+    let (x0, y0) = (ox + LEFT, oy + TOP);
+    let mut head = l.sheet.map_or(String::new(), |a| {
+        format!("{} = {}   ", ax[a].name, ax[a].labels[s])
+    });
+    if let Some(y) = l.y {
+        head.push_str(&format!("rows: {}", ax[y].name));
+    }
+    root.draw(&Text::new(
+        head,
+        (ox, oy + 6),
+        ("sans-serif", 16).into_font(),
+    ))
+    .map_err(err)?;
+    let right =
+        TextStyle::from(("sans-serif", 14).into_font()).pos(Pos::new(HPos::Right, VPos::Center));
+    for j in 0..g.ny {
+        // Row 0 at the bottom, like a plot's y axis.
+        let cy = y0 + CELL_H * (g.ny - 1 - j) as i32;
+        if let Some(y) = l.y {
+            root.draw(&Text::new(
+                ax[y].labels[j].clone(),
+                (x0 - 6, cy + CELL_H / 2),
+                right.clone(),
+            ))
+            .map_err(err)?;
+        }
+        for i in 0..g.nx {
+            let k = g.cell(s, j, i);
+            let cx = x0 + CELL_W * i as i32;
+            let c = cells.fill[k];
+            root.draw(&Rectangle::new(
+                [(cx, cy), (cx + CELL_W - 1, cy + CELL_H - 1)],
+                c.filled(),
+            ))
+            .map_err(err)?;
+            root.draw(&Text::new(
+                cells.label(k),
+                (cx + CELL_W / 2, cy + CELL_H / 2),
+                centred(13.0, text_colour(c)),
+            ))
+            .map_err(err)?;
+        }
+    }
+    let by = y0 + CELL_H * g.ny as i32;
+    for i in 0..g.nx {
+        root.draw(&Text::new(
+            ax[l.x].labels[i].clone(),
+            (x0 + CELL_W * i as i32 + CELL_W / 2, by + 12),
+            centred(13.0, &BLACK),
+        ))
+        .map_err(err)?;
+    }
+    root.draw(&Text::new(
+        ax[l.x].name.clone(),
+        (x0 + CELL_W * g.nx as i32 / 2, by + 36),
+        centred(15.0, &BLACK),
+    ))
+    .map_err(err)
+}
+
 /// Draw one map of `metric` into `path`.
 pub fn draw(
     path: &Path,
@@ -221,33 +377,15 @@ pub fn draw(
     l: Layout,
 ) -> Result<(), PlotError> {
     register_font()?;
-    let ax = &sweep.axes;
-    let nx = ax[l.x].values.len();
-    let ny = l.y.map_or(1, |y| ax[y].values.len());
-    let ns = l.sheet.map_or(1, |s| ax[s].values.len());
-    let per_row = ns.min(MAX_SHEETS_PER_ROW);
-    let sheet_w = LEFT + CELL_W * nx as i32 + GAP;
-    let sheet_h = TOP + CELL_H * ny as i32 + BOTTOM;
-    let width = (sheet_w * per_row as i32 + GAP).max(640);
-    let height = HEADER + sheet_h * ns.div_ceil(per_row) as i32;
-
-    // Values of every cell, sheet-major, for one colour scale over all sheets.
-    let mut vals = Vec::with_capacity(nx * ny * ns);
-    for s in 0..ns {
-        for j in 0..ny {
-            for i in 0..nx {
-                let mut idx = vec![(l.x, i)];
-                idx.extend(l.y.map(|y| (y, j)));
-                idx.extend(l.sheet.map(|a| (a, s)));
-                let p = point_of(sweep, &idx);
-                vals.push(rows.get(p).and_then(|r| number(r.get(metric))));
-            }
-        }
-    }
+    let g = Grid::new(sweep, l);
+    let vals = cell_values(sweep, rows, metric, l, &g);
     let (fill, legend) = colours(metric, &vals);
-    let is_bool = matches!(scale_of(metric), Scale::Bool { .. });
-
-    let root = BitMapBackend::new(path, (width as u32, height as u32)).into_drawing_area();
+    let cells = Cells {
+        fill,
+        vals,
+        is_bool: matches!(scale_of(metric), Scale::Bool { .. }),
+    };
+    let root = BitMapBackend::new(path, g.size()).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let title = format!("{}: {metric}", sweep.id);
     root.draw(&Text::new(title, (GAP, 12), ("sans-serif", 24).into_font()))
@@ -258,79 +396,8 @@ pub fn draw(
         ("sans-serif", 15).into_font().color(&RGBColor(80, 80, 80)),
     ))
     .map_err(err)?;
-
-    let centred = |size: f64, c: &'static RGBColor| {
-        TextStyle::from(("sans-serif", size).into_font())
-            .color(c)
-            .pos(Pos::new(HPos::Center, VPos::Center))
-    };
-    let right =
-        TextStyle::from(("sans-serif", 14).into_font()).pos(Pos::new(HPos::Right, VPos::Center));
-    for s in 0..ns {
-        let ox = GAP + sheet_w * (s % per_row) as i32;
-        let oy = HEADER + sheet_h * (s / per_row) as i32;
-        let x0 = ox + LEFT;
-        let y0 = oy + TOP;
-        let mut head = l.sheet.map_or(String::new(), |a| {
-            format!("{} = {}   ", ax[a].name, ax[a].labels[s])
-        });
-        if let Some(y) = l.y {
-            head.push_str(&format!("rows: {}", ax[y].name));
-        }
-        root.draw(&Text::new(
-            head,
-            (ox, oy + 6),
-            ("sans-serif", 16).into_font(),
-        ))
-        .map_err(err)?;
-        for j in 0..ny {
-            // Row 0 at the bottom, like a plot's y axis.
-            let cy = y0 + CELL_H * (ny - 1 - j) as i32;
-            if let Some(y) = l.y {
-                root.draw(&Text::new(
-                    ax[y].labels[j].clone(),
-                    (x0 - 6, cy + CELL_H / 2),
-                    right.clone(),
-                ))
-                .map_err(err)?;
-            }
-            for i in 0..nx {
-                let k = (s * ny + j) * nx + i;
-                let cx = x0 + CELL_W * i as i32;
-                let c = fill[k];
-                root.draw(&Rectangle::new(
-                    [(cx, cy), (cx + CELL_W - 1, cy + CELL_H - 1)],
-                    c.filled(),
-                ))
-                .map_err(err)?;
-                let txt = match vals[k] {
-                    None => "-".to_string(),
-                    Some(v) if is_bool => (if v > 0.5 { "yes" } else { "no" }).to_string(),
-                    Some(v) => short(v),
-                };
-                root.draw(&Text::new(
-                    txt,
-                    (cx + CELL_W / 2, cy + CELL_H / 2),
-                    centred(13.0, text_colour(c)),
-                ))
-                .map_err(err)?;
-            }
-        }
-        let by = y0 + CELL_H * ny as i32;
-        for i in 0..nx {
-            root.draw(&Text::new(
-                ax[l.x].labels[i].clone(),
-                (x0 + CELL_W * i as i32 + CELL_W / 2, by + 12),
-                centred(13.0, &BLACK),
-            ))
-            .map_err(err)?;
-        }
-        root.draw(&Text::new(
-            ax[l.x].name.clone(),
-            (x0 + CELL_W * nx as i32 / 2, by + 36),
-            centred(15.0, &BLACK),
-        ))
-        .map_err(err)?;
+    for s in 0..g.ns {
+        draw_sheet(&root, sweep, l, &g, &cells, s)?;
     }
     root.present().map_err(err)
 }
