@@ -29,11 +29,11 @@ use firmware::board::{Board, BoardError, PwmDirMotors};
 use firmware::config::BoardConfig;
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm};
 use firmware::kinematics::Phantom;
-use protocol::defaults::MASTER_PARAMS;
 use hio::{failure, Line};
 use hw::{Serial, MAX_DUTY};
 use micromath::F32Ext;
 use plant::{Plant, PlantParams};
+use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::MAX_FRAME;
 use protocol::Pos;
 
