@@ -103,13 +103,14 @@ impl JumpRenderer {
         let (target, spring) = self.object(model, params);
         let structure = target.is_some() != self.target.is_some()
             || (target.is_some() && spring != self.spring);
-        let jump = self.epoch != Some(epoch) || structure;
+        if self.epoch == Some(epoch) && !structure {
+            self.target = target;
+            return;
+        }
+        // Only a jump needs the object rendered until now.
         let cur = self.rendered_at(now_us, x_m_nm, params);
         self.epoch = Some(epoch);
         self.target = target;
-        if !jump {
-            return;
-        }
         if !params.model_mediated() {
             self.spring = spring;
             return;
@@ -205,24 +206,29 @@ impl JumpRenderer {
             self.rendered = None;
             return None;
         }
-        if let (Transition::None, true, Some(t)) = (self.trans, self.spring, self.target) {
-            self.stiff
-                .update(now_us, x_m_nm, t.x_nm, t.r_q30, &params.t_fade);
-        }
-        self.rendered = self.rendered_at(now_us, x_m_nm, params);
         match self.trans {
-            Transition::Move { t0_us, .. }
-                if params.t_move.progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 =>
-            {
-                self.trans = Transition::None
+            // The common case, kept short: a wall is the received object.
+            Transition::None if !self.spring => self.rendered = self.target,
+            Transition::None => {
+                if let Some(t) = self.target {
+                    self.stiff
+                        .update(now_us, x_m_nm, t.x_nm, t.r_q30, &params.t_fade);
+                }
+                self.rendered = self.rendered_at(now_us, x_m_nm, params);
             }
-            Transition::Fade { t0_us, .. }
-                if params.t_fade.progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 =>
-            {
-                self.trans = Transition::None;
-                self.rendered = self.target;
+            Transition::Move { t0_us, .. } => {
+                self.rendered = self.rendered_at(now_us, x_m_nm, params);
+                if params.t_move.progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 {
+                    self.trans = Transition::None;
+                }
             }
-            _ => {}
+            Transition::Fade { t0_us, .. } => {
+                self.rendered = self.rendered_at(now_us, x_m_nm, params);
+                if params.t_fade.progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 {
+                    self.trans = Transition::None;
+                    self.rendered = self.target;
+                }
+            }
         }
         self.rendered
     }
