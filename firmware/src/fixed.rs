@@ -54,20 +54,20 @@ pub fn ratio_q30(num: i32, den: i32) -> i32 {
     if num >= den {
         return ONE_Q30;
     }
-    // 0 < num < den < 2^31: `rem << 1 < 2 den` fits in a u32.
+    // 0 < num < den < 2^31: `rem << 1 < 2 den` fits in a u32. `q` starts
+    // with a marker bit that reaches bit 30 after the 30 quotient bits (a
+    // loop the compiler keeps rolled up: 30 unrolled steps cost 0.6 KB).
     let (mut rem, den) = (num as u32, den as u32);
-    let mut q = 0u32;
-    let mut i = 0;
-    while i < 30 {
+    let mut q = 1u32;
+    while q < ONE_Q30 as u32 {
         rem <<= 1;
         q <<= 1;
         if rem >= den {
             rem -= den;
             q |= 1;
         }
-        i += 1;
     }
-    q as i32
+    (q - ONE_Q30 as u32) as i32
 }
 
 /// Divide by 1000 rounding to nearest (nm -> um, uN -> mN); a constant

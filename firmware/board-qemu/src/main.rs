@@ -4,10 +4,12 @@
 //! `J^T`, PWM motors, framed replies) runs at 1 kHz from SysTick against a
 //! simulated PHANToM-style device on a rail ([`plant`]) and a scripted host
 //! ([`peer`]) over an in-memory UART. The operator's hand pulls the device
-//! from free space 10 mm into a host-side wall. The run checks the physics
-//! (no force in free space, contact force `Kp_m * penetration`, no pass
-//! through the wall), counts the instructions of every tick with SysTick,
-//! and prints one line:
+//! from free space 10 mm into a host-side wall, which the host then turns
+//! into a 600 N/m spring. The run checks the physics (no force in free
+//! space, contact force `Kp_m * penetration` on the wall and `k *
+//! penetration` on the spring, no pass through the wall, the change of
+//! model rendered without a force step), counts the instructions of every
+//! tick with SysTick, and prints one line:
 //! `selftest ok ticks=.. instr_per_tick_mean=.. instr_per_tick_max=.. flash_bytes=.. ram_bytes=..`
 //! then exits 0 (or prints `selftest FAILED: ...` and exits 1).
 #![no_std]
@@ -35,10 +37,14 @@ use hw::{Serial, MAX_DUTY};
 use micromath::F32Ext;
 use plant::{Plant, PlantParams};
 use protocol::frame::MAX_FRAME;
-use protocol::Pos;
+use protocol::{Pos, SpringStiffness};
 
-/// 2 simulated seconds at 1 kHz.
-const TICKS: u32 = 2000;
+/// 3.5 simulated seconds at 1 kHz.
+const TICKS: u32 = 3500;
+/// From this tick the host's model is a spring of `SPRING_K` N/m at the
+/// wall's surface (a change of structure, paper 4.2).
+const SPRING_TICK: u32 = 2000;
+const SPRING_K: u16 = 600;
 const PERIOD_US: u32 = 1000;
 /// Host-side wall, um from the home position along the rendered axis.
 const WALL_UM: i32 = 15_000;
@@ -47,10 +53,12 @@ const HAND_PAST_WALL: f32 = 0.010;
 /// The hand starts moving at this time, s, at this speed, m/s.
 const HAND_START: f32 = 0.2;
 const HAND_SPEED: f32 = 0.05;
-/// Steady contact is judged over the last this many ticks.
+/// Steady contact is judged over the last this many ticks of each model.
 const STEADY_TICKS: u32 = 200;
 /// Plant integration steps per control period.
 const SUBSTEPS: u32 = 10;
+/// `t_move` of the session, ticks.
+const T_MOVE_TICKS: u32 = MASTER_PARAMS.t_move.to_us() / PERIOD_US;
 
 const PLANT: PlantParams = PlantParams {
     mass: 0.4,
@@ -129,6 +137,9 @@ struct Cost {
     sum: u64,
     max: u32,
     max_tick: u32,
+    /// Counts of the ticks from `SPRING_TICK` on (the spring model).
+    #[cfg(feature = "sections")]
+    spring_sum: u64,
     /// Histogram of tick costs in 40-instruction bins.
     #[cfg(feature = "sections")]
     hist: [u32; 160],
@@ -140,6 +151,8 @@ impl Cost {
             sum: 0,
             max: 0,
             max_tick: 0,
+            #[cfg(feature = "sections")]
+            spring_sum: 0,
             #[cfg(feature = "sections")]
             hist: [0; 160],
         }
@@ -154,12 +167,15 @@ impl Cost {
         #[cfg(feature = "sections")]
         {
             self.hist[(counts as usize).min(159)] += 1;
+            if k >= SPRING_TICK {
+                self.spring_sum += counts as u64;
+            }
         }
     }
 
     fn outcome(&self) -> Outcome {
         Outcome {
-            // 32-bit arithmetic (2000 ticks * < 25000 counts * 40 < 2^32): a
+            // 32-bit arithmetic (3500 ticks * < 25000 counts * 40 < 2^32): a
             // 64-bit division would link a ~1 KB library routine.
             instr_mean: (u32::try_from(self.sum)
                 .unwrap_or(u32::MAX)
@@ -177,6 +193,13 @@ impl Cost {
             .u32(self.max_tick)
             .str(" instr=")
             .u32(self.max * meter::INSTR_PER_COUNT)
+            .print();
+        let mean = |sum: u64, n: u32| (sum as u32).saturating_mul(meter::INSTR_PER_COUNT) / n;
+        Line::new()
+            .str("mean instr wall_phase=")
+            .u32(mean(self.sum - self.spring_sum, SPRING_TICK))
+            .str(" spring_phase=")
+            .u32(mean(self.spring_sum, TICKS - SPRING_TICK))
             .print();
         for (c, &n) in self.hist.iter().enumerate() {
             if n > 0 {
@@ -216,11 +239,9 @@ fn metered_tick(board: &mut MasterBoard, last: u32, k: u32) -> (u32, u32) {
     (meter::elapsed(c0, c1), now)
 }
 
-/// What the plant saw: free-space force, penetration, steady contact.
-struct Physics {
-    free_force_max: f32,
-    free_ticks: u32,
-    pen_max: f32,
+/// Steady contact over a window of ticks: sums and range.
+#[derive(Clone, Copy)]
+struct Window {
     f_sum: f32,
     pen_sum: f32,
     hand_sum: f32,
@@ -235,15 +256,13 @@ struct Steady {
     pen: f32,
     hand: f32,
     expected: f32,
+    range: f32,
     tol: f32,
 }
 
-impl Physics {
-    fn new() -> Self {
+impl Window {
+    const fn new() -> Self {
         Self {
-            free_force_max: 0.0,
-            free_ticks: 0,
-            pen_max: 0.0,
             f_sum: 0.0,
             pen_sum: 0.0,
             hand_sum: 0.0,
@@ -252,52 +271,30 @@ impl Physics {
         }
     }
 
-    fn record(&mut self, k: u32, f_axis: f32, pen: f32, hand: f32) {
-        if pen < -1e-4 {
-            self.free_force_max = self.free_force_max.max(f_axis.abs());
-            self.free_ticks += 1;
-        }
-        self.pen_max = self.pen_max.max(pen);
-        if k >= TICKS - STEADY_TICKS {
-            self.f_sum += f_axis;
-            self.pen_sum += pen;
-            self.hand_sum += hand;
-            self.f_lo = self.f_lo.min(f_axis);
-            self.f_hi = self.f_hi.max(f_axis);
-        }
+    fn record(&mut self, f_axis: f32, pen: f32, hand: f32) {
+        self.f_sum += f_axis;
+        self.pen_sum += pen;
+        self.hand_sum += hand;
+        self.f_lo = self.f_lo.min(f_axis);
+        self.f_hi = self.f_hi.max(f_axis);
     }
 
-    /// No force in free space, no pass through the wall, and steady contact
-    /// at `F = -Kp_m * penetration` (paper eq. 4).
-    fn check(&self, kp: f32) -> Steady {
-        // No force in free space (paper eq. 4: x_proxy = x_m off the object).
-        const FREE_TOL: f32 = 0.005;
-        if self.free_ticks < 300 || self.free_force_max > FREE_TOL {
-            failure("free-space force up to ")
-                .i32(mn(self.free_force_max))
-                .str(" mN over ")
-                .u32(self.free_ticks)
-                .str(" ticks (limit 5 mN, at least 300 ticks)")
-                .fail();
-        }
-        // The deepest penetration stays within 2 mm.
-        if self.pen_max > 0.002 {
-            failure("penetration reached ")
-                .i32(um(self.pen_max))
-                .str(" um")
-                .fail();
-        }
+    /// Steady contact at `F = -k * penetration` (paper eq. 4 for the wall,
+    /// `k = Kp_m`; the spring model for `k < Kp_m`), balanced by the hand.
+    fn check(&self, what: &str, k: f32) -> Steady {
         let n = STEADY_TICKS as f32;
         let (f, pen, hand) = (self.f_sum / n, self.pen_sum / n, self.hand_sum / n);
-        let expected = -kp * pen;
+        let expected = -k * pen;
         // 5 mN is about two PWM duty steps at the 0.14 m lever; 0.1% covers
         // the fixed-point J^T and the encoder quantisation.
         let tol = 0.001 * expected.abs() + 0.005;
         let range = self.f_hi - self.f_lo;
         if pen < 1e-4 || (f - expected).abs() > tol || (f + hand).abs() > tol || range > 0.01 {
-            failure("steady contact: force ")
+            failure("steady contact on the ")
+                .str(what)
+                .str(": force ")
                 .i32(mn(f))
-                .str(" mN, Kp_m * penetration ")
+                .str(" mN, k * penetration ")
                 .i32(mn(expected))
                 .str(" mN (penetration ")
                 .i32(um(pen))
@@ -313,12 +310,98 @@ impl Physics {
             pen,
             hand,
             expected,
+            range,
             tol,
         }
     }
+}
+
+/// What the plant saw: free-space force, penetration, steady contact on
+/// the wall and on the spring, and the force's steps at the change.
+struct Physics {
+    free_force_max: f32,
+    free_ticks: u32,
+    pen_max: f32,
+    wall: Window,
+    spring: Window,
+    prev_f: f32,
+    /// Largest change of force between two ticks while the change of
+    /// model is rendered (`t_move` and as long again).
+    change_step_max: f32,
+}
+
+impl Physics {
+    fn new() -> Self {
+        Self {
+            free_force_max: 0.0,
+            free_ticks: 0,
+            pen_max: 0.0,
+            wall: Window::new(),
+            spring: Window::new(),
+            prev_f: 0.0,
+            change_step_max: 0.0,
+        }
+    }
+
+    fn record(&mut self, k: u32, f_axis: f32, pen: f32, hand: f32) {
+        if pen < -1e-4 {
+            self.free_force_max = self.free_force_max.max(f_axis.abs());
+            self.free_ticks += 1;
+        }
+        if k < SPRING_TICK {
+            self.pen_max = self.pen_max.max(pen);
+        }
+        if (SPRING_TICK - STEADY_TICKS..SPRING_TICK).contains(&k) {
+            self.wall.record(f_axis, pen, hand);
+        }
+        if k >= TICKS - STEADY_TICKS {
+            self.spring.record(f_axis, pen, hand);
+        }
+        if (SPRING_TICK..SPRING_TICK + 2 * T_MOVE_TICKS).contains(&k) {
+            self.change_step_max = self.change_step_max.max((f_axis - self.prev_f).abs());
+        }
+        self.prev_f = f_axis;
+    }
+
+    /// No force in free space, no pass through the wall, steady contact on
+    /// the wall and on the spring, and no force step at the change.
+    fn check(&self, kp: f32) -> (Steady, Steady) {
+        // No force in free space (paper eq. 4: x_proxy = x_m off the object).
+        const FREE_TOL: f32 = 0.005;
+        if self.free_ticks < 300 || self.free_force_max > FREE_TOL {
+            failure("free-space force up to ")
+                .i32(mn(self.free_force_max))
+                .str(" mN over ")
+                .u32(self.free_ticks)
+                .str(" ticks (limit 5 mN, at least 300 ticks)")
+                .fail();
+        }
+        // The deepest penetration of the wall stays within 2 mm.
+        if self.pen_max > 0.002 {
+            failure("penetration reached ")
+                .i32(um(self.pen_max))
+                .str(" um")
+                .fail();
+        }
+        let wall = self.wall.check("wall", kp);
+        let spring = self.spring.check("spring", SPRING_K as f32);
+        // Switched at once, the force would step by (Kp_m - k) times the
+        // wall's penetration (2.3 N here); rendered as a jump it moves by
+        // at most 1% of that per tick.
+        let step_limit = 0.01 * (kp - SPRING_K as f32) * wall.pen;
+        if self.change_step_max > step_limit {
+            failure("the change to the spring stepped the force by ")
+                .i32(mn(self.change_step_max))
+                .str(" mN in one tick (limit ")
+                .i32(mn(step_limit))
+                .str(" mN)")
+                .fail();
+        }
+        (wall, spring)
+    }
 
     #[cfg(feature = "sections")]
-    fn print(&self, s: &Steady, f_task_mn: i32) {
+    fn print(&self, w: &Steady, s: &Steady, f_task_mn: (i32, i32)) {
         let un = |x: f32| round(x * 1e6);
         Line::new()
             .str("physics free_ticks=")
@@ -327,19 +410,27 @@ impl Physics {
             .i32(un(self.free_force_max))
             .str(" pen_max_um=")
             .i32(um(self.pen_max))
-            .str(" steady_force_uN=")
-            .i32(un(s.f))
-            .str(" kp_pen_uN=")
-            .i32(un(s.expected))
-            .str(" hand_uN=")
-            .i32(un(s.hand))
-            .str(" range_uN=")
-            .i32(un(self.f_hi - self.f_lo))
-            .str(" pen_um=")
-            .i32(um(s.pen))
-            .str(" f_task_mN=")
-            .i32(f_task_mn)
+            .str(" change_step_max_uN=")
+            .i32(un(self.change_step_max))
             .print();
+        for (what, st, f_task) in [("wall", w, f_task_mn.0), ("spring", s, f_task_mn.1)] {
+            Line::new()
+                .str("physics ")
+                .str(what)
+                .str(" steady_force_uN=")
+                .i32(un(st.f))
+                .str(" k_pen_uN=")
+                .i32(un(st.expected))
+                .str(" hand_uN=")
+                .i32(un(st.hand))
+                .str(" range_uN=")
+                .i32(un(st.range))
+                .str(" pen_um=")
+                .i32(um(st.pen))
+                .str(" f_task_mN=")
+                .i32(f_task)
+                .print();
+        }
     }
 }
 
@@ -349,6 +440,8 @@ struct Sim {
     peer: peer::Peer,
     wall: f32,
     session_tick: Option<u32>,
+    /// `F_task` the master sent at the end of the wall phase, mN.
+    wall_f_task_mn: i32,
     /// The newest frame the host sent (for the `sections` profile).
     last_frame: [u8; MAX_FRAME],
     last_frame_len: usize,
@@ -361,9 +454,14 @@ impl Sim {
         };
         Self {
             plant,
-            peer: peer::Peer::new(MASTER_PARAMS, Pos::from_raw(WALL_UM)),
+            peer: peer::Peer::new(
+                MASTER_PARAMS,
+                Pos::from_raw(WALL_UM),
+                (SPRING_TICK * PERIOD_US, SpringStiffness::from_raw(SPRING_K)),
+            ),
             wall: WALL_UM as f32 * 1e-6,
             session_tick: None,
+            wall_f_task_mn: 0,
             last_frame: [0; MAX_FRAME],
             last_frame_len: 0,
         }
@@ -392,6 +490,9 @@ impl Sim {
         self.peer.receive(&bytes[..n]);
         if self.session_tick.is_none() && self.peer.ack().is_some_and(|a| a.accepted) {
             self.session_tick = Some(k);
+        }
+        if k == SPRING_TICK - 1 {
+            self.wall_f_task_mn = self.peer.last_master.map_or(0, |m| m.f_task.raw());
         }
         let mut frame = [0u8; MAX_FRAME];
         if let Some(f) = self.peer.send((k + 1) * PERIOD_US, &mut frame) {
@@ -433,18 +534,21 @@ impl Sim {
     }
 
     /// The task sent to the host is the hand's push into the model (paper
-    /// section 2.4): `F_task = Kp_m (x_m - x_proxy) = -F_m`. Returns it, mN.
-    fn check_task(&self, s: &Steady) -> i32 {
+    /// section 2.4): `F_task = Kp_m (x_m - x_proxy) = -F_m`, on the wall and
+    /// on the spring. Returns both, mN.
+    fn check_task(&self, wall: &Steady, spring: &Steady) -> (i32, i32) {
         let f_task = self.peer.last_master.map_or(0, |m| m.f_task.raw());
-        if ((f_task as f32 * 1e-3) + s.f).abs() > s.tol {
-            failure("F_task ")
-                .i32(f_task)
-                .str(" mN differs from the contact force ")
-                .i32(mn(-s.f))
-                .str(" mN")
-                .fail();
+        for (f_task, s) in [(self.wall_f_task_mn, wall), (f_task, spring)] {
+            if ((f_task as f32 * 1e-3) + s.f).abs() > s.tol {
+                failure("F_task ")
+                    .i32(f_task)
+                    .str(" mN differs from the contact force ")
+                    .i32(mn(-s.f))
+                    .str(" mN")
+                    .fail();
+            }
         }
-        f_task
+        (self.wall_f_task_mn, f_task)
     }
 }
 
@@ -477,12 +581,12 @@ fn run(
         );
     }
     sim.check_link(board);
-    let steady = physics.check(kp);
-    let _f_task_mn = sim.check_task(&steady);
+    let (wall, spring) = physics.check(kp);
+    let _f_task_mn = sim.check_task(&wall, &spring);
     #[cfg(feature = "sections")]
     {
         cost.print();
-        physics.print(&steady, _f_task_mn);
+        physics.print(&wall, &spring, _f_task_mn);
     }
     cost.outcome()
 }

@@ -1,11 +1,13 @@
 //! A scripted host peer (not a controller): opens the session with a
 //! `Hello`, then answers every master packet with a `HostToMaster` that
-//! carries a fixed wall model and echoes the master's timestamp.
+//! carries a fixed wall model, from a given time a spring at the same
+//! surface (a new `jump_epoch`: a change of structure), and echoes the
+//! master's timestamp.
 
 use protocol::frame::{encode, Decoder, MAX_FRAME};
 use protocol::{
     Architecture, Hello, HelloAck, HostToMaster, MasterParams, MasterToHost, Model, Packet, Pos,
-    Vel, PROTOCOL_VERSION,
+    SpringStiffness, Vel, PROTOCOL_VERSION,
 };
 
 /// Hello retry period of the host (contracts: every 100 ms until acked).
@@ -14,6 +16,9 @@ const HELLO_PERIOD_US: u32 = 100_000;
 pub struct Peer {
     params: MasterParams,
     wall: Pos,
+    /// From this time (us) the model is a spring of this stiffness.
+    spring_from_us: u32,
+    spring_k: SpringStiffness,
     decoder: Decoder,
     ack: Option<HelloAck>,
     last_hello_us: Option<u32>,
@@ -28,10 +33,12 @@ pub struct Peer {
 }
 
 impl Peer {
-    pub fn new(params: MasterParams, wall: Pos) -> Self {
+    pub fn new(params: MasterParams, wall: Pos, spring: (u32, SpringStiffness)) -> Self {
         Self {
             params,
             wall,
+            spring_from_us: spring.0,
+            spring_k: spring.1,
             decoder: Decoder::new(),
             ack: None,
             last_hello_us: None,
@@ -72,13 +79,19 @@ impl Peer {
         let packet = match (self.ack, self.last_master) {
             (Some(a), Some(m)) if a.accepted => {
                 self.seq = self.seq.wrapping_add(1);
+                let (model, jump_epoch) = if now_us < self.spring_from_us {
+                    (Model::Wall { x_obj: self.wall }, 1)
+                } else {
+                    let (x_obj, k) = (self.wall, self.spring_k);
+                    (Model::Spring { x_obj, k }, 2)
+                };
                 // The slave fields stand for an ideal slave that follows the
                 // task; the model-mediated master does not use them.
                 Packet::HostToMaster(HostToMaster {
                     seq: self.seq,
                     t_echo_us: m.t_master_us,
-                    model: Model::Wall { x_obj: self.wall },
-                    jump_epoch: 1,
+                    model,
+                    jump_epoch,
                     x_s: m.x_task,
                     v_s: Vel::from_raw(m.v_m.raw()),
                     f_e: m.f_task,

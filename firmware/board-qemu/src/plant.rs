@@ -9,7 +9,7 @@
 use ::plant::{Pose, Rail};
 use firmware::config::BoardConfig;
 
-pub use ::plant::{round_i32 as round, OutOfReach};
+pub use ::plant::OutOfReach;
 
 /// Physical constants of the plant.
 #[derive(Debug, Clone, Copy)]

@@ -210,11 +210,14 @@ impl JumpRenderer {
             // The common case, kept short: a wall is the received object.
             Transition::None if !self.spring => self.rendered = self.target,
             Transition::None => {
-                if let Some(t) = self.target {
-                    self.stiff
-                        .update(now_us, x_m_nm, t.x_nm, t.r_q30, &params.t_fade);
-                }
-                self.rendered = self.rendered_at(now_us, x_m_nm, params);
+                self.rendered = self.target.map(|t| {
+                    let s = &mut self.stiff;
+                    s.update(now_us, x_m_nm, t.x_nm, t.r_q30, &params.t_fade);
+                    Object {
+                        x_nm: t.x_nm.saturating_add(s.off_nm),
+                        r_q30: s.r_at(now_us, &params.t_fade),
+                    }
+                });
             }
             Transition::Move { t0_us, .. } => {
                 self.rendered = self.rendered_at(now_us, x_m_nm, params);

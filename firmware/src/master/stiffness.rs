@@ -48,7 +48,17 @@ impl StiffnessUpdate {
 
     /// Apply the received spring (surface `x_t_nm`, stiffness `r_t_q30`)
     /// with the hand at `x_m_nm`, by the rules of the module docs.
+    #[inline]
     pub fn update(&mut self, now_us: u32, x_m_nm: i32, x_t_nm: i32, r_t_q30: i32, fade: &Ramp) {
+        if r_t_q30 == self.r_q30 && self.ramp.is_none() && self.off_nm == 0 {
+            // Already `at(r_t_q30)`: nothing to apply, in contact or not.
+            return;
+        }
+        self.apply(now_us, x_m_nm, x_t_nm, r_t_q30, fade);
+    }
+
+    #[inline(never)]
+    fn apply(&mut self, now_us: u32, x_m_nm: i32, x_t_nm: i32, r_t_q30: i32, fade: &Ramp) {
         if x_m_nm <= x_t_nm {
             *self = Self::at(r_t_q30);
             return;
