@@ -3,8 +3,10 @@
 //! Per tick ([`MasterCore::tick`] is this pipeline, one module per part):
 //! kinematics ([`measure`]) -> the newest host packet and the link watchdog
 //! ([`session`], [`watchdog`]) -> the object rendered through model jumps
-//! (paper section 4.2, [`jump`]) -> haptic proxy (paper eq. 4) or a
-//! baseline coupling, and the task (paper 2.4) ([`render`]) -> session
+//! (paper section 4.2, [`jump`]) and passive spring updates
+//! ([`stiffness`]) -> haptic proxy (paper eq. 4; a spring of stiffness
+//! `k <= Kp_m` puts it on its deformed surface) or a baseline coupling, and
+//! the task (paper 2.4) ([`render`]) -> session
 //! fades, force limit and centering of the two other axes ([`force`]) ->
 //! `J^T` -> torque limit -> the outgoing packet ([`packet`]).
 //!
@@ -19,7 +21,8 @@
 //! answered at once; of the `HostToMaster` packets only the newest in-order
 //! one is applied, at the next tick, after the encoders are read. A model
 //! jump is recognised by a change of `jump_epoch` (or, defensively, of the
-//! model kind); several jumps between two ticks render as one.
+//! model structure: no object, wall, spring); several jumps between two
+//! ticks render as one.
 //!
 //! # Sessions
 //! Until a `Hello` with our protocol version is accepted the core commands
