@@ -37,16 +37,19 @@ enum Transition {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct JumpRenderer {
     epoch: Option<u8>,
-    /// Received object (`None` = no object).
-    target: Option<Object>,
+    /// Received surface, nm (`None` = no object), and stiffness over
+    /// `Kp_m`, Q30 (kept apart so a wall's tick moves what it always did).
+    target_nm: Option<i32>,
+    target_r_q30: i32,
     /// The rendered model is a spring (during a removal: the removed one).
     spring: bool,
     /// Last spring stiffness received, N/m, and its ratio to `Kp_m`, Q30.
     k_cache: (u16, i32),
     trans: Transition,
     stiff: StiffnessUpdate,
-    /// Object rendered at the last tick.
-    rendered: Option<Object>,
+    /// Object rendered at the last tick: surface, nm, and stiffness, Q30.
+    rendered_nm: Option<i32>,
+    rendered_r_q30: i32,
 }
 
 impl JumpRenderer {
@@ -54,13 +57,32 @@ impl JumpRenderer {
     pub const fn new() -> Self {
         Self {
             epoch: None,
-            target: None,
+            target_nm: None,
+            target_r_q30: ONE_Q30,
             spring: false,
             k_cache: (0, 0),
             trans: Transition::None,
             stiff: StiffnessUpdate::at(ONE_Q30),
-            rendered: None,
+            rendered_nm: None,
+            rendered_r_q30: ONE_Q30,
         }
+    }
+
+    fn target(&self) -> Option<Object> {
+        self.target_nm.map(|x_nm| Object {
+            x_nm,
+            r_q30: self.target_r_q30,
+        })
+    }
+
+    fn set_target(&mut self, t: Option<Object>) {
+        self.target_nm = t.map(|t| t.x_nm);
+        self.target_r_q30 = t.map_or(ONE_Q30, |t| t.r_q30);
+    }
+
+    fn set_rendered(&mut self, o: Option<Object>) {
+        self.rendered_nm = o.map(|o| o.x_nm);
+        self.rendered_r_q30 = o.map_or(ONE_Q30, |o| o.r_q30);
     }
 
     /// The object of a received model, and whether it is a spring.
@@ -101,16 +123,16 @@ impl JumpRenderer {
         params: &SessionParams,
     ) {
         let (target, spring) = self.object(model, params);
-        let structure = target.is_some() != self.target.is_some()
+        let structure = target.is_some() != self.target_nm.is_some()
             || (target.is_some() && spring != self.spring);
         if self.epoch == Some(epoch) && !structure {
-            self.target = target;
+            self.set_target(target);
             return;
         }
         // Only a jump needs the object rendered until now.
         let cur = self.rendered_at(now_us, x_m_nm, params);
         self.epoch = Some(epoch);
-        self.target = target;
+        self.set_target(target);
         if !params.model_mediated() {
             self.spring = spring;
             return;
@@ -130,8 +152,14 @@ impl JumpRenderer {
             },
             _ => Transition::None,
         };
-        if !matches!(self.trans, Transition::Fade { .. }) {
-            self.spring = spring;
+        match self.trans {
+            Transition::Fade { .. } => {}
+            // Placed at once: a wall's tick does not set the stiffness.
+            Transition::None => {
+                self.spring = spring;
+                self.rendered_r_q30 = self.target_r_q30;
+            }
+            Transition::Move { .. } => self.spring = spring,
         }
         self.stiff = StiffnessUpdate::at(target.map_or(ONE_Q30, |t| t.r_q30));
     }
@@ -151,7 +179,7 @@ impl JumpRenderer {
         gain_q30: i32,
         params: &SessionParams,
     ) -> bool {
-        if !params.model_mediated() || self.target.is_none() {
+        if !params.model_mediated() || self.target_nm.is_none() {
             return false;
         }
         let Some(c) = self
@@ -175,15 +203,15 @@ impl JumpRenderer {
     /// Rendered object at `now_us` for the current transition.
     fn rendered_at(&self, now_us: u32, x_m_nm: i32, params: &SessionParams) -> Option<Object> {
         match self.trans {
-            Transition::None => self.target.map(|t| Object {
-                x_nm: t.x_nm.saturating_add(self.stiff.off_nm),
+            Transition::None => self.target_nm.map(|x_nm| Object {
+                x_nm: x_nm.saturating_add(self.stiff.off_nm),
                 r_q30: self.stiff.r_at(now_us, &params.t_fade),
             }),
             Transition::Move { start, t0_us } => {
                 let s = params.t_move.progress(now_us.wrapping_sub(t0_us));
                 Some(Object {
-                    x_nm: match self.target {
-                        Some(t) => lerp(start.x_nm, t.x_nm, s),
+                    x_nm: match self.target_nm {
+                        Some(t) => lerp(start.x_nm, t, s),
                         None => start.x_nm,
                     },
                     r_q30: lerp(start.r_q30, self.stiff.r_q30, s),
@@ -199,53 +227,61 @@ impl JumpRenderer {
         }
     }
 
-    /// The object rendered this tick (ending a finished transition);
-    /// `None` without model mediation.
-    pub fn render(&mut self, now_us: u32, x_m_nm: i32, params: &SessionParams) -> Option<Object> {
+    /// The surface rendered this tick (ending a finished transition), nm;
+    /// `None` without model mediation. Its stiffness is
+    /// [`JumpRenderer::rendered_r_q30`].
+    pub fn render(&mut self, now_us: u32, x_m_nm: i32, params: &SessionParams) -> Option<i32> {
         if !params.model_mediated() {
-            self.rendered = None;
+            self.rendered_nm = None;
             return None;
         }
         match self.trans {
-            // The common case, kept short: a wall is the received object.
-            Transition::None if !self.spring => self.rendered = self.target,
+            // The common case, kept short: a wall is the received object
+            // (its stiffness was set to `ONE_Q30` when it was received).
+            Transition::None if !self.spring => self.rendered_nm = self.target_nm,
             Transition::None => {
-                self.rendered = self.target.map(|t| {
+                if let Some(x_t_nm) = self.target_nm {
                     let s = &mut self.stiff;
-                    s.update(now_us, x_m_nm, t.x_nm, t.r_q30, &params.t_fade);
-                    Object {
-                        x_nm: t.x_nm.saturating_add(s.off_nm),
-                        r_q30: s.r_at(now_us, &params.t_fade),
-                    }
-                });
+                    s.update(now_us, x_m_nm, x_t_nm, self.target_r_q30, &params.t_fade);
+                    self.rendered_nm = Some(x_t_nm.saturating_add(s.off_nm));
+                    self.rendered_r_q30 = s.r_at(now_us, &params.t_fade);
+                } else {
+                    self.rendered_nm = None;
+                }
             }
             Transition::Move { t0_us, .. } => {
-                self.rendered = self.rendered_at(now_us, x_m_nm, params);
+                self.set_rendered(self.rendered_at(now_us, x_m_nm, params));
                 if params.t_move.progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 {
                     self.trans = Transition::None;
                 }
             }
             Transition::Fade { t0_us, .. } => {
-                self.rendered = self.rendered_at(now_us, x_m_nm, params);
+                self.set_rendered(self.rendered_at(now_us, x_m_nm, params));
                 if params.t_fade.progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 {
                     self.trans = Transition::None;
-                    self.rendered = self.target;
+                    self.set_rendered(self.target());
                 }
             }
         }
-        self.rendered
+        self.rendered_nm
     }
 
-    /// Object rendered at the last tick.
-    pub fn rendered(&self) -> Option<Object> {
-        self.rendered
+    /// Surface rendered at the last tick, nm.
+    pub fn rendered_nm(&self) -> Option<i32> {
+        self.rendered_nm
+    }
+
+    /// Stiffness rendered at the last tick over `Kp_m`, Q30 (`ONE_Q30`: a
+    /// wall).
+    pub fn rendered_r_q30(&self) -> i32 {
+        self.rendered_r_q30
     }
 
     /// Stiffness rendered at the last tick when it is a spring, Q16 uN/nm.
     pub fn rendered_spring_k_q16(&self, kp_m_q16: i32) -> Option<i32> {
-        self.rendered
+        self.rendered_nm
             .filter(|_| self.spring)
-            .map(|o| mul_shr::<30>(kp_m_q16, o.r_q30))
+            .map(|_| mul_shr::<30>(kp_m_q16, self.rendered_r_q30))
     }
 
     pub fn in_transition(&self) -> bool {

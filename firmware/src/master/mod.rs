@@ -221,7 +221,7 @@ impl<K: Kinematics> MasterCore<K> {
         let x_m = self.x_m_nm();
         self.apply_host(now, x_m, &params);
         let x_obj = self.jump.render(now, x_m, &params);
-        let proxy = haptic_proxy_nm(x_obj, x_m);
+        let proxy = haptic_proxy_nm(x_obj, self.jump.rendered_r_q30(), x_m);
         let v_m = self.meas.v_um_s[self.axis.index()];
         let f_arch = architecture_force_un(&params, x_m, v_m, proxy, &self.slave);
         let gain = self.watchdog.gain_q30(now, &params.t_fade);
@@ -374,7 +374,7 @@ impl<K: Kinematics> MasterCore<K> {
             v_m_um_s: self.meas.v_um_s[self.axis.index()],
             f_m_un: self.shown.f_m_un,
             x_proxy_nm: self.shown.proxy_nm,
-            x_obj_nm: self.jump.rendered().map(|o| o.x_nm),
+            x_obj_nm: self.jump.rendered_nm(),
             f_task_un: self.shown.f_task_un,
             torques_unm: self.shown.torques_unm,
             watchdog: self.watchdog.tripped(),

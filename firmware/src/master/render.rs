@@ -2,7 +2,6 @@
 //! estimate of paper section 2.4, and the two baseline couplings the paper
 //! compares against (position-position, position-force).
 
-use super::jump::Object;
 use super::params::SessionParams;
 use crate::fixed::{limit, mul_shr, ONE_Q30};
 use protocol::{Architecture, HostToMaster};
@@ -36,15 +35,15 @@ impl SlaveState {
 
 /// Haptic proxy, paper eq. (4): the hand's position clipped to the rendered
 /// wall (`None` = free space, the proxy is the hand). A spring of stiffness
-/// `k = r Kp_m` (`r < 1`) puts the proxy on its deformed surface,
+/// `k = r Kp_m` (`r_q30 < ONE_Q30`) puts the proxy on its deformed surface,
 /// `x_m - r (x_m - x_obj)`: the proxy coupling `Kp_m (x_m - x_proxy)` then
 /// gives `k (x_m - x_obj)`, and the task (paper 2.4) is the spring's.
 #[inline]
-pub(crate) fn haptic_proxy_nm(obj: Option<Object>, x_m_nm: i32) -> i32 {
-    match obj {
+pub(crate) fn haptic_proxy_nm(x_obj_nm: Option<i32>, r_q30: i32, x_m_nm: i32) -> i32 {
+    match x_obj_nm {
         None => x_m_nm,
-        Some(o) if o.r_q30 == ONE_Q30 || x_m_nm <= o.x_nm => o.x_nm.min(x_m_nm),
-        Some(o) => x_m_nm.saturating_sub(mul_shr::<30>(x_m_nm.saturating_sub(o.x_nm), o.r_q30)),
+        Some(o) if r_q30 == ONE_Q30 || x_m_nm <= o => o.min(x_m_nm),
+        Some(o) => x_m_nm.saturating_sub(mul_shr::<30>(x_m_nm.saturating_sub(o), r_q30)),
     }
 }
 
