@@ -1,6 +1,6 @@
 //! The fixed-point core against the f64 reference (tests/common) on
-//! contact, jump, watchdog and session input sequences (DESIGN.md sections
-//! 3 and 6): force within 5 mN and proxy within 2 um at every tick. Run with `--nocapture` to see the worst deviations.
+//! contact, jump, watchdog and session input sequences, with walls and
+//! with springs (DESIGN.md sections 3, 6 and 11): force within 5 mN and proxy within 2 um at every tick. Run with `--nocapture` to see the worst deviations.
 
 mod common;
 
@@ -233,6 +233,61 @@ fn updates_and_jumps_during_transitions() {
         },
     );
     assert!(w.transition_ticks > 1000 && w.max_force_n > 10.0);
+}
+
+/// The watchdog's outage and recovery (paper 4.2 re-introduction) on a
+/// spring whose stiffness creeps up and down.
+#[test]
+fn watchdog_on_a_spring() {
+    let w = run_linear(
+        "watchdog_on_a_spring",
+        &Script {
+            hand: |t| 0.013 + 0.002 * (t * 3.0).sin(),
+            host: |t| {
+                if (0.4..0.7).contains(&t) || (0.9..0.93).contains(&t) {
+                    None
+                } else {
+                    Some((Some(0.010), 1))
+                }
+            },
+            spring: |t| Some(700.0 + 200.0 * (t * 2.0).sin()),
+            duration: 1.5,
+            jitter: true,
+        },
+    );
+    assert!(w.watchdog_ticks >= 240 && w.spring_ticks > 1000 && w.max_force_n > 2.0);
+}
+
+/// Jumps during transitions between springs of different stiffness,
+/// walls and no object, with the surface and stiffness wobbling.
+#[test]
+fn spring_jumps_during_transitions() {
+    let w = run_linear(
+        "spring_jumps_in_transitions",
+        &Script {
+            hand: |t| 0.014 + 0.002 * (t * 5.0).sin(),
+            host: |t| {
+                let wobble = 0.0003 * (t * 20.0).sin();
+                match t {
+                    t if t < 0.2 => Some((None, 0)),
+                    t if t < 0.45 => Some((Some(0.010 + wobble), 1)),
+                    t if t < 0.8 => Some((Some(0.012 + wobble), 2)),
+                    t if t < 0.9 => Some((None, 3)),
+                    t if t < 1.2 => Some((Some(0.011 + wobble), 4)),
+                    _ => Some((Some(0.011), 5)),
+                }
+            },
+            spring: |t| match t {
+                t if t < 0.45 => Some(1200.0 + 300.0 * (t * 9.0).sin()),
+                t if t < 0.9 => None,
+                t if t < 1.2 => Some(500.0),
+                _ => Some(5000.0),
+            },
+            duration: 1.8,
+            jitter: true,
+        },
+    );
+    assert!(w.transition_ticks > 1000 && w.spring_ticks > 500 && w.max_force_n > 5.0);
 }
 
 /// A spring through its life: detection beyond it, stiffness raised and
