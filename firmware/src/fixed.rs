@@ -423,9 +423,12 @@ pub fn sincos(angle: u32) -> (i32, i32) {
     let b3 = ((b2 * b) >> 30) as i32;
     let cb = (1i64 << 30) - (b2 >> 1);
     let sb = b - (b3 / 6) as i64;
+    // |s0|, |c0|, cb <= 2^30 and 0 <= sb < 2^25, so both sums are below
+    // 2^60 + 2^55 and the results below 2^31: the casts are exact (no
+    // saturation needed, 8 instructions each saved).
     let s = (s0 * cb + c0 * sb + (1 << 29)) >> 30;
     let c = (c0 * cb - s0 * sb + (1 << 29)) >> 30;
-    (sat(s), sat(c))
+    (s as i32, c as i32)
 }
 
 #[cfg(test)]
