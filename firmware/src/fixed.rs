@@ -37,11 +37,22 @@ pub fn mul_shr<const SHIFT: u32>(a: i32, b: i32) -> i32 {
     sat(((a as i64) * (b as i64) + (1i64 << (SHIFT - 1))) >> SHIFT)
 }
 
-/// `a + (b - a) * s` with `s` in Q30 (`0..=ONE_Q30`), saturated.
+/// `(x * g) >> 30`, rounded, for a gain `g_q30` in `0..=ONE_Q30` (fades,
+/// ramps, stiffness ratios; clamped to it): `|result| <= |x|`, so the
+/// product needs no saturation.
+#[inline]
+pub fn scale_q30(x: i32, g_q30: i32) -> i32 {
+    let g = g_q30.min(ONE_Q30).max(0);
+    ((x as i64 * g as i64 + (1i64 << 29)) >> 30) as i32
+}
+
+/// `a + (b - a) * s` with `s` in Q30 (clamped to `0..=ONE_Q30`): between
+/// `a` and `b`, so it needs no saturation.
 #[inline]
 pub fn lerp(a: i32, b: i32, s_q30: i32) -> i32 {
     let d = b as i64 - a as i64;
-    sat(a as i64 + ((d * s_q30 as i64 + (1i64 << 29)) >> 30))
+    let s = s_q30.min(ONE_Q30).max(0);
+    (a as i64 + ((d * s as i64 + (1i64 << 29)) >> 30)) as i32
 }
 
 /// `num / den` clamped to `0..=1`, in Q30, truncated: bitwise long
@@ -448,6 +459,35 @@ mod tests {
             worst = worst.max(es).max(ec);
         }
         assert!(worst < 3e-8, "worst trig error {worst}");
+    }
+
+    #[test]
+    fn gains_never_leave_the_range_of_their_input() {
+        let xs = [i32::MIN, i32::MIN + 1, -7, 0, 5, i32::MAX];
+        let gs = [
+            i32::MIN,
+            -1,
+            0,
+            1,
+            ONE_Q30 / 3,
+            ONE_Q30 - 1,
+            ONE_Q30,
+            i32::MAX,
+        ];
+        for &x in &xs {
+            for &g in &gs {
+                let gc = g.clamp(0, ONE_Q30) as i64;
+                let exact = (x as i64 * gc + (1 << 29)) >> 30;
+                assert_eq!(scale_q30(x, g) as i64, exact, "{x} * {g}");
+                for &b in &xs {
+                    let l = lerp(x, b, g) as i64;
+                    assert!(
+                        l >= x.min(b) as i64 && l <= x.max(b) as i64,
+                        "lerp {x} {b} {g}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

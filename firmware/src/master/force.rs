@@ -6,7 +6,7 @@ use super::measure::Measurement;
 use super::session::STATUS_PERIOD_US;
 use super::watchdog::Fade;
 use crate::config::Axis;
-use crate::fixed::{limit, mul_shr, Ramp, ONE_Q30};
+use crate::fixed::{limit, mul_shr, scale_q30, Ramp, ONE_Q30};
 
 /// The force of a closed session, fading out linearly over the new
 /// session's `t_fade`. If the old session rendered a model the push is also
@@ -29,7 +29,7 @@ impl Carry {
     #[inline]
     pub fn force_un(&self, now_us: u32, x_m_nm: i32, fade: &Ramp) -> (i32, bool) {
         let s = fade.progress(now_us.wrapping_sub(self.t0_us));
-        let mut f = mul_shr::<30>(self.f0_un, ONE_Q30 - s);
+        let mut f = scale_q30(self.f0_un, ONE_Q30 - s);
         if let Some((proxy_nm, kp_q16)) = self.wall {
             // Never push harder than the old wall would at this x_m.
             f = f.max(mul_shr::<16>(
@@ -136,7 +136,7 @@ impl Centering {
                 let dx = self.home_nm[i].saturating_sub(m.p_nm[i]);
                 let spring = mul_shr::<16>(dx, self.k_q16);
                 let damper = mul_shr::<16>(m.v_um_s[i], self.b_q16);
-                let c = mul_shr::<30>(spring.saturating_sub(damper), g_q30);
+                let c = scale_q30(spring.saturating_sub(damper), g_q30);
                 *fi = limit(c, f_max_un);
             }
         }

@@ -9,7 +9,7 @@
 
 use super::params::{stiffness_q16, SessionParams};
 use super::stiffness::StiffnessUpdate;
-use crate::fixed::{lerp, mul_shr, ratio_q30, ONE_Q30};
+use crate::fixed::{lerp, ratio_q30, scale_q30, ONE_Q30};
 use protocol::Model;
 
 /// An object as the master renders it.
@@ -188,7 +188,7 @@ impl JumpRenderer {
         else {
             return false;
         };
-        let depth_nm = mul_shr::<30>(x_m_nm.saturating_sub(c.x_nm), gain_q30);
+        let depth_nm = scale_q30(x_m_nm.saturating_sub(c.x_nm), gain_q30);
         self.trans = Transition::Move {
             start: Object {
                 x_nm: x_m_nm.saturating_sub(depth_nm),
@@ -281,7 +281,7 @@ impl JumpRenderer {
     pub fn rendered_spring_k_q16(&self, kp_m_q16: i32) -> Option<i32> {
         self.rendered_nm
             .filter(|_| self.spring)
-            .map(|_| mul_shr::<30>(kp_m_q16, self.rendered_r_q30))
+            .map(|_| scale_q30(kp_m_q16, self.rendered_r_q30))
     }
 
     pub fn in_transition(&self) -> bool {

@@ -68,7 +68,7 @@ pub use session::FIRMWARE_VERSION;
 pub use telemetry::Telemetry;
 
 use crate::config::{Axis, BoardConfig};
-use crate::fixed::{limit, mul_shr};
+use crate::fixed::{limit, scale_q30};
 use crate::kinematics::Kinematics;
 use force::{Carry, Centering, ForceLimit};
 use jump::JumpRenderer;
@@ -226,7 +226,7 @@ impl<K: Kinematics> MasterCore<K> {
         let f_arch = architecture_force_un(&params, x_m, v_m, proxy, &self.slave);
         let gain = self.watchdog.gain_q30(now, &params.t_fade);
         let f_task = task_force_un(&params, x_m, proxy, gain);
-        let f_m = self.axis_force_un(now, x_m, mul_shr::<30>(f_arch, gain), &params);
+        let f_m = self.axis_force_un(now, x_m, scale_q30(f_arch, gain), &params);
         let f = self
             .centering
             .forces_un(now, &params.t_fade, f_m, params.f_max_un, &self.meas);

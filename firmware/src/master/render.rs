@@ -3,7 +3,7 @@
 //! compares against (position-position, position-force).
 
 use super::params::SessionParams;
-use crate::fixed::{limit, mul_shr, ONE_Q30};
+use crate::fixed::{limit, mul_shr, scale_q30, ONE_Q30};
 use protocol::{Architecture, HostToMaster};
 
 /// The slave's state from the newest applied `HostToMaster`.
@@ -43,7 +43,7 @@ pub(crate) fn haptic_proxy_nm(x_obj_nm: Option<i32>, r_q30: i32, x_m_nm: i32) ->
     match x_obj_nm {
         None => x_m_nm,
         Some(o) if r_q30 == ONE_Q30 || x_m_nm <= o => o.min(x_m_nm),
-        Some(o) => x_m_nm.saturating_sub(mul_shr::<30>(x_m_nm.saturating_sub(o), r_q30)),
+        Some(o) => x_m_nm.saturating_sub(scale_q30(x_m_nm.saturating_sub(o), r_q30)),
     }
 }
 
@@ -76,5 +76,5 @@ pub(crate) fn architecture_force_un(
 #[inline]
 pub(crate) fn task_force_un(p: &SessionParams, x_m_nm: i32, proxy_nm: i32, gain_q30: i32) -> i32 {
     let f = mul_shr::<16>(x_m_nm.saturating_sub(proxy_nm), p.kp_m_q16);
-    limit(mul_shr::<30>(f, gain_q30), p.f_max_un)
+    limit(scale_q30(f, gain_q30), p.f_max_un)
 }

@@ -13,7 +13,7 @@
 //! Stiffness is a ratio `r = k / Kp_m` in Q30 (`ONE_Q30` = a wall), so the
 //! proxy renders it (see [`super::render::haptic_proxy_nm`]).
 
-use crate::fixed::{lerp, mul_shr, ratio_q30, Ramp, ONE_Q30};
+use crate::fixed::{lerp, ratio_q30, scale_q30, Ramp, ONE_Q30};
 
 /// The stiffness the update rule renders, and the surface offset left by
 /// stiffness increases.
@@ -76,7 +76,7 @@ impl StiffnessUpdate {
         if r_t_q30 > r_now {
             if pen_nm > 0 {
                 // r_t d' = r_now d: the force does not step.
-                let d_nm = mul_shr::<30>(pen_nm, ratio_q30(r_now, r_t_q30));
+                let d_nm = scale_q30(pen_nm, ratio_q30(r_now, r_t_q30));
                 self.off_nm = x_m_nm.saturating_sub(d_nm).saturating_sub(x_t_nm);
             }
             self.ramp = None;
