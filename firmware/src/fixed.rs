@@ -42,7 +42,7 @@ pub fn mul_shr<const SHIFT: u32>(a: i32, b: i32) -> i32 {
 /// product needs no saturation.
 #[inline]
 pub fn scale_q30(x: i32, g_q30: i32) -> i32 {
-    let g = g_q30.min(ONE_Q30).max(0);
+    let g = g_q30.clamp(0, ONE_Q30);
     ((x as i64 * g as i64 + (1i64 << 29)) >> 30) as i32
 }
 
@@ -51,7 +51,7 @@ pub fn scale_q30(x: i32, g_q30: i32) -> i32 {
 #[inline]
 pub fn lerp(a: i32, b: i32, s_q30: i32) -> i32 {
     let d = b as i64 - a as i64;
-    let s = s_q30.min(ONE_Q30).max(0);
+    let s = s_q30.clamp(0, ONE_Q30);
     (a as i64 + ((d * s as i64 + (1i64 << 29)) >> 30)) as i32
 }
 
