@@ -3,8 +3,10 @@
 //! Per tick ([`MasterCore::tick`] is this pipeline, one module per part):
 //! kinematics ([`measure`]) -> the newest host packet and the link watchdog
 //! ([`session`], [`watchdog`]) -> the object rendered through model jumps
-//! (paper section 4.2, [`jump`]) -> haptic proxy (paper eq. 4) or a
-//! baseline coupling, and the task (paper 2.4) ([`render`]) -> session
+//! (paper section 4.2, [`jump`]) and passive spring updates
+//! ([`stiffness`]) -> haptic proxy (paper eq. 4; a spring of stiffness
+//! `k <= Kp_m` puts it on its deformed surface) or a baseline coupling, and
+//! the task (paper 2.4) ([`render`]) -> session
 //! fades, force limit and centering of the two other axes ([`force`]) ->
 //! `J^T` -> torque limit -> the outgoing packet ([`packet`]).
 //!
@@ -19,7 +21,8 @@
 //! answered at once; of the `HostToMaster` packets only the newest in-order
 //! one is applied, at the next tick, after the encoders are read. A model
 //! jump is recognised by a change of `jump_epoch` (or, defensively, of the
-//! model kind); several jumps between two ticks render as one.
+//! model structure: no object, wall, spring); several jumps between two
+//! ticks render as one.
 //!
 //! # Sessions
 //! Until a `Hello` with our protocol version is accepted the core commands
@@ -65,7 +68,7 @@ pub use session::FIRMWARE_VERSION;
 pub use telemetry::Telemetry;
 
 use crate::config::{Axis, BoardConfig};
-use crate::fixed::{limit, mul_shr};
+use crate::fixed::{limit, scale_q30};
 use crate::kinematics::Kinematics;
 use force::{Carry, Centering, ForceLimit};
 use jump::JumpRenderer;
@@ -218,12 +221,12 @@ impl<K: Kinematics> MasterCore<K> {
         let x_m = self.x_m_nm();
         self.apply_host(now, x_m, &params);
         let x_obj = self.jump.render(now, x_m, &params);
-        let proxy = haptic_proxy_nm(x_obj, x_m);
+        let proxy = haptic_proxy_nm(x_obj, self.jump.rendered_r_q30(), x_m);
         let v_m = self.meas.v_um_s[self.axis.index()];
         let f_arch = architecture_force_un(&params, x_m, v_m, proxy, &self.slave);
         let gain = self.watchdog.gain_q30(now, &params.t_fade);
         let f_task = task_force_un(&params, x_m, proxy, gain);
-        let f_m = self.axis_force_un(now, x_m, mul_shr::<30>(f_arch, gain), &params);
+        let f_m = self.axis_force_un(now, x_m, scale_q30(f_arch, gain), &params);
         let f = self
             .centering
             .forces_un(now, &params.t_fade, f_m, params.f_max_un, &self.meas);
@@ -371,7 +374,7 @@ impl<K: Kinematics> MasterCore<K> {
             v_m_um_s: self.meas.v_um_s[self.axis.index()],
             f_m_un: self.shown.f_m_un,
             x_proxy_nm: self.shown.proxy_nm,
-            x_obj_nm: self.jump.rendered().map(|o| o.x_nm),
+            x_obj_nm: self.jump.rendered_nm(),
             f_task_un: self.shown.f_task_un,
             torques_unm: self.shown.torques_unm,
             watchdog: self.watchdog.tripped(),

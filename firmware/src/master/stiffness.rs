@@ -13,7 +13,7 @@
 //! Stiffness is a ratio `r = k / Kp_m` in Q30 (`ONE_Q30` = a wall), so the
 //! proxy renders it (see [`super::render::haptic_proxy_nm`]).
 
-use crate::fixed::{lerp, mul_shr, ratio_q30, Ramp, ONE_Q30};
+use crate::fixed::{lerp, ratio_q30, scale_q30, Ramp, ONE_Q30};
 
 /// The stiffness the update rule renders, and the surface offset left by
 /// stiffness increases.
@@ -48,7 +48,17 @@ impl StiffnessUpdate {
 
     /// Apply the received spring (surface `x_t_nm`, stiffness `r_t_q30`)
     /// with the hand at `x_m_nm`, by the rules of the module docs.
+    #[inline]
     pub fn update(&mut self, now_us: u32, x_m_nm: i32, x_t_nm: i32, r_t_q30: i32, fade: &Ramp) {
+        if r_t_q30 == self.r_q30 && self.ramp.is_none() && self.off_nm == 0 {
+            // Already `at(r_t_q30)`: nothing to apply, in contact or not.
+            return;
+        }
+        self.apply(now_us, x_m_nm, x_t_nm, r_t_q30, fade);
+    }
+
+    #[inline(never)]
+    fn apply(&mut self, now_us: u32, x_m_nm: i32, x_t_nm: i32, r_t_q30: i32, fade: &Ramp) {
         if x_m_nm <= x_t_nm {
             *self = Self::at(r_t_q30);
             return;
@@ -66,7 +76,7 @@ impl StiffnessUpdate {
         if r_t_q30 > r_now {
             if pen_nm > 0 {
                 // r_t d' = r_now d: the force does not step.
-                let d_nm = mul_shr::<30>(pen_nm, ratio_q30(r_now, r_t_q30));
+                let d_nm = scale_q30(pen_nm, ratio_q30(r_now, r_t_q30));
                 self.off_nm = x_m_nm.saturating_sub(d_nm).saturating_sub(x_t_nm);
             }
             self.ramp = None;
