@@ -281,7 +281,36 @@ impl Decoder {
     pub fn feed(&mut self, bytes: &[u8], mut f: impl FnMut(Result<Packet, FrameError>)) {
         let (mut len, mut left, mut code, mut overflow) =
             (self.len, self.left, self.code, self.overflow);
-        for &b in bytes {
+        let mut at = 0;
+        while at < bytes.len() {
+            if left > 0 {
+                // The rest of the current block: data bytes up to its end or
+                // a delimiter, in one tight loop (no code-byte logic per byte).
+                let end = (at + left as usize).min(bytes.len());
+                let start = at;
+                while at < end {
+                    let b = bytes[at];
+                    if b == 0 {
+                        break;
+                    }
+                    match self.buf.get_mut(len) {
+                        Some(slot) => {
+                            *slot = b;
+                            len += 1;
+                        }
+                        None => overflow = true,
+                    }
+                    at += 1;
+                }
+                left -= (at - start) as u8;
+                if at == bytes.len() {
+                    break;
+                }
+                // Next: a delimiter (the block ended early), or the code
+                // byte of the next block.
+            }
+            let b = bytes[at];
+            at += 1;
             if b == 0 {
                 (self.len, self.left, self.code, self.overflow) = (len, left, code, overflow);
                 if let Some(r) = self.end_frame() {
@@ -290,24 +319,18 @@ impl Decoder {
                 (len, left, code, overflow) = (0, 0, 0, false);
                 continue;
             }
-            let data = if left > 0 {
-                left -= 1;
-                Some(b)
-            } else {
-                let z = (code != 0 && code != 0xFF).then_some(0);
-                code = b;
-                left = b - 1;
-                z
-            };
-            if let Some(d) = data {
+            // A code byte; every block but a full one (0xFF) ended in a zero.
+            if code != 0 && code != 0xFF {
                 match self.buf.get_mut(len) {
                     Some(slot) => {
-                        *slot = d;
+                        *slot = 0;
                         len += 1;
                     }
                     None => overflow = true,
                 }
             }
+            code = b;
+            left = b - 1;
         }
         (self.len, self.left, self.code, self.overflow) = (len, left, code, overflow);
     }
