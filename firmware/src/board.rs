@@ -200,6 +200,12 @@ where
     ) -> Self {
         let core = MasterCore::new(cfg, kin);
         let motors = PwmDirMotors::new(pwm, dir, core.torque_limits_unm());
+        Self::new(core, encoders, motors, serial)
+    }
+}
+
+impl<K: Kinematics, E, M, S> Board<K, E, M, S> {
+    pub fn new(core: MasterCore<K>, encoders: E, motors: M, serial: S) -> Self {
         Self {
             core,
             encoders,
@@ -217,16 +223,6 @@ where
     M: MotorDrive,
     S: Read + ReadReady + Write,
 {
-    pub fn new(core: MasterCore<K>, encoders: E, motors: M, serial: S) -> Self {
-        Self {
-            core,
-            encoders,
-            motors,
-            serial,
-            decoder: Decoder::new(),
-        }
-    }
-
     /// One control period: read encoders, drain the ready serial bytes
     /// through the decoder into the core, tick, drive the motors, write the
     /// outgoing frame.
