@@ -782,6 +782,54 @@ mod tests {
         assert_eq!(core.jump_epoch(), (300u32 % 256) as u8);
     }
 
+    #[test]
+    fn a_soft_object_becomes_a_spring_in_one_jump_and_keeps_its_detection_count() {
+        use crate::config::ModelChoice;
+        let cfg = Config {
+            model: ModelChoice::Spring,
+            ..Config::default()
+        };
+        let mut core = SlaveCore::new(&cfg);
+        // Free approach, then a 600 N/m object at 30 mm (behind the 10 kN/m
+        // mount) pressed 0-15 mm deep at 1 Hz, the task following the arm.
+        let (k, mount, surface) = (600.0, cfg.tool_mount_stiffness, 0.03);
+        let mut last = SlaveOutput::default();
+        let mut epochs = Vec::new();
+        for n in 0..3000 {
+            let t = n as f64 * NOMINAL_DT;
+            let tool = surface - 0.01 + 0.0125 * (1.0 - (std::f64::consts::PI * t).cos());
+            let f = k * (tool - surface).max(0.0);
+            let v = 0.0125 * std::f64::consts::PI * (std::f64::consts::PI * t).sin();
+            let x_s = tool + f / mount;
+            let m = MasterSample {
+                x_task: x_s,
+                f_task: f,
+                x_m: x_s,
+                v_m: v,
+            };
+            last = core.step(&SlaveInput {
+                t,
+                dt: NOMINAL_DT,
+                master: Some(m),
+                x_s,
+                v_s: v,
+                f_sensor: f,
+            });
+            if last.jump.is_some() {
+                epochs.push((last.jump, last.jump_epoch));
+            }
+        }
+        assert_eq!(
+            epochs,
+            vec![(Some(Jump::Detection), 1), (Some(Jump::Structure), 2)]
+        );
+        assert_eq!((last.detections, last.structure_changes), (1, 1));
+        let k_model = last.spring_k.expect("a spring");
+        assert!((k_model / k - 1.0).abs() < 0.05, "{k_model}");
+        let x_obj = last.model.expect("an object");
+        assert!((x_obj - surface).abs() < 5e-4, "{x_obj}");
+    }
+
     fn any_f64() -> impl Strategy<Value = f64> {
         prop_oneof![
             -1e3..1e3f64,
