@@ -262,14 +262,16 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
     let summary_path = a.out.join("summary.json");
     std::fs::write(&summary_path, json + "\n")
         .map_err(|e| format!("writing {}: {e}", summary_path.display()))?;
+    let n_results = ok.len();
     let (ok, beyond_section, beyond_targets) = split_beyond(ok, &mut plots);
 
     let claims = report::claims(&ok);
     let wall = start.elapsed().as_secs_f64();
     let mut intro = format!(
-        "Produced by `hil-sim paper`: {} scenarios in lockstep on {workers} threads, \
-         {wall:.1} s wall clock. Every number below is measured from the runs; \
-         the raw samples are in `<id>.csv`, the metrics in `summary.json`.",
+        "Produced by `hil-sim paper`: {n_results} scenarios ({} of the paper, the rest \
+         beyond it) in lockstep on {workers} threads, {wall:.1} s wall clock. Every number \
+         below is measured from the runs; the raw samples are in `<id>.csv`, the metrics in \
+         `summary.json`.",
         ok.len()
     );
     if a.duration.is_some() || !a.only.is_empty() {
@@ -281,7 +283,6 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
             failures.join("; ")
         ));
     }
-    let n_results = ok.len();
     let rep = Report {
         title: "hil-sim: the paper's experiments reproduced".into(),
         intro,
