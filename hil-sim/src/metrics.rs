@@ -222,30 +222,7 @@ pub fn compute(trace: &Trace) -> Metrics {
         .map(|i| contact[i] && since[i].unwrap_or(s[i].t - s[0].t) >= SETTLE_TIME)
         .collect();
 
-    let windows = contact_windows(s, &settled, dt);
-    let pairs_m: Vec<(f64, f64)> = windows.iter().map(|w| (w.f_e, w.displayed)).collect();
-    let pairs_h: Vec<(f64, f64)> = windows.iter().map(|w| (w.f_e, w.f_hand)).collect();
-    let force_scale = slope_through_origin(&pairs_m);
-    let force_scale_hand = slope_through_origin(&pairs_h);
-    let contact_force_error_rms = rms(windows.iter().map(|w| w.displayed - w.f_e));
-
-    let f_m: Vec<f64> = s.iter().map(|p| p.f_m).collect();
-    let fs = 1.0 / dt;
-    let hp = highpass_zero_phase(&f_m, OSC_HIGHPASS_HZ, fs);
-    let contact_force_oscillation = rms((0..n)
-        .filter(|&i| settled[i] && !near_end(i, OSC_END_GUARD))
-        .map(|i| hp[i]));
-
-    // What the operator feels of the model: the hand in the rendered model
-    // (a lagging slave still pressing while the hand has left it says
-    // nothing about stiffness), not during a jump, a deliberate transition
-    // (paper 4.2). A trace without the master's model keeps every sample.
-    let in_model = |p: &Sample| p.x_obj_master.is_none_or(|x| p.x_m > x);
-    let stiff_pts: Vec<(f64, f64)> = (0..n)
-        .filter(|&i| settled[i] && !s[i].jump_rendering && in_model(&s[i]))
-        .map(|i| (s[i].x_m, s[i].f_m.abs()))
-        .collect();
-    let felt_stiffness = slope_with_intercept(&stiff_pts);
+    let cf = contact_figures(s, &settled, &until, dt);
 
     let max_master_force = s.iter().map(|p| p.f_m.abs()).fold(0.0, f64::max);
     let max_force_rate = s
@@ -270,11 +247,11 @@ pub fn compute(trace: &Trace) -> Metrics {
         round_trip_delay: info.round_trip_delay,
         stable: stab.stable,
         free_space_force_rms,
-        force_scale,
-        force_scale_hand,
-        contact_force_error_rms,
-        contact_force_oscillation,
-        felt_stiffness,
+        force_scale: cf.force_scale,
+        force_scale_hand: cf.force_scale_hand,
+        contact_force_error_rms: cf.error_rms,
+        contact_force_oscillation: cf.oscillation,
+        felt_stiffness: cf.felt_stiffness,
         true_stiffness: info.true_stiffness.filter(|k| k.is_finite()),
         position_error_rms,
         detections,
@@ -312,7 +289,61 @@ pub fn compute(trace: &Trace) -> Metrics {
         structure_changes: last.map_or(0, |p| p.structure_changes),
         spring_rendered_time: s.iter().filter(|p| p.k_master.is_some()).count() as f64 * dt,
         free_space_samples: free.len(),
-        contact_windows: windows.len(),
+        contact_windows: cf.windows,
+    }
+}
+
+/// The settled-contact figures: force scale (displayed and hand), force
+/// error, oscillation and felt stiffness.
+struct ContactFigures {
+    force_scale: Option<f64>,
+    force_scale_hand: Option<f64>,
+    error_rms: Option<f64>,
+    oscillation: Option<f64>,
+    felt_stiffness: Option<f64>,
+    windows: usize,
+}
+
+fn contact_figures(
+    s: &[Sample],
+    settled: &[bool],
+    until: &[Option<f64>],
+    dt: f64,
+) -> ContactFigures {
+    let n = s.len();
+    let near_end = |i: usize, lim: f64| until[i].is_some_and(|d| d < lim);
+    let windows = contact_windows(s, settled, dt);
+    let pairs_m: Vec<(f64, f64)> = windows.iter().map(|w| (w.f_e, w.displayed)).collect();
+    let pairs_h: Vec<(f64, f64)> = windows.iter().map(|w| (w.f_e, w.f_hand)).collect();
+    let force_scale = slope_through_origin(&pairs_m);
+    let force_scale_hand = slope_through_origin(&pairs_h);
+    let contact_force_error_rms = rms(windows.iter().map(|w| w.displayed - w.f_e));
+
+    let f_m: Vec<f64> = s.iter().map(|p| p.f_m).collect();
+    let fs = 1.0 / dt;
+    let hp = highpass_zero_phase(&f_m, OSC_HIGHPASS_HZ, fs);
+    let contact_force_oscillation = rms((0..n)
+        .filter(|&i| settled[i] && !near_end(i, OSC_END_GUARD))
+        .map(|i| hp[i]));
+
+    // What the operator feels of the model: the hand in the rendered model
+    // (a lagging slave still pressing while the hand has left it says
+    // nothing about stiffness), not during a jump, a deliberate transition
+    // (paper 4.2). A trace without the master's model keeps every sample.
+    let in_model = |p: &Sample| p.x_obj_master.is_none_or(|x| p.x_m > x);
+    let stiff_pts: Vec<(f64, f64)> = (0..n)
+        .filter(|&i| settled[i] && !s[i].jump_rendering && in_model(&s[i]))
+        .map(|i| (s[i].x_m, s[i].f_m.abs()))
+        .collect();
+    let felt_stiffness = slope_with_intercept(&stiff_pts);
+
+    ContactFigures {
+        force_scale,
+        force_scale_hand,
+        error_rms: contact_force_error_rms,
+        oscillation: contact_force_oscillation,
+        felt_stiffness,
+        windows: windows.len(),
     }
 }
 

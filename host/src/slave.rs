@@ -278,13 +278,49 @@ impl SlaveCore {
         let jump = self.estimate(input.t, dt, x_s, (in_contact, firm), contact.x_onset);
         let jump = jump.or_else(|| self.select(input.t, dt, (x_s, v_s), firm, contact.f_contact));
 
-        // Task execution: pick the law and its position command.
-        let mut discontinuity = false;
         // A task that is not finite is treated like a silent link.
         let master = input.master.filter(|m| {
             m.x_task.is_finite() && m.f_task.is_finite() && m.x_m.is_finite() && m.v_m.is_finite()
         });
-        let (mode, x_cmd, raw) = match master {
+        let (mode, x_cmd, raw, jumped) = self.execute(master, jump, x_s, v_s, f_e);
+        let f_cmd = self.hand_over(jumped || mode != self.mode, raw);
+        self.mode = mode;
+
+        self.pos_offset.advance(dt);
+        self.task_force_offset.advance(dt);
+        self.switch_offset.advance(dt);
+
+        SlaveOutput {
+            f_cmd,
+            model: self.model,
+            spring_k: self.spring_k(),
+            k_estimate: self.selector.k_estimate(),
+            jump_epoch: self.jump_epoch,
+            force_mode: mode == Mode::Force,
+            x_cmd,
+            f_e_filtered: f_e,
+            in_contact,
+            detections: self.detections,
+            removals: self.removals,
+            structure_changes: self.structure_changes,
+            jump,
+            mode,
+        }
+    }
+
+    /// Task execution (paper 2.5, 4.3 and the baselines of 5.2): the law in
+    /// charge, its position command and its raw force, and whether a jump
+    /// changed the law's terms this tick.
+    fn execute(
+        &mut self,
+        master: Option<MasterSample>,
+        jump: Option<Jump>,
+        x_s: f64,
+        v_s: f64,
+        f_e: f64,
+    ) -> (Mode, f64, f64, bool) {
+        let mut jumped = false;
+        let out = match master {
             None => {
                 if self.mode != Mode::Hold {
                     self.hold_pos = x_s;
@@ -307,7 +343,7 @@ impl SlaveCore {
                 match self.p.architecture {
                     Architecture::ModelMediated => {
                         if let Some(j) = jump {
-                            discontinuity = true;
+                            jumped = true;
                             self.on_jump_task(j, &m, x_s, f_e);
                         }
                         let out = self.model_mediated(&m, x_s, v_s, f_e);
@@ -327,11 +363,13 @@ impl SlaveCore {
                 }
             }
         };
-        discontinuity |= mode != self.mode;
-        self.mode = mode;
+        (out.0, out.1, out.2, jumped)
+    }
 
-        // Bumpless transfer: start the new law where the old command was
-        // (the clamped one, so a saturated law hands over no windup).
+    /// Bumpless transfer: after a change of law, start the new one where the
+    /// old command was (the clamped one, so a saturated law hands over no
+    /// windup) and fade the difference; then clamp to the force limit.
+    fn hand_over(&mut self, discontinuity: bool, raw: f64) -> f64 {
         if discontinuity {
             if let Some(prev) = self.last_cmd {
                 self.switch_offset = Fade::start(prev - raw, self.p.t_switch);
@@ -344,27 +382,7 @@ impl SlaveCore {
             self.last_cmd.unwrap_or(0.0)
         };
         self.last_cmd = Some(f_cmd);
-
-        self.pos_offset.advance(dt);
-        self.task_force_offset.advance(dt);
-        self.switch_offset.advance(dt);
-
-        SlaveOutput {
-            f_cmd,
-            model: self.model,
-            spring_k: self.spring_k(),
-            k_estimate: self.selector.k_estimate(),
-            jump_epoch: self.jump_epoch,
-            force_mode: mode == Mode::Force,
-            x_cmd,
-            f_e_filtered: f_e,
-            in_contact,
-            detections: self.detections,
-            removals: self.removals,
-            structure_changes: self.structure_changes,
-            jump,
-            mode,
-        }
+        f_cmd
     }
 
     /// Model estimation: continuous adjustment (paper eq. 2) and jumps
