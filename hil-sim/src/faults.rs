@@ -21,7 +21,13 @@
 //! 4. garbage: with probability `garbage` a burst of random bytes follows
 //!    the frame, ended by a `0x00`, so line noise costs no real frame;
 //! 5. delay: the frame leaves `delay_ms` plus a uniform `[0, jitter_ms]`
-//!    later, never before the previous frame (a serial line keeps order).
+//!    later, never before the previous frame (a serial line keeps order);
+//! 6. duplication: with probability `duplicate` a second copy follows,
+//!    with its own delay.
+//!
+//! The same stage carries UDP datagrams ([`FaultStage::push_datagram`],
+//! [`FaultStage::pop_datagram`]): one datagram is one frame, garbage is a
+//! datagram of its own, and order is not kept, so jitter reorders.
 //!
 //! In a real-time scenario file the faults sit in a `[faults]` table (see
 //! [`FaultConfig`]; every key is optional, the defaults inject nothing):
@@ -78,6 +84,8 @@ pub struct LinkFaults {
     pub garbage_len: [usize; 2],
     /// Intervals `[t0, t1]` (s, run time) during which the link is cut.
     pub cut: Vec<[f64; 2]>,
+    /// Probability that a frame is sent twice.
+    pub duplicate: f64,
 }
 
 impl Default for LinkFaults {
@@ -93,6 +101,7 @@ impl Default for LinkFaults {
             garbage: 0.0,
             garbage_len: [1, 16],
             cut: Vec::new(),
+            duplicate: 0.0,
         }
     }
 }
@@ -136,6 +145,7 @@ impl LinkFaults {
             && self.corrupt == 0.0
             && self.garbage == 0.0
             && self.cut.is_empty()
+            && self.duplicate == 0.0
     }
 
     /// Refuse values the stage cannot honour; `prefix` is the table name.
@@ -150,6 +160,7 @@ impl LinkFaults {
             ("burst_loss", self.burst_loss),
             ("corrupt", self.corrupt),
             ("garbage", self.garbage),
+            ("duplicate", self.duplicate),
         ] {
             check_range(k(name), p, 0.0, 1.0)?;
         }
@@ -250,6 +261,8 @@ pub struct FaultStats {
     pub garbage_bytes: u64,
     /// Frames delivered by [`FaultStage::pop_ready`].
     pub frames_released: u64,
+    /// Extra copies put on the line.
+    pub duplicated: u64,
 }
 
 impl FaultStats {
@@ -271,6 +284,8 @@ pub struct FaultStage {
     burst: bool,
     /// The last byte put on the line was an unmodified delimiter.
     line_clean: bool,
+    /// Datagrams: no delimiters, no order kept.
+    datagrams: bool,
     stats: FaultStats,
 }
 
@@ -285,6 +300,7 @@ impl FaultStage {
             last_release_us: 0,
             burst: false,
             line_clean: true,
+            datagrams: false,
             stats: FaultStats::default(),
         }
     }
@@ -326,6 +342,25 @@ impl FaultStage {
                 out.extend_from_slice(&bytes);
             }
         }
+    }
+
+    /// One datagram sent at `now_us` (a stage takes either datagrams or
+    /// bytes, not both).
+    pub fn push_datagram(&mut self, now_us: u64, datagram: Vec<u8>) {
+        self.datagrams = true;
+        self.stats.bytes_in += datagram.len() as u64;
+        self.frame(now_us, datagram);
+    }
+
+    /// The next datagram whose release time is `<= now_us`.
+    pub fn pop_datagram(&mut self, now_us: u64) -> Option<Vec<u8>> {
+        if self.queue.front()?.0 > now_us {
+            return None;
+        }
+        let (_, d) = self.queue.pop_front()?;
+        self.stats.bytes_out += d.len() as u64;
+        self.stats.frames_released += 1;
+        Some(d)
     }
 
     /// Frames still held by the delay.
@@ -378,29 +413,48 @@ impl FaultStage {
         if corrupted > 0 {
             self.stats.frames_corrupted += 1;
             self.stats.bytes_corrupted += corrupted;
-        } else if self.line_clean {
+        } else if self.line_clean || self.datagrams {
             self.stats.frames_intact += 1;
         }
         // A frame ends clean only if its delimiter survived.
-        self.line_clean = frame.last() == Some(&0);
+        self.line_clean = self.datagrams || frame.last() == Some(&0);
 
         if self.cfg.garbage > 0.0 && self.rng.gen::<f64>() < self.cfg.garbage {
             let [lo, hi] = self.cfg.garbage_len;
             let n = self.rng.gen_range(lo..=hi);
-            frame.extend((0..n).map(|_| self.rng.gen::<u8>()));
-            frame.push(0);
+            let noise: Vec<u8> = (0..n).map(|_| self.rng.gen::<u8>()).collect();
             self.stats.garbage_bursts += 1;
-            self.stats.garbage_bytes += n as u64 + 1;
-            self.line_clean = true;
+            if self.datagrams {
+                self.stats.garbage_bytes += n as u64;
+                self.enqueue(now_us, noise);
+            } else {
+                frame.extend(noise);
+                frame.push(0);
+                self.stats.garbage_bytes += n as u64 + 1;
+                self.line_clean = true;
+            }
         }
+        if self.cfg.duplicate > 0.0 && self.rng.gen::<f64>() < self.cfg.duplicate {
+            self.stats.duplicated += 1;
+            self.enqueue(now_us, frame.clone());
+        }
+        self.enqueue(now_us, frame);
+    }
 
+    /// Queue `frame` for its release time: after the previous one on a
+    /// serial line, in release order for datagrams.
+    fn enqueue(&mut self, now_us: u64, frame: Vec<u8>) {
         let mut delay_us = self.cfg.delay_ms * 1e3;
         if self.cfg.jitter_ms > 0.0 {
             delay_us += self.rng.gen::<f64>() * self.cfg.jitter_ms * 1e3;
         }
-        let release = (now_us + delay_us.round() as u64).max(self.last_release_us);
-        self.last_release_us = release;
-        self.queue.push_back((release, frame));
+        let mut release = now_us + delay_us.round() as u64;
+        if !self.datagrams {
+            release = release.max(self.last_release_us);
+        }
+        self.last_release_us = self.last_release_us.max(release);
+        let at = self.queue.partition_point(|(t, _)| *t <= release);
+        self.queue.insert(at, (release, frame));
     }
 }
 

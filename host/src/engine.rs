@@ -732,6 +732,8 @@ impl Engine {
             slave_bad: st.slave.bad(),
             slave_lost: st.slave.seq.lost,
             rtt_us: st.rtt_us,
+            // The link clock columns are the slave site's to fill.
+            ..LogRow::default()
         }
     }
 }

@@ -56,6 +56,18 @@ pub struct LogRow {
     pub slave_lost: u32,
     /// Round trip seen by the host, us (see [`crate::engine::LinkStats::rtt_us`]).
     pub rtt_us: Option<u64>,
+    /// Two sites only (`slave-site`; empty in the one-PC mode and before
+    /// the first clock probe came back): the link's clock estimate
+    /// ([`crate::net::Estimate`], RFC 5905 section 8), us. Offset = master
+    /// site clock minus slave site clock.
+    pub link_offset_us: Option<f64>,
+    /// Filtered (smallest) round trip of the link, us.
+    pub link_round_trip_us: Option<f64>,
+    /// One-way delays of the newest probe, slave to master site and back, us.
+    pub link_delay_out_us: Option<f64>,
+    pub link_delay_back_us: Option<f64>,
+    /// Offset jitter over the filter window, us.
+    pub link_jitter_us: Option<f64>,
 }
 
 impl LogRow {
@@ -209,6 +221,54 @@ pub struct Summary {
     pub slave_silent_ticks: u64,
     pub rtt_min_us: Option<u64>,
     pub rtt_max_us: Option<u64>,
+    /// Two sites only: this site's link and clock (`None` in the one-PC mode).
+    #[serde(default)]
+    pub site: Option<SiteSummary>,
+}
+
+/// What a two-site role reports about its UDP link at exit.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct SiteSummary {
+    /// Wall clock (Unix time, us) at the instant this site's clock reads 0:
+    /// the difference of the two sites' origins is the true clock offset
+    /// when both run on one machine.
+    pub clock_origin_unix_us: i64,
+    /// Datagrams received, by what became of them ([`crate::net::Counters`]).
+    pub accepted: u64,
+    pub tampered: u64,
+    pub replayed: u64,
+    pub stale: u64,
+    pub unauthenticated: u64,
+    pub malformed: u64,
+    pub wrong_key: u64,
+    pub sessions: u64,
+    /// Datagrams sealed and sent, and sends the socket refused.
+    pub sent: u64,
+    pub send_errors: u64,
+    /// Packets relayed (master site: board to link, link to board) or
+    /// dropped for want of a session.
+    pub relayed_up: u64,
+    pub relayed_down: u64,
+    pub relay_dropped: u64,
+    /// Clock estimate at exit (slave site; `None` before a probe came back):
+    /// offset (master site minus slave site clock), filtered round trip,
+    /// jitter, us.
+    pub offset_us: Option<f64>,
+    pub round_trip_us: Option<f64>,
+    pub jitter_us: Option<f64>,
+}
+
+impl SiteSummary {
+    /// Datagrams received, whatever became of them.
+    pub fn received(&self) -> u64 {
+        self.accepted
+            + self.tampered
+            + self.replayed
+            + self.stale
+            + self.unauthenticated
+            + self.malformed
+            + self.wrong_key
+    }
 }
 
 impl Summary {
@@ -285,6 +345,7 @@ mod tests {
             mode: Some(Mode::Hold),
             in_contact: true,
             rtt_us: Some(151_000),
+            link_offset_us: Some(-1234.5),
             ..LogRow::default()
         };
         let dir = std::env::temp_dir().join(format!("host-log-{}", std::process::id()));
@@ -296,7 +357,7 @@ mod tests {
         drop(w);
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(text.lines().next(), Some(LogRow::csv_header().as_str()));
-        assert_eq!(LogRow::csv_header().split(',').count(), 28);
+        assert_eq!(LogRow::csv_header().split(',').count(), 33);
         assert_eq!(read_log(&path).unwrap(), vec![row]);
         // A row cut short by a kill is left out.
         std::fs::write(&path, format!("{text}0.002,0.1,")).unwrap();

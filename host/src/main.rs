@@ -334,5 +334,6 @@ fn summary(elapsed: Duration, pacer: &Pacer, st: &LinkStats, links: [&SerialLink
         slave_silent_ticks: st.slave_silent_ticks,
         rtt_min_us: st.rtt_min_us,
         rtt_max_us: st.rtt_max_us,
+        site: None,
     }
 }

@@ -66,7 +66,8 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let m = metrics::compute(&run.trace);
     let files = report::write_run(&args.out, &run.trace)?;
 
-    let lock = runner::run_lockstep(&rs.scenario).map_err(|e| format!("lockstep: {e}"))?;
+    let lock =
+        runner::run_lockstep(&lockstep_scenario(&rs)).map_err(|e| format!("lockstep: {e}"))?;
     let lm = metrics::compute(&lock);
     let agreement = compare(&m, &lm);
 
@@ -78,6 +79,7 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
             "slave_up": run.faults[2], "slave_down": run.faults[3],
         },
         "hosts": run.hosts,
+        "network": run.network,
         "lockstep": lm,
         "agreement": agreement,
     });
@@ -91,6 +93,18 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     write_report(&args, &rs, &run, (&m, &lm), &agreement, &files.plots)?;
     print_summary(&args, &run, &m, &agreement);
     Ok(())
+}
+
+/// The lockstep twin of a real-time scenario: with two sites, the
+/// network's constant delays become the controller's (jitter, loss and
+/// attacks have no lockstep counterpart).
+pub fn lockstep_scenario(rs: &RealtimeScenario) -> crate::scenario::Scenario {
+    let mut s = rs.scenario.clone();
+    if rs.realtime.deployment == super::Deployment::TwoSite {
+        s.controller.delay_ms_up += rs.network.up.delay_ms;
+        s.controller.delay_ms_down += rs.network.down.delay_ms;
+    }
+    s
 }
 
 /// `DIR/report.md`: the metrics, the link figures and the comparison.
@@ -115,17 +129,24 @@ fn write_report(
         results: vec![(rs.scenario.id.clone(), m.clone())],
         claims: Vec::new(),
         plots: vec![(rs.scenario.id.clone(), plots.to_vec())],
-        sections: vec![
-            ("Link figures".into(), link_markdown(run)),
-            (
-                "Real time against lockstep".into(),
-                comparison_markdown(agreement),
-            ),
-            (
-                "Every metric, real time and lockstep".into(),
-                report::compare_table("real time", m, "lockstep", lm),
-            ),
-        ],
+        sections: [("Link figures".to_string(), link_markdown(run))]
+            .into_iter()
+            .chain(
+                run.network
+                    .as_ref()
+                    .map(|n| ("Network between the sites".to_string(), n.markdown())),
+            )
+            .chain([
+                (
+                    "Real time against lockstep".into(),
+                    comparison_markdown(agreement),
+                ),
+                (
+                    "Every metric, real time and lockstep".into(),
+                    report::compare_table("real time", m, "lockstep", lm),
+                ),
+            ])
+            .collect(),
     };
     rep.write(&args.out)
         .map_err(|e| format!("writing {}: {e}", args.out.join("report.md").display()))?;
@@ -169,6 +190,21 @@ fn print_summary(args: &RealtimeArgs, run: &RealtimeRun, m: &Metrics, agreement:
         us(l.round_trip.p99_us),
         us(l.round_trip.max_us)
     );
+    if let Some(n) = &run.network {
+        let (rs, rm) = n.kind("received");
+        let (a_s, a_m) = n.kind("accepted");
+        println!(
+            "network: slave site {a_s}/{rs} datagrams accepted, master site {a_m}/{rm}; \
+             injected {} toward the slave site, {} toward the master site; round trip {} us \
+             (injected {:.0}); offset {} us (true {})",
+            n.relay.injected_up.total(),
+            n.relay.injected_down.total(),
+            us(n.round_trip_measured_us),
+            n.round_trip_injected_us,
+            us(n.offset_estimate_us),
+            us(n.offset_true_us)
+        );
+    }
     let agree = agreement.iter().filter(|a| a.held).count();
     println!(
         "agreement with lockstep: {agree} of {} metrics; wrote {}",

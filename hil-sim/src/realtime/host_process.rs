@@ -3,6 +3,7 @@
 //! its summary, and killing it when the fault script says so.
 
 use std::fs::File;
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -121,35 +122,62 @@ pub(super) struct HostLauncher<'a> {
     pub rt_priority: Option<u8>,
 }
 
+/// How one `mmt-host` process is started.
+pub(super) enum HostRole<'l> {
+    /// The one-PC mode on the master and slave lines.
+    Local([&'l Line; 2]),
+    /// `master-site` on the master line, sending to `peer`.
+    MasterSite(&'l Line, SocketAddr),
+    /// `slave-site` on the slave line, listening on `listen`.
+    SlaveSite(&'l Line, SocketAddr),
+}
+
 impl HostLauncher<'_> {
+    /// Start process `index` (its files are named after it) in `role`;
+    /// `key` is the link key file of the two-site roles.
     pub fn spawn(
         &self,
         index: usize,
-        lines: [&Line; 2],
+        role: HostRole<'_>,
+        key: Option<&Path>,
         t: f64,
     ) -> Result<HostProc, RealtimeError> {
-        let log = self.dir.join(format!("{}-host{index}.csv", self.id));
-        let stderr = self.dir.join(format!("{}-host{index}.log", self.id));
-        let summary = self
-            .dir
-            .join(format!("{}-host{index}-summary.json", self.id));
+        let name = match role {
+            HostRole::Local(_) | HostRole::SlaveSite(..) => format!("host{index}"),
+            HostRole::MasterSite(..) => format!("master-site{index}"),
+        };
+        let log = self.dir.join(format!("{}-{name}.csv", self.id));
+        let stderr = self.dir.join(format!("{}-{name}.log", self.id));
+        let summary = self.dir.join(format!("{}-{name}-summary.json", self.id));
         let err_file = File::create(&stderr)
             .map_err(|e| RealtimeError::Io(format!("creating {}: {e}", stderr.display())))?;
         let mut cmd = Command::new(self.bin);
-        if let Some(p) = self.rt_priority {
-            cmd.arg("--rt-priority").arg(p.to_string());
+        match role {
+            HostRole::Local(lines) => {
+                if let Some(p) = self.rt_priority {
+                    cmd.arg("--rt-priority").arg(p.to_string());
+                }
+                cmd.arg("--master").arg(&lines[0].path);
+                cmd.arg("--slave").arg(&lines[1].path);
+            }
+            HostRole::MasterSite(line, peer) => {
+                cmd.arg("master-site").arg("--master").arg(&line.path);
+                cmd.arg("--peer").arg(peer.to_string());
+            }
+            HostRole::SlaveSite(line, listen) => {
+                cmd.arg("slave-site").arg("--slave").arg(&line.path);
+                cmd.arg("--listen").arg(listen.to_string());
+            }
+        }
+        if let Some(k) = key {
+            cmd.arg("--key").arg(k);
+        }
+        if !matches!(role, HostRole::MasterSite(..)) {
+            cmd.arg("--config").arg(&self.config).arg("--log").arg(&log);
         }
         let child = cmd
-            .arg("--master")
-            .arg(&lines[0].path)
-            .arg("--slave")
-            .arg(&lines[1].path)
             .arg("--baud")
             .arg(self.baud.to_string())
-            .arg("--config")
-            .arg(&self.config)
-            .arg("--log")
-            .arg(&log)
             .arg("--summary")
             .arg(&summary)
             .stdin(Stdio::null())

@@ -70,6 +70,7 @@ pub mod comparison;
 pub mod host_log;
 pub mod host_process;
 pub mod links;
+pub mod network;
 pub mod pty;
 pub mod run;
 pub mod scenario;
@@ -78,8 +79,9 @@ pub use cli::{cli_main, RealtimeArgs};
 pub use comparison::{compare, comparison_markdown, link_markdown, Agreement};
 pub use host_process::{find_host_bin, HostRun, HOST_BIN_ENV};
 pub use links::{DirFigures, LinkFigures, Spread};
+pub use network::{NetworkRun, NetworkSpec, Relay};
 pub use run::run_realtime;
-pub use scenario::{RealtimeScenario, RealtimeSpec};
+pub use scenario::{Deployment, RealtimeScenario, RealtimeSpec};
 
 /// Why a real-time run failed.
 #[derive(Debug)]
@@ -140,6 +142,8 @@ pub struct RealtimeRun {
     pub slave_hellos: Vec<f64>,
     /// Per sample: index of the host process whose command drove the arm.
     pub host_of_sample: Vec<Option<usize>>,
+    /// Two sites: the network between them (`None` in the one-PC mode).
+    pub network: Option<network::NetworkRun>,
 }
 
 /// Where the run puts the host's files.

@@ -10,9 +10,13 @@ use protocol::frame::Decoder;
 use protocol::Packet;
 
 use super::host_log::fill_slave_side;
-use super::host_process::{kill_host, stop_host, tail, HostLauncher, HostProc, HostRun, RtGuard};
+use super::host_process::{
+    kill_host, stop_host, tail, HostLauncher, HostProc, HostRole, HostRun, RtGuard,
+};
 use super::links::{Dir, DirFigures, LinkFigures, Spread, Tap};
+use super::network::{NetworkRun, Relay};
 use super::pty::Line;
+use super::scenario::Deployment;
 use super::{RealtimeError, RealtimeOptions, RealtimeRun, RealtimeScenario};
 use crate::faults::FaultStage;
 use crate::rig::Rig;
@@ -72,6 +76,14 @@ struct Hosts<'a> {
     next: usize,
     kill_at: Option<f64>,
     restart_at: Option<f64>,
+    /// Two sites: the `master-site` process (`current` is the slave site).
+    master_site: Option<HostProc>,
+}
+
+/// Two sites: the relay between them and the key file both were given.
+struct TwoSite {
+    relay: Relay,
+    key: std::path::PathBuf,
 }
 
 /// The state of a real-time run between ticks.
@@ -82,6 +94,7 @@ struct RtLoop<'a> {
     taps: Vec<Tap>,
     lines: [Line; 2],
     hosts: Hosts<'a>,
+    two_site: Option<TwoSite>,
     timing: Timing,
     start: Instant,
     pacer: Pacer,
@@ -161,7 +174,20 @@ impl<'a> RtLoop<'a> {
             .collect();
         let lines = [Line::open()?, Line::open()?];
         let start = Instant::now();
-        let first = launcher.spawn(0, [&lines[0], &lines[1]], f64::NAN)?;
+        let (first, master_site, two_site) = match rs.realtime.deployment {
+            Deployment::OnePc => {
+                let role = HostRole::Local([&lines[0], &lines[1]]);
+                (launcher.spawn(0, role, None, f64::NAN)?, None, None)
+            }
+            Deployment::TwoSite => {
+                let ts = start_two_site(rs, &launcher, start, seed)?;
+                let slave = HostRole::SlaveSite(&lines[1], ts.relay.slave_listen);
+                let first = launcher.spawn(0, slave, Some(&ts.key), f64::NAN)?;
+                let master = HostRole::MasterSite(&lines[0], ts.relay.master_facing);
+                let m = launcher.spawn(0, master, Some(&ts.key), f64::NAN)?;
+                (first, Some(m), Some(ts))
+            }
+        };
         let n_ticks = (s.duration * 1000.0).round() as u64;
         let kill_at = rs.faults.kill_host_at;
         let mut timing = Timing::default();
@@ -181,11 +207,14 @@ impl<'a> RtLoop<'a> {
                 restart_at: kill_at
                     .zip(rs.faults.restart_host_after)
                     .map(|(k, r)| k + r),
+                master_site,
             },
+            two_site,
             timing,
             start,
             pacer: Pacer::new(Duration::from_micros(1000), start),
-            delay_us: (s.controller.delay_ms_up + s.controller.delay_ms_down) * 1e3,
+            delay_us: (s.controller.delay_ms_up + s.controller.delay_ms_down) * 1e3
+                + network_delay_us(rs),
             samples: Vec::with_capacity(n_ticks as usize),
             sample_cmd: Vec::with_capacity(n_ticks as usize),
             last_cmd: None,
@@ -267,9 +296,17 @@ impl<'a> RtLoop<'a> {
                 // may still be exclusive (TIOCEXCL outlives the dead host
                 // while we hold them open), which refuses a non-root open.
                 self.lines = [Line::open()?, Line::open()?];
-                let lines = [&self.lines[0], &self.lines[1]];
-                h.current = Some(h.launcher.spawn(h.next, lines, t)?);
+                let lines = HostRole::Local([&self.lines[0], &self.lines[1]]);
+                h.current = Some(h.launcher.spawn(h.next, lines, None, t)?);
                 h.next += 1;
+            }
+        }
+        if let Some(p) = h.master_site.as_mut() {
+            if let Ok(Some(status)) = p.child.try_wait() {
+                return Err(RealtimeError::Host(format!(
+                    "master-site exited early ({status}); its last output:\n{}",
+                    tail(&p.run.stderr, 10)
+                )));
             }
         }
         if let Some(p) = h.current.as_mut() {
@@ -398,7 +435,13 @@ impl<'a> RtLoop<'a> {
             for st in self.stages.iter_mut() {
                 st.set_t0(now_us);
             }
-            if let Some(p) = self.hosts.current.as_mut() {
+            if let Some(ts) = &self.two_site {
+                ts.relay.set_t0(self.start.elapsed().as_micros() as u64);
+            }
+            for p in [&mut self.hosts.current, &mut self.hosts.master_site]
+                .into_iter()
+                .flatten()
+            {
                 p.run.started_at = -1e-3 * self.preroll as f64;
             }
             return Ok(());
@@ -409,6 +452,9 @@ impl<'a> RtLoop<'a> {
         }
         let stderr = self.hosts.current.as_ref().map(|p| p.run.stderr.clone());
         if let Some(p) = self.hosts.current.take() {
+            stop_host(p);
+        }
+        if let Some(p) = self.hosts.master_site.take() {
             stop_host(p);
         }
         let up = |b: bool| if b { "up" } else { "none" };
@@ -456,7 +502,12 @@ impl<'a> RtLoop<'a> {
         if let Some(p) = self.hosts.current.take() {
             self.hosts.done.push(stop_host(p));
         }
+        let master_site = self.hosts.master_site.take().map(stop_host);
         let hosts = std::mem::take(&mut self.hosts.done);
+        let network =
+            self.two_site.take().zip(master_site).map(|(ts, m)| {
+                NetworkRun::new(&self.rs.network, ts.relay.finish(), m, hosts.first())
+            });
         let side = fill_slave_side(&mut self.samples, &self.sample_cmd, &hosts)?;
         let link = self.link_figures(&hosts);
         let taps = &self.taps;
@@ -498,6 +549,7 @@ impl<'a> RtLoop<'a> {
             master_hellos: self.master_hellos,
             slave_hellos: self.slave_hellos,
             host_of_sample: side.host_of_sample,
+            network,
         })
     }
 
@@ -567,4 +619,28 @@ impl<'a> RtLoop<'a> {
             pty_errors: self.lines.iter().map(|l| l.errors).sum(),
         }
     }
+}
+
+/// The injected round trip of the network, us (0 in the one-PC mode).
+pub(super) fn network_delay_us(rs: &RealtimeScenario) -> f64 {
+    match rs.realtime.deployment {
+        Deployment::OnePc => 0.0,
+        Deployment::TwoSite => (rs.network.up.delay_ms + rs.network.down.delay_ms) * 1e3,
+    }
+}
+
+/// A fresh link key in the work directory and the relay on loopback.
+fn start_two_site(
+    rs: &RealtimeScenario,
+    launcher: &HostLauncher<'_>,
+    start: Instant,
+    seed: u64,
+) -> Result<TwoSite, RealtimeError> {
+    let key = launcher.dir.join(format!("{}-link.key", launcher.id));
+    // `keygen` never overwrites: a stale key of an earlier run goes first.
+    let _ = std::fs::remove_file(&key);
+    host::net::keygen(&key).map_err(|e| RealtimeError::Io(format!("link key: {e}")))?;
+    let relay = Relay::start(&rs.network, start, seed)
+        .map_err(|e| RealtimeError::Io(format!("UDP relay on 127.0.0.1: {e}")))?;
+    Ok(TwoSite { relay, key })
 }

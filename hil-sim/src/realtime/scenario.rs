@@ -1,11 +1,25 @@
 //! A real-time scenario file: a lockstep [`Scenario`] (checked by its own
-//! loader) plus the `[faults]` ([`crate::faults`]) and `[realtime]` tables.
+//! loader) plus the `[faults]` ([`crate::faults`]), `[realtime]` and, for
+//! the two-site deployment, `[network]` ([`super::network`]) tables.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::network::NetworkSpec;
 use crate::faults::{FaultConfig, FaultError};
+
+/// How `mmt-host` is deployed against the emulated boards.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Deployment {
+    /// One `mmt-host` with both boards (the one-PC mode).
+    #[default]
+    OnePc,
+    /// `mmt-host master-site` on the master board and `mmt-host
+    /// slave-site` on the slave board, a UDP relay on loopback between them.
+    TwoSite,
+}
 use crate::scenario::{Scenario, ScenarioError};
 
 /// The `[realtime]` table of a scenario file.
@@ -16,6 +30,8 @@ pub struct RealtimeSpec {
     pub baud: u32,
     /// Longest wait for both handshakes after `mmt-host` starts, s.
     pub startup_timeout: f64,
+    /// `one-pc` (default) or `two-site`.
+    pub deployment: Deployment,
 }
 
 impl Default for RealtimeSpec {
@@ -23,6 +39,7 @@ impl Default for RealtimeSpec {
         Self {
             baud: 460_800,
             startup_timeout: 5.0,
+            deployment: Deployment::OnePc,
         }
     }
 }
@@ -56,6 +73,8 @@ pub struct RealtimeScenario {
     pub scenario: Scenario,
     pub faults: FaultConfig,
     pub realtime: RealtimeSpec,
+    /// The two-site network (`[network]`; only with `deployment = "two-site"`).
+    pub network: NetworkSpec,
 }
 
 impl RealtimeScenario {
@@ -65,7 +84,9 @@ impl RealtimeScenario {
         let mut table: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| ScenarioError::Parse(e.to_string()))?;
-        let has_extra = table.contains_key("faults") || table.contains_key("realtime");
+        let has_extra = ["faults", "realtime", "network"]
+            .iter()
+            .any(|k| table.contains_key(*k));
         let faults: FaultConfig = match table.remove("faults") {
             Some(v) => v
                 .try_into()
@@ -77,6 +98,13 @@ impl RealtimeScenario {
                 .try_into()
                 .map_err(|e: toml::de::Error| ScenarioError::Parse(format!("[realtime]: {e}")))?,
             None => RealtimeSpec::default(),
+        };
+        let has_network = table.contains_key("network");
+        let network: NetworkSpec = match table.remove("network") {
+            Some(v) => v
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Parse(format!("[network]: {e}")))?,
+            None => NetworkSpec::default(),
         };
         // Without the extra tables the file itself is a lockstep scenario,
         // and its errors point at its own lines.
@@ -90,10 +118,40 @@ impl RealtimeScenario {
             .validate()
             .map_err(|FaultError { key, reason }| ScenarioError::Invalid { key, reason })?;
         realtime.validate()?;
+        let invalid = |key: &str, reason: &str| ScenarioError::Invalid {
+            key: key.into(),
+            reason: reason.into(),
+        };
+        match realtime.deployment {
+            Deployment::OnePc if has_network => {
+                return Err(invalid(
+                    "network",
+                    "needs [realtime] deployment = \"two-site\"",
+                ))
+            }
+            Deployment::TwoSite if faults.kill_host_at.is_some() => {
+                return Err(invalid(
+                    "faults.kill_host_at",
+                    "kills the one-PC mmt-host; not available with two sites",
+                ))
+            }
+            Deployment::TwoSite if !(faults.up.is_clean() && faults.down.is_clean()) => {
+                return Err(invalid(
+                    "faults.up",
+                    "with two sites the master link is the network: use [network.up] and \
+                     [network.down]",
+                ))
+            }
+            _ => {}
+        }
+        network
+            .validate()
+            .map_err(|FaultError { key, reason }| ScenarioError::Invalid { key, reason })?;
         Ok(Self {
             scenario,
             faults,
             realtime,
+            network,
         })
     }
 
@@ -139,6 +197,22 @@ impl RealtimeScenario {
             (
                 "rt-host-restart",
                 include_str!("../../scenarios/realtime/host-restart.toml"),
+            ),
+            (
+                "two-site-clean",
+                include_str!("../../scenarios/realtime/two-site-clean.toml"),
+            ),
+            (
+                "two-site-150ms",
+                include_str!("../../scenarios/realtime/two-site-150ms.toml"),
+            ),
+            (
+                "two-site-loss10",
+                include_str!("../../scenarios/realtime/two-site-loss10.toml"),
+            ),
+            (
+                "two-site-attack",
+                include_str!("../../scenarios/realtime/two-site-attack.toml"),
             ),
         ]
     }

@@ -19,6 +19,7 @@ pub struct UdpLink {
     peer: Option<SocketAddr>,
     epoch: Instant,
     send_errors: u64,
+    sent: u64,
 }
 
 impl UdpLink {
@@ -62,6 +63,7 @@ impl UdpLink {
             peer,
             epoch: Instant::now(),
             send_errors: 0,
+            sent: 0,
         })
     }
 
@@ -102,9 +104,19 @@ impl UdpLink {
         self.send_errors
     }
 
+    /// Datagrams the OS took.
+    pub fn sent(&self) -> u64 {
+        self.sent
+    }
+
+    /// This side's clock origin: the link clock reads 0 at `epoch`.
+    pub fn epoch(&self) -> Instant {
+        self.epoch
+    }
+
     fn send_to(&mut self, bytes: &[u8], to: SocketAddr) {
         match self.socket.send_to(bytes, to) {
-            Ok(_) => {}
+            Ok(_) => self.sent += 1,
             Err(e) if e.kind() == io::ErrorKind::WouldBlock => self.send_errors += 1,
             Err(_) => self.send_errors += 1,
         }

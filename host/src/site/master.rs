@@ -5,9 +5,10 @@
 //! safety is the board's own watchdog: when the link is silent the board
 //! fades the force out (DESIGN.md section 6).
 
-use super::{link_status, resolve, stop_flag, Common};
+use super::{link_status, resolve, site_summary, stop_flag, Common, SummaryArg};
 use crate::engine::Peer;
 use crate::link::SerialLink;
+use crate::log::{PeerSummary, Summary};
 use crate::net::{Config, Role, SendError, UdpLink};
 use crate::pacing::Pacer;
 use clap::Args;
@@ -28,6 +29,9 @@ pub struct MasterSiteArgs {
     /// The slave site's UDP address (its `--listen`), HOST:PORT.
     #[arg(long, value_name = "HOST:PORT")]
     pub peer: String,
+
+    #[command(flatten)]
+    pub summary: SummaryArg,
 
     #[command(flatten)]
     pub common: Common,
@@ -128,6 +132,34 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
         c.sessions,
         link.send_errors()
     );
+    if let Some(path) = &a.summary.summary {
+        let elapsed = start.elapsed().as_secs_f64();
+        let port = board.stats();
+        let sum = Summary {
+            elapsed_s: elapsed,
+            ticks: pacer.ticks,
+            rate_hz: pacer.ticks as f64 / elapsed.max(1e-9),
+            late: pacer.late,
+            skipped: pacer.skipped,
+            master: PeerSummary {
+                frames_in: decoder.stats().frames_ok as u64,
+                frames_out: relay.down,
+                bad: decoder.stats().bad(),
+                port_errors: port.errors,
+                reopens: port.reopens,
+                tx_dropped: port.tx_dropped,
+                ..PeerSummary::default()
+            },
+            site: Some(crate::log::SiteSummary {
+                relayed_up: relay.up,
+                relayed_down: relay.down,
+                relay_dropped: relay.up_dropped,
+                ..site_summary(&link)
+            }),
+            ..Summary::default()
+        };
+        sum.write_json(path)?;
+    }
     Ok(())
 }
 

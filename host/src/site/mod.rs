@@ -232,3 +232,46 @@ pub fn link_status(link: &net::UdpLink) -> String {
     }
     s
 }
+
+/// `--summary FILE.json` of both roles.
+#[derive(Debug, Args)]
+pub struct SummaryArg {
+    /// At exit, also write the summary (`host::log::Summary`, its `site`
+    /// part filled) to this JSON file.
+    #[arg(long, value_name = "FILE.json")]
+    pub summary: Option<PathBuf>,
+}
+
+/// Unix time (us) at which `epoch` was: the origin of this site's clock.
+pub fn unix_us_at(epoch: std::time::Instant) -> i64 {
+    let now = std::time::SystemTime::now();
+    let since = epoch.elapsed();
+    let unix = now
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default()
+        .saturating_sub(since);
+    unix.as_micros() as i64
+}
+
+/// The link part of a summary; the relay counts are the caller's.
+pub fn site_summary(link: &net::UdpLink) -> crate::log::SiteSummary {
+    let c = link.counters();
+    let clock = link.endpoint().clock();
+    crate::log::SiteSummary {
+        clock_origin_unix_us: unix_us_at(link.epoch()),
+        accepted: c.accepted,
+        tampered: c.tampered,
+        replayed: c.replayed,
+        stale: c.stale,
+        unauthenticated: c.unauthenticated,
+        malformed: c.malformed,
+        wrong_key: c.wrong_key,
+        sessions: c.sessions,
+        sent: link.sent(),
+        send_errors: link.send_errors(),
+        offset_us: clock.map(|e| e.offset_us),
+        round_trip_us: clock.map(|e| e.round_trip_us),
+        jitter_us: clock.map(|e| e.jitter_us),
+        ..Default::default()
+    }
+}

@@ -6,11 +6,12 @@
 //! fault behaviour of the serial links: the slave holds position while the
 //! master side is silent, and sessions reopen on their own.
 
-use super::{link_status, resolve, stop_flag, Common, LinkLog};
+use super::{link_status, resolve, site_summary, stop_flag, Common, LinkLog, SummaryArg};
 use crate::config::Config;
+use crate::engine::PeerStats;
 use crate::engine::{Engine, Peer, TICK_US};
 use crate::link::SerialLink;
-use crate::log::LogWriter;
+use crate::log::{LogWriter, PeerSummary, Summary};
 use crate::net::{self, Role, UdpLink};
 use crate::pacing::Pacer;
 use clap::Args;
@@ -46,6 +47,9 @@ pub struct SlaveSiteArgs {
     /// delays, clock offset, jitter, datagrams by kind) to this CSV file.
     #[arg(long, value_name = "FILE.csv")]
     pub link_log: Option<PathBuf>,
+
+    #[command(flatten)]
+    pub summary: SummaryArg,
 
     #[command(flatten)]
     pub common: Common,
@@ -121,7 +125,15 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
             }
         });
         if let Some(w) = &mut log {
-            if let Err(e) = w.write(&out.log) {
+            let mut row = out.log;
+            if let Some(e) = link.endpoint().clock() {
+                row.link_offset_us = Some(e.offset_us);
+                row.link_round_trip_us = Some(e.round_trip_us);
+                row.link_delay_out_us = Some(e.delay_out_us);
+                row.link_delay_back_us = Some(e.delay_back_us);
+                row.link_jitter_us = Some(e.jitter_us);
+            }
+            if let Err(e) = w.write(&row) {
                 eprintln!("mmt-host slave-site: log write failed ({e}); logging stopped");
                 log = None;
             }
@@ -155,7 +167,56 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
         w.flush().map_err(|e| format!("log flush failed: {e}"))?;
     }
     eprintln!("{}", summary(now.duration_since(start), &engine, &link));
+    if let Some(path) = &a.summary.summary {
+        exit_summary(now.duration_since(start), &pacer, &engine, &slave, &link).write_json(path)?;
+    }
     Ok(())
+}
+
+/// The `--summary` JSON: the one-PC figures (the master peer being the
+/// link) and the link's.
+fn exit_summary(
+    elapsed: Duration,
+    pacer: &Pacer,
+    engine: &Engine,
+    slave: &SerialLink,
+    link: &UdpLink,
+) -> Summary {
+    let st = engine.stats();
+    let h = &pacer.lateness;
+    let peer = |p: &PeerStats| PeerSummary {
+        frames_in: p.frames_in,
+        frames_out: p.frames_out,
+        bad: p.bad(),
+        lost: p.seq.lost,
+        duplicates: p.seq.duplicates,
+        sessions: p.sessions,
+        refusals: p.refusals,
+        ..PeerSummary::default()
+    };
+    let port = slave.stats();
+    Summary {
+        elapsed_s: elapsed.as_secs_f64(),
+        ticks: st.ticks,
+        rate_hz: st.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
+        late: pacer.late,
+        skipped: pacer.skipped,
+        lateness_p50_us: h.percentile(0.5),
+        lateness_p99_us: h.percentile(0.99),
+        lateness_max_us: h.max(),
+        master: peer(&st.master),
+        slave: PeerSummary {
+            port_errors: port.errors,
+            reopens: port.reopens,
+            tx_dropped: port.tx_dropped,
+            ..peer(&st.slave)
+        },
+        master_down_ticks: st.master_down_ticks,
+        slave_silent_ticks: st.slave_silent_ticks,
+        rtt_min_us: st.rtt_min_us,
+        rtt_max_us: st.rtt_max_us,
+        site: Some(site_summary(link)),
+    }
 }
 
 /// The once-a-second status line.
