@@ -149,6 +149,8 @@ impl HostLauncher<'_> {
         let log = self.dir.join(format!("{}-{name}.csv", self.id));
         let stderr = self.dir.join(format!("{}-{name}.log", self.id));
         let summary = self.dir.join(format!("{}-{name}-summary.json", self.id));
+        // A summary left by an earlier run must not pass for this one's.
+        let _ = std::fs::remove_file(&summary);
         let err_file = File::create(&stderr)
             .map_err(|e| RealtimeError::Io(format!("creating {}: {e}", stderr.display())))?;
         let mut cmd = Command::new(self.bin);

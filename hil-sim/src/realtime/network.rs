@@ -213,6 +213,14 @@ impl Relay {
         self.t0_us.store(t0_us, Ordering::SeqCst);
     }
 
+    /// No more injections (the run is ending), then a few polls so every
+    /// injected datagram has reached its site before the sites stop: each
+    /// site then counts every injected datagram.
+    pub fn end_attacks(&self) {
+        self.t0_us.store(u64::MAX, Ordering::SeqCst);
+        std::thread::sleep(POLL * 50);
+    }
+
     /// Stop the thread and return what it did.
     pub fn finish(mut self) -> RelayStats {
         self.stop.store(true, Ordering::SeqCst);

@@ -499,6 +499,9 @@ impl<'a> RtLoop<'a> {
     /// Stop the host, take the slave-side state from the logs, and sum up.
     fn finish(mut self) -> Result<RealtimeRun, RealtimeError> {
         let wall = self.start.elapsed().as_secs_f64();
+        if let Some(ts) = &self.two_site {
+            ts.relay.end_attacks();
+        }
         if let Some(p) = self.hosts.current.take() {
             self.hosts.done.push(stop_host(p));
         }

@@ -190,6 +190,8 @@ pub struct Endpoint {
     retired_next: usize,
     confirm_due: bool,
     last_probe_us: Option<u64>,
+    /// The newest probe sent is not answered yet.
+    probe_pending: bool,
     clock: ClockFilter,
     counters: Counters,
     notices: Vec<String>,
@@ -220,6 +222,7 @@ impl Endpoint {
             retired_next: 0,
             confirm_due: false,
             last_probe_us: None,
+            probe_pending: false,
             clock: ClockFilter::new(cfg.clock_window),
             counters: Counters::default(),
             notices: Vec::new(),
@@ -241,6 +244,15 @@ impl Endpoint {
     /// The per-kind counters.
     pub fn counters(&self) -> Counters {
         self.counters
+    }
+
+    /// The newest clock probe is out and its answer worth stamping on
+    /// arrival: sent within the last second (an older one counts as lost).
+    pub fn probe_pending(&self, now_us: u64) -> bool {
+        self.probe_pending
+            && self
+                .last_probe_us
+                .is_some_and(|t| now_us.saturating_sub(t) < 1_000_000)
     }
 
     /// The clock estimate (from this end's probes), once one came back.
@@ -512,6 +524,9 @@ impl Endpoint {
             }
             Kind::ProbeReply => {
                 self.counters.accepted += 1;
+                if Some(datagram::probe_time(text, 0)) == self.last_probe_us {
+                    self.probe_pending = false;
+                }
                 self.clock.push(Sample {
                     t1_us: datagram::probe_time(text, 0),
                     t2_us: datagram::probe_time(text, 1),
@@ -586,6 +601,7 @@ impl Endpoint {
                 .is_none_or(|t| now_us.saturating_sub(t) >= self.cfg.probe_interval_us);
         if probe_due {
             self.last_probe_us = Some(now_us);
+            self.probe_pending = true;
             return self
                 .seal_kind(now_us, Kind::Probe, &now_us.to_le_bytes(), out)
                 .ok();

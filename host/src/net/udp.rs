@@ -104,6 +104,33 @@ impl UdpLink {
         self.send_errors
     }
 
+    /// Block until a datagram is waiting or `timeout` has passed (the
+    /// socket is non-blocking again afterwards).
+    pub fn wait_readable(&self, timeout: std::time::Duration) -> io::Result<()> {
+        if timeout.is_zero() {
+            return Ok(());
+        }
+        self.socket.set_nonblocking(false)?;
+        self.socket.set_read_timeout(Some(timeout))?;
+        let mut b = [0u8; 1];
+        let r = self.socket.peek_from(&mut b);
+        self.socket.set_nonblocking(true)?;
+        match r {
+            Ok(_) => Ok(()),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
+                Ok(())
+            }
+            // ICMP port unreachable from an earlier send: `poll` skips it.
+            Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => Ok(()),
+            Err(e) => Err(e),
+        }
+    }
+
     /// Datagrams the OS took.
     pub fn sent(&self) -> u64 {
         self.sent

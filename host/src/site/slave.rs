@@ -99,6 +99,8 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let mut decoder = Decoder::new();
     let mut last_status = start;
     while !stop.load(Ordering::SeqCst) {
+        // Datagrams taken between ticks wait in `packets` for the tick.
+        idle_poll(&mut link, &mut packets, &pacer, start)?;
         let now = pacer.wait();
         if duration.is_some_and(|d| now.duration_since(start) >= d) {
             break;
@@ -216,6 +218,35 @@ fn exit_summary(
         rtt_min_us: st.rtt_min_us,
         rtt_max_us: st.rtt_max_us,
         site: Some(site_summary(link)),
+    }
+}
+
+/// While a clock probe is out, the link is read between ticks as datagrams
+/// arrive, so its answer
+/// is stamped (`t4`, RFC 5905 section 8) when it arrives, not at the next
+/// tick: a tick-quantised `t4` would add up to 1 ms to every round trip.
+/// The wait ends [`IDLE_MARGIN`] before the deadline, so a late wake-up
+/// on a loaded machine does not make the tick late; the clock filter picks
+/// the probes answered outside that margin.
+const IDLE_MARGIN: Duration = Duration::from_micros(400);
+
+fn idle_poll(
+    link: &mut UdpLink,
+    packets: &mut Vec<protocol::Packet>,
+    pacer: &Pacer,
+    start: Instant,
+) -> Result<(), String> {
+    // The pacer's next deadline: one period per tick or skipped deadline.
+    let next = start + Duration::from_micros(TICK_US) * (pacer.ticks + pacer.skipped + 1) as u32;
+    let until = next - IDLE_MARGIN;
+    loop {
+        let left = until.saturating_duration_since(Instant::now());
+        if left.is_zero() || !link.endpoint().probe_pending(link.now_us()) {
+            return Ok(());
+        }
+        link.wait_readable(left)
+            .and_then(|()| link.poll(packets))
+            .map_err(|e| format!("UDP receive failed: {e}"))?;
     }
 }
 
