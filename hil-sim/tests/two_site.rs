@@ -139,6 +139,7 @@ fn clean_link_loses_nothing_measures_the_clock_and_agrees_with_lockstep() {
 
 /// 75 ms each way in the relay: the slave site measures a 150 ms round trip
 /// within 1 ms, and the run agrees with lockstep at the same delays.
+/// (With jitter the relay reorders, see `two-site-loss10`.)
 #[test]
 fn injected_150ms_round_trip_is_measured_within_1ms() {
     let rs = scenario("two-site-150ms", 4.0);
@@ -156,7 +157,8 @@ fn injected_150ms_round_trip_is_measured_within_1ms() {
 /// An attacker on the path (forged, tampered, replayed and stranger
 /// datagrams both ways): each site refuses exactly the injected datagrams
 /// (counted by kind, none accepted, no genuine one refused), and the run
-/// matches the same run without the attack.
+/// agrees with lockstep within the bounds the clean run meets (the test
+/// above): the attack moves nothing beyond real time's run-to-run noise.
 #[test]
 fn attack_datagrams_are_all_refused_and_change_nothing() {
     let rs = scenario("two-site-attack", 4.0);
@@ -179,10 +181,8 @@ fn attack_datagrams_are_all_refused_and_change_nothing() {
     assert_eq!(n.kind("tampered").0, iu.forged + iu.tampered);
     assert_eq!(n.kind("replayed").0 + n.kind("stale").0, iu.replayed);
     assert_eq!(n.kind("wrong_key").0, iu.stranger);
-    let attacked = metrics_of(&r);
-    cleanup(dir);
-
-    let (clean, dir) = run(&scenario("two-site-clean", 4.0));
-    agree(&attacked, &metrics_of(&clean), "attack vs no attack");
+    assert_eq!((r.link.up.lost, r.link.down.lost), (0, 0), "{:?}", r.link);
+    let lm = metrics::compute(&run_lockstep(&lockstep_scenario(&rs)).expect("lockstep"));
+    agree(&metrics_of(&r), &lm, "two-site attack vs lockstep");
     cleanup(dir);
 }
