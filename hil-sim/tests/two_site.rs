@@ -13,8 +13,7 @@ use std::sync::Mutex;
 use hil_sim::metrics::{self, Metrics};
 use hil_sim::realtime::cli::lockstep_scenario;
 use hil_sim::realtime::{
-    compare, find_host_bin, run_realtime, NetworkRun, RealtimeOptions, RealtimeRun,
-    RealtimeScenario,
+    compare, find_host_bin, run_realtime, RealtimeOptions, RealtimeRun, RealtimeScenario,
 };
 use hil_sim::runner::run_lockstep;
 
