@@ -639,6 +639,43 @@ mod tests {
         assert!(max_lag <= 5000 && max_lag > 3500, "max lag {max_lag}");
     }
 
+    /// Datagrams: each leaves within `[delay, delay + jitter]` of its own
+    /// send (no wait for a predecessor, so jitter reorders), and
+    /// `duplicate` sends the configured fraction twice.
+    #[test]
+    fn datagrams_are_reordered_by_jitter_and_duplicated() {
+        let cfg = LinkFaults {
+            delay_ms: 2.0,
+            jitter_ms: 3.0,
+            duplicate: 0.1,
+            ..Default::default()
+        };
+        let mut st = FaultStage::new(cfg, 9, 0);
+        let (mut got, mut reordered, mut last) = (Vec::new(), 0, None);
+        let n = 5000u64;
+        for now in 0..(n * 1000 + 6000) {
+            if now % 1000 == 0 && now / 1000 < n {
+                st.push_datagram(now, (now / 1000).to_le_bytes().to_vec());
+            }
+            while let Some(d) = st.pop_datagram(now) {
+                let k = u64::from_le_bytes(d.try_into().unwrap());
+                let lag = now - k * 1000;
+                assert!((2000..=5000).contains(&lag), "datagram {k} after {lag} us");
+                if last.is_some_and(|l| k < l) {
+                    reordered += 1;
+                }
+                last = Some(k);
+                got.push(k);
+            }
+        }
+        let dup = st.stats().duplicated;
+        assert_eq!(got.len() as u64, n + dup);
+        let frac = dup as f64 / n as f64;
+        assert!((frac - 0.1).abs() < 0.02, "duplicated {frac}");
+        // Jitter of 3 ms at a 1 ms period: most neighbours can swap.
+        assert!(reordered > n / 10, "{reordered} reordered");
+    }
+
     #[test]
     fn same_seed_same_faults() {
         let cfg = LinkFaults {
