@@ -18,6 +18,9 @@ use crate::runner;
 pub struct RealtimeArgs {
     /// Real-time scenario file (TOML: a lockstep scenario plus optional
     /// `[faults]` and `[realtime]` tables, see hil-sim/scenarios/realtime/).
+    /// `[realtime] deployment = "two-site"` runs `mmt-host master-site` and
+    /// `mmt-host slave-site` with a UDP relay on 127.0.0.1 between them,
+    /// impaired by the `[network]` table (two-site-*.toml).
     #[arg(value_name = "FILE.toml")]
     pub file: PathBuf,
     /// Cut the scenario to at most this many seconds.

@@ -44,9 +44,19 @@
 //! log and writes its summary ([`host::log::Summary`], `--summary` JSON),
 //! and is restarted on fresh pty pairs.
 //!
+//! Two sites (`[realtime] deployment = "two-site"`, DESIGN.md section 12):
+//! `mmt-host master-site` on the master line and `mmt-host slave-site` on
+//! the slave line, with a link key written for the run and a UDP relay on
+//! 127.0.0.1 between them ([`network`]: the serial fault model on
+//! datagrams, plus an attacker). The slave site's log is the host log
+//! above; both sites' summaries give the datagrams by kind and their clock
+//! origins, from which the run knows the true clock offset. The master
+//! link's `[faults.up]`/`[faults.down]` are then `[network.up]`/`[network.down]`.
+//!
 //! Modules: [`scenario`] (the file), [`pty`] (the lines), [`host_process`]
 //! (the child processes), [`host_log`] (the slave-side state from their
-//! logs), [`links`] (what the links measure), [`run`] (the loop),
+//! logs), [`links`] (what the links measure), [`network`] (the two-site
+//! relay), [`run`] (the loop),
 //! [`comparison`] (against lockstep), [`cli`] (the command). The plants and
 //! boards are the lockstep runner's, [`crate::rig::Rig`].
 //!

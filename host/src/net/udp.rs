@@ -117,10 +117,13 @@ impl UdpLink {
         self.socket.set_nonblocking(true)?;
         match r {
             Ok(_) => Ok(()),
+            // Nothing came, or a signal (Ctrl-C) woke us: the caller decides.
             Err(e)
                 if matches!(
                     e.kind(),
-                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                    io::ErrorKind::WouldBlock
+                        | io::ErrorKind::TimedOut
+                        | io::ErrorKind::Interrupted
                 ) =>
             {
                 Ok(())
