@@ -190,8 +190,8 @@ pub struct Endpoint {
     retired_next: usize,
     confirm_due: bool,
     last_probe_us: Option<u64>,
-    /// The newest probe sent is not answered yet.
-    probe_pending: bool,
+    /// Send times (`t1`) of the probes not answered yet, oldest first.
+    probes_out: std::collections::VecDeque<u64>,
     clock: ClockFilter,
     counters: Counters,
     notices: Vec<String>,
@@ -222,7 +222,7 @@ impl Endpoint {
             retired_next: 0,
             confirm_due: false,
             last_probe_us: None,
-            probe_pending: false,
+            probes_out: std::collections::VecDeque::new(),
             clock: ClockFilter::new(cfg.clock_window),
             counters: Counters::default(),
             notices: Vec::new(),
@@ -246,13 +246,19 @@ impl Endpoint {
         self.counters
     }
 
-    /// The newest clock probe is out and its answer worth stamping on
-    /// arrival: sent within the last second (an older one counts as lost).
-    pub fn probe_pending(&self, now_us: u64) -> bool {
-        self.probe_pending
-            && self
-                .last_probe_us
-                .is_some_and(|t| now_us.saturating_sub(t) < 1_000_000)
+    /// A clock probe's answer may arrive now, so it is worth stamping on
+    /// arrival: a probe is out, sent within the last second (older ones
+    /// count as lost), and its answer is due (1 ms before the smallest
+    /// round trip seen on; at once before any answer came back).
+    pub fn probe_answer_due(&self, now_us: u64) -> bool {
+        let early_us = self
+            .clock
+            .estimate()
+            .map_or(0, |e| (e.round_trip_us as u64).saturating_sub(1000));
+        self.probes_out.iter().any(|&t1| {
+            let age = now_us.saturating_sub(t1);
+            age >= early_us && age < 1_000_000
+        })
     }
 
     /// The clock estimate (from this end's probes), once one came back.
@@ -524,9 +530,8 @@ impl Endpoint {
             }
             Kind::ProbeReply => {
                 self.counters.accepted += 1;
-                if Some(datagram::probe_time(text, 0)) == self.last_probe_us {
-                    self.probe_pending = false;
-                }
+                let t1 = datagram::probe_time(text, 0);
+                self.probes_out.retain(|&t| t != t1);
                 self.clock.push(Sample {
                     t1_us: datagram::probe_time(text, 0),
                     t2_us: datagram::probe_time(text, 1),
@@ -601,7 +606,12 @@ impl Endpoint {
                 .is_none_or(|t| now_us.saturating_sub(t) >= self.cfg.probe_interval_us);
         if probe_due {
             self.last_probe_us = Some(now_us);
-            self.probe_pending = true;
+            // At most a second of probes is worth waiting for.
+            let keep = (1_000_000 / self.cfg.probe_interval_us.max(1)) as usize + 1;
+            while self.probes_out.len() >= keep {
+                self.probes_out.pop_front();
+            }
+            self.probes_out.push_back(now_us);
             return self
                 .seal_kind(now_us, Kind::Probe, &now_us.to_le_bytes(), out)
                 .ok();

@@ -241,7 +241,7 @@ fn idle_poll(
     let until = next - IDLE_MARGIN;
     loop {
         let left = until.saturating_duration_since(Instant::now());
-        if left.is_zero() || !link.endpoint().probe_pending(link.now_us()) {
+        if left.is_zero() || !link.endpoint().probe_answer_due(link.now_us()) {
             return Ok(());
         }
         link.wait_readable(left)
