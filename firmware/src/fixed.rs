@@ -37,11 +37,48 @@ pub fn mul_shr<const SHIFT: u32>(a: i32, b: i32) -> i32 {
     sat(((a as i64) * (b as i64) + (1i64 << (SHIFT - 1))) >> SHIFT)
 }
 
-/// `a + (b - a) * s` with `s` in Q30 (`0..=ONE_Q30`), saturated.
+/// `(x * g) >> 30`, rounded, for a gain `g_q30` in `0..=ONE_Q30` (fades,
+/// ramps, stiffness ratios; clamped to it): `|result| <= |x|`, so the
+/// product needs no saturation.
+#[inline]
+pub fn scale_q30(x: i32, g_q30: i32) -> i32 {
+    let g = g_q30.clamp(0, ONE_Q30);
+    ((x as i64 * g as i64 + (1i64 << 29)) >> 30) as i32
+}
+
+/// `a + (b - a) * s` with `s` in Q30 (clamped to `0..=ONE_Q30`): between
+/// `a` and `b`, so it needs no saturation.
 #[inline]
 pub fn lerp(a: i32, b: i32, s_q30: i32) -> i32 {
     let d = b as i64 - a as i64;
-    sat(a as i64 + ((d * s_q30 as i64 + (1i64 << 29)) >> 30))
+    let s = s_q30.clamp(0, ONE_Q30);
+    (a as i64 + ((d * s as i64 + (1i64 << 29)) >> 30)) as i32
+}
+
+/// `num / den` clamped to `0..=1`, in Q30, truncated: bitwise long
+/// division in 32 bits, so no 64-bit division routine is linked. Run when
+/// a model changes, not every tick.
+pub fn ratio_q30(num: i32, den: i32) -> i32 {
+    if num <= 0 {
+        return 0;
+    }
+    if num >= den {
+        return ONE_Q30;
+    }
+    // 0 < num < den < 2^31: `rem << 1 < 2 den` fits in a u32. `q` starts
+    // with a marker bit that reaches bit 30 after the 30 quotient bits (a
+    // loop the compiler keeps rolled up: 30 unrolled steps cost 0.6 KB).
+    let (mut rem, den) = (num as u32, den as u32);
+    let mut q = 1u32;
+    while q < ONE_Q30 as u32 {
+        rem <<= 1;
+        q <<= 1;
+        if rem >= den {
+            rem -= den;
+            q |= 1;
+        }
+    }
+    (q - ONE_Q30 as u32) as i32
 }
 
 /// Divide by 1000 rounding to nearest (nm -> um, uN -> mN); a constant
@@ -397,9 +434,12 @@ pub fn sincos(angle: u32) -> (i32, i32) {
     let b3 = ((b2 * b) >> 30) as i32;
     let cb = (1i64 << 30) - (b2 >> 1);
     let sb = b - (b3 / 6) as i64;
+    // |s0|, |c0|, cb <= 2^30 and 0 <= sb < 2^25, so both sums are below
+    // 2^60 + 2^55 and the results below 2^31: the casts are exact (no
+    // saturation needed, 8 instructions each saved).
     let s = (s0 * cb + c0 * sb + (1 << 29)) >> 30;
     let c = (c0 * cb - s0 * sb + (1 << 29)) >> 30;
-    (sat(s), sat(c))
+    (s as i32, c as i32)
 }
 
 #[cfg(test)]
@@ -419,6 +459,50 @@ mod tests {
             worst = worst.max(es).max(ec);
         }
         assert!(worst < 3e-8, "worst trig error {worst}");
+    }
+
+    #[test]
+    fn gains_never_leave_the_range_of_their_input() {
+        let xs = [i32::MIN, i32::MIN + 1, -7, 0, 5, i32::MAX];
+        let gs = [
+            i32::MIN,
+            -1,
+            0,
+            1,
+            ONE_Q30 / 3,
+            ONE_Q30 - 1,
+            ONE_Q30,
+            i32::MAX,
+        ];
+        for &x in &xs {
+            for &g in &gs {
+                let gc = g.clamp(0, ONE_Q30) as i64;
+                let exact = (x as i64 * gc + (1 << 29)) >> 30;
+                assert_eq!(scale_q30(x, g) as i64, exact, "{x} * {g}");
+                for &b in &xs {
+                    let l = lerp(x, b, g) as i64;
+                    assert!(
+                        l >= x.min(b) as i64 && l <= x.max(b) as i64,
+                        "lerp {x} {b} {g}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ratio_equals_the_64_bit_division() {
+        let mut n = 1i32;
+        while n < i32::MAX / 5 {
+            for d in [n + 1, n.saturating_mul(3), n.saturating_mul(1000), i32::MAX] {
+                let exact = ((n as i64) << 30) / d as i64;
+                assert_eq!(ratio_q30(n, d) as i64, exact, "{n} / {d}");
+            }
+            n = n * 5 + 3;
+        }
+        assert_eq!(ratio_q30(0, 7), 0);
+        assert_eq!(ratio_q30(7, 7), ONE_Q30);
+        assert_eq!(ratio_q30(9, 0), ONE_Q30);
     }
 
     #[test]

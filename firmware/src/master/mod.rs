@@ -3,8 +3,10 @@
 //! Per tick ([`MasterCore::tick`] is this pipeline, one module per part):
 //! kinematics ([`measure`]) -> the newest host packet and the link watchdog
 //! ([`session`], [`watchdog`]) -> the object rendered through model jumps
-//! (paper section 4.2, [`jump`]) -> haptic proxy (paper eq. 4) or a
-//! baseline coupling, and the task (paper 2.4) ([`render`]) -> session
+//! (paper section 4.2, [`jump`]) and passive spring updates
+//! ([`stiffness`]) -> haptic proxy (paper eq. 4; a spring of stiffness
+//! `k <= Kp_m` puts it on its deformed surface) or a baseline coupling, and
+//! the task (paper 2.4) ([`render`]) -> session
 //! fades, force limit and centering of the two other axes ([`force`]) ->
 //! `J^T` -> torque limit -> the outgoing packet ([`packet`]).
 //!
@@ -19,7 +21,8 @@
 //! answered at once; of the `HostToMaster` packets only the newest in-order
 //! one is applied, at the next tick, after the encoders are read. A model
 //! jump is recognised by a change of `jump_epoch` (or, defensively, of the
-//! model kind); several jumps between two ticks render as one.
+//! model structure: no object, wall, spring); several jumps between two
+//! ticks render as one.
 //!
 //! # Sessions
 //! Until a `Hello` with our protocol version is accepted the core commands
@@ -57,6 +60,7 @@ mod packet;
 mod params;
 mod render;
 mod session;
+mod stiffness;
 mod telemetry;
 mod watchdog;
 
@@ -64,7 +68,7 @@ pub use session::FIRMWARE_VERSION;
 pub use telemetry::Telemetry;
 
 use crate::config::{Axis, BoardConfig};
-use crate::fixed::{limit, mul_shr};
+use crate::fixed::{limit, scale_q30};
 use crate::kinematics::Kinematics;
 use force::{Carry, Centering, ForceLimit};
 use jump::JumpRenderer;
@@ -72,7 +76,7 @@ use measure::Measurement;
 use packet::{Outgoing, TaskReport};
 use params::SessionParams;
 use protocol::frame::FrameError;
-use protocol::{Architecture, MasterParams, Model, Packet, StatusCode, PROTOCOL_VERSION};
+use protocol::{Architecture, MasterParams, Packet, StatusCode, PROTOCOL_VERSION};
 use render::{architecture_force_un, haptic_proxy_nm, task_force_un, SlaveState};
 use session::{hello_ack, Session};
 use watchdog::{LinkEvent, LinkWatchdog};
@@ -130,16 +134,6 @@ pub struct MasterCore<K: Kinematics> {
     centering: Centering,
     out: Outgoing,
     shown: Shown,
-}
-
-/// Received object of a model, nm.
-fn target_nm(model: &Model) -> Option<i32> {
-    match *model {
-        Model::NoObject => None,
-        Model::Wall { x_obj } | Model::Spring { x_obj, .. } => {
-            Some(x_obj.raw().saturating_mul(1000))
-        }
-    }
 }
 
 impl<K: Kinematics> MasterCore<K> {
@@ -227,12 +221,12 @@ impl<K: Kinematics> MasterCore<K> {
         let x_m = self.x_m_nm();
         self.apply_host(now, x_m, &params);
         let x_obj = self.jump.render(now, x_m, &params);
-        let proxy = haptic_proxy_nm(x_obj, x_m);
+        let proxy = haptic_proxy_nm(x_obj, self.jump.rendered_r_q30(), x_m);
         let v_m = self.meas.v_um_s[self.axis.index()];
         let f_arch = architecture_force_un(&params, x_m, v_m, proxy, &self.slave);
         let gain = self.watchdog.gain_q30(now, &params.t_fade);
         let f_task = task_force_un(&params, x_m, proxy, gain);
-        let f_m = self.axis_force_un(now, x_m, mul_shr::<30>(f_arch, gain), &params);
+        let f_m = self.axis_force_un(now, x_m, scale_q30(f_arch, gain), &params);
         let f = self
             .centering
             .forces_un(now, &params.t_fade, f_m, params.f_max_un, &self.meas);
@@ -285,8 +279,7 @@ impl<K: Kinematics> MasterCore<K> {
         let applied = match self.session.take_pending() {
             Some(h) => {
                 self.slave = SlaveState::from_host(&h);
-                let target = target_nm(&h.model);
-                self.jump.receive(now_us, x_m_nm, h.jump_epoch, target, p);
+                self.jump.receive(now_us, x_m_nm, h.jump_epoch, &h.model, p);
                 true
             }
             None => false,
@@ -390,6 +383,7 @@ impl<K: Kinematics> MasterCore<K> {
             session: params.is_some(),
             architecture: params.map_or(Architecture::ModelMediated, |p| p.arch),
             transition: self.jump.in_transition(),
+            k_model_q16: params.and_then(|p| self.jump.rendered_spring_k_q16(p.kp_m_q16)),
             rx_applied,
             rx_dropped,
             rx_lost,
