@@ -21,7 +21,13 @@
 //! 4. garbage: with probability `garbage` a burst of random bytes follows
 //!    the frame, ended by a `0x00`, so line noise costs no real frame;
 //! 5. delay: the frame leaves `delay_ms` plus a uniform `[0, jitter_ms]`
-//!    later, never before the previous frame (a serial line keeps order).
+//!    later, never before the previous frame (a serial line keeps order);
+//! 6. duplication: with probability `duplicate` a second copy follows,
+//!    with its own delay.
+//!
+//! The same stage carries UDP datagrams ([`FaultStage::push_datagram`],
+//! [`FaultStage::pop_datagram`]): one datagram is one frame, garbage is a
+//! datagram of its own, and order is not kept, so jitter reorders.
 //!
 //! In a real-time scenario file the faults sit in a `[faults]` table (see
 //! [`FaultConfig`]; every key is optional, the defaults inject nothing):
@@ -78,6 +84,8 @@ pub struct LinkFaults {
     pub garbage_len: [usize; 2],
     /// Intervals `[t0, t1]` (s, run time) during which the link is cut.
     pub cut: Vec<[f64; 2]>,
+    /// Probability that a frame is sent twice.
+    pub duplicate: f64,
 }
 
 impl Default for LinkFaults {
@@ -93,6 +101,7 @@ impl Default for LinkFaults {
             garbage: 0.0,
             garbage_len: [1, 16],
             cut: Vec::new(),
+            duplicate: 0.0,
         }
     }
 }
@@ -136,6 +145,7 @@ impl LinkFaults {
             && self.corrupt == 0.0
             && self.garbage == 0.0
             && self.cut.is_empty()
+            && self.duplicate == 0.0
     }
 
     /// Refuse values the stage cannot honour; `prefix` is the table name.
@@ -150,6 +160,7 @@ impl LinkFaults {
             ("burst_loss", self.burst_loss),
             ("corrupt", self.corrupt),
             ("garbage", self.garbage),
+            ("duplicate", self.duplicate),
         ] {
             check_range(k(name), p, 0.0, 1.0)?;
         }
@@ -250,6 +261,8 @@ pub struct FaultStats {
     pub garbage_bytes: u64,
     /// Frames delivered by [`FaultStage::pop_ready`].
     pub frames_released: u64,
+    /// Extra copies put on the line.
+    pub duplicated: u64,
 }
 
 impl FaultStats {
@@ -271,6 +284,8 @@ pub struct FaultStage {
     burst: bool,
     /// The last byte put on the line was an unmodified delimiter.
     line_clean: bool,
+    /// Datagrams: no delimiters, no order kept.
+    datagrams: bool,
     stats: FaultStats,
 }
 
@@ -285,6 +300,7 @@ impl FaultStage {
             last_release_us: 0,
             burst: false,
             line_clean: true,
+            datagrams: false,
             stats: FaultStats::default(),
         }
     }
@@ -326,6 +342,25 @@ impl FaultStage {
                 out.extend_from_slice(&bytes);
             }
         }
+    }
+
+    /// One datagram sent at `now_us` (a stage takes either datagrams or
+    /// bytes, not both).
+    pub fn push_datagram(&mut self, now_us: u64, datagram: Vec<u8>) {
+        self.datagrams = true;
+        self.stats.bytes_in += datagram.len() as u64;
+        self.frame(now_us, datagram);
+    }
+
+    /// The next datagram whose release time is `<= now_us`.
+    pub fn pop_datagram(&mut self, now_us: u64) -> Option<Vec<u8>> {
+        if self.queue.front()?.0 > now_us {
+            return None;
+        }
+        let (_, d) = self.queue.pop_front()?;
+        self.stats.bytes_out += d.len() as u64;
+        self.stats.frames_released += 1;
+        Some(d)
     }
 
     /// Frames still held by the delay.
@@ -378,29 +413,48 @@ impl FaultStage {
         if corrupted > 0 {
             self.stats.frames_corrupted += 1;
             self.stats.bytes_corrupted += corrupted;
-        } else if self.line_clean {
+        } else if self.line_clean || self.datagrams {
             self.stats.frames_intact += 1;
         }
         // A frame ends clean only if its delimiter survived.
-        self.line_clean = frame.last() == Some(&0);
+        self.line_clean = self.datagrams || frame.last() == Some(&0);
 
         if self.cfg.garbage > 0.0 && self.rng.gen::<f64>() < self.cfg.garbage {
             let [lo, hi] = self.cfg.garbage_len;
             let n = self.rng.gen_range(lo..=hi);
-            frame.extend((0..n).map(|_| self.rng.gen::<u8>()));
-            frame.push(0);
+            let noise: Vec<u8> = (0..n).map(|_| self.rng.gen::<u8>()).collect();
             self.stats.garbage_bursts += 1;
-            self.stats.garbage_bytes += n as u64 + 1;
-            self.line_clean = true;
+            if self.datagrams {
+                self.stats.garbage_bytes += n as u64;
+                self.enqueue(now_us, noise);
+            } else {
+                frame.extend(noise);
+                frame.push(0);
+                self.stats.garbage_bytes += n as u64 + 1;
+                self.line_clean = true;
+            }
         }
+        if self.cfg.duplicate > 0.0 && self.rng.gen::<f64>() < self.cfg.duplicate {
+            self.stats.duplicated += 1;
+            self.enqueue(now_us, frame.clone());
+        }
+        self.enqueue(now_us, frame);
+    }
 
+    /// Queue `frame` for its release time: after the previous one on a
+    /// serial line, in release order for datagrams.
+    fn enqueue(&mut self, now_us: u64, frame: Vec<u8>) {
         let mut delay_us = self.cfg.delay_ms * 1e3;
         if self.cfg.jitter_ms > 0.0 {
             delay_us += self.rng.gen::<f64>() * self.cfg.jitter_ms * 1e3;
         }
-        let release = (now_us + delay_us.round() as u64).max(self.last_release_us);
-        self.last_release_us = release;
-        self.queue.push_back((release, frame));
+        let mut release = now_us + delay_us.round() as u64;
+        if !self.datagrams {
+            release = release.max(self.last_release_us);
+        }
+        self.last_release_us = self.last_release_us.max(release);
+        let at = self.queue.partition_point(|(t, _)| *t <= release);
+        self.queue.insert(at, (release, frame));
     }
 }
 
@@ -583,6 +637,43 @@ mod tests {
         // Order is kept, so a frame can wait for a later-drawn predecessor:
         // at most delay + jitter.
         assert!(max_lag <= 5000 && max_lag > 3500, "max lag {max_lag}");
+    }
+
+    /// Datagrams: each leaves within `[delay, delay + jitter]` of its own
+    /// send (no wait for a predecessor, so jitter reorders), and
+    /// `duplicate` sends the configured fraction twice.
+    #[test]
+    fn datagrams_are_reordered_by_jitter_and_duplicated() {
+        let cfg = LinkFaults {
+            delay_ms: 2.0,
+            jitter_ms: 3.0,
+            duplicate: 0.1,
+            ..Default::default()
+        };
+        let mut st = FaultStage::new(cfg, 9, 0);
+        let (mut got, mut reordered, mut last) = (Vec::new(), 0, None);
+        let n = 5000u64;
+        for now in 0..(n * 1000 + 6000) {
+            if now % 1000 == 0 && now / 1000 < n {
+                st.push_datagram(now, (now / 1000).to_le_bytes().to_vec());
+            }
+            while let Some(d) = st.pop_datagram(now) {
+                let k = u64::from_le_bytes(d.try_into().unwrap());
+                let lag = now - k * 1000;
+                assert!((2000..=5000).contains(&lag), "datagram {k} after {lag} us");
+                if last.is_some_and(|l| k < l) {
+                    reordered += 1;
+                }
+                last = Some(k);
+                got.push(k);
+            }
+        }
+        let dup = st.stats().duplicated;
+        assert_eq!(got.len() as u64, n + dup);
+        let frac = dup as f64 / n as f64;
+        assert!((frac - 0.1).abs() < 0.02, "duplicated {frac}");
+        // Jitter of 3 ms at a 1 ms period: most neighbours can swap.
+        assert!(reordered > n / 10, "{reordered} reordered");
     }
 
     #[test]

@@ -190,6 +190,8 @@ pub struct Endpoint {
     retired_next: usize,
     confirm_due: bool,
     last_probe_us: Option<u64>,
+    /// Send times (`t1`) of the probes not answered yet, oldest first.
+    probes_out: std::collections::VecDeque<u64>,
     clock: ClockFilter,
     counters: Counters,
     notices: Vec<String>,
@@ -220,6 +222,7 @@ impl Endpoint {
             retired_next: 0,
             confirm_due: false,
             last_probe_us: None,
+            probes_out: std::collections::VecDeque::new(),
             clock: ClockFilter::new(cfg.clock_window),
             counters: Counters::default(),
             notices: Vec::new(),
@@ -241,6 +244,21 @@ impl Endpoint {
     /// The per-kind counters.
     pub fn counters(&self) -> Counters {
         self.counters
+    }
+
+    /// A clock probe's answer may arrive now, so it is worth stamping on
+    /// arrival: a probe is out, sent within the last second (older ones
+    /// count as lost), and its answer is due (1 ms before the smallest
+    /// round trip seen on; at once before any answer came back).
+    pub fn probe_answer_due(&self, now_us: u64) -> bool {
+        let early_us = self
+            .clock
+            .estimate()
+            .map_or(0, |e| (e.round_trip_us as u64).saturating_sub(1000));
+        self.probes_out.iter().any(|&t1| {
+            let age = now_us.saturating_sub(t1);
+            age >= early_us && age < 1_000_000
+        })
     }
 
     /// The clock estimate (from this end's probes), once one came back.
@@ -512,6 +530,8 @@ impl Endpoint {
             }
             Kind::ProbeReply => {
                 self.counters.accepted += 1;
+                let t1 = datagram::probe_time(text, 0);
+                self.probes_out.retain(|&t| t != t1);
                 self.clock.push(Sample {
                     t1_us: datagram::probe_time(text, 0),
                     t2_us: datagram::probe_time(text, 1),
@@ -586,6 +606,12 @@ impl Endpoint {
                 .is_none_or(|t| now_us.saturating_sub(t) >= self.cfg.probe_interval_us);
         if probe_due {
             self.last_probe_us = Some(now_us);
+            // At most a second of probes is worth waiting for.
+            let keep = (1_000_000 / self.cfg.probe_interval_us.max(1)) as usize + 1;
+            while self.probes_out.len() >= keep {
+                self.probes_out.pop_front();
+            }
+            self.probes_out.push_back(now_us);
             return self
                 .seal_kind(now_us, Kind::Probe, &now_us.to_le_bytes(), out)
                 .ok();

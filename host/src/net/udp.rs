@@ -19,6 +19,7 @@ pub struct UdpLink {
     peer: Option<SocketAddr>,
     epoch: Instant,
     send_errors: u64,
+    sent: u64,
 }
 
 impl UdpLink {
@@ -62,6 +63,7 @@ impl UdpLink {
             peer,
             epoch: Instant::now(),
             send_errors: 0,
+            sent: 0,
         })
     }
 
@@ -102,9 +104,49 @@ impl UdpLink {
         self.send_errors
     }
 
+    /// Block until a datagram is waiting or `timeout` has passed (the
+    /// socket is non-blocking again afterwards).
+    pub fn wait_readable(&self, timeout: std::time::Duration) -> io::Result<()> {
+        if timeout.is_zero() {
+            return Ok(());
+        }
+        self.socket.set_nonblocking(false)?;
+        self.socket.set_read_timeout(Some(timeout))?;
+        let mut b = [0u8; 1];
+        let r = self.socket.peek_from(&mut b);
+        self.socket.set_nonblocking(true)?;
+        match r {
+            Ok(_) => Ok(()),
+            // Nothing came, or a signal (Ctrl-C) woke us: the caller decides.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock
+                        | io::ErrorKind::TimedOut
+                        | io::ErrorKind::Interrupted
+                ) =>
+            {
+                Ok(())
+            }
+            // ICMP port unreachable from an earlier send: `poll` skips it.
+            Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => Ok(()),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// Datagrams the OS took.
+    pub fn sent(&self) -> u64 {
+        self.sent
+    }
+
+    /// This side's clock origin: the link clock reads 0 at `epoch`.
+    pub fn epoch(&self) -> Instant {
+        self.epoch
+    }
+
     fn send_to(&mut self, bytes: &[u8], to: SocketAddr) {
         match self.socket.send_to(bytes, to) {
-            Ok(_) => {}
+            Ok(_) => self.sent += 1,
             Err(e) if e.kind() == io::ErrorKind::WouldBlock => self.send_errors += 1,
             Err(_) => self.send_errors += 1,
         }

@@ -6,11 +6,12 @@
 //! fault behaviour of the serial links: the slave holds position while the
 //! master side is silent, and sessions reopen on their own.
 
-use super::{link_status, resolve, stop_flag, Common, LinkLog};
+use super::{link_status, resolve, site_summary, stop_flag, Common, LinkLog, SummaryArg};
 use crate::config::Config;
+use crate::engine::PeerStats;
 use crate::engine::{Engine, Peer, TICK_US};
 use crate::link::SerialLink;
-use crate::log::LogWriter;
+use crate::log::{LogWriter, PeerSummary, Summary};
 use crate::net::{self, Role, UdpLink};
 use crate::pacing::Pacer;
 use clap::Args;
@@ -46,6 +47,9 @@ pub struct SlaveSiteArgs {
     /// delays, clock offset, jitter, datagrams by kind) to this CSV file.
     #[arg(long, value_name = "FILE.csv")]
     pub link_log: Option<PathBuf>,
+
+    #[command(flatten)]
+    pub summary: SummaryArg,
 
     #[command(flatten)]
     pub common: Common,
@@ -95,6 +99,8 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let mut decoder = Decoder::new();
     let mut last_status = start;
     while !stop.load(Ordering::SeqCst) {
+        // Datagrams taken between ticks wait in `packets` for the tick.
+        idle_poll(&mut link, &mut packets, &pacer, start)?;
         let now = pacer.wait();
         if duration.is_some_and(|d| now.duration_since(start) >= d) {
             break;
@@ -121,7 +127,15 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
             }
         });
         if let Some(w) = &mut log {
-            if let Err(e) = w.write(&out.log) {
+            let mut row = out.log;
+            if let Some(e) = link.endpoint().clock() {
+                row.link_offset_us = Some(e.offset_us);
+                row.link_round_trip_us = Some(e.round_trip_us);
+                row.link_delay_out_us = Some(e.delay_out_us);
+                row.link_delay_back_us = Some(e.delay_back_us);
+                row.link_jitter_us = Some(e.jitter_us);
+            }
+            if let Err(e) = w.write(&row) {
                 eprintln!("mmt-host slave-site: log write failed ({e}); logging stopped");
                 log = None;
             }
@@ -155,7 +169,85 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
         w.flush().map_err(|e| format!("log flush failed: {e}"))?;
     }
     eprintln!("{}", summary(now.duration_since(start), &engine, &link));
+    if let Some(path) = &a.summary.summary {
+        exit_summary(now.duration_since(start), &pacer, &engine, &slave, &link).write_json(path)?;
+    }
     Ok(())
+}
+
+/// The `--summary` JSON: the one-PC figures (the master peer being the
+/// link) and the link's.
+fn exit_summary(
+    elapsed: Duration,
+    pacer: &Pacer,
+    engine: &Engine,
+    slave: &SerialLink,
+    link: &UdpLink,
+) -> Summary {
+    let st = engine.stats();
+    let h = &pacer.lateness;
+    let peer = |p: &PeerStats| PeerSummary {
+        frames_in: p.frames_in,
+        frames_out: p.frames_out,
+        bad: p.bad(),
+        lost: p.seq.lost,
+        duplicates: p.seq.duplicates,
+        sessions: p.sessions,
+        refusals: p.refusals,
+        ..PeerSummary::default()
+    };
+    let port = slave.stats();
+    Summary {
+        elapsed_s: elapsed.as_secs_f64(),
+        ticks: st.ticks,
+        rate_hz: st.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
+        late: pacer.late,
+        skipped: pacer.skipped,
+        lateness_p50_us: h.percentile(0.5),
+        lateness_p99_us: h.percentile(0.99),
+        lateness_max_us: h.max(),
+        master: peer(&st.master),
+        slave: PeerSummary {
+            port_errors: port.errors,
+            reopens: port.reopens,
+            tx_dropped: port.tx_dropped,
+            ..peer(&st.slave)
+        },
+        master_down_ticks: st.master_down_ticks,
+        slave_silent_ticks: st.slave_silent_ticks,
+        rtt_min_us: st.rtt_min_us,
+        rtt_max_us: st.rtt_max_us,
+        site: Some(site_summary(link)),
+    }
+}
+
+/// While a clock probe is out, the link is read between ticks as datagrams
+/// arrive, so its answer
+/// is stamped (`t4`, RFC 5905 section 8) when it arrives, not at the next
+/// tick: a tick-quantised `t4` would add up to 1 ms to every round trip.
+/// The wait ends [`IDLE_MARGIN`] before the deadline, so a late wake-up
+/// on a loaded machine does not make the tick late; the clock filter picks
+/// the probes answered outside that margin.
+const IDLE_MARGIN: Duration = Duration::from_micros(400);
+
+fn idle_poll(
+    link: &mut UdpLink,
+    packets: &mut Vec<protocol::Packet>,
+    pacer: &Pacer,
+    start: Instant,
+) -> Result<(), String> {
+    // The pacer's next deadline: one period per tick or skipped deadline.
+    let next = start + Duration::from_micros(TICK_US) * (pacer.ticks + pacer.skipped + 1) as u32;
+    let until = next - IDLE_MARGIN;
+    loop {
+        let left = until.saturating_duration_since(Instant::now());
+        if left.is_zero() || !link.endpoint().probe_answer_due(link.now_us()) {
+            return Ok(());
+        }
+        link.wait_readable(left)
+            .and_then(|()| link.poll(packets))
+            .map_err(|e| format!("UDP receive failed: {e}"))?;
+    }
 }
 
 /// The once-a-second status line.
