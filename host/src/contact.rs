@@ -199,18 +199,6 @@ mod tests {
         }
     }
 
-    /// Deterministic standard normal samples (Box-Muller on an LCG).
-    fn gauss(state: &mut u64) -> f64 {
-        let mut u = || {
-            *state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let (a, b) = (u(), u());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-
     #[test]
     fn a_2nd_order_butterworth_at_50_hz_passes_about_an_ninth_of_white_noise() {
         // ENBW of a 2nd-order Butterworth is pi/(2 sqrt 2) fc = 55.5 Hz of
@@ -227,9 +215,9 @@ mod tests {
     fn noise_estimate_recovers_the_sensor_noise_level() {
         for &sigma in &[0.2, 0.6, 1.0] {
             let mut d = ContactDetector::new(settings());
-            let mut st = 7u64;
+            let mut noise = plant::Gaussian::new(7);
             for _ in 0..5000 {
-                d.step(1e-3, 0.0, 0.0, sigma * gauss(&mut st));
+                d.step(1e-3, 0.0, 0.0, sigma * noise.sample());
             }
             let expected = sigma * (55.5f64 / 500.0).sqrt();
             let got = d.filtered_noise_sigma();
@@ -243,9 +231,9 @@ mod tests {
     #[test]
     fn one_newton_rms_noise_alone_never_reads_as_contact() {
         let mut d = ContactDetector::new(settings());
-        let mut st = 11u64;
+        let mut noise = plant::Gaussian::new(11);
         let contacts = (0..60_000)
-            .filter(|_| d.step(1e-3, 0.0, 0.0, gauss(&mut st)).in_contact)
+            .filter(|_| d.step(1e-3, 0.0, 0.0, noise.sample()).in_contact)
             .count();
         assert_eq!(contacts, 0);
     }

@@ -199,28 +199,16 @@ impl StiffnessEstimator {
 mod tests {
     use super::*;
 
-    /// Deterministic standard normal samples (Box-Muller on an LCG).
-    fn gauss(state: &mut u64) -> f64 {
-        let mut u = || {
-            *state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let (a, b) = (u(), u());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-
     /// A hand pressing 2-12 mm into a spring at 1 Hz, sampled at 1 kHz
     /// (force low-passed only by its own smoothness), with noise.
     fn press(k: f64, x_obj: f64, noise: f64, seed: u64, secs: f64) -> StiffnessEstimator {
         let mut e = StiffnessEstimator::new(StiffnessSettings::default());
         e.reset(x_obj + 0.001);
-        let mut st = seed;
+        let mut gauss = plant::Gaussian::new(seed);
         for n in 0..(secs * 1000.0) as usize {
             let t = n as f64 * 1e-3;
             let depth = 0.007 + 0.005 * (std::f64::consts::TAU * t).sin();
-            let f = k * depth + noise * gauss(&mut st);
+            let f = k * depth + noise * gauss.sample();
             let v = 0.005 * std::f64::consts::TAU * (std::f64::consts::TAU * t).cos();
             e.update(x_obj + depth, v, f);
         }
