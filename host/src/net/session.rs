@@ -100,6 +100,31 @@ pub struct Counters {
     pub exhausted: u64,
 }
 
+impl Counters {
+    /// The datagrams received, by kind, in the order every report uses.
+    pub fn by_kind(&self) -> [(&'static str, u64); 7] {
+        [
+            ("accepted", self.accepted),
+            ("tampered", self.tampered),
+            ("replayed", self.replayed),
+            ("stale", self.stale),
+            ("unauthenticated", self.unauthenticated),
+            ("malformed", self.malformed),
+            ("wrong_key", self.wrong_key),
+        ]
+    }
+
+    /// `kind=count` for each kind, space-separated (summary lines).
+    pub fn key_values(&self) -> String {
+        let kv: Vec<String> = self
+            .by_kind()
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        kv.join(" ")
+    }
+}
+
 /// What became of one received datagram.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Rx {
@@ -274,22 +299,17 @@ impl Endpoint {
 
     /// One line of link state for a status display.
     pub fn status_line(&self) -> String {
-        let c = &self.counters;
         let session = match self.session() {
             Some(id) => format!("session {id:08x}"),
             None => "no session".to_string(),
         };
-        format!(
-            "{session}: accepted {} tampered {} replayed {} stale {} unauthenticated {} \
-             malformed {} wrong-key {}",
-            c.accepted,
-            c.tampered,
-            c.replayed,
-            c.stale,
-            c.unauthenticated,
-            c.malformed,
-            c.wrong_key
-        )
+        let kinds: Vec<String> = self
+            .counters
+            .by_kind()
+            .iter()
+            .map(|(k, v)| format!("{} {v}", k.replace('_', "-")))
+            .collect();
+        format!("{session}: {}", kinds.join(" "))
     }
 
     /// Take in one datagram received at `now_us`. A reply to its sender,

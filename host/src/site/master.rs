@@ -116,19 +116,12 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
     let c = link.counters();
     eprintln!(
         "mmt-host master-site: summary elapsed_s={:.3} up={} down={} up_dropped={} \
-         accepted={} tampered={} replayed={} stale={} unauthenticated={} malformed={} \
-         wrong_key={} sessions={} send_errors={}",
+         {} sessions={} send_errors={}",
         start.elapsed().as_secs_f64(),
         relay.up,
         relay.down,
         relay.up_dropped,
-        c.accepted,
-        c.tampered,
-        c.replayed,
-        c.stale,
-        c.unauthenticated,
-        c.malformed,
-        c.wrong_key,
+        c.key_values(),
         c.sessions,
         link.send_errors()
     );

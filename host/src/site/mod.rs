@@ -199,19 +199,10 @@ impl LinkLog {
             )
         });
         let session = ep.session().map_or(String::new(), |s| format!("{s:08x}"));
-        writeln!(
-            self.w,
-            "{t_s},{session},{clock},{},{},{},{},{},{},{}",
-            c.accepted,
-            c.tampered,
-            c.replayed,
-            c.stale,
-            c.unauthenticated,
-            c.malformed,
-            c.wrong_key
-        )
-        .and_then(|_| self.w.flush())
-        .map_err(|e| format!("link log {}: {e}", self.path.display()))
+        let counts: Vec<String> = c.by_kind().iter().map(|(_, v)| v.to_string()).collect();
+        writeln!(self.w, "{t_s},{session},{clock},{}", counts.join(","))
+            .and_then(|_| self.w.flush())
+            .map_err(|e| format!("link log {}: {e}", self.path.display()))
     }
 }
 

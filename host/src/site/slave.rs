@@ -269,18 +269,11 @@ fn summary(elapsed: Duration, engine: &Engine, link: &UdpLink) -> String {
     let c = link.counters();
     let clock = link.endpoint().clock();
     format!(
-        "mmt-host slave-site: summary elapsed_s={:.3} ticks={} accepted={} tampered={} \
-         replayed={} stale={} unauthenticated={} malformed={} wrong_key={} sessions={} \
+        "mmt-host slave-site: summary elapsed_s={:.3} ticks={} {} sessions={} \
          rtt_min_us={} offset_us={} jitter_us={}",
         elapsed.as_secs_f64(),
         engine.stats().ticks,
-        c.accepted,
-        c.tampered,
-        c.replayed,
-        c.stale,
-        c.unauthenticated,
-        c.malformed,
-        c.wrong_key,
+        c.key_values(),
         c.sessions,
         clock.map_or("-".into(), |e| format!("{:.0}", e.round_trip_us)),
         clock.map_or("-".into(), |e| format!("{:.0}", e.offset_us)),
