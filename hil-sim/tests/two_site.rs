@@ -7,43 +7,17 @@
 //! `mmt-host` is found as in `tests/realtime.rs` (built if missing).
 
 use std::path::PathBuf;
-use std::process::Command;
 use std::sync::Mutex;
 
 use hil_sim::metrics::{self, Metrics};
 use hil_sim::realtime::cli::lockstep_scenario;
-use hil_sim::realtime::{
-    compare, find_host_bin, run_realtime, RealtimeOptions, RealtimeRun, RealtimeScenario,
-};
+use hil_sim::realtime::{compare, run_realtime, RealtimeOptions, RealtimeRun, RealtimeScenario};
 use hil_sim::runner::run_lockstep;
 
+mod common;
+use common::{host_bin, scenario};
+
 static PTY: Mutex<()> = Mutex::new(());
-
-fn host_bin() -> PathBuf {
-    if let Ok(p) = find_host_bin() {
-        return p;
-    }
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.args(["build", "-p", "host", "--bin", "mmt-host"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"));
-    if !cfg!(debug_assertions) {
-        cmd.arg("--release");
-    }
-    let st = cmd.status().expect("running cargo to build mmt-host");
-    assert!(st.success(), "cargo build -p host --bin mmt-host failed");
-    find_host_bin().expect("mmt-host after building it")
-}
-
-fn scenario(id: &str, duration: f64) -> RealtimeScenario {
-    let text = RealtimeScenario::builtin()
-        .into_iter()
-        .find(|(i, _)| *i == id)
-        .map(|(_, t)| t)
-        .unwrap_or_else(|| panic!("no shipped scenario {id}"));
-    let mut rs = RealtimeScenario::from_toml_str(text).expect("shipped scenario parses");
-    rs.scenario.duration = rs.scenario.duration.min(duration);
-    rs
-}
 
 /// Run `rs`; the work directory is kept for the caller (and removed by
 /// [`cleanup`]).
