@@ -1,25 +1,14 @@
 //! The `hil-sim` binary as a user runs it.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 use hil_sim::scenario::Scenario;
 
-fn hil_sim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hil-sim"))
-        .args(args)
-        .output()
-        .expect("the hil-sim binary runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+mod cli_common;
+use cli_common::{hil_sim, text};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-tests");
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    cli_common::tmp_in("cli-tests", name)
 }
 
 fn shipped(id: &str) -> &'static str {

@@ -3,7 +3,6 @@
 //! right with several objects.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use hil_sim::metrics;
 use hil_sim::runner::run_lockstep;
@@ -12,21 +11,11 @@ use hil_sim::sweep::{Sweep, SweepError};
 use hil_sim::trace::{Sample, Trace};
 use serde_json::Value as Json;
 
-fn hil_sim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hil-sim"))
-        .args(args)
-        .output()
-        .expect("the hil-sim binary runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+mod cli_common;
+use cli_common::{hil_sim, text};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sweep-tests");
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    cli_common::tmp_in("sweep-tests", name)
 }
 
 fn scenarios_dir() -> PathBuf {
