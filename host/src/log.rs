@@ -271,7 +271,53 @@ impl SiteSummary {
     }
 }
 
+impl PeerSummary {
+    /// The engine's figures of one link, and those of its serial port when
+    /// it has one of this process's own.
+    pub fn of(p: &crate::engine::PeerStats, port: Option<&crate::link::PortStats>) -> Self {
+        PeerSummary {
+            frames_in: p.frames_in,
+            frames_out: p.frames_out,
+            bad: p.bad(),
+            lost: p.seq.lost,
+            duplicates: p.seq.duplicates,
+            sessions: p.sessions,
+            refusals: p.refusals,
+            port_errors: port.map_or(0, |s| s.errors),
+            reopens: port.map_or(0, |s| s.reopens),
+            tx_dropped: port.map_or(0, |s| s.tx_dropped),
+        }
+    }
+}
+
 impl Summary {
+    /// The exit figures of a paced engine run of `elapsed`.
+    pub fn of_run(
+        elapsed: std::time::Duration,
+        pacer: &crate::pacing::Pacer,
+        st: &crate::engine::LinkStats,
+        (master, slave): (PeerSummary, PeerSummary),
+    ) -> Self {
+        let h = &pacer.lateness;
+        Summary {
+            elapsed_s: elapsed.as_secs_f64(),
+            ticks: st.ticks,
+            rate_hz: st.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
+            late: pacer.late,
+            skipped: pacer.skipped,
+            lateness_p50_us: h.percentile(0.5),
+            lateness_p99_us: h.percentile(0.99),
+            lateness_max_us: h.max(),
+            master,
+            slave,
+            master_down_ticks: st.master_down_ticks,
+            slave_silent_ticks: st.slave_silent_ticks,
+            rtt_min_us: st.rtt_min_us,
+            rtt_max_us: st.rtt_max_us,
+            site: None,
+        }
+    }
+
     /// Write as JSON to `path`.
     pub fn write_json(&self, path: &Path) -> Result<(), String> {
         let text = serde_json::to_string_pretty(self).map_err(|e| e.to_string())?;

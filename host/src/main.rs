@@ -306,34 +306,9 @@ impl Status {
 
 /// The exit figures (printed as the `summary` line, see [`Summary`]).
 fn summary(elapsed: Duration, pacer: &Pacer, st: &LinkStats, links: [&SerialLink; 2]) -> Summary {
-    let h = &pacer.lateness;
-    let peer = |link: &SerialLink, p: &host::engine::PeerStats| PeerSummary {
-        frames_in: p.frames_in,
-        frames_out: p.frames_out,
-        bad: p.bad(),
-        lost: p.seq.lost,
-        duplicates: p.seq.duplicates,
-        sessions: p.sessions,
-        refusals: p.refusals,
-        port_errors: link.stats().errors,
-        reopens: link.stats().reopens,
-        tx_dropped: link.stats().tx_dropped,
-    };
-    Summary {
-        elapsed_s: elapsed.as_secs_f64(),
-        ticks: st.ticks,
-        rate_hz: st.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
-        late: pacer.late,
-        skipped: pacer.skipped,
-        lateness_p50_us: h.percentile(0.5),
-        lateness_p99_us: h.percentile(0.99),
-        lateness_max_us: h.max(),
-        master: peer(links[0], &st.master),
-        slave: peer(links[1], &st.slave),
-        master_down_ticks: st.master_down_ticks,
-        slave_silent_ticks: st.slave_silent_ticks,
-        rtt_min_us: st.rtt_min_us,
-        rtt_max_us: st.rtt_max_us,
-        site: None,
-    }
+    let peers = (
+        PeerSummary::of(&st.master, Some(links[0].stats())),
+        PeerSummary::of(&st.slave, Some(links[1].stats())),
+    );
+    Summary::of_run(elapsed, pacer, st, peers)
 }

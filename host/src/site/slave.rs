@@ -8,7 +8,6 @@
 
 use super::{link_status, resolve, site_summary, stop_flag, Common, LinkLog, SummaryArg};
 use crate::config::Config;
-use crate::engine::PeerStats;
 use crate::engine::{Engine, Peer, TICK_US};
 use crate::link::SerialLink;
 use crate::log::{LogWriter, PeerSummary, Summary};
@@ -185,39 +184,13 @@ fn exit_summary(
     link: &UdpLink,
 ) -> Summary {
     let st = engine.stats();
-    let h = &pacer.lateness;
-    let peer = |p: &PeerStats| PeerSummary {
-        frames_in: p.frames_in,
-        frames_out: p.frames_out,
-        bad: p.bad(),
-        lost: p.seq.lost,
-        duplicates: p.seq.duplicates,
-        sessions: p.sessions,
-        refusals: p.refusals,
-        ..PeerSummary::default()
-    };
-    let port = slave.stats();
+    let peers = (
+        PeerSummary::of(&st.master, None),
+        PeerSummary::of(&st.slave, Some(slave.stats())),
+    );
     Summary {
-        elapsed_s: elapsed.as_secs_f64(),
-        ticks: st.ticks,
-        rate_hz: st.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
-        late: pacer.late,
-        skipped: pacer.skipped,
-        lateness_p50_us: h.percentile(0.5),
-        lateness_p99_us: h.percentile(0.99),
-        lateness_max_us: h.max(),
-        master: peer(&st.master),
-        slave: PeerSummary {
-            port_errors: port.errors,
-            reopens: port.reopens,
-            tx_dropped: port.tx_dropped,
-            ..peer(&st.slave)
-        },
-        master_down_ticks: st.master_down_ticks,
-        slave_silent_ticks: st.slave_silent_ticks,
-        rtt_min_us: st.rtt_min_us,
-        rtt_max_us: st.rtt_max_us,
         site: Some(site_summary(link)),
+        ..Summary::of_run(elapsed, pacer, st, peers)
     }
 }
 
