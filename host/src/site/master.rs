@@ -113,6 +113,19 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
             );
         }
     }
+    exit_figures(a, start, &pacer, &decoder, &relay, &board, &link)
+}
+
+/// The exit summary: printed, and written as JSON with `--summary`.
+fn exit_figures(
+    a: &MasterSiteArgs,
+    start: Instant,
+    pacer: &Pacer,
+    decoder: &Decoder,
+    relay: &Relay,
+    board: &SerialLink,
+    link: &UdpLink,
+) -> Result<(), String> {
     let c = link.counters();
     eprintln!(
         "mmt-host master-site: summary elapsed_s={:.3} up={} down={} up_dropped={} \

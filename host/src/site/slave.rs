@@ -10,7 +10,7 @@ use super::{link_status, resolve, site_summary, stop_flag, Common, LinkLog, Summ
 use crate::config::Config;
 use crate::engine::{Engine, Peer, TICK_US};
 use crate::link::SerialLink;
-use crate::log::{LogWriter, PeerSummary, Summary};
+use crate::log::{LogRow, LogWriter, PeerSummary, Summary};
 use crate::net::{self, Role, UdpLink};
 use crate::pacing::Pacer;
 use clap::Args;
@@ -125,20 +125,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
                 let _ = link.send(&p);
             }
         });
-        if let Some(w) = &mut log {
-            let mut row = out.log;
-            if let Some(e) = link.endpoint().clock() {
-                row.link_offset_us = Some(e.offset_us);
-                row.link_round_trip_us = Some(e.round_trip_us);
-                row.link_delay_out_us = Some(e.delay_out_us);
-                row.link_delay_back_us = Some(e.delay_back_us);
-                row.link_jitter_us = Some(e.jitter_us);
-            }
-            if let Err(e) = w.write(&row) {
-                eprintln!("mmt-host slave-site: log write failed ({e}); logging stopped");
-                log = None;
-            }
-        }
+        write_log(&mut log, out.log, &link);
         for e in engine.take_events() {
             eprintln!("mmt-host slave-site: {e}");
         }
@@ -172,6 +159,25 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
         exit_summary(now.duration_since(start), &pacer, &engine, &slave, &link).write_json(path)?;
     }
     Ok(())
+}
+
+/// One log row with the link's clock estimate; a failed write stops
+/// logging (said once), never the control loop.
+fn write_log(log: &mut Option<LogWriter<BufWriter<File>>>, mut row: LogRow, link: &UdpLink) {
+    let Some(w) = log else {
+        return;
+    };
+    if let Some(e) = link.endpoint().clock() {
+        row.link_offset_us = Some(e.offset_us);
+        row.link_round_trip_us = Some(e.round_trip_us);
+        row.link_delay_out_us = Some(e.delay_out_us);
+        row.link_delay_back_us = Some(e.delay_back_us);
+        row.link_jitter_us = Some(e.jitter_us);
+    }
+    if let Err(e) = w.write(&row) {
+        eprintln!("mmt-host slave-site: log write failed ({e}); logging stopped");
+        *log = None;
+    }
 }
 
 /// The `--summary` JSON: the one-PC figures (the master peer being the
