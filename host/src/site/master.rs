@@ -160,7 +160,7 @@ fn exit_figures(
                 relayed_up: relay.up,
                 relayed_down: relay.down,
                 relay_dropped: relay.up_dropped,
-                ..site_summary(&link)
+                ..site_summary(link)
             }),
             ..Summary::default()
         };
