@@ -225,11 +225,7 @@ pub fn compute(trace: &Trace) -> Metrics {
     let cf = contact_figures(s, &settled, &until, dt);
 
     let max_master_force = s.iter().map(|p| p.f_m.abs()).fold(0.0, f64::max);
-    let max_force_rate = s
-        .windows(2)
-        .filter(|w| w[1].t > w[0].t)
-        .map(|w| ((w[1].f_m - w[0].f_m) / (w[1].t - w[0].t)).abs())
-        .fold(0.0, f64::max);
+    let max_force_rate = largest_force_rate(s);
 
     let stab = stability(trace, dt);
 
@@ -291,6 +287,14 @@ pub fn compute(trace: &Trace) -> Metrics {
         free_space_samples: free.len(),
         contact_windows: cf.windows,
     }
+}
+
+/// Largest `|F_m[k] - F_m[k-1]| / dt`, N/s.
+fn largest_force_rate(s: &[Sample]) -> f64 {
+    s.windows(2)
+        .filter(|w| w[1].t > w[0].t)
+        .map(|w| ((w[1].f_m - w[0].f_m) / (w[1].t - w[0].t)).abs())
+        .fold(0.0, f64::max)
 }
 
 /// The settled-contact figures: force scale (displayed and hand), force
