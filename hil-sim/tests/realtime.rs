@@ -403,8 +403,14 @@ fn burst_loss_is_counted_and_control_stays_stable() {
         up.dropped_burst > 20 && down.dropped_burst > 20,
         "{up:?} {down:?}"
     );
-    // Every frame lost in a burst is a sequence gap at the receiver.
-    assert!(r.link.up.lost >= up.dropped_burst, "{:?} {up:?}", r.link.up);
+    // Every frame lost in a burst is a sequence gap at the receiver, but
+    // for a burst still running when the run stops: no later frame shows
+    // its gap (seen: 211 gaps for 212 dropped), in either direction.
+    assert!(
+        r.link.up.lost >= up.dropped_burst.saturating_sub(3),
+        "{:?} {up:?}",
+        r.link.up
+    );
     assert!(r.link.down.lost >= down.dropped_burst.saturating_sub(3));
     let m = metrics::compute(&r.trace);
     assert!(m.stable, "{m:?}");
