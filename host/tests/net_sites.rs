@@ -22,6 +22,9 @@ use protocol::{
 };
 use serialport::{SerialPort, TTYPort};
 
+mod common;
+use common::num;
+
 const BIN: &str = env!("CARGO_BIN_EXE_mmt-host");
 static PTY: Mutex<()> = Mutex::new(());
 
@@ -142,21 +145,7 @@ fn wait(mut child: Child, limit: Duration) -> Output {
 }
 
 fn summary(stderr: &str, role: &str) -> HashMap<String, String> {
-    let tag = format!("mmt-host {role}: summary ");
-    let line = stderr
-        .lines()
-        .find(|l| l.starts_with(&tag))
-        .unwrap_or_else(|| panic!("no summary in:\n{stderr}"));
-    line.split_whitespace()
-        .filter_map(|kv| kv.split_once('='))
-        .map(|(k, v)| (k.to_owned(), v.to_owned()))
-        .collect()
-}
-
-fn num(s: &HashMap<String, String>, k: &str) -> f64 {
-    s.get(k)
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("no `{k}` in {s:?}"))
+    common::summary_line(stderr, &format!("mmt-host {role}: summary "))
 }
 
 fn dir(name: &str) -> PathBuf {

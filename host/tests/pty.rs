@@ -24,6 +24,9 @@ use protocol::{
 };
 use serialport::{SerialPort, TTYPort};
 
+mod common;
+use common::num;
+
 static PTY: Mutex<()> = Mutex::new(());
 
 const BIN: &str = env!("CARGO_BIN_EXE_mmt-host");
@@ -258,20 +261,7 @@ fn wait_host(mut child: Child, limit: Duration) -> Output {
 
 /// The `key=value` pairs of the host's summary line.
 fn summary(stderr: &str) -> HashMap<String, String> {
-    let line = stderr
-        .lines()
-        .find(|l| l.starts_with("mmt-host: summary "))
-        .unwrap_or_else(|| panic!("no summary line in:\n{stderr}"));
-    line.split_whitespace()
-        .filter_map(|kv| kv.split_once('='))
-        .map(|(k, v)| (k.to_owned(), v.to_owned()))
-        .collect()
-}
-
-fn num(s: &HashMap<String, String>, key: &str) -> f64 {
-    s.get(key)
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("summary has no number `{key}`: {s:?}"))
+    common::summary_line(stderr, "mmt-host: summary ")
 }
 
 fn temp_dir(name: &str) -> PathBuf {
