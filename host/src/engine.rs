@@ -707,6 +707,8 @@ impl Engine {
         f_cmd: f64,
     ) -> LogRow {
         let slave = self.newest_slave.map(|s| s.pkt);
+        // The packet acted on, while the link is up.
+        let acted_on = self.acted_on.filter(|_| master.is_some());
         let st = &self.stats;
         LogRow {
             t: now_us as f64 * 1e-6,
@@ -718,7 +720,10 @@ impl Engine {
             f_task: master.map(|m| m.f_task),
             x_m: master.map(|m| m.x_m),
             v_m: master.map(|m| m.v_m),
+            architecture: acted_on.map(|m| m.pkt.architecture),
+            master_age_us: acted_on.map(|m| now_us.saturating_sub(m.at_us)),
             x_obj: self.core.model(),
+            k_obj: self.core.spring_k(),
             jump_epoch: self.core.jump_epoch(),
             mode: out.map(|o| o.mode),
             x_cmd: out.map(|o| o.x_cmd),

@@ -7,9 +7,11 @@ use std::fmt;
 use std::io::{self, Write};
 use std::path::Path;
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::slave::Mode;
+use protocol::Architecture;
 
 /// One tick of the CSV log. SI units; an empty field means "none" (no
 /// slave state yet, master link down, no object, controller not stepped).
@@ -30,8 +32,19 @@ pub struct LogRow {
     pub f_task: Option<f64>,
     pub x_m: Option<f64>,
     pub v_m: Option<f64>,
+    /// Architecture of the master packet acted on (`None` = link down).
+    #[serde(with = "arch_name")]
+    pub architecture: Option<Architecture>,
+    /// Age of the master packet acted on: from its arrival at this host to
+    /// this tick, us (the artificial `delay_up` plus the wait for the
+    /// tick). Its master state is that of `t - master_age_us` (one PC; two
+    /// sites add the link's one-way delay).
+    pub master_age_us: Option<u64>,
     /// Slave model `x_obj`, m; `None` = no object.
     pub x_obj: Option<f64>,
+    /// Stiffness of the slave's spring model, N/m; `None` = a wall or no
+    /// object (DESIGN.md section 11).
+    pub k_obj: Option<f64>,
     pub jump_epoch: u8,
     /// The control law this tick; `None` (`off`) = not stepped (slave silent).
     #[serde(with = "mode_name")]
@@ -70,20 +83,70 @@ pub struct LogRow {
     pub link_jitter_us: Option<f64>,
 }
 
-impl LogRow {
-    /// The header row, derived from the fields (no line end).
-    pub fn csv_header() -> String {
+/// One board packet relayed by `mmt-host master-site --log`: the master's
+/// state when it left the haptic device, on the master site's clock (the
+/// clock whose offset the slave site logs as `link_offset_us`), and the
+/// newest model relayed to the board by then. SI units.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct MasterSiteRow {
+    /// Master site clock when the packet came off the board, s.
+    pub t: f64,
+    pub seq: u16,
+    /// The board's own clock stamp, us (wraps).
+    pub t_master_us: u32,
+    #[serde(with = "arch_name")]
+    pub architecture: Option<Architecture>,
+    pub x_task: f64,
+    pub f_task: f64,
+    pub x_m: f64,
+    pub v_m: f64,
+    /// Newest model relayed to the board: `x_obj` m (`None` = no object),
+    /// spring stiffness N/m (`None` = a wall), jump epoch (`None` = no
+    /// model relayed yet).
+    pub x_obj: Option<f64>,
+    pub k_obj: Option<f64>,
+    pub jump_epoch: Option<u8>,
+}
+
+/// A row type of a CSV log: its header is derived from its fields.
+pub trait CsvRow: Serialize + DeserializeOwned + Default {
+    /// The header row (no line end).
+    fn csv_header() -> String {
         let mut w = csv::Writer::from_writer(Vec::new());
         // Serializing into memory cannot fail.
-        let _ = w.serialize(LogRow::default());
+        let _ = w.serialize(Self::default());
         let bytes = w.into_inner().unwrap_or_default();
         let text = String::from_utf8_lossy(&bytes);
         text.lines().next().unwrap_or_default().to_owned()
     }
 
     /// Column index of the field `name`, for readers of raw rows.
-    pub fn column(name: &str) -> Option<usize> {
+    fn column(name: &str) -> Option<usize> {
         Self::csv_header().split(',').position(|c| c == name)
+    }
+}
+
+impl CsvRow for LogRow {}
+impl CsvRow for MasterSiteRow {}
+
+/// `None` = empty, else the architecture's name.
+mod arch_name {
+    use protocol::Architecture;
+    use serde::{de::Error, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(a: &Option<Architecture>, s: S) -> Result<S::Ok, S::Error> {
+        match a {
+            Some(a) => s.serialize_str(a.name()),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Architecture>, D::Error> {
+        match Option::<String>::deserialize(d)? {
+            None => Ok(None),
+            Some(s) if s.is_empty() => Ok(None),
+            Some(s) => s.parse().map(Some).map_err(D::Error::custom),
+        }
     }
 }
 
@@ -131,21 +194,40 @@ pub mod bit {
     }
 }
 
-/// The `--log` file as it is written: the header, then a row per tick.
-pub struct LogWriter<W: Write> {
-    csv: csv::Writer<W>,
+/// A `--log` file writer, buffered, header written; `None` without a path.
+pub fn create_log<R: CsvRow>(
+    path: Option<&Path>,
+) -> Result<Option<LogWriter<io::BufWriter<std::fs::File>, R>>, String> {
+    let Some(path) = path else {
+        return Ok(None);
+    };
+    let f = std::fs::File::create(path)
+        .map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
+    LogWriter::new(io::BufWriter::with_capacity(1 << 16, f))
+        .map(Some)
+        .map_err(|e| format!("cannot write the log {}: {e}", path.display()))
 }
 
-impl<W: Write> LogWriter<W> {
+/// A `--log` file as it is written: the header, then a row per tick (or
+/// per relayed packet).
+pub struct LogWriter<W: Write, R: CsvRow = LogRow> {
+    csv: csv::Writer<W>,
+    row: std::marker::PhantomData<R>,
+}
+
+impl<W: Write, R: CsvRow> LogWriter<W, R> {
     /// Write the header at once, so even a log without ticks names its
     /// columns.
     pub fn new(w: W) -> io::Result<Self> {
         let mut csv = csv::WriterBuilder::new().has_headers(false).from_writer(w);
-        csv.write_record(LogRow::csv_header().split(','))?;
-        Ok(Self { csv })
+        csv.write_record(R::csv_header().split(','))?;
+        Ok(Self {
+            csv,
+            row: std::marker::PhantomData,
+        })
     }
 
-    pub fn write(&mut self, row: &LogRow) -> io::Result<()> {
+    pub fn write(&mut self, row: &R) -> io::Result<()> {
         self.csv.serialize(row).map_err(io::Error::other)
     }
 
@@ -159,19 +241,42 @@ impl<W: Write> LogWriter<W> {
     }
 }
 
-/// Read a log written by [`LogWriter`]. A missing file is an empty log; a
-/// last row cut short (a killed process loses the unflushed end of its
-/// log) is left out; any other bad row is an error naming its line.
+/// Read a host log written by [`LogWriter`] (see [`read_rows`]).
 pub fn read_log(path: &Path) -> Result<Vec<LogRow>, String> {
+    read_rows(path)
+}
+
+/// Read a log of rows `R` written by [`LogWriter`]. A missing file is an
+/// empty log; a header without the columns of `R` is an error naming them;
+/// a last row cut short (a killed process loses the unflushed
+/// end of its log) is left out; any other bad row is an error naming its
+/// line.
+pub fn read_rows<R: CsvRow>(path: &Path) -> Result<Vec<R>, String> {
     let file = match std::fs::File::open(path) {
         Ok(f) => f,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
         Err(e) => return Err(format!("reading {}: {e}", path.display())),
     };
     let mut rd = csv::ReaderBuilder::new().flexible(true).from_reader(file);
+    let have = rd
+        .headers()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .clone();
+    let missing: Vec<String> = R::csv_header()
+        .split(',')
+        .filter(|c| !have.iter().any(|h| h == *c))
+        .map(str::to_owned)
+        .collect();
+    if !missing.is_empty() && !have.is_empty() {
+        return Err(format!(
+            "{}: not this kind of log, its header lacks the columns {}",
+            path.display(),
+            missing.join(", ")
+        ));
+    }
     let mut rows = Vec::new();
     let mut bad: Option<String> = None;
-    for r in rd.deserialize::<LogRow>() {
+    for r in rd.deserialize::<R>() {
         if let Some(e) = bad.take() {
             return Err(e);
         }
@@ -389,6 +494,9 @@ mod tests {
             x_s: Some(0.1 + 0.2),
             f_cmd: -1.0 / 3.0,
             mode: Some(Mode::Hold),
+            architecture: Some(Architecture::PositionForce),
+            master_age_us: Some(150_321),
+            k_obj: Some(612.5),
             in_contact: true,
             rtt_us: Some(151_000),
             link_offset_us: Some(-1234.5),
@@ -403,11 +511,44 @@ mod tests {
         drop(w);
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(text.lines().next(), Some(LogRow::csv_header().as_str()));
-        assert_eq!(LogRow::csv_header().split(',').count(), 33);
+        assert_eq!(LogRow::csv_header().split(',').count(), 36);
         assert_eq!(read_log(&path).unwrap(), vec![row]);
         // A row cut short by a kill is left out.
         std::fs::write(&path, format!("{text}0.002,0.1,")).unwrap();
         assert_eq!(read_log(&path).unwrap(), vec![row]);
         let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn a_master_site_row_reads_back_and_names_its_architecture() {
+        let rows = [
+            MasterSiteRow::default(),
+            MasterSiteRow {
+                t: 1.25,
+                seq: 65535,
+                t_master_us: u32::MAX,
+                architecture: Some(Architecture::ModelMediated),
+                f_task: 3.5,
+                x_obj: Some(0.0123),
+                k_obj: Some(200.0),
+                jump_epoch: Some(255),
+                ..MasterSiteRow::default()
+            },
+        ];
+        let path = std::env::temp_dir().join(format!("host-master-log-{}.csv", std::process::id()));
+        let mut w = LogWriter::new(std::fs::File::create(&path).unwrap()).unwrap();
+        for r in &rows {
+            w.write(r).unwrap();
+        }
+        w.flush().unwrap();
+        drop(w);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.lines().nth(2).unwrap().contains(",model-mediated,"));
+        assert_eq!(read_rows::<MasterSiteRow>(&path).unwrap(), rows);
+        // A host log is not a master-site log: the error names the file.
+        std::fs::write(&path, LogRow::csv_header() + "\n1,2\n").unwrap();
+        let err = read_rows::<MasterSiteRow>(&path).unwrap_err();
+        assert!(err.contains("host-master-log"), "{err}");
+        let _ = std::fs::remove_file(path);
     }
 }

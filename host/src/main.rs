@@ -1,7 +1,5 @@
 //! `mmt-host`: the slave-side controller and link manager on real ports.
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -13,7 +11,7 @@ use clap::Parser;
 use host::config::{Config, MAX_DELAY_MS};
 use host::engine::{Engine, LinkStats, Peer, TICK_US};
 use host::link::SerialLink;
-use host::log::{LogWriter, PeerSummary, Summary};
+use host::log::{PeerSummary, Summary};
 use host::pacing::Pacer;
 use protocol::Architecture;
 
@@ -129,18 +127,6 @@ fn duration(cli: &Cli) -> Result<Option<Duration>, String> {
         .transpose()
 }
 
-/// The `--log` writer, header written.
-fn open_log(cli: &Cli) -> Result<Option<LogWriter<BufWriter<File>>>, String> {
-    let Some(path) = &cli.log else {
-        return Ok(None);
-    };
-    let f =
-        File::create(path).map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
-    LogWriter::new(BufWriter::with_capacity(1 << 16, f))
-        .map(Some)
-        .map_err(|e| format!("cannot write the log {}: {e}", path.display()))
-}
-
 /// Set by Ctrl-C (SIGINT): the loop stops, flushes the log and reports.
 fn stop_flag() -> Arc<AtomicBool> {
     let stop = Arc::new(AtomicBool::new(false));
@@ -160,7 +146,7 @@ fn run(cli: &Cli) -> Result<(), String> {
         SerialLink::open(Peer::Master, &cli.master, cli.baud).map_err(|e| e.to_string())?;
     let mut slave =
         SerialLink::open(Peer::Slave, &cli.slave, cli.baud).map_err(|e| e.to_string())?;
-    let mut log = open_log(cli)?;
+    let mut log = host::log::create_log(cli.log.as_deref())?;
 
     if let Some(p) = cli.rt_priority {
         match host::pacing::set_realtime_priority(p) {

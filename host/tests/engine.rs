@@ -6,6 +6,7 @@ use host::engine::{
     Engine, Event, LogRow, Peer, Refusal, HELLO_RETRY_US, MASTER_TIMEOUT_US, SESSION_TIMEOUT_US,
     SLAVE_TIMEOUT_US, TICK_US,
 };
+use host::log::CsvRow;
 use host::slave::Mode;
 use protocol::frame::{Decoder, Frame};
 use protocol::{

@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 
 use host::config::Config;
 use host::engine::LogRow;
+use host::log::CsvRow;
 use protocol::frame::{Decoder, Frame};
 use protocol::seq::SeqTracker;
 use protocol::{

@@ -174,9 +174,12 @@ impl HostLauncher<'_> {
         if let Some(k) = key {
             cmd.arg("--key").arg(k);
         }
+        // The master site runs no controller: no config, and its log holds
+        // the board's task packets.
         if !matches!(role, HostRole::MasterSite(..)) {
-            cmd.arg("--config").arg(&self.config).arg("--log").arg(&log);
+            cmd.arg("--config").arg(&self.config);
         }
+        cmd.arg("--log").arg(&log);
         let child = cmd
             .arg("--baud")
             .arg(self.baud.to_string())

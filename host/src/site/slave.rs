@@ -10,7 +10,7 @@ use super::{link_status, resolve, site_summary, stop_flag, Common, LinkLog, Summ
 use crate::config::Config;
 use crate::engine::{Engine, Peer, TICK_US};
 use crate::link::SerialLink;
-use crate::log::{LogRow, LogWriter, PeerSummary, Summary};
+use crate::log::{create_log, LogRow, LogWriter, PeerSummary, Summary};
 use crate::net::{self, Role, UdpLink};
 use crate::pacing::Pacer;
 use clap::Args;
@@ -54,17 +54,6 @@ pub struct SlaveSiteArgs {
     pub common: Common,
 }
 
-fn open_log(path: &Option<PathBuf>) -> Result<Option<LogWriter<BufWriter<File>>>, String> {
-    let Some(path) = path else {
-        return Ok(None);
-    };
-    let f =
-        File::create(path).map_err(|e| format!("cannot create the log {}: {e}", path.display()))?;
-    LogWriter::new(BufWriter::with_capacity(1 << 16, f))
-        .map(Some)
-        .map_err(|e| format!("cannot write the log {}: {e}", path.display()))
-}
-
 pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let duration = a.common.duration()?;
     let psk = a.common.key()?;
@@ -78,7 +67,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
         SerialLink::open(Peer::Slave, &a.slave, a.common.baud).map_err(|e| e.to_string())?;
     let link = UdpLink::slave_site(listen, psk, net::Config::for_role(Role::SlaveSite))
         .map_err(|e| format!("--listen {listen}: {e}"))?;
-    let mut log = open_log(&a.log)?;
+    let mut log = create_log(a.log.as_deref())?;
     let mut link_log = a.link_log.as_deref().map(LinkLog::create).transpose()?;
     let stop = stop_flag("mmt-host");
     eprintln!(
