@@ -1,6 +1,7 @@
 //! Software-in-the-loop harness: the real firmware core and the real host
 //! core wired together over the real protocol, against simulated plants.
 
+pub mod analyze;
 pub mod beyond;
 pub mod boards;
 pub mod csv;

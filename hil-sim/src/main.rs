@@ -72,6 +72,12 @@ enum Command {
         long_about = "Run a sweep file (TOML, see hil-sim/scenarios/sweeps/): a base scenario and one to three axes, each setting one or more scenario keys (dotted paths such as slave.damping or operator.trajectory.2.0) to each of its values. Every grid point runs in lockstep, in parallel on all cores, and DIR gets:\n  sweep.csv   one row per point: axis values, every metric, the envelope verdict\n  sweep.json  the same rows with the axes and the speed\n  map-*.png   a heatmap per mapped metric and pair of axes (a sheet per value of a third axis)\n  report.md   the verdict (which points miss which requirement) and the maps\n\nA bad sweep file or a grid point that is not a valid scenario is refused before anything runs, naming the key or the point. Points whose run stops with an error are reported in the `error` column, not as a failure of the command."
     )]
     Sweep(hil_sim::sweep::SweepArgs),
+    /// Compute the metrics and draw the plots of `hil-sim run` from the
+    /// mmt-host logs of a real run.
+    #[command(
+        long_about = "Compute the metrics and draw the plots of `hil-sim run` from the logs of a real run, so a hardware experiment reads like the paper's figures (DESIGN.md section 12).\n\nOne PC: give the --log of mmt-host. Two sites: give the --log of mmt-host slave-site and, for the master's state on its own clock, the --log of mmt-host master-site (either order); the two are merged on the clock offset the slave site measured. Pass the mmt-host --config the run used with --config (t_fade, t_move, Kp_m and the force limits are not in the logs).\n\nWrites into DIR:\n  <id>.csv      the merged samples, the columns of `hil-sim run`\n  <id>.png      (a) position, (b) force against time, (c) force against position\n  metrics.json  the metrics of `hil-sim run`; those a log cannot give (the hand force, the true surface, the model rendered on the board, and F_m outside the model-mediated architecture) are null and listed with the reason under not_available\n  report.md     how the logs were merged, the metrics, what is not available and why, the plot\n\nA file that is neither log, two host logs, or logs without a master state are refused with the reason."
+    )]
+    Analyze(hil_sim::analyze::AnalyzeArgs),
 }
 
 #[derive(Args)]
@@ -114,6 +120,7 @@ fn main() -> ExitCode {
         Command::Run(a) => run(a),
         Command::Realtime(a) => hil_sim::realtime::cli_main(a).map(|()| ExitCode::SUCCESS),
         Command::Sweep(a) => hil_sim::sweep::cli_main(a).map(|()| ExitCode::SUCCESS),
+        Command::Analyze(a) => hil_sim::analyze::cli_main(a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -543,7 +543,7 @@ pub fn write_run(dir: &Path, trace: &Trace) -> Result<RunFiles, String> {
 }
 
 /// Unit of a metric key, for text output.
-fn unit(key: &str) -> &'static str {
+pub fn unit(key: &str) -> &'static str {
     match key {
         "round_trip_delay" | "sim_time" | "wall_time" | "saturation_max" => "s",
         "free_space_force_rms"
@@ -564,6 +564,12 @@ fn unit(key: &str) -> &'static str {
 /// The metrics of one run as aligned `key: value unit` lines, in the
 /// order of the JSON object.
 pub fn metrics_text(m: &Metrics) -> String {
+    metrics_text_except(m, &[])
+}
+
+/// [`metrics_text`], with each metric of `not_available` (key, why) shown
+/// as not available for that reason instead of its value.
+pub fn metrics_text_except(m: &Metrics, not_available: &[(&str, &str)]) -> String {
     let mut s = String::new();
     let Ok(serde_json::Value::Object(map)) = serde_json::to_value(m) else {
         return s;
@@ -578,6 +584,10 @@ pub fn metrics_text(m: &Metrics) -> String {
     let width = map.keys().map(String::len).max().unwrap_or(0);
     for k in order {
         let Some(v) = map.get(k) else { continue };
+        if let Some((_, why)) = not_available.iter().find(|(key, _)| *key == k) {
+            let _ = writeln!(s, "{k:width$}  not available: {why}");
+            continue;
+        }
         let val = match v {
             serde_json::Value::Null => "n/a (no samples)".to_string(),
             serde_json::Value::String(t) => t.clone(),

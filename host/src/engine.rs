@@ -722,6 +722,7 @@ impl Engine {
             v_m: master.map(|m| m.v_m),
             architecture: acted_on.map(|m| m.pkt.architecture),
             master_age_us: acted_on.map(|m| now_us.saturating_sub(m.at_us)),
+            t_master_us: acted_on.map(|m| m.pkt.t_master_us),
             x_obj: self.core.model(),
             k_obj: self.core.spring_k(),
             jump_epoch: self.core.jump_epoch(),

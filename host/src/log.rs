@@ -40,6 +40,9 @@ pub struct LogRow {
     /// tick). Its master state is that of `t - master_age_us` (one PC; two
     /// sites add the link's one-way delay).
     pub master_age_us: Option<u64>,
+    /// The board's clock stamp of that packet, us (wraps): the spacing of
+    /// the master's samples on its own clock.
+    pub t_master_us: Option<u32>,
     /// Slave model `x_obj`, m; `None` = no object.
     pub x_obj: Option<f64>,
     /// Stiffness of the slave's spring model, N/m; `None` = a wall or no
@@ -496,6 +499,7 @@ mod tests {
             mode: Some(Mode::Hold),
             architecture: Some(Architecture::PositionForce),
             master_age_us: Some(150_321),
+            t_master_us: Some(u32::MAX),
             k_obj: Some(612.5),
             in_contact: true,
             rtt_us: Some(151_000),
@@ -511,7 +515,7 @@ mod tests {
         drop(w);
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(text.lines().next(), Some(LogRow::csv_header().as_str()));
-        assert_eq!(LogRow::csv_header().split(',').count(), 36);
+        assert_eq!(LogRow::csv_header().split(',').count(), 37);
         assert_eq!(read_log(&path).unwrap(), vec![row]);
         // A row cut short by a kill is left out.
         std::fs::write(&path, format!("{text}0.002,0.1,")).unwrap();

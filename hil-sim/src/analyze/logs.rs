@@ -1,0 +1,103 @@
+//! The logs `hil-sim analyze` reads: one `mmt-host` log (`--log` of the
+//! one-PC mode or of `slave-site`) and, for two sites, the `master-site
+//! --log` beside it, told apart by their headers.
+
+use std::path::{Path, PathBuf};
+
+use host::log::{read_rows, CsvRow, LogRow, MasterSiteRow};
+
+/// The logs of one real run.
+#[derive(Debug, Clone)]
+pub struct RunLogs {
+    /// The host log: slave state and controller, master packets acted on.
+    pub host: Vec<LogRow>,
+    pub host_path: PathBuf,
+    /// The master site's task packets on its own clock (two sites).
+    pub master_site: Option<(Vec<MasterSiteRow>, PathBuf)>,
+}
+
+enum Log {
+    Host(Vec<LogRow>),
+    MasterSite(Vec<MasterSiteRow>),
+}
+
+/// Read one file as whichever of the two logs its header names.
+fn read_one(path: &Path) -> Result<Log, String> {
+    if !path.is_file() {
+        return Err(format!("{}: no such log file", path.display()));
+    }
+    let host = read_rows::<LogRow>(path);
+    let log =
+        match host {
+            Ok(rows) => Log::Host(rows),
+            Err(host_err) => {
+                match read_rows::<MasterSiteRow>(path) {
+                    Ok(rows) => Log::MasterSite(rows),
+                    Err(_) if !host_err.contains("not this kind of log") => return Err(host_err),
+                    Err(_) => {
+                        return Err(format!(
+                    "{}: neither an mmt-host log (its header has {} columns: `{}`...) nor a \
+                     master-site log (`{}`)",
+                    path.display(),
+                    LogRow::csv_header().split(',').count(),
+                    LogRow::csv_header().split(',').take(4).collect::<Vec<_>>().join(","),
+                    MasterSiteRow::csv_header()
+                ))
+                    }
+                }
+            }
+        };
+    let empty = match &log {
+        Log::Host(r) => r.is_empty(),
+        Log::MasterSite(r) => r.is_empty(),
+    };
+    if empty {
+        return Err(format!("{}: the log has no rows", path.display()));
+    }
+    Ok(log)
+}
+
+/// Read `paths`: exactly one host log and at most one master-site log, in
+/// either order.
+pub fn load(paths: &[PathBuf]) -> Result<RunLogs, String> {
+    let mut host: Option<(Vec<LogRow>, PathBuf)> = None;
+    let mut master: Option<(Vec<MasterSiteRow>, PathBuf)> = None;
+    for p in paths {
+        match read_one(p)? {
+            Log::Host(rows) => {
+                if let Some((_, first)) = &host {
+                    return Err(format!(
+                        "{} and {} are both mmt-host logs; give one host log (one-PC or \
+                         slave-site) and at most one master-site log",
+                        first.display(),
+                        p.display()
+                    ));
+                }
+                host = Some((rows, p.clone()));
+            }
+            Log::MasterSite(rows) => {
+                if let Some((_, first)) = &master {
+                    return Err(format!(
+                        "{} and {} are both master-site logs; give one of them beside the \
+                         slave site's log",
+                        first.display(),
+                        p.display()
+                    ));
+                }
+                master = Some((rows, p.clone()));
+            }
+        }
+    }
+    let Some((host, host_path)) = host else {
+        return Err(
+            "no mmt-host log given: a master-site log alone has no slave side; give the \
+             slave site's --log beside it"
+                .to_string(),
+        );
+    };
+    Ok(RunLogs {
+        host,
+        host_path,
+        master_site: master,
+    })
+}

@@ -1,0 +1,553 @@
+//! One [`Trace`] from the logs of a real run, on the host's clock (the
+//! slave side's), with the master's state put back at the time it was
+//! made:
+//! - one PC: a master packet acted on at host time `t` arrived there
+//!   `master_age_us` earlier (the artificial `delay_up` and the wait for
+//!   the tick), which is when it left the board, to within the serial
+//!   transfer (well under a tick);
+//! - two sites, the slave site's log alone: the link's measured one-way
+//!   delay (`link_delay_back_us`, RFC 5905 section 8) is subtracted too;
+//! - two sites with the master site's log: each board packet carries the
+//!   master site's clock, mapped onto the slave site's by the measured
+//!   offset (`link_offset_us`, master site minus slave site) logged nearest
+//!   in time, so a drift between the machines' clocks is followed.
+//!
+//! The arrivals jitter with the port reads, so each packet is then placed
+//! by the board's own clock stamp (see [`place_on_host_clock`]). A sample
+//! is one master packet with the newest slave side at or before it (a
+//! zero-order hold; the lockstep trace samples both at one instant).
+
+use host::config::Config;
+use host::log::{LogRow, MasterSiteRow};
+use host::slave::Mode;
+use protocol::Architecture;
+
+use super::logs::RunLogs;
+use crate::metrics::Input;
+use crate::rig::JumpLog;
+use crate::trace::{RunInfo, Sample, Trace};
+
+/// A master state older than this at a sample is no state (the link was
+/// down), s.
+pub const MASTER_STALE: f64 = 0.1;
+
+/// The model delivered to the master board (not the path it renders
+/// between two models, paper 4.2).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Delivered {
+    x_obj: Option<f64>,
+    k: Option<f64>,
+    epoch: u8,
+}
+
+/// One task packet of the master board: when it reached the first host
+/// (s, that host's clock), the board's own stamp, and what it carried.
+#[derive(Debug, Clone, Copy)]
+struct MasterPoint {
+    arrival: f64,
+    t_master_us: u32,
+    /// Placed on the host clock by [`place_on_host_clock`], s.
+    t: f64,
+    x_task: f64,
+    f_task: f64,
+    x_m: f64,
+    v_m: f64,
+    arch: Architecture,
+    model: Option<Delivered>,
+}
+
+/// The trace of a real run, what it lacks, and how it was put together.
+#[derive(Debug, Clone)]
+pub struct Merged {
+    pub trace: Trace,
+    pub missing: Vec<Input>,
+    pub notes: Vec<String>,
+}
+
+/// Master states from the host log's own columns, one per packet acted on,
+/// arrival on the host clock less the link's measured delay (two sites).
+fn from_host_log(rows: &[LogRow]) -> Vec<MasterPoint> {
+    let mut out = Vec::new();
+    let mut last_stamp: Option<u32> = None;
+    for r in rows {
+        let (Some(x_task), Some(f_task), Some(x_m), Some(v_m), Some(arch), Some(age), Some(stamp)) = (
+            r.x_task,
+            r.f_task,
+            r.x_m,
+            r.v_m,
+            r.architecture,
+            r.master_age_us,
+            r.t_master_us,
+        ) else {
+            continue;
+        };
+        // The same packet stays acted on over several ticks.
+        if last_stamp == Some(stamp) {
+            continue;
+        }
+        last_stamp = Some(stamp);
+        let link_us = r.link_delay_back_us.unwrap_or(0.0);
+        let arrival = r.t - (age as f64 + link_us) * 1e-6;
+        out.push(MasterPoint {
+            arrival,
+            t_master_us: stamp,
+            t: arrival,
+            x_task,
+            f_task,
+            x_m,
+            v_m,
+            arch,
+            model: None,
+        });
+    }
+    out
+}
+
+/// Master states from the master site's log, its clock mapped onto the
+/// slave site's by the offset measured nearest in time; an error when the
+/// slave site's log has none.
+fn from_master_site(rows: &[MasterSiteRow], host: &[LogRow]) -> Result<Vec<MasterPoint>, String> {
+    let offsets: Vec<(f64, f64)> = host
+        .iter()
+        .filter_map(|r| Some((r.t, r.link_offset_us? * 1e-6)))
+        .collect();
+    if offsets.is_empty() {
+        return Err(
+            "the host log has no link_offset_us: it is not a slave-site log, or no \
+                    clock probe came back; a master-site log cannot be merged without it"
+                .to_string(),
+        );
+    }
+    let typical = median(offsets.iter().map(|o| o.1)).unwrap_or(0.0);
+    let offset_near = |t_slave: f64| {
+        let i = offsets
+            .partition_point(|o| o.0 < t_slave)
+            .min(offsets.len() - 1);
+        let before = offsets[i.saturating_sub(1)];
+        let after = offsets[i];
+        if (before.0 - t_slave).abs() <= (after.0 - t_slave).abs() {
+            before.1
+        } else {
+            after.1
+        }
+    };
+    Ok(rows
+        .iter()
+        .filter_map(|r| {
+            let arrival = r.t - offset_near(r.t - typical);
+            Some(MasterPoint {
+                arrival,
+                t_master_us: r.t_master_us,
+                t: arrival,
+                x_task: r.x_task,
+                f_task: r.f_task,
+                x_m: r.x_m,
+                v_m: r.v_m,
+                arch: r.architecture?,
+                model: r.jump_epoch.map(|epoch| Delivered {
+                    x_obj: r.x_obj,
+                    k: r.k_obj,
+                    epoch,
+                }),
+            })
+        })
+        .collect())
+}
+
+/// A board clock jump (a restarted board) larger than this starts a new
+/// stretch of the clock fit, s.
+const CLOCK_BREAK: f64 = 0.1;
+
+/// Put each packet at the time the board made it, on the host clock: its
+/// arrival jitters with the reads of the port, so the board's own stamps
+/// (`t_master_us`, 1 kHz) give the spacing, and a straight line fitted to
+/// `arrival - stamp` (offset and drift of the two clocks) the placement.
+/// The fit is refitted on the earlier half of the arrivals, since jitter
+/// only ever delays a packet. Stretches between board clock jumps are
+/// fitted apart.
+fn place_on_host_clock(points: &mut [MasterPoint]) {
+    let mut start = 0;
+    while start < points.len() {
+        let mut end = start + 1;
+        let mut stamp = 0.0;
+        let mut stamps = vec![0.0];
+        while end < points.len() {
+            let d = points[end]
+                .t_master_us
+                .wrapping_sub(points[end - 1].t_master_us) as f64
+                * 1e-6;
+            let da = points[end].arrival - points[end - 1].arrival;
+            if (d - da).abs() > CLOCK_BREAK {
+                break;
+            }
+            stamp += d;
+            stamps.push(stamp);
+            end += 1;
+        }
+        let seg = &mut points[start..end];
+        let pts: Vec<(f64, f64)> = seg
+            .iter()
+            .zip(&stamps)
+            .map(|(p, &x)| (x, p.arrival - x))
+            .collect();
+        if let Some((a, b)) = fit_lower_line(&pts) {
+            for (p, &x) in seg.iter_mut().zip(&stamps) {
+                p.t = x + a + b * x;
+            }
+        }
+        start = end;
+    }
+}
+
+/// Least-squares line `y = a + b x`, refitted on the points at or below
+/// the first fit.
+fn fit_lower_line(p: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let fit = |p: &[(f64, f64)]| -> Option<(f64, f64)> {
+        let k = p.len() as f64;
+        if p.len() < 2 {
+            return p.first().map(|&(_, y)| (y, 0.0));
+        }
+        let mx = p.iter().map(|q| q.0).sum::<f64>() / k;
+        let my = p.iter().map(|q| q.1).sum::<f64>() / k;
+        let sxx: f64 = p.iter().map(|q| (q.0 - mx).powi(2)).sum();
+        let sxy: f64 = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+        let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+        Some((my - b * mx, b))
+    };
+    let (a, b) = fit(p)?;
+    let lower: Vec<(f64, f64)> = p.iter().copied().filter(|&(x, y)| y <= a + b * x).collect();
+    fit(&lower).or(Some((a, b)))
+}
+
+/// Board ticks, us: the master sends one task packet per tick.
+const TICK_US: u32 = 1000;
+/// Gaps of up to this many ticks between logged packets are filled.
+const FILL_TICKS: u32 = 5;
+
+/// The host acts on the newest packet of each read of its port, so a
+/// host log lacks the packets that arrived two to a read. Gaps of up to
+/// [`FILL_TICKS`] board ticks are filled by linear interpolation between
+/// the packets around them (the metrics assume a uniform 1 kHz; a longer
+/// gap, a link outage, stays a gap). Returns the points and how many were
+/// filled in.
+fn fill_gaps(points: Vec<MasterPoint>) -> (Vec<MasterPoint>, usize) {
+    let mut out = Vec::with_capacity(points.len() + points.len() / 4);
+    let mut filled = 0;
+    for (i, &p) in points.iter().enumerate() {
+        if let Some(&q) = i.checked_sub(1).and_then(|j| points.get(j)) {
+            let ticks = (p.t_master_us.wrapping_sub(q.t_master_us) + TICK_US / 2) / TICK_US;
+            if (2..=FILL_TICKS).contains(&ticks) {
+                for k in 1..ticks {
+                    let w = f64::from(k) / f64::from(ticks);
+                    let mix = |a: f64, b: f64| a + (b - a) * w;
+                    out.push(MasterPoint {
+                        t_master_us: q.t_master_us.wrapping_add(k * TICK_US),
+                        arrival: mix(q.arrival, p.arrival),
+                        t: mix(q.t, p.t),
+                        x_task: mix(q.x_task, p.x_task),
+                        f_task: mix(q.f_task, p.f_task),
+                        x_m: mix(q.x_m, p.x_m),
+                        v_m: mix(q.v_m, p.v_m),
+                        ..q
+                    });
+                    filled += 1;
+                }
+            }
+        }
+        out.push(p);
+    }
+    (out, filled)
+}
+
+/// The architecture most master states report.
+fn architecture(points: &[MasterPoint]) -> Option<Architecture> {
+    Architecture::ALL
+        .into_iter()
+        .max_by_key(|a| points.iter().filter(|p| p.arch == *a).count())
+        .filter(|a| points.iter().any(|p| p.arch == *a))
+}
+
+/// One PC or the slave site alone: the model delivered to the master is
+/// the slave's, `down` s earlier (the measured way back).
+fn deliver_from_host(points: &mut [MasterPoint], rows: &[LogRow], down: f64) {
+    let mut k = 0;
+    for p in points.iter_mut() {
+        while k + 1 < rows.len() && rows[k + 1].t <= p.t - down {
+            k += 1;
+        }
+        let r = &rows[k];
+        if r.t <= p.t - down && r.master_session {
+            p.model = Some(Delivered {
+                x_obj: r.x_obj,
+                k: r.k_obj,
+                epoch: r.jump_epoch,
+            });
+        }
+    }
+}
+
+/// Whether the master renders a jump at each point: the delivered jump
+/// epoch changed within `t_move` (a new model) or `t_fade` (a removal)
+/// before it (paper 4.2).
+fn jump_rendering(points: &[MasterPoint], cfg: &Config) -> Vec<bool> {
+    let mut until = f64::NEG_INFINITY;
+    let mut last: Option<Delivered> = None;
+    points
+        .iter()
+        .map(|p| {
+            if let (Some(m), Some(prev)) = (p.model, last) {
+                if m.epoch != prev.epoch {
+                    let dur = if m.x_obj.is_some() {
+                        cfg.t_move
+                    } else {
+                        cfg.t_fade
+                    };
+                    until = p.t + dur;
+                }
+            }
+            last = p.model.or(last);
+            p.t < until
+        })
+        .collect()
+}
+
+/// The samples, one per master packet: its state, and the newest slave
+/// side (a host row with a stepped controller) at or before it; also the
+/// count of packets left out for want of a fresh slave side.
+fn samples(
+    rows: &[LogRow],
+    master: &[MasterPoint],
+    mmt: bool,
+    cfg: &Config,
+) -> (Vec<Sample>, usize) {
+    let stepped: Vec<&LogRow> = rows
+        .iter()
+        .filter(|r| r.x_s.is_some() && r.v_s.is_some() && r.f_e_filtered.is_some())
+        .collect();
+    let rendering = jump_rendering(master, cfg);
+    let mut out = Vec::with_capacity(master.len());
+    let mut skipped = 0;
+    let mut k = 0;
+    for (m, &jump) in master.iter().zip(&rendering) {
+        while k + 1 < stepped.len() && stepped[k + 1].t <= m.t {
+            k += 1;
+        }
+        let Some(r) = stepped
+            .get(k)
+            .filter(|r| r.t <= m.t && m.t - r.t <= MASTER_STALE)
+        else {
+            skipped += 1;
+            continue;
+        };
+        let model = m.model.unwrap_or_default();
+        out.push(Sample {
+            t: m.t,
+            x_hand_ref: f64::NAN,
+            f_hand: f64::NAN,
+            x_m: m.x_m,
+            v_m: m.v_m,
+            // Paper 2.4: the model-mediated master displays -F_task.
+            f_m: if mmt { -m.f_task } else { 0.0 },
+            x_proxy: m.x_task,
+            x_obj_master: model.x_obj,
+            k_master: model.k,
+            jump_rendering: jump,
+            x_s: r.x_s.unwrap_or_default(),
+            v_s: r.v_s.unwrap_or_default(),
+            // Out of the detector's contact the estimate is sensor noise
+            // and what is left of the tool's inertia (up to about 0.3 N
+            // at 0.17 m/s in the SIL), not a contact force.
+            f_e: if r.in_contact {
+                r.f_e_filtered.unwrap_or_default()
+            } else {
+                0.0
+            },
+            f_sensor: r.f_sensor.unwrap_or_default(),
+            x_obj_slave: r.x_obj,
+            k_estimate: r.k_obj,
+            x_task: m.x_task,
+            f_task: m.f_task,
+            force_mode: r.mode == Some(Mode::Force),
+            f_cmd: r.f_cmd,
+            detections: r.detections,
+            removals: r.removals,
+            ..Sample::default()
+        });
+    }
+    (out, skipped)
+}
+
+/// Median of the finite values.
+fn median(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(v[mid])
+}
+
+/// The one-way delays of the run, s: master to slave side (the packet's
+/// age plus the link's) and back (the host's round trip plus the link's,
+/// less the way up).
+fn delays(rows: &[LogRow]) -> (f64, f64) {
+    let us = 1e-6;
+    let up = median(rows.iter().filter_map(|r| {
+        Some((r.master_age_us? as f64 + r.link_delay_back_us.unwrap_or(0.0)) * us)
+    }));
+    let round_trip = median(
+        rows.iter()
+            .filter_map(|r| Some((r.rtt_us? as f64 + r.link_round_trip_us.unwrap_or(0.0)) * us)),
+    );
+    let up = up.unwrap_or(0.0);
+    (up, round_trip.map_or(0.0, |rt| (rt - up).max(0.0)))
+}
+
+/// The master's packets from the master site's log, or else from the
+/// host log, placed on the host clock, with the model delivered to it.
+fn master_points(logs: &RunLogs, notes: &mut Vec<String>) -> Result<Vec<MasterPoint>, String> {
+    let rows = &logs.host;
+    let mut master = match &logs.master_site {
+        Some((m, path)) => {
+            notes.push(format!(
+                "master state and the model delivered to the board from {} (every task \
+                 packet, on the master site's clock), mapped onto the slave site's clock by \
+                 the offset it measured (link_offset_us, nearest in time)",
+                path.display()
+            ));
+            from_master_site(m, rows)?
+        }
+        None => {
+            let two_site = rows.iter().any(|r| r.link_delay_back_us.is_some());
+            notes.push(format!(
+                "master state from the packets {} acted on, put back at their arrival \
+                 (master_age_us earlier{}); the model delivered to the board is the slave's, \
+                 the measured way back earlier",
+                logs.host_path.display(),
+                if two_site {
+                    ", less the link's measured one-way delay link_delay_back_us"
+                } else {
+                    ""
+                }
+            ));
+            from_host_log(rows)
+        }
+    };
+    place_on_host_clock(&mut master);
+    let logged = master.len();
+    let (mut master, filled) = fill_gaps(master);
+    if filled > 0 {
+        notes.push(format!(
+            "{filled} master packets missing between {logged} logged ones (the host acts on \
+             the newest of each read) filled in by linear interpolation over gaps of at most \
+             {FILL_TICKS} ms"
+        ));
+    }
+    master.sort_by(|a, b| a.t.total_cmp(&b.t));
+    if logs.master_site.is_none() {
+        deliver_from_host(&mut master, rows, delays(rows).1);
+    }
+    notes.push(
+        "each sample is one master packet, at the time the board made it: the board's own \
+         clock stamps (t_master_us) give the spacing, a line fitted to the arrivals the \
+         placement on the host clock"
+            .to_string(),
+    );
+    Ok(master)
+}
+
+/// The trace of the run in `logs`, named `id`; `cfg` is the host
+/// configuration the run used (the session's `t_fade`, `t_move`, `Kp_m`
+/// and force limits are not in the logs).
+pub fn merge(logs: &RunLogs, cfg: &Config, id: &str) -> Result<Merged, String> {
+    let rows = &logs.host;
+    let mut notes = Vec::new();
+    let master = master_points(logs, &mut notes)?;
+    let arch = architecture(&master).ok_or_else(|| {
+        format!(
+            "{}: no master packet in the logs (the master link was never up)",
+            logs.host_path.display()
+        )
+    })?;
+    let mmt = arch == Architecture::ModelMediated;
+    let (samples, skipped) = samples(rows, &master, mmt, cfg);
+    if samples.len() < 2 {
+        return Err(format!(
+            "{}: fewer than 2 master packets with a slave state beside them",
+            logs.host_path.display()
+        ));
+    }
+    if skipped > 0 {
+        notes.push(format!(
+            "{skipped} master packets left out: no slave state from the last {:.0} ms",
+            MASTER_STALE * 1e3
+        ));
+    }
+    notes.push(
+        "contact force f_e: the slave's estimate f_e_filtered (the wrist sensor low-passed, \
+         the tool's inertia taken off) while its detector is in contact (in_contact), 0 \
+         otherwise; the true contact force is known only in simulation. \
+         Jump rendering (felt_stiffness leaves it out): t_move after a new model is \
+         delivered, t_fade after a removal (paper 4.2)"
+            .to_string(),
+    );
+    let trace = trace(id, arch, rows, samples, cfg);
+    let mut missing = vec![
+        Input::HandForce,
+        Input::TrueSurface,
+        Input::TrueStiffness,
+        Input::RenderedModel,
+        Input::StructureCount,
+        Input::FrameBytes,
+        Input::SimulatedTime,
+    ];
+    if !mmt {
+        missing.push(Input::MasterForce);
+    }
+    Ok(Merged {
+        trace,
+        missing,
+        notes,
+    })
+}
+
+/// Run-level facts from the logs and the configuration.
+fn trace(
+    id: &str,
+    arch: Architecture,
+    rows: &[LogRow],
+    samples: Vec<Sample>,
+    cfg: &Config,
+) -> Trace {
+    let (up, down) = delays(rows);
+    let mut jumps = JumpLog::default();
+    for s in &samples {
+        jumps.record(s);
+    }
+    let span = match (samples.first(), samples.last()) {
+        (Some(a), Some(b)) => b.t - a.t,
+        _ => 0.0,
+    };
+    let last = rows.last().copied().unwrap_or_default();
+    let info = RunInfo {
+        id: id.to_string(),
+        architecture: arch.name().to_string(),
+        round_trip_delay: up + down,
+        transition_render_time: down + cfg.t_fade.max(cfg.t_move),
+        true_stiffness: None,
+        kp_m: cfg.kp_m,
+        master_force_limit: cfg.master_force_limit,
+        slave_force_limit: cfg.slave_force_limit,
+        // Both links, as the simulated runs count them.
+        frames_up: last.master_in + last.slave_in,
+        frames_down: last.master_out + last.slave_out,
+        frames_lost: u64::from(last.master_lost) + u64::from(last.slave_lost),
+        frames_bad: u64::from(last.master_bad) + u64::from(last.slave_bad),
+        detection_events: jumps.events,
+        sim_time: span,
+        wall_time: span,
+        ..RunInfo::default()
+    };
+    Trace { info, samples }
+}
