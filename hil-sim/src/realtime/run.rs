@@ -529,7 +529,10 @@ impl<'a> RtLoop<'a> {
             detection_events: side.events,
             sim_time: n_ticks as f64 * 1e-3,
             wall_time: wall,
-            ..runner::scenario_info(&self.rs.scenario, &bcfg)
+            // With two sites the delay is the network's: the run's facts
+            // (round trip, the master's render time after a transition)
+            // are those of the lockstep twin, which adds it.
+            ..runner::scenario_info(&super::cli::lockstep_scenario(self.rs), &bcfg)
         };
         let st = &self.stages;
         Ok(RealtimeRun {
