@@ -77,11 +77,42 @@ pub fn plot_run(path: &Path, trace: &Trace) -> Result<(), PlotError> {
         .map_err(err)?;
     let panels = root.split_evenly((1, 3));
     let s = thin(&trace.samples);
-    position_panel(&panels[0], &s)?;
-    force_panel(&panels[1], &s)?;
-    force_position_panel(&panels[2], &s)?;
+    let labels = Labels::of(info);
+    position_panel(&panels[0], &s, &labels)?;
+    force_panel(&panels[1], &s, &labels)?;
+    force_position_panel(&panels[2], &s, &labels)?;
     root.present().map_err(err)?;
     Ok(())
+}
+
+/// The names of the signals that differ between a simulated trace and one
+/// from a real run's logs, and whether `F_m` is known (the logs of the
+/// baselines lack it, see `metrics::Input::MasterForce`).
+struct Labels {
+    f_e: &'static str,
+    slave_curve: &'static str,
+    master_model: &'static str,
+    master_force: bool,
+}
+
+impl Labels {
+    fn of(info: &crate::trace::RunInfo) -> Self {
+        if info.from_logs {
+            Labels {
+                f_e: "slave contact force estimate",
+                slave_curve: "slave (x_s, estimate)",
+                master_model: "object, delivered to master",
+                master_force: info.architecture == protocol::Architecture::ModelMediated.name(),
+            }
+        } else {
+            Labels {
+                f_e: "slave contact force f_e",
+                slave_curve: "slave (x_s, f_e)",
+                master_model: "object, rendered at master",
+                master_force: true,
+            }
+        }
+    }
 }
 
 fn thin(s: &[Sample]) -> Vec<Sample> {
@@ -222,7 +253,7 @@ fn legend<'a, 'b: 'a>(c: &mut Chart<'a, 'b>, pos: SeriesLabelPosition) -> Result
         .map_err(err)
 }
 
-fn position_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
+fn position_panel(area: &Area, s: &[Sample], labels: &Labels) -> Result<(), PlotError> {
     let mm = 1e3;
     let ys = s.iter().flat_map(|p| {
         [
@@ -265,13 +296,13 @@ fn position_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
         dashed(&mut c, scaled(seg), SLAVE, 4, label)?;
     }
     for (k, seg) in segments(s, |p| p.x_obj_master).into_iter().enumerate() {
-        let label = (k == 0).then_some("object, rendered at master");
+        let label = (k == 0).then_some(labels.master_model);
         dashed(&mut c, scaled(seg), MASTER, 2, label)?;
     }
     legend(&mut c, SeriesLabelPosition::UpperLeft)
 }
 
-fn force_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
+fn force_panel(area: &Area, s: &[Sample], labels: &Labels) -> Result<(), PlotError> {
     let ys = s.iter().flat_map(|p| [-p.f_m, p.f_e]);
     let mut c = chart(
         area,
@@ -283,12 +314,14 @@ fn force_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
     )?;
     let f_e: Vec<_> = s.iter().map(|p| (p.t, p.f_e)).collect();
     let f_m: Vec<_> = s.iter().map(|p| (p.t, -p.f_m)).collect();
-    thick(&mut c, &f_e, SLAVE, Some("slave contact force f_e"))?;
-    thick(&mut c, &f_m, MASTER, Some("master displayed force -F_m"))?;
+    thick(&mut c, &f_e, SLAVE, Some(labels.f_e))?;
+    if labels.master_force {
+        thick(&mut c, &f_m, MASTER, Some("master displayed force -F_m"))?;
+    }
     legend(&mut c, SeriesLabelPosition::UpperLeft)
 }
 
-fn force_position_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
+fn force_position_panel(area: &Area, s: &[Sample], labels: &Labels) -> Result<(), PlotError> {
     let mm = 1e3;
     let xs = s.iter().flat_map(|p| [p.x_m * mm, p.x_s * mm]);
     let ys = s.iter().flat_map(|p| [-p.f_m, p.f_e]);
@@ -302,7 +335,9 @@ fn force_position_panel(area: &Area, s: &[Sample]) -> Result<(), PlotError> {
     )?;
     let slave: Vec<_> = s.iter().map(|p| (p.x_s * mm, p.f_e)).collect();
     let master: Vec<_> = s.iter().map(|p| (p.x_m * mm, -p.f_m)).collect();
-    thick(&mut c, &slave, SLAVE, Some("slave (x_s, f_e)"))?;
-    thick(&mut c, &master, MASTER, Some("master (x_m, -F_m)"))?;
+    thick(&mut c, &slave, SLAVE, Some(labels.slave_curve))?;
+    if labels.master_force {
+        thick(&mut c, &master, MASTER, Some("master (x_m, -F_m)"))?;
+    }
     legend(&mut c, SeriesLabelPosition::UpperLeft)
 }

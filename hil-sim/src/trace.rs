@@ -117,6 +117,10 @@ pub struct RunInfo {
     pub detection_events: Vec<JumpEvent>,
     pub sim_time: f64,
     pub wall_time: f64,
+    /// The trace comes from a real run's logs (`hil-sim analyze`): `f_e` is
+    /// the slave's estimate and `x_obj_master` the model delivered to the
+    /// board, not the path it renders.
+    pub from_logs: bool,
 }
 
 /// A whole run.

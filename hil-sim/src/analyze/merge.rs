@@ -547,6 +547,7 @@ fn trace(
         detection_events: jumps.events,
         sim_time: span,
         wall_time: span,
+        from_logs: true,
         ..RunInfo::default()
     };
     Trace { info, samples }
