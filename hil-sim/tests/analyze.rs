@@ -98,6 +98,30 @@ fn one_pc_log_of_the_removal_run_gives_the_lockstep_metrics() {
     assert!(m.free_space_samples > 500, "{}", m.free_space_samples);
     assert!(m.contact_windows > 20, "{}", m.contact_windows);
     agree(m, &ls, "fig2d analyzed vs lockstep");
+    // Against the same run as the simulator saw it (true contact force,
+    // every master sample), the logs give the felt stiffness, the force
+    // peak and rate, and the free-motion position error closely.
+    let truth = metrics::compute(&r.trace);
+    let near = |key: &str, a: Option<f64>, b: Option<f64>, rel: f64| match (a, b) {
+        (Some(a), Some(b)) => assert!((a - b).abs() <= rel * b.abs(), "{key}: {a} vs {b}"),
+        _ => panic!("{key}: {a:?} vs {b:?}"),
+    };
+    near(
+        "felt_stiffness",
+        m.felt_stiffness,
+        truth.felt_stiffness,
+        0.02,
+    );
+    let (f, ft) = (Some(m.max_master_force), Some(truth.max_master_force));
+    near("max_master_force", f, ft, 0.01);
+    let (r_a, r_t) = (Some(m.max_force_rate), Some(truth.max_force_rate));
+    near("max_force_rate", r_a, r_t, 0.05);
+    near(
+        "position_error_rms",
+        m.position_error_rms,
+        truth.position_error_rms,
+        0.05,
+    );
     // The measured round trip, against the configured 150 ms.
     assert!(
         (m.round_trip_delay - 0.150).abs() < 0.002,
