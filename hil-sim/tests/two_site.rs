@@ -123,6 +123,8 @@ fn injected_150ms_round_trip_is_measured_within_1ms() {
     assert_eq!(n.round_trip_injected_us, 150_000.0);
     assert!((rtt - 150_000.0).abs() < 1000.0, "{rtt} us");
     let lm = metrics::compute(&run_lockstep(&lockstep_scenario(&rs)).expect("lockstep"));
+    // The run's round trip is the network's, as its lockstep twin's.
+    assert_eq!(metrics_of(&r).round_trip_delay, 0.150);
     agree(&metrics_of(&r), &lm, "two-site 150 ms vs lockstep");
     cleanup(dir);
 }
