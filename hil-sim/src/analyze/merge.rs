@@ -69,7 +69,14 @@ pub struct Merged {
 fn from_host_log(rows: &[LogRow]) -> Vec<MasterPoint> {
     let mut out = Vec::new();
     let mut last_stamp: Option<u32> = None;
-    for r in rows {
+    // A slave site's rows before its first clock probe came back have no
+    // link delay to take off: left out rather than placed up to one
+    // one-way delay late.
+    let two_site = rows.iter().any(|r| r.link_delay_back_us.is_some());
+    for r in rows
+        .iter()
+        .filter(|r| !two_site || r.link_delay_back_us.is_some())
+    {
         let (Some(x_task), Some(f_task), Some(x_m), Some(v_m), Some(arch), Some(age), Some(stamp)) = (
             r.x_task,
             r.f_task,
@@ -161,10 +168,9 @@ const CLOCK_BREAK: f64 = 0.1;
 /// Put each packet at the time the board made it, on the host clock: its
 /// arrival jitters with the reads of the port, so the board's own stamps
 /// (`t_master_us`, 1 kHz) give the spacing, and a straight line fitted to
-/// `arrival - stamp` (offset and drift of the two clocks) the placement.
-/// The fit is refitted on the earlier half of the arrivals, since jitter
-/// only ever delays a packet. Stretches between board clock jumps are
-/// fitted apart.
+/// `arrival - stamp` (offset and drift of the two clocks, under the
+/// jitter, see [`fit_lower_line`]) the placement. Stretches between board
+/// clock jumps are fitted apart.
 fn place_on_host_clock(points: &mut [MasterPoint]) {
     let mut start = 0;
     while start < points.len() {
@@ -199,24 +205,28 @@ fn place_on_host_clock(points: &mut [MasterPoint]) {
     }
 }
 
-/// Least-squares line `y = a + b x`, refitted on the points at or below
-/// the first fit.
+/// Fraction of the arrivals taken as on time: the line is moved down to
+/// pass under all but these.
+const ON_TIME_QUANTILE: f64 = 0.05;
+
+/// Least-squares line `y = a + b x` (offset and drift), moved down to its
+/// [`ON_TIME_QUANTILE`] lowest residual: jitter only ever delays a packet,
+/// so the earliest arrivals are the ones on time.
 fn fit_lower_line(p: &[(f64, f64)]) -> Option<(f64, f64)> {
-    let fit = |p: &[(f64, f64)]| -> Option<(f64, f64)> {
-        let k = p.len() as f64;
-        if p.len() < 2 {
-            return p.first().map(|&(_, y)| (y, 0.0));
-        }
-        let mx = p.iter().map(|q| q.0).sum::<f64>() / k;
-        let my = p.iter().map(|q| q.1).sum::<f64>() / k;
-        let sxx: f64 = p.iter().map(|q| (q.0 - mx).powi(2)).sum();
-        let sxy: f64 = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
-        let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-        Some((my - b * mx, b))
-    };
-    let (a, b) = fit(p)?;
-    let lower: Vec<(f64, f64)> = p.iter().copied().filter(|&(x, y)| y <= a + b * x).collect();
-    fit(&lower).or(Some((a, b)))
+    let k = p.len() as f64;
+    if p.len() < 2 {
+        return p.first().map(|&(_, y)| (y, 0.0));
+    }
+    let mx = p.iter().map(|q| q.0).sum::<f64>() / k;
+    let my = p.iter().map(|q| q.1).sum::<f64>() / k;
+    let sxx: f64 = p.iter().map(|q| (q.0 - mx).powi(2)).sum();
+    let sxy: f64 = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    let a = my - b * mx;
+    let mut residual: Vec<f64> = p.iter().map(|&(x, y)| y - a - b * x).collect();
+    let i = ((residual.len() as f64 * ON_TIME_QUANTILE) as usize).min(residual.len() - 1);
+    residual.select_nth_unstable_by(i, f64::total_cmp);
+    Some((a + residual[i], b))
 }
 
 /// Board ticks, us: the master sends one task packet per tick.
@@ -551,4 +561,83 @@ fn trace(
         ..RunInfo::default()
     };
     Trace { info, samples }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A packet made at `t` s with board stamp `stamp_us`, arriving `late`
+    /// s after it.
+    fn point(t: f64, stamp_us: u32, late: f64) -> MasterPoint {
+        MasterPoint {
+            arrival: t + late,
+            t_master_us: stamp_us,
+            t: t + late,
+            x_task: 0.0,
+            f_task: 0.0,
+            x_m: t,
+            v_m: 0.0,
+            arch: Architecture::ModelMediated,
+            model: None,
+        }
+    }
+
+    /// Arrivals late by 0 to 2 ms (a fixed pseudo-random sequence), on a
+    /// host clock 5 s ahead of the board's and 50 ppm fast, with the board
+    /// stamp wrapping past `u32::MAX` and the board restarted half way
+    /// (its stamps from 0 again): every packet is placed within 0.15 ms of
+    /// when it was made, where the raw arrival is up to 2 ms off.
+    #[test]
+    fn packets_are_placed_within_0_15_ms_despite_jitter_drift_wrap_and_restart() {
+        let mut seed = 12345u32;
+        let mut jitter = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            f64::from(seed >> 8) / f64::from(1u32 << 24) * 2e-3
+        };
+        let mut pts = Vec::new();
+        let mut truth = Vec::new();
+        for k in 0..20_000u32 {
+            let board_s = f64::from(k) * 1e-3;
+            let host_s = 5.0 + board_s * (1.0 + 50e-6);
+            let stamp = if k < 10_000 {
+                (u32::MAX - 3_000_000).wrapping_add(k * 1000)
+            } else {
+                (k - 10_000) * 1000
+            };
+            pts.push(point(host_s, stamp, jitter()));
+            truth.push(host_s);
+        }
+        let raw_worst = pts
+            .iter()
+            .zip(&truth)
+            .map(|(p, t)| (p.arrival - t).abs())
+            .fold(0.0, f64::max);
+        place_on_host_clock(&mut pts);
+        let worst = pts
+            .iter()
+            .zip(&truth)
+            .map(|(p, t)| (p.t - t).abs())
+            .fold(0.0, f64::max);
+        assert!(raw_worst > 1.9e-3, "{raw_worst}");
+        assert!(worst < 0.15e-3, "placed {worst} s from the truth");
+    }
+
+    /// A gap of three ticks gets the two packets between, on the straight
+    /// line between its ends; a 10-tick outage stays a gap.
+    #[test]
+    fn short_gaps_are_filled_on_the_line_and_outages_are_not() {
+        let stamps = [0u32, 1000, 4000, 5000, 15_000];
+        let pts: Vec<MasterPoint> = stamps
+            .iter()
+            .map(|&s| point(f64::from(s) * 1e-6, s, 0.0))
+            .collect();
+        let (out, filled) = fill_gaps(pts);
+        assert_eq!(filled, 2);
+        let got: Vec<u32> = out.iter().map(|p| p.t_master_us).collect();
+        assert_eq!(got, [0, 1000, 2000, 3000, 4000, 5000, 15_000]);
+        for p in &out {
+            assert!((p.x_m - f64::from(p.t_master_us) * 1e-6).abs() < 1e-12);
+        }
+    }
 }
