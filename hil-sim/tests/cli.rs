@@ -149,3 +149,33 @@ fn paper_writes_summary_report_csvs_and_plots() {
     assert!(!o.status.success());
     assert!(text(&o.stderr).contains("fig2a"), "lists the known ids");
 }
+
+/// `hil-sim analyze --out` the folder of the log, whose `<id>.csv` would be
+/// the log itself, is refused and the log left as it was; `--help` says
+/// what it writes.
+#[test]
+fn analyze_never_overwrites_the_log_it_reads() {
+    let log = tmp("run.csv");
+    let bytes = format!(
+        "{}\n",
+        <host::log::LogRow as host::log::CsvRow>::csv_header()
+    );
+    std::fs::write(&log, &bytes).unwrap();
+    let dir = log.parent().unwrap();
+    let o = hil_sim(&[
+        "analyze",
+        log.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = text(&o.stderr);
+    assert!(e.contains("would overwrite the log"), "{e}");
+    assert_eq!(std::fs::read_to_string(&log).unwrap(), bytes);
+
+    let o = hil_sim(&["analyze", "--help"]);
+    let h = text(&o.stdout);
+    for word in ["metrics.json", "not_available", "master-site", "--config"] {
+        assert!(h.contains(word), "analyze --help lacks {word}: {h}");
+    }
+}

@@ -114,6 +114,7 @@ pub fn cli_main(a: AnalyzeArgs) -> Result<(), String> {
         )
     })?;
     let id = run_id(&a);
+    refuse_overwriting_inputs(&a, &id)?;
     let an = analyze(&a.logs, &cfg, &id)?;
     std::fs::create_dir_all(&a.out).map_err(|e| format!("creating {}: {e}", a.out.display()))?;
     let files = report::write_run(&a.out, &an.trace)?;
@@ -137,6 +138,33 @@ pub fn cli_main(a: AnalyzeArgs) -> Result<(), String> {
             "{}",
             report::metrics_text_except(&an.metrics, &an.not_available)
         );
+    }
+    Ok(())
+}
+
+/// An output file that is one of the logs read would destroy the run's
+/// data (say `hil-sim analyze run.csv --out .`, whose `<id>.csv` is
+/// `run.csv`): refused, naming both.
+fn refuse_overwriting_inputs(a: &AnalyzeArgs, id: &str) -> Result<(), String> {
+    let outputs = [
+        format!("{id}.csv"),
+        crate::plot::file_name(id),
+        "metrics.json".to_string(),
+        "report.md".to_string(),
+    ];
+    let dir = a.out.canonicalize().unwrap_or_else(|_| a.out.clone());
+    for log in &a.logs {
+        let Ok(input) = log.canonicalize() else {
+            continue;
+        };
+        if let Some(name) = outputs.iter().find(|o| dir.join(o) == input) {
+            return Err(format!(
+                "writing {name} into {} would overwrite the log {}; choose another --out \
+                 or --id",
+                a.out.display(),
+                log.display()
+            ));
+        }
     }
     Ok(())
 }
