@@ -27,8 +27,9 @@ pub struct AnalyzeArgs {
     /// for two sites also the `mmt-host master-site --log`, in either order.
     #[arg(value_name = "LOG.csv", required = true, num_args = 1..=2)]
     pub logs: Vec<PathBuf>,
-    /// Output directory (created if missing).
-    #[arg(long, value_name = "DIR", default_value = "out")]
+    /// Output directory (created if missing; the default keeps clear of
+    /// `hil-sim paper`'s report in out/).
+    #[arg(long, value_name = "DIR", default_value = "out/analyze")]
     pub out: PathBuf,
     /// The mmt-host configuration the run used (its t_fade, t_move, Kp_m
     /// and force limits are not in the logs); default: the built-in one.
