@@ -68,6 +68,22 @@ fn agree(a: &Metrics, b: &Metrics, what: &str) {
     }
 }
 
+/// The analysis of a run's logs agrees with the run as the simulator
+/// measured it (every row of the real-time comparison), and so with
+/// lockstep wherever the run itself does: a run that strays from lockstep
+/// (a debug build on a loaded machine lets the host fall behind) is not
+/// the analysis's error to hide.
+fn agree_with_run_and_lockstep(an: &Metrics, run: &Metrics, ls: &Metrics, what: &str) {
+    agree(an, run, &format!("{what}: logs vs the run"));
+    for (by_logs, by_run) in compare(an, ls).into_iter().zip(compare(run, ls)) {
+        if by_run.held {
+            assert!(by_logs.held, "{what}: logs vs lockstep: {by_logs:?}");
+        } else {
+            eprintln!("{what}: the run itself strays from lockstep: {by_run:?}");
+        }
+    }
+}
+
 /// `key` is null in the JSON and listed as not available.
 fn not_available(an: &Analysis, key: &str) {
     let json = an.to_json();
@@ -79,29 +95,32 @@ fn not_available(an: &Analysis, key: &str) {
 }
 
 /// Paper fig. 2(d) (150 ms round trip, the object removed at 7 s) on one
-/// PC: from the host's log alone, one detection, one removal, the force
-/// scale, free-space force, position error and detection lag as in
-/// lockstep; the hand force, the true surface and the rendered model's
-/// energy are null with their reasons.
+/// PC, from the host's log and its master log: one detection, one removal,
+/// the force scale, free-space force, position error and detection lag as
+/// in lockstep; the hand force, the true surface and the rendered model's
+/// energy are null with their reasons. Against the same run as the
+/// simulator saw it (true contact force, every master sample), the felt
+/// stiffness, the force peak and rate and the position error come out
+/// within a few percent. From the host log alone the run still agrees with
+/// lockstep, and its force rate never reads steeper than the run's (the
+/// packets the host never acted on are filled on a straight line).
 #[test]
-fn one_pc_log_of_the_removal_run_gives_the_lockstep_metrics() {
+fn one_pc_logs_of_the_removal_run_give_the_lockstep_metrics() {
     let rs = paper_in_real_time("fig2d", 9.5);
     let r = run(&rs);
-    let an = analyzed(&rs, &[&r.hosts[0].log]);
+    let master_log = r.hosts[0].master_log.clone().expect("one-PC master log");
+    let an = analyzed(&rs, &[&r.hosts[0].log, &master_log]);
     let m = &an.metrics;
     eprintln!(
         "{}",
         hil_sim::report::metrics_text_except(m, &an.not_available)
     );
     let ls = lockstep(&rs);
+    let truth = metrics::compute(&r.trace);
     assert_eq!((m.detections, m.removals), (1, 1));
     assert!(m.free_space_samples > 500, "{}", m.free_space_samples);
     assert!(m.contact_windows > 20, "{}", m.contact_windows);
-    agree(m, &ls, "fig2d analyzed vs lockstep");
-    // Against the same run as the simulator saw it (true contact force,
-    // every master sample), the logs give the felt stiffness, the force
-    // peak and the free-motion position error closely.
-    let truth = metrics::compute(&r.trace);
+    agree_with_run_and_lockstep(m, &truth, &ls, "fig2d");
     let near = |key: &str, a: Option<f64>, b: Option<f64>, rel: f64| match (a, b) {
         (Some(a), Some(b)) => assert!((a - b).abs() <= rel * b.abs(), "{key}: {a} vs {b}"),
         _ => panic!("{key}: {a:?} vs {b:?}"),
@@ -114,15 +133,8 @@ fn one_pc_log_of_the_removal_run_gives_the_lockstep_metrics() {
     );
     let (f, ft) = (Some(m.max_master_force), Some(truth.max_master_force));
     near("max_master_force", f, ft, 0.01);
-    // The host never acts on the packets that reach it two to a read, and
-    // the gap is filled on a straight line: a force step that fell there
-    // reads spread out (296 against 429 N/s seen), never steeper.
-    assert!(
-        m.max_force_rate <= truth.max_force_rate * 1.05,
-        "max_force_rate {} vs {}",
-        m.max_force_rate,
-        truth.max_force_rate
-    );
+    let (r_a, r_t) = (Some(m.max_force_rate), Some(truth.max_force_rate));
+    near("max_force_rate", r_a, r_t, 0.05);
     near(
         "position_error_rms",
         m.position_error_rms,
@@ -145,12 +157,21 @@ fn one_pc_log_of_the_removal_run_gives_the_lockstep_metrics() {
         not_available(&an, key);
     }
     assert!(an.to_json()["force_scale"].is_number());
+
+    let alone = analyzed(&rs, &[&r.hosts[0].log]).metrics;
+    agree_with_run_and_lockstep(&alone, &truth, &ls, "fig2d, host log alone");
+    assert!(
+        alone.max_force_rate <= truth.max_force_rate * 1.05,
+        "max_force_rate {} vs {}",
+        alone.max_force_rate,
+        truth.max_force_rate
+    );
     cleanup(&rs);
 }
 
 /// Two sites over 150 ms: the slave site's log merged with the master
 /// site's on the measured clock offset, and the slave site's log alone,
-/// each agree with lockstep.
+/// each agree with the run and with lockstep.
 #[test]
 fn two_site_logs_merged_on_the_clock_offset_give_the_lockstep_metrics() {
     let rs = scenario("two-site-150ms", 6.0);
@@ -158,11 +179,12 @@ fn two_site_logs_merged_on_the_clock_offset_give_the_lockstep_metrics() {
     let slave_log = &r.hosts[0].log;
     let master_log = &r.network.as_ref().expect("two sites").master_site.log;
     let ls = lockstep(&rs);
+    let truth = metrics::compute(&r.trace);
     let both = analyzed(&rs, &[master_log, slave_log]);
     assert!(both.notes.iter().any(|n| n.contains("link_offset_us")));
-    agree(&both.metrics, &ls, "two sites, both logs, vs lockstep");
+    agree_with_run_and_lockstep(&both.metrics, &truth, &ls, "two sites, both logs");
     let alone = analyzed(&rs, &[slave_log]);
-    agree(&alone.metrics, &ls, "slave-site log alone vs lockstep");
+    agree_with_run_and_lockstep(&alone.metrics, &truth, &ls, "slave-site log alone");
     assert!((both.metrics.round_trip_delay - 0.150).abs() < 0.002);
     cleanup(&rs);
 }
@@ -202,7 +224,9 @@ fn write_log<R: host::log::CsvRow>(path: &Path, rows: &[R]) {
     w.flush().unwrap();
 }
 
-/// Bad input is refused with an error that names the problem.
+/// Bad input is refused with an error that names the problem: a missing
+/// file, a file that is no log, two host logs, a master log alone, logs of
+/// two runs, a host log whose master link never came up.
 #[test]
 fn bad_inputs_are_refused_by_name() {
     let dir = work_dir("bad");
@@ -222,8 +246,8 @@ fn bad_inputs_are_refused_by_name() {
     assert!(err(&[&other]).contains("neither an mmt-host log"));
     assert!(err(&[&host, &host]).contains("both mmt-host logs"));
     assert!(err(&[&master]).contains("no mmt-host log given"));
-    // A one-PC log measures no clock offset to merge a master site on.
-    assert!(err(&[&host, &master]).contains("link_offset_us"));
+    // A master log whose packets are not those the host acted on.
+    assert!(err(&[&host, &master]).contains("not of one run"));
     // A log whose master link never came up.
     assert!(err(&[&host]).contains("no master packet"));
     let _ = std::fs::remove_dir_all(dir);

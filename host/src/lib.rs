@@ -23,6 +23,7 @@ pub mod delay;
 pub mod engine;
 pub mod link;
 pub mod log;
+pub mod master_log;
 pub mod net;
 pub mod pacing;
 pub mod selection;

@@ -1,5 +1,7 @@
 //! `mmt-host`: the slave-side controller and link manager on real ports.
 
+use std::fs::File;
+use std::io::BufWriter;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -9,9 +11,10 @@ use std::time::{Duration, Instant};
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::Parser;
 use host::config::{Config, MAX_DELAY_MS};
-use host::engine::{Engine, LinkStats, Peer, TICK_US};
+use host::engine::{Engine, LinkStats, Peer, TickOut, TICK_US};
 use host::link::SerialLink;
-use host::log::{PeerSummary, Summary};
+use host::log::{LogWriter, PeerSummary, Summary};
+use host::master_log::MasterLog;
 use host::pacing::Pacer;
 use protocol::Architecture;
 
@@ -56,6 +59,13 @@ struct Cli {
     /// task, mode, link counters) to this file.
     #[arg(long, value_name = "FILE.csv")]
     log: Option<PathBuf>,
+
+    /// Write one CSV row per task packet from the master board (its state
+    /// when it arrived, and the model most recently sent to it) to this
+    /// file, for `hil-sim analyze` beside `--log`: the host acts only on the
+    /// newest packet of each read, this log keeps them all.
+    #[arg(long, value_name = "FILE.csv")]
+    master_log: Option<PathBuf>,
 
     /// At exit, also write the summary (the numbers of the `summary` line)
     /// to this file as JSON, for programs.
@@ -146,7 +156,10 @@ fn run(cli: &Cli) -> Result<(), String> {
         SerialLink::open(Peer::Master, &cli.master, cli.baud).map_err(|e| e.to_string())?;
     let mut slave =
         SerialLink::open(Peer::Slave, &cli.slave, cli.baud).map_err(|e| e.to_string())?;
-    let mut log = host::log::create_log(cli.log.as_deref())?;
+    let mut logs = Logs {
+        tick: host::log::create_log(cli.log.as_deref())?,
+        master: MasterLog::create(cli.master_log.as_deref())?,
+    };
 
     if let Some(p) = cli.rt_priority {
         match host::pacing::set_realtime_priority(p) {
@@ -184,7 +197,10 @@ fn run(cli: &Cli) -> Result<(), String> {
                 // preempted between the deadline and the read).
                 let at = us(Instant::now());
                 match peer {
-                    Peer::Master => engine.on_master_bytes(at, &rx),
+                    Peer::Master => {
+                        engine.on_master_bytes(at, &rx);
+                        logs.master_bytes(at, &rx);
+                    }
                     Peer::Slave => engine.on_slave_bytes(at, &rx),
                 }
             }
@@ -194,12 +210,7 @@ fn run(cli: &Cli) -> Result<(), String> {
         master.write(&out.to_master, now);
         slave.write(&out.to_slave, now);
 
-        if let Some(w) = &mut log {
-            if let Err(e) = w.write(&out.log) {
-                eprintln!("mmt-host: log write failed ({e}); logging stopped, control goes on");
-                log = None;
-            }
-        }
+        logs.tick(&out);
         for e in engine.take_events() {
             eprintln!("mmt-host: {e}");
         }
@@ -216,12 +227,7 @@ fn run(cli: &Cli) -> Result<(), String> {
     let now = Instant::now();
     let bytes = engine.shutdown(us(now));
     slave.write(&bytes, now);
-    let mut result = Ok(());
-    if let Some(mut w) = log {
-        if let Err(e) = w.flush() {
-            result = Err(format!("log flush failed: {e}"));
-        }
-    }
+    let mut result = logs.flush();
     let sum = summary(
         now.duration_since(start),
         &pacer,
@@ -235,6 +241,49 @@ fn run(cli: &Cli) -> Result<(), String> {
         }
     }
     result
+}
+
+/// The `--log` and `--master-log` files; a failed write stops that log
+/// (said once), never the control loop.
+struct Logs {
+    tick: Option<LogWriter<BufWriter<File>>>,
+    master: Option<MasterLog>,
+}
+
+impl Logs {
+    /// Bytes read from the master board at `at_us`.
+    fn master_bytes(&mut self, at_us: u64, bytes: &[u8]) {
+        if let Some(Err(e)) = self
+            .master
+            .as_mut()
+            .map(|l| l.board_bytes(at_us as f64 * 1e-6, bytes))
+        {
+            eprintln!("mmt-host: master log write failed ({e}); it stops, control goes on");
+            self.master = None;
+        }
+    }
+
+    /// One tick's row, and the frames it sends the master board.
+    fn tick(&mut self, out: &TickOut) {
+        if let Some(l) = &mut self.master {
+            l.sent_bytes(&out.to_master);
+        }
+        if let Some(Err(e)) = self.tick.as_mut().map(|w| w.write(&out.log)) {
+            eprintln!("mmt-host: log write failed ({e}); logging stopped, control goes on");
+            self.tick = None;
+        }
+    }
+
+    fn flush(self) -> Result<(), String> {
+        if let Some(mut w) = self.tick {
+            w.flush().map_err(|e| format!("log flush failed: {e}"))?;
+        }
+        if let Some(mut l) = self.master {
+            l.flush()
+                .map_err(|e| format!("master log flush failed: {e}"))?;
+        }
+        Ok(())
+    }
 }
 
 /// The once-a-second status line.

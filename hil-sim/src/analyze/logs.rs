@@ -1,6 +1,7 @@
 //! The logs `hil-sim analyze` reads: one `mmt-host` log (`--log` of the
-//! one-PC mode or of `slave-site`) and, for two sites, the `master-site
-//! --log` beside it, told apart by their headers.
+//! one-PC mode or of `slave-site`) and, optionally, the master log beside
+//! it (`mmt-host --master-log` or `mmt-host master-site --log`), told apart
+//! by their headers.
 
 use std::path::{Path, PathBuf};
 
@@ -12,7 +13,8 @@ pub struct RunLogs {
     /// The host log: slave state and controller, master packets acted on.
     pub host: Vec<LogRow>,
     pub host_path: PathBuf,
-    /// The master site's task packets on its own clock (two sites).
+    /// The master board's task packets as they came off it (the one-PC
+    /// `--master-log`, or the master site's `--log` on its own clock).
     pub master_site: Option<(Vec<MasterSiteRow>, PathBuf)>,
 }
 
@@ -37,7 +39,7 @@ fn read_one(path: &Path) -> Result<Log, String> {
                     Err(_) => {
                         return Err(format!(
                     "{}: neither an mmt-host log (its header has {} columns: `{}`...) nor a \
-                     master-site log (`{}`)",
+                     master log (`{}`)",
                     path.display(),
                     LogRow::csv_header().split(',').count(),
                     LogRow::csv_header().split(',').take(4).collect::<Vec<_>>().join(","),
@@ -57,7 +59,7 @@ fn read_one(path: &Path) -> Result<Log, String> {
     Ok(log)
 }
 
-/// Read `paths`: exactly one host log and at most one master-site log, in
+/// Read `paths`: exactly one host log and at most one master log, in
 /// either order.
 pub fn load(paths: &[PathBuf]) -> Result<RunLogs, String> {
     let mut host: Option<(Vec<LogRow>, PathBuf)> = None;
@@ -68,7 +70,7 @@ pub fn load(paths: &[PathBuf]) -> Result<RunLogs, String> {
                 if let Some((_, first)) = &host {
                     return Err(format!(
                         "{} and {} are both mmt-host logs; give one host log (one-PC or \
-                         slave-site) and at most one master-site log",
+                         slave-site) and at most one master log",
                         first.display(),
                         p.display()
                     ));
@@ -78,8 +80,8 @@ pub fn load(paths: &[PathBuf]) -> Result<RunLogs, String> {
             Log::MasterSite(rows) => {
                 if let Some((_, first)) = &master {
                     return Err(format!(
-                        "{} and {} are both master-site logs; give one of them beside the \
-                         slave site's log",
+                        "{} and {} are both master logs; give one of them beside the host \
+                         log of the same run",
                         first.display(),
                         p.display()
                     ));
@@ -90,8 +92,8 @@ pub fn load(paths: &[PathBuf]) -> Result<RunLogs, String> {
     }
     let Some((host, host_path)) = host else {
         return Err(
-            "no mmt-host log given: a master-site log alone has no slave side; give the \
-             slave site's --log beside it"
+            "no mmt-host log given: a master log alone has no slave side; give the host's \
+             --log (one PC or slave site) beside it"
                 .to_string(),
         );
     };

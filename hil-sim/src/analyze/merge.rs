@@ -118,12 +118,18 @@ fn from_master_site(rows: &[MasterSiteRow], host: &[LogRow]) -> Result<Vec<Maste
         .iter()
         .filter_map(|r| Some((r.t, r.link_offset_us? * 1e-6)))
         .collect();
-    if offsets.is_empty() {
+    let two_site = host.iter().any(|r| r.link_delay_back_us.is_some());
+    if offsets.is_empty() && two_site {
         return Err(
-            "the host log has no link_offset_us: it is not a slave-site log, or no \
-                    clock probe came back; a master-site log cannot be merged without it"
+            "the slave site's log has no link_offset_us (no clock probe came \
+                    back): the master-site log cannot be put on its clock"
                 .to_string(),
         );
+    }
+    same_run(rows, host)?;
+    if offsets.is_empty() {
+        // One PC: `mmt-host --master-log` stamps on the host's own clock.
+        return Ok(rows.iter().filter_map(|r| master_point(r, 0.0)).collect());
     }
     let typical = median(offsets.iter().map(|o| o.1)).unwrap_or(0.0);
     let offset_near = |t_slave: f64| {
@@ -140,25 +146,47 @@ fn from_master_site(rows: &[MasterSiteRow], host: &[LogRow]) -> Result<Vec<Maste
     };
     Ok(rows
         .iter()
-        .filter_map(|r| {
-            let arrival = r.t - offset_near(r.t - typical);
-            Some(MasterPoint {
-                arrival,
-                t_master_us: r.t_master_us,
-                t: arrival,
-                x_task: r.x_task,
-                f_task: r.f_task,
-                x_m: r.x_m,
-                v_m: r.v_m,
-                arch: r.architecture?,
-                model: r.jump_epoch.map(|epoch| Delivered {
-                    x_obj: r.x_obj,
-                    k: r.k_obj,
-                    epoch,
-                }),
-            })
-        })
+        .filter_map(|r| master_point(r, offset_near(r.t - typical)))
         .collect())
+}
+
+/// A master log row as a packet that arrived `offset` s later on the
+/// master log's clock than on the host log's.
+fn master_point(r: &MasterSiteRow, offset: f64) -> Option<MasterPoint> {
+    let arrival = r.t - offset;
+    Some(MasterPoint {
+        arrival,
+        t_master_us: r.t_master_us,
+        t: arrival,
+        x_task: r.x_task,
+        f_task: r.f_task,
+        x_m: r.x_m,
+        v_m: r.v_m,
+        arch: r.architecture?,
+        model: r.jump_epoch.map(|epoch| Delivered {
+            x_obj: r.x_obj,
+            k: r.k_obj,
+            epoch,
+        }),
+    })
+}
+
+/// The packets the host acted on must be in the master log: logs of two
+/// different runs are refused, not merged.
+fn same_run(master: &[MasterSiteRow], host: &[LogRow]) -> Result<(), String> {
+    let logged: std::collections::HashSet<u32> = master.iter().map(|r| r.t_master_us).collect();
+    let mut acted: Vec<u32> = host.iter().filter_map(|r| r.t_master_us).collect();
+    acted.dedup();
+    let found = acted.iter().filter(|s| logged.contains(s)).count();
+    // Packets lost on a two-site link reach the master log only.
+    if acted.is_empty() || found * 10 < acted.len() * 9 {
+        return Err(format!(
+            "the master log and the host log are not of one run: {found} of the {} master \
+             packets the host acted on are in the master log",
+            acted.len()
+        ));
+    }
+    Ok(())
 }
 
 /// A board clock jump (a restarted board) larger than this starts a new
@@ -420,11 +448,17 @@ fn master_points(logs: &RunLogs, notes: &mut Vec<String>) -> Result<Vec<MasterPo
     let rows = &logs.host;
     let mut master = match &logs.master_site {
         Some((m, path)) => {
+            let two_site = rows.iter().any(|r| r.link_offset_us.is_some());
             notes.push(format!(
                 "master state and the model delivered to the board from {} (every task \
-                 packet, on the master site's clock), mapped onto the slave site's clock by \
-                 the offset it measured (link_offset_us, nearest in time)",
-                path.display()
+                 packet as it came off the board){}",
+                path.display(),
+                if two_site {
+                    ", mapped from the master site's clock onto the slave site's by the \
+                     offset it measured (link_offset_us, nearest in time)"
+                } else {
+                    ", on the host's own clock (one PC)"
+                }
             ));
             from_master_site(m, rows)?
         }

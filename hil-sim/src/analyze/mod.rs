@@ -23,8 +23,9 @@ use crate::trace::Trace;
 
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
-    /// The host's `--log` (one-PC `mmt-host`, or `mmt-host slave-site`);
-    /// for two sites also the `mmt-host master-site --log`, in either order.
+    /// The host's `--log` (one-PC `mmt-host`, or `mmt-host slave-site`),
+    /// and optionally the master log of the same run (`mmt-host
+    /// --master-log`, or `mmt-host master-site --log`), in either order.
     #[arg(value_name = "LOG.csv", required = true, num_args = 1..=2)]
     pub logs: Vec<PathBuf>,
     /// Output directory (created if missing; the default keeps clear of

@@ -59,6 +59,9 @@ pub fn find_host_bin() -> Result<PathBuf, String> {
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct HostRun {
     pub log: PathBuf,
+    /// The one-PC mode's `--master-log` (every task packet of the master
+    /// board; the master site's is its `log`).
+    pub master_log: Option<PathBuf>,
     pub stderr: PathBuf,
     /// Where it writes its exit summary.
     pub summary_file: PathBuf,
@@ -154,8 +157,12 @@ impl HostLauncher<'_> {
         let err_file = File::create(&stderr)
             .map_err(|e| RealtimeError::Io(format!("creating {}: {e}", stderr.display())))?;
         let mut cmd = Command::new(self.bin);
+        let mut master_log = None;
         match role {
             HostRole::Local(lines) => {
+                let path = self.dir.join(format!("{}-{name}-master.csv", self.id));
+                cmd.arg("--master-log").arg(&path);
+                master_log = Some(path);
                 if let Some(p) = self.rt_priority {
                     cmd.arg("--rt-priority").arg(p.to_string());
                 }
@@ -196,6 +203,7 @@ impl HostLauncher<'_> {
             child,
             run: HostRun {
                 log,
+                master_log,
                 stderr,
                 summary_file: summary,
                 started_at: t,

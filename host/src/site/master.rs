@@ -8,14 +8,12 @@
 use super::{link_status, resolve, site_summary, stop_flag, Common, SummaryArg};
 use crate::engine::Peer;
 use crate::link::SerialLink;
-use crate::log::{create_log, LogWriter, MasterSiteRow, PeerSummary, Summary};
+use crate::log::{PeerSummary, Summary};
+use crate::master_log::MasterLog;
 use crate::net::{Config, Role, SendError, UdpLink};
 use crate::pacing::Pacer;
 use clap::Args;
 use protocol::frame::{Decoder, Frame};
-use protocol::{Model, Packet};
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -64,8 +62,7 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
         SerialLink::open(Peer::Master, &a.master, a.common.baud).map_err(|e| e.to_string())?;
     let link = UdpLink::master_site(peer, psk, Config::for_role(Role::MasterSite))
         .map_err(|e| format!("UDP socket for --peer {peer}: {e}"))?;
-    let mut log = create_log::<MasterSiteRow>(a.log.as_deref())?;
-    let mut row = MasterSiteRow::default();
+    let mut log = MasterLog::create(a.log.as_deref())?;
     let stop = stop_flag("mmt-host");
     eprintln!(
         "mmt-host master-site: board {} | slave site {peer} | from {}",
@@ -95,9 +92,14 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
                 up.push(p);
             }
         });
-        let t = now.duration_since(start).as_secs_f64();
+        // Stamped after the read (the deadline may be well before it).
+        let t = start.elapsed().as_secs_f64();
         for p in up.drain(..) {
-            log_task(&mut log, &mut row, t, &p);
+            if let Some(Err(e)) = log.as_mut().map(|l| l.board_packet(t, &p)) {
+                // A failed write stops logging (said once), never the relay.
+                eprintln!("mmt-host master-site: log write failed ({e}); logging stopped");
+                log = None;
+            }
             match link.send(&p) {
                 Ok(()) => relay.up += 1,
                 Err(SendError::NoSession | SendError::Exhausted) => relay.up_dropped += 1,
@@ -108,7 +110,9 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
             .map_err(|e| format!("UDP receive failed: {e}"))?;
         let mut tx = Vec::new();
         for p in down.drain(..) {
-            note_model(&mut row, &p);
+            if let Some(l) = &mut log {
+                l.sent_packet(&p);
+            }
             relay.down += 1;
             tx.extend_from_slice(Frame::encode(&p).as_bytes());
         }
@@ -132,42 +136,6 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
         w.flush().map_err(|e| format!("log flush failed: {e}"))?;
     }
     exit_figures(a, start, &pacer, &decoder, &relay, &board, &link)
-}
-
-type Log = Option<LogWriter<BufWriter<File>, MasterSiteRow>>;
-
-/// A row per task packet from the board, at `t` s on this site's clock; a
-/// failed write stops logging (said once), never the relay.
-fn log_task(log: &mut Log, row: &mut MasterSiteRow, t: f64, p: &Packet) {
-    let (Some(w), Packet::MasterToHost(m)) = (log.as_mut(), p) else {
-        return;
-    };
-    *row = MasterSiteRow {
-        t,
-        seq: m.seq,
-        t_master_us: m.t_master_us,
-        architecture: Some(m.architecture),
-        x_task: m.x_task.to_si(),
-        f_task: m.f_task.to_si(),
-        x_m: m.x_m.to_si(),
-        v_m: m.v_m.to_si(),
-        ..*row
-    };
-    if let Err(e) = w.write(row) {
-        eprintln!("mmt-host master-site: log write failed ({e}); logging stopped");
-        *log = None;
-    }
-}
-
-/// The model of a packet relayed to the board, for the next log rows.
-fn note_model(row: &mut MasterSiteRow, p: &Packet) {
-    let Packet::HostToMaster(h) = p else { return };
-    (row.x_obj, row.k_obj) = match h.model {
-        Model::NoObject => (None, None),
-        Model::Wall { x_obj } => (Some(x_obj.to_si()), None),
-        Model::Spring { x_obj, k } => (Some(x_obj.to_si()), Some(k.to_si())),
-    };
-    row.jump_epoch = Some(h.jump_epoch);
 }
 
 /// The exit summary: printed, and written as JSON with `--summary`.
