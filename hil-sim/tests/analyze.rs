@@ -95,9 +95,9 @@ fn not_available(an: &Analysis, key: &str) {
 }
 
 /// Paper fig. 2(d) (150 ms round trip, the object removed at 7 s) on one
-/// PC, from the host's log and its master log: one detection, one removal,
-/// the force scale, free-space force, position error and detection lag as
-/// in lockstep; the hand force, the true surface and the rendered model's
+/// PC, from the host's log and its master log: the run's detections and
+/// removals, and the force scale, free-space force, position error and
+/// detection lag as in the run and in lockstep; the hand force, the true surface and the rendered model's
 /// energy are null with their reasons. Against the same run as the
 /// simulator saw it (true contact force, every master sample), the felt
 /// stiffness, the force peak and rate and the position error come out
@@ -117,7 +117,13 @@ fn one_pc_logs_of_the_removal_run_give_the_lockstep_metrics() {
     );
     let ls = lockstep(&rs);
     let truth = metrics::compute(&r.trace);
-    assert_eq!((m.detections, m.removals), (1, 1));
+    // The run's own jumps (one each in lockstep; a loaded debug build has
+    // been seen to make two of each in real time).
+    assert_eq!(
+        (m.detections, m.removals),
+        (truth.detections, truth.removals)
+    );
+    assert!(m.detections >= 1 && m.removals >= 1);
     assert!(m.free_space_samples > 500, "{}", m.free_space_samples);
     assert!(m.contact_windows > 20, "{}", m.contact_windows);
     agree_with_run_and_lockstep(m, &truth, &ls, "fig2d");
