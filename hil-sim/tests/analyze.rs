@@ -14,7 +14,7 @@ use hil_sim::realtime::cli::lockstep_scenario;
 use hil_sim::realtime::{compare, run_realtime, RealtimeOptions, RealtimeRun, RealtimeScenario};
 use hil_sim::runner::run_lockstep;
 use hil_sim::scenario::Scenario;
-use host::log::{LogRow, LogWriter, MasterSiteRow};
+use host::log::{LogRow, LogWriter, MasterLogRow};
 
 mod common;
 use common::{host_bin, scenario};
@@ -242,7 +242,7 @@ fn bad_inputs_are_refused_by_name() {
     let master = dir.join("master.csv");
     let other = dir.join("other.csv");
     write_log(&host, &[LogRow::default(), LogRow::default()]);
-    write_log(&master, &[MasterSiteRow::default()]);
+    write_log(&master, &[MasterLogRow::default()]);
     std::fs::write(&other, "a,b\n1,2\n").unwrap();
     let err = |paths: &[&Path]| {
         let v: Vec<PathBuf> = paths.iter().map(|p| p.to_path_buf()).collect();

@@ -8,7 +8,7 @@ use hil_sim::analyze::logs::RunLogs;
 use hil_sim::analyze::merge::merge;
 use hil_sim::metrics;
 use host::config::Config;
-use host::log::{LogRow, MasterSiteRow};
+use host::log::{LogRow, MasterLogRow};
 use host::slave::Mode;
 use proptest::prelude::*;
 use protocol::Architecture;
@@ -83,9 +83,9 @@ fn host_row(k: usize, d: &Damage, two_site: bool, stamp: u32) -> LogRow {
     }
 }
 
-fn master_row(k: usize, d: &Damage, stamp: u32) -> MasterSiteRow {
+fn master_row(k: usize, d: &Damage, stamp: u32) -> MasterLogRow {
     let [x, v, f, x_obj, _] = d.values;
-    MasterSiteRow {
+    MasterLogRow {
         t: k as f64 * 1e-3 - if d.t_back { 0.5 } else { 0.0 },
         t_master_us: stamp,
         architecture: Some(Architecture::ALL[d.arch]),
@@ -95,7 +95,7 @@ fn master_row(k: usize, d: &Damage, stamp: u32) -> MasterSiteRow {
         v_m: v.unwrap_or(0.0),
         x_obj,
         jump_epoch: Some((k / 500) as u8),
-        ..MasterSiteRow::default()
+        ..MasterLogRow::default()
     }
 }
 

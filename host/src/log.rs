@@ -86,13 +86,15 @@ pub struct LogRow {
     pub link_jitter_us: Option<f64>,
 }
 
-/// One board packet relayed by `mmt-host master-site --log`: the master's
-/// state when it left the haptic device, on the master site's clock (the
+/// One task packet of the master board in the master log
+/// ([`crate::master_log`]: `mmt-host --master-log`, or `mmt-host
+/// master-site --log`): the master's state when it came off the haptic
+/// device, on the clock of the PC that wrote it (at the master site, the
 /// clock whose offset the slave site logs as `link_offset_us`), and the
-/// newest model relayed to the board by then. SI units.
+/// newest model sent to the board by then. SI units.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct MasterSiteRow {
-    /// Master site clock when the packet came off the board, s.
+pub struct MasterLogRow {
+    /// Clock of the writing PC when the packet came off the board, s.
     pub t: f64,
     pub seq: u16,
     /// The board's own clock stamp, us (wraps).
@@ -103,9 +105,9 @@ pub struct MasterSiteRow {
     pub f_task: f64,
     pub x_m: f64,
     pub v_m: f64,
-    /// Newest model relayed to the board: `x_obj` m (`None` = no object),
+    /// Newest model sent to the board: `x_obj` m (`None` = no object),
     /// spring stiffness N/m (`None` = a wall), jump epoch (`None` = no
-    /// model relayed yet).
+    /// model sent yet).
     pub x_obj: Option<f64>,
     pub k_obj: Option<f64>,
     pub jump_epoch: Option<u8>,
@@ -130,7 +132,7 @@ pub trait CsvRow: Serialize + DeserializeOwned + Default {
 }
 
 impl CsvRow for LogRow {}
-impl CsvRow for MasterSiteRow {}
+impl CsvRow for MasterLogRow {}
 
 /// `None` = empty, else the architecture's name.
 mod arch_name {
@@ -194,6 +196,20 @@ pub mod bit {
             1 => Ok(true),
             v => Err(D::Error::custom(format!("`{v}` is not 0 or 1"))),
         }
+    }
+}
+
+/// Run one write of an optional log; a failure stops that log, said once
+/// on stderr as `who: what write failed (...)`, never the loop around it.
+pub fn write_or_stop<L>(
+    log: &mut Option<L>,
+    who: &str,
+    what: &str,
+    write: impl FnOnce(&mut L) -> io::Result<()>,
+) {
+    if let Some(Err(e)) = log.as_mut().map(write) {
+        eprintln!("{who}: {what} write failed ({e}); it stops, control goes on");
+        *log = None;
     }
 }
 
@@ -526,8 +542,8 @@ mod tests {
     #[test]
     fn a_master_site_row_reads_back_and_names_its_architecture() {
         let rows = [
-            MasterSiteRow::default(),
-            MasterSiteRow {
+            MasterLogRow::default(),
+            MasterLogRow {
                 t: 1.25,
                 seq: 65535,
                 t_master_us: u32::MAX,
@@ -536,7 +552,7 @@ mod tests {
                 x_obj: Some(0.0123),
                 k_obj: Some(200.0),
                 jump_epoch: Some(255),
-                ..MasterSiteRow::default()
+                ..MasterLogRow::default()
             },
         ];
         let path = std::env::temp_dir().join(format!("host-master-log-{}.csv", std::process::id()));
@@ -548,10 +564,10 @@ mod tests {
         drop(w);
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.lines().nth(2).unwrap().contains(",model-mediated,"));
-        assert_eq!(read_rows::<MasterSiteRow>(&path).unwrap(), rows);
+        assert_eq!(read_rows::<MasterLogRow>(&path).unwrap(), rows);
         // A host log is not a master-site log: the error names the file.
         std::fs::write(&path, LogRow::csv_header() + "\n1,2\n").unwrap();
-        let err = read_rows::<MasterSiteRow>(&path).unwrap_err();
+        let err = read_rows::<MasterLogRow>(&path).unwrap_err();
         assert!(err.contains("host-master-log"), "{err}");
         let _ = std::fs::remove_file(path);
     }

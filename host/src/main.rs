@@ -13,7 +13,7 @@ use clap::Parser;
 use host::config::{Config, MAX_DELAY_MS};
 use host::engine::{Engine, LinkStats, Peer, TickOut, TICK_US};
 use host::link::SerialLink;
-use host::log::{LogWriter, PeerSummary, Summary};
+use host::log::{write_or_stop, LogWriter, PeerSummary, Summary};
 use host::master_log::MasterLog;
 use host::pacing::Pacer;
 use protocol::Architecture;
@@ -253,14 +253,9 @@ struct Logs {
 impl Logs {
     /// Bytes read from the master board at `at_us`.
     fn master_bytes(&mut self, at_us: u64, bytes: &[u8]) {
-        if let Some(Err(e)) = self
-            .master
-            .as_mut()
-            .map(|l| l.board_bytes(at_us as f64 * 1e-6, bytes))
-        {
-            eprintln!("mmt-host: master log write failed ({e}); it stops, control goes on");
-            self.master = None;
-        }
+        write_or_stop(&mut self.master, "mmt-host", "master log", |l| {
+            l.board_bytes(at_us as f64 * 1e-6, bytes)
+        });
     }
 
     /// One tick's row, and the frames it sends the master board.
@@ -268,10 +263,7 @@ impl Logs {
         if let Some(l) = &mut self.master {
             l.sent_bytes(&out.to_master);
         }
-        if let Some(Err(e)) = self.tick.as_mut().map(|w| w.write(&out.log)) {
-            eprintln!("mmt-host: log write failed ({e}); logging stopped, control goes on");
-            self.tick = None;
-        }
+        write_or_stop(&mut self.tick, "mmt-host", "log", |w| w.write(&out.log));
     }
 
     fn flush(self) -> Result<(), String> {

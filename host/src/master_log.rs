@@ -1,4 +1,4 @@
-//! The master log: one [`MasterSiteRow`] per task packet that comes off the
+//! The master log: one [`MasterLogRow`] per task packet that comes off the
 //! master board, with the model most recently sent to it. Written next to
 //! the haptic device (`mmt-host master-site --log`) or by the one-PC mode
 //! (`mmt-host --master-log`); `hil-sim analyze` merges it with the host
@@ -12,26 +12,30 @@ use std::path::Path;
 use protocol::frame::Decoder;
 use protocol::{Model, Packet};
 
-use crate::log::{create_log, LogWriter, MasterSiteRow};
+use crate::log::{create_log, LogWriter, MasterLogRow};
 
 pub struct MasterLog {
-    w: LogWriter<BufWriter<File>, MasterSiteRow>,
-    row: MasterSiteRow,
+    w: LogWriter<BufWriter<File>, MasterLogRow>,
+    row: MasterLogRow,
     /// Framed bytes from and to the board, for the one-PC mode, which
     /// hands the engine bytes rather than packets.
     from_board: Decoder,
     to_board: Decoder,
+    /// Packets of the bytes at hand, kept between calls (no allocation per
+    /// tick).
+    packets: Vec<Packet>,
 }
 
 impl MasterLog {
     /// `None` without a path; an error naming the file if it cannot be
     /// created.
     pub fn create(path: Option<&Path>) -> Result<Option<Self>, String> {
-        Ok(create_log::<MasterSiteRow>(path)?.map(|w| Self {
+        Ok(create_log::<MasterLogRow>(path)?.map(|w| Self {
             w,
-            row: MasterSiteRow::default(),
+            row: MasterLogRow::default(),
             from_board: Decoder::new(),
             to_board: Decoder::new(),
+            packets: Vec::new(),
         }))
     }
 
@@ -41,7 +45,7 @@ impl MasterLog {
         let Packet::MasterToHost(m) = p else {
             return Ok(());
         };
-        self.row = MasterSiteRow {
+        self.row = MasterLogRow {
             t,
             seq: m.seq,
             t_master_us: m.t_master_us,
@@ -68,18 +72,23 @@ impl MasterLog {
 
     /// Framed bytes read from the board at `t` s.
     pub fn board_bytes(&mut self, t: f64, bytes: &[u8]) -> io::Result<()> {
-        let mut packets = Vec::new();
+        let mut packets = std::mem::take(&mut self.packets);
         self.from_board.feed(bytes, |r| packets.extend(r.ok()));
-        packets.iter().try_for_each(|p| self.board_packet(t, p))
+        let written = packets.iter().try_for_each(|p| self.board_packet(t, p));
+        packets.clear();
+        self.packets = packets;
+        written
     }
 
     /// Framed bytes written to the board.
     pub fn sent_bytes(&mut self, bytes: &[u8]) {
-        let mut packets = Vec::new();
+        let mut packets = std::mem::take(&mut self.packets);
         self.to_board.feed(bytes, |r| packets.extend(r.ok()));
         for p in &packets {
             self.sent_packet(p);
         }
+        packets.clear();
+        self.packets = packets;
     }
 
     pub fn flush(&mut self) -> io::Result<()> {

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use host::log::{read_rows, CsvRow, LogRow, MasterSiteRow};
+use host::log::{read_rows, CsvRow, LogRow, MasterLogRow};
 
 /// The logs of one real run.
 #[derive(Debug, Clone)]
@@ -15,12 +15,12 @@ pub struct RunLogs {
     pub host_path: PathBuf,
     /// The master board's task packets as they came off it (the one-PC
     /// `--master-log`, or the master site's `--log` on its own clock).
-    pub master_site: Option<(Vec<MasterSiteRow>, PathBuf)>,
+    pub master_site: Option<(Vec<MasterLogRow>, PathBuf)>,
 }
 
 enum Log {
     Host(Vec<LogRow>),
-    MasterSite(Vec<MasterSiteRow>),
+    MasterSite(Vec<MasterLogRow>),
 }
 
 /// Read one file as whichever of the two logs its header names.
@@ -33,7 +33,7 @@ fn read_one(path: &Path) -> Result<Log, String> {
         match host {
             Ok(rows) => Log::Host(rows),
             Err(host_err) => {
-                match read_rows::<MasterSiteRow>(path) {
+                match read_rows::<MasterLogRow>(path) {
                     Ok(rows) => Log::MasterSite(rows),
                     Err(_) if !host_err.contains("not this kind of log") => return Err(host_err),
                     Err(_) => {
@@ -43,7 +43,7 @@ fn read_one(path: &Path) -> Result<Log, String> {
                     path.display(),
                     LogRow::csv_header().split(',').count(),
                     LogRow::csv_header().split(',').take(4).collect::<Vec<_>>().join(","),
-                    MasterSiteRow::csv_header()
+                    MasterLogRow::csv_header()
                 ))
                     }
                 }
@@ -63,7 +63,7 @@ fn read_one(path: &Path) -> Result<Log, String> {
 /// either order.
 pub fn load(paths: &[PathBuf]) -> Result<RunLogs, String> {
     let mut host: Option<(Vec<LogRow>, PathBuf)> = None;
-    let mut master: Option<(Vec<MasterSiteRow>, PathBuf)> = None;
+    let mut master: Option<(Vec<MasterLogRow>, PathBuf)> = None;
     for p in paths {
         match read_one(p)? {
             Log::Host(rows) => {

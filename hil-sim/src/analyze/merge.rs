@@ -18,7 +18,7 @@
 //! zero-order hold; the lockstep trace samples both at one instant).
 
 use host::config::Config;
-use host::log::{LogRow, MasterSiteRow};
+use host::log::{LogRow, MasterLogRow};
 use host::slave::Mode;
 use protocol::Architecture;
 
@@ -113,7 +113,7 @@ fn from_host_log(rows: &[LogRow]) -> Vec<MasterPoint> {
 /// Master states from the master site's log, its clock mapped onto the
 /// slave site's by the offset measured nearest in time; an error when the
 /// slave site's log has none.
-fn from_master_site(rows: &[MasterSiteRow], host: &[LogRow]) -> Result<Vec<MasterPoint>, String> {
+fn from_master_site(rows: &[MasterLogRow], host: &[LogRow]) -> Result<Vec<MasterPoint>, String> {
     let offsets: Vec<(f64, f64)> = host
         .iter()
         .filter_map(|r| Some((r.t, r.link_offset_us? * 1e-6)))
@@ -152,7 +152,7 @@ fn from_master_site(rows: &[MasterSiteRow], host: &[LogRow]) -> Result<Vec<Maste
 
 /// A master log row as a packet that arrived `offset` s later on the
 /// master log's clock than on the host log's.
-fn master_point(r: &MasterSiteRow, offset: f64) -> Option<MasterPoint> {
+fn master_point(r: &MasterLogRow, offset: f64) -> Option<MasterPoint> {
     let arrival = r.t - offset;
     Some(MasterPoint {
         arrival,
@@ -173,7 +173,7 @@ fn master_point(r: &MasterSiteRow, offset: f64) -> Option<MasterPoint> {
 
 /// The packets the host acted on must be in the master log: logs of two
 /// different runs are refused, not merged.
-fn same_run(master: &[MasterSiteRow], host: &[LogRow]) -> Result<(), String> {
+fn same_run(master: &[MasterLogRow], host: &[LogRow]) -> Result<(), String> {
     let logged: std::collections::HashSet<u32> = master.iter().map(|r| r.t_master_us).collect();
     let mut acted: Vec<u32> = host.iter().filter_map(|r| r.t_master_us).collect();
     acted.dedup();

@@ -8,7 +8,7 @@
 use super::{link_status, resolve, site_summary, stop_flag, Common, SummaryArg};
 use crate::engine::Peer;
 use crate::link::SerialLink;
-use crate::log::{PeerSummary, Summary};
+use crate::log::{write_or_stop, PeerSummary, Summary};
 use crate::master_log::MasterLog;
 use crate::net::{Config, Role, SendError, UdpLink};
 use crate::pacing::Pacer;
@@ -95,11 +95,9 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
         // Stamped after the read (the deadline may be well before it).
         let t = start.elapsed().as_secs_f64();
         for p in up.drain(..) {
-            if let Some(Err(e)) = log.as_mut().map(|l| l.board_packet(t, &p)) {
-                // A failed write stops logging (said once), never the relay.
-                eprintln!("mmt-host master-site: log write failed ({e}); logging stopped");
-                log = None;
-            }
+            write_or_stop(&mut log, "mmt-host master-site", "log", |l| {
+                l.board_packet(t, &p)
+            });
             match link.send(&p) {
                 Ok(()) => relay.up += 1,
                 Err(SendError::NoSession | SendError::Exhausted) => relay.up_dropped += 1,

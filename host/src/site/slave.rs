@@ -10,7 +10,7 @@ use super::{link_status, resolve, site_summary, stop_flag, Common, LinkLog, Summ
 use crate::config::Config;
 use crate::engine::{Engine, Peer, TICK_US};
 use crate::link::SerialLink;
-use crate::log::{create_log, LogRow, LogWriter, PeerSummary, Summary};
+use crate::log::{create_log, write_or_stop, LogRow, LogWriter, PeerSummary, Summary};
 use crate::net::{self, Role, UdpLink};
 use crate::pacing::Pacer;
 use clap::Args;
@@ -153,9 +153,9 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
 /// One log row with the link's clock estimate; a failed write stops
 /// logging (said once), never the control loop.
 fn write_log(log: &mut Option<LogWriter<BufWriter<File>>>, mut row: LogRow, link: &UdpLink) {
-    let Some(w) = log else {
+    if log.is_none() {
         return;
-    };
+    }
     if let Some(e) = link.endpoint().clock() {
         row.link_offset_us = Some(e.offset_us);
         row.link_round_trip_us = Some(e.round_trip_us);
@@ -163,10 +163,7 @@ fn write_log(log: &mut Option<LogWriter<BufWriter<File>>>, mut row: LogRow, link
         row.link_delay_back_us = Some(e.delay_back_us);
         row.link_jitter_us = Some(e.jitter_us);
     }
-    if let Err(e) = w.write(&row) {
-        eprintln!("mmt-host slave-site: log write failed ({e}); logging stopped");
-        *log = None;
-    }
+    write_or_stop(log, "mmt-host slave-site", "log", |w| w.write(&row));
 }
 
 /// The `--summary` JSON: the one-PC figures (the master peer being the
