@@ -516,17 +516,19 @@ fn stiffness_after(s: &[Sample], contact: &[bool], after: f64) -> Option<f64> {
 
 /// Median spacing of the samples, s (1 ms if there are too few).
 fn sample_period(s: &[Sample]) -> f64 {
-    let mut d: Vec<f64> = s
-        .windows(2)
-        .map(|w| w[1].t - w[0].t)
-        .filter(|d| d.is_finite() && *d > 0.0)
-        .collect();
-    if d.is_empty() {
-        return 1e-3;
+    median(s.windows(2).map(|w| w[1].t - w[0].t).filter(|d| *d > 0.0)).unwrap_or(1e-3)
+}
+
+/// Median of the finite values (the upper one of an even count); None
+/// without any.
+pub fn median(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
     }
-    let mid = d.len() / 2;
-    d.select_nth_unstable_by(mid, f64::total_cmp);
-    d[mid]
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(v[mid])
 }
 
 /// Per sample, the time from the latest contact transition at or before it

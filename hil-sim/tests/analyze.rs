@@ -232,7 +232,8 @@ fn write_log<R: host::log::CsvRow>(path: &Path, rows: &[R]) {
 
 /// Bad input is refused with an error that names the problem: a missing
 /// file, a file that is no log, two host logs, a master log alone, logs of
-/// two runs, a host log whose master link never came up.
+/// two runs, a host log whose master link never came up, logs on two
+/// clocks with no offset between them.
 #[test]
 fn bad_inputs_are_refused_by_name() {
     let dir = work_dir("bad");
@@ -256,5 +257,32 @@ fn bad_inputs_are_refused_by_name() {
     assert!(err(&[&host, &master]).contains("not of one run"));
     // A log whose master link never came up.
     assert!(err(&[&host]).contains("no master packet"));
+    // The packets match but the clocks do not: a slave site's log from
+    // before any clock probe came back (no link_offset_us), beside the
+    // master site's log, 3 s apart. Without an offset they cannot merge.
+    let stamps = 0..50u32;
+    let host_rows: Vec<LogRow> = stamps
+        .clone()
+        .map(|k| LogRow {
+            t: 1.0 + f64::from(k) * 1e-3,
+            master_age_us: Some(0),
+            t_master_us: Some(k * 1000),
+            ..LogRow::default()
+        })
+        .collect();
+    let master_rows: Vec<MasterLogRow> = stamps
+        .map(|k| MasterLogRow {
+            t: 4.0 + f64::from(k) * 1e-3,
+            t_master_us: k * 1000,
+            ..MasterLogRow::default()
+        })
+        .collect();
+    write_log(&host, &host_rows);
+    write_log(&master, &master_rows);
+    let e = err(&[&host, &master]);
+    assert!(
+        e.contains("clock is not the host's") && e.contains("3000.0 ms"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -134,7 +134,7 @@ proptest! {
         let logs = RunLogs {
             host,
             host_path: "host.csv".into(),
-            master_site: with_master_log.then(|| (master, "master.csv".into())),
+            master: with_master_log.then(|| (master, "master.csv".into())),
         };
         match merge(&logs, &Config::default(), "props") {
             Ok(m) => {

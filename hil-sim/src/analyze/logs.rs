@@ -15,7 +15,7 @@ pub struct RunLogs {
     pub host_path: PathBuf,
     /// The master board's task packets as they came off it (the one-PC
     /// `--master-log`, or the master site's `--log` on its own clock).
-    pub master_site: Option<(Vec<MasterLogRow>, PathBuf)>,
+    pub master: Option<(Vec<MasterLogRow>, PathBuf)>,
 }
 
 enum Log {
@@ -100,6 +100,6 @@ pub fn load(paths: &[PathBuf]) -> Result<RunLogs, String> {
     Ok(RunLogs {
         host,
         host_path,
-        master_site: master,
+        master,
     })
 }

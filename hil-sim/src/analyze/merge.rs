@@ -23,7 +23,7 @@ use host::slave::Mode;
 use protocol::Architecture;
 
 use super::logs::RunLogs;
-use crate::metrics::Input;
+use crate::metrics::{median, Input};
 use crate::rig::JumpLog;
 use crate::trace::{RunInfo, Sample, Trace};
 
@@ -64,6 +64,13 @@ pub struct Merged {
     pub notes: Vec<String>,
 }
 
+/// Whether a host log is a slave site's with a clock estimate: the slave
+/// site fills its five link columns together, from one estimate, once a
+/// probe came back.
+fn has_link_clock(rows: &[LogRow]) -> bool {
+    rows.iter().any(|r| r.link_offset_us.is_some())
+}
+
 /// Master states from the host log's own columns, one per packet acted on,
 /// arrival on the host clock less the link's measured delay (two sites).
 fn from_host_log(rows: &[LogRow]) -> Vec<MasterPoint> {
@@ -72,7 +79,7 @@ fn from_host_log(rows: &[LogRow]) -> Vec<MasterPoint> {
     // A slave site's rows before its first clock probe came back have no
     // link delay to take off: left out rather than placed up to one
     // one-way delay late.
-    let two_site = rows.iter().any(|r| r.link_delay_back_us.is_some());
+    let two_site = has_link_clock(rows);
     for r in rows
         .iter()
         .filter(|r| !two_site || r.link_delay_back_us.is_some())
@@ -110,25 +117,17 @@ fn from_host_log(rows: &[LogRow]) -> Vec<MasterPoint> {
     out
 }
 
-/// Master states from the master site's log, its clock mapped onto the
-/// slave site's by the offset measured nearest in time; an error when the
-/// slave site's log has none.
-fn from_master_site(rows: &[MasterLogRow], host: &[LogRow]) -> Result<Vec<MasterPoint>, String> {
+/// Master states from the master log: on the host's own clock (one PC),
+/// or from the master site's clock mapped onto the slave site's by the
+/// offset measured nearest in time.
+fn from_master_log(rows: &[MasterLogRow], host: &[LogRow]) -> Result<Vec<MasterPoint>, String> {
+    same_run(rows, host)?;
     let offsets: Vec<(f64, f64)> = host
         .iter()
         .filter_map(|r| Some((r.t, r.link_offset_us? * 1e-6)))
         .collect();
-    let two_site = host.iter().any(|r| r.link_delay_back_us.is_some());
-    if offsets.is_empty() && two_site {
-        return Err(
-            "the slave site's log has no link_offset_us (no clock probe came \
-                    back): the master-site log cannot be put on its clock"
-                .to_string(),
-        );
-    }
-    same_run(rows, host)?;
     if offsets.is_empty() {
-        // One PC: `mmt-host --master-log` stamps on the host's own clock.
+        same_clock(rows, host)?;
         return Ok(rows.iter().filter_map(|r| master_point(r, 0.0)).collect());
     }
     let typical = median(offsets.iter().map(|o| o.1)).unwrap_or(0.0);
@@ -170,6 +169,36 @@ fn master_point(r: &MasterLogRow, offset: f64) -> Option<MasterPoint> {
         }),
     })
 }
+
+/// A host log without a link clock is on the master log's clock only if
+/// it is the one-PC host's: there both stamp a packet's arrival on one
+/// clock, and the host's arrival (`t - master_age_us`) is the master log's
+/// `t` to within a tick. A slave site's log from before any probe came
+/// back has no offset to cross the two sites' clocks with: refused.
+fn same_clock(master: &[MasterLogRow], host: &[LogRow]) -> Result<(), String> {
+    let logged: std::collections::HashMap<u32, f64> =
+        master.iter().map(|r| (r.t_master_us, r.t)).collect();
+    let apart = median(host.iter().filter_map(|r| {
+        let at = r.t - r.master_age_us? as f64 * 1e-6;
+        Some((at - logged.get(&r.t_master_us?)?).abs())
+    }));
+    match apart {
+        Some(d) if d <= SAME_CLOCK => Ok(()),
+        _ => Err(format!(
+            "the host log has no link_offset_us, yet the master log's clock is not the \
+             host's (arrivals {} apart): a slave site's log whose clock probe never came \
+             back cannot be merged with the master site's",
+            apart.map_or("not comparable".to_string(), |d| format!(
+                "{:.1} ms",
+                d * 1e3
+            ))
+        )),
+    }
+}
+
+/// Largest median gap between the host's arrival of a packet and the
+/// master log's, on one PC, s: both are read after the same port read.
+const SAME_CLOCK: f64 = 2e-3;
 
 /// The packets the host acted on must be in the master log: logs of two
 /// different runs are refused, not merged.
@@ -415,17 +444,6 @@ fn samples(
     (out, skipped)
 }
 
-/// Median of the finite values.
-fn median(v: impl Iterator<Item = f64>) -> Option<f64> {
-    let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return None;
-    }
-    let mid = v.len() / 2;
-    v.select_nth_unstable_by(mid, f64::total_cmp);
-    Some(v[mid])
-}
-
 /// The one-way delays of the run, s: master to slave side (the packet's
 /// age plus the link's) and back (the host's round trip plus the link's,
 /// less the way up).
@@ -444,11 +462,15 @@ fn delays(rows: &[LogRow]) -> (f64, f64) {
 
 /// The master's packets from the master site's log, or else from the
 /// host log, placed on the host clock, with the model delivered to it.
-fn master_points(logs: &RunLogs, notes: &mut Vec<String>) -> Result<Vec<MasterPoint>, String> {
+fn master_points(
+    logs: &RunLogs,
+    down: f64,
+    notes: &mut Vec<String>,
+) -> Result<Vec<MasterPoint>, String> {
     let rows = &logs.host;
-    let mut master = match &logs.master_site {
+    let two_site = has_link_clock(rows);
+    let mut master = match &logs.master {
         Some((m, path)) => {
-            let two_site = rows.iter().any(|r| r.link_offset_us.is_some());
             notes.push(format!(
                 "master state and the model delivered to the board from {} (every task \
                  packet as it came off the board){}",
@@ -460,10 +482,9 @@ fn master_points(logs: &RunLogs, notes: &mut Vec<String>) -> Result<Vec<MasterPo
                     ", on the host's own clock (one PC)"
                 }
             ));
-            from_master_site(m, rows)?
+            from_master_log(m, rows)?
         }
         None => {
-            let two_site = rows.iter().any(|r| r.link_delay_back_us.is_some());
             notes.push(format!(
                 "master state from the packets {} acted on, put back at their arrival \
                  (master_age_us earlier{}); the model delivered to the board is the slave's, \
@@ -489,8 +510,8 @@ fn master_points(logs: &RunLogs, notes: &mut Vec<String>) -> Result<Vec<MasterPo
         ));
     }
     master.sort_by(|a, b| a.t.total_cmp(&b.t));
-    if logs.master_site.is_none() {
-        deliver_from_host(&mut master, rows, delays(rows).1);
+    if logs.master.is_none() {
+        deliver_from_host(&mut master, rows, down);
     }
     notes.push(
         "each sample is one master packet, at the time the board made it: the board's own \
@@ -507,7 +528,8 @@ fn master_points(logs: &RunLogs, notes: &mut Vec<String>) -> Result<Vec<MasterPo
 pub fn merge(logs: &RunLogs, cfg: &Config, id: &str) -> Result<Merged, String> {
     let rows = &logs.host;
     let mut notes = Vec::new();
-    let master = master_points(logs, &mut notes)?;
+    let (up, down) = delays(rows);
+    let master = master_points(logs, down, &mut notes)?;
     let arch = architecture(&master).ok_or_else(|| {
         format!(
             "{}: no master packet in the logs (the master link was never up)",
@@ -536,7 +558,7 @@ pub fn merge(logs: &RunLogs, cfg: &Config, id: &str) -> Result<Merged, String> {
          delivered, t_fade after a removal (paper 4.2)"
             .to_string(),
     );
-    let trace = trace(id, arch, rows, samples, cfg);
+    let trace = trace(id, arch, (up, down), rows, samples, cfg);
     let mut missing = vec![
         Input::HandForce,
         Input::TrueSurface,
@@ -560,11 +582,11 @@ pub fn merge(logs: &RunLogs, cfg: &Config, id: &str) -> Result<Merged, String> {
 fn trace(
     id: &str,
     arch: Architecture,
+    (up, down): (f64, f64),
     rows: &[LogRow],
     samples: Vec<Sample>,
     cfg: &Config,
 ) -> Trace {
-    let (up, down) = delays(rows);
     let mut jumps = JumpLog::default();
     for s in &samples {
         jumps.record(s);

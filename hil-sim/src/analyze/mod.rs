@@ -72,12 +72,6 @@ impl Analysis {
         }
         v
     }
-
-    /// The value of metric `key` in [`Self::to_json`] (`None` when not
-    /// available or without samples).
-    pub fn get(&self, key: &str) -> Option<serde_json::Value> {
-        self.to_json().get(key).filter(|v| !v.is_null()).cloned()
-    }
 }
 
 /// Analyze the logs at `paths` of a run made with host configuration
