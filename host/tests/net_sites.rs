@@ -9,11 +9,11 @@ use std::collections::HashMap;
 use std::io::{Read, Write};
 use std::os::fd::{AsRawFd, FromRawFd, IntoRawFd, OwnedFd};
 use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Output};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::{self, JoinHandle};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use protocol::frame::{Decoder, Frame};
 use protocol::{
@@ -23,9 +23,8 @@ use protocol::{
 use serialport::{SerialPort, TTYPort};
 
 mod common;
-use common::num;
+use common::{num, start_host, wait_host, BIN};
 
-const BIN: &str = env!("CARGO_BIN_EXE_mmt-host");
 static PTY: Mutex<()> = Mutex::new(());
 
 struct Board {
@@ -122,28 +121,6 @@ impl Board {
     }
 }
 
-fn start(args: &[&str]) -> Child {
-    Command::new(BIN)
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start mmt-host")
-}
-
-fn wait(mut child: Child, limit: Duration) -> Output {
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!("did not stop:\n{}", String::from_utf8_lossy(&out.stderr));
-        }
-        thread::sleep(Duration::from_millis(10));
-    }
-    child.wait_with_output().unwrap()
-}
-
 fn summary(stderr: &str, role: &str) -> HashMap<String, String> {
     common::summary_line(stderr, &format!("mmt-host {role}: summary "))
 }
@@ -180,7 +157,7 @@ fn two_sites(
         spawn_board(DeviceKind::Slave),
     );
     let listen = format!("127.0.0.1:{}", free_port());
-    let s = start(&[
+    let s = start_host(&[
         "slave-site",
         "--slave",
         &sb.path,
@@ -193,7 +170,7 @@ fn two_sites(
         "--link-log",
         link_log,
     ]);
-    let m = start(&[
+    let m = start_host(&[
         "master-site",
         "--master",
         &mb.path,
@@ -205,8 +182,8 @@ fn two_sites(
         "3",
     ]);
     let (mo, so) = (
-        wait(m, Duration::from_secs(20)),
-        wait(s, Duration::from_secs(20)),
+        wait_host(m, Duration::from_secs(20)),
+        wait_host(s, Duration::from_secs(20)),
     );
     let (mrx, srx) = (mb.finish(), sb.finish());
     assert!(so.status.success() && mo.status.success());

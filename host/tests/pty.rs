@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use std::io::{Read, Write};
 use std::os::fd::{AsRawFd, FromRawFd, IntoRawFd, OwnedFd};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::{self, JoinHandle};
@@ -26,11 +26,9 @@ use protocol::{
 use serialport::{SerialPort, TTYPort};
 
 mod common;
-use common::num;
+use common::{num, start_host, wait_host, BIN};
 
 static PTY: Mutex<()> = Mutex::new(());
-
-const BIN: &str = env!("CARGO_BIN_EXE_mmt-host");
 
 /// Garbage written between two frames: a broken COBS group, a run of
 /// junk, and a periodic frame with one data byte changed (bad CRC). Each
@@ -232,32 +230,6 @@ fn run_board(
         }
     }
     log
-}
-
-fn start_host(args: &[&str]) -> Child {
-    Command::new(BIN)
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start mmt-host")
-}
-
-/// Wait for the host to exit by itself (or kill it after `limit`).
-fn wait_host(mut child: Child, limit: Duration) -> Output {
-    let t0 = Instant::now();
-    while child.try_wait().expect("wait").is_none() {
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            let out = child.wait_with_output().expect("output");
-            panic!(
-                "mmt-host did not stop within {limit:?}:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        thread::sleep(Duration::from_millis(10));
-    }
-    child.wait_with_output().expect("output")
 }
 
 /// The `key=value` pairs of the host's summary line.

@@ -1,6 +1,39 @@
 //! Helpers shared by the test binaries that run `mmt-host` as a process.
 
 use std::collections::HashMap;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// The `mmt-host` binary of this build.
+pub const BIN: &str = env!("CARGO_BIN_EXE_mmt-host");
+
+/// Start `mmt-host` with `args`, stderr captured.
+pub fn start_host(args: &[&str]) -> Child {
+    Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start mmt-host")
+}
+
+/// Wait for the host to exit by itself (or kill it after `limit` and fail
+/// with its stderr).
+pub fn wait_host(mut child: Child, limit: Duration) -> Output {
+    let t0 = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("output");
+            panic!(
+                "mmt-host did not stop within {limit:?}:\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().expect("output")
+}
 
 /// The `key=value` pairs of the summary line `mmt-host` (or one of its
 /// roles) prints on stderr at exit; `prefix` starts that line.
