@@ -179,7 +179,14 @@ pub struct Board<K: Kinematics, E, M, S> {
     motors: M,
     serial: S,
     decoder: Decoder,
+    /// Received bytes on their way to the decoder, and the outgoing frame:
+    /// kept here rather than zeroed on the stack every tick.
+    rx_chunk: [u8; RX_CHUNK],
+    tx_frame: [u8; MAX_FRAME],
 }
+
+/// Serial bytes read at a time.
+const RX_CHUNK: usize = 32;
 
 impl<K, E, P, D, S> Board<K, E, PwmDirMotors<P, D>, S>
 where
@@ -212,6 +219,8 @@ impl<K: Kinematics, E, M, S> Board<K, E, M, S> {
             motors,
             serial,
             decoder: Decoder::new(),
+            rx_chunk: [0; RX_CHUNK],
+            tx_frame: [0; MAX_FRAME],
         }
     }
 }
@@ -235,7 +244,7 @@ where
                 return Err(BoardError::Encoder(e));
             }
         };
-        let mut buf = [0u8; 32];
+        let buf = &mut self.rx_chunk;
         let mut taken = 0;
         while taken < MAX_RX_BYTES_PER_TICK
             && self.serial.read_ready().map_err(BoardError::Serial)?
@@ -262,8 +271,7 @@ where
             .map_err(BoardError::Motor)?;
         if let Some(p) = out.tx {
             // Encoded in place: no copy of a returned frame array.
-            let mut frame = [0u8; MAX_FRAME];
-            if let Ok(f) = encode(&p, &mut frame) {
+            if let Ok(f) = encode(&p, &mut self.tx_frame) {
                 self.serial.write_all(f).map_err(BoardError::Serial)?;
             }
         }

@@ -111,14 +111,31 @@ impl<const N: usize> Fifo<N> {
     /// buffer drops the rest).
     pub fn push(&mut self, bytes: &[u8]) -> usize {
         if self.end + bytes.len() > N && self.start > 0 {
-            self.buf.copy_within(self.start..self.end, 0);
-            self.end -= self.start;
-            self.start = 0;
+            self.compact();
         }
         let n = bytes.len().min(N - self.end);
         self.buf[self.end..self.end + n].copy_from_slice(&bytes[..n]);
         self.end += n;
         n
+    }
+
+    /// Moves the waiting bytes to the front, in chunks of `start` bytes:
+    /// each chunk's source lies past its destination and past every chunk
+    /// copied before it, so non-overlapping copies suffice (`copy_within`
+    /// would link a 1.5 KB `memmove` into a board image).
+    #[cold]
+    #[inline(never)]
+    fn compact(&mut self) {
+        let (shift, len) = (self.start, self.len());
+        let mut done = 0;
+        while done < len {
+            let n = shift.min(len - done);
+            let (dst, src) = self.buf.split_at_mut(done + shift);
+            dst[done..done + n].copy_from_slice(&src[..n]);
+            done += n;
+        }
+        self.start = 0;
+        self.end = len;
     }
 
     /// Moves up to `out.len()` bytes out; returns how many.

@@ -3,33 +3,30 @@
 
 use cortex_m_semihosting::{debug, hio};
 
-const CAP: usize = 200;
-
-/// A line assembled on the stack, then written in one semihosting call.
+/// A line written to the host's stdout piece by piece (one semihosting
+/// call each), so no line buffer is zeroed or copied.
 pub struct Line {
-    buf: [u8; CAP],
-    len: usize,
+    out: Option<hio::HostStream>,
 }
 
 impl Line {
-    pub const fn new() -> Self {
+    pub fn new() -> Self {
         Self {
-            buf: [0; CAP],
-            len: 0,
-        }
-    }
-
-    fn byte(&mut self, b: u8) {
-        if self.len < CAP {
-            self.buf[self.len] = b;
-            self.len += 1;
+            out: hio::hstdout().ok(),
         }
     }
 
     #[inline(never)]
-    pub fn str(&mut self, s: &str) -> &mut Self {
-        s.bytes().for_each(|b| self.byte(b));
+    fn bytes(&mut self, b: &[u8]) -> &mut Self {
+        if let Some(out) = &mut self.out {
+            // Nowhere left to report a failed write to.
+            let _ = out.write_all(b);
+        }
         self
+    }
+
+    pub fn str(&mut self, s: &str) -> &mut Self {
+        self.bytes(s.as_bytes())
     }
 
     #[inline(never)]
@@ -40,7 +37,7 @@ impl Line {
             p *= 10;
         }
         while p > 0 {
-            self.byte(b'0' + (v / p % 10) as u8);
+            self.bytes(&[b'0' + (v / p % 10) as u8]);
             p /= 10;
         }
         self
@@ -49,22 +46,18 @@ impl Line {
     #[inline(never)]
     pub fn i32(&mut self, v: i32) -> &mut Self {
         if v < 0 {
-            self.byte(b'-');
+            self.str("-");
         }
         self.u32(v.unsigned_abs())
     }
 
-    /// Writes the line plus a newline to the host's stdout.
+    /// Ends the line.
     #[inline(never)]
     pub fn print(&mut self) {
-        self.byte(b'\n');
-        if let Ok(mut out) = hio::hstdout() {
-            // Nowhere left to report a failed write to.
-            let _ = out.write_all(&self.buf[..self.len]);
-        }
+        self.str("\n");
     }
 
-    /// Prints the line and leaves QEMU with a non-zero status.
+    /// Ends the line and leaves QEMU with a non-zero status.
     #[inline(never)]
     pub fn fail(&mut self) -> ! {
         self.print();

@@ -443,7 +443,9 @@ struct Sim {
     /// `F_task` the master sent at the end of the wall phase, mN.
     wall_f_task_mn: i32,
     /// The newest frame the host sent (for the `sections` profile).
+    #[cfg(feature = "sections")]
     last_frame: [u8; MAX_FRAME],
+    #[cfg(feature = "sections")]
     last_frame_len: usize,
 }
 
@@ -462,7 +464,9 @@ impl Sim {
             wall: WALL_UM as f32 * 1e-6,
             session_tick: None,
             wall_f_task_mn: 0,
+            #[cfg(feature = "sections")]
             last_frame: [0; MAX_FRAME],
+            #[cfg(feature = "sections")]
             last_frame_len: 0,
         }
     }
@@ -501,8 +505,11 @@ impl Sim {
                     .u32(k)
                     .fail();
             }
-            self.last_frame_len = f.len();
-            self.last_frame[..f.len()].copy_from_slice(f);
+            #[cfg(feature = "sections")]
+            {
+                self.last_frame_len = f.len();
+                self.last_frame[..f.len()].copy_from_slice(f);
+            }
         }
     }
 
@@ -591,6 +598,30 @@ fn run(
     cost.outcome()
 }
 
+/// The board under test, for the default configuration. Its state lives in
+/// .bss like on a real board, so the static RAM figure covers it; it is
+/// built in a frame of its own, which keeps `main`'s frame small (short
+/// stack-relative instructions). The configuration is a constant here, so
+/// its SI -> fixed-point conversions fold at compile time.
+#[inline(never)]
+fn master_board() -> &'static mut MasterBoard {
+    let cfg = &BoardConfig::default();
+    let board = cortex_m::singleton!(
+        : MasterBoard = Board::from_config(
+            cfg,
+            Phantom::new(cfg),
+            EmulatedEncoders::default(),
+            [EmulatedPwm::new(MAX_DUTY); 3],
+            Default::default(),
+            Serial::new(),
+        )
+    );
+    let Some(board) = board else {
+        failure("board already constructed").fail()
+    };
+    board
+}
+
 #[entry]
 fn main() -> ! {
     image::paint_stack();
@@ -608,21 +639,7 @@ fn main() -> ! {
     }
 
     let cfg = BoardConfig::default();
-    // The board state lives in .bss like on a real board, so the static
-    // RAM figure covers it.
-    let Some(board) = cortex_m::singleton!(
-        : MasterBoard = Board::from_config(
-            &cfg,
-            Phantom::new(&cfg),
-            EmulatedEncoders::default(),
-            [EmulatedPwm::new(MAX_DUTY); 3],
-            Default::default(),
-            Serial::new(),
-        )
-    ) else {
-        failure("board already constructed").fail()
-    };
-
+    let board = master_board();
     let o = run(board, &cfg, &mut cp.SYST);
     // Static RAM plus the deepest stack the run reached (painted stack).
     let ram = image::static_ram_bytes() + image::stack_peak_bytes();

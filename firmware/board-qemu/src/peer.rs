@@ -57,20 +57,24 @@ impl Peer {
     /// Takes the bytes the master sent during this period.
     #[inline(never)]
     pub fn receive(&mut self, bytes: &[u8]) {
-        // The same chunked decoding as the board's (`Decoder::feed`).
-        self.decoder.feed(bytes, |r| match r {
-            Ok(Packet::HelloAck(a)) => self.ack = Some(a),
-            Ok(Packet::MasterToHost(m)) => {
-                if let Some(prev) = self.last_master {
-                    if m.seq != prev.seq.wrapping_add(1) {
-                        self.seq_gaps += 1;
+        // Byte by byte: the board's chunked `Decoder::feed` is the one on
+        // the measured path; a second chunked copy would only add flash.
+        for &b in bytes {
+            match self.decoder.push(b) {
+                None => {}
+                Some(Ok(Packet::HelloAck(a))) => self.ack = Some(a),
+                Some(Ok(Packet::MasterToHost(m))) => {
+                    if let Some(prev) = self.last_master {
+                        if m.seq != prev.seq.wrapping_add(1) {
+                            self.seq_gaps += 1;
+                        }
                     }
+                    self.last_master = Some(m);
+                    self.master_packets += 1;
                 }
-                self.last_master = Some(m);
-                self.master_packets += 1;
+                Some(_) => self.unexpected += 1,
             }
-            _ => self.unexpected += 1,
-        });
+        }
     }
 
     /// The frame to send to the master at `now_us`, if any.

@@ -335,6 +335,8 @@ impl<K: Kinematics> MasterCore<K> {
         self.slave = SlaveState::at(self.x_m_nm());
     }
 
+    #[cold]
+    #[inline(never)]
     fn enter_safe(&mut self, now_us: u32, got: u16) {
         self.session.enter_safe(now_us);
         self.centering.stop();
@@ -345,6 +347,8 @@ impl<K: Kinematics> MasterCore<K> {
         self.out.status(StatusCode::VersionMismatch, got as u32);
     }
 
+    #[cold]
+    #[inline(never)]
     fn open_session(&mut self, now_us: u32, arch: Architecture, p: &MasterParams) {
         let params = SessionParams::from_hello(arch, p, self.board_f_max_un);
         // Whatever was commanded fades out over the new t_fade.

@@ -63,8 +63,12 @@ impl Outgoing {
     pub fn pop_event(&mut self) -> Option<Packet> {
         // Usually empty: skip moving the 4 slots.
         self.events[0].as_ref()?;
-        let p = self.events[0].take();
-        self.events.rotate_left(1);
+        let p = self.events[0];
+        // Slot by slot: `rotate_left` would link a 1.5 KB `memmove`.
+        self.events[0] = self.events[1];
+        self.events[1] = self.events[2];
+        self.events[2] = self.events[3];
+        self.events[3] = None;
         p
     }
 
