@@ -11,7 +11,6 @@
 //! joint's positive direction (the direction of increasing encoder counts).
 
 use crate::config::BoardConfig;
-use crate::emulated::{EmulatedPin, EmulatedPwm};
 use crate::kinematics::Kinematics;
 use crate::master::{MasterCore, TickInput};
 use embedded_hal::digital::OutputPin;
@@ -127,19 +126,6 @@ impl<P: SetDutyCycle, D: OutputPin> MotorDrive for PwmDirMotors<P, D> {
             self.pwm[j].set_duty_cycle(duty).map_err(MotorError::Pwm)?;
         }
         Ok(())
-    }
-}
-
-impl PwmDirMotors<EmulatedPwm, EmulatedPin> {
-    /// Torques the emulated motors produce now, uNm ([`duty_to_torque`] of
-    /// each channel): what a simulator applies to its plant.
-    pub fn torques_unm(&self) -> [i32; 3] {
-        let mut t = [0; 3];
-        for (j, tj) in t.iter_mut().enumerate() {
-            let (pwm, dir) = (&self.pwm[j], &self.dir[j]);
-            *tj = duty_to_torque(pwm.duty, pwm.max, dir.high, self.limit[j]);
-        }
-        t
     }
 }
 

@@ -1,15 +1,16 @@
 //! In-memory peripherals behind the traits [`crate::Board`] is generic
 //! over: the encoders, PWM channels, direction pins and serial port a
-//! simulator or a bench test sets and reads instead of a HAL. Used by
-//! hil-sim's emulated master board, the QEMU self-test in `board-qemu` and
-//! the firmware's board tests.
+//! simulator or a bench test sets and reads instead of a HAL. Test doubles,
+//! compiled only with the `emulated` feature (which hil-sim, the QEMU
+//! self-test in `board-qemu` and the firmware's own tests enable), so a
+//! board build never carries them.
 
 use ::core::convert::Infallible;
 use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
 use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
 use embedded_io::{ErrorKind, ErrorType as IoErrorType, Read, ReadReady, Write};
 
-use crate::board::Encoders;
+use crate::board::{duty_to_torque, Encoders, PwmDirMotors};
 
 /// Joint encoders whose counts the simulator sets before every tick.
 #[derive(Debug, Clone, Copy, Default)]
@@ -73,6 +74,20 @@ impl OutputPin for EmulatedPin {
     fn set_high(&mut self) -> Result<(), Infallible> {
         self.high = true;
         Ok(())
+    }
+}
+
+impl PwmDirMotors<EmulatedPwm, EmulatedPin> {
+    /// Torques the emulated motors produce now, uNm ([`duty_to_torque`] of
+    /// each channel): what a simulator applies to its plant.
+    pub fn torques_unm(&self) -> [i32; 3] {
+        let (pwm, dir) = self.channels();
+        let limit = self.torque_limits_unm();
+        let mut t = [0; 3];
+        for (j, tj) in t.iter_mut().enumerate() {
+            *tj = duty_to_torque(pwm[j].duty, pwm[j].max, dir[j].high, limit[j]);
+        }
+        t
     }
 }
 

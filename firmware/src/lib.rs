@@ -11,8 +11,8 @@
 //!   safety; one module per part of the tick.
 //! - [`board`]: [`board::Board`] and the hardware traits.
 //! - [`fixed`]: the integer formats and helpers the tick uses.
-//! - [`emulated`]: in-memory encoders, PWM channels and pins for
-//!   simulators and bench tests.
+//! - `emulated` (feature `emulated`): in-memory encoders, PWM channels,
+//!   pins and serial port for simulators and tests.
 //! - Glue for real boards (DESIGN.md section 13): [`counts`] (16-bit
 //!   encoder timers extended to `i32`), [`motor_signs`], [`estop`] (the
 //!   emergency stop), [`serial_queue`] (UART interrupt -> tick bytes).
@@ -43,6 +43,7 @@
 pub mod board;
 pub mod config;
 pub mod counts;
+#[cfg(feature = "emulated")]
 pub mod emulated;
 pub mod estop;
 pub mod fixed;

@@ -9,7 +9,6 @@
 //!   side of the host link: it answers `Hello`, applies each
 //!   `SlaveCommand.force` to the arm and sends a `SlaveState` every tick.
 
-use firmware::board::duty_to_torque;
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm, MemSerial};
 use firmware::{Board, BoardConfig, MasterCore, Phantom, PwmDirMotors};
 use protocol::frame::{Decoder, Frame};
@@ -33,11 +32,6 @@ pub type SimMotors = PwmDirMotors<EmulatedPwm, EmulatedPin>;
 /// The real firmware board on emulated hardware.
 pub type SimMasterBoard = Board<Phantom, EmulatedEncoders, SimMotors, SimSerial>;
 
-/// Full-duty torque of each joint, uNm (what the firmware core also uses).
-pub fn torque_limits_unm(cfg: &BoardConfig) -> [u32; 3] {
-    cfg.torque_limits_unm()
-}
-
 /// The firmware's board with the PHANToM kinematics of `cfg`.
 pub fn master_board(cfg: &BoardConfig) -> SimMasterBoard {
     let core = MasterCore::new(cfg, Phantom::new(cfg));
@@ -54,15 +48,10 @@ pub fn master_board(cfg: &BoardConfig) -> SimMasterBoard {
     )
 }
 
-/// Joint torques (Nm) the emulated motors produce now: the inverse of the
-/// firmware's duty mapping (`firmware::board` module docs).
-pub fn motor_torques(board: &mut SimMasterBoard, limits_unm: [u32; 3]) -> [f64; 3] {
-    let (pwm, dir) = board.motors_mut().channels();
-    let mut tau = [0.0; 3];
-    for j in 0..3 {
-        tau[j] = duty_to_torque(pwm[j].duty, pwm[j].max, dir[j].high, limits_unm[j]) as f64 * 1e-6;
-    }
-    tau
+/// Joint torques (Nm) the emulated motors produce now: the firmware's own
+/// inverse of its duty mapping (`firmware::board` module docs).
+pub fn motor_torques(board: &mut SimMasterBoard) -> [f64; 3] {
+    board.motors_mut().torques_unm().map(|t| t as f64 * 1e-6)
 }
 
 /// Identity the emulated slave board reports.
@@ -250,11 +239,10 @@ mod tests {
     #[test]
     fn emulated_motors_invert_the_firmware_duty_mapping() {
         let cfg = BoardConfig::default();
-        let limits = torque_limits_unm(&cfg);
         let mut board = master_board(&cfg);
         let want = [1_234_567, -2_000_000, 10];
         firmware::MotorDrive::set_torques(board.motors_mut(), want).expect("infallible");
-        let got = motor_torques(&mut board, limits);
+        let got = motor_torques(&mut board);
         // One duty step of 3 Nm / 4200 is 714 uNm.
         for j in 0..3 {
             assert!(

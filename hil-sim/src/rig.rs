@@ -9,7 +9,7 @@
 use firmware::master::Telemetry;
 use firmware::BoardConfig;
 
-use crate::boards::{master_board, motor_torques, torque_limits_unm, SimMasterBoard, SlaveBoard};
+use crate::boards::{master_board, motor_torques, SimMasterBoard, SlaveBoard};
 use crate::plant::{Environment, Hand, MasterDevice, OutOfWorkspace, Rail, SlaveArm};
 use crate::runner::SimError;
 use crate::scenario::Scenario;
@@ -20,7 +20,6 @@ pub struct Rig {
     pub hand: Hand,
     pub master: MasterDevice,
     pub board: SimMasterBoard,
-    limits_unm: [u32; 3],
     pub arm: SlaveArm,
     pub slave_board: SlaveBoard,
     pub env: Environment,
@@ -50,7 +49,6 @@ impl Rig {
             hand,
             master,
             board: master_board(bcfg),
-            limits_unm: torque_limits_unm(bcfg),
             arm: SlaveArm::new(s.slave, s.seed),
             slave_board: SlaveBoard::new(s.slave.command_timeout),
             env: Environment::new(&s.environment),
@@ -67,8 +65,7 @@ impl Rig {
         self.board.serial_mut().rx.push(rx);
         // The emulated parts are infallible.
         let _ = self.board.tick(now_us as u32);
-        self.master
-            .set_torques(motor_torques(&mut self.board, self.limits_unm));
+        self.master.set_torques(motor_torques(&mut self.board));
         let serial = self.board.serial_mut();
         let tx = serial.tx.as_slice().to_vec();
         serial.tx.clear();
