@@ -1,5 +1,5 @@
 //! Board configuration in SI units, converted to the tick's integer units
-//! once, by the methods below (DESIGN.md section 6), when
+//! once, by the methods below, when
 //! [`crate::master::MasterCore::new`], [`crate::kinematics::Phantom::new`]
 //! and [`crate::board::PwmDirMotors::from_config`] build the board.
 
@@ -27,13 +27,13 @@ impl Axis {
 
 /// Encoder resolution of the default device, counts per joint revolution
 /// after gearing. The tip moves at most `(l1 + l2) * 2 pi / 2^21` = 0.84 um
-/// per count at full reach (0.28 m), which meets the 1 um resolution of
-/// DESIGN.md section 6 in every pose.
+/// per count at full reach (0.28 m): better than the 1 um position
+/// resolution the tick works to, in every pose.
 pub const DEFAULT_COUNTS_PER_REV: u32 = 1 << 21;
 
 /// Everything the master board needs that does not come from the host.
 ///
-/// `Default` is the documented PHANToM-style device of DESIGN.md section 6:
+/// `Default` is the PHANToM-style device of [`crate::kinematics::Phantom`]:
 /// `l1 = l2 = 0.14 m`, `2^21` counts/rev on every joint, home pose
 /// `q = [0, 0, 0]` (upper arm horizontal, forearm hanging down, tip at
 /// `(l1, 0, -l2)`), where the Jacobian is diagonal: joint 1 moves the tip

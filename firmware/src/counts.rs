@@ -1,6 +1,6 @@
 //! 16-bit hardware encoder counters extended to the `i32` joint counts the
-//! core expects (DESIGN.md section 13: timers in encoder mode wrap at
-//! 2^16 between ticks on a fast joint).
+//! core expects (timers in encoder mode are 16 bits wide on many MCUs and
+//! can wrap between ticks on a fast joint).
 //!
 //! Each read takes the signed 16-bit difference to the previous raw value,
 //! so the count is exact as long as a joint moves less than 2^15 counts

@@ -1,4 +1,4 @@
-//! Emergency stop (DESIGN.md section 13): an input that, in the tick that
+//! Emergency stop of a real board: an input that, in the tick that
 //! sees it, commands zero torque and puts the board in a safe state.
 //!
 //! While the input is active the core is not ticked: the motors get zero

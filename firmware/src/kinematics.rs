@@ -24,7 +24,8 @@ fn q30_to_nm(x: i64) -> i32 {
     sat((sat(x) as i64 * 1_000_000_000 + (1 << 29)) >> 30)
 }
 
-/// The PHANToM-style serial arm of DESIGN.md section 6: base yaw `q1`,
+/// The PHANToM-style serial arm (the default device; the paper's KU Leuven
+/// master has no public geometry): base yaw `q1`,
 /// shoulder `q2`, elbow `q3` through a parallelogram, with
 /// `x = cos q1 (l1 cos q2 + l2 sin q3)`, `y = sin q1 (l1 cos q2 + l2 sin q3)`,
 /// `z = l1 sin q2 - l2 cos q3`, and `q_i = home_q_i + 2 pi counts_i / cpr_i`.

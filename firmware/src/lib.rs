@@ -1,5 +1,6 @@
-//! Master-board firmware of model-mediated teleoperation (DESIGN.md
-//! sections 3 and 6): a pure, fixed-point control core run once per
+//! Master-board firmware of model-mediated teleoperation (after *Stability
+//! of Model-Mediated Teleoperation: Discussion and Experiments*, sections
+//! 2 and 4): a pure, fixed-point control core run once per
 //! millisecond, device kinematics, and a board adapter over
 //! `embedded-hal` 1.0 / `embedded-io` traits.
 //!
@@ -13,7 +14,7 @@
 //! - [`fixed`]: the integer formats and helpers the tick uses.
 //! - `emulated` (feature `emulated`): in-memory encoders, PWM channels,
 //!   pins and serial port for simulators and tests.
-//! - Glue for real boards (DESIGN.md section 13): [`counts`] (16-bit
+//! - Glue for real boards: [`counts`] (16-bit
 //!   encoder timers extended to `i32`), [`motor_signs`], [`estop`] (the
 //!   emergency stop), [`serial_queue`] (UART interrupt -> tick bytes).
 //!
@@ -25,7 +26,8 @@
 //! (checked in the `thumbv7em-none-eabihf` release assembly). SI values
 //! from [`BoardConfig`] and the host's `MasterParams` are converted once, in
 //! [`MasterCore::new`] and when a `Hello` opens a session; reciprocals of
-//! `t_move` and `t_fade` are taken there too. Trigonometry is a 256-entry
+//! `t_move` and `t_fade` (the handshake's one duration of the five fades,
+//! see `master::params`) are taken there too. Trigonometry is a 256-entry
 //! Q30 sine table plus a third-order angle-addition correction
 //! ([`fixed::sincos`], error below 3e-8), so neither `micromath` (f32) nor
 //! `cordic` is needed.

@@ -1,5 +1,5 @@
 //! The serial bytes between a UART interrupt and the control tick
-//! (DESIGN.md section 13): a `heapless` single-producer single-consumer
+//! of a real board: a `heapless` single-producer single-consumer
 //! queue, with every byte that did not fit counted, never silently lost.
 //!
 //! The interrupt side ([`RxSink`]) pushes what the UART or its DMA

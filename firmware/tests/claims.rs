@@ -1,6 +1,6 @@
 //! Physical claims of the master core, each measured: the paper's
-//! rendering (eq. 4, sections 2.4 and 4.2) and the safety behaviour of
-//! DESIGN.md section 3 (watchdog, safe state, force and torque limits).
+//! rendering (eq. 4, sections 2.4 and 4.2) and the board's safety
+//! behaviour (watchdog, safe state, force and torque limits).
 
 use firmware::master::{MasterCore, TickInput, TickOutput};
 use firmware::{Axis, BoardConfig, Linear1Dof};

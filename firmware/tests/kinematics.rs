@@ -1,5 +1,5 @@
 //! Kinematics claims: forward kinematics agrees with the f64 formulas of
-//! DESIGN.md section 6, `J^T` with a finite-difference Jacobian, and the
+//! `firmware::kinematics::Phantom`, `J^T` with a finite-difference Jacobian, and the
 //! default encoder resolution gives better than 1 um at the tip.
 
 use firmware::config::DEFAULT_COUNTS_PER_REV;

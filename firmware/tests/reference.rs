@@ -1,6 +1,6 @@
 //! The fixed-point core against the f64 reference (tests/common) on
 //! contact, jump, watchdog and session input sequences, with walls and
-//! with springs (DESIGN.md sections 3, 6 and 11): force within 5 mN and proxy within 2 um at every tick. Run with `--nocapture` to see the worst deviations.
+//! with springs: force within 5 mN and proxy within 2 um at every tick. Run with `--nocapture` to see the worst deviations.
 
 mod common;
 

@@ -1,5 +1,5 @@
-//! Physical claims of the spring model on the master (DESIGN.md section
-//! 11), each measured on the fixed-point core: the stiffness the hand
+//! Physical claims of the spring model on the master (`Model::Spring`,
+//! beyond the paper's walls), each measured on the fixed-point core: the stiffness the hand
 //! feels, a force that never steps on a stiffness or structure change, and
 //! updates that never add energy to the rendered spring.
 

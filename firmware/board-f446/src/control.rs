@@ -16,7 +16,7 @@ use firmware::serial_queue::QueuedSerial;
 use heapless::spsc::Consumer;
 use stm32f4xx_hal::gpio::{AnyPin, Input};
 
-/// Control rate, Hz (DESIGN.md section 6).
+/// Control rate, Hz: the core's one tick per millisecond.
 pub const TICK_HZ: u32 = 1000;
 const PERIOD_US: u32 = 1_000_000 / TICK_HZ;
 

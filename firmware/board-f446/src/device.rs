@@ -10,7 +10,7 @@ use micromath::F32Ext;
 #[derive(Debug, Clone, Copy)]
 pub struct Device {
     /// Geometry, encoder resolution, home pose, torque and force limits
-    /// (DESIGN.md section 6), converted to fixed point once at start-up.
+    /// (`firmware::BoardConfig`), converted to fixed point once at start-up.
     pub board: BoardConfig,
     /// Encoders counting down when their joint turns in its positive
     /// direction (found with the `bringup` build).
@@ -20,7 +20,7 @@ pub struct Device {
     pub motor_invert: [bool; 3],
 }
 
-/// The PHANToM-style default of DESIGN.md section 6: `l1 = l2 = 0.14 m`,
+/// The PHANToM-style default (`firmware::kinematics::Phantom`): `l1 = l2 = 0.14 m`,
 /// 2^21 counts per joint revolution, home `q = [0, 0, 0]` (upper arm
 /// horizontal, forearm hanging down), 3 Nm per joint at full duty, 20 N
 /// per axis, the model rendered along y.
@@ -43,8 +43,8 @@ pub fn device() -> Device {
     }
 }
 
-/// The tip at the home pose, mm, from the DESIGN.md section 6 formulas in
-/// f32 (`micromath`) and from the firmware's fixed-point kinematics. The
+/// The tip at the home pose, mm, from the forward kinematics formulas of
+/// `firmware::kinematics::Phantom` in f32 (`micromath`) and from the firmware's fixed-point kinematics. The
 /// start-up log prints both: a geometry typed in wrong shows up as a home
 /// tip where the device is not.
 pub fn home_tip_mm(cfg: &BoardConfig) -> ([f32; 3], [f32; 3]) {

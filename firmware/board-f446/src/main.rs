@@ -1,5 +1,4 @@
-//! Master firmware for a NUCLEO-F446RE haptic controller (DESIGN.md
-//! section 13): the shared `firmware::Board` (decoder, `MasterCore`,
+//! Master firmware for a NUCLEO-F446RE haptic controller: the shared `firmware::Board` (decoder, `MasterCore`,
 //! `J^T`, PWM + direction drive, framed replies) at 1 kHz from TIM7 at the
 //! highest RTIC priority, behind the emergency stop; encoders on
 //! TIM2/TIM3/TIM4 extended to 32 bits; USART6 at 921600 baud with DMA

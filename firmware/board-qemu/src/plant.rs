@@ -14,7 +14,8 @@ pub use ::plant::OutOfReach;
 /// Physical constants of the plant.
 #[derive(Debug, Clone, Copy)]
 pub struct PlantParams {
-    /// Moving mass of the device along the rail, kg (DESIGN.md: about 0.4 kg).
+    /// Moving mass of the device along the rail, kg (about 0.4 kg for a
+    /// desktop haptic arm).
     pub mass: f32,
     /// Viscous friction of the device, Ns/m.
     pub b_device: f32,

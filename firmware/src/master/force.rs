@@ -1,6 +1,6 @@
 //! From the architecture's force to the Cartesian force command: the fade
 //! of a closed session's force, the force limit, and the centering spring
-//! of the two axes that do not render the model (DESIGN.md section 3).
+//! of the two axes that do not render the model.
 
 use super::measure::Measurement;
 use super::session::STATUS_PERIOD_US;
@@ -9,7 +9,7 @@ use crate::config::Axis;
 use crate::fixed::{limit, mul_shr, scale_q30, Ramp, ONE_Q30};
 
 /// The force of a closed session, fading out linearly over the new
-/// session's `t_fade`. If the old session rendered a model the push is also
+/// session's carry fade (`SessionParams::carry_fade`). If the old session rendered a model the push is also
 /// capped by the old wall, `Kp_m,old (x_proxy,old - x_m)`: a hand that backs
 /// off the old contact point feels nothing, as in a removal (paper 4.2).
 #[derive(Debug, Clone, Copy)]
@@ -77,7 +77,8 @@ impl ForceLimit {
 }
 
 /// A soft spring-damper holding the two axes that do not render the model
-/// at home; it fades in over `t_fade` at the first session and after a
+/// at home; it fades in over the centering fade
+/// (`SessionParams::centering_fade`) at the first session and after a
 /// safe state.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Centering {

@@ -112,7 +112,7 @@ impl JumpRenderer {
     /// mediation a jump starts a transition (paper 4.2): detection (hand
     /// beyond the new object, or pressing the old one) moves from the
     /// contact point to the new object over `t_move`; removal while in
-    /// contact fades toward the hand over `t_fade`; out of contact the
+    /// contact fades toward the hand over the removal fade; out of contact the
     /// object is placed or removed at once.
     pub fn receive(
         &mut self,
@@ -205,7 +205,7 @@ impl JumpRenderer {
         match self.trans {
             Transition::None => self.target_nm.map(|x_nm| Object {
                 x_nm: x_nm.saturating_add(self.stiff.off_nm),
-                r_q30: self.stiff.r_at(now_us, &params.t_fade),
+                r_q30: self.stiff.r_at(now_us, params.spring_decrease_ramp()),
             }),
             Transition::Move { start, t0_us } => {
                 let s = params.t_move.progress(now_us.wrapping_sub(t0_us));
@@ -218,7 +218,7 @@ impl JumpRenderer {
                 })
             }
             Transition::Fade { start, t0_us } => {
-                let s = params.t_fade.progress(now_us.wrapping_sub(t0_us));
+                let s = params.removal_fade().progress(now_us.wrapping_sub(t0_us));
                 Some(Object {
                     x_nm: lerp(start.x_nm, x_m_nm, s),
                     r_q30: start.r_q30,
@@ -242,9 +242,10 @@ impl JumpRenderer {
             Transition::None => {
                 if let Some(x_t_nm) = self.target_nm {
                     let s = &mut self.stiff;
-                    s.update(now_us, x_m_nm, x_t_nm, self.target_r_q30, &params.t_fade);
+                    let ramp = params.spring_decrease_ramp();
+                    s.update(now_us, x_m_nm, x_t_nm, self.target_r_q30, ramp);
                     self.rendered_nm = Some(x_t_nm.saturating_add(s.off_nm));
-                    self.rendered_r_q30 = s.r_at(now_us, &params.t_fade);
+                    self.rendered_r_q30 = s.r_at(now_us, ramp);
                 } else {
                     self.rendered_nm = None;
                 }
@@ -257,7 +258,7 @@ impl JumpRenderer {
             }
             Transition::Fade { t0_us, .. } => {
                 self.set_rendered(self.rendered_at(now_us, x_m_nm, params));
-                if params.t_fade.progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 {
+                if params.removal_fade().progress(now_us.wrapping_sub(t0_us)) == ONE_Q30 {
                     self.trans = Transition::None;
                     self.set_rendered(self.target());
                 }

@@ -30,19 +30,22 @@
 //! after a host restart) opens a new session: parameters from the `Hello`,
 //! model `NoObject`, sequence numbers restart. A new session never steps
 //! the force: the force commanded at the switch (`f_carry`) fades out
-//! linearly over the new `t_fade`, while the new session's force fades in
-//! over `t_fade` from its first `HostToMaster` (the watchdog ramp below
-//! starts at 0 in a new session). If the old session rendered a model,
+//! linearly over the new session's carry fade, while the new session's
+//! force fades in over the watchdog fade from its first `HostToMaster` (the
+//! watchdog ramp below starts at 0 in a new session). If the old session rendered a model,
 //! the fading push is also capped by the old wall, `Kp_m,old (x_proxy,old -
 //! x_m)`: a hand that backs off the old contact point feels nothing, as in
 //! a removal (paper 4.2), instead of being pushed by a frozen force. The
-//! centering spring fades in over `t_fade` at the first session (and after
-//! a safe state).
+//! centering spring fades in over the centering fade at the first session
+//! (and after a safe state). The five fades (these three, the removal of
+//! paper 4.2 and a spring's stiffness decrease) each have their own name in
+//! [`params`]; the handshake's `t_fade` sets all of them.
 //!
 //! # Watchdog
 //! `watchdog` without a valid `HostToMaster` trips the watchdog: the
-//! architecture's force fades to zero over `t_fade` (the model stays as it
-//! was). When packets resume it fades back in over `t_fade`, starting from
+//! architecture's force fades to zero over the watchdog fade (the model
+//! stays as it was). When packets resume it fades back in over the same
+//! fade, starting from
 //! wherever the fade out had got to, so neither edge steps the force.
 //!
 //! # Safe state
@@ -77,7 +80,7 @@ use packet::{Outgoing, TaskReport};
 use params::SessionParams;
 use protocol::frame::FrameError;
 use protocol::{Architecture, MasterParams, Packet, StatusCode, PROTOCOL_VERSION};
-use render::{architecture_force_un, haptic_proxy_nm, task_force_un, SlaveState};
+use render::{architecture_force_un, haptic_proxy_nm, task_force_un, SlaveFeedback};
 use session::{hello_ack, Session};
 use watchdog::{LinkEvent, LinkWatchdog};
 
@@ -128,7 +131,7 @@ pub struct MasterCore<K: Kinematics> {
     session: Session,
     watchdog: LinkWatchdog,
     jump: JumpRenderer,
-    slave: SlaveState,
+    slave_feedback: SlaveFeedback,
     carry: Option<Carry>,
     force_limit: ForceLimit,
     centering: Centering,
@@ -160,7 +163,7 @@ impl<K: Kinematics> MasterCore<K> {
             session: Session::new(),
             watchdog: LinkWatchdog::new(0),
             jump: JumpRenderer::new(),
-            slave: SlaveState::at(0),
+            slave_feedback: SlaveFeedback::at(0),
             carry: None,
             force_limit: ForceLimit::new(),
             centering: Centering::new(axis, home_nm, k_center_q16, b_center_q16),
@@ -223,13 +226,17 @@ impl<K: Kinematics> MasterCore<K> {
         let x_obj = self.jump.render(now, x_m, &params);
         let proxy = haptic_proxy_nm(x_obj, self.jump.rendered_r_q30(), x_m);
         let v_m = self.meas.v_um_s[self.axis.index()];
-        let f_arch = architecture_force_un(&params, x_m, v_m, proxy, &self.slave);
-        let gain = self.watchdog.gain_q30(now, &params.t_fade);
+        let f_arch = architecture_force_un(&params, x_m, v_m, proxy, &self.slave_feedback);
+        let gain = self.watchdog.gain_q30(now, params.watchdog_fade());
         let f_task = task_force_un(&params, x_m, proxy, gain);
         let f_m = self.axis_force_un(now, x_m, scale_q30(f_arch, gain), &params);
-        let f = self
-            .centering
-            .forces_un(now, &params.t_fade, f_m, params.f_max_un, &self.meas);
+        let f = self.centering.forces_un(
+            now,
+            params.centering_fade(),
+            f_m,
+            params.f_max_un,
+            &self.meas,
+        );
         let torques = self.joint_torques_unm(f);
         self.shown = Shown {
             proxy_nm: proxy,
@@ -273,12 +280,12 @@ impl<K: Kinematics> MasterCore<K> {
         self.meas.p_nm[self.axis.index()].saturating_sub(self.home_nm[self.axis.index()])
     }
 
-    /// Applies the newest host packet (slave state, and the model of paper
+    /// Applies the newest host packet (slave feedback, and the model of paper
     /// eq. 3 through the jump renderer) and runs the watchdog.
     fn apply_host(&mut self, now_us: u32, x_m_nm: i32, p: &SessionParams) {
         let applied = match self.session.take_pending() {
             Some(h) => {
-                self.slave = SlaveState::from_host(&h);
+                self.slave_feedback = SlaveFeedback::from_host(&h);
                 self.jump.receive(now_us, x_m_nm, h.jump_epoch, &h.model, p);
                 true
             }
@@ -286,12 +293,12 @@ impl<K: Kinematics> MasterCore<K> {
         };
         match self
             .watchdog
-            .on_tick(now_us, applied, p.watchdog_us, &p.t_fade)
+            .on_tick(now_us, applied, p.watchdog_us, p.watchdog_fade())
         {
             LinkEvent::None => {}
             LinkEvent::Recovered => {
                 self.out.status(StatusCode::LinkRecovered, 0);
-                let gain = self.watchdog.gain_q30(now_us, &p.t_fade);
+                let gain = self.watchdog.gain_q30(now_us, p.watchdog_fade());
                 if self.jump.reintroduce_at_hand(now_us, x_m_nm, gain, p) {
                     self.watchdog.restore_full(now_us);
                 }
@@ -307,7 +314,7 @@ impl<K: Kinematics> MasterCore<K> {
     fn axis_force_un(&mut self, now_us: u32, x_m_nm: i32, f_un: i32, p: &SessionParams) -> i32 {
         let mut f = f_un;
         if let Some(c) = self.carry {
-            let (f_carry, done) = c.force_un(now_us, x_m_nm, &p.t_fade);
+            let (f_carry, done) = c.force_un(now_us, x_m_nm, p.carry_fade());
             f = f.saturating_add(f_carry);
             if done {
                 self.carry = None;
@@ -332,7 +339,7 @@ impl<K: Kinematics> MasterCore<K> {
     /// Model `NoObject`, slave at the hand.
     fn reset_model(&mut self) {
         self.jump = JumpRenderer::new();
-        self.slave = SlaveState::at(self.x_m_nm());
+        self.slave_feedback = SlaveFeedback::at(self.x_m_nm());
     }
 
     #[cold]
@@ -351,7 +358,7 @@ impl<K: Kinematics> MasterCore<K> {
     #[inline(never)]
     fn open_session(&mut self, now_us: u32, arch: Architecture, p: &MasterParams) {
         let params = SessionParams::from_hello(arch, p, self.board_f_max_un);
-        // Whatever was commanded fades out over the new t_fade.
+        // Whatever was commanded fades out over the new session's carry fade.
         self.carry = match self.session.params() {
             Some(old) if self.shown.f_m_un != 0 => Some(Carry::new(
                 self.shown.f_m_un,

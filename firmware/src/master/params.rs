@@ -1,11 +1,20 @@
 //! Session parameters: the `Hello`'s wire units converted to the tick's
 //! internal units, once per `Hello` (the defaults live in
 //! `protocol::defaults`).
+//!
+//! The handshake carries one fade duration, `t_fade`, for five different
+//! fades; each has its own accessor here ([`SessionParams::removal_fade`],
+//! [`SessionParams::watchdog_fade`], [`SessionParams::carry_fade`],
+//! [`SessionParams::centering_fade`],
+//! [`SessionParams::spring_decrease_ramp`]), so every use says which fade
+//! it is. All five are the one converted wire value: the parameters are
+//! copied every tick, and a ramp apiece would add 64 bytes to that copy.
 
 use crate::fixed::{sat, Ramp};
 use protocol::{Architecture, MasterParams};
 
-/// Session parameters in internal units (DESIGN.md section 6).
+/// Session parameters in internal units: stiffness and gains in Q16, times
+/// as [`Ramp`]s or us, forces in uN.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SessionParams {
     pub arch: Architecture,
@@ -16,9 +25,10 @@ pub(crate) struct SessionParams {
     pub kv_pp_q16: i32,
     /// Position-force force scale `alpha`, Q16.
     pub alpha_q16: i32,
-    /// Duration of a detection move (`t_move`) and of every fade (`t_fade`).
+    /// Duration of a detection move (`t_move`, paper 4.2).
     pub t_move: Ramp,
-    pub t_fade: Ramp,
+    /// The handshake's `t_fade`, read through the accessor of each fade.
+    t_fade: Ramp,
     pub watchdog_us: u32,
     /// Cartesian force limit: the smaller of the host's and the board's, uN.
     pub f_max_un: i32,
@@ -59,6 +69,40 @@ impl SessionParams {
 
     pub fn model_mediated(&self) -> bool {
         self.arch == Architecture::ModelMediated
+    }
+
+    /// Removal while in contact (paper 4.2): the removed object's surface
+    /// fades from the contact point to the hand over this.
+    #[inline]
+    pub fn removal_fade(&self) -> &Ramp {
+        &self.t_fade
+    }
+
+    /// The link watchdog's fade of the architecture's force, out when it
+    /// trips and back in when packets resume (also a new session's fade-in
+    /// from its first `HostToMaster`).
+    #[inline]
+    pub fn watchdog_fade(&self) -> &Ramp {
+        &self.t_fade
+    }
+
+    /// A closed session's force fading out in the new session.
+    #[inline]
+    pub fn carry_fade(&self) -> &Ramp {
+        &self.t_fade
+    }
+
+    /// The centering spring's fade-in (first session, after a safe state).
+    #[inline]
+    pub fn centering_fade(&self) -> &Ramp {
+        &self.t_fade
+    }
+
+    /// A spring's stiffness decrease, ramped on a fixed surface (a passive
+    /// update, see `stiffness`).
+    #[inline]
+    pub fn spring_decrease_ramp(&self) -> &Ramp {
+        &self.t_fade
     }
 }
 

@@ -6,15 +6,17 @@ use super::params::SessionParams;
 use crate::fixed::{limit, mul_shr, scale_q30, ONE_Q30};
 use protocol::{Architecture, HostToMaster};
 
-/// The slave's state from the newest applied `HostToMaster`.
+/// What the baselines feed back from the slave: its position, velocity and
+/// environment force in the newest applied `HostToMaster`, in internal
+/// units (not `protocol::SlaveState`, the slave board's own report).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct SlaveState {
+pub(crate) struct SlaveFeedback {
     pub x_s_nm: i32,
     pub v_s_um_s: i32,
     pub f_e_un: i32,
 }
 
-impl SlaveState {
+impl SlaveFeedback {
     /// At rest at the hand (no slave heard yet in this session).
     pub const fn at(x_m_nm: i32) -> Self {
         Self {
@@ -55,7 +57,7 @@ pub(crate) fn architecture_force_un(
     x_m_nm: i32,
     v_m_um_s: i32,
     proxy_nm: i32,
-    slave: &SlaveState,
+    slave: &SlaveFeedback,
 ) -> i32 {
     match p.arch {
         Architecture::ModelMediated => mul_shr::<16>(proxy_nm.saturating_sub(x_m_nm), p.kp_m_q16),

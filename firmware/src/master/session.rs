@@ -1,4 +1,4 @@
-//! Session and handshake (DESIGN.md section 3): which `Hello` opened the
+//! Session and handshake: which `Hello` opened the
 //! session, the safe state after a version mismatch, and the in-order
 //! filter of received `HostToMaster` packets.
 

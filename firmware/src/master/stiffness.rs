@@ -1,10 +1,12 @@
-//! Passive stiffness updates of a spring model within one contact
-//! (DESIGN.md section 11). The energy stored in a rendered spring is
+//! Passive stiffness updates of a spring model within one contact (a model
+//! beyond the paper's walls, which its section 5 and conclusion point
+//! to). The energy stored in a rendered spring is
 //! `V = k d^2 / 2` (`d` the penetration), and a model update does work
 //! `P = k' d^2 / 2 - k d x_obj'` on the hand (`-F_m v_m = dV/dt - P`):
 //! - an increase is applied at once with the surface moved toward the hand
 //!   so that the force stays continuous: `V = F^2 / 2k` drops;
-//! - a decrease is ramped over `t_fade` on a fixed surface: the force falls
+//! - a decrease is ramped over `SessionParams::spring_decrease_ramp` on a
+//!   fixed surface: the force falls
 //!   continuously and `P = k' d^2 / 2 < 0`;
 //! - with the hand out of contact of the received model any update is
 //!   applied at once, surface offset dropped: nothing is stored, nothing

@@ -1,5 +1,6 @@
-//! Link watchdog (DESIGN.md section 3): `watchdog` without a valid
-//! `HostToMaster` fades the architecture's force out over `t_fade`; when
+//! Link watchdog: `watchdog` without a valid `HostToMaster` fades the
+//! architecture's force out over the watchdog fade
+//! (`SessionParams::watchdog_fade`); when
 //! packets resume it fades back in from wherever the fade had got to, so
 //! neither edge steps the force.
 

@@ -1,5 +1,5 @@
-//! An f64 reference of the master-side logic (DESIGN.md section 3, paper
-//! sections 2.3, 2.4, 4.2), written from the specification in SI units,
+//! An f64 reference of the master-side logic (paper sections 2.3, 2.4,
+//! 4.2, and the watchdog, session and spring rules of `firmware::master`), written from the specification in SI units,
 //! independent of the fixed-point core, plus a rig that drives both.
 #![allow(dead_code)]
 
