@@ -3,7 +3,7 @@
 
 use crate::hio::Line;
 use crate::meter::{self, INSTR_PER_COUNT};
-use crate::MasterBoard;
+use crate::hw::MasterBoard;
 use core::hint::black_box;
 use cortex_m::peripheral::SYST;
 use embedded_io::{Read, ReadReady, Write};
