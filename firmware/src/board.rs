@@ -165,13 +165,13 @@ pub struct Board<K: Kinematics, E, M, S> {
     motors: M,
     serial: S,
     decoder: Decoder,
-    /// Received bytes on their way to the decoder, and the outgoing frame:
-    /// kept here rather than zeroed on the stack every tick.
-    rx_chunk: [u8; RX_CHUNK],
-    tx_frame: [u8; MAX_FRAME],
+    /// Received bytes on their way to the decoder, then the outgoing
+    /// frame (one after the other in a tick): kept here rather than zeroed
+    /// on the stack every tick.
+    io_buf: [u8; MAX_FRAME],
 }
 
-/// Serial bytes read at a time.
+/// Serial bytes read at a time (at most `MAX_FRAME`).
 const RX_CHUNK: usize = 32;
 
 impl<K, E, P, D, S> Board<K, E, PwmDirMotors<P, D>, S>
@@ -205,8 +205,7 @@ impl<K: Kinematics, E, M, S> Board<K, E, M, S> {
             motors,
             serial,
             decoder: Decoder::new(),
-            rx_chunk: [0; RX_CHUNK],
-            tx_frame: [0; MAX_FRAME],
+            io_buf: [0; MAX_FRAME],
         }
     }
 }
@@ -230,7 +229,7 @@ where
                 return Err(BoardError::Encoder(e));
             }
         };
-        let buf = &mut self.rx_chunk;
+        let buf = &mut self.io_buf[..RX_CHUNK];
         let mut taken = 0;
         while taken < MAX_RX_BYTES_PER_TICK
             && self.serial.read_ready().map_err(BoardError::Serial)?
@@ -257,7 +256,7 @@ where
             .map_err(BoardError::Motor)?;
         if let Some(p) = out.tx {
             // Encoded in place: no copy of a returned frame array.
-            if let Ok(f) = encode(&p, &mut self.tx_frame) {
+            if let Ok(f) = encode(&p, &mut self.io_buf) {
                 self.serial.write_all(f).map_err(BoardError::Serial)?;
             }
         }

@@ -17,5 +17,6 @@ pub type Serial = MemSerial<128>;
 /// The motors: PWM magnitude plus direction pin per joint.
 pub type Motors = PwmDirMotors<EmulatedPwm, EmulatedPin>;
 
-/// The real board adapter over the simulated peripherals.
-pub type MasterBoard = Board<Phantom, EmulatedEncoders, Motors, Serial>;
+/// The real board adapter over the simulated peripherals; the UART is a
+/// static of its own (zero-initialised in .bss, no start-up code).
+pub type MasterBoard = Board<Phantom, EmulatedEncoders, Motors, &'static mut Serial>;

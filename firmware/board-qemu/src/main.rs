@@ -146,6 +146,10 @@ fn run(
 /// its SI -> fixed-point conversions fold at compile time.
 #[inline(never)]
 fn master_board() -> &'static mut MasterBoard {
+    // The in-memory UART: a static with a constant initialiser lives in
+    // .bss, where building one at run time would zero its 2 x 128 bytes in
+    // code.
+    static mut UART: Serial = Serial::new();
     let cfg = &BoardConfig::default();
     let board = cortex_m::singleton!(
         : MasterBoard = Board::from_config(
@@ -154,7 +158,9 @@ fn master_board() -> &'static mut MasterBoard {
             EmulatedEncoders::default(),
             [EmulatedPwm::new(MAX_DUTY); 3],
             Default::default(),
-            Serial::new(),
+            // SAFETY: `singleton!` evaluates this at most once, so this is
+            // the only reference to UART ever made.
+            unsafe { &mut *core::ptr::addr_of_mut!(UART) },
         )
     );
     let Some(board) = board else {

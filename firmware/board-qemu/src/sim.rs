@@ -84,9 +84,9 @@ impl Sim {
 
     /// The host reads what the master sent and answers for the next tick.
     pub fn exchange(&mut self, board: &mut MasterBoard, k: u32) {
-        let mut bytes = [0u8; 128];
-        let n = board.serial_mut().tx.pop(&mut bytes);
-        self.peer.receive(&bytes[..n]);
+        let tx = &mut board.serial_mut().tx;
+        self.peer.receive(tx.as_slice());
+        tx.clear();
         if self.session_tick.is_none() && self.peer.ack().is_some_and(|a| a.accepted) {
             self.session_tick = Some(k);
         }
