@@ -1,7 +1,7 @@
 //! Board configuration in SI units, converted to the tick's integer units
 //! once, by the methods below, when
-//! [`crate::master::MasterCore::new`], [`crate::kinematics::Phantom::new`]
-//! and [`crate::board::PwmDirMotors::from_config`] build the board.
+//! `MasterCore::new`, `Phantom::new` and `PwmDirMotors::from_config`
+//! build the board.
 
 /// A Cartesian axis of the device (`"x"`, `"y"` or `"z"` in a file).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -33,7 +33,7 @@ pub const DEFAULT_COUNTS_PER_REV: u32 = 1 << 21;
 
 /// Everything the master board needs that does not come from the host.
 ///
-/// `Default` is the PHANToM-style device of [`crate::kinematics::Phantom`]:
+/// `Default` is the PHANToM-style device of `kinematics::Phantom`:
 /// `l1 = l2 = 0.14 m`, `2^21` counts/rev on every joint, home pose
 /// `q = [0, 0, 0]` (upper arm horizontal, forearm hanging down, tip at
 /// `(l1, 0, -l2)`), where the Jacobian is diagonal: joint 1 moves the tip

@@ -69,6 +69,13 @@ fn motor_torques(board: &mut Rig<'_>, invert: [bool; 3]) -> [i32; 3] {
     t
 }
 
+/// A session in contact: joint 1 turned 3 mm along y past a wall at 1 mm.
+fn contact_counts() -> [i32; 3] {
+    let q1 = (0.003f64 / 0.14).asin();
+    let c1 = (q1 / std::f64::consts::TAU * (1u32 << 21) as f64).round() as i32;
+    [c1, 20_000, -15_000]
+}
+
 #[test]
 fn stop_zeroes_torque_in_its_tick_reports_and_releases_without_a_step() {
     let cfg = BoardConfig::default();
@@ -92,10 +99,7 @@ fn stop_zeroes_torque_in_its_tick_reports_and_releases_without_a_step() {
     );
     let mut dec = Decoder::new();
 
-    // A session in contact: joint 1 turned 3 mm along y past a wall at 1 mm.
-    let q1 = (0.003f64 / 0.14).asin();
-    let c1 = (q1 / std::f64::consts::TAU * (1u32 << 21) as f64).round() as i32;
-    board.encoders_mut().counts = [c1, 20_000, -15_000];
+    board.encoders_mut().counts = contact_counts();
     send(&mut sink, &hello());
     let mut seq = 0u16;
     let mut now = 0u32;

@@ -17,7 +17,7 @@
 //! # Receiving
 //! Packets reach the core either through [`TickInput::rx`] (one per tick)
 //! or through [`MasterCore::receive`] (any number, in arrival order, before
-//! the tick; this is what [`crate::board::Board`] does). A handshake is
+//! the tick; this is what the board adapter, `Board`, does). A handshake is
 //! answered at once; of the `HostToMaster` packets only the newest in-order
 //! one is applied, at the next tick, after the encoders are read. A model
 //! jump is recognised by a change of `jump_epoch` (or, defensively, of the
