@@ -255,9 +255,9 @@ where
         self.motors
             .set_torques(out.torques)
             .map_err(BoardError::Motor)?;
-        if let Some(p) = out.tx {
+        if let Some(p) = &out.tx {
             // Encoded in place: no copy of a returned frame array.
-            if let Ok(f) = encode(&p, &mut self.io_buf) {
+            if let Ok(f) = encode(p, &mut self.io_buf) {
                 self.serial.write_all(f).map_err(BoardError::Serial)?;
             }
         }
