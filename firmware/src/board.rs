@@ -11,7 +11,6 @@
 //! joint's positive direction (the direction of increasing encoder counts).
 
 use crate::config::BoardConfig;
-use crate::emulated::{EmulatedPin, EmulatedPwm};
 use crate::kinematics::Kinematics;
 use crate::master::{MasterCore, TickInput};
 use embedded_hal::digital::OutputPin;
@@ -130,19 +129,6 @@ impl<P: SetDutyCycle, D: OutputPin> MotorDrive for PwmDirMotors<P, D> {
     }
 }
 
-impl PwmDirMotors<EmulatedPwm, EmulatedPin> {
-    /// Torques the emulated motors produce now, uNm ([`duty_to_torque`] of
-    /// each channel): what a simulator applies to its plant.
-    pub fn torques_unm(&self) -> [i32; 3] {
-        let mut t = [0; 3];
-        for (j, tj) in t.iter_mut().enumerate() {
-            let (pwm, dir) = (&self.pwm[j], &self.dir[j]);
-            *tj = duty_to_torque(pwm.duty, pwm.max, dir.high, self.limit[j]);
-        }
-        t
-    }
-}
-
 /// Inverse of the PWM mapping: the torque (uNm) a motor with full-duty
 /// torque `limit_unm` produces at `duty` of `max_duty`, direction pin
 /// `dir_high`. Exact within half a duty step.
@@ -179,7 +165,15 @@ pub struct Board<K: Kinematics, E, M, S> {
     motors: M,
     serial: S,
     decoder: Decoder,
+    /// Received bytes on their way to the decoder, then the outgoing
+    /// frame (one after the other in a tick): kept here rather than zeroed
+    /// on the stack every tick.
+    io_buf: [u8; MAX_FRAME],
 }
+
+/// Serial bytes read at a time (they share the frame's buffer).
+const RX_CHUNK: usize = 32;
+const _: () = assert!(RX_CHUNK <= MAX_FRAME);
 
 impl<K, E, P, D, S> Board<K, E, PwmDirMotors<P, D>, S>
 where
@@ -212,6 +206,7 @@ impl<K: Kinematics, E, M, S> Board<K, E, M, S> {
             motors,
             serial,
             decoder: Decoder::new(),
+            io_buf: [0; MAX_FRAME],
         }
     }
 }
@@ -235,7 +230,7 @@ where
                 return Err(BoardError::Encoder(e));
             }
         };
-        let mut buf = [0u8; 32];
+        let buf = &mut self.io_buf[..RX_CHUNK];
         let mut taken = 0;
         while taken < MAX_RX_BYTES_PER_TICK
             && self.serial.read_ready().map_err(BoardError::Serial)?
@@ -260,10 +255,9 @@ where
         self.motors
             .set_torques(out.torques)
             .map_err(BoardError::Motor)?;
-        if let Some(p) = out.tx {
+        if let Some(p) = &out.tx {
             // Encoded in place: no copy of a returned frame array.
-            let mut frame = [0u8; MAX_FRAME];
-            if let Ok(f) = encode(&p, &mut frame) {
+            if let Ok(f) = encode(p, &mut self.io_buf) {
                 self.serial.write_all(f).map_err(BoardError::Serial)?;
             }
         }

@@ -1,15 +1,16 @@
 //! In-memory peripherals behind the traits [`crate::Board`] is generic
 //! over: the encoders, PWM channels, direction pins and serial port a
-//! simulator or a bench test sets and reads instead of a HAL. Used by
-//! hil-sim's emulated master board, the QEMU self-test in `board-qemu` and
-//! the firmware's board tests.
+//! simulator or a bench test sets and reads instead of a HAL. Test doubles,
+//! compiled only with the `emulated` feature (which hil-sim, the QEMU
+//! self-test in `board-qemu` and the firmware's own tests enable), so a
+//! board build never carries them.
 
 use ::core::convert::Infallible;
 use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
 use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
 use embedded_io::{ErrorKind, ErrorType as IoErrorType, Read, ReadReady, Write};
 
-use crate::board::Encoders;
+use crate::board::{duty_to_torque, Encoders, PwmDirMotors};
 
 /// Joint encoders whose counts the simulator sets before every tick.
 #[derive(Debug, Clone, Copy, Default)]
@@ -76,6 +77,20 @@ impl OutputPin for EmulatedPin {
     }
 }
 
+impl PwmDirMotors<EmulatedPwm, EmulatedPin> {
+    /// Torques the emulated motors produce now, uNm ([`duty_to_torque`] of
+    /// each channel): what a simulator applies to its plant.
+    pub fn torques_unm(&self) -> [i32; 3] {
+        let (pwm, dir) = self.channels();
+        let limit = self.torque_limits_unm();
+        let mut t = [0; 3];
+        for (j, tj) in t.iter_mut().enumerate() {
+            *tj = duty_to_torque(pwm[j].duty, pwm[j].max, dir[j].high, limit[j]);
+        }
+        t
+    }
+}
+
 /// A byte FIFO of fixed capacity (a UART's receive or transmit buffer).
 #[derive(Debug, Clone)]
 pub struct Fifo<const N: usize> {
@@ -111,14 +126,31 @@ impl<const N: usize> Fifo<N> {
     /// buffer drops the rest).
     pub fn push(&mut self, bytes: &[u8]) -> usize {
         if self.end + bytes.len() > N && self.start > 0 {
-            self.buf.copy_within(self.start..self.end, 0);
-            self.end -= self.start;
-            self.start = 0;
+            self.compact();
         }
         let n = bytes.len().min(N - self.end);
         self.buf[self.end..self.end + n].copy_from_slice(&bytes[..n]);
         self.end += n;
         n
+    }
+
+    /// Moves the waiting bytes to the front, in chunks of `start` bytes:
+    /// each chunk's source lies past its destination and past every chunk
+    /// copied before it, so non-overlapping copies suffice (`copy_within`
+    /// would link a 1.5 KB `memmove` into a board image).
+    #[cold]
+    #[inline(never)]
+    fn compact(&mut self) {
+        let (shift, len) = (self.start, self.len());
+        let mut done = 0;
+        while done < len {
+            let n = shift.min(len - done);
+            let (dst, src) = self.buf.split_at_mut(done + shift);
+            dst[done..done + n].copy_from_slice(&src[..n]);
+            done += n;
+        }
+        self.start = 0;
+        self.end = len;
     }
 
     /// Moves up to `out.len()` bytes out; returns how many.
