@@ -6,14 +6,50 @@
 //! engine in memory; the real-time runner ([`crate::realtime`]) connects
 //! them to `mmt-host` over pseudo-terminals. The host side is theirs.
 
+use std::fmt;
+
 use firmware::master::Telemetry;
 use firmware::BoardConfig;
 
 use crate::boards::{master_board, motor_torques, torque_limits_unm, SimMasterBoard, SlaveBoard};
 use crate::plant::{Environment, Hand, MasterDevice, OutOfWorkspace, Rail, SlaveArm};
-use crate::runner::SimError;
-use crate::scenario::Scenario;
-use crate::trace::{JumpEvent, Sample};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::trace::Sample;
+
+/// Why a run could not be completed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// The scenario does not validate.
+    Scenario(ScenarioError),
+    /// The master device left the reachable workspace (inverse kinematics
+    /// has no solution).
+    Workspace { t: f64, x: f64 },
+    /// A plant state became non-finite.
+    Diverged { t: f64, what: &'static str },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Scenario(e) => write!(f, "{e}"),
+            SimError::Workspace { t, x } => write!(
+                f,
+                "master device out of its workspace at t = {t:.3} s (x = {x:.4} m)"
+            ),
+            SimError::Diverged { t, what } => {
+                write!(f, "simulation diverged at t = {t:.3} s: {what} not finite")
+            }
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+impl From<ScenarioError> for SimError {
+    fn from(e: ScenarioError) -> Self {
+        SimError::Scenario(e)
+    }
+}
 
 /// Plants and boards of one run.
 pub struct Rig {
@@ -135,26 +171,5 @@ impl Rig {
         finite(t, self.master.x, "master position")?;
         finite(t, self.arm.x, "slave arm position")?;
         finite(t, self.arm.x_tool, "slave tool position")
-    }
-}
-
-/// Detection jumps as the samples show them: one event where the slave's
-/// detection count grows.
-#[derive(Debug, Default)]
-pub struct JumpLog {
-    last: u32,
-    pub events: Vec<JumpEvent>,
-}
-
-impl JumpLog {
-    pub fn record(&mut self, s: &Sample) {
-        if s.detections > self.last {
-            self.events.push(JumpEvent {
-                t: s.t,
-                x_m: s.x_m,
-                x_s: s.x_s,
-            });
-        }
-        self.last = s.detections;
     }
 }

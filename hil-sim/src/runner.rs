@@ -17,52 +17,14 @@
 //! 5. the plants integrate over `[t_k, t_{k+1})` with the motor torques and
 //!    actuator force held (zero-order hold).
 
-use std::fmt;
 use std::time::Instant;
 
 use host::engine::Engine;
 
 use crate::faults::{FaultStage, LinkFaults};
-use crate::plant::EnvElement;
-use crate::rig::{JumpLog, Rig};
-use crate::scenario::{Scenario, ScenarioError};
-use crate::trace::{RunInfo, Sample, Trace};
-use firmware::BoardConfig;
-
-/// Why a run could not be completed.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SimError {
-    /// The scenario does not validate.
-    Scenario(ScenarioError),
-    /// The master device left the reachable workspace (inverse kinematics
-    /// has no solution).
-    Workspace { t: f64, x: f64 },
-    /// A plant state became non-finite.
-    Diverged { t: f64, what: &'static str },
-}
-
-impl fmt::Display for SimError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            SimError::Scenario(e) => write!(f, "{e}"),
-            SimError::Workspace { t, x } => write!(
-                f,
-                "master device out of its workspace at t = {t:.3} s (x = {x:.4} m)"
-            ),
-            SimError::Diverged { t, what } => {
-                write!(f, "simulation diverged at t = {t:.3} s: {what} not finite")
-            }
-        }
-    }
-}
-
-impl std::error::Error for SimError {}
-
-impl From<ScenarioError> for SimError {
-    fn from(e: ScenarioError) -> Self {
-        SimError::Scenario(e)
-    }
-}
+use crate::rig::{Rig, SimError};
+use crate::scenario::Scenario;
+use crate::trace::{JumpLog, RunInfo, Sample, Trace};
 
 /// Largest frame and frame count of a byte stream (as the sender wrote it).
 #[derive(Debug, Default)]
@@ -301,34 +263,15 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         detection_events: jumps.events,
         sim_time: n_ticks as f64 * 1e-3,
         wall_time: wall0.elapsed().as_secs_f64(),
-        ..scenario_info(s, &bcfg)
+        ..s.run_info(&bcfg)
     };
     Ok(Trace { info, samples })
-}
-
-/// The facts of a run that come from its scenario (id, architecture, delay,
-/// true stiffness, force limits); the runners add the link figures.
-pub(crate) fn scenario_info(s: &Scenario, bcfg: &BoardConfig) -> RunInfo {
-    let cfg = &s.controller;
-    RunInfo {
-        id: s.id.clone(),
-        architecture: cfg.architecture.name().to_string(),
-        round_trip_delay: s.round_trip_delay(),
-        transition_render_time: cfg.delay_ms_down * 1e-3 + cfg.t_fade.max(cfg.t_move),
-        true_stiffness: s.environment.iter().find_map(|e| match *e {
-            EnvElement::Spring { stiffness, .. } => Some(stiffness),
-            _ => None,
-        }),
-        kp_m: cfg.kp_m,
-        master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
-        slave_force_limit: cfg.slave_force_limit.min(s.slave.force_limit),
-        ..RunInfo::default()
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::ScenarioError;
 
     fn short(id: &str, secs: f64) -> Scenario {
         let mut s = Scenario::builtin_by_id(id)

@@ -34,6 +34,7 @@ use serde::Deserialize;
 
 use crate::faults::{FaultConfig, FaultError};
 use crate::plant::{EnvElement, Hand, MasterDeviceParams, Rail, SlaveArmParams, Waypoints};
+use crate::trace::RunInfo;
 
 /// The operator: hand impedance and its script.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -320,6 +321,27 @@ impl Scenario {
     /// Round-trip delay of the controller, s.
     pub fn round_trip_delay(&self) -> f64 {
         (self.controller.delay_ms_up + self.controller.delay_ms_down) * 1e-3
+    }
+
+    /// The facts of a run that come from its scenario (id, architecture,
+    /// delay, true stiffness, force limits) with the master board of
+    /// `bcfg`; the runners add the link figures.
+    pub fn run_info(&self, bcfg: &BoardConfig) -> RunInfo {
+        let cfg = &self.controller;
+        RunInfo {
+            id: self.id.clone(),
+            architecture: cfg.architecture.name().to_string(),
+            round_trip_delay: self.round_trip_delay(),
+            transition_render_time: cfg.delay_ms_down * 1e-3 + cfg.t_fade.max(cfg.t_move),
+            true_stiffness: self.environment.iter().find_map(|e| match *e {
+                EnvElement::Spring { stiffness, .. } => Some(stiffness),
+                _ => None,
+            }),
+            kp_m: cfg.kp_m,
+            master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
+            slave_force_limit: cfg.slave_force_limit.min(self.slave.force_limit),
+            ..RunInfo::default()
+        }
     }
 
     /// The master board's configuration, or the key that is wrong.

@@ -129,3 +129,24 @@ pub struct Trace {
     pub info: RunInfo,
     pub samples: Vec<Sample>,
 }
+
+/// Detection jumps as the samples show them: one event where the slave's
+/// detection count grows.
+#[derive(Debug, Default)]
+pub struct JumpLog {
+    last: u32,
+    pub events: Vec<JumpEvent>,
+}
+
+impl JumpLog {
+    pub fn record(&mut self, s: &Sample) {
+        if s.detections > self.last {
+            self.events.push(JumpEvent {
+                t: s.t,
+                x_m: s.x_m,
+                x_s: s.x_s,
+            });
+        }
+        self.last = s.detections;
+    }
+}

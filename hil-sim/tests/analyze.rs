@@ -10,7 +10,6 @@ use std::sync::Mutex;
 
 use hil_sim::analyze::{analyze, Analysis};
 use hil_sim::metrics::{self, Metrics};
-use hil_sim::realtime::cli::lockstep_scenario;
 use hil_sim::realtime::{compare, run_realtime, RealtimeOptions, RealtimeRun, RealtimeScenario};
 use hil_sim::runner::run_lockstep;
 use hil_sim::scenario::Scenario;
@@ -53,7 +52,7 @@ fn paper_in_real_time(id: &str, duration: f64) -> RealtimeScenario {
 }
 
 fn lockstep(rs: &RealtimeScenario) -> Metrics {
-    metrics::compute(&run_lockstep(&lockstep_scenario(rs)).expect("lockstep"))
+    metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"))
 }
 
 fn analyzed(rs: &RealtimeScenario, logs: &[&Path]) -> Analysis {

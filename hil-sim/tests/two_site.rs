@@ -10,7 +10,6 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use hil_sim::metrics::{self, Metrics};
-use hil_sim::realtime::cli::lockstep_scenario;
 use hil_sim::realtime::{compare, run_realtime, RealtimeOptions, RealtimeRun, RealtimeScenario};
 use hil_sim::runner::run_lockstep;
 
@@ -105,7 +104,7 @@ fn clean_link_loses_nothing_measures_the_clock_and_agrees_with_lockstep() {
     );
     assert!(last.link_round_trip_us.is_some() && last.link_jitter_us.is_some());
 
-    let lm = metrics::compute(&run_lockstep(&lockstep_scenario(&rs)).expect("lockstep"));
+    let lm = metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"));
     agree(&metrics_of(&r), &lm, "two-site clean vs lockstep");
     cleanup(dir);
 }
@@ -122,7 +121,7 @@ fn injected_150ms_round_trip_is_measured_within_1ms() {
     let rtt = n.round_trip_measured_us.expect("a probe came back");
     assert_eq!(n.round_trip_injected_us, 150_000.0);
     assert!((rtt - 150_000.0).abs() < 1000.0, "{rtt} us");
-    let lm = metrics::compute(&run_lockstep(&lockstep_scenario(&rs)).expect("lockstep"));
+    let lm = metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"));
     // The run's round trip is the network's, as its lockstep twin's.
     assert_eq!(metrics_of(&r).round_trip_delay, 0.150);
     agree(&metrics_of(&r), &lm, "two-site 150 ms vs lockstep");
@@ -157,7 +156,7 @@ fn attack_datagrams_are_all_refused_and_change_nothing() {
     assert_eq!(n.kind("replayed").0 + n.kind("stale").0, iu.replayed);
     assert_eq!(n.kind("wrong_key").0, iu.stranger);
     assert_eq!((r.link.up.lost, r.link.down.lost), (0, 0), "{:?}", r.link);
-    let lm = metrics::compute(&run_lockstep(&lockstep_scenario(&rs)).expect("lockstep"));
+    let lm = metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"));
     agree(&metrics_of(&r), &lm, "two-site attack vs lockstep");
     cleanup(dir);
 }

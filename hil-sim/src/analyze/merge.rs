@@ -24,8 +24,7 @@ use protocol::Architecture;
 
 use super::logs::RunLogs;
 use crate::metrics::{median, Input};
-use crate::rig::JumpLog;
-use crate::trace::{RunInfo, Sample, Trace};
+use crate::trace::{JumpLog, RunInfo, Sample, Trace};
 
 /// A master state older than this at a sample is no state (the link was
 /// down), s.

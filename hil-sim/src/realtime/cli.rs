@@ -8,7 +8,8 @@ use clap::Args;
 use super::comparison::{compare, comparison_markdown, link_markdown, us, Agreement};
 use super::host_process::find_host_bin;
 use super::run::run_realtime;
-use super::{RealtimeOptions, RealtimeRun, RealtimeScenario};
+use super::run::{RealtimeOptions, RealtimeRun};
+use super::scenario::RealtimeScenario;
 use crate::metrics::{self, Metrics};
 use crate::report;
 use crate::runner;
@@ -70,7 +71,7 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let files = report::write_run(&args.out, &run.trace)?;
 
     let lock =
-        runner::run_lockstep(&lockstep_scenario(&rs)).map_err(|e| format!("lockstep: {e}"))?;
+        runner::run_lockstep(&rs.lockstep_twin()).map_err(|e| format!("lockstep: {e}"))?;
     let lm = metrics::compute(&lock);
     let agreement = compare(&m, &lm);
 
@@ -96,18 +97,6 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     write_report(&args, &rs, &run, (&m, &lm), &agreement, &files.plots)?;
     print_summary(&args, &run, &m, &agreement);
     Ok(())
-}
-
-/// The lockstep twin of a real-time scenario: with two sites, the
-/// network's constant delays become the controller's (jitter, loss and
-/// attacks have no lockstep counterpart).
-pub fn lockstep_scenario(rs: &RealtimeScenario) -> crate::scenario::Scenario {
-    let mut s = rs.scenario.clone();
-    if rs.realtime.deployment == super::Deployment::TwoSite {
-        s.controller.delay_ms_up += rs.network.up.delay_ms;
-        s.controller.delay_ms_down += rs.network.down.delay_ms;
-    }
-    s
 }
 
 /// `DIR/report.md`: the metrics, the link figures and the comparison.

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::links::Spread;
-use super::RealtimeRun;
+use super::run::RealtimeRun;
 use crate::faults::FaultStats;
 use crate::metrics::Metrics;
 

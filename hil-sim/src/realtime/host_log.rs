@@ -11,9 +11,8 @@ use host::log::{read_log, LogRow};
 use host::slave::Mode;
 
 use super::host_process::HostRun;
-use super::RealtimeError;
-use crate::rig::JumpLog;
-use crate::trace::{JumpEvent, Sample};
+use super::error::RealtimeError;
+use crate::trace::{JumpEvent, JumpLog, Sample};
 
 /// Slave-side state of one host tick.
 #[derive(Debug, Clone, Copy, Default)]

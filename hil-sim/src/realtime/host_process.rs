@@ -12,7 +12,7 @@ use host::log::Summary;
 use serde::Serialize;
 
 use super::pty::Line;
-use super::RealtimeError;
+use super::error::RealtimeError;
 
 /// Environment variable naming the `mmt-host` binary to run.
 pub const HOST_BIN_ENV: &str = "MMT_HOST_BIN";

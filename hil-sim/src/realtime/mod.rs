@@ -65,18 +65,9 @@
 //! the hardware case run under a real-time policy, for example
 //! `chrt -f 10 hil-sim realtime ...` (root or CAP_SYS_NICE).
 
-use std::fmt;
-use std::path::PathBuf;
-
-use protocol::frame::DecodeStats;
-
-use crate::faults::FaultStats;
-use crate::runner::SimError;
-use crate::scenario::ScenarioError;
-use crate::trace::Trace;
-
 pub mod cli;
 pub mod comparison;
+pub mod error;
 pub mod host_log;
 pub mod host_process;
 pub mod links;
@@ -90,79 +81,6 @@ pub use comparison::{compare, comparison_markdown, link_markdown, Agreement};
 pub use host_process::{find_host_bin, HostRun, HOST_BIN_ENV};
 pub use links::{DirFigures, LinkFigures, Spread};
 pub use network::{NetworkRun, NetworkSpec, Relay};
-pub use run::run_realtime;
+pub use error::RealtimeError;
+pub use run::{run_realtime, RealtimeOptions, RealtimeRun};
 pub use scenario::{Deployment, RealtimeScenario, RealtimeSpec};
-
-/// Why a real-time run failed.
-#[derive(Debug)]
-pub enum RealtimeError {
-    Scenario(ScenarioError),
-    /// `mmt-host` not found or not startable.
-    Host(String),
-    /// A pseudo-terminal could not be created or used.
-    Pty(String),
-    /// No handshake within the startup timeout.
-    Handshake(String),
-    /// The plants left their valid range.
-    Sim(String),
-    Io(String),
-}
-
-impl fmt::Display for RealtimeError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RealtimeError::Scenario(e) => write!(f, "{e}"),
-            RealtimeError::Host(m) => write!(f, "mmt-host: {m}"),
-            RealtimeError::Pty(m) => write!(f, "pseudo-terminal: {m}"),
-            RealtimeError::Handshake(m) => write!(f, "handshake: {m}"),
-            RealtimeError::Sim(m) => write!(f, "simulation: {m}"),
-            RealtimeError::Io(m) => write!(f, "{m}"),
-        }
-    }
-}
-
-impl std::error::Error for RealtimeError {}
-
-impl From<SimError> for RealtimeError {
-    fn from(e: SimError) -> Self {
-        RealtimeError::Sim(e.to_string())
-    }
-}
-
-impl From<ScenarioError> for RealtimeError {
-    fn from(e: ScenarioError) -> Self {
-        RealtimeError::Scenario(e)
-    }
-}
-
-/// Everything a real-time run produced.
-#[derive(Debug, Clone)]
-pub struct RealtimeRun {
-    pub trace: Trace,
-    pub link: LinkFigures,
-    /// Injected faults per direction: up, down, slave_up, slave_down.
-    pub faults: [FaultStats; 4],
-    /// Decoder counters of the emulated boards.
-    pub master_rx: DecodeStats,
-    pub slave_rx: DecodeStats,
-    pub hosts: Vec<HostRun>,
-    /// Run times at which a `Hello` reached the master board.
-    pub master_hellos: Vec<f64>,
-    /// Run times at which a `Hello` reached the slave board.
-    pub slave_hellos: Vec<f64>,
-    /// Per sample: index of the host process whose command drove the arm.
-    pub host_of_sample: Vec<Option<usize>>,
-    /// Two sites: the network between them (`None` in the one-PC mode).
-    pub network: Option<network::NetworkRun>,
-}
-
-/// Where the run puts the host's files.
-#[derive(Debug, Clone)]
-pub struct RealtimeOptions {
-    pub host_bin: PathBuf,
-    /// Directory for the host config, logs and stderr.
-    pub work_dir: PathBuf,
-    /// SCHED_FIFO priority for the board emulators and `mmt-host`
-    /// (`--rt-priority`); None = normal scheduling.
-    pub rt_priority: Option<u8>,
-}

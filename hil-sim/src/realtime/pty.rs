@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use serialport::{SerialPort, TTYPort};
 
-use super::RealtimeError;
+use super::error::RealtimeError;
 
 /// Bytes a pty may hold back before the oldest are dropped (a UART with
 /// nobody listening loses its bytes; a pty would block instead).

@@ -3,10 +3,11 @@
 //! a tick in the module comment of [`super`]).
 
 use std::collections::HashMap;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use host::pacing::Pacer;
-use protocol::frame::Decoder;
+use protocol::frame::{DecodeStats, Decoder};
 use protocol::Packet;
 
 use super::host_log::fill_slave_side;
@@ -16,12 +17,43 @@ use super::host_process::{
 use super::links::{Dir, DirFigures, LinkFigures, Spread, Tap};
 use super::network::{NetworkRun, Relay};
 use super::pty::Line;
-use super::scenario::Deployment;
-use super::{RealtimeError, RealtimeOptions, RealtimeRun, RealtimeScenario};
-use crate::faults::FaultStage;
+use super::scenario::{Deployment, RealtimeScenario};
+use super::error::RealtimeError;
+use crate::faults::{FaultStage, FaultStats};
 use crate::rig::Rig;
-use crate::runner;
 use crate::trace::{RunInfo, Sample, Trace};
+
+/// Everything a real-time run produced.
+#[derive(Debug, Clone)]
+pub struct RealtimeRun {
+    pub trace: Trace,
+    pub link: LinkFigures,
+    /// Injected faults per direction: up, down, slave_up, slave_down.
+    pub faults: [FaultStats; 4],
+    /// Decoder counters of the emulated boards.
+    pub master_rx: DecodeStats,
+    pub slave_rx: DecodeStats,
+    pub hosts: Vec<HostRun>,
+    /// Run times at which a `Hello` reached the master board.
+    pub master_hellos: Vec<f64>,
+    /// Run times at which a `Hello` reached the slave board.
+    pub slave_hellos: Vec<f64>,
+    /// Per sample: index of the host process whose command drove the arm.
+    pub host_of_sample: Vec<Option<usize>>,
+    /// Two sites: the network between them (`None` in the one-PC mode).
+    pub network: Option<NetworkRun>,
+}
+
+/// Where the run puts the host's files.
+#[derive(Debug, Clone)]
+pub struct RealtimeOptions {
+    pub host_bin: PathBuf,
+    /// Directory for the host config, logs and stderr.
+    pub work_dir: PathBuf,
+    /// SCHED_FIFO priority for the board emulators and `mmt-host`
+    /// (`--rt-priority`); None = normal scheduling.
+    pub rt_priority: Option<u8>,
+}
 
 /// Every this many ticks the loop watches the lines for the rest of the
 /// tick and stamps when the host's next frame arrives (see [`LinkFigures`]).
@@ -213,7 +245,7 @@ impl<'a> RtLoop<'a> {
             start,
             pacer: Pacer::new(Duration::from_micros(1000), start),
             delay_us: (s.controller.delay_ms_up + s.controller.delay_ms_down) * 1e3
-                + network_delay_us(rs),
+                + rs.network_round_trip_us(),
             samples: Vec::with_capacity(n_ticks as usize),
             sample_cmd: Vec::with_capacity(n_ticks as usize),
             last_cmd: None,
@@ -532,7 +564,7 @@ impl<'a> RtLoop<'a> {
             // With two sites the delay is the network's: the run's facts
             // (round trip, the master's render time after a transition)
             // are those of the lockstep twin, which adds it.
-            ..runner::scenario_info(&super::cli::lockstep_scenario(self.rs), &bcfg)
+            ..self.rs.lockstep_twin().run_info(&bcfg)
         };
         let st = &self.stages;
         Ok(RealtimeRun {
@@ -622,14 +654,6 @@ impl<'a> RtLoop<'a> {
             pty_tx_dropped: self.lines.iter().map(|l| l.tx_dropped).sum(),
             pty_errors: self.lines.iter().map(|l| l.errors).sum(),
         }
-    }
-}
-
-/// The injected round trip of the network, us (0 in the one-PC mode).
-pub(super) fn network_delay_us(rs: &RealtimeScenario) -> f64 {
-    match rs.realtime.deployment {
-        Deployment::OnePc => 0.0,
-        Deployment::TwoSite => (rs.network.up.delay_ms + rs.network.down.delay_ms) * 1e3,
     }
 }
 

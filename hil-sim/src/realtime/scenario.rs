@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::network::NetworkSpec;
 use crate::faults::{FaultConfig, FaultError};
+use crate::scenario::{Scenario, ScenarioError};
 
 /// How `mmt-host` is deployed against the emulated boards.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
@@ -20,7 +21,6 @@ pub enum Deployment {
     /// slave-site` on the slave board, a UDP relay on loopback between them.
     TwoSite,
 }
-use crate::scenario::{Scenario, ScenarioError};
 
 /// The `[realtime]` table of a scenario file.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -78,6 +78,26 @@ pub struct RealtimeScenario {
 }
 
 impl RealtimeScenario {
+    /// The lockstep twin of this scenario: with two sites, the network's
+    /// constant delays become the controller's (jitter, loss and attacks
+    /// have no lockstep counterpart).
+    pub fn lockstep_twin(&self) -> Scenario {
+        let mut s = self.scenario.clone();
+        if self.realtime.deployment == Deployment::TwoSite {
+            s.controller.delay_ms_up += self.network.up.delay_ms;
+            s.controller.delay_ms_down += self.network.down.delay_ms;
+        }
+        s
+    }
+
+    /// The injected round trip of the network, us (0 in the one-PC mode).
+    pub fn network_round_trip_us(&self) -> f64 {
+        match self.realtime.deployment {
+            Deployment::OnePc => 0.0,
+            Deployment::TwoSite => (self.network.up.delay_ms + self.network.down.delay_ms) * 1e3,
+        }
+    }
+
     /// Parse a scenario file: `[faults]` and `[realtime]` are taken out, the
     /// rest must be a valid [`Scenario`].
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {

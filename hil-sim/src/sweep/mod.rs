@@ -3,6 +3,7 @@
 //! on all cores, written as `sweep.csv`, `sweep.json`, heatmap PNGs and
 //! `report.md` with the envelope verdict.
 
+pub mod columns;
 pub mod heatmap;
 pub mod report;
 pub mod run;

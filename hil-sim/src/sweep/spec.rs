@@ -31,6 +31,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Value;
 
+use super::columns::{mappable, metric_columns};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// Most axes of one sweep.
@@ -128,6 +129,23 @@ pub struct Point {
     pub scenario: Scenario,
 }
 
+/// Refuse map names that are not numeric or boolean columns.
+fn check_metrics(names: &[String]) -> Result<Vec<String>, SweepError> {
+    let known = metric_columns();
+    for (i, n) in names.iter().enumerate() {
+        if !mappable(n, &known) {
+            return Err(invalid(
+                format!("metrics[{i}]"),
+                format!(
+                    "`{n}` is not a numeric or true/false metric; known: {}, envelope_ok",
+                    known.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(names.to_vec())
+}
+
 /// A parsed sweep with every grid point built and validated.
 #[derive(Debug, Clone)]
 pub struct Sweep {
@@ -136,7 +154,7 @@ pub struct Sweep {
     pub description: String,
     pub base: PathBuf,
     pub axes: Vec<Axis>,
-    /// Columns to map (see `super::table::mappable`).
+    /// Columns to map (see [`mappable`]).
     pub metrics: Vec<String>,
     /// Row-major over the axes, the last axis fastest.
     pub points: Vec<Point>,
@@ -185,7 +203,7 @@ impl Sweep {
         })?;
 
         let axes = axes(&file.axis, &base)?;
-        let metrics = super::table::check_metrics(&file.metrics)?;
+        let metrics = check_metrics(&file.metrics)?;
         let points = build_points(&base, &axes)?;
         Ok(Sweep {
             id: id.to_string(),

@@ -7,10 +7,10 @@ use std::path::Path;
 
 use serde_json::{Map, Value as Json};
 
-use super::spec::{Sweep, SweepError};
-use crate::metrics::{self, Metrics};
+use super::columns::metric_columns;
+use super::spec::Sweep;
+use crate::metrics::Metrics;
 use crate::scenario::Scenario;
-use crate::trace::Trace;
 
 /// The envelope requirement on free-space force, N rms (DESIGN.md section 10).
 pub const FREE_SPACE_FORCE_MAX: f64 = 0.3;
@@ -60,36 +60,6 @@ pub fn failures(m: &Metrics, s: &Scenario) -> Vec<&'static str> {
         }
     }
     out
-}
-
-/// The metric columns, in the order of the `Metrics` type.
-pub fn metric_columns() -> Vec<String> {
-    match serde_json::to_value(metrics::compute(&Trace::default())) {
-        Ok(Json::Object(m)) => m.keys().cloned().collect(),
-        _ => Vec::new(),
-    }
-}
-
-/// Refuse map names that are not numeric or boolean columns.
-pub fn check_metrics(names: &[String]) -> Result<Vec<String>, SweepError> {
-    let known = metric_columns();
-    let mappable = |n: &str| {
-        n == "envelope_ok"
-            || (known.iter().any(|k| k == n)
-                && !matches!(n, "id" | "architecture" | "detection_lag"))
-    };
-    for (i, n) in names.iter().enumerate() {
-        if !mappable(n) {
-            return Err(SweepError::Invalid {
-                key: format!("metrics[{i}]"),
-                reason: format!(
-                    "`{n}` is not a numeric or true/false metric; known: {}, envelope_ok",
-                    known.join(", ")
-                ),
-            });
-        }
-    }
-    Ok(names.to_vec())
 }
 
 /// One row: every column by name, in column order.
