@@ -54,6 +54,7 @@
 //! frame it can must report exactly [`FaultStats::frames_intact`] good
 //! frames and reject everything else.
 
+use crate::link::Dir;
 use std::collections::VecDeque;
 
 use rand::{Rng, SeedableRng};
@@ -218,6 +219,16 @@ pub struct FaultConfig {
 }
 
 impl FaultConfig {
+    /// The faults of direction `d`.
+    pub fn link(&self, d: Dir) -> &LinkFaults {
+        match d {
+            Dir::Up => &self.up,
+            Dir::Down => &self.down,
+            Dir::SlaveUp => &self.slave_up,
+            Dir::SlaveDown => &self.slave_down,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), FaultError> {
         self.up.validate("faults.up")?;
         self.down.validate("faults.down")?;

@@ -6,6 +6,7 @@ pub mod beyond;
 pub mod boards;
 pub mod csv;
 pub mod faults;
+pub mod link;
 pub mod metrics;
 pub mod plant;
 pub mod plot;

@@ -22,30 +22,10 @@ use std::time::Instant;
 use host::engine::Engine;
 
 use crate::faults::{FaultStage, LinkFaults};
+use crate::link::{FrameMeter, PerDir};
 use crate::rig::{Rig, SimError};
 use crate::scenario::Scenario;
 use crate::trace::{JumpLog, RunInfo, Sample, Trace};
-
-/// Largest frame and frame count of a byte stream (as the sender wrote it).
-#[derive(Debug, Default)]
-struct FrameMeter {
-    len: usize,
-    max: usize,
-    frames: u64,
-}
-
-impl FrameMeter {
-    fn feed(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.len += 1;
-            if b == 0 {
-                self.max = self.max.max(self.len);
-                self.frames += 1;
-                self.len = 0;
-            }
-        }
-    }
-}
 
 /// One direction of one link: what the sender wrote, then the faults (a
 /// clean link passes the bytes straight through).
@@ -159,25 +139,10 @@ fn link_counts(e: &Engine) -> (u64, u64) {
     )
 }
 
-/// The four link directions of a lockstep run.
-struct Pipes {
-    up_m: Pipe,
-    down_m: Pipe,
-    up_s: Pipe,
-    down_s: Pipe,
-}
-
-impl Pipes {
-    fn new(s: &Scenario) -> Self {
-        let seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        let f = &s.faults;
-        Self {
-            up_m: Pipe::new(&f.up, seed ^ 1),
-            down_m: Pipe::new(&f.down, seed ^ 2),
-            up_s: Pipe::new(&f.slave_up, seed ^ 3),
-            down_s: Pipe::new(&f.slave_down, seed ^ 4),
-        }
-    }
+/// The pipes of the four link directions, seeded apart.
+fn pipes(s: &Scenario) -> PerDir<Pipe> {
+    let seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    PerDir::from_fn(|d| Pipe::new(s.faults.link(d), seed ^ (d.index() as u64 + 1)))
 }
 
 /// One tick `k` in the order of the module comment, steps 1 to 4;
@@ -186,7 +151,7 @@ fn tick(
     k: u64,
     rig: &mut Rig,
     host: &mut Host,
-    p: &mut Pipes,
+    p: &mut PerDir<Pipe>,
     slave_reply: &mut Vec<u8>,
 ) -> Result<Sample, SimError> {
     let now_us = k * 1000;
@@ -195,28 +160,28 @@ fn tick(
 
     // 1. Master board.
     let mut rx = Vec::new();
-    p.down_m.recv(now_us, &mut rx);
+    p.down.recv(now_us, &mut rx);
     let tx = rig.master_tick(now_us, t, &rx)?;
-    p.up_m.send(now_us, &tx);
+    p.up.send(now_us, &tx);
 
     // 2. Slave board.
     let mut raw_s = std::mem::take(slave_reply);
     let f_sensor = rig.slave_tick(now_us, &mut raw_s);
-    p.up_s.send(now_us, &raw_s);
+    p.slave_up.send(now_us, &raw_s);
 
     // 3. Host (its slave command reaches the board in this tick).
     let (mut bytes_m, mut bytes_s) = (Vec::new(), Vec::new());
-    p.up_m.recv(now_us, &mut bytes_m);
-    p.up_s.recv(now_us, &mut bytes_s);
+    p.up.recv(now_us, &mut bytes_m);
+    p.slave_up.recv(now_us, &mut bytes_s);
     if let Some(e) = host.engine.as_mut() {
         e.on_master_bytes(now_us, &bytes_m);
         e.on_slave_bytes(now_us, &bytes_s);
         let out = e.tick(now_us);
-        p.down_m.send(now_us, &out.to_master);
-        p.down_s.send(now_us, &out.to_slave);
+        p.down.send(now_us, &out.to_master);
+        p.slave_down.send(now_us, &out.to_slave);
     }
     rx.clear();
-    p.down_s.recv(now_us, &mut rx);
+    p.slave_down.recv(now_us, &mut rx);
     rig.slave_receive(now_us, &rx, slave_reply);
 
     // 4. Record.
@@ -232,7 +197,7 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
     let bcfg = s.board_config()?;
     let mut rig = Rig::new(s, &bcfg)?;
     let mut host = Host::new(s);
-    let mut pipes = Pipes::new(s);
+    let mut pipes = pipes(s);
 
     let n_ticks = (s.duration * 1000.0).round() as u64;
     let mut samples = Vec::with_capacity(n_ticks as usize);
@@ -253,10 +218,10 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         + rig.slave_board.decoder().stats().bad() as u64;
     let p = &pipes;
     let info = RunInfo {
-        frame_bytes_max_up: p.up_m.meter.max.max(p.up_s.meter.max),
-        frame_bytes_max_down: p.down_m.meter.max.max(p.down_s.meter.max),
-        frames_up: p.up_m.meter.frames + p.up_s.meter.frames,
-        frames_down: p.down_m.meter.frames + p.down_s.meter.frames,
+        frame_bytes_max_up: p.up.meter.max.max(p.slave_up.meter.max),
+        frame_bytes_max_down: p.down.meter.max.max(p.slave_down.meter.max),
+        frames_up: p.up.meter.frames + p.slave_up.meter.frames,
+        frames_down: p.down.meter.frames + p.slave_down.meter.frames,
         // Seen by the receivers as sequence gaps (includes the pipes' drops).
         frames_lost: lost + tel.rx_lost as u64,
         frames_bad,

@@ -11,6 +11,7 @@
 use std::path::PathBuf;
 use std::sync::Mutex;
 
+use hil_sim::link::PerDir;
 use hil_sim::metrics;
 use hil_sim::realtime::{compare, run_realtime, RealtimeOptions, RealtimeRun, RealtimeScenario};
 use hil_sim::runner::run_lockstep;
@@ -78,10 +79,10 @@ fn run_with(rs: &RealtimeScenario, rt_priority: Option<u8>) -> RealtimeRun {
     eprintln!(
         "{}: up {:?} down {:?} slave_up {:?} slave_down {:?} lateness {:?} rtt {:?} up {:?} down {:?} late {} skipped {}",
         rs.scenario.id,
-        l.up,
-        l.down,
-        l.slave_up,
-        l.slave_down,
+        l.dirs.up,
+        l.dirs.down,
+        l.dirs.slave_up,
+        l.dirs.slave_down,
         l.tick_lateness,
         l.round_trip,
         l.up_one_way,
@@ -112,18 +113,18 @@ fn clean_link_loses_nothing_and_agrees_with_lockstep() {
     let rs = scenario("rt-clean", 5.0);
     let r = run_with(&rs, Some(10));
     let l = &r.link;
-    for d in [l.up, l.down, l.slave_up, l.slave_down] {
+    for d in [l.dirs.up, l.dirs.down, l.dirs.slave_up, l.dirs.slave_down] {
         assert_eq!(d.lost, 0, "{d:?}");
         assert_eq!(d.bad, 0, "{d:?}");
         assert!(d.received > 4900, "{d:?}");
     }
     // Every frame written reached the other side, except those still on
     // the line when the run stopped.
-    assert!(l.up.sent - l.up.received <= 3, "{:?}", l.up);
+    assert!(l.dirs.up.sent - l.dirs.up.received <= 3, "{:?}", l.dirs.up);
     assert!(
-        l.slave_up.sent - l.slave_up.received <= 3,
+        l.dirs.slave_up.sent - l.dirs.slave_up.received <= 3,
         "{:?}",
-        l.slave_up
+        l.dirs.slave_up
     );
 
     let m = metrics::compute(&r.trace);
@@ -150,7 +151,7 @@ fn loss10(duration: f64) {
         "one detection; the model stays between contacts"
     );
 
-    let [up, down, _, _] = r.faults;
+    let PerDir { up, down, .. } = r.faults;
     for st in [up, down] {
         let lost = st.dropped_random as f64 / st.frames_in as f64;
         assert!((lost - 0.1).abs() < 0.03, "loss fraction {lost} {st:?}");
@@ -165,7 +166,7 @@ fn loss10(duration: f64) {
     assert!(r.master_rx.crc > 0);
     // Master board -> host: mmt-host's counters (frames still on the line
     // when it was stopped are the only allowed difference).
-    let got = r.link.up.received;
+    let got = r.link.dirs.up.received;
     assert!(
         got <= up.frames_intact,
         "host accepted {got} > {} intact",
@@ -176,9 +177,9 @@ fn loss10(duration: f64) {
         "{got} of {} intact",
         up.frames_intact
     );
-    assert!(r.link.up.bad > 0);
+    assert!(r.link.dirs.up.bad > 0);
     // Frames lost to the stage show up as sequence gaps at the receivers.
-    assert!(r.link.up.lost >= up.dropped_random, "{:?}", r.link.up);
+    assert!(r.link.dirs.up.lost >= up.dropped_random, "{:?}", r.link.dirs.up);
 }
 
 #[test]
@@ -359,7 +360,7 @@ fn clean_30s_loses_no_frame() {
         l.host_lateness_p99_us,
         l.host_lateness_max_us
     );
-    for d in [l.up, l.down, l.slave_up, l.slave_down] {
+    for d in [l.dirs.up, l.dirs.down, l.dirs.slave_up, l.dirs.slave_down] {
         assert_eq!(d.lost, 0, "{d:?}");
         assert_eq!(d.bad, 0, "{d:?}");
     }
@@ -370,7 +371,12 @@ fn clean_30s_loses_no_frame() {
 fn garbage_between_frames_costs_no_frame_on_any_link() {
     let rs = scenario("rt-garbage", 3.0);
     let r = run(&rs);
-    let [up, down, slave_up, slave_down] = r.faults;
+    let PerDir {
+        up,
+        down,
+        slave_up,
+        slave_down,
+    } = r.faults;
     for st in [up, down, slave_up, slave_down] {
         assert!(st.garbage_bursts > 50, "{st:?}");
         assert_eq!(st.frames_intact, st.frames_out, "{st:?}");
@@ -382,13 +388,13 @@ fn garbage_between_frames_costs_no_frame_on_any_link() {
     assert!(r.master_rx.bad() > 0 && r.slave_rx.bad() > 0);
     // So does mmt-host's; frames still on the line at the stop aside.
     assert!(
-        up.frames_intact - r.link.up.received <= 3,
+        up.frames_intact - r.link.dirs.up.received <= 3,
         "{:?}",
-        r.link.up
+        r.link.dirs.up
     );
-    assert!(slave_up.frames_intact - r.link.slave_up.received <= 3);
-    assert!(r.link.up.bad > 0 && r.link.slave_up.bad > 0);
-    for d in [r.link.up, r.link.down, r.link.slave_up, r.link.slave_down] {
+    assert!(slave_up.frames_intact - r.link.dirs.slave_up.received <= 3);
+    assert!(r.link.dirs.up.bad > 0 && r.link.dirs.slave_up.bad > 0);
+    for d in [r.link.dirs.up, r.link.dirs.down, r.link.dirs.slave_up, r.link.dirs.slave_down] {
         assert_eq!(d.lost, 0, "{d:?}");
     }
     assert!(metrics::compute(&r.trace).stable);
@@ -398,7 +404,7 @@ fn garbage_between_frames_costs_no_frame_on_any_link() {
 fn burst_loss_is_counted_and_control_stays_stable() {
     let rs = scenario("rt-burst", 4.0);
     let r = run(&rs);
-    let [up, down, _, _] = r.faults;
+    let PerDir { up, down, .. } = r.faults;
     assert!(
         up.dropped_burst > 20 && down.dropped_burst > 20,
         "{up:?} {down:?}"
@@ -407,11 +413,11 @@ fn burst_loss_is_counted_and_control_stays_stable() {
     // for a burst still running when the run stops: no later frame shows
     // its gap (seen: 211 gaps for 212 dropped), in either direction.
     assert!(
-        r.link.up.lost >= up.dropped_burst.saturating_sub(3),
+        r.link.dirs.up.lost >= up.dropped_burst.saturating_sub(3),
         "{:?} {up:?}",
-        r.link.up
+        r.link.dirs.up
     );
-    assert!(r.link.down.lost >= down.dropped_burst.saturating_sub(3));
+    assert!(r.link.dirs.down.lost >= down.dropped_burst.saturating_sub(3));
     let m = metrics::compute(&r.trace);
     assert!(m.stable, "{m:?}");
     assert_eq!(m.detections, 1);
@@ -422,7 +428,7 @@ fn jitter_keeps_order_so_nothing_is_lost() {
     let rs = scenario("rt-jitter", 3.0);
     let jitter_us = rs.faults.down.jitter_ms * 1e3;
     let r = run(&rs);
-    for d in [r.link.up, r.link.down] {
+    for d in [r.link.dirs.up, r.link.dirs.down] {
         assert_eq!(d.lost, 0, "{d:?}");
         assert_eq!(d.bad, 0, "{d:?}");
     }

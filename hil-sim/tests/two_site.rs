@@ -68,7 +68,7 @@ fn nothing_refused_or_lost(r: &RealtimeRun) {
     let (rx, rx_m) = n.kind("received");
     let (acc, acc_m) = n.kind("accepted");
     assert_eq!((rx, rx_m), (acc, acc_m), "{:?}", n.kinds);
-    assert_eq!((r.link.up.lost, r.link.down.lost), (0, 0), "{:?}", r.link);
+    assert_eq!((r.link.dirs.up.lost, r.link.dirs.down.lost), (0, 0), "{:?}", r.link);
 }
 
 /// Clean loopback: no datagram lost or refused, the slave site's clock
@@ -155,7 +155,7 @@ fn attack_datagrams_are_all_refused_and_change_nothing() {
     assert_eq!(n.kind("tampered").0, iu.forged + iu.tampered);
     assert_eq!(n.kind("replayed").0 + n.kind("stale").0, iu.replayed);
     assert_eq!(n.kind("wrong_key").0, iu.stranger);
-    assert_eq!((r.link.up.lost, r.link.down.lost), (0, 0), "{:?}", r.link);
+    assert_eq!((r.link.dirs.up.lost, r.link.dirs.down.lost), (0, 0), "{:?}", r.link);
     let lm = metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"));
     agree(&metrics_of(&r), &lm, "two-site attack vs lockstep");
     cleanup(dir);

@@ -78,10 +78,7 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let json = serde_json::json!({
         "metrics": m,
         "link": run.link,
-        "faults": {
-            "up": run.faults[0], "down": run.faults[1],
-            "slave_up": run.faults[2], "slave_down": run.faults[3],
-        },
+        "faults": run.faults,
         "hosts": run.hosts,
         "network": run.network,
         "lockstep": lm,
@@ -153,22 +150,22 @@ fn print_summary(args: &RealtimeArgs, run: &RealtimeRun, m: &Metrics, agreement:
     println!(
         "link: up {}/{} (bad {}, lost {}), down {}/{} (bad {}, lost {}), slave up {}/{} \
          (bad {}, lost {}), slave down {}/{} (bad {}, lost {})",
-        l.up.received,
-        l.up.sent,
-        l.up.bad,
-        l.up.lost,
-        l.down.received,
-        l.down.sent,
-        l.down.bad,
-        l.down.lost,
-        l.slave_up.received,
-        l.slave_up.sent,
-        l.slave_up.bad,
-        l.slave_up.lost,
-        l.slave_down.received,
-        l.slave_down.sent,
-        l.slave_down.bad,
-        l.slave_down.lost
+        l.dirs.up.received,
+        l.dirs.up.sent,
+        l.dirs.up.bad,
+        l.dirs.up.lost,
+        l.dirs.down.received,
+        l.dirs.down.sent,
+        l.dirs.down.bad,
+        l.dirs.down.lost,
+        l.dirs.slave_up.received,
+        l.dirs.slave_up.sent,
+        l.dirs.slave_up.bad,
+        l.dirs.slave_up.lost,
+        l.dirs.slave_down.received,
+        l.dirs.slave_down.sent,
+        l.dirs.slave_down.bad,
+        l.dirs.slave_down.lost
     );
     println!(
         "tick lateness p50/p99/max {}/{}/{} us ({} late, {} skipped); round trip p50/p99/max \

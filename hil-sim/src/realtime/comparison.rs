@@ -6,6 +6,7 @@ use serde::Serialize;
 use super::links::Spread;
 use super::run::RealtimeRun;
 use crate::faults::FaultStats;
+use crate::link::Dir;
 use crate::metrics::Metrics;
 
 /// One metric of the realtime-against-lockstep comparison.
@@ -124,6 +125,16 @@ pub(super) fn us(v: Option<f64>) -> String {
     v.map_or("n/a".into(), |x| format!("{:.0}", x))
 }
 
+/// A direction as the link table names it.
+fn dir_name(d: Dir) -> &'static str {
+    match d {
+        Dir::Up => "master board -> host",
+        Dir::Down => "host -> master board",
+        Dir::SlaveUp => "slave board -> host",
+        Dir::SlaveDown => "host -> slave board",
+    }
+}
+
 /// The link figures as a Markdown section body.
 pub fn link_markdown(run: &RealtimeRun) -> String {
     let l = &run.link;
@@ -131,15 +142,15 @@ pub fn link_markdown(run: &RealtimeRun) -> String {
         "| direction | sent | received valid | bad (refused) | lost (seq gaps) |\n\
          | --- | --- | --- | --- | --- |\n",
     );
-    for (name, d) in [
-        ("master board -> host", l.up),
-        ("host -> master board", l.down),
-        ("slave board -> host", l.slave_up),
-        ("host -> slave board", l.slave_down),
-    ] {
+    for dir in Dir::ALL {
+        let d = l.dirs[dir];
         s += &format!(
-            "| {name} | {} | {} | {} | {} |\n",
-            d.sent, d.received, d.bad, d.lost
+            "| {} | {} | {} | {} | {} |\n",
+            dir_name(dir),
+            d.sent,
+            d.received,
+            d.bad,
+            d.lost
         );
     }
     let sp = |name: &str, x: &Spread| {
@@ -182,13 +193,8 @@ pub fn link_markdown(run: &RealtimeRun) -> String {
     s += "\n| injected | up | down | slave up | slave down |\n| --- | --- | --- | --- | --- |\n";
     let f = &run.faults;
     let row = |name: &str, g: &dyn Fn(&FaultStats) -> u64| {
-        format!(
-            "| {name} | {} | {} | {} | {} |\n",
-            g(&f[0]),
-            g(&f[1]),
-            g(&f[2]),
-            g(&f[3])
-        )
+        let cells: Vec<String> = f.iter().map(|x| g(x).to_string()).collect();
+        format!("| {name} | {} |\n", cells.join(" | "))
     };
     s += &row("frames in", &|x| x.frames_in);
     s += &row("dropped (random)", &|x| x.dropped_random);

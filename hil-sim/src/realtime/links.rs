@@ -1,53 +1,26 @@
-//! What a real-time run measures on its links: the four directions, a
-//! decoder tapping each one, and the figures (counts, timing spreads).
+//! What a real-time run measures on its links: a decoder tapping each
+//! direction, and the figures (counts, timing spreads).
 
 use protocol::frame::Decoder;
 use protocol::seq::SeqTracker;
 use protocol::Packet;
 use serde::Serialize;
 
-use crate::faults::{FaultConfig, LinkFaults};
-
-/// The four directions of the two links.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Dir {
-    Up,
-    Down,
-    SlaveUp,
-    SlaveDown,
-}
-
-impl Dir {
-    pub const ALL: [Dir; 4] = [Dir::Up, Dir::Down, Dir::SlaveUp, Dir::SlaveDown];
-
-    pub fn faults(self, f: &FaultConfig) -> &LinkFaults {
-        match self {
-            Dir::Up => &f.up,
-            Dir::Down => &f.down,
-            Dir::SlaveUp => &f.slave_up,
-            Dir::SlaveDown => &f.slave_down,
-        }
-    }
-}
+use crate::link::{FrameMeter, PerDir};
 
 /// A decoder watching one direction (after its fault stage), for counts,
 /// frame sizes and timestamps.
 #[derive(Debug, Default)]
 pub(super) struct Tap {
     decoder: Decoder,
-    partial: usize,
-    pub max_frame: usize,
+    pub meter: FrameMeter,
     pub seq: SeqTracker,
 }
 
 impl Tap {
     pub fn feed(&mut self, bytes: &[u8], mut f: impl FnMut(&Packet)) {
         for &b in bytes {
-            self.partial += 1;
-            if b == 0 {
-                self.max_frame = self.max_frame.max(self.partial);
-                self.partial = 0;
-            }
+            self.meter.feed_byte(b);
             if let Some(Ok(p)) = self.decoder.push(b) {
                 if let Some(s) = p.periodic_seq() {
                     self.seq.observe(s);
@@ -103,14 +76,9 @@ pub struct DirFigures {
 /// Link figures of a real-time run.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct LinkFigures {
-    /// Master board -> host.
-    pub up: DirFigures,
-    /// Host -> master board.
-    pub down: DirFigures,
-    /// Slave board -> host.
-    pub slave_up: DirFigures,
-    /// Host -> slave board.
-    pub slave_down: DirFigures,
+    /// Frame counts per direction (`up`, `down`, `slave_up`, `slave_down`).
+    #[serde(flatten)]
+    pub dirs: PerDir<DirFigures>,
     /// Lateness of the boards' 1 kHz ticks against their absolute deadlines.
     pub tick_lateness: Spread,
     pub ticks: u64,

@@ -14,12 +14,13 @@ use super::host_log::fill_slave_side;
 use super::host_process::{
     kill_host, stop_host, tail, HostLauncher, HostProc, HostRole, HostRun, RtGuard,
 };
-use super::links::{Dir, DirFigures, LinkFigures, Spread, Tap};
+use super::links::{DirFigures, LinkFigures, Spread, Tap};
 use super::network::{NetworkRun, Relay};
 use super::pty::Line;
 use super::scenario::{Deployment, RealtimeScenario};
 use super::error::RealtimeError;
 use crate::faults::{FaultStage, FaultStats};
+use crate::link::{Dir, PerDir};
 use crate::rig::Rig;
 use crate::trace::{RunInfo, Sample, Trace};
 
@@ -28,8 +29,8 @@ use crate::trace::{RunInfo, Sample, Trace};
 pub struct RealtimeRun {
     pub trace: Trace,
     pub link: LinkFigures,
-    /// Injected faults per direction: up, down, slave_up, slave_down.
-    pub faults: [FaultStats; 4],
+    /// Injected faults per direction.
+    pub faults: PerDir<FaultStats>,
     /// Decoder counters of the emulated boards.
     pub master_rx: DecodeStats,
     pub slave_rx: DecodeStats,
@@ -122,8 +123,8 @@ struct TwoSite {
 struct RtLoop<'a> {
     rs: &'a RealtimeScenario,
     rig: Rig,
-    stages: Vec<FaultStage>,
-    taps: Vec<Tap>,
+    stages: PerDir<FaultStage>,
+    taps: PerDir<Tap>,
     lines: [Line; 2],
     hosts: Hosts<'a>,
     two_site: Option<TwoSite>,
@@ -191,18 +192,11 @@ impl<'a> RtLoop<'a> {
             .map_err(|e| RealtimeError::Sim(e.to_string()))?;
         let rig = Rig::new(s, &bcfg)?;
         let seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        let stages = Dir::ALL
-            .iter()
-            .enumerate()
-            .map(|(i, d)| {
-                // Run time stays 0 until the sessions are up (`set_t0`).
-                FaultStage::new(
-                    d.faults(&rs.faults).clone(),
-                    seed ^ (i as u64 + 11),
-                    u64::MAX,
-                )
-            })
-            .collect();
+        // Run time stays 0 until the sessions are up (`set_t0`).
+        let stages = PerDir::from_fn(|d| {
+            let faults = rs.faults.link(d).clone();
+            FaultStage::new(faults, seed ^ (d.index() as u64 + 11), u64::MAX)
+        });
         let lines = [Line::open()?, Line::open()?];
         let start = Instant::now();
         let (first, master_site, two_site) = match rs.realtime.deployment {
@@ -227,7 +221,7 @@ impl<'a> RtLoop<'a> {
             rs,
             rig,
             stages,
-            taps: (0..4).map(|_| Tap::default()).collect(),
+            taps: PerDir::default(),
             lines,
             hosts: Hosts {
                 launcher,
@@ -373,7 +367,7 @@ impl<'a> RtLoop<'a> {
         let passed = self.pass(Dir::Down, now_us, &rx);
         let (timing, delay_us) = (&mut self.timing, self.delay_us);
         let hellos = &mut self.master_hellos;
-        self.taps[1].feed(&passed, |p| match p {
+        self.taps.down.feed(&passed, |p| match p {
             Packet::HostToMaster(h) if running => {
                 // Wall time from the board tick that wrote the echoed
                 // packet: to this tick (round trip), to the reply's
@@ -423,7 +417,7 @@ impl<'a> RtLoop<'a> {
         let passed = self.pass(Dir::SlaveDown, now_us, &rx);
         let timing = &mut self.timing;
         let (last_cmd, hellos) = (&mut self.last_cmd, &mut self.slave_hellos);
-        self.taps[3].feed(&passed, |p| match p {
+        self.taps.slave_down.feed(&passed, |p| match p {
             Packet::SlaveCommand(c) => {
                 *last_cmd = Some((host_index, c.t_host_us as u64));
                 if let Some(a) = timing.arrivals[1].remove(&c.seq) {
@@ -440,7 +434,7 @@ impl<'a> RtLoop<'a> {
 
     /// `bytes` through the fault stage of `dir`: what comes out now.
     fn pass(&mut self, dir: Dir, now_us: u64, bytes: &[u8]) -> Vec<u8> {
-        let st = &mut self.stages[dir as usize];
+        let st = &mut self.stages[dir];
         st.push(now_us, bytes);
         let mut passed = Vec::with_capacity(1024);
         st.pop_ready(now_us, &mut passed);
@@ -450,7 +444,7 @@ impl<'a> RtLoop<'a> {
     /// A board's bytes through the up fault stage and its tap onto its line.
     fn send(&mut self, dir: Dir, now_us: u64, bytes: &[u8]) {
         let passed = self.pass(dir, now_us, bytes);
-        self.taps[dir as usize].feed(&passed, |_| {});
+        self.taps[dir].feed(&passed, |_| {});
         let line = if dir == Dir::Up { 0 } else { 1 };
         self.lines[line].write(&passed);
     }
@@ -544,7 +538,7 @@ impl<'a> RtLoop<'a> {
             });
         let side = fill_slave_side(&mut self.samples, &self.sample_cmd, &hosts)?;
         let link = self.link_figures(&hosts);
-        let taps = &self.taps;
+        let (taps, d) = (&self.taps, &link.dirs);
         let n_ticks = self.samples.len() as u64;
         let bcfg = self
             .rs
@@ -552,12 +546,12 @@ impl<'a> RtLoop<'a> {
             .board_config()
             .map_err(|e| RealtimeError::Sim(e.to_string()))?;
         let info = RunInfo {
-            frame_bytes_max_up: taps[0].max_frame.max(taps[2].max_frame),
-            frame_bytes_max_down: taps[1].max_frame.max(taps[3].max_frame),
-            frames_up: link.up.sent + link.slave_up.sent,
-            frames_down: link.down.sent + link.slave_down.sent,
-            frames_lost: link.up.lost + link.down.lost + link.slave_up.lost + link.slave_down.lost,
-            frames_bad: link.up.bad + link.down.bad + link.slave_up.bad + link.slave_down.bad,
+            frame_bytes_max_up: taps.up.meter.max.max(taps.slave_up.meter.max),
+            frame_bytes_max_down: taps.down.meter.max.max(taps.slave_down.meter.max),
+            frames_up: d.up.sent + d.slave_up.sent,
+            frames_down: d.down.sent + d.slave_down.sent,
+            frames_lost: d.iter().map(|f| f.lost).sum(),
+            frames_bad: d.iter().map(|f| f.bad).sum(),
             detection_events: side.events,
             sim_time: n_ticks as f64 * 1e-3,
             wall_time: wall,
@@ -566,19 +560,13 @@ impl<'a> RtLoop<'a> {
             // are those of the lockstep twin, which adds it.
             ..self.rs.lockstep_twin().run_info(&bcfg)
         };
-        let st = &self.stages;
         Ok(RealtimeRun {
             trace: Trace {
                 info,
                 samples: self.samples,
             },
             link,
-            faults: [
-                *st[0].stats(),
-                *st[1].stats(),
-                *st[2].stats(),
-                *st[3].stats(),
-            ],
+            faults: self.stages.map(|st| *st.stats()),
             master_rx: *self.rig.board.decoder().stats(),
             slave_rx: *self.rig.slave_board.decoder().stats(),
             hosts,
@@ -611,8 +599,9 @@ impl<'a> RtLoop<'a> {
         let slave_rx = *self.rig.slave_board.decoder().stats();
         let (lat, t) = (&self.pacer.lateness, &self.timing);
         LinkFigures {
-            up: DirFigures {
-                sent: self.stages[0].stats().frames_in,
+            dirs: PerDir {
+                up: DirFigures {
+                sent: self.stages.up.stats().frames_in,
                 received: sum(&|s| s.master.frames_in),
                 bad: sum(&|s| s.master.bad as u64),
                 lost: sum(&|s| s.master.lost as u64),
@@ -624,7 +613,7 @@ impl<'a> RtLoop<'a> {
                 lost: tel.rx_lost as u64,
             },
             slave_up: DirFigures {
-                sent: self.stages[2].stats().frames_in,
+                sent: self.stages.slave_up.stats().frames_in,
                 received: sum(&|s| s.slave.frames_in),
                 bad: sum(&|s| s.slave.bad as u64),
                 lost: sum(&|s| s.slave.lost as u64),
@@ -633,7 +622,8 @@ impl<'a> RtLoop<'a> {
                 sent: sum(&|s| s.slave.frames_out),
                 received: slave_rx.frames_ok as u64,
                 bad: slave_rx.bad() as u64,
-                lost: self.taps[3].seq.stats().lost as u64,
+                lost: self.taps.slave_down.seq.stats().lost as u64,
+            },
             },
             tick_lateness: Spread {
                 count: lat.count() as usize,
