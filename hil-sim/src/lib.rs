@@ -2,8 +2,8 @@
 //! core wired together over the real protocol, against simulated plants.
 
 pub mod analyze;
-pub mod beyond;
 pub mod boards;
+pub mod claims;
 pub mod csv;
 pub mod faults;
 pub mod link;
@@ -15,5 +15,6 @@ pub mod report;
 pub mod rig;
 pub mod runner;
 pub mod scenario;
+pub mod spring_report;
 pub mod sweep;
 pub mod trace;

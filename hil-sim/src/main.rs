@@ -224,7 +224,7 @@ fn run_all(
 }
 
 /// Print the claims and what was written where.
-fn print_claims(claims: &[report::Claim], out: &Path, n_results: usize, wall: f64) {
+fn print_claims(claims: &[hil_sim::claims::Claim], out: &Path, n_results: usize, wall: f64) {
     let held = claims.iter().filter(|c| c.held).count();
     println!("Claims: {held} of {} held", claims.len());
     for c in claims {
@@ -272,7 +272,7 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
     let n_results = ok.len();
     let (ok, beyond_section, beyond_targets) = split_beyond(ok, &mut plots);
 
-    let claims = report::claims(&ok);
+    let claims = hil_sim::claims::claims(&ok);
     let wall = start.elapsed().as_secs_f64();
     let mut intro = format!(
         "Produced by `hil-sim paper`: {n_results} scenarios ({} of the paper, the rest \
@@ -327,7 +327,7 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
 type Split = (
     Vec<(String, Metrics)>,
     Option<(String, String)>,
-    Vec<report::Claim>,
+    Vec<hil_sim::claims::Claim>,
 );
 
 /// The paper's runs, and the "Beyond the paper" section (DESIGN.md section
@@ -349,8 +349,8 @@ fn split_beyond(all: Vec<(String, Metrics)>, plots: &mut Vec<(String, Vec<String
         let paper = all.into_iter().filter(|(id, _)| !is_beyond(id)).collect();
         return (paper, None, Vec::new());
     }
-    let body = hil_sim::beyond::section(&all, &runs, &extra_plots);
-    let targets = hil_sim::beyond::targets(&all);
+    let body = hil_sim::spring_report::section(&all, &runs, &extra_plots);
+    let targets = hil_sim::spring_report::targets(&all);
     let paper = all.into_iter().filter(|(id, _)| !is_beyond(id)).collect();
     (paper, Some(("Beyond the paper".to_string(), body)), targets)
 }

@@ -1,10 +1,11 @@
-//! The paper's claims (DESIGN.md section 4, issue 5 item 7) as physics:
-//! each test runs shipped scenarios in lockstep (real firmware, real host,
-//! simulated plants) and checks the metrics of `hil_sim::metrics`, the same
-//! numbers `hil-sim paper` reports.
+//! The paper's claims as physics: each test runs the shipped scenarios a
+//! claim needs in lockstep (real firmware, real host, simulated plants) and
+//! asserts the claim of `hil_sim::claims`, the very objects (bounds and
+//! all) that `hil-sim paper` prints in `report.md`.
 
 use std::sync::OnceLock;
 
+use hil_sim::claims::{claims, Claim, MMT_IDS};
 use hil_sim::metrics::{compute, Metrics};
 use hil_sim::runner::run_lockstep;
 use hil_sim::scenario::Scenario;
@@ -24,76 +25,51 @@ fn metrics(id: &str) -> &'static Metrics {
     })
 }
 
-fn get(v: Option<f64>, what: &str) -> f64 {
-    v.unwrap_or_else(|| panic!("{what} has no samples"))
+/// Claim `key` judged on the runs of `ids` (the scenarios it needs; the
+/// claims on other scenarios go unjudged); it must hold.
+fn holds(key: &str, ids: &[&str]) {
+    let results: Vec<(&str, Metrics)> = ids.iter().map(|id| (*id, metrics(id).clone())).collect();
+    let all = claims(&results);
+    let c: &Claim = all
+        .iter()
+        .find(|c| c.key == key)
+        .unwrap_or_else(|| panic!("no claim {key}"));
+    println!("{key}: {} -- {}", c.text, c.measured);
+    assert!(c.held, "{key} not held: {} -- {}", c.text, c.measured);
 }
 
 #[test]
 fn position_position_is_stable_but_the_operator_feels_the_arm_in_free_space() {
-    let pp = metrics("fig2a");
-    let mmt = metrics("fig2c");
-    assert!(pp.stable, "position-position unstable: {pp:?}");
-    let f_pp = get(pp.free_space_force_rms, "fig2a free_space_force_rms");
-    let f_mmt = get(mmt.free_space_force_rms, "fig2c free_space_force_rms");
-    // The 7 kg, 3 N-friction arm is felt: several newtons, against nothing
-    // measurable under model mediation.
-    assert!(
-        f_pp > 1.0,
-        "position-position free-space force only {f_pp} N"
-    );
-    assert!(
-        f_pp > f_mmt + 1.0 && f_pp > 10.0 * f_mmt,
-        "position-position {f_pp} N vs model-mediated {f_mmt} N"
-    );
-    let fs = get(pp.force_scale, "fig2a force_scale");
-    assert!((fs - 1.0).abs() < 0.2, "position-position force scale {fs}");
+    holds("pp-stable", &["fig2a"]);
+    holds("pp-feels-arm", &["fig2a", "fig2c"]);
 }
 
 #[test]
 fn position_force_is_unstable_at_alpha_one_on_the_hard_object() {
-    let m = metrics("fig2b-unstable");
-    assert!(!m.stable, "alpha 1.0 stayed stable: {m:?}");
+    holds("pf-unstable-alpha1", &["fig2b-unstable"]);
 }
 
 #[test]
 fn position_force_is_stable_at_alpha_tenth_with_a_tenth_force_scale() {
-    let m = metrics("fig2b");
-    assert!(m.stable, "alpha 0.1 unstable: {m:?}");
-    let fs = get(m.force_scale, "fig2b force_scale");
-    assert!((fs - 0.1).abs() < 0.02, "force scale {fs}, want near 0.1");
+    holds("pf-stable-alpha0.1", &["fig2b"]);
 }
 
 #[test]
-fn model_mediation_on_the_hard_object_is_stable_and_one_to_one_at_0_ms() {
-    let m = metrics("fig2c");
-    assert!(m.stable, "{m:?}");
-    let fs = get(m.force_scale, "fig2c force_scale");
-    assert!((fs - 1.0).abs() <= 0.10, "force scale {fs} at 0 ms");
-    let f = get(m.free_space_force_rms, "fig2c free_space_force_rms");
-    assert!(f < 0.3, "free-space force {f} N rms at 0 ms");
-}
-
-#[test]
-fn model_mediation_on_the_hard_object_is_stable_and_one_to_one_at_150_ms() {
-    let m = metrics("fig2d");
-    assert!(m.stable, "{m:?}");
-    assert!((m.round_trip_delay - 0.150).abs() < 1e-9);
-    let fs = get(m.force_scale, "fig2d force_scale");
-    assert!((fs - 1.0).abs() <= 0.15, "force scale {fs} at 150 ms");
-    let f = get(m.free_space_force_rms, "fig2d free_space_force_rms");
-    assert!(f < 0.3, "free-space force {f} N rms at 150 ms");
+fn model_mediation_on_the_hard_object_is_stable_and_one_to_one() {
+    holds("mmt-hard-stable", &["fig2c", "fig2d"]);
+    holds("mmt-force-scale-0ms", &["fig2c"]);
+    holds("mmt-force-scale-150ms", &["fig2d"]);
+    holds("mmt-free-space", &["fig2c", "fig2d"]);
 }
 
 #[test]
 fn every_contact_gives_exactly_one_detection_and_every_removal_one_jump() {
-    for id in ["fig2c", "fig2d", "fig3a", "fig3b", "fig3c", "fig3d"] {
-        let m = metrics(id);
-        assert_eq!(m.contacts, 1, "{id}: scripted for one contact");
-        assert_eq!(m.detections, m.contacts, "{id}: detections vs contacts");
-        assert_eq!(
-            m.removals, m.objects_removed,
-            "{id}: removals vs objects removed"
-        );
+    holds("one-detection-per-contact", &MMT_IDS);
+    holds("one-removal-per-removed-object", &MMT_IDS);
+    // The scripts behind the claim: one contact each, and an object
+    // removed in the hard-object runs.
+    for id in MMT_IDS {
+        assert_eq!(metrics(id).contacts, 1, "{id}: scripted for one contact");
     }
     assert_eq!(metrics("fig2c").objects_removed, 1);
     assert_eq!(metrics("fig2d").objects_removed, 1);
@@ -101,45 +77,18 @@ fn every_contact_gives_exactly_one_detection_and_every_removal_one_jump() {
 
 #[test]
 fn master_leads_slave_at_detection_and_more_with_delay() {
-    let lead0 = metrics("fig2c").detection_lag[0];
-    let lead150 = metrics("fig2d").detection_lag[0];
-    assert!(lead0 > 0.0, "master lead at 0 ms: {lead0} m");
-    assert!(
-        lead150 > lead0 + 0.003,
-        "lead at 150 ms {lead150} m vs 0 ms {lead0} m"
-    );
+    holds("master-leads-at-detection", &["fig2c", "fig2d"]);
 }
 
 #[test]
 fn soft_object_is_clearly_worse_at_150_ms() {
-    let m0 = metrics("fig3b");
-    let m150 = metrics("fig3d");
-    assert!(m0.stable && m150.stable);
-    let o0 = get(m0.contact_force_oscillation, "fig3b oscillation");
-    let o150 = get(m150.contact_force_oscillation, "fig3d oscillation");
-    assert!(o150 >= 1.5 * o0, "oscillation {o150} N at 150 ms vs {o0} N");
-    let k = get(m0.true_stiffness, "fig3b true stiffness");
-    let k0 = get(m0.felt_stiffness, "fig3b felt stiffness");
-    let k150 = get(m150.felt_stiffness, "fig3d felt stiffness");
-    assert!(
-        (k150 - k).abs() > (k0 - k).abs(),
-        "felt {k150} N/m at 150 ms vs {k0} N/m at 0 ms (true {k})"
-    );
+    holds("soft-oscillation", &["fig3b", "fig3d"]);
+    holds("soft-stiffness", &["fig3b", "fig3d"]);
 }
 
 #[test]
 fn sliding_object_is_worse_at_150_ms() {
-    let m0 = metrics("fig3a");
-    let m150 = metrics("fig3c");
-    assert!(m0.stable && m150.stable);
-    let e0 = get(m0.contact_force_error_rms, "fig3a error");
-    let e150 = get(m150.contact_force_error_rms, "fig3c error");
-    let o0 = get(m0.contact_force_oscillation, "fig3a oscillation");
-    let o150 = get(m150.contact_force_oscillation, "fig3c oscillation");
-    assert!(
-        e150 > e0 || o150 > o0,
-        "error {e150} vs {e0} N, oscillation {o150} vs {o0} N"
-    );
+    holds("sliding-worse", &["fig3a", "fig3c"]);
 }
 
 #[test]
@@ -159,12 +108,12 @@ fn frames_fit_the_wire_budget_and_none_are_lost_on_a_clean_link() {
 
 #[test]
 fn without_the_force_low_pass_the_noisy_detector_escalates_at_150_ms() {
-    // DESIGN.md section 3: with 0.2 N rms sensor noise and a light tool the
-    // raw force chatters across the 1 N threshold and the jumps escalate
-    // (measured: 2-3 detections over seeds 1-4); the 50 Hz low-pass keeps
-    // them to one (checked above). That is the paper's plain threshold
-    // detector (eq. 1); the default one also holds on the raw force, by its
-    // hysteresis, noise margin and confirmation times.
+    // With 0.2 N rms sensor noise and a light tool the raw force chatters
+    // across the 1 N threshold and the plain threshold detector of the
+    // paper (eq. 1) jumps more than once per contact; the 50 Hz low-pass
+    // keeps it to one (the claims above). The default detector also holds
+    // on the raw force, by its hysteresis, noise margin and confirmation
+    // times.
     let mut s = Scenario::builtin_by_id("fig2d")
         .expect("shipped")
         .expect("parses");

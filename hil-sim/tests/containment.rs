@@ -1,14 +1,17 @@
 //! Model jumps stay contained across the operating envelope (paper section
-//! 4, DESIGN.md section 10): the shipped fig2d script (hard wall, touched
-//! once, secretly removed at 7 s) with one plant or operator number at a
-//! time moved to an edge of the envelope, and at every corner of it.
+//! 4; the envelope the `hil-sim sweep` files under `scenarios/sweeps/`
+//! map): the shipped fig2d script (hard wall, touched once, secretly
+//! removed at 7 s) with one plant or operator number at a time moved to an
+//! edge of the envelope, and at every corner of it.
 //!
 //! Each point must give one detection per surface touched, one removal per
 //! object removed, the detection within `dx0` of the true surface, no
-//! master force in free motion (under 0.3 N rms) and a stable run.
+//! master force in free motion (under the paper claim's bound,
+//! `hil_sim::claims::MMT_FREE_FORCE`) and a stable run.
 
 use std::thread;
 
+use hil_sim::claims::MMT_FREE_FORCE;
 use hil_sim::metrics::{compute, Metrics};
 use hil_sim::plant::EnvElement;
 use hil_sim::runner::run_lockstep;
@@ -111,7 +114,7 @@ fn assert_contained(p: &Point, m: &Metrics, stable_required: bool) {
     let fsf = m
         .free_space_force_rms
         .expect("free motion after the removal");
-    assert!(fsf < 0.3, "free-space force {fsf} N {p:?}");
+    assert!(fsf < MMT_FREE_FORCE, "free-space force {fsf} N {p:?}");
     assert!(!m.diverged, "diverged {p:?}");
     if stable_required {
         assert!(m.stable, "unstable {p:?}: {m:?}");

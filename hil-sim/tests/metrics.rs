@@ -4,8 +4,9 @@
 use std::f64::consts::{PI, SQRT_2};
 use std::path::PathBuf;
 
+use hil_sim::claims::claims;
 use hil_sim::metrics::{compute, Metrics};
-use hil_sim::report::{claims, compare_table, Report};
+use hil_sim::report::{compare_table, Report};
 use hil_sim::trace::{JumpEvent, RunInfo, Sample, Trace};
 use hil_sim::{csv, plot};
 

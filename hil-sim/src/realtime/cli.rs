@@ -70,8 +70,7 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let m = metrics::compute(&run.trace);
     let files = report::write_run(&args.out, &run.trace)?;
 
-    let lock =
-        runner::run_lockstep(&rs.lockstep_twin()).map_err(|e| format!("lockstep: {e}"))?;
+    let lock = runner::run_lockstep(&rs.lockstep_twin()).map_err(|e| format!("lockstep: {e}"))?;
     let lm = metrics::compute(&lock);
     let agreement = compare(&m, &lm);
 

@@ -10,8 +10,8 @@ use std::collections::HashMap;
 use host::log::{read_log, LogRow};
 use host::slave::Mode;
 
-use super::host_process::HostRun;
 use super::error::RealtimeError;
+use super::host_process::HostRun;
 use crate::trace::{JumpEvent, JumpLog, Sample};
 
 /// Slave-side state of one host tick.

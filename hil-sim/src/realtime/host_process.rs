@@ -11,8 +11,8 @@ use std::time::{Duration, Instant};
 use host::log::Summary;
 use serde::Serialize;
 
-use super::pty::Line;
 use super::error::RealtimeError;
+use super::pty::Line;
 
 /// Environment variable naming the `mmt-host` binary to run.
 pub const HOST_BIN_ENV: &str = "MMT_HOST_BIN";

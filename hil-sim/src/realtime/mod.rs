@@ -78,9 +78,9 @@ pub mod scenario;
 
 pub use cli::{cli_main, RealtimeArgs};
 pub use comparison::{compare, comparison_markdown, link_markdown, Agreement};
+pub use error::RealtimeError;
 pub use host_process::{find_host_bin, HostRun, HOST_BIN_ENV};
 pub use links::{DirFigures, LinkFigures, Spread};
 pub use network::{NetworkRun, NetworkSpec, Relay};
-pub use error::RealtimeError;
 pub use run::{run_realtime, RealtimeOptions, RealtimeRun};
 pub use scenario::{Deployment, RealtimeScenario, RealtimeSpec};

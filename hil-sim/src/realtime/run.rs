@@ -10,6 +10,7 @@ use host::pacing::Pacer;
 use protocol::frame::{DecodeStats, Decoder};
 use protocol::Packet;
 
+use super::error::RealtimeError;
 use super::host_log::fill_slave_side;
 use super::host_process::{
     kill_host, stop_host, tail, HostLauncher, HostProc, HostRole, HostRun, RtGuard,
@@ -18,7 +19,6 @@ use super::links::{DirFigures, LinkFigures, Spread, Tap};
 use super::network::{NetworkRun, Relay};
 use super::pty::Line;
 use super::scenario::{Deployment, RealtimeScenario};
-use super::error::RealtimeError;
 use crate::faults::{FaultStage, FaultStats};
 use crate::link::{Dir, PerDir};
 use crate::rig::Rig;
@@ -601,29 +601,29 @@ impl<'a> RtLoop<'a> {
         LinkFigures {
             dirs: PerDir {
                 up: DirFigures {
-                sent: self.stages.up.stats().frames_in,
-                received: sum(&|s| s.master.frames_in),
-                bad: sum(&|s| s.master.bad as u64),
-                lost: sum(&|s| s.master.lost as u64),
-            },
-            down: DirFigures {
-                sent: sum(&|s| s.master.frames_out),
-                received: master_rx.frames_ok as u64,
-                bad: master_rx.bad() as u64,
-                lost: tel.rx_lost as u64,
-            },
-            slave_up: DirFigures {
-                sent: self.stages.slave_up.stats().frames_in,
-                received: sum(&|s| s.slave.frames_in),
-                bad: sum(&|s| s.slave.bad as u64),
-                lost: sum(&|s| s.slave.lost as u64),
-            },
-            slave_down: DirFigures {
-                sent: sum(&|s| s.slave.frames_out),
-                received: slave_rx.frames_ok as u64,
-                bad: slave_rx.bad() as u64,
-                lost: self.taps.slave_down.seq.stats().lost as u64,
-            },
+                    sent: self.stages.up.stats().frames_in,
+                    received: sum(&|s| s.master.frames_in),
+                    bad: sum(&|s| s.master.bad as u64),
+                    lost: sum(&|s| s.master.lost as u64),
+                },
+                down: DirFigures {
+                    sent: sum(&|s| s.master.frames_out),
+                    received: master_rx.frames_ok as u64,
+                    bad: master_rx.bad() as u64,
+                    lost: tel.rx_lost as u64,
+                },
+                slave_up: DirFigures {
+                    sent: self.stages.slave_up.stats().frames_in,
+                    received: sum(&|s| s.slave.frames_in),
+                    bad: sum(&|s| s.slave.bad as u64),
+                    lost: sum(&|s| s.slave.lost as u64),
+                },
+                slave_down: DirFigures {
+                    sent: sum(&|s| s.slave.frames_out),
+                    received: slave_rx.frames_ok as u64,
+                    bad: slave_rx.bad() as u64,
+                    lost: self.taps.slave_down.seq.stats().lost as u64,
+                },
             },
             tick_lateness: Spread {
                 count: lat.count() as usize,

@@ -10,7 +10,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::spec::Sweep;
-use super::table::{number, Row, FREE_SPACE_FORCE_MAX};
+use super::table::{number, Row};
+use crate::claims::MMT_FREE_FORCE;
 use crate::plot::{err, register_font, PlotError};
 
 const CELL_W: i32 = 66;
@@ -79,7 +80,7 @@ fn scale_of(metric: &str) -> Scale {
             Scale::Pass(|v| ((v - 1.0).abs() > 1e-9).then_some((v - 1.0).abs()))
         }
         "free_space_force_rms" => {
-            Scale::Pass(|v| (v >= FREE_SPACE_FORCE_MAX).then_some(v - FREE_SPACE_FORCE_MAX))
+            Scale::Pass(|v| (v >= MMT_FREE_FORCE).then_some(v - MMT_FREE_FORCE))
         }
         _ => Scale::Continuous,
     }

@@ -5,7 +5,7 @@ use std::fmt::Write;
 
 use super::run::Outcome;
 use super::spec::Sweep;
-use super::table::{Row, VERDICT_RULE};
+use super::table::{verdict_rule, Row};
 use crate::metrics::{DEFINITIONS, STABILITY_RULE};
 
 /// Failing points listed one by one at most.
@@ -47,7 +47,7 @@ pub fn markdown(sweep: &Sweep, rows: &[Row], out: &Outcome, maps: &[String]) -> 
         let _ = writeln!(md, "![{m}]({m})\n");
     }
     md.push_str("## How points are judged\n\n");
-    md.push_str(VERDICT_RULE);
+    md.push_str(&verdict_rule());
     md.push_str("\n### Metric definitions\n\n");
     md.push_str(DEFINITIONS);
     md.push_str("\n### Stability\n\n");

@@ -1,6 +1,6 @@
 //! A sweep's results as rows: point number, axis values, every metric of
-//! DESIGN.md section 8 (the `Metrics` serde serialization, so the columns
-//! follow the type), then the envelope verdict. Written as `sweep.csv` and
+//! `hil-sim run` (the `Metrics` serde serialization, so the columns follow
+//! the type), then the envelope verdict. Written as `sweep.csv` and
 //! `sweep.json`.
 
 use std::path::Path;
@@ -9,22 +9,22 @@ use serde_json::{Map, Value as Json};
 
 use super::columns::metric_columns;
 use super::spec::Sweep;
+use crate::claims::MMT_FREE_FORCE;
 use crate::metrics::Metrics;
 use crate::scenario::Scenario;
-
-/// The envelope requirement on free-space force, N rms (DESIGN.md section 10).
-pub const FREE_SPACE_FORCE_MAX: f64 = 0.3;
 
 /// Columns after the metrics.
 pub const VERDICT_COLUMNS: [&str; 3] = ["envelope_ok", "envelope_failures", "error"];
 
 /// How the verdict is decided, as Markdown.
-pub const VERDICT_RULE: &str = "\
+pub fn verdict_rule() -> String {
+    format!(
+        "\
 A point passes the envelope (`envelope_ok`) when it ran and:
 - `stable` (every architecture);
 - model-mediated only: `detections == real_contacts` (one detection per real contact: the first contact and the \
 first after each real removal; a re-touch of an object the model still holds needs no jump), `removals == objects_removed` \
-(one removal per real removal), `free_space_force_rms` < 0.3 N (or no free-motion samples), and \
+(one removal per real removal), `free_space_force_rms` < {MMT_FREE_FORCE} N (or no free-motion samples), and \
 `detection_surface_error` <= the point's `controller.dx0` (every detection within dx0 of the true surface).
 
 `envelope_failures` lists the requirements missed: `stable`, `detections`, `removals`, `free_space_force`, \
@@ -33,7 +33,9 @@ stability is required of them; their free-space force is mapped, not judged (pos
 Caveat on `free_space_force_rms` with long delays: free motion starts 0.5 s after a contact transition, but the master \
 cannot know of a removal before one one-way delay and then fades over `t_fade` (0.3 s), so above about 400 ms round \
 trip the fade itself can fall inside the free-motion window.
-";
+"
+    )
+}
 
 /// Requirements `m` misses at a point with scenario `s`.
 pub fn failures(m: &Metrics, s: &Scenario) -> Vec<&'static str> {
@@ -48,9 +50,7 @@ pub fn failures(m: &Metrics, s: &Scenario) -> Vec<&'static str> {
         if m.removals != m.objects_removed {
             out.push("removals");
         }
-        if m.free_space_force_rms
-            .is_some_and(|f| f >= FREE_SPACE_FORCE_MAX)
-        {
+        if m.free_space_force_rms.is_some_and(|f| f >= MMT_FREE_FORCE) {
             out.push("free_space_force");
         }
         if m.detection_surface_error

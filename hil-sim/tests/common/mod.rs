@@ -1,9 +1,13 @@
-//! Helpers shared by the real-time test binaries.
+//! Helpers shared by the test binaries that run on the wall clock (every
+//! real-time run against `mmt-host`). Their runs are `#[ignore]`d in the
+//! default suite and run as their own step:
+//! `cargo test --release -p hil-sim --test realtime --test two_site --test analyze -- --ignored`.
 
 use std::path::PathBuf;
 use std::process::Command;
 
-use hil_sim::realtime::{find_host_bin, RealtimeScenario};
+use hil_sim::metrics::Metrics;
+use hil_sim::realtime::{compare, find_host_bin, RealtimeScenario};
 
 /// The `mmt-host` binary next to the test binary, built if missing.
 pub fn host_bin() -> PathBuf {
@@ -31,4 +35,17 @@ pub fn scenario(id: &str, duration: f64) -> RealtimeScenario {
     let mut rs = RealtimeScenario::from_toml_str(text).expect("shipped scenario parses");
     rs.scenario.duration = rs.scenario.duration.min(duration);
     rs
+}
+
+/// Print the rows of the real-time comparison of `a` against `b` that do
+/// not hold: how far a wall-clock run strays depends on the machine's
+/// load, so the suites that run on the wall clock report it and assert
+/// only what load cannot change.
+pub fn print_comparison(what: &str, a: &Metrics, b: &Metrics) {
+    let rows = compare(a, b);
+    let held = rows.iter().filter(|r| r.held).count();
+    eprintln!("{what}: {held} of {} metrics agree", rows.len());
+    for r in rows.iter().filter(|r| !r.held) {
+        eprintln!("{what}: differs: {r:?}");
+    }
 }

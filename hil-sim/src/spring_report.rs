@@ -1,12 +1,13 @@
-//! Beyond the paper (DESIGN.md section 11; the paper's section 5 discussion
-//! and conclusion): the spring model and the per-contact model choice,
-//! judged against their targets on measured metrics, beside the wall-only
-//! runs, for `report.md`'s "Beyond the paper" section.
+//! The spring model and the per-contact model choice (`model = "spring"`,
+//! `"auto"`), which the paper's section 5 discussion and conclusion leave
+//! open: their targets judged on measured metrics, and `report.md`'s
+//! "Beyond the paper" section, each run beside its wall-only twin.
 
 use std::fmt::Write as _;
 
+use crate::claims::{stable_text, Claim, Judged, Results};
 use crate::metrics::Metrics;
-use crate::report::Claim;
+use crate::report::{cell, opt};
 
 /// `fig3d-spring` felt stiffness tolerance against the true stiffness.
 pub const FELT_TOL_FIG3D: f64 = 0.10;
@@ -42,30 +43,6 @@ pub const SPRING_IDS: [&str; 6] = [
     "soft1500-spring-150ms",
 ];
 
-fn get<'a, S: AsRef<str>>(r: &'a [(S, Metrics)], id: &str) -> Result<&'a Metrics, String> {
-    r.iter()
-        .find(|(k, _)| k.as_ref() == id)
-        .map(|(_, m)| m)
-        .ok_or_else(|| format!("scenario `{id}` missing"))
-}
-
-fn val(id: &str, name: &str, v: Option<f64>) -> Result<f64, String> {
-    v.ok_or_else(|| format!("`{name}` of {id} has no samples"))
-}
-
-/// What was measured and whether it held, or why it could not be judged.
-type Judged = Result<(String, bool), String>;
-
-fn judge(key: &'static str, text: String, r: Judged) -> Claim {
-    let (measured, held) = r.unwrap_or_else(|why| (why, false));
-    Claim {
-        key,
-        text,
-        measured,
-        held,
-    }
-}
-
 fn rel(v: f64, want: f64) -> f64 {
     (v / want - 1.0).abs()
 }
@@ -77,15 +54,16 @@ fn true_k(id: &str, m: &Metrics) -> Result<f64, String> {
 }
 
 /// The targets of the spring model and the model choice, each measured.
-pub fn targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
+pub fn targets<S: AsRef<str>>(results: &[(S, Metrics)]) -> Vec<Claim> {
+    let r = &Results::new(results);
     let mut out = fig3d_targets(r);
     out.extend(soft_targets(r));
-    out.push(judge(
+    out.push(Claim::judge(
         "auto-wall-chosen",
         "Hard object with `model = \"auto\"` (fig2d-auto): a wall is chosen (no change of \
          structure, no spring rendered)."
             .into(),
-        get(r, "fig2d-auto").map(|m| {
+        r.need("fig2d-auto").map(|m| {
             (
                 format!(
                     "structure changes {}, spring rendered {:.3} s",
@@ -95,15 +73,15 @@ pub fn targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
             )
         }),
     ));
-    out.push(judge(
+    out.push(Claim::judge(
         "auto-matches-fig2d",
         format!(
             "fig2d-auto: every paper metric within {:.0}% of fig2d.",
             AUTO_TOL * 100.0
         ),
-        (|| auto_matches(get(r, "fig2d-auto")?, get(r, "fig2d")?))(),
+        (|| auto_matches(r.need("fig2d-auto")?, r.need("fig2d")?))(),
     ));
-    out.push(judge(
+    out.push(Claim::judge(
         "spring-energy-updates",
         format!(
             "Spring model: `model_energy_updates` at most {ENERGY_UPDATES_MAX} J per contact, \
@@ -113,7 +91,7 @@ pub fn targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
             let mut parts = Vec::new();
             let mut held = true;
             for id in SPRING_IDS {
-                let e = get(r, id)?.model_energy_updates;
+                let e = r.need(id)?.model_energy_updates;
                 held &= e <= ENERGY_UPDATES_MAX;
                 parts.push(format!("{id} {:.4} J", e));
             }
@@ -123,19 +101,19 @@ pub fn targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
     out
 }
 
-fn fig3d_targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
+fn fig3d_targets(r: &Results) -> Vec<Claim> {
     let mut out = Vec::new();
-    out.push(judge(
+    out.push(Claim::judge(
         "spring-fig3d-stiffness",
         format!(
             "fig3d-spring: `felt_stiffness` within {:.0}% of the true stiffness.",
             FELT_TOL_FIG3D * 100.0
         ),
         (|| {
-            let m = get(r, "fig3d-spring")?;
+            let m = r.need("fig3d-spring")?;
             let (k, f) = (
                 true_k("fig3d-spring", m)?,
-                val("fig3d-spring", "felt_stiffness", m.felt_stiffness)?,
+                r.val("fig3d-spring", "felt_stiffness", m.felt_stiffness)?,
             );
             Ok((
                 format!("true {k:.0} N/m, felt {f:.0} N/m"),
@@ -143,35 +121,35 @@ fn fig3d_targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
             ))
         })(),
     ));
-    out.push(judge(
+    out.push(Claim::judge(
         "spring-fig3d-oscillation",
         format!(
             "fig3d-spring: `contact_force_oscillation` at most {OSC_RATIO_MAX}x fig3b-spring's."
         ),
         (|| {
-            let a = get(r, "fig3b-spring")?.contact_force_oscillation;
-            let b = get(r, "fig3d-spring")?.contact_force_oscillation;
-            let a = val("fig3b-spring", "contact_force_oscillation", a)?;
-            let b = val("fig3d-spring", "contact_force_oscillation", b)?;
+            let a = r.need("fig3b-spring")?.contact_force_oscillation;
+            let b = r.need("fig3d-spring")?.contact_force_oscillation;
+            let a = r.val("fig3b-spring", "contact_force_oscillation", a)?;
+            let b = r.val("fig3d-spring", "contact_force_oscillation", b)?;
             Ok((
                 format!("fig3b-spring {a:.3} N, fig3d-spring {b:.3} N"),
                 b <= OSC_RATIO_MAX * a,
             ))
         })(),
     ));
-    out.push(judge(
+    out.push(Claim::judge(
         "spring-fig3d-scale",
         format!(
             "fig3d-spring: `force_scale` within {:.0}% of 1, stable, one detection.",
             FORCE_SCALE_TOL * 100.0
         ),
         (|| {
-            let m = get(r, "fig3d-spring")?;
-            let fs = val("fig3d-spring", "force_scale", m.force_scale)?;
+            let m = r.need("fig3d-spring")?;
+            let fs = r.val("fig3d-spring", "force_scale", m.force_scale)?;
             Ok((
                 format!(
                     "force_scale {fs:.3}, {}, {} detection(s)",
-                    if m.stable { "stable" } else { "unstable" },
+                    stable_text(m),
                     m.detections
                 ),
                 rel(fs, 1.0) <= FORCE_SCALE_TOL && m.stable && m.detections == 1,
@@ -181,19 +159,19 @@ fn fig3d_targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
     out
 }
 
-fn soft_targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
+fn soft_targets(r: &Results) -> Vec<Claim> {
     let each = |pick: &dyn Fn(&str, &Metrics) -> Judged| {
         let mut parts = Vec::new();
         let mut held = true;
         for id in SOFT_IDS {
-            let (t, h) = pick(id, get(r, id)?)?;
+            let (t, h) = pick(id, r.need(id)?)?;
             held &= h;
             parts.push(format!("{id} {t}"));
         }
         Ok((parts.join("; "), held))
     };
     vec![
-        judge(
+        Claim::judge(
             "spring-soft-estimate",
             format!(
                 "Soft objects of 200 and 1500 N/m at 0 and 150 ms: stiffness estimate within {:.0}% \
@@ -202,11 +180,11 @@ fn soft_targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
             ),
             each(&|id, m| {
                 let k = true_k(id, m)?;
-                let e = val(id, "stiffness_estimate", m.stiffness_estimate)?;
+                let e = r.val(id, "stiffness_estimate", m.stiffness_estimate)?;
                 Ok((format!("{e:.0}/{k:.0} N/m"), rel(e, k) <= ESTIMATE_TOL))
             }),
         ),
-        judge(
+        Claim::judge(
             "spring-soft-felt",
             format!(
                 "Soft objects of 200 and 1500 N/m at 0 and 150 ms: `felt_stiffness` within {:.0}%.",
@@ -214,14 +192,15 @@ fn soft_targets<S: AsRef<str>>(r: &[(S, Metrics)]) -> Vec<Claim> {
             ),
             each(&|id, m| {
                 let k = true_k(id, m)?;
-                let f = val(id, "felt_stiffness", m.felt_stiffness)?;
+                let f = r.val(id, "felt_stiffness", m.felt_stiffness)?;
                 Ok((format!("{f:.0}/{k:.0} N/m"), rel(f, k) <= FELT_TOL_SOFT))
             }),
         ),
     ]
 }
 
-/// The paper metrics of DESIGN.md section 8 compared between two runs.
+/// The metrics `hil-sim paper` reports for the paper's figures, compared
+/// between two runs (`fig2d-auto` against `fig2d`).
 pub fn paper_metric_values(m: &Metrics) -> Vec<(&'static str, Option<f64>)> {
     let lag_max = m.detection_lag.iter().copied().reduce(f64::max);
     vec![
@@ -269,10 +248,6 @@ fn auto_matches(a: &Metrics, w: &Metrics) -> Result<(String, bool), String> {
     ))
 }
 
-fn opt(v: Option<f64>, digits: usize) -> String {
-    v.map_or("n/a".into(), |x| format!("{x:.digits$}"))
-}
-
 /// The "Beyond the paper" section: targets, a table of each run beside its
 /// wall-only twin, and the plots. `runs` are `(id, twin id)` pairs.
 pub fn section<S: AsRef<str>>(
@@ -283,7 +258,7 @@ pub fn section<S: AsRef<str>>(
     let mut s = String::new();
     s.push_str(
         "The paper's section 5 and conclusion leave open a spring model for soft objects and \
-         several models in one controller (DESIGN.md section 11). With `model = \"spring\"` the \
+         several models in one controller. With `model = \"spring\"` the \
          slave estimates stiffness and surface online (recursive least squares with forgetting, \
          Ljung and Soderstrom 1983) in firm contact; each object is a wall until the estimate is \
          trusted, then its structure is chosen once (a model jump); `auto` keeps a wall above \
@@ -291,6 +266,7 @@ pub fn section<S: AsRef<str>>(
          twin (the same scenario with `model = \"wall\"`).\n\n",
     );
     let t = targets(all);
+    let r = Results::new(all);
     let held = t.iter().filter(|c| c.held).count();
     let _ = writeln!(s, "{held} of {} targets held.\n", t.len());
     s.push_str("| target | measured | result |\n| --- | --- | --- |\n");
@@ -298,8 +274,8 @@ pub fn section<S: AsRef<str>>(
         let _ = writeln!(
             s,
             "| {} | {} | {} |",
-            c.text.replace('|', "\\|"),
-            c.measured.replace('|', "\\|"),
+            cell(&c.text),
+            cell(&c.measured),
             if c.held { "held" } else { "**not held**" }
         );
     }
@@ -311,17 +287,18 @@ pub fn section<S: AsRef<str>>(
          | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for &(id, twin) in runs {
-        let (Ok(m), Ok(w)) = (get(all, id), get(all, twin)) else {
+        let (Some(m), Some(w)) = (r.get(id), r.get(twin)) else {
             let _ = writeln!(s, "| {id} | {twin} | missing |||||||||||");
             continue;
         };
-        let pair =
-            |a: Option<f64>, b: Option<f64>, d: usize| format!("{} / {}", opt(a, d), opt(b, d));
+        let pair = |a: Option<f64>, b: Option<f64>, d: usize| {
+            format!("{} / {}", opt(a, 1.0, d), opt(b, 1.0, d))
+        };
         let _ = writeln!(
             s,
             "| {id} | {twin} | {} | {} | {} | {} | {} | {} / {} | {} / {} | {} | {} | {} |",
-            opt(m.true_stiffness, 0),
-            opt(m.stiffness_estimate, 0),
+            opt(m.true_stiffness, 1.0, 0),
+            opt(m.stiffness_estimate, 1.0, 0),
             pair(m.felt_stiffness, w.felt_stiffness, 0),
             pair(m.contact_force_oscillation, w.contact_force_oscillation, 3),
             pair(m.force_scale, w.force_scale, 3),
