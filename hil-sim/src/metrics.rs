@@ -1,7 +1,8 @@
-//! Figures of merit of one run (DESIGN.md section 8), computed from a
-//! [`Trace`] alone, so lockstep and real-time runs are judged the same way.
+//! Figures of merit of one run, computed from a [`Trace`] alone, so
+//! lockstep and real-time runs (and `hil-sim analyze` on a real run's logs)
+//! are judged the same way.
 //!
-//! Definitions (also written into `report.md` by [`DEFINITIONS`]):
+//! Definitions (also written into `report.md` by [`definitions`]):
 //! - *contact*: the true tool/environment force `f_e` exceeds
 //!   [`CONTACT_FORCE`]; a *contact transition* is a change of that state.
 //! - *free motion*: out of contact, at least [`SETTLE_TIME`] from any contact
@@ -11,55 +12,34 @@
 //! - *windows*: settled-contact samples cut into consecutive
 //!   [`WINDOW`]-long pieces (a partial last piece is dropped) and averaged.
 
+//!
+//! Modules: [`rules`] (the thresholds and their text), [`inputs`] (what a
+//! real run's logs lack), [`stability`], [`energy`] (the model's work),
+//! [`signal`] (rms, fits, filters).
+
+pub mod energy;
+pub mod inputs;
+pub mod rules;
+pub mod signal;
+pub mod stability;
+
 use serde::{Deserialize, Serialize};
 
+pub use energy::{model_energy, rendered_energy, ModelEnergy};
+pub use inputs::{not_available, Input, NEEDS};
+pub use rules::*;
+pub use signal::{
+    filtfilt, highpass_zero_phase, lowpass_zero_phase, median, rms, slope_through_origin,
+    slope_with_intercept,
+};
+use signal::{finite, finite_or_zero};
+use stability::stability;
+
 use crate::trace::{Sample, Trace};
-pub use host::slave::filter::Biquad;
 
-/// Tool is in contact when the true contact force exceeds this, N.
-pub const CONTACT_FORCE: f64 = 0.2;
-/// Distance from a contact transition before samples count, s.
-pub const SETTLE_TIME: f64 = 0.5;
-/// Free motion needs the master faster than this, m/s.
-pub const FREE_SPEED: f64 = 0.02;
-/// Averaging window for the force-scale fit, s.
-pub const WINDOW: f64 = 0.05;
-/// Contact gaps shorter than this merge into one contact when counting
-/// contacts (impact bounces), s.
-pub const CONTACT_MERGE_GAP: f64 = 0.3;
-/// A real removal: the nearest surface present vanishes, or moves away by
-/// more than this within one sample (1 m/s at 1 kHz, far faster than any
-/// sliding object moves), m.
-pub const REMOVAL_JUMP: f64 = 1e-3;
-/// High-pass corner of the contact oscillation metric, Hz.
-pub const OSC_HIGHPASS_HZ: f64 = 2.0;
-/// Samples this close to the end of a contact are left out of the
-/// oscillation metric (the zero-phase filter rings ahead of the release), s.
-pub const OSC_END_GUARD: f64 = 0.25;
-/// Stability: band of the oscillation detector, Hz.
-pub const STAB_BAND_HZ: (f64, f64) = (2.0, 20.0);
-/// Stability: rms over a window of this length, s.
-pub const STAB_WINDOW: f64 = 0.5;
-/// Stability: rms bound of the band-passed master force, N.
-pub const STAB_MASTER_RMS: f64 = 2.5;
-/// Stability: rms bound of the band-passed true contact force, N.
-pub const STAB_SLAVE_RMS: f64 = 10.0;
-/// Stability: this many consecutive windows above the bound make a
-/// sustained oscillation.
-pub const STAB_WINDOWS: usize = 3;
-/// Stability: actuator saturation longer than this is unstable, s.
-pub const SATURATION_TIME: f64 = 0.05;
-/// Saturation: an actuator counts as saturated at this fraction of its limit.
-pub const SATURATION_FRACTION: f64 = 0.98;
-/// The stiffness estimate is read this long after the first contact, s.
-pub const STIFFNESS_AT: f64 = 0.5;
-/// Master contacts closer than this merge into one for the model energy, s.
-pub const ENERGY_MERGE_GAP: f64 = CONTACT_MERGE_GAP;
-/// Divergence: positions beyond this are a runaway, m.
-pub const DIVERGED_POSITION: f64 = 1.0;
-
-/// The metrics of one run. Field names are the JSON keys of DESIGN.md
-/// section 8; `None` (JSON `null`) where a metric had no samples.
+/// The metrics of one run. Field names are the JSON keys of `hil-sim run
+/// --json`, `summary.json` and `sweep.csv`; `None` (JSON `null`) where a
+/// metric had no samples.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     pub id: String,
@@ -97,7 +77,7 @@ pub struct Metrics {
     pub objects_removed: u32,
     /// Contacts that need a new model: the first, and the first after each
     /// real removal. A re-touch of an object still there needs no jump (the
-    /// model keeps the object between contacts, DESIGN.md section 3).
+    /// model keeps the object between contacts, paper section 4.2).
     pub real_contacts: u32,
     /// `detections / real_contacts` (None without contact); 1 is right.
     pub detections_per_contact: Option<f64>,
@@ -148,149 +128,6 @@ pub struct Metrics {
     pub free_space_samples: usize,
     /// 50 ms windows behind the contact force metrics.
     pub contact_windows: usize,
-}
-
-/// The definitions above as Markdown, for the report.
-pub const DEFINITIONS: &str = "\
-- **contact**: the true tool/environment force `f_e` > 0.2 N; a *contact transition* is a change of that state. \
-`contacts` counts contacts with gaps under 0.3 s merged (impact bounces), unless an object was removed in the gap.
-- **real removal** (`objects_removed`): the nearest surface present vanishes, or moves away from the tool by more than 1 mm from one sample to the next (an object taken away, possibly with another behind it).
-- **free motion**: out of contact, at least 0.5 s before and after any contact transition and, after one, at least the host-to-master delay plus the longer of `t_fade` and `t_move` (the master cannot know of a jump before one one-way delay, then renders a removal over `t_fade` and a detection over `t_move`, paper 4.2; a tool bouncing off a known object is rendered as in contact until then), master speed `|v_m|` > 2 cm/s.
-- **settled contact**: in contact for at least 0.5 s since that contact began.
-- **windows**: settled-contact samples cut into consecutive 50 ms pieces (a partial last piece is dropped), each averaged.
-- `free_space_force_rms`: rms of the master force `F_m` over free motion, N.
-- `force_scale`: least-squares slope through the origin, sum(F*f)/sum(f^2), of the window means of the displayed force `F = -F_m` against the environment force `f = f_e`.
-- `force_scale_hand`: the same fit with the simulated hand force `f_hand` in place of `-F_m`.
-- `contact_force_error_rms`: rms over the same windows of `-F_m - f_e`, N.
-- `contact_force_oscillation`: `F_m` high-passed at 2 Hz (2nd-order Butterworth run forward and backward, so no phase lag; -3 dB at 2 Hz), rms over settled contact except the last 0.25 s of each contact, N.
-- `felt_stiffness`: least-squares slope (with intercept) of `|F_m|` against `x_m` over settled contact with the hand inside the rendered model (`x_m > x_obj` at the master, where the trace has the master's model), leaving out the samples where the master renders a model jump (paper 4.2), N/m.
-- `position_error_rms`: rms of `x_m - x_s` over free motion, m.
-- `detections`, `removals`: the slave's model-jump counters at the end of the run. `real_contacts`: the contacts that need a new model, the first one and the first after each real removal (a re-touch \
-of an object still there needs none: the model keeps it between contacts). \
-`detections_per_contact` = `detections / real_contacts`, `removals_per_removal` = `removals / objects_removed` (1 is right).
-- `detection_surface_error`: largest `|x_obj - x_env|` over the slave's detections, the model surface just after the jump against the nearest true surface, m.
-- `max_master_force`: largest `|F_m|`, N. `max_force_rate`: largest `|F_m[k] - F_m[k-1]| / dt` over the 1 kHz samples, N/s.
-- `detection_lag`: `x_m - x_s` at each slave detection, m (positive: the master leads).
-- `frame_bytes_max_up` / `_down`: largest framed packet master-to-host / host-to-master, bytes (COBS, CRC, delimiter included). `frames_lost`: sequence gaps seen.
-- `sim_speed`: simulated time / wall-clock time of the run.
-- `model_energy_jumps`, `model_energy_updates` (J): the hand's input at the rendering port splits as `-F_m v_m = dV/dt - P_model`, `V` the energy stored in the rendered model (a wall: the proxy spring, `Kp_m (x_m - x_obj)^2 / 2` beyond the surface; a spring: `k (x_m - x_obj)^2 / 2`), `P_model` the rate at which model changes (surface motion, stiffness change) alter it. Per 1 kHz sample `P_model dt = V(x_m, model[k]) - V(x_m, model[k-1])` at the new hand position (the exact discrete split). Summed while the master renders a jump (detection, removal, change of structure: `_jumps`) and otherwise (`_updates`), over each master contact (hand beyond the rendered surface, gaps under 0.3 s merged); each metric is the largest `|sum|` over one contact. Positive work raises the stored energy (active), negative lowers it.
-- `stiffness_estimate`: the slave's online stiffness estimate 0.5 s after the first contact began, N/m. `structure_changes`: the slave's wall-to-spring model changes. `spring_rendered_time`: time the master rendered a spring, s.
-";
-
-/// How `stable` is decided, as Markdown, for the report.
-pub const STABILITY_RULE: &str = "\
-A run is `stable` when all of these hold:
-1. no state diverged: `x_m`, `x_s`, `F_m`, `f_e` stay finite and positions within 1 m;
-2. no actuator saturation longer than 50 ms: `|F_m|` and the slave command `|f_cmd|` stay below 98% of their limits, \
-or get there for at most 50 ms at a time (`saturation_max`);
-3. no sustained oscillation or growth: `F_m` and `f_e` are band-passed 2-20 Hz (2nd-order Butterworth high- and low-pass, \
-zero-phase) and their rms taken over consecutive 0.5 s windows; three windows in a row (1.5 s) above 2.5 N for the master \
-force, or above 10 N for the contact force, is a sustained oscillation. A growing oscillation crosses the bound and stays \
-above it, so it is caught by the same rule; one impact or one model jump is too short to be.
-`oscillation_rms_max` and `slave_oscillation_rms_max` give the largest window rms of each.
-";
-
-/// A signal some metrics need that a simulated run has and the logs of a
-/// real run (`hil-sim analyze`) do not.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Input {
-    /// The operator's hand force `f_hand`.
-    HandForce,
-    /// The true surface `x_env` of the environment.
-    TrueSurface,
-    /// The environment's true stiffness.
-    TrueStiffness,
-    /// The model rendered at the master (surface, stiffness, jump
-    /// rendering), the board's internal state.
-    RenderedModel,
-    /// The master force `F_m` (the board sends it only as `-F_task`, which
-    /// it equals in the model-mediated architecture, paper 2.4).
-    MasterForce,
-    /// The slave's count of model structure changes.
-    StructureCount,
-    /// The framed size of each packet.
-    FrameBytes,
-    /// Simulated time apart from the wall clock.
-    SimulatedTime,
-}
-
-impl Input {
-    /// Why a real run's logs lack it.
-    pub fn why(self) -> &'static str {
-        match self {
-            Input::HandForce => "the operator's hand force is known only in simulation",
-            Input::TrueSurface => "the true surface x_env is known only in simulation",
-            Input::TrueStiffness => "the environment's stiffness is known only in simulation",
-            Input::RenderedModel => {
-                "the model rendered at the master (surface, stiffness, jump rendering) \
-                 is the board's internal state; no log carries it"
-            }
-            Input::MasterForce => {
-                "the board does not send F_m; only in the model-mediated architecture \
-                 does it equal -F_task (paper 2.4), which the logs carry"
-            }
-            Input::StructureCount => "the slave's model structure changes are not logged",
-            Input::FrameBytes => "the logs count packets, not their framed sizes",
-            Input::SimulatedTime => "a real run has no simulated time apart from the wall clock",
-        }
-    }
-}
-
-/// The metrics (JSON keys) each [`Input`] is needed for; every other
-/// metric comes from signals that every log has.
-pub const NEEDS: &[(Input, &[&str])] = &[
-    (Input::HandForce, &["force_scale_hand"]),
-    (
-        Input::TrueSurface,
-        &[
-            "objects_removed",
-            "real_contacts",
-            "detections_per_contact",
-            "removals_per_removal",
-            "detection_surface_error",
-        ],
-    ),
-    (Input::TrueStiffness, &["true_stiffness"]),
-    (
-        Input::RenderedModel,
-        &[
-            "model_energy_jumps",
-            "model_energy_updates",
-            "spring_rendered_time",
-        ],
-    ),
-    (
-        Input::MasterForce,
-        &[
-            "stable",
-            "free_space_force_rms",
-            "force_scale",
-            "contact_force_error_rms",
-            "contact_force_oscillation",
-            "felt_stiffness",
-            "max_master_force",
-            "max_force_rate",
-            "saturation_max",
-            "oscillation_rms_max",
-        ],
-    ),
-    (Input::StructureCount, &["structure_changes"]),
-    (
-        Input::FrameBytes,
-        &["frame_bytes_max_up", "frame_bytes_max_down"],
-    ),
-    (Input::SimulatedTime, &["sim_speed"]),
-];
-
-/// The metrics a run without the signals `missing` cannot give, each with
-/// the reason (in key order of [`NEEDS`]).
-pub fn not_available(missing: &[Input]) -> Vec<(&'static str, &'static str)> {
-    NEEDS
-        .iter()
-        .filter(|(i, _)| missing.contains(i))
-        .flat_map(|(i, keys)| keys.iter().map(move |k| (*k, i.why())))
-        .collect()
 }
 
 /// Compute every metric of a run.
@@ -454,57 +291,6 @@ fn contact_figures(
     }
 }
 
-/// Energy stored in the model rendered at the master with the hand at
-/// `x_m`, J: the proxy spring of a wall (`Kp_m`, paper eq. 4) or the spring
-/// (DESIGN.md section 11), zero in front of the surface or without object.
-pub fn rendered_energy(x_m: f64, x_obj: Option<f64>, k_spring: Option<f64>, kp_m: f64) -> f64 {
-    let Some(x_obj) = x_obj else { return 0.0 };
-    let depth = (x_m - x_obj).max(0.0);
-    0.5 * k_spring.unwrap_or(kp_m) * depth * depth
-}
-
-/// The two model-energy metrics, J.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ModelEnergy {
-    pub jumps: f64,
-    pub updates: f64,
-}
-
-/// Work of model changes on the rendered model (see [`DEFINITIONS`]): per
-/// sample `V(x_m[k], model[k]) - V(x_m[k], model[k-1])`, summed per master
-/// contact into jump rendering and the rest; the largest `|sum|` of each.
-/// Ryu and Hannaford's passivity observer (2002) integrates the same port
-/// power; here the model's share of it is isolated.
-pub fn model_energy(s: &[Sample], kp_m: f64) -> ModelEnergy {
-    let v = |p: &Sample, q: &Sample| rendered_energy(p.x_m, q.x_obj_master, q.k_master, kp_m);
-    let mut best = ModelEnergy::default();
-    let mut cur = ModelEnergy::default();
-    let mut last_touch: Option<f64> = None;
-    for w in s.windows(2) {
-        let (prev, now) = (&w[0], &w[1]);
-        let (before, after) = (v(now, prev), v(now, now));
-        let touching = before > 0.0 || after > 0.0;
-        if touching && last_touch.is_some_and(|t| now.t - t >= ENERGY_MERGE_GAP) {
-            cur = ModelEnergy::default();
-        }
-        if touching {
-            last_touch = Some(now.t);
-        }
-        let dw = after - before;
-        if !dw.is_finite() {
-            continue;
-        }
-        if now.jump_rendering {
-            cur.jumps += dw;
-        } else {
-            cur.updates += dw;
-        }
-        best.jumps = best.jumps.max(cur.jumps.abs());
-        best.updates = best.updates.max(cur.updates.abs());
-    }
-    best
-}
-
 /// The slave's stiffness estimate `after` seconds past the first contact.
 fn stiffness_after(s: &[Sample], contact: &[bool], after: f64) -> Option<f64> {
     let onset = s.iter().zip(contact).find(|(_, &c)| c)?.0.t;
@@ -517,18 +303,6 @@ fn stiffness_after(s: &[Sample], contact: &[bool], after: f64) -> Option<f64> {
 /// Median spacing of the samples, s (1 ms if there are too few).
 fn sample_period(s: &[Sample]) -> f64 {
     median(s.windows(2).map(|w| w[1].t - w[0].t).filter(|d| *d > 0.0)).unwrap_or(1e-3)
-}
-
-/// Median of the finite values (the upper one of an even count); None
-/// without any.
-pub fn median(v: impl Iterator<Item = f64>) -> Option<f64> {
-    let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return None;
-    }
-    let mid = v.len() / 2;
-    v.select_nth_unstable_by(mid, f64::total_cmp);
-    Some(v[mid])
 }
 
 /// Per sample, the time from the latest contact transition at or before it
@@ -642,167 +416,4 @@ fn contact_windows(s: &[Sample], settled: &[bool], dt: f64) -> Vec<Window> {
     }
     flush(&mut run);
     out
-}
-
-struct Stability {
-    stable: bool,
-    diverged: bool,
-    saturation_max: f64,
-    master_rms_max: Option<f64>,
-    slave_rms_max: Option<f64>,
-}
-
-fn stability(trace: &Trace, dt: f64) -> Stability {
-    let s = &trace.samples;
-    let diverged = s.iter().any(|p| {
-        let vals = [p.x_m, p.x_s, p.f_m, p.f_e];
-        vals.iter().any(|v| !v.is_finite())
-            || p.x_m.abs() > DIVERGED_POSITION
-            || p.x_s.abs() > DIVERGED_POSITION
-    });
-
-    let sat_m = longest_run(s, dt, |p| at_limit(p.f_m, trace.info.master_force_limit));
-    let sat_s = longest_run(s, dt, |p| at_limit(p.f_cmd, trace.info.slave_force_limit));
-    let saturation_max = sat_m.max(sat_s);
-
-    let fs = 1.0 / dt;
-    let band = |x: Vec<f64>| {
-        let hp = highpass_zero_phase(&x, STAB_BAND_HZ.0, fs);
-        lowpass_zero_phase(&hp, STAB_BAND_HZ.1, fs)
-    };
-    let win = ((STAB_WINDOW / dt).round() as usize).max(1);
-    let (master_rms_max, master_osc) = sustained(
-        &band(s.iter().map(|p| p.f_m).collect()),
-        win,
-        STAB_MASTER_RMS,
-    );
-    let (slave_rms_max, slave_osc) = sustained(
-        &band(s.iter().map(|p| p.f_e).collect()),
-        win,
-        STAB_SLAVE_RMS,
-    );
-
-    Stability {
-        stable: !diverged && saturation_max <= SATURATION_TIME && !master_osc && !slave_osc,
-        diverged,
-        saturation_max: finite_or_zero(saturation_max),
-        master_rms_max,
-        slave_rms_max,
-    }
-}
-
-fn at_limit(f: f64, limit: f64) -> bool {
-    limit.is_finite() && limit > 0.0 && f.abs() >= SATURATION_FRACTION * limit
-}
-
-/// Longest time the predicate holds without a break, s.
-fn longest_run(s: &[Sample], dt: f64, pred: impl Fn(&Sample) -> bool) -> f64 {
-    let (mut best, mut cur) = (0usize, 0usize);
-    for p in s {
-        cur = if pred(p) { cur + 1 } else { 0 };
-        best = best.max(cur);
-    }
-    best as f64 * dt
-}
-
-/// Window rms of a signal over consecutive windows: the largest one, and
-/// whether `STAB_WINDOWS` windows in a row exceed `bound`.
-fn sustained(x: &[f64], win: usize, bound: f64) -> (Option<f64>, bool) {
-    let mut max: Option<f64> = None;
-    let mut streak = 0;
-    let mut hit = false;
-    for w in x.chunks_exact(win) {
-        // A non-finite window (a run that blew up) counts as above the bound.
-        let r = rms(w.iter().copied()).unwrap_or(f64::INFINITY);
-        max = Some(max.map_or(r, |m: f64| m.max(r)));
-        streak = if r > bound { streak + 1 } else { 0 };
-        hit |= streak >= STAB_WINDOWS;
-    }
-    (max.and_then(finite), hit)
-}
-
-/// Root mean square; None for no samples or a non-finite result.
-pub fn rms(x: impl Iterator<Item = f64>) -> Option<f64> {
-    let (mut sum, mut k) = (0.0, 0usize);
-    for v in x {
-        sum += v * v;
-        k += 1;
-    }
-    if k == 0 {
-        return None;
-    }
-    finite((sum / k as f64).sqrt())
-}
-
-/// Least-squares slope of `y = a x` over `(x, y)` points.
-pub fn slope_through_origin(p: &[(f64, f64)]) -> Option<f64> {
-    if p.len() < 2 {
-        return None;
-    }
-    let sxx: f64 = p.iter().map(|(x, _)| x * x).sum();
-    let sxy: f64 = p.iter().map(|(x, y)| x * y).sum();
-    if sxx <= 0.0 {
-        return None;
-    }
-    finite(sxy / sxx)
-}
-
-/// Least-squares slope of `y = a x + b` over `(x, y)` points; None when x
-/// barely varies (spread under 10 um) or there are too few points.
-pub fn slope_with_intercept(p: &[(f64, f64)]) -> Option<f64> {
-    if p.len() < 10 {
-        return None;
-    }
-    let k = p.len() as f64;
-    let mx = p.iter().map(|(x, _)| x).sum::<f64>() / k;
-    let my = p.iter().map(|(_, y)| y).sum::<f64>() / k;
-    let sxx: f64 = p.iter().map(|(x, _)| (x - mx) * (x - mx)).sum();
-    let sxy: f64 = p.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
-    if (sxx / k).sqrt() < 1e-5 {
-        return None;
-    }
-    finite(sxy / sxx)
-}
-
-fn finite(v: f64) -> Option<f64> {
-    v.is_finite().then_some(v)
-}
-
-fn finite_or_zero(v: f64) -> f64 {
-    if v.is_finite() {
-        v
-    } else {
-        0.0
-    }
-}
-
-/// Forward-backward filtering squares a Butterworth magnitude; moving each
-/// pass's corner by this factor puts the -3 dB point of the pair at the
-/// nominal corner ((sqrt(2) - 1)^(-1/4)).
-const ZERO_PHASE_CORNER: f64 = 1.246_505_5;
-
-/// High-pass with no phase lag, -3 dB at `fc` Hz (2nd-order Butterworth run
-/// forward and backward).
-pub fn highpass_zero_phase(x: &[f64], fc: f64, fs: f64) -> Vec<f64> {
-    filtfilt(
-        &Biquad::butterworth_highpass(fc / ZERO_PHASE_CORNER, 1.0 / fs),
-        x,
-    )
-}
-
-/// Low-pass with no phase lag, -3 dB at `fc` Hz.
-pub fn lowpass_zero_phase(x: &[f64], fc: f64, fs: f64) -> Vec<f64> {
-    filtfilt(
-        &Biquad::butterworth_lowpass(fc * ZERO_PHASE_CORNER, 1.0 / fs),
-        x,
-    )
-}
-
-/// Zero-phase filtering: forward, then backward over the result.
-pub fn filtfilt(f: &Biquad, x: &[f64]) -> Vec<f64> {
-    let mut y = f.run(x);
-    y.reverse();
-    let mut z = f.run(&y);
-    z.reverse();
-    z
 }

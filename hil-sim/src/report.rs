@@ -7,7 +7,7 @@ use std::io;
 use std::path::Path;
 
 use crate::claims::Claim;
-use crate::metrics::{Metrics, DEFINITIONS, STABILITY_RULE};
+use crate::metrics::{definitions, stability_rule, Metrics};
 use crate::plot;
 use crate::trace::Trace;
 
@@ -60,8 +60,8 @@ impl Report {
         for (h, body) in &self.sections {
             let _ = writeln!(s, "## {h}\n\n{body}\n");
         }
-        let _ = writeln!(s, "## How `stable` is decided\n\n{STABILITY_RULE}");
-        let _ = writeln!(s, "## Metric definitions\n\n{DEFINITIONS}");
+        let _ = writeln!(s, "## How `stable` is decided\n\n{}", stability_rule());
+        let _ = writeln!(s, "## Metric definitions\n\n{}", definitions());
         if !self.plots.is_empty() {
             s.push_str("## Plots\n\n");
             s.push_str(

@@ -604,3 +604,17 @@ fn a_wall_is_the_proxy_spring_and_no_object_stores_nothing() {
     assert_eq!(rendered_energy(0.02, Some(0.03), Some(600.0), 4000.0), 0.0);
     assert_eq!(rendered_energy(0.04, None, Some(600.0), 4000.0), 0.0);
 }
+
+/// The stability bounds are the geometric means their doc derives from
+/// the rig: each device's static friction and actuator limit.
+#[test]
+fn the_stability_bounds_follow_from_friction_and_actuator_limits() {
+    use hil_sim::metrics::{STAB_MASTER_RMS, STAB_SLAVE_RMS};
+    use hil_sim::plant::{MasterDeviceParams, SlaveArmParams};
+    let bound = |f_s: f64, f_lim: f64| (f_s * f_lim / 2.0).sqrt();
+    let master = MasterDeviceParams::<f64>::default();
+    let f_max = protocol::defaults::MASTER_F_MAX.to_si();
+    let arm = SlaveArmParams::default();
+    assert!((STAB_MASTER_RMS - bound(master.friction_static, f_max)).abs() < 1e-6);
+    assert!((STAB_SLAVE_RMS - bound(arm.friction_static, arm.force_limit)).abs() < 1e-6);
+}

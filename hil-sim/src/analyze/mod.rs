@@ -201,8 +201,8 @@ fn markdown(a: &AnalyzeArgs, an: &Analysis, plots: &[String]) -> String {
         let _ = writeln!(s, "![{p}]({p})\n");
     }
     s.push_str("## Metric definitions\n\n");
-    s.push_str(metrics::DEFINITIONS);
+    s.push_str(&metrics::definitions());
     s.push('\n');
-    s.push_str(metrics::STABILITY_RULE);
+    s.push_str(&metrics::stability_rule());
     s
 }

@@ -6,7 +6,7 @@ use std::fmt::Write;
 use super::run::Outcome;
 use super::spec::Sweep;
 use super::table::{verdict_rule, Row};
-use crate::metrics::{DEFINITIONS, STABILITY_RULE};
+use crate::metrics::{definitions, stability_rule};
 
 /// Failing points listed one by one at most.
 const MAX_LISTED: usize = 60;
@@ -49,9 +49,9 @@ pub fn markdown(sweep: &Sweep, rows: &[Row], out: &Outcome, maps: &[String]) -> 
     md.push_str("## How points are judged\n\n");
     md.push_str(&verdict_rule());
     md.push_str("\n### Metric definitions\n\n");
-    md.push_str(DEFINITIONS);
+    md.push_str(&definitions());
     md.push_str("\n### Stability\n\n");
-    md.push_str(STABILITY_RULE);
+    md.push_str(&stability_rule());
     md
 }
 
