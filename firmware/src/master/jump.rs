@@ -33,6 +33,32 @@ enum Transition {
     Fade { start: Object, t0_us: u32 },
 }
 
+/// How the master renders a model jump (paper 4.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JumpStart {
+    /// Out of contact: the object is placed or removed at once.
+    AtOnce,
+    /// Detection: moves from the contact point to the new object over
+    /// `t_move`.
+    Move,
+    /// Removal while in contact: fades toward the hand over `t_fade`.
+    Fade,
+}
+
+/// The rendering of a model jump with model mediation, the hand at
+/// `x_m_nm`, the object rendered until then at `rendered_nm` and the new
+/// one at `new_nm` (surfaces, nm; `None`: no object): a detection when the
+/// hand is beyond the new object or pressing the old one, a fade when the
+/// object goes while the hand presses it.
+pub fn jump_start(x_m_nm: i32, rendered_nm: Option<i32>, new_nm: Option<i32>) -> JumpStart {
+    let in_contact = matches!(rendered_nm, Some(c) if c < x_m_nm);
+    match (new_nm, rendered_nm) {
+        (Some(t), _) if x_m_nm > t || in_contact => JumpStart::Move,
+        (None, Some(_)) if in_contact => JumpStart::Fade,
+        _ => JumpStart::AtOnce,
+    }
+}
+
 /// The received model and the object the master renders from it.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct JumpRenderer {
@@ -137,16 +163,16 @@ impl JumpRenderer {
             self.spring = spring;
             return;
         }
-        let in_contact = matches!(cur, Some(c) if c.x_nm < x_m_nm);
-        self.trans = match (target, cur) {
-            (Some(t), _) if x_m_nm > t.x_nm || in_contact => Transition::Move {
+        let start = jump_start(x_m_nm, cur.map(|c| c.x_nm), target.map(|t| t.x_nm));
+        self.trans = match (start, target, cur) {
+            (JumpStart::Move, Some(t), _) => Transition::Move {
                 start: Object {
                     x_nm: cur.map_or(x_m_nm, |c| c.x_nm.min(x_m_nm)),
                     r_q30: cur.map_or(t.r_q30, |c| c.r_q30),
                 },
                 t0_us: now_us,
             },
-            (None, Some(c)) if in_contact => Transition::Fade {
+            (JumpStart::Fade, _, Some(c)) => Transition::Fade {
                 start: c,
                 t0_us: now_us,
             },

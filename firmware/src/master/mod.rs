@@ -54,7 +54,7 @@
 //! our version leaves the safe state.
 
 mod force;
-mod jump;
+pub mod jump;
 mod measure;
 mod packet;
 mod params;

@@ -17,6 +17,7 @@
 //! is one master packet with the newest slave side at or before it (a
 //! zero-order hold; the lockstep trace samples both at one instant).
 
+use firmware::master::jump::{jump_start, JumpStart};
 use host::config::Config;
 use host::log::{LogRow, MasterLogRow};
 use host::slave::Mode;
@@ -352,23 +353,28 @@ fn deliver_from_host(points: &mut [MasterPoint], rows: &[LogRow], down: f64) {
     }
 }
 
-/// Whether the master renders a jump at each point: the delivered jump
-/// epoch changed within `t_move` (a new model) or `t_fade` (a removal)
-/// before it (paper 4.2).
-fn jump_rendering(points: &[MasterPoint], cfg: &Config) -> Vec<bool> {
+/// Whether the master renders a jump at each point, by the firmware's own
+/// rule ([`jump_start`], paper 4.2): where the delivered jump epoch or the
+/// model's structure changes, a detection renders for `t_move` and a
+/// removal for `t_fade` when the hand is in contact, and the object is
+/// placed at once when it is not; none without model mediation. The object
+/// rendered until the jump is the one delivered before it.
+fn jump_rendering(points: &[MasterPoint], cfg: &Config, mmt: bool) -> Vec<bool> {
+    let nm = |x: f64| (x * 1e9).round() as i32;
     let mut until = f64::NEG_INFINITY;
     let mut last: Option<Delivered> = None;
     points
         .iter()
         .map(|p| {
-            if let (Some(m), Some(prev)) = (p.model, last) {
-                if m.epoch != prev.epoch {
-                    let dur = if m.x_obj.is_some() {
-                        cfg.t_move
-                    } else {
-                        cfg.t_fade
+            if let (Some(m), Some(prev), true) = (p.model, last, mmt) {
+                let structure = m.x_obj.is_some() != prev.x_obj.is_some()
+                    || (m.x_obj.is_some() && m.k.is_some() != prev.k.is_some());
+                if m.epoch != prev.epoch || structure {
+                    until = match jump_start(nm(p.x_m), prev.x_obj.map(nm), m.x_obj.map(nm)) {
+                        JumpStart::Move => p.t + cfg.t_move,
+                        JumpStart::Fade => p.t + cfg.t_fade,
+                        JumpStart::AtOnce => f64::NEG_INFINITY,
                     };
-                    until = p.t + dur;
                 }
             }
             last = p.model.or(last);
@@ -390,7 +396,7 @@ fn samples(
         .iter()
         .filter(|r| r.x_s.is_some() && r.v_s.is_some() && r.f_e_filtered.is_some())
         .collect();
-    let rendering = jump_rendering(master, cfg);
+    let rendering = jump_rendering(master, cfg, mmt);
     let mut out = Vec::with_capacity(master.len());
     let mut skipped = 0;
     let mut k = 0;
@@ -694,5 +700,50 @@ mod tests {
         for p in &out {
             assert!((p.x_m - f64::from(p.t_master_us) * 1e-6).abs() < 1e-12);
         }
+    }
+
+    /// The firmware's rule: a removal while the hand presses the object
+    /// fades over `t_fade`, a removal out of contact and a detection in
+    /// front of the new surface render nothing, a detection with the hand
+    /// beyond the new surface moves over `t_move`.
+    #[test]
+    fn only_jumps_in_contact_are_rendered() {
+        let cfg = Config::default();
+        let wall = |x: f64, epoch: u8| {
+            Some(Delivered {
+                x_obj: Some(x),
+                k: None,
+                epoch,
+            })
+        };
+        let gone = |epoch: u8| {
+            Some(Delivered {
+                x_obj: None,
+                k: None,
+                epoch,
+            })
+        };
+        let at = |t: f64, x_m: f64, model: Option<Delivered>| MasterPoint {
+            x_m,
+            model,
+            ..point(t, 0, 0.0)
+        };
+        // Hand at 3.2 cm pressing a wall at 3 cm, which is removed at 1 s.
+        let pressed = [at(0.0, 0.032, wall(0.03, 1)), at(1.0, 0.032, gone(2))];
+        let r = jump_rendering(&pressed, &cfg, true);
+        assert_eq!(r, [false, true]);
+        // The same removal with the hand in front of the wall, and a new
+        // wall beyond the hand: placed at once.
+        let free = [
+            at(0.0, 0.02, wall(0.03, 1)),
+            at(1.0, 0.02, gone(2)),
+            at(2.0, 0.02, wall(0.03, 3)),
+        ];
+        assert_eq!(jump_rendering(&free, &cfg, true), [false; 3]);
+        // A detection with the hand already beyond the new surface.
+        let beyond = [at(0.0, 0.032, gone(1)), at(1.0, 0.032, wall(0.03, 2))];
+        assert_eq!(jump_rendering(&beyond, &cfg, true), [false, true]);
+        // Without model mediation nothing is rendered as a jump.
+        assert_eq!(jump_rendering(&pressed, &cfg, false), [false, false]);
     }
 }
