@@ -1,4 +1,5 @@
-//! Link fault injection for the real-time runs (DESIGN.md section 5, "Link").
+//! Link fault injection, for both runners (the lockstep pipes and the
+//! real-time lines) and, on datagrams, the two-site relay.
 //!
 //! A [`FaultStage`] sits on one direction of one serial link, between an
 //! emulated board and its pseudo-terminal. It is pure and deterministic:

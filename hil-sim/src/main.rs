@@ -1,5 +1,5 @@
 //! `hil-sim`: runs the paper's experiments in lockstep simulation and
-//! reports them (DESIGN.md section 8).
+//! reports them (`run`, `paper`, `sweep`, `realtime`, `analyze`).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -36,9 +36,9 @@ enum Command {
     /// Run every shipped scenario of the paper (fig2a ... fig3d) and write
     /// summary.json, report.md, a CSV and a PNG per scenario.
     #[command(
-        long_about = "Run every shipped scenario of the paper (DESIGN.md section 4: \
+        long_about = "Run every shipped scenario of the paper (section 5, figs. 2 and 3: \
         fig2a, fig2b, fig2b-unstable, fig2c, fig2d, fig3a-fig3d) and the runs beyond the \
-        paper (DESIGN.md section 11: fig3b-spring, fig3d-spring, fig2d-auto and soft objects \
+        paper (the spring model its section 5 leaves open: fig3b-spring, fig3d-spring, fig2d-auto and soft objects \
         of 200 and 1500 N/m with the spring model and their wall-only twins) in lockstep, \
         in parallel threads, and write into DIR:\n  \
         summary.json  an array with one object per scenario: its metrics plus id, \
@@ -75,7 +75,7 @@ enum Command {
     /// Compute the metrics and draw the plots of `hil-sim run` from the
     /// mmt-host logs of a real run.
     #[command(
-        long_about = "Compute the metrics and draw the plots of `hil-sim run` from the logs of a real run, so a hardware experiment reads like the paper's figures (DESIGN.md section 12).\n\nOne PC: give the --log of mmt-host, and its --master-log for every master sample (the host acts only on the newest packet of each port read, so its own log lacks some). Two sites: give the --log of mmt-host slave-site and the --log of mmt-host master-site (the master's packets on that PC's clock), merged on the clock offset the slave site measured; the slave site's log alone also works. Either order. Logs of two different runs are refused (the packets the host acted on must be in the master log). Pass the mmt-host --config the run used with --config (t_fade, t_move, Kp_m and the force limits are not in the logs).\n\nWrites into DIR:\n  <id>.csv      the merged samples, the columns of `hil-sim run`\n  <id>.png      (a) position, (b) force against time, (c) force against position\n  metrics.json  the metrics of `hil-sim run`; those a log cannot give (the hand force, the true surface, the model rendered on the board, and F_m outside the model-mediated architecture) are null and listed with the reason under not_available\n  report.md     how the logs were merged, the metrics, what is not available and why, the plot\n\nA file that is neither log, two host logs, or logs without a master state are refused with the reason."
+        long_about = "Compute the metrics and draw the plots of `hil-sim run` from the logs of a real run, so a hardware experiment reads like the paper's figures (one PC or two sites).\n\nOne PC: give the --log of mmt-host, and its --master-log for every master sample (the host acts only on the newest packet of each port read, so its own log lacks some). Two sites: give the --log of mmt-host slave-site and the --log of mmt-host master-site (the master's packets on that PC's clock), merged on the clock offset the slave site measured; the slave site's log alone also works. Either order. Logs of two different runs are refused (the packets the host acted on must be in the master log). Pass the mmt-host --config the run used with --config (t_fade, t_move, Kp_m and the force limits are not in the logs).\n\nWrites into DIR:\n  <id>.csv      the merged samples, the columns of `hil-sim run`\n  <id>.png      (a) position, (b) force against time, (c) force against position\n  metrics.json  the metrics of `hil-sim run`; those a log cannot give (the hand force, the true surface, the model rendered on the board, and F_m outside the model-mediated architecture) are null and listed with the reason under not_available\n  report.md     how the logs were merged, the metrics, what is not available and why, the plot\n\nA file that is neither log, two host logs, or logs without a master state are refused with the reason."
     )]
     Analyze(hil_sim::analyze::AnalyzeArgs),
 }
@@ -131,18 +131,6 @@ fn main() -> ExitCode {
     }
 }
 
-fn cut(s: &mut Scenario, duration: Option<f64>) -> Result<(), String> {
-    if let Some(d) = duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(format!(
-                "--duration must be a positive number of seconds (got {d})"
-            ));
-        }
-        s.duration = s.duration.min(d);
-    }
-    Ok(())
-}
-
 fn create_dir(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))
 }
@@ -168,7 +156,7 @@ fn paper_scenarios(a: &PaperArgs) -> Result<Vec<Scenario>, String> {
         }
         let mut s =
             Scenario::from_toml_str(text).map_err(|e| format!("shipped scenario {id}: {e}"))?;
-        cut(&mut s, a.duration)?;
+        s.cut_to(a.duration)?;
         scenarios.push(s);
     }
     if scenarios.is_empty() {
@@ -330,9 +318,9 @@ type Split = (
     Vec<hil_sim::claims::Claim>,
 );
 
-/// The paper's runs, and the "Beyond the paper" section (DESIGN.md section
-/// 11) with its targets when any of its runs is there; the beyond plots
-/// move into the section.
+/// The paper's runs, and the "Beyond the paper" section (the spring model,
+/// [`hil_sim::spring_report`]) with its targets when any of its runs is
+/// there; the beyond plots move into the section.
 fn split_beyond(all: Vec<(String, Metrics)>, plots: &mut Vec<(String, Vec<String>)>) -> Split {
     let beyond = Scenario::beyond();
     let is_beyond = |id: &str| beyond.iter().any(|(i, _, _)| *i == id);
@@ -361,7 +349,7 @@ fn run(a: RunArgs) -> Result<ExitCode, String> {
         ScenarioError::Invalid { .. } => format!("{}: {e}", a.file.display()),
         e => e.to_string(),
     })?;
-    cut(&mut s, a.duration)?;
+    s.cut_to(a.duration)?;
     let trace = runner::run_lockstep(&s).map_err(|e| format!("{}: {e}", s.id))?;
     let m = metrics::compute(&trace);
     if let Some(dir) = &a.out {

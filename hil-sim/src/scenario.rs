@@ -1,4 +1,5 @@
-//! Scenario files: one TOML file per experiment (DESIGN.md section 4).
+//! Scenario files: one TOML file per experiment (the paper's section 5 and
+//! the runs beyond it under `scenarios/`).
 //!
 //! ```toml
 //! id = "fig2c"
@@ -228,7 +229,8 @@ impl Scenario {
         })
     }
 
-    /// The scenarios of DESIGN.md section 4 shipped with the crate.
+    /// The paper's experiments (section 5, figs. 2 and 3) shipped with the
+    /// crate.
     pub fn builtin() -> Vec<(&'static str, &'static str)> {
         vec![
             ("fig2a", include_str!("../scenarios/fig2a.toml")),
@@ -246,7 +248,8 @@ impl Scenario {
         ]
     }
 
-    /// The scenarios beyond the paper (DESIGN.md section 11): each spring or
+    /// The scenarios beyond the paper (the spring model and the model choice
+    /// its section 5 leaves open): each spring or
     /// auto run with the id of its wall-only twin, which is a paper scenario
     /// or, for the extra soft objects, listed here too (twin `None`).
     pub fn beyond() -> Vec<(&'static str, &'static str, Option<&'static str>)> {
@@ -316,6 +319,20 @@ impl Scenario {
             .chain(Self::beyond().into_iter().map(|(i, t, _)| (i, t)))
             .find(|(i, _)| *i == id)
             .map(|(_, text)| Scenario::from_toml_str(text))
+    }
+
+    /// Cut the run to at most `duration` s (a `--duration` option), which
+    /// must be a positive number of seconds.
+    pub fn cut_to(&mut self, duration: Option<f64>) -> Result<(), String> {
+        if let Some(d) = duration {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(format!(
+                    "--duration must be a positive number of seconds (got {d})"
+                ));
+            }
+            self.duration = self.duration.min(d);
+        }
+        Ok(())
     }
 
     /// Round-trip delay of the controller, s.

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// One control tick of a run. Signs follow DESIGN.md section 2: `x` grows
+/// One control tick of a run. Signs, on the one device axis: `x` grows
 /// toward the object, contact forces are `>= 0`, `f_m` is signed along `x`.
 /// The serde names are the CSV columns ([`crate::csv`]), SI unit in the name.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
@@ -32,8 +32,8 @@ pub struct Sample {
     /// Object location rendered at the master; None = no object.
     #[serde(rename = "x_obj_master_m")]
     pub x_obj_master: Option<f64>,
-    /// Stiffness of the spring rendered at the master, N/m; None = a wall
-    /// (the proxy, `Kp_m`) or no object (DESIGN.md section 11).
+    /// Stiffness of the spring rendered at the master (the spring model),
+    /// N/m; None = a wall (the proxy, `Kp_m`) or no object.
     #[serde(rename = "k_master_N_per_m")]
     pub k_master: Option<f64>,
     /// The master is rendering a model jump (detection, removal or change

@@ -1,4 +1,4 @@
-//! Simulated plants (DESIGN.md section 5): the master device with its
+//! Simulated plants: the master device with its
 //! PHANToM-style 3-DOF geometry on a rail, the operator's hand, the slave
 //! arm with a flexible tool and wrist sensor, and the environment.
 //!

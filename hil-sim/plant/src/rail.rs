@@ -1,6 +1,7 @@
-//! The PHANToM-style arm of `firmware::kinematics::Phantom` (DESIGN.md
-//! section 6) with its tip on a rail along the rendered axis through the
-//! home position: one degree of freedom `y` (m from home). The rail maps
+//! The PHANToM-style arm of `firmware::kinematics::Phantom` (link lengths
+//! and encoder resolution from `firmware::BoardConfig`) with its tip on a
+//! rail along the rendered axis through the home position: one degree of
+//! freedom `y` (m from home). The rail maps
 //! `y` to joint angles by closed-form inverse kinematics, and those to
 //! encoder counts; the motor torques act on the rail through virtual work,
 //! `F_axis = tau . dq/dy` with `dq/dy = J(q)^-1 e_axis` (the constraint
@@ -40,7 +41,8 @@ pub struct Pose<R> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct OutOfReach;
 
-/// Tip position of the PHANToM arm (DESIGN.md section 6):
+/// Tip position of the PHANToM arm (joint angles `q`, link lengths `l1`,
+/// `l2`):
 /// `x = cos q1 (l1 cos q2 + l2 sin q3)`, `y = sin q1 (l1 cos q2 + l2 sin q3)`,
 /// `z = l1 sin q2 - l2 cos q3`.
 pub fn forward<R: Real>(l1: R, l2: R, q: [R; 3]) -> [R; 3] {

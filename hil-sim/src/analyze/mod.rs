@@ -1,4 +1,4 @@
-//! `hil-sim analyze LOG.csv [MORE.csv] --out DIR` (DESIGN.md section 12):
+//! `hil-sim analyze LOG.csv [MORE.csv] --out DIR` (one PC or two sites):
 //! the metrics and plots of `hil-sim run` from the logs of a real run, so
 //! a hardware experiment reads like the paper's figures. Metrics a log
 //! cannot give (the hand force, the true surface, the model rendered on

@@ -44,14 +44,7 @@ pub struct RealtimeArgs {
 /// `<id>.csv`, `<id>.png`, `report.md` and the host's files.
 pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let mut rs = RealtimeScenario::load(&args.file).map_err(|e| e.to_string())?;
-    if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(format!(
-                "--duration must be a positive number of seconds (got {d})"
-            ));
-        }
-        rs.scenario.duration = rs.scenario.duration.min(d);
-    }
+    rs.scenario.cut_to(args.duration)?;
     let host_bin = find_host_bin().map_err(|e| format!("mmt-host: {e}"))?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("creating {}: {e}", args.out.display()))?;

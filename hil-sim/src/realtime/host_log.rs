@@ -2,8 +2,10 @@
 //! logs. Every `SlaveCommand` carries the host tick time it was made in
 //! (`t_host_us`), and the log row of that tick has the same time, so each
 //! sample takes the host state that produced the command acting on the arm
-//! at that moment. After a kill the counters of the next host process
-//! continue from the last logged ones.
+//! at that moment, with no clock offset to estimate. After a kill the
+//! counters of the next host process continue from the last logged ones (a
+//! killed process loses the unflushed end of its log, at most its 64 KiB
+//! buffer, about 0.4 s).
 
 use std::collections::HashMap;
 

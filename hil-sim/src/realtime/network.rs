@@ -1,5 +1,5 @@
 //! The two-site deployment's network: a UDP relay on loopback between
-//! `mmt-host master-site` and `mmt-host slave-site` (DESIGN.md section 12),
+//! `mmt-host master-site` and `mmt-host slave-site` (one host PC per site),
 //! impairing each direction with the serial links' fault model
 //! ([`crate::faults::FaultStage`] in datagram mode: delay, jitter that
 //! reorders, loss, bursts, duplication, tampering bytes, cuts) and, for the

@@ -1,6 +1,26 @@
 //! The real-time loop: the [`Rig`] paced by the wall clock at 1 kHz,
-//! talking to `mmt-host` over the ptys through the fault stages (order of
-//! a tick in the module comment of [`super`]).
+//! talking to `mmt-host` over the ptys through the fault stages.
+//!
+//! Per tick (board clock `now_us`, run time `t = k ms`):
+//! 1. kill or restart `mmt-host` when the fault script says so;
+//! 2. read what the host wrote on each pty, pass it through the line's
+//!    down fault stage into the board (the master board decodes it inside
+//!    its own `tick`, the slave board at once);
+//! 3. tick the master board (encoders from the plant, PWM back to the
+//!    plant) and the slave board (sensor sample, state report); their
+//!    frames go through the up fault stages onto the ptys;
+//! 4. record the sample of `t` and integrate the plants over one tick.
+//!
+//! The boards' clock (`now_us`) and the plants advance exactly 1 ms per
+//! tick whatever the tick's lateness: lateness is measured and reported,
+//! and to the host it looks like link jitter, as a late UART interrupt
+//! would; it never stretches a firmware ramp against the physics step.
+//! Before `t = 0` the boards tick with the plants frozen until both
+//! handshakes are done (at most `[realtime] startup_timeout`).
+//!
+//! `mmt-host` gets the scenario's `[controller]` as its `--config`, is
+//! stopped with SIGINT so it flushes its log and writes its summary
+//! (`--summary`), and a killed one is restarted on fresh pty pairs.
 
 use std::collections::HashMap;
 use std::path::PathBuf;

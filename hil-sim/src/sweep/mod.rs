@@ -1,4 +1,4 @@
-//! `hil-sim sweep SWEEP.toml --out DIR` (DESIGN.md section 10): a base
+//! `hil-sim sweep SWEEP.toml --out DIR`: a base
 //! scenario run over a grid of one to three axes, every point in lockstep
 //! on all cores, written as `sweep.csv`, `sweep.json`, heatmap PNGs and
 //! `report.md` with the envelope verdict.

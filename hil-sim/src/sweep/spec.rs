@@ -1,4 +1,4 @@
-//! Sweep files (DESIGN.md section 10): a base scenario and one to three
+//! Sweep files (the operating envelope of `scenarios/sweeps/`): a base scenario and one to three
 //! axes, each setting one or more scenario keys to each of its values.
 //!
 //! ```toml
