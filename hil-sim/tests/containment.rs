@@ -4,18 +4,18 @@
 //! removed at 7 s) with one plant or operator number at a time moved to an
 //! edge of the envelope, and at every corner of it.
 //!
-//! Each point must give one detection per surface touched, one removal per
-//! object removed, the detection within `dx0` of the true surface, no
-//! master force in free motion (under the paper claim's bound,
-//! `hil_sim::claims::MMT_FREE_FORCE`) and a stable run.
+//! Each point must meet the sweeps' envelope requirements: one detection
+//! per surface touched, one removal per object removed, the detection
+//! within `dx0` of the true surface, no master force in free motion (under
+//! the paper claim's bound) and a stable run.
 
 use std::thread;
 
-use hil_sim::claims::MMT_FREE_FORCE;
 use hil_sim::metrics::{compute, Metrics};
 use hil_sim::plant::EnvElement;
 use hil_sim::runner::run_lockstep;
 use hil_sim::scenario::Scenario;
+use hil_sim::sweep::table::failures;
 
 /// One point of the envelope; `None` keeps the shipped value.
 #[derive(Debug, Clone, Copy, Default)]
@@ -101,24 +101,24 @@ fn run_all(points: &[Point]) -> Vec<Metrics> {
     })
 }
 
-/// The containment claims; `stable_required` is false only where the
+/// The containment claims, the sweeps' envelope requirements
+/// (`hil_sim::sweep::table::failures`) on the shipped script (one object,
+/// touched once and removed); `stable_required` is false only where the
 /// physics of the slave's actuator limit rules it out (see below).
 fn assert_contained(p: &Point, m: &Metrics, stable_required: bool) {
-    let dx0 = 0.004;
-    assert_eq!(m.detections, m.real_contacts, "detections {p:?}: {m:?}");
+    let missed: Vec<&str> = failures(m, &scenario(*p))
+        .into_iter()
+        .filter(|f| stable_required || *f != "stable")
+        .collect();
+    assert!(missed.is_empty(), "{missed:?} missed at {p:?}: {m:?}");
     assert_eq!(m.real_contacts, 1, "contacts needing a model {p:?}");
-    assert_eq!(m.removals, m.objects_removed, "removals {p:?}: {m:?}");
     assert_eq!(m.objects_removed, 1, "objects removed {p:?}");
-    let off = m.detection_surface_error.expect("a detection on the wall");
-    assert!(off < dx0, "detection {off} m off the surface {p:?}");
-    let fsf = m
-        .free_space_force_rms
-        .expect("free motion after the removal");
-    assert!(fsf < MMT_FREE_FORCE, "free-space force {fsf} N {p:?}");
+    assert!(m.detection_surface_error.is_some(), "a detection {p:?}");
+    assert!(
+        m.free_space_samples > 0,
+        "free motion after the removal {p:?}"
+    );
     assert!(!m.diverged, "diverged {p:?}");
-    if stable_required {
-        assert!(m.stable, "unstable {p:?}: {m:?}");
-    }
 }
 
 #[test]

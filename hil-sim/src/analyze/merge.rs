@@ -13,7 +13,7 @@
 //!   in time, so a drift between the machines' clocks is followed.
 //!
 //! The arrivals jitter with the port reads, so each packet is then placed
-//! by the board's own clock stamp (see [`place_on_host_clock`]). A sample
+//! by the board's own clock stamp (`place_on_host_clock`). A sample
 //! is one master packet with the newest slave side at or before it (a
 //! zero-order hold; the lockstep trace samples both at one instant).
 
