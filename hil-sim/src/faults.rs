@@ -1,4 +1,5 @@
-//! Link fault injection for the real-time runs (DESIGN.md section 5, "Link").
+//! Link fault injection, for both runners (the lockstep pipes and the
+//! real-time lines) and, on datagrams, the two-site relay.
 //!
 //! A [`FaultStage`] sits on one direction of one serial link, between an
 //! emulated board and its pseudo-terminal. It is pure and deterministic:
@@ -54,6 +55,7 @@
 //! frame it can must report exactly [`FaultStats::frames_intact`] good
 //! frames and reject everything else.
 
+use crate::link::Dir;
 use std::collections::VecDeque;
 
 use rand::{Rng, SeedableRng};
@@ -218,6 +220,16 @@ pub struct FaultConfig {
 }
 
 impl FaultConfig {
+    /// The faults of direction `d`.
+    pub fn link(&self, d: Dir) -> &LinkFaults {
+        match d {
+            Dir::Up => &self.up,
+            Dir::Down => &self.down,
+            Dir::SlaveUp => &self.slave_up,
+            Dir::SlaveDown => &self.slave_down,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), FaultError> {
         self.up.validate("faults.up")?;
         self.down.validate("faults.down")?;

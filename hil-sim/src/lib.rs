@@ -2,10 +2,11 @@
 //! core wired together over the real protocol, against simulated plants.
 
 pub mod analyze;
-pub mod beyond;
 pub mod boards;
+pub mod claims;
 pub mod csv;
 pub mod faults;
+pub mod link;
 pub mod metrics;
 pub mod plant;
 pub mod plot;
@@ -14,5 +15,6 @@ pub mod report;
 pub mod rig;
 pub mod runner;
 pub mod scenario;
+pub mod spring_report;
 pub mod sweep;
 pub mod trace;

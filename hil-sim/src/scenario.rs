@@ -1,4 +1,5 @@
-//! Scenario files: one TOML file per experiment (DESIGN.md section 4).
+//! Scenario files: one TOML file per experiment (the paper's section 5 and
+//! the runs beyond it under `scenarios/`).
 //!
 //! ```toml
 //! id = "fig2c"
@@ -34,6 +35,7 @@ use serde::Deserialize;
 
 use crate::faults::{FaultConfig, FaultError};
 use crate::plant::{EnvElement, Hand, MasterDeviceParams, Rail, SlaveArmParams, Waypoints};
+use crate::trace::RunInfo;
 
 /// The operator: hand impedance and its script.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -227,7 +229,8 @@ impl Scenario {
         })
     }
 
-    /// The scenarios of DESIGN.md section 4 shipped with the crate.
+    /// The paper's experiments (section 5, figs. 2 and 3) shipped with the
+    /// crate.
     pub fn builtin() -> Vec<(&'static str, &'static str)> {
         vec![
             ("fig2a", include_str!("../scenarios/fig2a.toml")),
@@ -245,7 +248,8 @@ impl Scenario {
         ]
     }
 
-    /// The scenarios beyond the paper (DESIGN.md section 11): each spring or
+    /// The scenarios beyond the paper (the spring model and the model choice
+    /// its section 5 leaves open): each spring or
     /// auto run with the id of its wall-only twin, which is a paper scenario
     /// or, for the extra soft objects, listed here too (twin `None`).
     pub fn beyond() -> Vec<(&'static str, &'static str, Option<&'static str>)> {
@@ -317,9 +321,44 @@ impl Scenario {
             .map(|(_, text)| Scenario::from_toml_str(text))
     }
 
+    /// Cut the run to at most `duration` s (a `--duration` option), which
+    /// must be a positive number of seconds.
+    pub fn cut_to(&mut self, duration: Option<f64>) -> Result<(), String> {
+        if let Some(d) = duration {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(format!(
+                    "--duration must be a positive number of seconds (got {d})"
+                ));
+            }
+            self.duration = self.duration.min(d);
+        }
+        Ok(())
+    }
+
     /// Round-trip delay of the controller, s.
     pub fn round_trip_delay(&self) -> f64 {
         (self.controller.delay_ms_up + self.controller.delay_ms_down) * 1e-3
+    }
+
+    /// The facts of a run that come from its scenario (id, architecture,
+    /// delay, true stiffness, force limits) with the master board of
+    /// `bcfg`; the runners add the link figures.
+    pub fn run_info(&self, bcfg: &BoardConfig) -> RunInfo {
+        let cfg = &self.controller;
+        RunInfo {
+            id: self.id.clone(),
+            architecture: cfg.architecture.name().to_string(),
+            round_trip_delay: self.round_trip_delay(),
+            transition_render_time: cfg.delay_ms_down * 1e-3 + cfg.t_fade.max(cfg.t_move),
+            true_stiffness: self.environment.iter().find_map(|e| match *e {
+                EnvElement::Spring { stiffness, .. } => Some(stiffness),
+                _ => None,
+            }),
+            kp_m: cfg.kp_m,
+            master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
+            slave_force_limit: cfg.slave_force_limit.min(self.slave.force_limit),
+            ..RunInfo::default()
+        }
     }
 
     /// The master board's configuration, or the key that is wrong.

@@ -8,7 +8,8 @@ use clap::Args;
 use super::comparison::{compare, comparison_markdown, link_markdown, us, Agreement};
 use super::host_process::find_host_bin;
 use super::run::run_realtime;
-use super::{RealtimeOptions, RealtimeRun, RealtimeScenario};
+use super::run::{RealtimeOptions, RealtimeRun};
+use super::scenario::RealtimeScenario;
 use crate::metrics::{self, Metrics};
 use crate::report;
 use crate::runner;
@@ -43,14 +44,7 @@ pub struct RealtimeArgs {
 /// `<id>.csv`, `<id>.png`, `report.md` and the host's files.
 pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let mut rs = RealtimeScenario::load(&args.file).map_err(|e| e.to_string())?;
-    if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
-            return Err(format!(
-                "--duration must be a positive number of seconds (got {d})"
-            ));
-        }
-        rs.scenario.duration = rs.scenario.duration.min(d);
-    }
+    rs.scenario.cut_to(args.duration)?;
     let host_bin = find_host_bin().map_err(|e| format!("mmt-host: {e}"))?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("creating {}: {e}", args.out.display()))?;
@@ -69,18 +63,14 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let m = metrics::compute(&run.trace);
     let files = report::write_run(&args.out, &run.trace)?;
 
-    let lock =
-        runner::run_lockstep(&lockstep_scenario(&rs)).map_err(|e| format!("lockstep: {e}"))?;
+    let lock = runner::run_lockstep(&rs.lockstep_twin()).map_err(|e| format!("lockstep: {e}"))?;
     let lm = metrics::compute(&lock);
     let agreement = compare(&m, &lm);
 
     let json = serde_json::json!({
         "metrics": m,
         "link": run.link,
-        "faults": {
-            "up": run.faults[0], "down": run.faults[1],
-            "slave_up": run.faults[2], "slave_down": run.faults[3],
-        },
+        "faults": run.faults,
         "hosts": run.hosts,
         "network": run.network,
         "lockstep": lm,
@@ -96,18 +86,6 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     write_report(&args, &rs, &run, (&m, &lm), &agreement, &files.plots)?;
     print_summary(&args, &run, &m, &agreement);
     Ok(())
-}
-
-/// The lockstep twin of a real-time scenario: with two sites, the
-/// network's constant delays become the controller's (jitter, loss and
-/// attacks have no lockstep counterpart).
-pub fn lockstep_scenario(rs: &RealtimeScenario) -> crate::scenario::Scenario {
-    let mut s = rs.scenario.clone();
-    if rs.realtime.deployment == super::Deployment::TwoSite {
-        s.controller.delay_ms_up += rs.network.up.delay_ms;
-        s.controller.delay_ms_down += rs.network.down.delay_ms;
-    }
-    s
 }
 
 /// `DIR/report.md`: the metrics, the link figures and the comparison.
@@ -164,22 +142,22 @@ fn print_summary(args: &RealtimeArgs, run: &RealtimeRun, m: &Metrics, agreement:
     println!(
         "link: up {}/{} (bad {}, lost {}), down {}/{} (bad {}, lost {}), slave up {}/{} \
          (bad {}, lost {}), slave down {}/{} (bad {}, lost {})",
-        l.up.received,
-        l.up.sent,
-        l.up.bad,
-        l.up.lost,
-        l.down.received,
-        l.down.sent,
-        l.down.bad,
-        l.down.lost,
-        l.slave_up.received,
-        l.slave_up.sent,
-        l.slave_up.bad,
-        l.slave_up.lost,
-        l.slave_down.received,
-        l.slave_down.sent,
-        l.slave_down.bad,
-        l.slave_down.lost
+        l.dirs.up.received,
+        l.dirs.up.sent,
+        l.dirs.up.bad,
+        l.dirs.up.lost,
+        l.dirs.down.received,
+        l.dirs.down.sent,
+        l.dirs.down.bad,
+        l.dirs.down.lost,
+        l.dirs.slave_up.received,
+        l.dirs.slave_up.sent,
+        l.dirs.slave_up.bad,
+        l.dirs.slave_up.lost,
+        l.dirs.slave_down.received,
+        l.dirs.slave_down.sent,
+        l.dirs.slave_down.bad,
+        l.dirs.slave_down.lost
     );
     println!(
         "tick lateness p50/p99/max {}/{}/{} us ({} late, {} skipped); round trip p50/p99/max \

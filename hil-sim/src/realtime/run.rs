@@ -1,27 +1,80 @@
 //! The real-time loop: the [`Rig`] paced by the wall clock at 1 kHz,
-//! talking to `mmt-host` over the ptys through the fault stages (order of
-//! a tick in the module comment of [`super`]).
+//! talking to `mmt-host` over the ptys through the fault stages.
+//!
+//! Per tick (board clock `now_us`, run time `t = k ms`):
+//! 1. kill or restart `mmt-host` when the fault script says so;
+//! 2. read what the host wrote on each pty, pass it through the line's
+//!    down fault stage into the board (the master board decodes it inside
+//!    its own `tick`, the slave board at once);
+//! 3. tick the master board (encoders from the plant, PWM back to the
+//!    plant) and the slave board (sensor sample, state report); their
+//!    frames go through the up fault stages onto the ptys;
+//! 4. record the sample of `t` and integrate the plants over one tick.
+//!
+//! The boards' clock (`now_us`) and the plants advance exactly 1 ms per
+//! tick whatever the tick's lateness: lateness is measured and reported,
+//! and to the host it looks like link jitter, as a late UART interrupt
+//! would; it never stretches a firmware ramp against the physics step.
+//! Before `t = 0` the boards tick with the plants frozen until both
+//! handshakes are done (at most `[realtime] startup_timeout`).
+//!
+//! `mmt-host` gets the scenario's `[controller]` as its `--config`, is
+//! stopped with SIGINT so it flushes its log and writes its summary
+//! (`--summary`), and a killed one is restarted on fresh pty pairs.
 
 use std::collections::HashMap;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use host::pacing::Pacer;
-use protocol::frame::Decoder;
+use protocol::frame::{DecodeStats, Decoder};
 use protocol::Packet;
 
+use super::error::RealtimeError;
 use super::host_log::fill_slave_side;
 use super::host_process::{
     kill_host, stop_host, tail, HostLauncher, HostProc, HostRole, HostRun, RtGuard,
 };
-use super::links::{Dir, DirFigures, LinkFigures, Spread, Tap};
+use super::links::{DirFigures, LinkFigures, Spread, Tap};
 use super::network::{NetworkRun, Relay};
 use super::pty::Line;
-use super::scenario::Deployment;
-use super::{RealtimeError, RealtimeOptions, RealtimeRun, RealtimeScenario};
-use crate::faults::FaultStage;
+use super::scenario::{Deployment, RealtimeScenario};
+use crate::faults::{FaultStage, FaultStats};
+use crate::link::{Dir, PerDir};
 use crate::rig::Rig;
-use crate::runner;
 use crate::trace::{RunInfo, Sample, Trace};
+
+/// Everything a real-time run produced.
+#[derive(Debug, Clone)]
+pub struct RealtimeRun {
+    pub trace: Trace,
+    pub link: LinkFigures,
+    /// Injected faults per direction.
+    pub faults: PerDir<FaultStats>,
+    /// Decoder counters of the emulated boards.
+    pub master_rx: DecodeStats,
+    pub slave_rx: DecodeStats,
+    pub hosts: Vec<HostRun>,
+    /// Run times at which a `Hello` reached the master board.
+    pub master_hellos: Vec<f64>,
+    /// Run times at which a `Hello` reached the slave board.
+    pub slave_hellos: Vec<f64>,
+    /// Per sample: index of the host process whose command drove the arm.
+    pub host_of_sample: Vec<Option<usize>>,
+    /// Two sites: the network between them (`None` in the one-PC mode).
+    pub network: Option<NetworkRun>,
+}
+
+/// Where the run puts the host's files.
+#[derive(Debug, Clone)]
+pub struct RealtimeOptions {
+    pub host_bin: PathBuf,
+    /// Directory for the host config, logs and stderr.
+    pub work_dir: PathBuf,
+    /// SCHED_FIFO priority for the board emulators and `mmt-host`
+    /// (`--rt-priority`); None = normal scheduling.
+    pub rt_priority: Option<u8>,
+}
 
 /// Every this many ticks the loop watches the lines for the rest of the
 /// tick and stamps when the host's next frame arrives (see [`LinkFigures`]).
@@ -90,8 +143,8 @@ struct TwoSite {
 struct RtLoop<'a> {
     rs: &'a RealtimeScenario,
     rig: Rig,
-    stages: Vec<FaultStage>,
-    taps: Vec<Tap>,
+    stages: PerDir<FaultStage>,
+    taps: PerDir<Tap>,
     lines: [Line; 2],
     hosts: Hosts<'a>,
     two_site: Option<TwoSite>,
@@ -159,18 +212,11 @@ impl<'a> RtLoop<'a> {
             .map_err(|e| RealtimeError::Sim(e.to_string()))?;
         let rig = Rig::new(s, &bcfg)?;
         let seed = s.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        let stages = Dir::ALL
-            .iter()
-            .enumerate()
-            .map(|(i, d)| {
-                // Run time stays 0 until the sessions are up (`set_t0`).
-                FaultStage::new(
-                    d.faults(&rs.faults).clone(),
-                    seed ^ (i as u64 + 11),
-                    u64::MAX,
-                )
-            })
-            .collect();
+        // Run time stays 0 until the sessions are up (`set_t0`).
+        let stages = PerDir::from_fn(|d| {
+            let faults = rs.faults.link(d).clone();
+            FaultStage::new(faults, seed ^ (d.index() as u64 + 11), u64::MAX)
+        });
         let lines = [Line::open()?, Line::open()?];
         let start = Instant::now();
         let (first, master_site, two_site) = match rs.realtime.deployment {
@@ -195,7 +241,7 @@ impl<'a> RtLoop<'a> {
             rs,
             rig,
             stages,
-            taps: (0..4).map(|_| Tap::default()).collect(),
+            taps: PerDir::default(),
             lines,
             hosts: Hosts {
                 launcher,
@@ -213,7 +259,7 @@ impl<'a> RtLoop<'a> {
             start,
             pacer: Pacer::new(Duration::from_micros(1000), start),
             delay_us: (s.controller.delay_ms_up + s.controller.delay_ms_down) * 1e3
-                + network_delay_us(rs),
+                + rs.network_round_trip_us(),
             samples: Vec::with_capacity(n_ticks as usize),
             sample_cmd: Vec::with_capacity(n_ticks as usize),
             last_cmd: None,
@@ -341,7 +387,7 @@ impl<'a> RtLoop<'a> {
         let passed = self.pass(Dir::Down, now_us, &rx);
         let (timing, delay_us) = (&mut self.timing, self.delay_us);
         let hellos = &mut self.master_hellos;
-        self.taps[1].feed(&passed, |p| match p {
+        self.taps.down.feed(&passed, |p| match p {
             Packet::HostToMaster(h) if running => {
                 // Wall time from the board tick that wrote the echoed
                 // packet: to this tick (round trip), to the reply's
@@ -391,7 +437,7 @@ impl<'a> RtLoop<'a> {
         let passed = self.pass(Dir::SlaveDown, now_us, &rx);
         let timing = &mut self.timing;
         let (last_cmd, hellos) = (&mut self.last_cmd, &mut self.slave_hellos);
-        self.taps[3].feed(&passed, |p| match p {
+        self.taps.slave_down.feed(&passed, |p| match p {
             Packet::SlaveCommand(c) => {
                 *last_cmd = Some((host_index, c.t_host_us as u64));
                 if let Some(a) = timing.arrivals[1].remove(&c.seq) {
@@ -408,7 +454,7 @@ impl<'a> RtLoop<'a> {
 
     /// `bytes` through the fault stage of `dir`: what comes out now.
     fn pass(&mut self, dir: Dir, now_us: u64, bytes: &[u8]) -> Vec<u8> {
-        let st = &mut self.stages[dir as usize];
+        let st = &mut self.stages[dir];
         st.push(now_us, bytes);
         let mut passed = Vec::with_capacity(1024);
         st.pop_ready(now_us, &mut passed);
@@ -418,7 +464,7 @@ impl<'a> RtLoop<'a> {
     /// A board's bytes through the up fault stage and its tap onto its line.
     fn send(&mut self, dir: Dir, now_us: u64, bytes: &[u8]) {
         let passed = self.pass(dir, now_us, bytes);
-        self.taps[dir as usize].feed(&passed, |_| {});
+        self.taps[dir].feed(&passed, |_| {});
         let line = if dir == Dir::Up { 0 } else { 1 };
         self.lines[line].write(&passed);
     }
@@ -512,7 +558,7 @@ impl<'a> RtLoop<'a> {
             });
         let side = fill_slave_side(&mut self.samples, &self.sample_cmd, &hosts)?;
         let link = self.link_figures(&hosts);
-        let taps = &self.taps;
+        let (taps, d) = (&self.taps, &link.dirs);
         let n_ticks = self.samples.len() as u64;
         let bcfg = self
             .rs
@@ -520,33 +566,27 @@ impl<'a> RtLoop<'a> {
             .board_config()
             .map_err(|e| RealtimeError::Sim(e.to_string()))?;
         let info = RunInfo {
-            frame_bytes_max_up: taps[0].max_frame.max(taps[2].max_frame),
-            frame_bytes_max_down: taps[1].max_frame.max(taps[3].max_frame),
-            frames_up: link.up.sent + link.slave_up.sent,
-            frames_down: link.down.sent + link.slave_down.sent,
-            frames_lost: link.up.lost + link.down.lost + link.slave_up.lost + link.slave_down.lost,
-            frames_bad: link.up.bad + link.down.bad + link.slave_up.bad + link.slave_down.bad,
+            frame_bytes_max_up: taps.up.meter.max.max(taps.slave_up.meter.max),
+            frame_bytes_max_down: taps.down.meter.max.max(taps.slave_down.meter.max),
+            frames_up: d.up.sent + d.slave_up.sent,
+            frames_down: d.down.sent + d.slave_down.sent,
+            frames_lost: d.iter().map(|f| f.lost).sum(),
+            frames_bad: d.iter().map(|f| f.bad).sum(),
             detection_events: side.events,
             sim_time: n_ticks as f64 * 1e-3,
             wall_time: wall,
             // With two sites the delay is the network's: the run's facts
             // (round trip, the master's render time after a transition)
             // are those of the lockstep twin, which adds it.
-            ..runner::scenario_info(&super::cli::lockstep_scenario(self.rs), &bcfg)
+            ..self.rs.lockstep_twin().run_info(&bcfg)
         };
-        let st = &self.stages;
         Ok(RealtimeRun {
             trace: Trace {
                 info,
                 samples: self.samples,
             },
             link,
-            faults: [
-                *st[0].stats(),
-                *st[1].stats(),
-                *st[2].stats(),
-                *st[3].stats(),
-            ],
+            faults: self.stages.map(|st| *st.stats()),
             master_rx: *self.rig.board.decoder().stats(),
             slave_rx: *self.rig.slave_board.decoder().stats(),
             hosts,
@@ -579,29 +619,31 @@ impl<'a> RtLoop<'a> {
         let slave_rx = *self.rig.slave_board.decoder().stats();
         let (lat, t) = (&self.pacer.lateness, &self.timing);
         LinkFigures {
-            up: DirFigures {
-                sent: self.stages[0].stats().frames_in,
-                received: sum(&|s| s.master.frames_in),
-                bad: sum(&|s| s.master.bad as u64),
-                lost: sum(&|s| s.master.lost as u64),
-            },
-            down: DirFigures {
-                sent: sum(&|s| s.master.frames_out),
-                received: master_rx.frames_ok as u64,
-                bad: master_rx.bad() as u64,
-                lost: tel.rx_lost as u64,
-            },
-            slave_up: DirFigures {
-                sent: self.stages[2].stats().frames_in,
-                received: sum(&|s| s.slave.frames_in),
-                bad: sum(&|s| s.slave.bad as u64),
-                lost: sum(&|s| s.slave.lost as u64),
-            },
-            slave_down: DirFigures {
-                sent: sum(&|s| s.slave.frames_out),
-                received: slave_rx.frames_ok as u64,
-                bad: slave_rx.bad() as u64,
-                lost: self.taps[3].seq.stats().lost as u64,
+            dirs: PerDir {
+                up: DirFigures {
+                    sent: self.stages.up.stats().frames_in,
+                    received: sum(&|s| s.master.frames_in),
+                    bad: sum(&|s| s.master.bad as u64),
+                    lost: sum(&|s| s.master.lost as u64),
+                },
+                down: DirFigures {
+                    sent: sum(&|s| s.master.frames_out),
+                    received: master_rx.frames_ok as u64,
+                    bad: master_rx.bad() as u64,
+                    lost: tel.rx_lost as u64,
+                },
+                slave_up: DirFigures {
+                    sent: self.stages.slave_up.stats().frames_in,
+                    received: sum(&|s| s.slave.frames_in),
+                    bad: sum(&|s| s.slave.bad as u64),
+                    lost: sum(&|s| s.slave.lost as u64),
+                },
+                slave_down: DirFigures {
+                    sent: sum(&|s| s.slave.frames_out),
+                    received: slave_rx.frames_ok as u64,
+                    bad: slave_rx.bad() as u64,
+                    lost: self.taps.slave_down.seq.stats().lost as u64,
+                },
             },
             tick_lateness: Spread {
                 count: lat.count() as usize,
@@ -622,14 +664,6 @@ impl<'a> RtLoop<'a> {
             pty_tx_dropped: self.lines.iter().map(|l| l.tx_dropped).sum(),
             pty_errors: self.lines.iter().map(|l| l.errors).sum(),
         }
-    }
-}
-
-/// The injected round trip of the network, us (0 in the one-PC mode).
-pub(super) fn network_delay_us(rs: &RealtimeScenario) -> f64 {
-    match rs.realtime.deployment {
-        Deployment::OnePc => 0.0,
-        Deployment::TwoSite => (rs.network.up.delay_ms + rs.network.down.delay_ms) * 1e3,
     }
 }
 
