@@ -115,8 +115,11 @@ impl SlaveBoard {
 
     /// Bytes from the host; replies (HelloAck) are appended to `out`.
     pub fn receive(&mut self, now_us: u64, bytes: &[u8], arm: &mut SlaveArm, out: &mut Vec<u8>) {
-        for &b in bytes {
-            if let Some(Ok(p)) = self.decoder.push(b) {
+        // One delimiter at most per piece, so one packet at most.
+        for piece in bytes.split_inclusive(|&b| b == 0) {
+            let mut got = None;
+            self.decoder.feed(piece, |r| got = r.ok());
+            if let Some(p) = got {
                 self.on_packet(now_us, p, arm, out);
             }
         }

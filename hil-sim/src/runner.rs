@@ -218,6 +218,21 @@ impl Pipes {
     }
 }
 
+/// The byte buffers of the lockstep links, kept from tick to tick so that
+/// a tick allocates nothing once their capacity is reached.
+#[derive(Debug, Default)]
+struct Wires {
+    /// Host bytes for a board (master side, then slave side).
+    rx: Vec<u8>,
+    /// Board bytes for the host.
+    bytes_m: Vec<u8>,
+    bytes_s: Vec<u8>,
+    /// What the slave board writes in a tick: its replies to the host's
+    /// bytes of the tick before (`reply`), then its state frame.
+    raw_s: Vec<u8>,
+    reply: Vec<u8>,
+}
+
 /// One tick `k` in the order of the module comment, steps 1 to 4;
 /// returns the sample of `t_k`.
 fn tick(
@@ -225,37 +240,39 @@ fn tick(
     rig: &mut Rig,
     host: &mut Host,
     p: &mut Pipes,
-    slave_reply: &mut Vec<u8>,
+    w: &mut Wires,
 ) -> Result<Sample, SimError> {
     let now_us = k * 1000;
     let t = k as f64 * 1e-3;
     host.faults(now_us);
 
     // 1. Master board.
-    let mut rx = Vec::new();
-    p.down_m.recv(now_us, &mut rx);
-    let tx = rig.master_tick(now_us, t, &rx)?;
+    w.rx.clear();
+    p.down_m.recv(now_us, &mut w.rx);
+    let tx = rig.master_tick(now_us, t, &w.rx)?;
     p.up_m.send(now_us, &tx);
 
     // 2. Slave board.
-    let mut raw_s = std::mem::take(slave_reply);
-    let f_sensor = rig.slave_tick(now_us, &mut raw_s);
-    p.up_s.send(now_us, &raw_s);
+    w.raw_s.clear();
+    w.raw_s.append(&mut w.reply);
+    let f_sensor = rig.slave_tick(now_us, &mut w.raw_s);
+    p.up_s.send(now_us, &w.raw_s);
 
     // 3. Host (its slave command reaches the board in this tick).
-    let (mut bytes_m, mut bytes_s) = (Vec::new(), Vec::new());
-    p.up_m.recv(now_us, &mut bytes_m);
-    p.up_s.recv(now_us, &mut bytes_s);
+    w.bytes_m.clear();
+    w.bytes_s.clear();
+    p.up_m.recv(now_us, &mut w.bytes_m);
+    p.up_s.recv(now_us, &mut w.bytes_s);
     if let Some(e) = host.engine.as_mut() {
-        e.on_master_bytes(now_us, &bytes_m);
-        e.on_slave_bytes(now_us, &bytes_s);
+        e.on_master_bytes(now_us, &w.bytes_m);
+        e.on_slave_bytes(now_us, &w.bytes_s);
         let out = e.tick(now_us);
         p.down_m.send(now_us, &out.to_master);
         p.down_s.send(now_us, &out.to_slave);
     }
-    rx.clear();
-    p.down_s.recv(now_us, &mut rx);
-    rig.slave_receive(now_us, &rx, slave_reply);
+    w.rx.clear();
+    p.down_s.recv(now_us, &mut w.rx);
+    rig.slave_receive(now_us, &w.rx, &mut w.reply);
 
     // 4. Record.
     let mut smp = rig.sample(t, f_sensor);
@@ -275,9 +292,9 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
     let n_ticks = (s.duration * 1000.0).round() as u64;
     let mut samples = Vec::with_capacity(n_ticks as usize);
     let mut jumps = JumpLog::default();
-    let mut slave_reply: Vec<u8> = Vec::new();
+    let mut wires = Wires::default();
     for k in 0..n_ticks {
-        let smp = tick(k, &mut rig, &mut host, &mut pipes, &mut slave_reply)?;
+        let smp = tick(k, &mut rig, &mut host, &mut pipes, &mut wires)?;
         jumps.record(&smp);
         samples.push(smp);
         // 5. Physics over [t_k, t_k+1).

@@ -400,8 +400,12 @@ impl Engine {
 
     fn on_bytes(&mut self, peer: Peer, now_us: u64, bytes: &[u8]) {
         self.stats.peer_mut(peer).bytes_in += bytes.len() as u64;
-        for &b in bytes {
-            let Some(r) = self.link_mut(peer).decoder.push(b) else {
+        // One delimiter at most per piece, so one result at most: the
+        // decoder runs over whole blocks and `on_packet` borrows `self`.
+        for piece in bytes.split_inclusive(|&b| b == 0) {
+            let mut got = None;
+            self.link_mut(peer).decoder.feed(piece, |r| got = Some(r));
+            let Some(r) = got else {
                 continue;
             };
             match r {
