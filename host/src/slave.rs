@@ -688,6 +688,12 @@ pub mod filter {
             if (dt - self.dt).abs() > 1e-3 * self.dt {
                 self.design(dt);
             }
+            self.step(x)
+        }
+
+        /// One sample at the period of the design; the first primes.
+        #[inline]
+        fn step(&mut self, x: f64) -> f64 {
             if !self.primed {
                 self.prime(x);
             }
@@ -699,11 +705,12 @@ pub mod filter {
         }
 
         /// Filter a whole record sampled every `dt` of the design, from a
-        /// fresh state primed at its first sample.
+        /// fresh state primed at its first sample (no period check per
+        /// sample: the record's period is the design's).
         pub fn run(&self, x: &[f64]) -> Vec<f64> {
             let mut f = *self;
             f.primed = false;
-            x.iter().map(|&v| f.filter(v, self.dt)).collect()
+            x.iter().map(|&v| f.step(v)).collect()
         }
     }
 }
