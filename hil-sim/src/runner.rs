@@ -219,7 +219,7 @@ impl Pipes {
 }
 
 /// The byte buffers of the lockstep links, kept from tick to tick so that
-/// a tick allocates nothing once their capacity is reached.
+/// they are allocated once per run, not once per tick.
 #[derive(Debug, Default)]
 struct Wires {
     /// Host bytes for a board (master side, then slave side).
