@@ -14,7 +14,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::trace::{Sample, Trace};
-pub use host::slave::filter::Biquad;
+pub use slave_core::filter::Biquad;
 
 /// Tool is in contact when the true contact force exceeds this, N.
 pub const CONTACT_FORCE: f64 = 0.2;

@@ -20,7 +20,7 @@
 use std::fmt;
 use std::time::Instant;
 
-use host::engine::Engine;
+use slave_core::engine::Engine;
 
 use crate::faults::{FaultStage, LinkFaults};
 use crate::plant::EnvElement;
@@ -122,7 +122,7 @@ impl Pipe {
 /// A host process that the fault script kills and restarts (lockstep
 /// stand-in for `mmt-host`); the counters of killed engines are kept.
 struct Host {
-    cfg: host::config::Config,
+    cfg: slave_core::config::Config,
     engine: Option<Engine>,
     kill_us: Option<u64>,
     restart_us: Option<u64>,
@@ -174,7 +174,7 @@ impl Host {
     /// The slave-controller fields of a sample.
     fn fill(&self, smp: &mut Sample) {
         let so = self.engine.as_ref().and_then(|e| e.last_output().copied());
-        smp.x_obj_slave = so.and_then(|o| o.model);
+        smp.x_obj_slave = so.and_then(|o| o.model.x_obj());
         smp.force_mode = so.is_some_and(|o| o.force_mode);
         smp.k_estimate = so.and_then(|o| o.k_estimate);
         smp.structure_changes = so.map_or(0, |o| o.structure_changes);

@@ -4,7 +4,7 @@
 //! id = "fig2c"
 //! duration = 9.0          # s
 //! seed = 1                # sensor noise stream
-//! [controller]            # host::config::Config (architecture, delays, gains)
+//! [controller]            # slave_core::config::Config (architecture, delays, gains)
 //! architecture = "model-mediated"
 //! [board]                 # firmware::BoardConfig keys (l1, l2, encoder_counts_per_rev, ...)
 //! [master]                # master device plant (plant::MasterDeviceParams)
@@ -29,8 +29,8 @@ use std::path::{Path, PathBuf};
 
 use firmware::config::OutOfRange;
 use firmware::BoardConfig;
-use host::config::{Config, ConfigError};
 use serde::Deserialize;
+use slave_core::config::{Config, ConfigError};
 
 use crate::faults::{FaultConfig, FaultError};
 use crate::plant::{EnvElement, Hand, MasterDeviceParams, Rail, SlaveArmParams, Waypoints};

@@ -38,7 +38,7 @@ pub struct Sample {
     pub k_master: Option<f64>,
     /// The master is rendering a model jump (detection, removal or change
     /// of structure, paper 4.2).
-    #[serde(with = "host::log::bit")]
+    #[serde(with = "slave_core::log::bit")]
     pub jump_rendering: bool,
     /// Slave tool position and velocity, m and m/s.
     #[serde(rename = "x_s_m")]
@@ -66,7 +66,7 @@ pub struct Sample {
     #[serde(rename = "f_task_N")]
     pub f_task: f64,
     /// Slave task-execution mode: false = position, true = force.
-    #[serde(with = "host::log::bit")]
+    #[serde(with = "slave_core::log::bit")]
     pub force_mode: bool,
     /// Slave actuator force command, N.
     #[serde(rename = "f_cmd_N")]
@@ -77,7 +77,7 @@ pub struct Sample {
     /// Cumulative changes of model structure (wall to spring) on the slave.
     pub structure_changes: u32,
     /// Master link watchdog has faded the force out.
-    #[serde(with = "host::log::bit")]
+    #[serde(with = "slave_core::log::bit")]
     pub watchdog: bool,
 }
 

@@ -14,7 +14,7 @@ use hil_sim::realtime::cli::lockstep_scenario;
 use hil_sim::realtime::{compare, run_realtime, RealtimeOptions, RealtimeRun, RealtimeScenario};
 use hil_sim::runner::run_lockstep;
 use hil_sim::scenario::Scenario;
-use host::log::{LogRow, LogWriter, MasterLogRow};
+use slave_core::log::{LogRow, LogWriter, MasterLogRow};
 
 mod common;
 use common::{host_bin, scenario};
@@ -222,7 +222,7 @@ fn baseline_log_has_no_master_force_metrics() {
     cleanup(&rs);
 }
 
-fn write_log<R: host::log::CsvRow>(path: &Path, rows: &[R]) {
+fn write_log<R: slave_core::log::CsvRow>(path: &Path, rows: &[R]) {
     let mut w = LogWriter::new(std::fs::File::create(path).unwrap()).unwrap();
     for r in rows {
         w.write(r).unwrap();
@@ -238,7 +238,7 @@ fn write_log<R: host::log::CsvRow>(path: &Path, rows: &[R]) {
 fn bad_inputs_are_refused_by_name() {
     let dir = work_dir("bad");
     std::fs::create_dir_all(&dir).unwrap();
-    let cfg = host::config::Config::default();
+    let cfg = slave_core::config::Config::default();
     let host = dir.join("host.csv");
     let master = dir.join("master.csv");
     let other = dir.join("other.csv");

@@ -7,11 +7,11 @@
 use hil_sim::analyze::logs::RunLogs;
 use hil_sim::analyze::merge::merge;
 use hil_sim::metrics;
-use host::config::Config;
-use host::log::{LogRow, MasterLogRow};
-use host::slave::Mode;
 use proptest::prelude::*;
 use protocol::Architecture;
+use slave_core::config::Config;
+use slave_core::log::{LogRow, MasterLogRow};
+use slave_core::slave::Mode;
 
 /// A value, sometimes damaged.
 fn value() -> impl Strategy<Value = Option<f64>> {

@@ -158,7 +158,7 @@ fn analyze_never_overwrites_the_log_it_reads() {
     let log = tmp("run.csv");
     let bytes = format!(
         "{}\n",
-        <host::log::LogRow as host::log::CsvRow>::csv_header()
+        <slave_core::log::LogRow as slave_core::log::CsvRow>::csv_header()
     );
     std::fs::write(&log, &bytes).unwrap();
     let dir = log.parent().unwrap();

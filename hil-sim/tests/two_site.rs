@@ -96,7 +96,7 @@ fn clean_link_loses_nothing_measures_the_clock_and_agrees_with_lockstep() {
         (est - truth).abs() < 500.0,
         "offset {est} us, true {truth} us"
     );
-    let log = host::log::read_log(&r.hosts[0].log).expect("slave-site log");
+    let log = slave_core::log::read_log(&r.hosts[0].log).expect("slave-site log");
     let last = log.last().expect("log rows");
     let logged = last.link_offset_us.expect("clock columns filled");
     assert!(

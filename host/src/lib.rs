@@ -1,32 +1,27 @@
-//! Slave-side controller (model estimation and task execution) and the
-//! link manager of `mmt-host`.
+//! `mmt-host`, the slave side of model-mediated teleoperation on real
+//! ports: the pure controller and host engine of [`slave_core`] run against
+//! the wall clock, the boards' serial ports and, at two sites, an
+//! authenticated, encrypted UDP link. Every loop of the application is
+//! here; the control itself is in [`slave_core`].
 //!
-//! - [`config`]: every parameter, from TOML, with the paper's defaults;
-//! - [`slave`]: the slave controller as a pure core;
-//! - [`contact`]: its contact detector (inertia, noise, hysteresis, onset);
-//! - [`stiffness`]: online least-squares estimate of a spring model;
-//! - [`selection`]: per-contact choice of wall or spring (DESIGN.md 11);
-//! - [`delay`]: the artificial one-way delay (`T_d`);
-//! - [`engine`]: the whole host without ports (framing, handshake,
-//!   counters, delay lines, controller, log row), shared by `mmt-host` and
-//!   the hil-sim lockstep runner;
-//! - [`log`]: the per-tick CSV log row and the exit summary, the types
-//!   mmt-host writes and hil-sim reads;
+//! - [`cli`]: the one command line (one-PC flags, `local`, `slave-site`,
+//!   `master-site`, `keygen`);
+//! - [`local`]: the one-PC mode, both boards on this PC;
+//! - [`site`]: the two-site roles and `keygen`;
 //! - [`link`]: serial ports that reopen after errors;
-//! - [`pacing`]: the 1 kHz wall-clock loop and its lateness histogram.
-//! - [`net`]: the authenticated, encrypted UDP link of the two-site mode.
-//! - [`site`]: the `master-site`, `slave-site` and `keygen` commands.
+//! - [`pacing`]: the 1 kHz wall-clock loop and its lateness histogram;
+//! - [`net`]: the two-site UDP link (sessions, sealing, replay window,
+//!   clock estimate);
+//! - [`master_log`]: the `--master-log` / `master-site --log` writer;
+//! - [`summary`]: the exit summary from the loops' counters;
+//! - [`run_control`]: Ctrl-C, `--duration` and logs that stop alone.
 
-pub mod config;
-pub mod contact;
-pub mod delay;
-pub mod engine;
+pub mod cli;
 pub mod link;
-pub mod log;
+pub mod local;
 pub mod master_log;
 pub mod net;
 pub mod pacing;
-pub mod selection;
+pub mod run_control;
 pub mod site;
-pub mod slave;
-pub mod stiffness;
+pub mod summary;

@@ -15,7 +15,8 @@ type NativePort = serialport::TTYPort;
 #[cfg(windows)]
 type NativePort = serialport::COMPort;
 
-use crate::engine::Peer;
+use protocol::DeviceKind;
+use slave_core::engine::link_name;
 
 /// Time between attempts to reopen a lost port.
 pub const REOPEN_INTERVAL: Duration = Duration::from_millis(500);
@@ -28,7 +29,7 @@ pub const MAX_READ: usize = 16 * 1024;
 /// A port that could not be opened.
 #[derive(Debug)]
 pub struct OpenError {
-    pub peer: Peer,
+    pub peer: DeviceKind,
     pub path: String,
     pub baud: u32,
     pub source: serialport::Error,
@@ -39,7 +40,10 @@ impl fmt::Display for OpenError {
         write!(
             f,
             "cannot open the {} port {} at {} baud: {}",
-            self.peer, self.path, self.baud, self.source
+            link_name(self.peer),
+            self.path,
+            self.baud,
+            self.source
         )
     }
 }
@@ -55,19 +59,19 @@ impl std::error::Error for OpenError {
 pub enum LinkEvent {
     /// The port failed and was closed.
     Lost {
-        peer: Peer,
+        peer: DeviceKind,
         path: String,
         error: io::Error,
     },
     /// The first reopen attempt after a loss failed (later failures are
     /// counted, not reported).
     ReopenFailed {
-        peer: Peer,
+        peer: DeviceKind,
         path: String,
         error: serialport::Error,
     },
     /// The port is open again.
-    Reopened { peer: Peer, path: String },
+    Reopened { peer: DeviceKind, path: String },
 }
 
 impl fmt::Display for LinkEvent {
@@ -75,15 +79,17 @@ impl fmt::Display for LinkEvent {
         match self {
             LinkEvent::Lost { peer, path, error } => write!(
                 f,
-                "{peer} port {path} failed ({error}): closed, reopening every {} ms",
+                "{} port {path} failed ({error}): closed, reopening every {} ms",
+                link_name(*peer),
                 REOPEN_INTERVAL.as_millis()
             ),
             LinkEvent::ReopenFailed { peer, path, error } => write!(
                 f,
-                "{peer} port {path} cannot be reopened yet ({error}), still trying"
+                "{} port {path} cannot be reopened yet ({error}), still trying",
+                link_name(*peer)
             ),
             LinkEvent::Reopened { peer, path } => {
-                write!(f, "{peer} port {path} reopened: new session")
+                write!(f, "{} port {path} reopened: new session", link_name(*peer))
             }
         }
     }
@@ -102,7 +108,7 @@ pub struct PortStats {
 
 /// One board's serial port, reopened after errors.
 pub struct SerialLink {
-    peer: Peer,
+    peer: DeviceKind,
     path: String,
     baud: u32,
     port: Option<NativePort>,
@@ -144,7 +150,7 @@ impl Drop for SerialLink {
 
 impl SerialLink {
     /// Open the port of `peer`; the error names the port.
-    pub fn open(peer: Peer, path: &str, baud: u32) -> Result<Self, OpenError> {
+    pub fn open(peer: DeviceKind, path: &str, baud: u32) -> Result<Self, OpenError> {
         let port = open_port(path, baud).map_err(|source| OpenError {
             peer,
             path: path.to_owned(),
@@ -164,7 +170,7 @@ impl SerialLink {
         })
     }
 
-    pub fn peer(&self) -> Peer {
+    pub fn peer(&self) -> DeviceKind {
         self.peer
     }
 

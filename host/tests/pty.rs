@@ -14,9 +14,6 @@ use std::sync::{Arc, Mutex};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
-use host::config::Config;
-use host::engine::LogRow;
-use host::log::CsvRow;
 use protocol::frame::{Decoder, Frame};
 use protocol::seq::SeqTracker;
 use protocol::{
@@ -24,6 +21,9 @@ use protocol::{
     PROTOCOL_VERSION,
 };
 use serialport::{SerialPort, TTYPort};
+use slave_core::config::Config;
+use slave_core::log::CsvRow;
+use slave_core::log::LogRow;
 
 mod common;
 use common::{num, start_host, wait_host, BIN};

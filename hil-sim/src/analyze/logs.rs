@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use host::log::{read_rows, CsvRow, LogRow, MasterLogRow};
+use slave_core::log::{read_rows, CsvRow, LogRow, MasterLogRow};
 
 /// The logs of one real run.
 #[derive(Debug, Clone)]

@@ -17,10 +17,10 @@
 //! is one master packet with the newest slave side at or before it (a
 //! zero-order hold; the lockstep trace samples both at one instant).
 
-use host::config::Config;
-use host::log::{LogRow, MasterLogRow};
-use host::slave::Mode;
 use protocol::Architecture;
+use slave_core::config::Config;
+use slave_core::log::{LogRow, MasterLogRow};
+use slave_core::slave::Mode;
 
 use super::logs::RunLogs;
 use crate::metrics::{median, Input};

@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use host::config::Config;
+use slave_core::config::Config;
 
 use crate::metrics::{self, Metrics};
 use crate::report;

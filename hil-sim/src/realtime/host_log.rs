@@ -7,8 +7,8 @@
 
 use std::collections::HashMap;
 
-use host::log::{read_log, LogRow};
-use host::slave::Mode;
+use slave_core::log::{read_log, LogRow};
+use slave_core::slave::Mode;
 
 use super::host_process::HostRun;
 use super::RealtimeError;

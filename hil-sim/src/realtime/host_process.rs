@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use host::log::Summary;
 use serde::Serialize;
+use slave_core::log::Summary;
 
 use super::pty::Line;
 use super::RealtimeError;

@@ -28,7 +28,7 @@
 //!
 //! The slave controller's own state (model, mode, jump counters) lives in
 //! `mmt-host`; it comes from the host's `--log` CSV, read through the
-//! host crate's own row type ([`host::log::LogRow`]). Every `SlaveCommand`
+//! host crate's own row type ([`slave_core::log::LogRow`]). Every `SlaveCommand`
 //! carries the host tick time it was made in (`t_host_us`), and the log row
 //! of that tick has the same time, so each sample takes the host state that
 //! produced the command acting on the arm at that moment: no clock offset
@@ -41,7 +41,7 @@
 //! is found through [`HOST_BIN_ENV`] or next to the current executable (see
 //! [`find_host_bin`]); it gets the scenario's `[controller]` as its
 //! `--config`, is stopped with SIGINT (the `kill` command) so it flushes its
-//! log and writes its summary ([`host::log::Summary`], `--summary` JSON),
+//! log and writes its summary ([`slave_core::log::Summary`], `--summary` JSON),
 //! and is restarted on fresh pty pairs.
 //!
 //! Two sites (`[realtime] deployment = "two-site"`, DESIGN.md section 12):

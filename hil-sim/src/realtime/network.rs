@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 
 use super::host_process::HostRun;
 use crate::faults::{FaultError, FaultStage, FaultStats, LinkFaults};
-use host::log::SiteSummary;
+use slave_core::log::SiteSummary;
 
 /// Poll period of the relay: a tenth of a control tick.
 pub const POLL: Duration = Duration::from_micros(100);

@@ -560,14 +560,14 @@ impl<'a> RtLoop<'a> {
     /// The link figures: board-side counts here, host-side counts from the
     /// summaries of the processes that exited normally.
     fn link_figures(&self, hosts: &[HostRun]) -> LinkFigures {
-        let sum = |f: &dyn Fn(&host::log::Summary) -> u64| {
+        let sum = |f: &dyn Fn(&slave_core::log::Summary) -> u64| {
             hosts
                 .iter()
                 .filter_map(|h| h.summary.as_ref())
                 .map(f)
                 .sum::<u64>()
         };
-        let host_pct = |f: &dyn Fn(&host::log::Summary) -> Option<u64>| {
+        let host_pct = |f: &dyn Fn(&slave_core::log::Summary) -> Option<u64>| {
             hosts
                 .first()
                 .and_then(|h| h.summary.as_ref())

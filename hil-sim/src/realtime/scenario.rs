@@ -253,7 +253,7 @@ mod tests {
         )
         .unwrap();
         let text = toml::to_string(&rs.scenario.controller).unwrap();
-        let back = host::config::Config::from_toml_str(&text).unwrap();
+        let back = slave_core::config::Config::from_toml_str(&text).unwrap();
         assert_eq!(back, rs.scenario.controller);
     }
 }

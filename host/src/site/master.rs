@@ -3,17 +3,18 @@
 //! site, datagrams from it become frames to the board (the board's
 //! handshake included, so its parameters are the slave site's). Its
 //! safety is the board's own watchdog: when the link is silent the board
-//! fades the force out (DESIGN.md section 6).
+//! fades the force out.
 
-use super::{link_status, resolve, site_summary, stop_flag, Common, SummaryArg};
-use crate::engine::Peer;
+use super::{link_status, resolve, site_summary, Common, SummaryArg};
 use crate::link::SerialLink;
-use crate::log::{write_or_stop, PeerSummary, Summary};
 use crate::master_log::MasterLog;
 use crate::net::{Config, Role, SendError, UdpLink};
 use crate::pacing::Pacer;
+use crate::run_control::{stop_flag, write_or_stop};
 use clap::Args;
 use protocol::frame::{Decoder, Frame};
+use protocol::{DeviceKind, Packet};
+use slave_core::log::{PeerSummary, SiteSummary, Summary};
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -58,8 +59,8 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
     let duration = a.common.duration()?;
     let psk = a.common.key()?;
     let peer = resolve("--peer", &a.peer)?;
-    let mut board =
-        SerialLink::open(Peer::Master, &a.master, a.common.baud).map_err(|e| e.to_string())?;
+    let mut board = SerialLink::open(DeviceKind::Master, &a.master, a.common.baud)
+        .map_err(|e| e.to_string())?;
     let link = UdpLink::master_site(peer, psk, Config::for_role(Role::MasterSite))
         .map_err(|e| format!("UDP socket for --peer {peer}: {e}"))?;
     let mut log = MasterLog::create(a.log.as_deref())?;
@@ -95,9 +96,11 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
         // Stamped after the read (the deadline may be well before it).
         let t = start.elapsed().as_secs_f64();
         for p in up.drain(..) {
-            write_or_stop(&mut log, "mmt-host master-site", "log", |l| {
-                l.board_packet(t, &p)
-            });
+            if let Packet::MasterToHost(m) = &p {
+                write_or_stop(&mut log, "mmt-host master-site", "log", |l| {
+                    l.task_packet(t, m)
+                });
+            }
             match link.send(&p) {
                 Ok(()) => relay.up += 1,
                 Err(SendError::NoSession | SendError::Exhausted) => relay.up_dropped += 1,
@@ -108,8 +111,8 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
             .map_err(|e| format!("UDP receive failed: {e}"))?;
         let mut tx = Vec::new();
         for p in down.drain(..) {
-            if let Some(l) = &mut log {
-                l.sent_packet(&p);
+            if let (Some(l), Packet::HostToMaster(h)) = (&mut log, &p) {
+                l.model_sent(h);
             }
             relay.down += 1;
             tx.extend_from_slice(Frame::encode(&p).as_bytes());
@@ -176,7 +179,7 @@ fn exit_figures(
                 tx_dropped: port.tx_dropped,
                 ..PeerSummary::default()
             },
-            site: Some(crate::log::SiteSummary {
+            site: Some(SiteSummary {
                 relayed_up: relay.up,
                 relayed_down: relay.down,
                 relay_dropped: relay.up_dropped,

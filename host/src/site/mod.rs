@@ -1,86 +1,26 @@
-//! The two-site roles of `mmt-host` (DESIGN.md section 12) and `keygen`.
-//! The one-PC mode (both boards on this PC) stays in `main.rs`.
+//! The two-site roles of `mmt-host`: the master board at one site, the
+//! slave board and the controller at the other, joined by the authenticated,
+//! encrypted UDP link of [`crate::net`] (whose delay takes the place of the
+//! artificial one of the one-PC mode, [`crate::local`]).
 //!
 //! - [`master`]: `master-site`, next to the haptic device: relays the
 //!   master board's packets over the link and the slave site's back;
 //! - [`slave`]: `slave-site`, next to the robot: the whole host engine,
 //!   its master port being the link.
+//!
+//! This module holds what both roles share: their common flags, the link's
+//! status line, link log and summary.
 
 pub mod master;
 pub mod slave;
 
 use crate::net;
-use clap::{Args, Parser, Subcommand};
-use std::ffi::OsString;
+use crate::run_control::run_duration;
+use clap::Args;
+use slave_core::log::SiteSummary;
 use std::net::{SocketAddr, ToSocketAddrs};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::Duration;
-
-/// The roles other than the one-PC mode.
-#[derive(Debug, Subcommand)]
-pub enum Command {
-    /// Write a new 32-byte link key to FILE (mode 0600; never overwrites).
-    /// Copy the same file to both sites over a channel you trust (scp, a USB
-    /// stick), never over the link it protects.
-    Keygen {
-        /// Where to write the key.
-        file: PathBuf,
-    },
-    /// Run next to the robot: the slave controller (model estimation, task
-    /// execution) and the slave board on a serial port, reached by the master
-    /// site over UDP. Open ADDR:PORT (UDP, inbound) in the firewall.
-    SlaveSite(slave::SlaveSiteArgs),
-    /// Run next to the haptic device: relays the master board's task packets
-    /// to the slave site and the models back; the master board's handshake
-    /// parameters come from the slave site. Needs outbound UDP to the peer.
-    MasterSite(master::MasterSiteArgs),
-    /// Both boards on this PC (the default mode): `mmt-host local --master
-    /// PORT --slave PORT ...` is the same as `mmt-host --master PORT --slave
-    /// PORT ...`.
-    Local,
-}
-
-/// `mmt-host` with a role: `keygen`, `slave-site`, `master-site`, `local`.
-#[derive(Debug, Parser)]
-#[command(name = "mmt-host", version)]
-pub struct SiteCli {
-    #[command(subcommand)]
-    pub command: Command,
-}
-
-/// The roles, for the one-PC mode's `--help`.
-pub const ROLES_HELP: &str = "Two sites (DESIGN.md section 12):
-  mmt-host keygen FILE             write a link key (copy it to both sites)
-  mmt-host slave-site --help       next to the robot: controller and slave board
-  mmt-host master-site --help      next to the haptic device: relays the master board
-  mmt-host local ...               this one-PC mode, same flags as above";
-
-/// What `main` does with its arguments.
-pub enum Dispatch {
-    /// The one-PC mode: parse these arguments (`local` removed).
-    Local(Vec<OsString>),
-    /// A role ran; exit with this status.
-    Done(Result<(), String>),
-}
-
-/// Route `mmt-host ARGS`: a role word first runs that role; anything
-/// else (or `local`) is the one-PC mode.
-pub fn dispatch(mut args: Vec<OsString>) -> Dispatch {
-    let word = args.get(1).and_then(|a| a.to_str()).unwrap_or("");
-    match word {
-        "local" => {
-            args.remove(1);
-            Dispatch::Local(args)
-        }
-        "keygen" | "slave-site" | "master-site" => {
-            let cli = SiteCli::parse_from(args);
-            Dispatch::Done(run(&cli.command))
-        }
-        _ => Dispatch::Local(args),
-    }
-}
 
 /// Flags both roles share.
 #[derive(Debug, Args)]
@@ -102,14 +42,7 @@ pub struct Common {
 impl Common {
     /// `--duration` as a `Duration`, refused unless positive.
     pub fn duration(&self) -> Result<Option<Duration>, String> {
-        self.duration
-            .map(|d| match Duration::try_from_secs_f64(d) {
-                Ok(t) if !t.is_zero() => Ok(t),
-                _ => Err(format!(
-                    "--duration: {d} is not a positive number of seconds"
-                )),
-            })
-            .transpose()
+        run_duration(self.duration)
     }
 
     pub fn key(&self) -> Result<net::Psk, String> {
@@ -125,35 +58,14 @@ pub fn resolve(flag: &str, addr: &str) -> Result<SocketAddr, String> {
         .ok_or_else(|| format!("{flag} {addr}: no address found"))
 }
 
-/// A flag set by Ctrl-C.
-pub fn stop_flag(tool: &str) -> Arc<AtomicBool> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    if let Err(e) = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst)) {
-        eprintln!("{tool}: warning: Ctrl-C handler not installed ({e}); use --duration");
-    }
-    stop
-}
-
-/// Run a two-site role or `keygen`. `Local` is handled by the caller.
-pub fn run(cmd: &Command) -> Result<(), String> {
-    match cmd {
-        Command::Keygen { file } => {
-            net::keygen(file).map_err(|e| e.to_string())?;
-            eprintln!(
-                "mmt-host: wrote a new key to {} (mode 0600); copy it to the other site",
-                file.display()
-            );
-            Ok(())
-        }
-        Command::SlaveSite(a) => slave::run(a),
-        Command::MasterSite(a) => master::run(a),
-        Command::Local => Err(
-            "`local` takes the one-PC flags: mmt-host local --master PORT \
-                               --slave PORT [...]"
-                .to_string(),
-        ),
-    }
+/// `mmt-host keygen FILE`.
+pub fn keygen(file: &std::path::Path) -> Result<(), String> {
+    net::keygen(file).map_err(|e| e.to_string())?;
+    eprintln!(
+        "mmt-host: wrote a new key to {} (mode 0600); copy it to the other site",
+        file.display()
+    );
+    Ok(())
 }
 
 /// Once a second, the link's measured state (`slave-site --link-log`):
@@ -227,7 +139,7 @@ pub fn link_status(link: &net::UdpLink) -> String {
 /// `--summary FILE.json` of both roles.
 #[derive(Debug, Args)]
 pub struct SummaryArg {
-    /// At exit, also write the summary (`host::log::Summary`, its `site`
+    /// At exit, also write the summary (the one-PC mode's JSON, its `site`
     /// part filled) to this JSON file.
     #[arg(long, value_name = "FILE.json")]
     pub summary: Option<PathBuf>,
@@ -245,10 +157,10 @@ pub fn unix_us_at(epoch: std::time::Instant) -> i64 {
 }
 
 /// The link part of a summary; the relay counts are the caller's.
-pub fn site_summary(link: &net::UdpLink) -> crate::log::SiteSummary {
+pub fn site_summary(link: &net::UdpLink) -> SiteSummary {
     let c = link.counters();
     let clock = link.endpoint().clock();
-    crate::log::SiteSummary {
+    SiteSummary {
         clock_origin_unix_us: unix_us_at(link.epoch()),
         accepted: c.accepted,
         tampered: c.tampered,

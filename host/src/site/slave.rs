@@ -6,15 +6,18 @@
 //! fault behaviour of the serial links: the slave holds position while the
 //! master side is silent, and sessions reopen on their own.
 
-use super::{link_status, resolve, site_summary, stop_flag, Common, LinkLog, SummaryArg};
-use crate::config::Config;
-use crate::engine::{Engine, Peer, TICK_US};
+use super::{link_status, resolve, site_summary, Common, LinkLog, SummaryArg};
 use crate::link::SerialLink;
-use crate::log::{create_log, write_or_stop, LogRow, LogWriter, PeerSummary, Summary};
 use crate::net::{self, Role, UdpLink};
 use crate::pacing::Pacer;
+use crate::run_control::{stop_flag, write_or_stop};
+use crate::summary::{peer_summary, run_summary};
 use clap::Args;
 use protocol::frame::{Decoder, Frame};
+use protocol::DeviceKind;
+use slave_core::config::Config;
+use slave_core::engine::{Engine, TICK_US};
+use slave_core::log::{create_log, LogRow, LogWriter, Summary};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::PathBuf;
@@ -64,7 +67,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     cfg.validate().map_err(|e| e.to_string())?;
     let listen = resolve("--listen", &a.listen)?;
     let mut slave =
-        SerialLink::open(Peer::Slave, &a.slave, a.common.baud).map_err(|e| e.to_string())?;
+        SerialLink::open(DeviceKind::Slave, &a.slave, a.common.baud).map_err(|e| e.to_string())?;
     let link = UdpLink::slave_site(listen, psk, net::Config::for_role(Role::SlaveSite))
         .map_err(|e| format!("--listen {listen}: {e}"))?;
     let mut log = create_log(a.log.as_deref())?;
@@ -94,7 +97,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
             break;
         }
         if slave.poll_reopen(now) {
-            engine.reset_link(Peer::Slave);
+            engine.reset_link(DeviceKind::Slave);
         }
         rx.clear();
         if slave.read(&mut rx, now) > 0 {
@@ -177,12 +180,12 @@ fn exit_summary(
 ) -> Summary {
     let st = engine.stats();
     let peers = (
-        PeerSummary::of(&st.master, None),
-        PeerSummary::of(&st.slave, Some(slave.stats())),
+        peer_summary(&st.master, None),
+        peer_summary(&st.slave, Some(slave.stats())),
     );
     Summary {
         site: Some(site_summary(link)),
-        ..Summary::of_run(elapsed, pacer, st, peers)
+        ..run_summary(elapsed, pacer, st, peers)
     }
 }
 

@@ -33,14 +33,14 @@ use std::fmt;
 use protocol::frame::{DecodeStats, Decoder, Frame, FrameError};
 use protocol::seq::{SeqEvent, SeqStats, SeqTracker};
 use protocol::{
-    DeviceKind, Force, Hello, HelloAck, HostToMaster, MasterToHost, Model, Packet, Pos,
-    SlaveCommand, SlaveState, SpringStiffness, Status, Vel, PROTOCOL_VERSION,
+    DeviceKind, Force, Hello, HelloAck, HostToMaster, MasterToHost, Packet, Pos, SlaveCommand,
+    SlaveState, Status, Vel, PROTOCOL_VERSION,
 };
 
-use crate::config::Config;
+use crate::config::{Config, NOMINAL_DT};
 use crate::delay::DelayLine;
-pub use crate::log::LogRow;
-use crate::slave::{MasterSample, SlaveCore, SlaveInput, SlaveOutput, NOMINAL_DT};
+use crate::log::LogRow;
+use crate::slave::{MasterSample, SlaveCore, SlaveInput, SlaveOutput};
 
 /// Control period, us (1 kHz).
 pub const TICK_US: u64 = 1_000;
@@ -56,31 +56,11 @@ pub const SESSION_TIMEOUT_US: u64 = 1_000_000;
 /// Events kept until [`Engine::take_events`]; later ones are counted only.
 pub const MAX_PENDING_EVENTS: usize = 256;
 
-/// One of the host's two links.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Peer {
-    /// The master board (haptic device), behind the artificial delay.
-    Master,
-    /// The slave board (robot arm and force sensor), local to the host.
-    Slave,
-}
-
-impl Peer {
-    /// The board kind that must answer on this link.
-    pub fn device(self) -> DeviceKind {
-        match self {
-            Peer::Master => DeviceKind::Master,
-            Peer::Slave => DeviceKind::Slave,
-        }
-    }
-}
-
-impl fmt::Display for Peer {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Peer::Master => "master",
-            Peer::Slave => "slave",
-        })
+/// Name of a board's link in messages: `master` or `slave`.
+pub fn link_name(peer: DeviceKind) -> &'static str {
+    match peer {
+        DeviceKind::Master => "master",
+        DeviceKind::Slave => "slave",
     }
 }
 
@@ -100,14 +80,14 @@ pub enum Refusal {
 pub enum Event {
     /// A board accepted the Hello; periodic traffic starts.
     SessionOpened {
-        peer: Peer,
+        peer: DeviceKind,
         device_id: u32,
         firmware: u16,
     },
     /// A board's handshake was refused (reported once per reason).
-    Refused { peer: Peer, reason: Refusal },
+    Refused { peer: DeviceKind, reason: Refusal },
     /// No valid packet for [`SESSION_TIMEOUT_US`]: the Hello is retried.
-    SessionLost { peer: Peer },
+    SessionLost { peer: DeviceKind },
     /// Delayed master packets flow: the slave follows the master's task.
     MasterLinkUp,
     /// No delayed master packet for [`MASTER_TIMEOUT_US`]: the slave holds.
@@ -117,7 +97,7 @@ pub enum Event {
     /// Slave states flow again: the controller runs.
     SlaveBack,
     /// A board sent a status report.
-    Status { peer: Peer, status: Status },
+    Status { peer: DeviceKind, status: Status },
 }
 
 impl fmt::Display for Event {
@@ -129,26 +109,30 @@ impl fmt::Display for Event {
                 firmware,
             } => write!(
                 f,
-                "{peer} board accepted the session (device id {device_id}, firmware {}.{})",
+                "{} board accepted the session (device id {device_id}, firmware {}.{})",
+                link_name(peer),
                 firmware >> 8,
                 firmware & 0xff
             ),
             Event::Refused { peer, reason } => match reason {
                 Refusal::Version { got } => write!(
                     f,
-                    "{peer} board speaks protocol version {got}, this host speaks \
-                     {PROTOCOL_VERSION}: session refused, update the board or the host"
+                    "{} board speaks protocol version {got}, this host speaks \
+                     {PROTOCOL_VERSION}: session refused, update the board or the host",
+                    link_name(peer)
                 ),
-                Refusal::NotAccepted => write!(f, "{peer} board refused the session"),
+                Refusal::NotAccepted => write!(f, "{} board refused the session", link_name(peer)),
                 Refusal::WrongDevice { got } => write!(
                     f,
-                    "a {got:?} board answered on the {peer} port: session refused \
-                     (are --master and --slave swapped?)"
+                    "a {got:?} board answered on the {} port: session refused \
+                     (are --master and --slave swapped?)",
+                    link_name(peer)
                 ),
             },
             Event::SessionLost { peer } => write!(
                 f,
-                "{peer} board silent for {} ms: session closed, sending Hello again",
+                "{} board silent for {} ms: session closed, sending Hello again",
+                link_name(peer),
                 SESSION_TIMEOUT_US / 1000
             ),
             Event::MasterLinkUp => write!(f, "master link up: the slave follows the master"),
@@ -165,8 +149,10 @@ impl fmt::Display for Event {
             Event::SlaveBack => write!(f, "slave board state back: control resumed"),
             Event::Status { peer, status } => write!(
                 f,
-                "{peer} board status {:?} (detail {})",
-                status.code, status.detail
+                "{} board status {:?} (detail {})",
+                link_name(peer),
+                status.code,
+                status.detail
             ),
         }
     }
@@ -227,17 +213,17 @@ pub struct LinkStats {
 }
 
 impl LinkStats {
-    fn peer_mut(&mut self, peer: Peer) -> &mut PeerStats {
+    fn peer_mut(&mut self, peer: DeviceKind) -> &mut PeerStats {
         match peer {
-            Peer::Master => &mut self.master,
-            Peer::Slave => &mut self.slave,
+            DeviceKind::Master => &mut self.master,
+            DeviceKind::Slave => &mut self.slave,
         }
     }
 
-    pub fn peer(&self, peer: Peer) -> &PeerStats {
+    pub fn peer(&self, peer: DeviceKind) -> &PeerStats {
         match peer {
-            Peer::Master => &self.master,
-            Peer::Slave => &self.slave,
+            DeviceKind::Master => &self.master,
+            DeviceKind::Slave => &self.slave,
         }
     }
 }
@@ -290,6 +276,8 @@ pub struct TickOut {
     pub to_master: Vec<u8>,
     /// Whole frames for the slave port.
     pub to_slave: Vec<u8>,
+    /// The newest model packet in `to_master`, for the master log.
+    pub to_master_newest: Option<HostToMaster>,
     /// What this tick did, for the CSV log.
     pub log: LogRow,
 }
@@ -311,6 +299,8 @@ pub struct Engine {
     slave_alive: bool,
     stats: LinkStats,
     events: Vec<Event>,
+    /// Task packets decoded by the latest [`Engine::on_master_bytes`].
+    task_packets: Vec<MasterToHost>,
 }
 
 impl Engine {
@@ -331,6 +321,7 @@ impl Engine {
             slave_alive: false,
             stats: LinkStats::default(),
             events: Vec::new(),
+            task_packets: Vec::new(),
         }
     }
 
@@ -362,19 +353,23 @@ impl Engine {
         std::mem::take(&mut self.events)
     }
 
-    /// Bytes from the master port that arrived at `now_us`.
-    pub fn on_master_bytes(&mut self, now_us: u64, bytes: &[u8]) {
-        self.on_bytes(Peer::Master, now_us, bytes);
+    /// Bytes from the master port that arrived at `now_us`; returns every
+    /// task packet decoded from them, in or out of a session, acted on or
+    /// not (the master log keeps them all).
+    pub fn on_master_bytes(&mut self, now_us: u64, bytes: &[u8]) -> &[MasterToHost] {
+        self.task_packets.clear();
+        self.on_bytes(DeviceKind::Master, now_us, bytes);
+        &self.task_packets
     }
 
     /// Bytes from the slave port that arrived at `now_us`.
     pub fn on_slave_bytes(&mut self, now_us: u64, bytes: &[u8]) {
-        self.on_bytes(Peer::Slave, now_us, bytes);
+        self.on_bytes(DeviceKind::Slave, now_us, bytes);
     }
 
     /// The port of `peer` was reopened (or replaced): drop any partial frame
     /// and start a new session. The controller keeps its state.
-    pub fn reset_link(&mut self, peer: Peer) {
+    pub fn reset_link(&mut self, peer: DeviceKind) {
         let link = self.link_mut(peer);
         link.decoder.reset();
         link.seq.reset();
@@ -383,10 +378,10 @@ impl Engine {
         self.stats.peer_mut(peer).session = false;
     }
 
-    fn link_mut(&mut self, peer: Peer) -> &mut LinkState {
+    fn link_mut(&mut self, peer: DeviceKind) -> &mut LinkState {
         match peer {
-            Peer::Master => &mut self.master,
-            Peer::Slave => &mut self.slave,
+            DeviceKind::Master => &mut self.master,
+            DeviceKind::Slave => &mut self.slave,
         }
     }
 
@@ -398,7 +393,7 @@ impl Engine {
         }
     }
 
-    fn on_bytes(&mut self, peer: Peer, now_us: u64, bytes: &[u8]) {
+    fn on_bytes(&mut self, peer: DeviceKind, now_us: u64, bytes: &[u8]) {
         self.stats.peer_mut(peer).bytes_in += bytes.len() as u64;
         for &b in bytes {
             let Some(r) = self.link_mut(peer).decoder.push(b) else {
@@ -407,6 +402,9 @@ impl Engine {
             match r {
                 Ok(pkt) => {
                     self.stats.peer_mut(peer).frames_in += 1;
+                    if let (DeviceKind::Master, Packet::MasterToHost(m)) = (peer, pkt) {
+                        self.task_packets.push(m);
+                    }
                     self.on_packet(peer, now_us, pkt);
                 }
                 Err(FrameError::VersionMismatch { got }) => {
@@ -417,8 +415,8 @@ impl Engine {
             }
         }
         let link = match peer {
-            Peer::Master => &self.master,
-            Peer::Slave => &self.slave,
+            DeviceKind::Master => &self.master,
+            DeviceKind::Slave => &self.slave,
         };
         let (decode, seq) = (*link.decoder.stats(), *link.seq.stats());
         let s = self.stats.peer_mut(peer);
@@ -426,7 +424,7 @@ impl Engine {
         s.seq = seq;
     }
 
-    fn refuse(&mut self, peer: Peer, reason: Refusal) {
+    fn refuse(&mut self, peer: DeviceKind, reason: Refusal) {
         self.stats.peer_mut(peer).refusals += 1;
         let link = self.link_mut(peer);
         let new = link.refusal != Some(reason);
@@ -436,14 +434,14 @@ impl Engine {
         }
     }
 
-    fn on_packet(&mut self, peer: Peer, now_us: u64, pkt: Packet) {
+    fn on_packet(&mut self, peer: DeviceKind, now_us: u64, pkt: Packet) {
         match (peer, pkt) {
             (_, Packet::HelloAck(ack)) => self.on_ack(peer, now_us, ack),
             (_, Packet::Status(status)) => {
                 self.link_mut(peer).last_heard_us = now_us;
                 self.event(Event::Status { peer, status });
             }
-            (Peer::Master, Packet::MasterToHost(m)) if self.master.session => {
+            (DeviceKind::Master, Packet::MasterToHost(m)) if self.master.session => {
                 self.master.last_heard_us = now_us;
                 if fresh(self.master.seq.observe(m.seq)) {
                     self.up.push(
@@ -455,7 +453,7 @@ impl Engine {
                     );
                 }
             }
-            (Peer::Slave, Packet::SlaveState(s)) if self.slave.session => {
+            (DeviceKind::Slave, Packet::SlaveState(s)) if self.slave.session => {
                 self.slave.last_heard_us = now_us;
                 if fresh(self.slave.seq.observe(s.seq)) {
                     self.newest_slave = Some(Arrived {
@@ -468,12 +466,12 @@ impl Engine {
         }
     }
 
-    fn on_ack(&mut self, peer: Peer, now_us: u64, ack: HelloAck) {
+    fn on_ack(&mut self, peer: DeviceKind, now_us: u64, ack: HelloAck) {
         // The decoder already refused other protocol versions.
         if !ack.accepted {
             return self.refuse(peer, Refusal::NotAccepted);
         }
-        if ack.device != peer.device() {
+        if ack.device != peer {
             return self.refuse(peer, Refusal::WrongDevice { got: ack.device });
         }
         let link = self.link_mut(peer);
@@ -504,7 +502,7 @@ impl Engine {
     }
 
     /// Close a silent session and send the Hello when it is due.
-    fn handshake(&mut self, peer: Peer, now_us: u64, out: &mut Vec<u8>) {
+    fn handshake(&mut self, peer: DeviceKind, now_us: u64, out: &mut Vec<u8>) {
         let link = self.link_mut(peer);
         if link.session && now_us.saturating_sub(link.last_heard_us) > SESSION_TIMEOUT_US {
             link.session = false;
@@ -524,7 +522,7 @@ impl Engine {
         }
     }
 
-    fn send(&mut self, peer: Peer, pkt: &Packet, out: &mut Vec<u8>) {
+    fn send(&mut self, peer: DeviceKind, pkt: &Packet, out: &mut Vec<u8>) {
         let buf = Frame::encode(pkt);
         out.extend_from_slice(buf.as_bytes());
         let s = self.stats.peer_mut(peer);
@@ -537,8 +535,8 @@ impl Engine {
         self.stats.ticks += 1;
         let mut to_master = Vec::new();
         let mut to_slave = Vec::new();
-        self.handshake(Peer::Master, now_us, &mut to_master);
-        self.handshake(Peer::Slave, now_us, &mut to_slave);
+        self.handshake(DeviceKind::Master, now_us, &mut to_master);
+        self.handshake(DeviceKind::Slave, now_us, &mut to_slave);
 
         let master = self.master_sample(now_us);
         let slave_alive = self.slave_alive(now_us);
@@ -569,15 +567,16 @@ impl Engine {
                 t_host_us: now_us as u32,
                 force: Force::from_si(f_cmd),
             });
-            self.send(Peer::Slave, &cmd, &mut to_slave);
+            self.send(DeviceKind::Slave, &cmd, &mut to_slave);
         }
 
-        self.send_down(now_us, &mut to_master);
+        let to_master_newest = self.send_down(now_us, &mut to_master);
 
         let log = self.log_row(now_us, master, out, f_cmd);
         TickOut {
             to_master,
             to_slave,
+            to_master_newest,
             log,
         }
     }
@@ -633,8 +632,9 @@ impl Engine {
     }
 
     /// Model and slave state into the down delay line; what it releases
-    /// now goes to the master.
-    fn send_down(&mut self, now_us: u64, to_master: &mut Vec<u8>) {
+    /// now goes to the master (the newest of it is returned).
+    fn send_down(&mut self, now_us: u64, to_master: &mut Vec<u8>) -> Option<HostToMaster> {
+        let mut newest = None;
         // Model and slave state go back to the master once the host has
         // acted on a master packet, so `t_echo_us` is always a real echo.
         if let (true, Some(m)) = (self.master.session, self.acted_on) {
@@ -643,17 +643,7 @@ impl Engine {
                 .map_or((Pos::ZERO, Vel::ZERO, Force::ZERO), |s| {
                     (s.pkt.x_s, s.pkt.v_s, s.pkt.f_sensor)
                 });
-            let model = match (self.core.model(), self.core.spring_k()) {
-                // DESIGN.md section 11: the spring estimated on the slave.
-                (Some(x), Some(k)) => Model::Spring {
-                    x_obj: Pos::from_si(x),
-                    k: SpringStiffness::from_si(k),
-                },
-                (Some(x), None) => Model::Wall {
-                    x_obj: Pos::from_si(x),
-                },
-                (None, _) => Model::NoObject,
-            };
+            let model = self.core.model().to_wire();
             let h = HostToMaster {
                 seq: self.master.next_seq(),
                 t_echo_us: m.pkt.t_master_us & protocol::ECHO_MASK,
@@ -674,7 +664,8 @@ impl Engine {
         while let Some(h) = self.down.pop_ready(now_us) {
             // A packet made in a closed session is stale for the master.
             if self.master.session {
-                self.send(Peer::Master, &Packet::HostToMaster(h.pkt), to_master);
+                self.send(DeviceKind::Master, &Packet::HostToMaster(h.pkt), to_master);
+                newest = Some(h.pkt);
                 let rtt = now_us.saturating_sub(h.at_us);
                 let st = &mut self.stats;
                 st.rtt_us = Some(rtt);
@@ -682,6 +673,7 @@ impl Engine {
                 st.rtt_max_us = Some(st.rtt_max_us.map_or(rtt, |r| r.max(rtt)));
             }
         }
+        newest
     }
 
     /// Frames to send when the host stops: a zero-force command, so the arm
@@ -694,7 +686,7 @@ impl Engine {
                 t_host_us: now_us as u32,
                 force: Force::ZERO,
             });
-            self.send(Peer::Slave, &cmd, &mut to_slave);
+            self.send(DeviceKind::Slave, &cmd, &mut to_slave);
         }
         to_slave
     }
@@ -709,6 +701,7 @@ impl Engine {
         let slave = self.newest_slave.map(|s| s.pkt);
         // The packet acted on, while the link is up.
         let acted_on = self.acted_on.filter(|_| master.is_some());
+        let model = self.core.model();
         let st = &self.stats;
         LogRow {
             t: now_us as f64 * 1e-6,
@@ -723,8 +716,8 @@ impl Engine {
             architecture: acted_on.map(|m| m.pkt.architecture),
             master_age_us: acted_on.map(|m| now_us.saturating_sub(m.at_us)),
             t_master_us: acted_on.map(|m| m.pkt.t_master_us),
-            x_obj: self.core.model(),
-            k_obj: self.core.spring_k(),
+            x_obj: model.x_obj(),
+            k_obj: model.k_obj(),
             jump_epoch: self.core.jump_epoch(),
             mode: out.map(|o| o.mode),
             x_cmd: out.map(|o| o.x_cmd),

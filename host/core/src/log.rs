@@ -1,4 +1,4 @@
-//! What `mmt-host` records: one [`LogRow`] per tick in the `--log` CSV,
+//! The log schema: what `mmt-host` records: one [`LogRow`] per tick in the `--log` CSV,
 //! and one [`Summary`] at exit (stderr line for people, `--summary` JSON
 //! for programs). The columns are the fields, by serde; hil-sim reads the
 //! same files through these same types.
@@ -10,7 +10,7 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::slave::Mode;
+use crate::executor::Mode;
 use protocol::Architecture;
 
 /// One tick of the CSV log. SI units; an empty field means "none" (no
@@ -46,7 +46,7 @@ pub struct LogRow {
     /// Slave model `x_obj`, m; `None` = no object.
     pub x_obj: Option<f64>,
     /// Stiffness of the slave's spring model, N/m; `None` = a wall or no
-    /// object (DESIGN.md section 11).
+    /// object.
     pub k_obj: Option<f64>,
     pub jump_epoch: u8,
     /// The control law this tick; `None` (`off`) = not stepped (slave silent).
@@ -73,9 +73,9 @@ pub struct LogRow {
     /// Round trip seen by the host, us (see [`crate::engine::LinkStats::rtt_us`]).
     pub rtt_us: Option<u64>,
     /// Two sites only (`slave-site`; empty in the one-PC mode and before
-    /// the first clock probe came back): the link's clock estimate
-    /// ([`crate::net::Estimate`], RFC 5905 section 8), us. Offset = master
-    /// site clock minus slave site clock.
+    /// the first clock probe came back): the link's clock estimate (the
+    /// NTP on-wire method, RFC 5905 section 8), us. Offset = master site
+    /// clock minus slave site clock.
     pub link_offset_us: Option<f64>,
     /// Filtered (smallest) round trip of the link, us.
     pub link_round_trip_us: Option<f64>,
@@ -86,9 +86,8 @@ pub struct LogRow {
     pub link_jitter_us: Option<f64>,
 }
 
-/// One task packet of the master board in the master log
-/// ([`crate::master_log`]: `mmt-host --master-log`, or `mmt-host
-/// master-site --log`): the master's state when it came off the haptic
+/// One task packet of the master board in the master log (`mmt-host
+/// --master-log`, or `mmt-host master-site --log`): the master's state when it came off the haptic
 /// device, on the clock of the PC that wrote it (at the master site, the
 /// clock whose offset the slave site logs as `link_offset_us`), and the
 /// newest model sent to the board by then. SI units.
@@ -196,20 +195,6 @@ pub mod bit {
             1 => Ok(true),
             v => Err(D::Error::custom(format!("`{v}` is not 0 or 1"))),
         }
-    }
-}
-
-/// Run one write of an optional log; a failure stops that log, said once
-/// on stderr as `who: what write failed (...)`, never the loop around it.
-pub fn write_or_stop<L>(
-    log: &mut Option<L>,
-    who: &str,
-    what: &str,
-    write: impl FnOnce(&mut L) -> io::Result<()>,
-) {
-    if let Some(Err(e)) = log.as_mut().map(write) {
-        eprintln!("{who}: {what} write failed ({e}); it stops, control goes on");
-        *log = None;
     }
 }
 
@@ -357,7 +342,8 @@ pub struct SiteSummary {
     /// the difference of the two sites' origins is the true clock offset
     /// when both run on one machine.
     pub clock_origin_unix_us: i64,
-    /// Datagrams received, by what became of them ([`crate::net::Counters`]).
+    /// Datagrams received, by what became of them (accepted, or refused
+    /// and why).
     pub accepted: u64,
     pub tampered: u64,
     pub replayed: u64,
@@ -395,53 +381,7 @@ impl SiteSummary {
     }
 }
 
-impl PeerSummary {
-    /// The engine's figures of one link, and those of its serial port when
-    /// it has one of this process's own.
-    pub fn of(p: &crate::engine::PeerStats, port: Option<&crate::link::PortStats>) -> Self {
-        PeerSummary {
-            frames_in: p.frames_in,
-            frames_out: p.frames_out,
-            bad: p.bad(),
-            lost: p.seq.lost,
-            duplicates: p.seq.duplicates,
-            sessions: p.sessions,
-            refusals: p.refusals,
-            port_errors: port.map_or(0, |s| s.errors),
-            reopens: port.map_or(0, |s| s.reopens),
-            tx_dropped: port.map_or(0, |s| s.tx_dropped),
-        }
-    }
-}
-
 impl Summary {
-    /// The exit figures of a paced engine run of `elapsed`.
-    pub fn of_run(
-        elapsed: std::time::Duration,
-        pacer: &crate::pacing::Pacer,
-        st: &crate::engine::LinkStats,
-        (master, slave): (PeerSummary, PeerSummary),
-    ) -> Self {
-        let h = &pacer.lateness;
-        Summary {
-            elapsed_s: elapsed.as_secs_f64(),
-            ticks: st.ticks,
-            rate_hz: st.ticks as f64 / elapsed.as_secs_f64().max(1e-9),
-            late: pacer.late,
-            skipped: pacer.skipped,
-            lateness_p50_us: h.percentile(0.5),
-            lateness_p99_us: h.percentile(0.99),
-            lateness_max_us: h.max(),
-            master,
-            slave,
-            master_down_ticks: st.master_down_ticks,
-            slave_silent_ticks: st.slave_silent_ticks,
-            rtt_min_us: st.rtt_min_us,
-            rtt_max_us: st.rtt_max_us,
-            site: None,
-        }
-    }
-
     /// Write as JSON to `path`.
     pub fn write_json(&self, path: &Path) -> Result<(), String> {
         let text = serde_json::to_string_pretty(self).map_err(|e| e.to_string())?;

@@ -11,6 +11,8 @@ use std::path::{Path, PathBuf};
 use protocol::{defaults, Architecture, Damping, Force, MasterParams, Millis, Scale, Stiffness};
 use serde::{Deserialize, Serialize};
 
+/// Nominal control period, s (1 kHz).
+pub const NOMINAL_DT: f64 = 1e-3;
 /// Largest one-way delay accepted, ms.
 pub const MAX_DELAY_MS: f64 = 10_000.0;
 /// Largest time constant (fade, move, switch) accepted, s.

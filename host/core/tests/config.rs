@@ -1,10 +1,10 @@
 //! The configuration: paper defaults, the shipped example, and refusals that
 //! name the key and the reason.
 
-use host::config::{Config, ConfigError};
 use protocol::{Architecture, Force};
+use slave_core::config::{Config, ConfigError};
 
-const EXAMPLE: &str = include_str!("../examples/mmt-host.toml");
+const EXAMPLE: &str = include_str!("../../examples/mmt-host.toml");
 
 #[test]
 fn defaults_are_the_papers_values() {
@@ -206,7 +206,7 @@ fn the_largest_accepted_values_fit_the_handshake_unsaturated() {
 
 #[test]
 fn model_structure_is_wall_by_default_and_named_in_toml() {
-    use host::config::ModelChoice;
+    use slave_core::config::ModelChoice;
     assert_eq!(Config::default().model, ModelChoice::Wall);
     for (name, want) in [
         ("wall", ModelChoice::Wall),

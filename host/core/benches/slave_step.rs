@@ -4,8 +4,8 @@
 //! space, each fed a varying input so nothing is constant-folded.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use host::config::Config;
-use host::slave::{MasterSample, SlaveCore, SlaveInput};
+use slave_core::config::Config;
+use slave_core::slave::{MasterSample, SlaveCore, SlaveInput};
 
 fn inputs(contact: bool) -> Vec<SlaveInput> {
     (0..1000)

@@ -9,12 +9,13 @@
 
 use firmware::master::{MasterCore, TickInput};
 use firmware::{BoardConfig, Linear1Dof};
-use host::config::Config;
-use host::slave::{Jump, MasterSample, Mode, SlaveCore, SlaveInput, SlaveOutput};
 use plant::{friction_step, EnvElement, Environment, Gaussian, SlaveArm, SlaveArmParams};
 use protocol::{
-    Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, Vel, ECHO_MASK, PROTOCOL_VERSION,
+    Architecture, Force, Hello, HostToMaster, Packet, Pos, Vel, ECHO_MASK, PROTOCOL_VERSION,
 };
+use slave_core::config::Config;
+use slave_core::model::ObjectModel;
+use slave_core::slave::{Jump, MasterSample, Mode, SlaveCore, SlaveInput, SlaveOutput};
 
 const DT: f64 = 1e-3;
 const SUBSTEPS: usize = 100;
@@ -188,9 +189,7 @@ impl Master {
         HostToMaster {
             seq: self.seq,
             t_echo_us: self.t_master_us & ECHO_MASK,
-            model: r.out.model.map_or(Model::NoObject, |x| Model::Wall {
-                x_obj: Pos::from_si(x),
-            }),
+            model: r.out.model.to_wire(),
             jump_epoch: r.out.jump_epoch,
             x_s: Pos::from_si(r.x_a),
             v_s: Vel::from_si(r.v_a),
@@ -259,7 +258,7 @@ fn press_wall(cfg: &Config, seed: u64, duration: f64, remove_at: Option<f64>) ->
 /// the object the master renders (the model as the wire carries it), so
 /// the master's `F_task` is `f`. Without a model it stays at `free`.
 fn pushing(cfg: &Config, f: f64, last: Option<&Rec>, free: f64) -> f64 {
-    last.and_then(|r| r.out.model)
+    last.and_then(|r| r.out.model.x_obj())
         .map_or(free, |x| Pos::from_si(x).to_si() + f / cfg.kp_m)
 }
 
@@ -294,18 +293,18 @@ fn detection_happens_exactly_once_on_first_contact() {
             "seed {seed}: touch {touch:.3} s, detected {:.1} ms later at x_s - wall = {:.2} mm; \
              final model - x_s = {:.3} mm, epoch {}",
             lag * 1e3,
-            (at.out.model.unwrap() - WALL) * 1e3,
-            (end.out.model.unwrap() - end.x_a) * 1e3,
+            (at.out.model.x_obj().unwrap() - WALL) * 1e3,
+            (end.out.model.x_obj().unwrap() - end.x_a) * 1e3,
             end.out.jump_epoch
         );
         // Within the 1 N threshold plus the 50 Hz filter's lag of first contact.
         assert!((0.0..0.02).contains(&lag), "detection {lag} s after touch");
         // The arm is at most dx0 (its flexibility) past the surface.
-        let x_det = at.out.model.unwrap();
+        let x_det = at.out.model.x_obj().unwrap();
         assert!(x_det >= WALL && x_det < WALL + cfg.dx0, "{x_det}");
         assert_eq!(end.out.jump_epoch, 1);
         // The model has converged onto the arm position at rest.
-        assert!((end.out.model.unwrap() - end.x_a).abs() < 1e-5);
+        assert!((end.out.model.x_obj().unwrap() - end.x_a).abs() < 1e-5);
     }
 }
 
@@ -342,7 +341,11 @@ fn model_follows_a_sliding_object_with_lag_v_over_lambda() {
     let (recs, _) = push_sliding(&cfg, 4, 3.6);
     let w: Vec<&Rec> = recs.iter().filter(|r| r.t > 3.2).collect();
     let n = w.len() as f64;
-    let lag = w.iter().map(|r| r.x_a - r.out.model.unwrap()).sum::<f64>() / n;
+    let lag = w
+        .iter()
+        .map(|r| r.x_a - r.out.model.x_obj().unwrap())
+        .sum::<f64>()
+        / n;
     let v = w.iter().map(|r| r.v_a).sum::<f64>() / n;
     let expected = v / cfg.lambda();
     println!(
@@ -380,7 +383,7 @@ fn model_adjustment_is_a_10_hz_low_pass() {
                 f_sensor: 5.0,
             });
             if t >= 1.0 {
-                let y = out.model.unwrap() - WALL;
+                let y = out.model.x_obj().unwrap() - WALL;
                 s += y * (w * t).sin();
                 c += y * (w * t).cos();
                 n += 1.0;
@@ -406,7 +409,7 @@ fn removal_fires_once_when_the_object_goes() {
     assert_eq!(jump_times(&recs, Jump::Detection).len(), 1);
     let i = recs.iter().position(|r| r.t == rem[0]).unwrap();
     let (before, at) = (&recs[i - 1], &recs[i]);
-    let x_obj = before.out.model.unwrap();
+    let x_obj = before.out.model.x_obj().unwrap();
     let x_s = before.x_a;
     println!(
         "object gone at {t_rm} s, removal {:.1} ms later, arm {:.2} mm past the model",
@@ -436,7 +439,7 @@ fn removal_fires_once_when_the_object_goes() {
     assert!(step < 1.0, "{step} N in one tick");
     // The arm comes to rest at the hand (the master has faded the model out).
     let end = recs.last().unwrap();
-    assert_eq!(end.out.model, None);
+    assert_eq!(end.out.model, ObjectModel::NoObject);
     assert!(
         (end.x_a - end.task.unwrap().x_m).abs() < 2e-3,
         "{}",
@@ -550,12 +553,12 @@ fn grey_zone_switch_matches_the_inequality() {
         v_s: 0.0,
         f_sensor: 0.0,
     });
-    assert!(!out.force_mode && out.model.is_none());
+    assert!(!out.force_mode && out.model.x_obj().is_none());
     // In contact at x_s = WALL until the filtered force has settled.
     for _ in 0..100 {
         contact(&mut core, Some(m));
     }
-    assert_eq!(contact(&mut core, Some(m)).model, Some(WALL));
+    assert_eq!(contact(&mut core, Some(m)).model.x_obj(), Some(WALL));
     let mut checked = 0;
     for i in -40..=40 {
         let x_task = WALL + i as f64 * 0.25e-3;
@@ -570,7 +573,7 @@ fn grey_zone_switch_matches_the_inequality() {
                     ..Default::default()
                 }),
             );
-            assert_eq!(out.model, Some(WALL));
+            assert_eq!(out.model.x_obj(), Some(WALL));
             assert_eq!(
                 out.force_mode,
                 f_task > boundary,

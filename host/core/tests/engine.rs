@@ -1,18 +1,18 @@
 //! The host engine driven without ports: scripted boards exchange frames
 //! with it at 1 kHz on a simulated clock.
 
-use host::config::Config;
-use host::engine::{
-    Engine, Event, LogRow, Peer, Refusal, HELLO_RETRY_US, MASTER_TIMEOUT_US, SESSION_TIMEOUT_US,
-    SLAVE_TIMEOUT_US, TICK_US,
-};
-use host::log::CsvRow;
-use host::slave::Mode;
 use protocol::frame::{Decoder, Frame};
 use protocol::{
     Architecture, DeviceKind, Force, HelloAck, HostToMaster, MasterToHost, Model, Packet, Pos,
     SlaveState, Vel, PROTOCOL_VERSION,
 };
+use slave_core::config::Config;
+use slave_core::engine::{
+    Engine, Event, Refusal, HELLO_RETRY_US, MASTER_TIMEOUT_US, SESSION_TIMEOUT_US,
+    SLAVE_TIMEOUT_US, TICK_US,
+};
+use slave_core::log::{CsvRow, LogRow};
+use slave_core::slave::Mode;
 
 fn frame(p: &Packet) -> Vec<u8> {
     let buf = Frame::encode(p);
@@ -166,7 +166,7 @@ fn hello_carries_version_architecture_and_master_params_and_repeats_every_100_ms
     assert_eq!(after, 0, "no Hello once the master accepted");
     let events = rig.eng.take_events();
     assert!(events.contains(&Event::SessionOpened {
-        peer: Peer::Master,
+        peer: DeviceKind::Master,
         device_id: 7,
         firmware: 0x0102
     }));
@@ -203,7 +203,7 @@ fn a_board_of_another_protocol_version_is_refused_once_and_counted() {
     assert_eq!(
         refusals,
         [Event::Refused {
-            peer: Peer::Master,
+            peer: DeviceKind::Master,
             reason: Refusal::Version {
                 got: PROTOCOL_VERSION + 1
             }
@@ -227,7 +227,7 @@ fn a_slave_board_on_the_master_port_is_refused() {
     assert_eq!(
         e,
         [Event::Refused {
-            peer: Peer::Master,
+            peer: DeviceKind::Master,
             reason: Refusal::WrongDevice {
                 got: DeviceKind::Slave
             }
@@ -451,11 +451,11 @@ fn a_reconnect_keeps_the_detected_object() {
     for _ in 0..200 {
         rig.tick();
     }
-    let model = rig.eng.core().model().expect("object detected");
+    let model = rig.eng.core().model().x_obj().expect("object detected");
     let epoch = rig.eng.core().jump_epoch();
     assert_eq!(epoch, 1);
-    rig.eng.reset_link(Peer::Master);
-    rig.eng.reset_link(Peer::Slave);
+    rig.eng.reset_link(DeviceKind::Master);
+    rig.eng.reset_link(DeviceKind::Slave);
     assert!(!rig.eng.stats().master.session);
     let (rx, _) = rig.tick();
     assert_eq!(hellos(&rx.master), 1, "Hello right after the reconnect");
@@ -498,17 +498,16 @@ fn a_silent_session_is_closed_and_the_hello_retried() {
     // Ack heard at t = 1 ms; the session closes once it is older than the
     // timeout.
     assert_eq!(hello_at, Some(TICK_US + SESSION_TIMEOUT_US + TICK_US));
-    assert!(rig
-        .eng
-        .take_events()
-        .contains(&Event::SessionLost { peer: Peer::Master }));
+    assert!(rig.eng.take_events().contains(&Event::SessionLost {
+        peer: DeviceKind::Master
+    }));
 }
 
 #[test]
 fn every_csv_row_has_one_field_per_header_column() {
     let mut rig = Rig::new(Config::default());
     let cols = LogRow::csv_header().split(',').count();
-    let mut w = host::log::LogWriter::new(Vec::new()).unwrap();
+    let mut w = slave_core::log::LogWriter::new(Vec::new()).unwrap();
     let (_, before) = rig.tick();
     w.write(&before).unwrap();
     rig.eng

@@ -1,9 +1,9 @@
 //! The artificial delay line releases every item exactly `T_d` after it
 //! went in, in order, at any packet rate.
 
-use host::delay::DelayLine;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use slave_core::delay::DelayLine;
 
 /// Push at the given times, poll at every microsecond, and return for each
 /// item the time it came out.

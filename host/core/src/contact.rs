@@ -21,7 +21,7 @@
 //! The force law keeps using the filtered sensor force itself: the arm feels
 //! the mount force, not the contact force.
 
-use crate::slave::Biquad;
+use crate::filter::Biquad;
 
 /// Fraction of the entry threshold below which the force counts as not
 /// yet begun (the onset position is taken there).
@@ -58,6 +58,9 @@ pub struct ContactSample {
     pub f_contact: f64,
     /// In contact (with hysteresis).
     pub in_contact: bool,
+    /// Contact force at or above the entry threshold (not just inside the
+    /// hysteresis band): only a firm contact moves the model.
+    pub firm: bool,
     /// Entry threshold in force this tick, N.
     pub threshold: f64,
     /// Arm position when the contact force last rose through
@@ -143,6 +146,7 @@ impl ContactDetector {
             f_sensor_filtered: f_filt,
             f_contact,
             in_contact: self.in_contact,
+            firm: f_contact >= threshold,
             threshold,
             x_onset: self.x_onset.unwrap_or(x_s),
         }
