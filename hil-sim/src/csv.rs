@@ -1,33 +1,33 @@
 //! One CSV file per run: a header row, then one row per [`Sample`], every
 //! field, SI units in the column names (the serde names of [`Sample`], so
-//! a column cannot drift from its field). Numbers are written in the
-//! shortest form that reads back to the same bits; `None` is an empty
-//! cell, booleans are 0/1, as in the `mmt-host` log ([`host::log`]).
+//! a column cannot drift from its field). Header and writer are those of
+//! the `mmt-host` log ([`slave_core::log::CsvRow`]): numbers in the
+//! shortest form that reads back to the same bits, `None` an empty cell,
+//! booleans 0/1. Reading back is strict: the exact header, and an error
+//! naming the line and column of a bad cell.
 
 use std::fmt;
 use std::io::{self, Read, Write};
 use std::path::Path;
 
+use slave_core::log::{CsvRow, LogWriter};
+
 use crate::trace::Sample;
+
+impl CsvRow for Sample {}
 
 /// The header row (without the line end).
 pub fn header() -> String {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    // Serializing into memory cannot fail.
-    let _ = w.serialize(Sample::default());
-    let bytes = w.into_inner().unwrap_or_default();
-    let text = String::from_utf8_lossy(&bytes);
-    text.lines().next().unwrap_or_default().to_owned()
+    Sample::csv_header()
 }
 
 /// Write the header and one row per sample.
 pub fn write<W: Write>(w: W, samples: &[Sample]) -> io::Result<()> {
-    let mut csv = csv::WriterBuilder::new().has_headers(false).from_writer(w);
-    csv.write_record(header().split(','))?;
+    let mut log = LogWriter::<W, Sample>::new(w)?;
     for s in samples {
-        csv.serialize(s).map_err(io::Error::other)?;
+        log.write(s)?;
     }
-    csv.flush()
+    log.flush()
 }
 
 /// Write `samples` to a file at `path`.
