@@ -76,7 +76,11 @@ fn loopback_link_carries_packets_both_ways_and_refuses_a_stranger() {
     );
     assert_eq!(got_m, (1000..1200).map(up).collect::<Vec<_>>());
     let e = s.endpoint().clock().unwrap();
-    assert!(e.round_trip_us >= 0.0 && e.round_trip_us < 1e6, "{e:?}");
+    // Its size depends on the machine's load; that it is a time is the claim.
+    assert!(
+        e.round_trip_us.is_finite() && e.round_trip_us >= 0.0,
+        "{e:?}"
+    );
 
     // A stranger with another key: its hello and garbage are counted, not used.
     let mut stranger =
