@@ -1,5 +1,5 @@
-//! Cost of sealing and opening one two-site datagram (target: each under
-//! 2 us, DESIGN.md section 12): a MasterToHost from the master site and a
+//! Cost of sealing and opening one two-site datagram (each should stay
+//! well under the 1 ms tick; a few us is the aim): a MasterToHost from the master site and a
 //! HostToMaster from the slave site, postcard and replay window included.
 //! Prints each datagram's size (header + payload + 16-byte tag).
 
@@ -59,7 +59,7 @@ fn packets() -> [(&'static str, Packet); 2] {
 }
 
 /// Thread CPU time, ns: unlike criterion's wall time it leaves out the time
-/// other processes hold the core (2 cores shared by many builds here).
+/// other processes hold the core on a shared machine.
 fn cpu_ns() -> u64 {
     let mut t = libc::timespec {
         tv_sec: 0,

@@ -58,7 +58,7 @@ pub struct Config {
     /// Position uncertainty `dx0` of the jumps and the grey zone, m.
     pub dx0: f64,
 
-    // Model structure (DESIGN.md section 11, beyond the paper).
+    // Model structure (beyond the paper, see `crate::selection`).
     /// `wall` (the paper's rigid wall), `spring` (a spring estimated online)
     /// or `auto` (per contact: wall above the threshold, spring below).
     pub model: ModelChoice,
@@ -148,7 +148,7 @@ impl Default for Config {
             force_lpf: true,
             force_lpf_hz: 50.0,
             lambda_hz: 10.0,
-            // DESIGN.md section 5: a gripper of a few hundred grams.
+            // A gripper of a few hundred grams beyond the wrist sensor.
             tool_mass: 0.3,
             // 5 sigma: a false contact from noise alone about once a day.
             contact_noise_sigmas: 5.0,
@@ -162,7 +162,7 @@ impl Default for Config {
             // About 0.2 s of memory when every tick updates.
             spring_forgetting: 0.995,
             spring_min_step: 20e-6,
-            // DESIGN.md section 5: the tool on a 10 kN/m mount.
+            // A tool on a 10 kN/m compliant mount.
             tool_mount_stiffness: 10_000.0,
             spring_confidence: 0.03,
             spring_update_band: 0.05,
@@ -424,7 +424,7 @@ fn ms_to_us(ms: f64) -> u64 {
     }
 }
 
-/// The environment model the slave estimates (DESIGN.md section 11).
+/// The environment model the slave estimates (see `crate::selection`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ModelChoice {
@@ -438,7 +438,7 @@ pub enum ModelChoice {
     Auto,
 }
 
-/// The architecture as its name in TOML (DESIGN.md section 8); the names
+/// The architecture as its name in TOML (`model-mediated`, ...); the names
 /// and their parsing are [`Architecture`]'s own.
 pub mod architecture_serde {
     use protocol::Architecture;

@@ -1,5 +1,5 @@
 //! Contact detector of the slave (paper eq. 1 and section 4.1), made robust
-//! to what a real arm does to a wrist sensor (DESIGN.md section 10):
+//! to what a real arm does to a wrist sensor:
 //!
 //! - **Tool inertia.** The sensor sits between the arm and the tool, so it
 //!   reads the contact force plus `m_tool * a`: a lightly damped arm that

@@ -1,4 +1,4 @@
-//! Choice of the model structure per contact (DESIGN.md section 11, beyond
+//! Choice of the model structure per contact (beyond
 //! the paper's section 5 and conclusion): a rigid wall (the paper's model)
 //! or a spring `k (x - x_obj)` estimated online by recursive least squares
 //! with forgetting ([`crate::stiffness`], Ljung and Soderstrom 1983).
@@ -121,7 +121,7 @@ impl ModelSelector {
         // its surface and ramps a decrease: both take energy out of the hand,
         // about (F^2 / 2k) times the relative change at force F. So the
         // spring is renewed only when the estimate leaves a band around it,
-        // a band HEAVY_BAND times wider under a firm push (DESIGN.md 11),
+        // a band HEAVY_BAND times wider under a firm push,
         // except while the master still renders the change of structure.
         if let (true, Some(e), Some(sent)) = (self.spring, self.est.estimate(), self.current) {
             let x_tool = x_arm - f / self.mount;

@@ -1,5 +1,5 @@
 //! Online estimate of a spring model `f = k (x - x_obj)` from contact data
-//! (DESIGN.md section 11, beyond the paper's section 5 discussion).
+//! (beyond the paper, after its section 5 discussion of soft objects).
 //!
 //! Recursive least squares with exponential forgetting (Ljung and
 //! Soderstrom, *Theory and Practice of Recursive Identification*, 1983;

@@ -1,5 +1,5 @@
-//! The pre-shared key file: 32 random bytes, mode 0600 (DESIGN.md
-//! section 12). Both sites hold the same file; copy it over a channel you
+//! The pre-shared key file: 32 random bytes, mode 0600, refused if group
+//! or others may read it. Both sites hold the same file; copy it over a channel you
 //! trust (scp, a USB stick), never over the link it protects.
 
 use std::fmt;

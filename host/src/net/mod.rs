@@ -1,4 +1,4 @@
-//! The two-site link (DESIGN.md section 12): UDP datagrams carrying the
+//! The two-site link of `mmt-host slave-site` and `master-site`: UDP datagrams carrying the
 //! postcard packets, sealed with ChaCha20-Poly1305 under a per-session key
 //! derived from a pre-shared key file and a handshake with fresh randoms
 //! from both ends; an RFC 4303 replay window; the RFC 5905 clock filter.

@@ -1,4 +1,4 @@
-//! The cryptography of the two-site link (DESIGN.md section 12), on the
+//! The cryptography of the two-site link, on the
 //! layout of `protocol::datagram`:
 //! - handshake datagrams are plain and carry a 16-byte keyed BLAKE2s MAC
 //!   under the pre-shared key (no nonce to manage);

@@ -1,4 +1,4 @@
-//! The two-site link endpoint without I/O (DESIGN.md section 12): the
+//! The two-site link endpoint without I/O: the
 //! handshake, the session, the replay window, the per-kind counters and
 //! the clock probes. Bytes and the time in, bytes and packets out; the
 //! UDP socket lives in [`super::udp`].
