@@ -43,7 +43,8 @@ pub struct LogRow {
     /// The board's clock stamp of that packet, us (wraps): the spacing of
     /// the master's samples on its own clock.
     pub t_master_us: Option<u32>,
-    /// Slave model `x_obj`, m; `None` = no object.
+    /// Surface `x_obj` of the slave's model of the object, m; `None` = no
+    /// object.
     pub x_obj: Option<f64>,
     /// Stiffness of the slave's spring model, N/m; `None` = a wall or no
     /// object.

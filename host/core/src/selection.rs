@@ -95,10 +95,10 @@ impl ModelSelector {
         }
     }
 
-    /// A detection: a new object with its surface at `x_surface`, a wall
+    /// A detection: a new object with its surface at `x_obj`, a wall
     /// until its structure is chosen; the estimator starts again.
-    pub fn on_detection(&mut self, x_surface: f64) {
-        self.est.reset(x_surface);
+    pub fn on_detection(&mut self, x_obj: f64) {
+        self.est.reset(x_obj);
         self.decided = self.choice == ModelChoice::Wall;
         self.spring = false;
     }

@@ -106,9 +106,9 @@ impl StiffnessEstimator {
         e
     }
 
-    /// Forget everything: a new contact with its surface at `x_surface`.
-    pub fn reset(&mut self, x_surface: f64) {
-        self.x_ref = x_surface;
+    /// Forget everything: a new contact with its surface at `x_obj`.
+    pub fn reset(&mut self, x_obj: f64) {
+        self.x_ref = x_obj;
         self.theta = [self.s.k_prior, 0.0, 0.0];
         self.p = [[0.0; N]; N];
         let sigmas = [

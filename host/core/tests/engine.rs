@@ -526,3 +526,49 @@ fn every_csv_row_has_one_field_per_header_column() {
     }
     assert!(text.lines().last().unwrap().contains(",position,"));
 }
+
+#[test]
+fn the_engine_hands_over_every_task_packet_it_decodes_and_the_newest_model_it_sends() {
+    let mut rig = Rig::new(Config::default());
+    let task = |seq| {
+        frame(&Packet::MasterToHost(MasterToHost {
+            seq,
+            t_master_us: 1000 * seq as u32,
+            x_task: Pos::from_si(0.01),
+            f_task: Force::ZERO,
+            x_m: Pos::from_si(0.01),
+            v_m: Vel::ZERO,
+            architecture: Architecture::ModelMediated,
+        }))
+    };
+    // Before a session too, and a repeated one: the master log keeps all.
+    let bytes = [task(3), task(4), task(4)].concat();
+    let seqs: Vec<u16> = rig
+        .eng
+        .on_master_bytes(0, &bytes)
+        .iter()
+        .map(|m| m.seq)
+        .collect();
+    assert_eq!(seqs, [3, 4, 4]);
+    assert!(rig
+        .eng
+        .on_master_bytes(0, &frame(&ack(DeviceKind::Slave)))
+        .is_empty());
+
+    rig.open();
+    let mut models = 0;
+    for _ in 0..50 {
+        let out = rig.eng.tick(rig.now);
+        let mut newest = None;
+        rig.master_rx.feed(&out.to_master, |r| {
+            if let Ok(Packet::HostToMaster(h)) = r {
+                newest = Some(h);
+            }
+        });
+        assert_eq!(out.to_master_newest, newest);
+        models += usize::from(newest.is_some());
+        rig.eng.on_master_bytes(rig.now, &task(100 + models as u16));
+        rig.now += TICK_US;
+    }
+    assert!(models > 0, "models were sent");
+}
