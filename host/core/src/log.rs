@@ -1,7 +1,9 @@
-//! The log schema: what `mmt-host` records: one [`LogRow`] per tick in the `--log` CSV,
-//! and one [`Summary`] at exit (stderr line for people, `--summary` JSON
-//! for programs). The columns are the fields, by serde; hil-sim reads the
-//! same files through these same types.
+//! The log schema: what `mmt-host` records, one [`LogRow`] per tick in the
+//! `--log` CSV, one [`MasterLogRow`] per master task packet in the master
+//! log, and one [`Summary`] at exit (stderr line for people, `--summary`
+//! JSON for programs), with the CSV reading and writing of those rows. The
+//! columns are the fields, by serde; hil-sim reads the same files through
+//! these same types.
 
 use std::fmt;
 use std::io::{self, Write};
@@ -88,8 +90,8 @@ pub struct LogRow {
 }
 
 /// One task packet of the master board in the master log (`mmt-host
-/// --master-log`, or `mmt-host master-site --log`): the master's state when it came off the haptic
-/// device, on the clock of the PC that wrote it (at the master site, the
+/// --master-log`, or `mmt-host master-site --log`): the master's state when
+/// it came off the haptic device, on the clock of the PC that wrote it (at the master site, the
 /// clock whose offset the slave site logs as `link_offset_us`), and the
 /// newest model sent to the board by then. SI units.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -318,7 +320,8 @@ pub struct Summary {
     pub elapsed_s: f64,
     pub ticks: u64,
     pub rate_hz: f64,
-    /// Ticks later than `pacing::LATE_US`, and deadlines given up.
+    /// Ticks that started late (by more than a fifth of a period), and
+    /// deadlines given up.
     pub late: u64,
     pub skipped: u64,
     /// Tick lateness against the absolute deadlines, us.
