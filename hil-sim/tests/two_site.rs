@@ -108,7 +108,7 @@ fn clean_link_refuses_nothing_and_measures_the_clock() {
     assert_eq!(n.relay.up.dropped() + n.relay.down.dropped(), 0);
     nothing_refused(&r);
     print_clock(&r);
-    let log = host::log::read_log(&r.hosts[0].log).expect("slave-site log");
+    let log = slave_core::log::read_log(&r.hosts[0].log).expect("slave-site log");
     let last = log.last().expect("log rows");
     let logged = last.link_offset_us.expect("clock columns filled");
     assert!(last.link_round_trip_us.is_some() && last.link_jitter_us.is_some());

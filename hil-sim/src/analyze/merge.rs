@@ -18,10 +18,10 @@
 //! zero-order hold; the lockstep trace samples both at one instant).
 
 use firmware::master::jump::{jump_start, JumpStart};
-use host::config::Config;
-use host::log::{LogRow, MasterLogRow};
-use host::slave::Mode;
 use protocol::Architecture;
+use slave_core::config::Config;
+use slave_core::log::{LogRow, MasterLogRow};
+use slave_core::slave::Mode;
 
 use super::logs::RunLogs;
 use crate::metrics::{median, Input};

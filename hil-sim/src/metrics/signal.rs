@@ -1,7 +1,7 @@
 //! Signal helpers of the metrics: rms, least-squares slopes, the median,
 //! zero-phase filters.
 
-use host::slave::filter::Biquad;
+use slave_core::filter::Biquad;
 
 /// Median of the finite values (the upper one of an even count); None
 /// without any.
