@@ -1,4 +1,4 @@
-//! Datagram layout of the two-site link (DESIGN.md section 12): the plain
+//! Datagram layout of the two-site link (master site to slave site over UDP): the plain
 //! wire contract, no cryptography (that lives in the host).
 //!
 //! A UDP datagram is already a frame, so no COBS and no CRC:

@@ -1,5 +1,4 @@
-//! The paper's master parameters (Table 1, section 5.1; DESIGN.md section
-//! 3): the one table the host's configuration defaults and the firmware's
+//! The paper's master parameters (its Table 1 and section 5.1): the one table the host's configuration defaults and the firmware's
 //! pre-handshake session both start from.
 
 use crate::units::{Damping, Force, Millis, Scale, Stiffness};

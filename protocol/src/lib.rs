@@ -31,7 +31,8 @@ pub const ECHO_MASK: u32 = (1 << 28) - 1;
 /// packet; 1 kHz * 32 B * 10 bit = 320 kbit/s, under 70% of 460800 baud.
 pub const MAX_PERIODIC_FRAME: usize = 32;
 
-/// Which bilateral architecture the whole system runs (DESIGN.md section 3).
+/// Which bilateral architecture the whole system runs: the paper's
+/// model-mediated one, or one of its two classical baselines (section 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum Architecture {
     /// Model-mediated teleoperation (the paper's subject).
@@ -51,7 +52,7 @@ impl Architecture {
         Architecture::PositionPosition,
         Architecture::PositionForce,
     ];
-    /// The configuration and command-line names (DESIGN.md section 8).
+    /// The names the configuration files and command lines use.
     pub const NAMES: [&'static str; 3] = [
         Architecture::ModelMediated.name(),
         Architecture::PositionPosition.name(),
@@ -103,8 +104,8 @@ impl FromStr for Architecture {
 }
 
 /// The environment model: a rigid wall at `x_obj`, a spring whose force
-/// `k (x - x_obj)` starts at `x_obj` (DESIGN.md section 11), or no object at
-/// all. "No object" is its own variant, never a magic position.
+/// `k (x - x_obj)` starts at `x_obj` (a soft object, beyond the paper's
+/// walls), or no object at all. "No object" is its own variant, never a magic position.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum Model {
     #[default]

@@ -220,7 +220,7 @@ wire_param!(
 /// Limited to 14 bits so its varint takes at most 2 bytes and a
 /// `HostToMaster` with a spring still frames within 32 bytes; anything
 /// stiffer than 16 kN/m is far above what a haptic master renders and is a
-/// wall model (DESIGN.md section 11).
+/// wall model.
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
 )]
