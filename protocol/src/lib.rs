@@ -32,7 +32,8 @@ pub const ECHO_MASK: u32 = (1 << 28) - 1;
 pub const MAX_PERIODIC_FRAME: usize = 32;
 
 /// Which bilateral architecture the whole system runs: the paper's
-/// model-mediated one, or one of its two classical baselines (section 5).
+/// model-mediated one, or one of the two classical baselines of its
+/// experiments (section 5.2, figure 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum Architecture {
     /// Model-mediated teleoperation (the paper's subject).
