@@ -233,3 +233,26 @@ impl<const N: usize> Write for MemSerial<N> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Fifo;
+
+    /// A push that does not fit behind the waiting bytes moves them to the
+    /// front first, whether they overlap their new place or not.
+    #[test]
+    fn compaction_keeps_the_waiting_bytes_in_order() {
+        let bytes: [u8; 8] = core::array::from_fn(|i| i as u8 + 1);
+        for popped in 1..8 {
+            let mut f = Fifo::<8>::new();
+            assert_eq!(f.push(&bytes), 8);
+            let mut out = [0u8; 8];
+            assert_eq!(f.pop(&mut out[..popped]), popped);
+            assert_eq!(f.push(&[0xAA; 8]), popped, "popped {popped}");
+            let mut want = [0u8; 8];
+            want[..8 - popped].copy_from_slice(&bytes[popped..]);
+            want[8 - popped..].fill(0xAA);
+            assert_eq!(f.as_slice(), &want, "popped {popped}");
+        }
+    }
+}
