@@ -60,8 +60,15 @@ impl Rig {
 
     /// One master board tick at `now_us` (run time `t`): encoders from the
     /// plant, `rx` into its serial line, the firmware tick, the motor
-    /// torques back to the plant. Returns the bytes the board wrote.
-    pub fn master_tick(&mut self, now_us: u64, t: f64, rx: &[u8]) -> Result<Vec<u8>, SimError> {
+    /// torques back to the plant. The bytes the board wrote are appended
+    /// to `tx` (a buffer the caller may keep from tick to tick).
+    pub fn master_tick(
+        &mut self,
+        now_us: u64,
+        t: f64,
+        rx: &[u8],
+        tx: &mut Vec<u8>,
+    ) -> Result<(), SimError> {
         self.master.update_joints().map_err(|e| workspace(e, t))?;
         self.board.encoders_mut().counts = self.master.encoder_counts();
         self.board.serial_mut().rx.push(rx);
@@ -70,9 +77,9 @@ impl Rig {
         self.master
             .set_torques(motor_torques(&mut self.board, self.limits_unm));
         let serial = self.board.serial_mut();
-        let tx = serial.tx.as_slice().to_vec();
+        tx.extend_from_slice(serial.tx.as_slice());
         serial.tx.clear();
-        Ok(tx)
+        Ok(())
     }
 
     /// One slave board tick: command watchdog, sensor sample, state frame

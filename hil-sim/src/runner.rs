@@ -224,6 +224,8 @@ impl Pipes {
 struct Wires {
     /// Host bytes for a board (master side, then slave side).
     rx: Vec<u8>,
+    /// What the master board writes in a tick.
+    tx: Vec<u8>,
     /// Board bytes for the host.
     bytes_m: Vec<u8>,
     bytes_s: Vec<u8>,
@@ -249,8 +251,9 @@ fn tick(
     // 1. Master board.
     w.rx.clear();
     p.down_m.recv(now_us, &mut w.rx);
-    let tx = rig.master_tick(now_us, t, &w.rx)?;
-    p.up_m.send(now_us, &tx);
+    w.tx.clear();
+    rig.master_tick(now_us, t, &w.rx, &mut w.tx)?;
+    p.up_m.send(now_us, &w.tx);
 
     // 2. Slave board.
     w.raw_s.clear();

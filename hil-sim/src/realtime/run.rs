@@ -261,7 +261,8 @@ impl<'a> RtLoop<'a> {
         );
 
         // 3. Boards -> host.
-        let tx = self.rig.master_tick(now_us, t, &to_master)?;
+        let mut tx = Vec::new();
+        self.rig.master_tick(now_us, t, &to_master, &mut tx)?;
         self.send(Dir::Up, now_us, &tx);
         let f_sensor = self.rig.slave_tick(now_us, &mut slave_out);
         self.send(Dir::SlaveUp, now_us, &slave_out);
