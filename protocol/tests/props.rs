@@ -45,9 +45,9 @@ fn status_code() -> impl Strategy<Value = StatusCode> {
     ]
 }
 
-fn packet() -> impl Strategy<Value = Packet> {
+fn master_params() -> impl Strategy<Value = MasterParams> {
     let ms = || any::<u16>().prop_map(Millis::from_raw);
-    let params = (
+    (
         any::<u32>().prop_map(Stiffness::from_raw),
         ms(),
         ms(),
@@ -68,9 +68,13 @@ fn packet() -> impl Strategy<Value = Packet> {
                 kv_pp,
                 f_max,
             },
-        );
+        )
+}
+
+/// Every packet variant, each field over its whole range.
+fn packet() -> impl Strategy<Value = Packet> {
     prop_oneof![
-        (arch(), params).prop_map(|(architecture, params)| Packet::Hello(Hello {
+        (arch(), master_params()).prop_map(|(architecture, params)| Packet::Hello(Hello {
             version: PROTOCOL_VERSION,
             architecture,
             params

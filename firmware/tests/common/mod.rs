@@ -259,6 +259,24 @@ impl RefMaster {
 
     /// One tick at time `t` with the hand at `x_m` (m).
     pub fn tick(&mut self, t: f64, x_m: f64) {
+        self.measure(t, x_m);
+        if !self.session {
+            self.f_m = 0.0;
+            self.f_task = 0.0;
+            self.proxy = x_m;
+            return;
+        }
+        if let Some(h) = self.pending.take() {
+            self.apply_host(t, x_m, &h);
+        } else if self.link_up && t - self.last_rx > self.watchdog + 1e-9 {
+            self.trip_watchdog(t);
+        }
+        self.render(t, x_m);
+        self.output(t, x_m);
+    }
+
+    /// The hand's position and its finite-difference velocity.
+    fn measure(&mut self, t: f64, x_m: f64) {
         if let Some(lt) = self.last_t {
             let dt = t - lt;
             if dt > 0.0 && dt <= 0.1 {
@@ -269,84 +287,87 @@ impl RefMaster {
         }
         self.last_t = Some(t);
         self.x_m = x_m;
-        if !self.session {
-            self.f_m = 0.0;
-            self.f_task = 0.0;
-            self.proxy = x_m;
-            return;
-        }
-        if let Some(h) = self.pending.take() {
-            self.x_s = h.x_s.to_si();
-            self.v_s = h.v_s.to_si();
-            self.f_e = h.f_e.to_si();
-            let (target, k, spring) = match h.model {
-                Model::NoObject => (None, self.kp, false),
-                Model::Wall { x_obj } => (Some(x_obj.to_si()), self.kp, false),
-                Model::Spring { x_obj, k } => (Some(x_obj.to_si()), k.to_si().min(self.kp), true),
-            };
-            let jump = self.epoch != Some(h.jump_epoch)
-                || target.is_some() != self.target.is_some()
-                || (target.is_some() && spring != self.spring);
-            let cur = self.rendered_now(t);
-            self.epoch = Some(h.jump_epoch);
-            self.target = target;
-            self.target_k = k;
-            if jump && self.arch == Architecture::ModelMediated {
-                let pressing = cur.is_some_and(|c| c.0 < x_m);
-                self.trans = match target {
-                    Some(x) if x_m > x || pressing => Trans::Move {
-                        start: cur.map_or(x_m, |c| c.0.min(x_m)),
-                        k0: cur.map_or(k, |c| c.1),
-                        t0: t,
-                    },
-                    None if pressing => {
-                        let (start, k) = cur.unwrap();
-                        Trans::Fade { start, k, t0: t }
-                    }
-                    _ => Trans::None,
-                };
-                if !matches!(self.trans, Trans::Fade { .. }) {
-                    self.spring = spring;
+    }
+
+    /// The newest host packet: slave state, model, jumps (paper 4.2) and
+    /// the return from a watchdog outage.
+    fn apply_host(&mut self, t: f64, x_m: f64, h: &HostToMaster) {
+        self.x_s = h.x_s.to_si();
+        self.v_s = h.v_s.to_si();
+        self.f_e = h.f_e.to_si();
+        let (target, k, spring) = match h.model {
+            Model::NoObject => (None, self.kp, false),
+            Model::Wall { x_obj } => (Some(x_obj.to_si()), self.kp, false),
+            Model::Spring { x_obj, k } => (Some(x_obj.to_si()), k.to_si().min(self.kp), true),
+        };
+        let jump = self.epoch != Some(h.jump_epoch)
+            || target.is_some() != self.target.is_some()
+            || (target.is_some() && spring != self.spring);
+        let cur = self.rendered_now(t);
+        self.epoch = Some(h.jump_epoch);
+        self.target = target;
+        self.target_k = k;
+        if jump && self.arch == Architecture::ModelMediated {
+            let pressing = cur.is_some_and(|c| c.0 < x_m);
+            self.trans = match target {
+                Some(x) if x_m > x || pressing => Trans::Move {
+                    start: cur.map_or(x_m, |c| c.0.min(x_m)),
+                    k0: cur.map_or(k, |c| c.1),
+                    t0: t,
+                },
+                None if pressing => {
+                    let (start, k) = cur.unwrap();
+                    Trans::Fade { start, k, t0: t }
                 }
-                self.k_goal = k;
-                self.k_ramp = None;
-                self.off = 0.0;
-            } else if jump {
+                _ => Trans::None,
+            };
+            if !matches!(self.trans, Trans::Fade { .. }) {
                 self.spring = spring;
             }
-            if !self.link_up {
-                // Back from a watchdog outage with the hand in the object:
-                // re-introduce it as a detection, with the same displayed
-                // force but at full gain.
-                let mut g0 = self.wd_gain(t);
-                if std::mem::take(&mut self.tripped)
-                    && self.arch == Architecture::ModelMediated
-                    && self.target.is_some()
-                {
-                    if let Some((c, k)) = self.rendered_now(t).filter(|c| c.0 < x_m) {
-                        self.trans = Trans::Move {
-                            start: x_m - g0 * (x_m - c),
-                            k0: k,
-                            t0: t,
-                        };
-                        self.k_ramp = None;
-                        self.off = 0.0;
-                        g0 = 1.0;
-                    }
-                }
-                self.link_up = true;
-                self.wd_g0 = g0;
-                self.wd_t0 = t;
-                self.wd_up = true;
-            }
-        } else if self.link_up && t - self.last_rx > self.watchdog + 1e-9 {
-            self.link_up = false;
-            self.tripped = true;
-            self.wd_g0 = self.wd_gain(t);
-            self.wd_t0 = t;
-            self.wd_up = false;
+            self.k_goal = k;
+            self.k_ramp = None;
+            self.off = 0.0;
+        } else if jump {
+            self.spring = spring;
         }
+        if !self.link_up {
+            // Back from a watchdog outage with the hand in the object:
+            // re-introduce it as a detection, with the same displayed
+            // force but at full gain.
+            let mut g0 = self.wd_gain(t);
+            if std::mem::take(&mut self.tripped)
+                && self.arch == Architecture::ModelMediated
+                && self.target.is_some()
+            {
+                if let Some((c, k)) = self.rendered_now(t).filter(|c| c.0 < x_m) {
+                    self.trans = Trans::Move {
+                        start: x_m - g0 * (x_m - c),
+                        k0: k,
+                        t0: t,
+                    };
+                    self.k_ramp = None;
+                    self.off = 0.0;
+                    g0 = 1.0;
+                }
+            }
+            self.link_up = true;
+            self.wd_g0 = g0;
+            self.wd_t0 = t;
+            self.wd_up = true;
+        }
+    }
 
+    /// The host fell silent: the force fades out over the watchdog fade.
+    fn trip_watchdog(&mut self, t: f64) {
+        self.link_up = false;
+        self.tripped = true;
+        self.wd_g0 = self.wd_gain(t);
+        self.wd_t0 = t;
+        self.wd_up = false;
+    }
+
+    /// The model as rendered this tick and the proxy (paper eq. 4).
+    fn render(&mut self, t: f64, x_m: f64) {
         if self.arch == Architecture::ModelMediated {
             self.spring_update(t, x_m);
             let mut obj = self.rendered_now(t);
@@ -370,6 +391,10 @@ impl RefMaster {
             self.rendered = None;
             self.proxy = x_m;
         }
+    }
+
+    /// The displayed force and the task force, faded and limited.
+    fn output(&mut self, t: f64, x_m: f64) {
         let f_arch = match self.arch {
             Architecture::ModelMediated => self.kp * (self.proxy - x_m),
             Architecture::PositionPosition => {
