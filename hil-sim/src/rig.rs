@@ -2,8 +2,8 @@
 //! device, slave arm, environment), the emulated master board (the real
 //! firmware on simulated encoders, motors and serial) and the emulated
 //! slave board, with one physics step and one way to record a tick. The
-//! lockstep runner ([`crate::runner`]) connects the boards to the host
-//! engine in memory; the real-time runner ([`crate::realtime`]) connects
+//! lockstep runner (the `runner` module) connects the boards to the host
+//! engine in memory; the real-time runner (the `realtime` module) connects
 //! them to `mmt-host` over pseudo-terminals. The host side is theirs.
 
 use std::fmt;

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 /// One control tick of a run. Signs, on the one device axis: `x` grows
 /// toward the object, contact forces are `>= 0`, `f_m` is signed along `x`.
-/// The serde names are the CSV columns ([`crate::csv`]), SI unit in the name.
+/// The serde names are the CSV columns (the `csv` module), SI unit in the name.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct Sample {
     /// Simulated time, s.

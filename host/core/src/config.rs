@@ -58,7 +58,7 @@ pub struct Config {
     /// Position uncertainty `dx0` of the jumps and the grey zone, m.
     pub dx0: f64,
 
-    // Model structure (beyond the paper, see `crate::selection`).
+    // Model structure (beyond the paper, see the `selection` module).
     /// `wall` (the paper's rigid wall), `spring` (a spring estimated online)
     /// or `auto` (per contact: wall above the threshold, spring below).
     pub model: ModelChoice,
@@ -424,7 +424,7 @@ fn ms_to_us(ms: f64) -> u64 {
     }
 }
 
-/// The environment model the slave estimates (see `crate::selection`).
+/// The environment model the slave estimates (see the `selection` module).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ModelChoice {

@@ -73,7 +73,7 @@ pub struct LogRow {
     pub slave_out: u64,
     pub slave_bad: u32,
     pub slave_lost: u32,
-    /// Round trip seen by the host, us (see [`crate::engine::LinkStats::rtt_us`]).
+    /// Round trip seen by the host, us (the engine's `LinkStats::rtt_us`).
     pub rtt_us: Option<u64>,
     /// Two sites only (`slave-site`; empty in the one-PC mode and before
     /// the first clock probe came back): the link's clock estimate (the

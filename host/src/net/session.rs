@@ -1,7 +1,7 @@
 //! The two-site link endpoint without I/O: the
 //! handshake, the session, the replay window, the per-kind counters and
 //! the clock probes. Bytes and the time in, bytes and packets out; the
-//! UDP socket lives in [`super::udp`].
+//! UDP socket lives in the `udp` module.
 //!
 //! Handshake: the master site (client) sends `Hello` with a fresh random,
 //! the slave site (server) answers `HelloReply` with the client's random
