@@ -4,9 +4,9 @@
 #[cfg(feature = "sections")]
 use crate::hio::Line;
 use crate::meter;
-use crate::script::TICKS;
 #[cfg(feature = "sections")]
 use crate::script::SPRING_TICK;
+use crate::script::TICKS;
 
 /// Figures of a passing run.
 pub struct Outcome {
@@ -95,4 +95,3 @@ impl Cost {
         }
     }
 }
-

@@ -35,4 +35,3 @@ pub const PLANT: PlantParams = PlantParams {
     k_hand: 300.0,
     b_hand: 10.0,
 };
-

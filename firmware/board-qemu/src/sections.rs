@@ -2,8 +2,8 @@
 //! of the board's state after the self-test (feature `sections`).
 
 use crate::hio::Line;
-use crate::meter::{self, INSTR_PER_COUNT};
 use crate::hw::MasterBoard;
+use crate::meter::{self, INSTR_PER_COUNT};
 use core::hint::black_box;
 use cortex_m::peripheral::SYST;
 use embedded_io::{Read, ReadReady, Write};

@@ -153,4 +153,3 @@ impl Sim {
         (self.wall_f_task_mn, f_task)
     }
 }
-
