@@ -33,28 +33,36 @@ enum Transition {
     Fade { start: Object, t0_us: u32 },
 }
 
-/// How the master renders a model jump (paper 4.2).
+/// How the master renders a model jump (paper 4.2), with the object it
+/// starts from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum JumpStart {
+pub enum JumpStart<T> {
     /// Out of contact: the object is placed or removed at once.
     AtOnce,
     /// Detection: moves from the contact point to the new object over
     /// `t_move`.
-    Move,
-    /// Removal while in contact: fades toward the hand over `t_fade`.
-    Fade,
+    Move { new: T },
+    /// Removal while in contact: fades the old object toward the hand over
+    /// the removal fade.
+    Fade { old: T },
 }
 
 /// The rendering of a model jump with model mediation, the hand at
-/// `x_m_nm`, the object rendered until then at `rendered_nm` and the new
-/// one at `new_nm` (surfaces, nm; `None`: no object): a detection when the
-/// hand is beyond the new object or pressing the old one, a fade when the
-/// object goes while the hand presses it.
-pub fn jump_start(x_m_nm: i32, rendered_nm: Option<i32>, new_nm: Option<i32>) -> JumpStart {
-    let in_contact = matches!(rendered_nm, Some(c) if c < x_m_nm);
-    match (new_nm, rendered_nm) {
-        (Some(t), _) if x_m_nm > t || in_contact => JumpStart::Move,
-        (None, Some(_)) if in_contact => JumpStart::Fade,
+/// `x_m_nm`, the object rendered until then `rendered` and the new one
+/// `new` (`None`: no object; `x_nm` gives an object's surface, nm): a
+/// detection when the hand is beyond the new object or pressing the old
+/// one, a fade when the object goes while the hand presses it.
+#[inline]
+pub fn jump_start<T: Copy>(
+    x_m_nm: i32,
+    rendered: Option<T>,
+    new: Option<T>,
+    x_nm: impl Fn(&T) -> i32,
+) -> JumpStart<T> {
+    let in_contact = matches!(&rendered, Some(c) if x_nm(c) < x_m_nm);
+    match (new, rendered) {
+        (Some(t), _) if x_m_nm > x_nm(&t) || in_contact => JumpStart::Move { new: t },
+        (None, Some(c)) if in_contact => JumpStart::Fade { old: c },
         _ => JumpStart::AtOnce,
     }
 }
@@ -163,20 +171,19 @@ impl JumpRenderer {
             self.spring = spring;
             return;
         }
-        let start = jump_start(x_m_nm, cur.map(|c| c.x_nm), target.map(|t| t.x_nm));
-        self.trans = match (start, target, cur) {
-            (JumpStart::Move, Some(t), _) => Transition::Move {
+        self.trans = match jump_start(x_m_nm, cur, target, |o| o.x_nm) {
+            JumpStart::Move { new } => Transition::Move {
                 start: Object {
                     x_nm: cur.map_or(x_m_nm, |c| c.x_nm.min(x_m_nm)),
-                    r_q30: cur.map_or(t.r_q30, |c| c.r_q30),
+                    r_q30: cur.map_or(new.r_q30, |c| c.r_q30),
                 },
                 t0_us: now_us,
             },
-            (JumpStart::Fade, _, Some(c)) => Transition::Fade {
-                start: c,
+            JumpStart::Fade { old } => Transition::Fade {
+                start: old,
                 t0_us: now_us,
             },
-            _ => Transition::None,
+            JumpStart::AtOnce => Transition::None,
         };
         match self.trans {
             Transition::Fade { .. } => {}

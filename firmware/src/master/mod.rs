@@ -57,7 +57,7 @@
 //! our version leaves the safe state.
 
 mod force;
-pub mod jump;
+mod jump;
 mod measure;
 mod packet;
 mod params;
@@ -67,6 +67,7 @@ mod stiffness;
 mod telemetry;
 mod watchdog;
 
+pub use jump::{jump_start, JumpStart};
 pub use session::FIRMWARE_VERSION;
 pub use telemetry::Telemetry;
 

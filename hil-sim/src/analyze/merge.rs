@@ -17,7 +17,7 @@
 //! is one master packet with the newest slave side at or before it (a
 //! zero-order hold; the lockstep trace samples both at one instant).
 
-use firmware::master::jump::{jump_start, JumpStart};
+use firmware::master::{jump_start, JumpStart};
 use protocol::Architecture;
 use slave_core::config::Config;
 use slave_core::log::{LogRow, MasterLogRow};
@@ -370,9 +370,10 @@ fn jump_rendering(points: &[MasterPoint], cfg: &Config, mmt: bool) -> Vec<bool> 
                 let structure = m.x_obj.is_some() != prev.x_obj.is_some()
                     || (m.x_obj.is_some() && m.k.is_some() != prev.k.is_some());
                 if m.epoch != prev.epoch || structure {
-                    until = match jump_start(nm(p.x_m), prev.x_obj.map(nm), m.x_obj.map(nm)) {
-                        JumpStart::Move => p.t + cfg.t_move,
-                        JumpStart::Fade => p.t + cfg.t_fade,
+                    let (old, new) = (prev.x_obj.map(nm), m.x_obj.map(nm));
+                    until = match jump_start(nm(p.x_m), old, new, |&x| x) {
+                        JumpStart::Move { .. } => p.t + cfg.t_move,
+                        JumpStart::Fade { .. } => p.t + cfg.t_fade,
                         JumpStart::AtOnce => f64::NEG_INFINITY,
                     };
                 }
