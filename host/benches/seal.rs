@@ -1,26 +1,21 @@
-//! Cost of sealing and opening one two-site datagram (each should stay
-//! well under the 1 ms tick; a few us is the aim): a MasterToHost from the master site and a
-//! HostToMaster from the slave site, postcard and replay window included.
+//! Cost of sealing and opening one two-site datagram (under 1 us for both
+//! together is the aim): a MasterToHost from the master site and a
+//! HostToMaster from the slave site, postcard and replay window included;
+//! and of one whole Noise `IK` handshake (both messages, both ends).
 //! Prints each datagram's size (header + payload + 16-byte tag).
 
 use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion};
-use host::net::{Config, Endpoint, OsEntropy, Psk, Role, Rx};
+use host::net::key::site_pair;
+use host::net::{Config, Endpoint, Role, Rx};
 use protocol::datagram::{HEADER_LEN, MAX_DATAGRAM, TAG_LEN};
 use protocol::{Architecture, Force, HostToMaster, MasterToHost, Model, Packet, Pos, Vel};
 use std::time::Duration;
 
-fn endpoint(role: Role) -> Endpoint {
-    Endpoint::new(
-        role,
-        Psk([0x42; 32]),
-        Config::for_role(role),
-        Box::new(OsEntropy),
-    )
-}
-
 /// Run the handshake between the two in memory.
 fn established() -> (Endpoint, Endpoint) {
-    let (mut m, mut s) = (endpoint(Role::MasterSite), endpoint(Role::SlaveSite));
+    let (mk, sk) = site_pair().unwrap();
+    let mut m = Endpoint::new(Role::MasterSite, mk, Config::for_role(Role::MasterSite));
+    let mut s = Endpoint::new(Role::SlaveSite, sk, Config::for_role(Role::SlaveSite));
     let mut buf = [0u8; MAX_DATAGRAM];
     let mut reply = [0u8; MAX_DATAGRAM];
     for now in 0..10 {
@@ -91,6 +86,9 @@ fn cpu_per_op(tx: &mut Endpoint, rx: &mut Endpoint, packet: &Packet, n: u32) -> 
 }
 
 fn bench(c: &mut Criterion) {
+    c.bench_function("handshake IK (both ends)", |b| {
+        b.iter(|| black_box(established()))
+    });
     for (name, packet) in packets() {
         let (m, s) = established();
         let (mut tx, mut rx) = if name == "MasterToHost" {

@@ -37,11 +37,12 @@ pub struct Cli {
 /// The modes other than the bare one-PC flags.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Write a new 32-byte link key to FILE (mode 0600; never overwrites).
-    /// Copy the same file to both sites over a channel you trust (scp, a USB
-    /// stick), never over the link it protects.
+    /// Write a new key pair for this site: the private key to FILE (mode
+    /// 0600; never overwrites) and the public key to FILE.pub, and print the
+    /// public key. Run it on each site; give each site the other's public
+    /// key as --peer-key. Private keys never leave their site.
     Keygen {
-        /// Where to write the key.
+        /// Where to write the private key.
         file: PathBuf,
     },
     /// Run next to the robot: the slave controller (model estimation, task

@@ -3,6 +3,7 @@
 //! restarts, wrong keys, strangers, tampering, reordering and the clock
 //! estimate, on a simulated network with its own true time.
 
+use host::net::key::{load_peer, load_private, public_of, public_path, PRIVATE_FILE_LEN};
 use host::net::replay::{Refused, ReplayWindow, WIDTH};
 use host::net::seal;
 use host::net::{keygen, load, Config, KeyError, Role, Rx, SendError};
@@ -19,28 +20,38 @@ fn key_dir(name: &str) -> std::path::PathBuf {
 }
 
 #[test]
-fn keygen_writes_32_private_bytes_and_load_refuses_shared_or_short_files() {
+fn keygen_writes_a_private_file_and_its_public_key_and_load_refuses_unsafe_files() {
     use std::os::unix::fs::PermissionsExt;
     let dir = key_dir("keys");
-    let path = dir.join("link.key");
+    let path = dir.join("site.key");
     let made = keygen(&path).unwrap();
     let meta = std::fs::metadata(&path).unwrap();
-    assert_eq!(meta.len(), 32);
+    assert_eq!(meta.len(), PRIVATE_FILE_LEN as u64);
     assert_eq!(meta.permissions().mode() & 0o777, 0o600);
-    assert_eq!(load(&path).unwrap(), made);
+    let pub_path = public_path(&path);
+    let pub_text = std::fs::read_to_string(&pub_path).unwrap();
+    assert_eq!(pub_text.trim(), made.to_string());
+    let peer = load_peer(pub_path.to_str().unwrap()).unwrap();
+    assert_eq!(peer, made, "FILE.pub reads back");
+    assert_eq!(
+        load_peer(&made.to_string()).unwrap(),
+        made,
+        "base64 text too"
+    );
+    assert_eq!(load(&path, &made.to_string()).unwrap().local_public, made);
     let other = keygen(&dir.join("other.key")).unwrap();
     assert_ne!(other, made, "two keys from the OS source differ");
 
     assert!(matches!(keygen(&path), Err(KeyError::Exists(_))));
     assert_eq!(
-        load(&path).unwrap(),
+        public_of(&load_private(&path).unwrap()).unwrap(),
         made,
-        "a refused keygen left the key alone"
+        "left alone"
     );
 
     for mode in [0o640, 0o604, 0o620, 0o644] {
         std::fs::set_permissions(&path, std::fs::Permissions::from_mode(mode)).unwrap();
-        let err = load(&path).unwrap_err();
+        let err = load_private(&path).unwrap_err();
         let msg = err.to_string();
         assert!(matches!(err, KeyError::Permissions { .. }), "{msg}");
         assert!(
@@ -49,17 +60,35 @@ fn keygen_writes_32_private_bytes_and_load_refuses_shared_or_short_files() {
         );
     }
     std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o400)).unwrap();
-    assert_eq!(load(&path).unwrap(), made, "owner-only read is fine");
+    assert!(load_private(&path).is_ok(), "owner-only read is fine");
 
+    let link = dir.join("link.key");
+    std::os::unix::fs::symlink(&path, &link).unwrap();
+    let msg = load_private(&link).unwrap_err().to_string();
+    assert!(msg.contains("symbolic link"), "{msg}");
+    let msg = load_private(&dir).unwrap_err().to_string();
+    assert!(
+        msg.contains("not a regular file") || msg.contains("directory"),
+        "{msg}"
+    );
+
+    let old = dir.join("old-shared.key");
+    std::fs::write(&old, [1u8; 32]).unwrap();
+    std::fs::set_permissions(&old, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let msg = load_private(&old).unwrap_err().to_string();
+    assert!(
+        msg.contains("pre-shared") && msg.contains("keygen") && msg.contains("--peer-key"),
+        "{msg}"
+    );
     let short = dir.join("short.key");
     std::fs::write(&short, [1u8; 31]).unwrap();
     std::fs::set_permissions(&short, std::fs::Permissions::from_mode(0o600)).unwrap();
-    let msg = load(&short).unwrap_err().to_string();
-    assert!(msg.contains("31 bytes") && msg.contains("32"), "{msg}");
+    assert!(matches!(load_private(&short), Err(KeyError::Format { .. })));
     assert!(matches!(
-        load(&dir.join("none.key")),
+        load_private(&dir.join("none.key")),
         Err(KeyError::Io { .. })
     ));
+    assert!(load_peer("not a key").is_err());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -228,14 +257,12 @@ fn a_wrong_key_is_reported_once_and_never_gets_a_session() {
     let mut net = Net::new(
         endpoint(
             Role::MasterSite,
-            psk(8),
-            1,
+            keys(8, SLAVE),
             Config::for_role(Role::MasterSite),
         ),
         endpoint(
             Role::SlaveSite,
-            psk(7),
-            2,
+            keys(SLAVE, MASTER),
             Config::for_role(Role::SlaveSite),
         ),
     );
@@ -243,11 +270,12 @@ fn a_wrong_key_is_reported_once_and_never_gets_a_session() {
     assert_eq!(net.s.session(), None);
     assert_eq!(net.m.session(), None);
     let c = net.s.counters();
-    assert!(c.wrong_key >= 10, "{}", net.s.status_line());
+    // Attempts back off: 0, 0.25, 0.75, 1.75 s.
+    assert!(c.wrong_key >= 4, "{}", net.s.status_line());
     assert_eq!(c.accepted, 0);
     let notices = net.s.take_notices();
     assert_eq!(notices.len(), 1, "{notices:?}");
-    assert!(notices[0].contains("key file"), "{}", notices[0]);
+    assert!(notices[0].contains("static key"), "{}", notices[0]);
     net.run(1_000, true);
     assert!(net.s.take_notices().is_empty(), "said once, then counted");
     assert!(net.at_slave.is_empty() && net.at_master.is_empty());
@@ -260,14 +288,12 @@ fn a_stranger_with_another_key_gets_nothing_accepted() {
     let mut other = Net::new(
         endpoint(
             Role::MasterSite,
-            psk(9),
-            3,
+            keys(9, 19),
             Config::for_role(Role::MasterSite),
         ),
         endpoint(
             Role::SlaveSite,
-            psk(9),
-            4,
+            keys(19, 9),
             Config::for_role(Role::SlaveSite),
         ),
     );
@@ -304,12 +330,13 @@ fn nonces_never_repeat_when_a_session_reaches_the_end_of_its_counter() {
     let mut cfg_m = Config::for_role(Role::MasterSite);
     let mut cfg_s = Config::for_role(Role::SlaveSite);
     cfg_m.first_counter = u64::MAX - 20;
+    cfg_m.rekey_counter = u64::MAX;
     // A spent slave-site counter shows as silence; keep the test short.
     cfg_m.silence_us = 50_000;
     cfg_s.first_counter = u64::MAX - 20;
     let mut net = Net::new(
-        endpoint(Role::MasterSite, psk(7), 1, cfg_m),
-        endpoint(Role::SlaveSite, psk(7), 2, cfg_s),
+        endpoint(Role::MasterSite, keys(MASTER, SLAVE), cfg_m),
+        endpoint(Role::SlaveSite, keys(SLAVE, MASTER), cfg_s),
     );
     net.run(3, false);
     let first = net.m.session().unwrap();
@@ -366,8 +393,7 @@ fn a_restarted_slave_site_is_found_again_without_operator_action() {
     let old = net.m.session().unwrap();
     net.s = endpoint(
         Role::SlaveSite,
-        psk(7),
-        22,
+        keys(SLAVE, MASTER),
         Config::for_role(Role::SlaveSite),
     );
     net.at_master.clear();
@@ -403,8 +429,7 @@ fn a_restarted_master_site_is_taken_and_its_old_session_goes_stale() {
     let old_datagram = net.seal_from(true, &up(77));
     net.m = endpoint(
         Role::MasterSite,
-        psk(7),
-        33,
+        keys(MASTER, SLAVE),
         Config::for_role(Role::MasterSite),
     );
     net.run(20, true);
@@ -440,8 +465,7 @@ fn a_replayed_hello_does_not_cut_the_live_session() {
     // answered, but the live session stays until the other is confirmed.
     net.m = endpoint(
         Role::MasterSite,
-        psk(7),
-        44,
+        keys(MASTER, SLAVE),
         Config::for_role(Role::MasterSite),
     );
     net.tap.clear();
@@ -520,11 +544,10 @@ fn after_a_link_cut_longer_than_the_silence_timeout_the_link_resumes_itself() {
     net.cut = false;
     let n = net.at_slave.len();
     net.run(600, true);
-    let new = net.m.session().unwrap();
-    assert_ne!(
-        new, old,
-        "a silent peer: new handshake once the link is back"
-    );
-    assert_eq!(net.s.session(), Some(new));
+    // The slave site kept its session: its datagrams reach the master site
+    // as soon as the link is back, before the backed-off next attempt.
+    let now = net.m.session().unwrap();
+    assert_eq!(net.s.session(), Some(now), "both ends agree");
+    assert!(now == old || net.m.counters().sessions == 2);
     assert!(net.at_slave.len() > n + 500, "data flows again");
 }

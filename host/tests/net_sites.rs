@@ -197,8 +197,8 @@ fn interrupt(child: &std::process::Child) {
 /// Run both sites until `done(master board, slave board)`; returns
 /// (slave-site stderr, master-site stderr, master board rx, slave board rx).
 fn two_sites(
-    slave_key: &str,
-    master_key: &str,
+    [slave_key, slave_peer]: [&str; 2],
+    [master_key, master_peer]: [&str; 2],
     link_log: &str,
     mut done: impl FnMut(&Board, &Board) -> bool,
 ) -> (String, String, Vec<Packet>, Vec<Packet>) {
@@ -216,6 +216,8 @@ fn two_sites(
         &listen,
         "--key",
         slave_key,
+        "--peer-key",
+        slave_peer,
         "--link-log",
         link_log,
     ]);
@@ -227,6 +229,8 @@ fn two_sites(
         &listen,
         "--key",
         master_key,
+        "--peer-key",
+        master_peer,
     ]);
     wait_until("end of the run", || done(&mb, &sb));
     interrupt(&m);
@@ -244,15 +248,27 @@ fn two_sites(
 #[test]
 fn keygen_then_two_sites_carry_the_handshake_tasks_and_models() {
     let d = dir("sites");
-    let key = d.join("link.key");
-    assert!(keygen(&key).status.success());
-    let again = keygen(&key);
+    let (sk, mk) = (d.join("slave.key"), d.join("master.key"));
+    let made = keygen(&sk);
+    assert!(made.status.success() && keygen(&mk).status.success());
+    let slave_public = String::from_utf8_lossy(&made.stdout).trim().to_string();
+    let pub_file = std::fs::read_to_string(d.join("slave.key.pub")).unwrap();
+    assert_eq!(
+        pub_file.trim(),
+        slave_public,
+        "keygen prints the public key"
+    );
+    let again = keygen(&sk);
     assert!(!again.status.success(), "keygen never overwrites");
     assert!(String::from_utf8_lossy(&again.stderr).contains("refusing to overwrite"));
-    let key = key.to_str().unwrap();
     let link_log = d.join("link.csv");
     let log = link_log.to_str().unwrap();
-    let (s_err, m_err, master_rx, slave_rx) = two_sites(key, key, log, |mb, sb| {
+    let m_pub = d.join("master.key.pub");
+    // The slave site is given the master's FILE.pub, the master site the
+    // slave's public key as printed.
+    let slave = [sk.to_str().unwrap(), m_pub.to_str().unwrap()];
+    let master = [mk.to_str().unwrap(), slave_public.as_str()];
+    let (s_err, m_err, master_rx, slave_rx) = two_sites(slave, master, log, |mb, sb| {
         mb.periodic.load(Ordering::SeqCst) > 500
             && sb.periodic.load(Ordering::SeqCst) > 1000
             && link_log_count(log, "accepted") > 500
@@ -301,21 +317,61 @@ fn keygen_then_two_sites_carry_the_handshake_tasks_and_models() {
 }
 
 #[test]
-fn a_master_site_with_another_key_gets_nothing_and_is_reported_once() {
+fn a_master_site_with_a_strangers_static_key_gets_nothing_and_is_reported_once() {
     let d = dir("wrong-key");
-    let (a, b) = (d.join("a.key"), d.join("b.key"));
-    assert!(keygen(&a).status.success() && keygen(&b).status.success());
+    let (sk, mk, stranger) = (d.join("s.key"), d.join("m.key"), d.join("x.key"));
+    for k in [&sk, &mk, &stranger] {
+        assert!(keygen(k).status.success());
+    }
     let link_log = d.join("link.csv");
     let log = link_log.to_str().unwrap();
-    let (s_err, _m_err, master_rx, _) =
-        two_sites(a.to_str().unwrap(), b.to_str().unwrap(), log, |_, _| {
-            link_log_count(log, "wrong_key") >= 2
-        });
+    let path = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let (m_pub, s_pub) = (path(&d.join("m.key.pub")), path(&d.join("s.key.pub")));
+    // The stranger knows the slave site's public key; the slave site
+    // expects the master site's.
+    let slave = [sk.to_str().unwrap(), m_pub.as_str()];
+    let master = [stranger.to_str().unwrap(), s_pub.as_str()];
+    let (s_err, _m_err, master_rx, _) = two_sites(slave, master, log, |_, _| {
+        link_log_count(log, "wrong_key") >= 2
+    });
     let s = summary(&s_err, "slave-site");
     assert!(num(&s, "wrong_key") >= 2.0, "{s:?}");
     assert_eq!(num(&s, "accepted"), 0.0);
     assert_eq!(num(&s, "sessions"), 0.0);
-    assert_eq!(s_err.matches("key file differs").count(), 1, "{s_err}");
+    assert_eq!(
+        s_err.matches("other than the configured").count(),
+        1,
+        "{s_err}"
+    );
     assert!(!master_rx.iter().any(|p| matches!(p, Packet::Hello(_))));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_pre_shared_key_file_is_refused_with_how_to_move_to_key_pairs() {
+    use std::os::unix::fs::PermissionsExt;
+    let d = dir("old-key");
+    let old = d.join("link.key");
+    std::fs::write(&old, [0x5a; 32]).unwrap();
+    std::fs::set_permissions(&old, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let out = Command::new(BIN)
+        .args([
+            "slave-site",
+            "--slave",
+            "/dev/null",
+            "--listen",
+            "127.0.0.1:0",
+        ])
+        .arg("--key")
+        .arg(&old)
+        .args(["--peer-key", "AAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAA="])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("pre-shared") && err.contains("mmt-host keygen") && err.contains("--peer-key"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }

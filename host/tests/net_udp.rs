@@ -3,7 +3,8 @@
 //! probes, and a stranger's datagrams refused. Bounded by a deadline, not
 //! timed.
 
-use host::net::{Config, Psk, Role, UdpLink};
+use host::net::key::site_pair;
+use host::net::{Config, PrivateKey, Role, SiteKeys, UdpLink};
 use protocol::{Architecture, Force, MasterToHost, Packet, Pos, Vel};
 use std::net::{SocketAddr, UdpSocket};
 use std::time::{Duration, Instant};
@@ -46,11 +47,11 @@ fn pump(
 
 #[test]
 fn loopback_link_carries_packets_both_ways_and_refuses_a_stranger() {
-    let key = Psk([0x5a; 32]);
-    let mut s =
-        UdpLink::slave_site(loopback(), key.clone(), Config::for_role(Role::SlaveSite)).unwrap();
+    let (mk, sk) = site_pair().unwrap();
+    let slave_public = sk.local_public;
+    let mut s = UdpLink::slave_site(loopback(), sk, Config::for_role(Role::SlaveSite)).unwrap();
     let server = s.local_addr().unwrap();
-    let mut m = UdpLink::master_site(server, key, Config::for_role(Role::MasterSite)).unwrap();
+    let mut m = UdpLink::master_site(server, mk, Config::for_role(Role::MasterSite)).unwrap();
     let (mut got_m, mut got_s) = (Vec::new(), Vec::new());
     let up_ok = pump(&mut m, &mut s, &mut got_m, &mut got_s, |m, s, _, _| {
         m.endpoint().session().is_some() && s.endpoint().session().is_some()
@@ -82,9 +83,11 @@ fn loopback_link_carries_packets_both_ways_and_refuses_a_stranger() {
         "{e:?}"
     );
 
-    // A stranger with another key: its hello and garbage are counted, not used.
+    // A stranger with a static key of its own, knowing the slave site's
+    // public key: its hello and garbage are counted, not used.
+    let stranger_keys = SiteKeys::new(PrivateKey::generate().unwrap(), slave_public).unwrap();
     let mut stranger =
-        UdpLink::master_site(server, Psk([0x33; 32]), Config::for_role(Role::MasterSite)).unwrap();
+        UdpLink::master_site(server, stranger_keys, Config::for_role(Role::MasterSite)).unwrap();
     let raw = UdpSocket::bind(loopback()).unwrap();
     raw.send_to(&[3u8; 40], server).unwrap();
     let mut none = Vec::new();

@@ -1,5 +1,6 @@
-//! Datagram layout of the two-site link (DESIGN.md section 12): the plain
-//! wire contract, no cryptography (that lives in the host).
+//! Datagram layout of the two-site link: the plain wire contract, no
+//! cryptography (that lives in the host: a Noise `IK` handshake, then
+//! ChaCha20-Poly1305 per datagram).
 //!
 //! A UDP datagram is already a frame, so no COBS and no CRC:
 //!
@@ -8,38 +9,49 @@
 //! header = kind u8 | direction u8 | session u32 LE | counter u64 LE
 //! ```
 //!
-//! | kind         | body                                           | tag                     |
-//! |--------------|------------------------------------------------|-------------------------|
-//! | `Hello`      | version u16 LE, client random (16 B), plain    | MAC under the key file  |
-//! | `HelloReply` | version u16 LE, client random, server random   | MAC under the key file  |
-//! | `Data`       | postcard [`Packet`](crate::Packet), encrypted  | AEAD under session key  |
-//! | `Keepalive`  | empty                                          | AEAD under session key  |
-//! | `Probe`      | `t1` u64 LE (us), encrypted                    | AEAD under session key  |
-//! | `ProbeReply` | `t1`, `t2`, `t3` u64 LE (us), encrypted        | AEAD under session key  |
+//! | kind         | body                                             | tag                         |
+//! |--------------|--------------------------------------------------|-----------------------------|
+//! | `Hello`      | Noise `IK` message 1 (104 B: ephemeral, static, stamp) | `mac1` for the receiver |
+//! | `HelloReply` | Noise `IK` message 2 (48 B: ephemeral, empty payload)  | `mac1` for the receiver |
+//! | `Data`       | postcard [`Packet`](crate::Packet), encrypted    | AEAD under the session key  |
+//! | `Keepalive`  | empty                                            | AEAD under the session key  |
+//! | `Probe`      | `t1` u64 LE (us), encrypted                      | AEAD under the session key  |
+//! | `ProbeReply` | `t1`, `t2`, `t3` u64 LE (us), encrypted          | AEAD under the session key  |
 //!
-//! The header is the AEAD's associated data (authenticated, not hidden).
-//! Handshake datagrams carry session and counter 0; a `HelloReply` carries
-//! the new session's identity. Sealed datagrams count from 1 in each
-//! direction, so counter 0 never appears under a session key.
+//! `mac1` is a keyed BLAKE2s of header and body under a hash of the
+//! receiver's public key, checked before any Diffie-Hellman work. The
+//! header is the AEAD's associated data (authenticated, not hidden). A
+//! `Hello` carries session and counter 0; a `HelloReply` carries the new
+//! session's identity. Sealed datagrams count from 1 in each direction, so
+//! counter 0 never appears under a session key. A `HelloReply` is smaller
+//! than the `Hello` it answers, so the link never amplifies.
 
 use crate::frame::MAX_PAYLOAD;
 
 /// Header bytes: kind, direction, session, counter.
 pub const HEADER_LEN: usize = 1 + 1 + 4 + 8;
-/// Authentication tag bytes (Poly1305 tag, or the handshake MAC).
+/// Authentication tag bytes (Poly1305 tag, or the handshake `mac1`).
 pub const TAG_LEN: usize = 16;
-/// Bytes of each side's fresh handshake random.
-pub const RANDOM_LEN: usize = 16;
-/// `Hello` body: version, client random.
-pub const HELLO_BODY_LEN: usize = 2 + RANDOM_LEN;
-/// `HelloReply` body: version, client random (echoed), server random.
-pub const HELLO_REPLY_BODY_LEN: usize = 2 + 2 * RANDOM_LEN;
+/// `Hello` body: Noise `IK` message 1, a 32-byte ephemeral key, the
+/// encrypted 32-byte static key and its tag, the encrypted 8-byte stamp
+/// and its tag.
+pub const HELLO_BODY_LEN: usize = 32 + (32 + 16) + (8 + 16);
+/// `HelloReply` body: Noise `IK` message 2, a 32-byte ephemeral key and the
+/// tag of the empty payload.
+pub const HELLO_REPLY_BODY_LEN: usize = 32 + 16;
 /// `Probe` body: `t1`.
 pub const PROBE_BODY_LEN: usize = 8;
 /// `ProbeReply` body: `t1`, `t2`, `t3`.
 pub const PROBE_REPLY_BODY_LEN: usize = 3 * 8;
-/// Largest datagram of any kind (a `Data` with the largest packet).
-pub const MAX_DATAGRAM: usize = HEADER_LEN + MAX_PAYLOAD + TAG_LEN;
+/// Largest datagram of any kind (a `Data` with the largest packet, or a
+/// `Hello`, whichever is longer).
+pub const MAX_DATAGRAM: usize = HEADER_LEN
+    + if MAX_PAYLOAD > HELLO_BODY_LEN {
+        MAX_PAYLOAD
+    } else {
+        HELLO_BODY_LEN
+    }
+    + TAG_LEN;
 
 /// What a datagram carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -137,12 +137,13 @@ pub(super) enum HostRole<'l> {
 
 impl HostLauncher<'_> {
     /// Start process `index` (its files are named after it) in `role`;
-    /// `key` is the link key file of the two-site roles.
+    /// `keys` are the two-site roles' own private key file and the peer's
+    /// public key file.
     pub fn spawn(
         &self,
         index: usize,
         role: HostRole<'_>,
-        key: Option<&Path>,
+        keys: Option<(&Path, &Path)>,
         t: f64,
     ) -> Result<HostProc, RealtimeError> {
         let name = match role {
@@ -178,8 +179,8 @@ impl HostLauncher<'_> {
                 cmd.arg("--listen").arg(listen.to_string());
             }
         }
-        if let Some(k) = key {
-            cmd.arg("--key").arg(k);
+        if let Some((own, peer)) = keys {
+            cmd.arg("--key").arg(own).arg("--peer-key").arg(peer);
         }
         // The master site runs no controller: no config, and its log holds
         // the board's task packets.

@@ -8,8 +8,9 @@
 //!   window and a random body and tag (counted `tampered`);
 //! - tampered: a captured datagram with one byte flipped;
 //! - replayed: a captured datagram sent again unchanged;
-//! - stranger: a handshake from an endpoint holding another key (counted
-//!   `wrong_key`), from its own address.
+//! - stranger: a handshake from an endpoint with a static key of its own,
+//!   made for the slave site's public key (counted `wrong_key`), from its
+//!   own address.
 //!
 //! The `[network]` table of a scenario:
 //! ```toml
@@ -36,7 +37,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use host::net::{self, Endpoint, OsEntropy, Psk, Role};
+use host::net::{self, Endpoint, PublicKey, Role};
 use protocol::datagram::{Kind, HEADER_LEN, MAX_DATAGRAM};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -154,7 +155,12 @@ fn free_loopback() -> io::Result<SocketAddr> {
 impl Relay {
     /// Bind the relay's sockets and start its thread; `epoch` is the run's
     /// clock origin, `seed` its random stream.
-    pub fn start(spec: &NetworkSpec, epoch: Instant, seed: u64) -> io::Result<Self> {
+    pub fn start(
+        spec: &NetworkSpec,
+        epoch: Instant,
+        seed: u64,
+        slave_public: PublicKey,
+    ) -> io::Result<Self> {
         let facing = UdpSocket::bind("127.0.0.1:0")?;
         let toward = UdpSocket::bind("127.0.0.1:0")?;
         let stranger = UdpSocket::bind("127.0.0.1:0")?;
@@ -169,6 +175,7 @@ impl Relay {
             toward,
             stranger,
             slave_listen,
+            slave_public,
             master: None,
             up: FaultStage::new(spec.up.clone(), seed ^ 21, u64::MAX),
             down: FaultStage::new(spec.down.clone(), seed ^ 22, u64::MAX),
@@ -248,6 +255,8 @@ struct RelayState {
     /// The stranger's own socket.
     stranger: UdpSocket,
     slave_listen: SocketAddr,
+    /// The stranger's handshakes are made for this key.
+    slave_public: PublicKey,
     /// Where the master site sends from (learned).
     master: Option<SocketAddr>,
     up: FaultStage,
@@ -362,7 +371,7 @@ impl RelayState {
     /// 3 stranger); `None` until something was captured.
     fn forge(&mut self, dir: usize, kind: usize) -> Option<Vec<u8>> {
         if kind == 3 {
-            return stranger_hello();
+            return stranger_hello(self.slave_public);
         }
         let c = &self.captured[dir];
         let pick = match kind {
@@ -387,16 +396,17 @@ impl RelayState {
     }
 }
 
-/// A `Hello` from an endpoint with a fresh random key: what a stranger
-/// (or a site given the wrong key file) sends.
-fn stranger_hello() -> Option<Vec<u8>> {
-    let mut key = [0u8; net::KEY_LEN];
-    net::key::os_random(&mut key).ok()?;
+/// A `Hello` from an endpoint with a fresh static key of its own, made for
+/// the slave site's public key: what a stranger (or a site configured with
+/// the wrong key pair) sends. It passes `mac1` and costs the slave site a
+/// Noise handshake before its static key is refused.
+fn stranger_hello(slave_public: PublicKey) -> Option<Vec<u8>> {
+    let local = net::PrivateKey::generate().ok()?;
+    let keys = net::SiteKeys::new(local, slave_public).ok()?;
     let mut ep = Endpoint::new(
         Role::MasterSite,
-        Psk(key),
+        keys,
         net::Config::for_role(Role::MasterSite),
-        Box::new(OsEntropy),
     );
     let mut out = [0u8; MAX_DATAGRAM];
     let n = ep.poll_transmit(0, &mut out)?;

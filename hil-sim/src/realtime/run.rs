@@ -133,10 +133,12 @@ struct Hosts<'a> {
     master_site: Option<HostProc>,
 }
 
-/// Two sites: the relay between them and the key file both were given.
+/// Two sites: the relay between them and each site's key pair (private
+/// key file; its public key is beside it, `FILE.pub`).
 struct TwoSite {
     relay: Relay,
-    key: std::path::PathBuf,
+    slave_key: std::path::PathBuf,
+    master_key: std::path::PathBuf,
 }
 
 /// The state of a real-time run between ticks.
@@ -227,9 +229,13 @@ impl<'a> RtLoop<'a> {
             Deployment::TwoSite => {
                 let ts = start_two_site(rs, &launcher, start, seed)?;
                 let slave = HostRole::SlaveSite(&lines[1], ts.relay.slave_listen);
-                let first = launcher.spawn(0, slave, Some(&ts.key), f64::NAN)?;
+                let slave_peer = host::net::key::public_path(&ts.master_key);
+                let master_peer = host::net::key::public_path(&ts.slave_key);
+                let keys = Some((ts.slave_key.as_path(), slave_peer.as_path()));
+                let first = launcher.spawn(0, slave, keys, f64::NAN)?;
                 let master = HostRole::MasterSite(&lines[0], ts.relay.master_facing);
-                let m = launcher.spawn(0, master, Some(&ts.key), f64::NAN)?;
+                let keys = Some((ts.master_key.as_path(), master_peer.as_path()));
+                let m = launcher.spawn(0, master, keys, f64::NAN)?;
                 (first, Some(m), Some(ts))
             }
         };
@@ -667,18 +673,30 @@ impl<'a> RtLoop<'a> {
     }
 }
 
-/// A fresh link key in the work directory and the relay on loopback.
+/// A fresh key pair per site in the work directory and the relay on
+/// loopback (it knows the slave site's public key, as any attacker may).
 fn start_two_site(
     rs: &RealtimeScenario,
     launcher: &HostLauncher<'_>,
     start: Instant,
     seed: u64,
 ) -> Result<TwoSite, RealtimeError> {
-    let key = launcher.dir.join(format!("{}-link.key", launcher.id));
-    // `keygen` never overwrites: a stale key of an earlier run goes first.
-    let _ = std::fs::remove_file(&key);
-    host::net::keygen(&key).map_err(|e| RealtimeError::Io(format!("link key: {e}")))?;
-    let relay = Relay::start(&rs.network, start, seed)
+    let pair = |site: &str| {
+        let key = launcher.dir.join(format!("{}-{site}.key", launcher.id));
+        // `keygen` never overwrites: a stale key of an earlier run goes first.
+        let _ = std::fs::remove_file(&key);
+        let _ = std::fs::remove_file(host::net::key::public_path(&key));
+        host::net::keygen(&key)
+            .map(|public| (key, public))
+            .map_err(|e| RealtimeError::Io(format!("link key: {e}")))
+    };
+    let (slave_key, slave_public) = pair("slave-site")?;
+    let (master_key, _) = pair("master-site")?;
+    let relay = Relay::start(&rs.network, start, seed, slave_public)
         .map_err(|e| RealtimeError::Io(format!("UDP relay on 127.0.0.1: {e}")))?;
-    Ok(TwoSite { relay, key })
+    Ok(TwoSite {
+        relay,
+        slave_key,
+        master_key,
+    })
 }

@@ -1,82 +1,43 @@
-//! The cryptography of the two-site link, on the
-//! layout of `protocol::datagram`:
-//! - handshake datagrams are plain and carry a 16-byte keyed BLAKE2s MAC
-//!   under the pre-shared key (no nonce to manage);
-//! - the session key and identity are keyed BLAKE2s of both sides' fresh
-//!   randoms, so each handshake gives a new key;
-//! - every other datagram is sealed with ChaCha20-Poly1305 under the
-//!   session key, the header being the associated data.
+//! The data path's cryptography, on the layout of `protocol::datagram`:
+//! every datagram but the two handshake kinds is sealed with
+//! ChaCha20-Poly1305 under its direction's transport key from the Noise
+//! handshake ([`super::noise`]), the header being the associated data.
 //!
 //! Nonce (12 bytes) = direction (1) | session identity, low 3 bytes |
-//! counter u64 LE. Under one session key, (direction, counter) alone is
-//! unique because each direction's counter only grows and the session
-//! ends before it would wrap; the identity bytes are extra separation.
+//! counter u64 LE. Under one key, the counter alone is unique because each
+//! direction's counter only grows and the session ends before it would
+//! wrap; the direction and identity bytes are extra separation.
 
-use super::key::Psk;
-use blake2::digest::consts::{U16, U32};
-use blake2::digest::Mac;
-use blake2::Blake2sMac;
+use super::noise::Split;
 use chacha20poly1305::aead::{AeadInPlace, KeyInit};
-use chacha20poly1305::{ChaCha20Poly1305, Nonce, Tag};
-use protocol::datagram::{Direction, Header, HEADER_LEN, MAX_DATAGRAM, RANDOM_LEN, TAG_LEN};
+use chacha20poly1305::{ChaCha20Poly1305, Key, Nonce, Tag};
+use protocol::datagram::{Direction, Header, HEADER_LEN, MAX_DATAGRAM, TAG_LEN};
 
-/// BLAKE2s personalisation strings (8 bytes), one per use.
-const PERSONA_HANDSHAKE: &[u8; 8] = b"mmt-hs02";
-const PERSONA_KEY: &[u8; 8] = b"mmt-sk02";
-const PERSONA_ID: &[u8; 8] = b"mmt-id02";
-
-fn mac16(psk: &Psk, persona: &[u8; 8]) -> Blake2sMac<U16> {
-    // The key is 32 bytes and the persona 8: within BLAKE2s limits.
-    Blake2sMac::<U16>::new_with_salt_and_personal(&psk.0, &[], persona)
-        .expect("32-byte key, 8-byte persona")
-}
-
-fn mac32(psk: &Psk, persona: &[u8; 8]) -> Blake2sMac<U32> {
-    Blake2sMac::<U32>::new_with_salt_and_personal(&psk.0, &[], persona)
-        .expect("32-byte key, 8-byte persona")
-}
-
-/// MAC of a handshake datagram's header and body under the key file.
-pub fn handshake_tag(psk: &Psk, header: &[u8], body: &[u8]) -> [u8; TAG_LEN] {
-    let mut m = mac16(psk, PERSONA_HANDSHAKE);
-    m.update(header);
-    m.update(body);
-    m.finalize().into_bytes().into()
-}
-
-/// Constant-time check of a handshake datagram's MAC.
-pub fn handshake_ok(psk: &Psk, header: &[u8], body: &[u8], tag: &[u8]) -> bool {
-    let mut m = mac16(psk, PERSONA_HANDSHAKE);
-    m.update(header);
-    m.update(body);
-    m.verify_slice(tag).is_ok()
-}
-
-/// A session's key and identity, from both sides' randoms.
+/// A session's two transport ciphers and its identity. The ciphers wipe
+/// their keys when dropped.
 pub struct SessionSecret {
-    pub cipher: ChaCha20Poly1305,
+    /// Seals what this end sends.
+    pub send: ChaCha20Poly1305,
+    /// Opens what the peer sends.
+    pub recv: ChaCha20Poly1305,
     pub session: u32,
 }
 
-/// Derive the session from the client's and the server's randoms. The
-/// identity is never 0 (0 marks handshakes).
-pub fn derive_session(
-    psk: &Psk,
-    client: &[u8; RANDOM_LEN],
-    server: &[u8; RANDOM_LEN],
-) -> SessionSecret {
-    let mut k = mac32(psk, PERSONA_KEY);
-    k.update(client);
-    k.update(server);
-    let key = k.finalize().into_bytes();
-    let mut i = mac32(psk, PERSONA_ID);
-    i.update(client);
-    i.update(server);
-    let id = i.finalize().into_bytes();
-    let session = u32::from_le_bytes([id[0], id[1], id[2], id[3]]).max(1);
-    SessionSecret {
-        cipher: ChaCha20Poly1305::new(&key),
-        session,
+impl SessionSecret {
+    /// The ciphers of a finished handshake, for its initiator or responder.
+    pub fn new(split: &Split, initiator: bool) -> Self {
+        let to_r = ChaCha20Poly1305::new(Key::from_slice(&split.to_responder[..]));
+        let to_i = ChaCha20Poly1305::new(Key::from_slice(&split.to_initiator[..]));
+        let (send, recv) = if initiator {
+            (to_r, to_i)
+        } else {
+            (to_i, to_r)
+        };
+        SessionSecret {
+            send,
+            recv,
+            session: split.session,
+        }
     }
 }
 

@@ -1,216 +1,72 @@
-//! The two-site link endpoint without I/O: the
-//! handshake, the session, the replay window, the per-kind counters and
-//! the clock probes. Bytes and the time in, bytes and packets out; the
-//! UDP socket lives in [`super::udp`].
+//! The two-site link endpoint without I/O: the sessions, the replay
+//! windows, the per-kind counters and the clock probes. Bytes and the time
+//! in, bytes and packets out; the handshake is [`super::handshake`], the
+//! UDP socket [`super::udp`].
 //!
-//! Handshake: the master site (client) sends `Hello` with a fresh random,
-//! the slave site (server) answers `HelloReply` with the client's random
-//! and its own, both MACed under the key file. The session key and
-//! identity derive from both randoms, so no datagram of an earlier session
-//! or of another key's peer opens under it. The server keeps its current
-//! session until the client's first sealed datagram on the new one proves
-//! the client holds it, so a replayed `Hello` cannot cut a live link. The
-//! client re-handshakes when the server has been silent for
-//! [`Config::silence_us`] (a restarted server) or its counter is spent.
+//! The master site (initiator) starts a handshake when it has no session,
+//! when the slave site has been silent for [`Config::silence_us`] (a
+//! restarted server), when the session is [`Config::rekey_us`] old, or when
+//! either counter passes [`Config::rekey_counter`]. Re-keying leaves no gap:
+//! the initiator sends on the new session as soon as the answer arrives and
+//! still accepts the old one's datagrams for [`Config::silence_us`]; the
+//! responder keeps sending on its current session until the initiator's
+//! first sealed datagram on the new one proves the initiator holds it, so a
+//! replayed or forged `Hello` cannot cut a live link either.
 
 use super::clock::{ClockFilter, Estimate, Sample};
-use super::key::{os_random, Psk};
+use super::handshake::{Initiator, Refusal, Responder};
+use super::key::SiteKeys;
+use super::noise::Split;
 use super::replay::{Refused, ReplayWindow};
 use super::seal::{self, SessionSecret};
-use protocol::datagram::{
-    self, Direction, Header, Kind, Parts, HEADER_LEN, MAX_DATAGRAM, PROBE_REPLY_BODY_LEN,
-    RANDOM_LEN, TAG_LEN,
-};
-use protocol::{Packet, PROTOCOL_VERSION};
-
-/// Which end of the link this is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Role {
-    /// Next to the haptic device; starts handshakes.
-    MasterSite,
-    /// Next to the robot; answers handshakes, measures the clock.
-    SlaveSite,
-}
-
-impl Role {
-    fn direction(self) -> Direction {
-        match self {
-            Role::MasterSite => Direction::MasterToSlave,
-            Role::SlaveSite => Direction::SlaveToMaster,
-        }
-    }
-}
-
-/// Timings of the link, us.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Config {
-    /// Client: re-handshake after this long without an authentic datagram.
-    /// Must exceed the longest round trip (2 x 500 ms in the SIL).
-    pub silence_us: u64,
-    /// Client: resend `Hello` this often until answered.
-    pub hello_interval_us: u64,
-    /// Send a keepalive after this long without sending anything.
-    pub keepalive_us: u64,
-    /// Send a clock probe this often (0: never).
-    pub probe_interval_us: u64,
-    /// Samples the clock filter keeps.
-    pub clock_window: usize,
-    /// Counter of each session's first sealed datagram. Always 1 in use;
-    /// tests start near `u64::MAX` to reach the end of the range.
-    pub first_counter: u64,
-}
-
-impl Config {
-    /// Defaults of `role`: only the slave site probes the clock, 50 Hz
-    /// over a 2 s window.
-    pub fn for_role(role: Role) -> Self {
-        Config {
-            silence_us: 1_500_000,
-            hello_interval_us: 250_000,
-            keepalive_us: 100_000,
-            probe_interval_us: if role == Role::SlaveSite { 20_000 } else { 0 },
-            clock_window: 100,
-            first_counter: 1,
-        }
-    }
-}
-
-/// Datagrams received, by what became of them. None but `accepted` is
-/// ever acted on.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Counters {
-    /// Authentic and new: used.
-    pub accepted: u64,
-    /// Of a known session, but the tag fails: altered in flight or forged.
-    pub tampered: u64,
-    /// Authentic but seen before (or reflected back at us).
-    pub replayed: u64,
-    /// Of an ended session, below the replay window, or a handshake
-    /// answer to a `Hello` no longer in flight.
-    pub stale: u64,
-    /// Of no session known here: cannot be authenticated.
-    pub unauthenticated: u64,
-    /// Not a datagram of this protocol (size, kind, body).
-    pub malformed: u64,
-    /// Handshakes whose MAC fails under our key.
-    pub wrong_key: u64,
-    /// Sessions established (client) or confirmed (server).
-    pub sessions: u64,
-    /// Sessions ended because their counter was spent.
-    pub exhausted: u64,
-}
-
-impl Counters {
-    /// The datagrams received, by kind, in the order every report uses.
-    pub fn by_kind(&self) -> [(&'static str, u64); 7] {
-        [
-            ("accepted", self.accepted),
-            ("tampered", self.tampered),
-            ("replayed", self.replayed),
-            ("stale", self.stale),
-            ("unauthenticated", self.unauthenticated),
-            ("malformed", self.malformed),
-            ("wrong_key", self.wrong_key),
-        ]
-    }
-
-    /// `kind=count` for each kind, space-separated (summary lines).
-    pub fn key_values(&self) -> String {
-        let kv: Vec<String> = self
-            .by_kind()
-            .iter()
-            .map(|(k, v)| format!("{k}={v}"))
-            .collect();
-        kv.join(" ")
-    }
-}
-
-/// What became of one received datagram.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Rx {
-    /// An authentic packet for the application.
-    Packet(Packet),
-    /// Authentic; send `reply[..n]` back to the datagram's sender.
-    Reply(usize),
-    /// Authentic, nothing to hand on (keepalive, probe answer, handshake).
-    Authentic,
-    /// Refused and counted.
-    Refused,
-}
-
-/// Why a packet was not sealed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SendError {
-    /// No session yet (handshake under way).
-    NoSession,
-    /// The session's counter is spent; a new handshake is under way.
-    Exhausted,
-    /// The packet does not fit a datagram.
-    TooLong,
-}
-
-/// Source of fresh randoms for handshakes.
-pub trait Entropy {
-    fn fill(&mut self, buf: &mut [u8]) -> Result<(), String>;
-}
-
-/// The OS random source.
-pub struct OsEntropy;
-
-impl Entropy for OsEntropy {
-    fn fill(&mut self, buf: &mut [u8]) -> Result<(), String> {
-        os_random(buf).map_err(|e| e.to_string())
-    }
-}
+pub use super::types::{Config, Counters, Role, Rx, SendError};
+use protocol::datagram::{self, Header, Kind, Parts, MAX_DATAGRAM, PROBE_REPLY_BODY_LEN};
+use protocol::Packet;
 
 struct Session {
     secret: SessionSecret,
-    client_random: [u8; RANDOM_LEN],
     /// Next counter to seal with; `None` once `u64::MAX` was used.
     send_next: Option<u64>,
     window: ReplayWindow,
+    started_us: u64,
     last_rx_us: u64,
     last_tx_us: u64,
 }
 
 impl Session {
-    fn new(secret: SessionSecret, client_random: [u8; RANDOM_LEN], first: u64, now: u64) -> Self {
+    fn new(split: &Split, initiator: bool, first: u64, now: u64) -> Self {
         Session {
-            secret,
-            client_random,
+            secret: SessionSecret::new(split, initiator),
             send_next: Some(first.max(1)),
             window: ReplayWindow::new(),
+            started_us: now,
             last_rx_us: now,
             last_tx_us: now,
         }
     }
-}
 
-/// A handshake the server answered but the client has not yet confirmed.
-struct Pending {
-    session: Session,
-    reply: [u8; MAX_DATAGRAM],
-    reply_len: usize,
+    fn id(&self) -> u32 {
+        self.secret.session
+    }
 }
 
 /// Sessions ended here, remembered so their datagrams count as stale.
 const RETIRED: usize = 8;
-/// Unconfirmed handshakes the server keeps (replayed `Hello`s rotate
-/// through these without displacing a genuine one at once).
-const PENDING: usize = 4;
 
 /// One end of the two-site link.
 pub struct Endpoint {
     role: Role,
     cfg: Config,
-    psk: Psk,
-    entropy: Box<dyn Entropy + Send>,
+    keys: SiteKeys,
+    /// Unix time (us) at `now_us == 0`: the handshake stamp's clock.
+    wall_origin_us: u64,
     current: Option<Session>,
-    /// Client: the random of the `Hello` in flight, and when it was sent.
-    hello: Option<([u8; RANDOM_LEN], Option<u64>)>,
-    /// Server: answered, unconfirmed handshakes.
-    pending: [Option<Pending>; PENDING],
-    pending_next: usize,
+    /// After a re-key: the session before, receive-only, until the time.
+    previous: Option<(Session, u64)>,
+    /// Server: the answered, unconfirmed handshake.
+    pending: Option<Session>,
+    initiator: Initiator,
+    responder: Responder,
     retired: [u32; RETIRED],
     retired_next: usize,
     confirm_due: bool,
@@ -221,28 +77,37 @@ pub struct Endpoint {
     counters: Counters,
     notices: Vec<String>,
     wrong_key_noted: bool,
-    version_noted: bool,
+    stranger_noted: bool,
 }
 
 /// Where a sealed datagram's session was found.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq, Eq)]
 enum Slot {
     Current,
-    Pending(usize),
+    Previous,
+    Pending,
+}
+
+fn unix_now_us() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_micros() as u64)
 }
 
 impl Endpoint {
-    /// A fresh endpoint with no session.
-    pub fn new(role: Role, psk: Psk, cfg: Config, entropy: Box<dyn Entropy + Send>) -> Self {
+    /// A fresh endpoint with no session; its stamp clock reads the system
+    /// clock at `now_us == 0`.
+    pub fn new(role: Role, keys: SiteKeys, cfg: Config) -> Self {
         Endpoint {
             role,
             cfg,
-            psk,
-            entropy,
+            keys,
+            wall_origin_us: unix_now_us(),
             current: None,
-            hello: None,
-            pending: Default::default(),
-            pending_next: 0,
+            previous: None,
+            pending: None,
+            initiator: Initiator::new(cfg.hello_interval_us),
+            responder: Responder::new(cfg.handshakes_per_s),
             retired: [0; RETIRED],
             retired_next: 0,
             confirm_due: false,
@@ -252,8 +117,13 @@ impl Endpoint {
             counters: Counters::default(),
             notices: Vec::new(),
             wrong_key_noted: false,
-            version_noted: false,
+            stranger_noted: false,
         }
+    }
+
+    /// Set the unix time (us) at which `now_us` reads 0.
+    pub fn set_wall_origin(&mut self, unix_us: u64) {
+        self.wall_origin_us = unix_us;
     }
 
     /// This end's role.
@@ -263,12 +133,17 @@ impl Endpoint {
 
     /// Identity of the session in use, if any.
     pub fn session(&self) -> Option<u32> {
-        self.current.as_ref().map(|s| s.secret.session)
+        self.current.as_ref().map(Session::id)
     }
 
     /// The per-kind counters.
     pub fn counters(&self) -> Counters {
         self.counters
+    }
+
+    /// Count a handshake the socket's rate limit dropped unread.
+    pub fn count_rate_limited(&mut self) {
+        self.counters.rate_limited += 1;
     }
 
     /// A clock probe's answer may arrive now, so it is worth stamping on
@@ -336,157 +211,126 @@ impl Endpoint {
         self.notices.push(msg);
     }
 
-    /// MAC and version of a handshake datagram; counts and notes failures.
-    fn handshake_valid(&mut self, parts: &Parts<'_>) -> bool {
-        if !seal::handshake_ok(&self.psk, parts.header_bytes, parts.body, parts.tag) {
-            self.counters.wrong_key += 1;
-            if !self.wrong_key_noted {
-                self.wrong_key_noted = true;
-                self.note(
-                    "link: a handshake failed authentication under our key: the peer's key \
-                     file differs from ours (or a stranger is sending); copy the same key file \
-                     to both sites. Further ones are only counted (wrong-key)."
-                        .to_string(),
-                );
+    /// Count a refused handshake; tell the operator once per cause.
+    fn refuse_handshake(&mut self, why: Refusal) -> Rx {
+        match why {
+            Refusal::WrongKey => {
+                if !std::mem::replace(&mut self.wrong_key_noted, true) {
+                    self.note(
+                        "link: a handshake failed under our key pair: the peer was not given \
+                         this site's public key (--peer-key), runs another mmt-host release, \
+                         or a stranger is sending. Further ones are only counted (wrong-key)."
+                            .to_string(),
+                    );
+                }
+                self.refuse(|c| &mut c.wrong_key)
             }
-            return false;
-        }
-        let version = u16::from_le_bytes([parts.body[0], parts.body[1]]);
-        if version != PROTOCOL_VERSION {
-            if !self.version_noted {
-                self.version_noted = true;
-                self.note(format!(
-                    "link: the peer speaks protocol version {version}, we speak \
-                     {PROTOCOL_VERSION}; run the same mmt-host release on both sites"
-                ));
+            Refusal::Stranger => {
+                if !std::mem::replace(&mut self.stranger_noted, true) {
+                    self.note(
+                        "link: a handshake came from a static key other than the configured \
+                         peer's (--peer-key); refused. Further ones are only counted \
+                         (wrong-key)."
+                            .to_string(),
+                    );
+                }
+                self.refuse(|c| &mut c.wrong_key)
             }
-            self.counters.malformed += 1;
-            return false;
-        }
-        true
-    }
-
-    fn random(&mut self) -> Option<[u8; RANDOM_LEN]> {
-        let mut r = [0u8; RANDOM_LEN];
-        match self.entropy.fill(&mut r) {
-            Ok(()) => Some(r),
-            Err(e) => {
-                self.note(format!("link: no handshake, the random source failed: {e}"));
-                None
+            Refusal::Replayed => self.refuse(|c| &mut c.replayed),
+            Refusal::Stale => self.refuse(|c| &mut c.stale),
+            Refusal::RateLimited => self.refuse(|c| &mut c.rate_limited),
+            Refusal::Local => {
+                self.note("link: a handshake could not be made locally".to_string());
+                Rx::Refused
             }
         }
     }
 
-    /// Server: answer a `Hello` (the same answer again if it is a resend).
+    /// Server: answer a `Hello`; the session waits for its confirmation.
     fn on_hello(&mut self, now_us: u64, parts: &Parts<'_>, reply: &mut [u8]) -> Rx {
-        if !self.handshake_valid(parts) {
-            return Rx::Refused;
+        match self.responder.answer(&self.keys, now_us, parts, reply) {
+            Ok((split, n)) => {
+                let s = Session::new(&split, false, self.cfg.first_counter, now_us);
+                if let Some(old) = self.pending.replace(s) {
+                    self.retire(old.id());
+                }
+                Rx::Reply(n)
+            }
+            Err(why) => self.refuse_handshake(why),
         }
-        let mut client = [0u8; RANDOM_LEN];
-        client.copy_from_slice(&parts.body[2..2 + RANDOM_LEN]);
-        if self
-            .current
-            .as_ref()
-            .is_some_and(|s| s.client_random == client)
-        {
-            return self.refuse(|c| &mut c.replayed);
-        }
-        let resend = self
-            .pending
-            .iter()
-            .flatten()
-            .find(|p| p.session.client_random == client);
-        if let Some(p) = resend {
-            return copy_reply(&p.reply[..p.reply_len], reply);
-        }
-        let Some(server) = self.random() else {
-            return Rx::Refused;
-        };
-        let secret = seal::derive_session(&self.psk, &client, &server);
-        let header = Header {
-            kind: Kind::HelloReply,
-            direction: Direction::SlaveToMaster,
-            session: secret.session,
-            counter: 0,
-        };
-        let mut bytes = [0u8; MAX_DATAGRAM];
-        let mut body = [0u8; datagram::HELLO_REPLY_BODY_LEN];
-        body[..2].copy_from_slice(&PROTOCOL_VERSION.to_le_bytes());
-        body[2..2 + RANDOM_LEN].copy_from_slice(&client);
-        body[2 + RANDOM_LEN..].copy_from_slice(&server);
-        let Some(n) = handshake_datagram(&self.psk, &header, &body, &mut bytes) else {
-            return Rx::Refused;
-        };
-        let session = Session::new(secret, client, self.cfg.first_counter, now_us);
-        self.pending[self.pending_next] = Some(Pending {
-            session,
-            reply: bytes,
-            reply_len: n,
-        });
-        self.pending_next = (self.pending_next + 1) % PENDING;
-        copy_reply(&bytes[..n], reply)
     }
 
-    /// Client: take the answer to the `Hello` in flight.
+    /// Client: take the answer to a `Hello` in flight.
     fn on_hello_reply(&mut self, now_us: u64, parts: &Parts<'_>) -> Rx {
-        if !self.handshake_valid(parts) {
-            return Rx::Refused;
+        match self.initiator.take_reply(&self.keys, parts) {
+            Ok(split) => {
+                let s = Session::new(&split, true, self.cfg.first_counter, now_us);
+                self.install(now_us, s);
+                self.initiator.done(self.cfg.hello_interval_us);
+                self.confirm_due = true;
+                Rx::Authentic
+            }
+            Err(why) => self.refuse_handshake(why),
         }
-        let body = parts.body;
-        let mut client = [0u8; RANDOM_LEN];
-        client.copy_from_slice(&body[2..2 + RANDOM_LEN]);
-        let mut server = [0u8; RANDOM_LEN];
-        server.copy_from_slice(&body[2 + RANDOM_LEN..]);
-        if self.hello.is_none_or(|(r, _)| r != client) {
-            return self.refuse(|c| &mut c.stale);
-        }
-        let secret = seal::derive_session(&self.psk, &client, &server);
-        if secret.session != parts.header.session {
-            return self.refuse(|c| &mut c.malformed);
-        }
-        let session = Session::new(secret, client, self.cfg.first_counter, now_us);
-        self.install(session);
-        self.hello = None;
-        self.confirm_due = true;
-        Rx::Authentic
     }
 
-    /// Make `session` the current one; the old one's datagrams become stale.
-    fn install(&mut self, session: Session) {
+    fn retire(&mut self, id: u32) {
+        self.retired[self.retired_next] = id;
+        self.retired_next = (self.retired_next + 1) % RETIRED;
+    }
+
+    /// Make `session` the current one. At the master site the one before
+    /// stays receive-only for [`Config::silence_us`]: the slave site sends
+    /// on it until our confirmation arrives. The slave site needs no such
+    /// grace (the master site switched before confirming), so there the old
+    /// session's datagrams become stale at once, as do any older ones.
+    fn install(&mut self, now_us: u64, session: Session) {
         if let Some(old) = self.current.replace(session) {
-            self.retired[self.retired_next] = old.secret.session;
-            self.retired_next = (self.retired_next + 1) % RETIRED;
+            if self.role == Role::MasterSite {
+                let until = now_us + self.cfg.silence_us;
+                if let Some((older, _)) = self.previous.replace((old, until)) {
+                    self.retire(older.id());
+                }
+            } else {
+                self.retire(old.id());
+            }
         }
         self.last_probe_us = None;
         self.counters.sessions += 1;
     }
 
-    fn find(&self, id: u32) -> Option<Slot> {
-        if self
-            .current
-            .as_ref()
-            .is_some_and(|s| s.secret.session == id)
-        {
-            return Some(Slot::Current);
+    fn find(&mut self, now_us: u64, id: u32) -> Option<Slot> {
+        if let Some((p, until)) = &self.previous {
+            if now_us >= *until {
+                let id = p.id();
+                self.previous = None;
+                self.retire(id);
+            }
         }
-        self.pending
-            .iter()
-            .position(|p| p.as_ref().is_some_and(|p| p.session.secret.session == id))
-            .map(Slot::Pending)
+        if self.current.as_ref().is_some_and(|s| s.id() == id) {
+            Some(Slot::Current)
+        } else if self.pending.as_ref().is_some_and(|s| s.id() == id) {
+            Some(Slot::Pending)
+        } else if self.previous.as_ref().is_some_and(|(s, _)| s.id() == id) {
+            Some(Slot::Previous)
+        } else {
+            None
+        }
     }
 
     fn slot_mut(&mut self, slot: Slot) -> Option<&mut Session> {
         match slot {
             Slot::Current => self.current.as_mut(),
-            Slot::Pending(i) => self.pending[i].as_mut().map(|p| &mut p.session),
+            Slot::Pending => self.pending.as_mut(),
+            Slot::Previous => self.previous.as_mut().map(|(s, _)| s),
         }
     }
 
-    /// A datagram sealed under a session key: authenticate, then the
-    /// replay window, then act.
+    /// A datagram sealed under a session key: the replay window first (no
+    /// cryptography), then authenticate, then mark and act.
     fn on_sealed(&mut self, now_us: u64, parts: &Parts<'_>, reply: &mut [u8]) -> Rx {
         let h = parts.header;
-        let Some(slot) = self.find(h.session) else {
+        let Some(slot) = self.find(now_us, h.session) else {
             return if self.retired.contains(&h.session) {
                 self.refuse(|c| &mut c.stale)
             } else {
@@ -496,12 +340,17 @@ impl Endpoint {
         if h.direction != self.role.direction().reverse() {
             return self.refuse(|c| &mut c.replayed);
         }
-        let mut plain = [0u8; MAX_DATAGRAM];
         let Some(session) = self.slot_mut(slot) else {
             return Rx::Refused;
         };
+        match session.window.check(h.counter) {
+            Err(Refused::Duplicate) => return self.refuse(|c| &mut c.replayed),
+            Err(Refused::TooOld) => return self.refuse(|c| &mut c.stale),
+            Ok(()) => {}
+        }
+        let mut plain = [0u8; MAX_DATAGRAM];
         let opened = seal::open(
-            &session.secret.cipher,
+            &session.secret.recv,
             &h,
             parts.header_bytes,
             parts.body,
@@ -512,16 +361,11 @@ impl Endpoint {
             return self.refuse(|c| &mut c.tampered);
         };
         let len = text.len();
-        match session.window.check(h.counter) {
-            Err(Refused::Duplicate) => return self.refuse(|c| &mut c.replayed),
-            Err(Refused::TooOld) => return self.refuse(|c| &mut c.stale),
-            Ok(()) => {}
-        }
         session.window.mark(h.counter);
         session.last_rx_us = now_us;
-        if let Slot::Pending(i) = slot {
-            if let Some(p) = self.pending[i].take() {
-                self.install(p.session);
+        if slot == Slot::Pending {
+            if let Some(s) = self.pending.take() {
+                self.install(now_us, s);
             }
         }
         self.act(now_us, h.kind, &plain[..len], reply)
@@ -597,7 +441,7 @@ impl Endpoint {
             session: s.secret.session,
             counter,
         };
-        let n = seal::seal(&s.secret.cipher, &header, body, out).map_err(|_| SendError::TooLong)?;
+        let n = seal::seal(&s.secret.send, &header, body, out).map_err(|_| SendError::TooLong)?;
         s.send_next = counter.checked_add(1);
         s.last_tx_us = now_us;
         if s.send_next.is_none() {
@@ -639,57 +483,34 @@ impl Endpoint {
         None
     }
 
+    /// Client: is a handshake needed (no session, silence, age, counters)?
+    fn handshake_needed(&self, now_us: u64) -> bool {
+        let Some(s) = &self.current else {
+            return true;
+        };
+        let sent = s.send_next.is_none_or(|c| c > self.cfg.rekey_counter);
+        let received = s.window.top() > self.cfg.rekey_counter;
+        sent || received
+            || now_us.saturating_sub(s.last_rx_us) >= self.cfg.silence_us
+            || now_us.saturating_sub(s.started_us) >= self.cfg.rekey_us
+    }
+
     /// Client: a `Hello` if a handshake is needed and one is due.
     fn hello_due(&mut self, now_us: u64, out: &mut [u8]) -> Option<usize> {
-        let needed = match &self.current {
-            None => true,
-            Some(s) => {
-                s.send_next.is_none() || now_us.saturating_sub(s.last_rx_us) >= self.cfg.silence_us
+        if !self.handshake_needed(now_us) {
+            return None;
+        }
+        let wall_us = self.wall_origin_us.saturating_add(now_us);
+        let max_wait = self.cfg.hello_max_interval_us;
+        match self
+            .initiator
+            .due(&self.keys, now_us, wall_us, max_wait, out)
+        {
+            Ok(n) => n,
+            Err(why) => {
+                self.refuse_handshake(why);
+                None
             }
-        };
-        if !needed {
-            return None;
         }
-        let (random, sent) = match self.hello {
-            Some(h) => h,
-            None => (self.random()?, None),
-        };
-        if sent.is_some_and(|t| now_us.saturating_sub(t) < self.cfg.hello_interval_us) {
-            self.hello = Some((random, sent));
-            return None;
-        }
-        self.hello = Some((random, Some(now_us)));
-        let header = Header {
-            kind: Kind::Hello,
-            direction: Direction::MasterToSlave,
-            session: 0,
-            counter: 0,
-        };
-        let mut body = [0u8; datagram::HELLO_BODY_LEN];
-        body[..2].copy_from_slice(&PROTOCOL_VERSION.to_le_bytes());
-        body[2..].copy_from_slice(&random);
-        handshake_datagram(&self.psk, &header, &body, out)
-    }
-}
-
-/// `header ++ body ++ MAC` into `out`; `None` if `out` is too short.
-fn handshake_datagram(psk: &Psk, header: &Header, body: &[u8], out: &mut [u8]) -> Option<usize> {
-    let h = header.to_bytes();
-    let tag = seal::handshake_tag(psk, &h, body);
-    let n = HEADER_LEN + body.len() + TAG_LEN;
-    let out = out.get_mut(..n)?;
-    out[..HEADER_LEN].copy_from_slice(&h);
-    out[HEADER_LEN..HEADER_LEN + body.len()].copy_from_slice(body);
-    out[HEADER_LEN + body.len()..].copy_from_slice(&tag);
-    Some(n)
-}
-
-fn copy_reply(bytes: &[u8], reply: &mut [u8]) -> Rx {
-    match reply.get_mut(..bytes.len()) {
-        Some(r) => {
-            r.copy_from_slice(bytes);
-            Rx::Reply(bytes.len())
-        }
-        None => Rx::Refused,
     }
 }

@@ -3,18 +3,36 @@
 //! an authentic datagram of the current session, so a master site that
 //! moves (restart, new port, NAT rebinding) is followed without operator
 //! action, and a forged source address moves nothing.
+//!
+//! The loop comes first: one [`UdpLink::poll`] reads at most
+//! [`RX_BUDGET`] datagrams (the rest wait in the socket, or the kernel
+//! drops them when its buffer is full), and hands at most one handshake
+//! per poll, and [`HANDSHAKES_PER_SOURCE_PER_S`] a second per source
+//! address, to the Diffie-Hellman work; a flood therefore costs each tick
+//! a bounded time whatever its rate.
 
-use super::key::Psk;
-use super::session::{Config, Counters, Endpoint, Entropy, OsEntropy, Role, Rx, SendError};
+use super::handshake::Bucket;
+use super::key::SiteKeys;
+use super::session::{Config, Counters, Endpoint, Role, Rx, SendError};
 use protocol::datagram::{Kind, MAX_DATAGRAM};
 use protocol::Packet;
+use std::collections::HashMap;
 use std::io;
+use std::net::IpAddr;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Instant;
+
+/// Datagrams one poll reads at most: 1 kHz brings one or two a tick.
+pub const RX_BUDGET: usize = 32;
+/// Handshakes taken per second from one source address.
+pub const HANDSHAKES_PER_SOURCE_PER_S: u32 = 4;
+/// Source addresses whose handshake rate is tracked (forgotten when full).
+const SOURCES: usize = 1024;
 
 /// One end of the two-site link on a socket.
 pub struct UdpLink {
     socket: UdpSocket,
+    per_source: HashMap<IpAddr, Bucket>,
     endpoint: Endpoint,
     peer: Option<SocketAddr>,
     epoch: Instant,
@@ -24,27 +42,20 @@ pub struct UdpLink {
 
 impl UdpLink {
     /// The master site: an ephemeral local port, sending to `peer`.
-    pub fn master_site(peer: SocketAddr, psk: Psk, cfg: Config) -> io::Result<Self> {
+    pub fn master_site(peer: SocketAddr, keys: SiteKeys, cfg: Config) -> io::Result<Self> {
         let any: SocketAddr = if peer.is_ipv4() {
             "0.0.0.0:0".parse().expect("literal address")
         } else {
             "[::]:0".parse().expect("literal address")
         };
         let socket = UdpSocket::bind(any)?;
-        Self::on_socket(
-            socket,
-            Role::MasterSite,
-            Some(peer),
-            psk,
-            cfg,
-            Box::new(OsEntropy),
-        )
+        Self::on_socket(socket, Role::MasterSite, Some(peer), keys, cfg)
     }
 
     /// The slave site, listening on `listen`.
-    pub fn slave_site(listen: SocketAddr, psk: Psk, cfg: Config) -> io::Result<Self> {
+    pub fn slave_site(listen: SocketAddr, keys: SiteKeys, cfg: Config) -> io::Result<Self> {
         let socket = UdpSocket::bind(listen)?;
-        Self::on_socket(socket, Role::SlaveSite, None, psk, cfg, Box::new(OsEntropy))
+        Self::on_socket(socket, Role::SlaveSite, None, keys, cfg)
     }
 
     /// Either role on a socket the caller bound.
@@ -52,16 +63,19 @@ impl UdpLink {
         socket: UdpSocket,
         role: Role,
         peer: Option<SocketAddr>,
-        psk: Psk,
+        keys: SiteKeys,
         cfg: Config,
-        entropy: Box<dyn Entropy + Send>,
     ) -> io::Result<Self> {
         socket.set_nonblocking(true)?;
+        let epoch = Instant::now();
+        let mut endpoint = Endpoint::new(role, keys, cfg);
+        endpoint.set_wall_origin(unix_us_at(epoch));
         Ok(UdpLink {
             socket,
-            endpoint: Endpoint::new(role, psk, cfg, entropy),
+            per_source: HashMap::new(),
+            endpoint,
             peer,
-            epoch: Instant::now(),
+            epoch,
             send_errors: 0,
             sent: 0,
         })
@@ -71,6 +85,7 @@ impl UdpLink {
     /// the host log, so probe times and log times share one clock).
     pub fn with_epoch(mut self, epoch: Instant) -> Self {
         self.epoch = epoch;
+        self.endpoint.set_wall_origin(unix_us_at(epoch));
         self
     }
 
@@ -163,12 +178,29 @@ impl UdpLink {
         Ok(())
     }
 
-    /// Receive everything waiting (authentic packets go to `packets`),
-    /// answer handshakes and probes, then send the control datagrams due.
+    /// May a handshake from `from` be worked on now? At most one a poll
+    /// and [`HANDSHAKES_PER_SOURCE_PER_S`] per source.
+    fn handshake_allowed(&mut self, from: SocketAddr, now_us: u64, taken: &mut bool) -> bool {
+        if std::mem::replace(taken, true) {
+            return false;
+        }
+        if self.per_source.len() >= SOURCES && !self.per_source.contains_key(&from.ip()) {
+            self.per_source.clear();
+        }
+        self.per_source
+            .entry(from.ip())
+            .or_insert_with(|| Bucket::new(HANDSHAKES_PER_SOURCE_PER_S, now_us))
+            .take(now_us)
+    }
+
+    /// Receive up to [`RX_BUDGET`] datagrams (authentic packets go to
+    /// `packets`), answer handshakes and probes, then send the control
+    /// datagrams due.
     pub fn poll(&mut self, packets: &mut Vec<Packet>) -> io::Result<()> {
         let mut buf = [0u8; 2048];
         let mut reply = [0u8; MAX_DATAGRAM];
-        loop {
+        let mut handshake_taken = false;
+        for _ in 0..RX_BUDGET {
             let (n, from) = match self.socket.recv_from(&mut buf) {
                 Ok(r) => r,
                 Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
@@ -177,15 +209,22 @@ impl UdpLink {
                 Err(e) => return Err(e),
             };
             let now = self.now_us();
+            let handshake =
+                n > 0 && (buf[0] == Kind::Hello as u8 || buf[0] == Kind::HelloReply as u8);
+            if handshake && !self.handshake_allowed(from, now, &mut handshake_taken) {
+                self.endpoint.count_rate_limited();
+                continue;
+            }
             let rx = self.endpoint.receive(now, &buf[..n], &mut reply);
-            let sealed = buf[0] != Kind::Hello as u8;
-            if rx != Rx::Refused && sealed && self.endpoint.role() == Role::SlaveSite {
+            if rx != Rx::Refused && !handshake && self.endpoint.role() == Role::SlaveSite {
                 self.peer = Some(from);
             }
             match rx {
                 Rx::Packet(p) => packets.push(p),
-                Rx::Reply(m) => self.send_to(&reply[..m], from),
-                Rx::Authentic | Rx::Refused => {}
+                // A handshake answer, to a source not yet authenticated, is
+                // never longer than what came: no amplification.
+                Rx::Reply(m) if !handshake || m <= n => self.send_to(&reply[..m], from),
+                Rx::Reply(_) | Rx::Authentic | Rx::Refused => {}
             }
         }
         if let Some(peer) = self.peer {
@@ -196,4 +235,14 @@ impl UdpLink {
         }
         Ok(())
     }
+}
+
+/// Unix time (us) at which `epoch` was.
+pub fn unix_us_at(epoch: Instant) -> u64 {
+    let since = epoch.elapsed();
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default()
+        .saturating_sub(since)
+        .as_micros() as u64
 }

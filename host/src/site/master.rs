@@ -57,11 +57,11 @@ struct Relay {
 
 pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
     let duration = a.common.duration()?;
-    let psk = a.common.key()?;
+    let keys = a.common.keys()?;
     let peer = resolve("--peer", &a.peer)?;
     let mut board = SerialLink::open(DeviceKind::Master, &a.master, a.common.baud)
         .map_err(|e| e.to_string())?;
-    let link = UdpLink::master_site(peer, psk, Config::for_role(Role::MasterSite))
+    let link = UdpLink::master_site(peer, keys, Config::for_role(Role::MasterSite))
         .map_err(|e| format!("UDP socket for --peer {peer}: {e}"))?;
     let mut log = MasterLog::create(a.log.as_deref())?;
     let stop = stop_flag("mmt-host");

@@ -25,10 +25,17 @@ use std::time::Duration;
 /// Flags both roles share.
 #[derive(Debug, Args)]
 pub struct Common {
-    /// The link key file (from `mmt-host keygen`), the same on both sites;
-    /// refused if group or others may read it.
+    /// This site's private key file (from `mmt-host keygen`); it never
+    /// leaves this site. Refused if it is a symbolic link, another user's
+    /// file, or group or others may read it.
     #[arg(long, value_name = "FILE")]
     pub key: PathBuf,
+
+    /// The other site's public key: its FILE.pub from `mmt-host keygen`,
+    /// or the base64 text keygen printed there. Handshakes from any other
+    /// key are refused.
+    #[arg(long, value_name = "FILE.pub|BASE64")]
+    pub peer_key: String,
 
     /// Baud rate of the board's serial port (8N1).
     #[arg(long, default_value_t = 460_800)]
@@ -45,8 +52,9 @@ impl Common {
         run_duration(self.duration)
     }
 
-    pub fn key(&self) -> Result<net::Psk, String> {
-        net::load(&self.key).map_err(|e| e.to_string())
+    /// This site's key pair and its peer's public key.
+    pub fn keys(&self) -> Result<net::SiteKeys, String> {
+        net::load(&self.key, &self.peer_key).map_err(|e| e.to_string())
     }
 }
 
@@ -60,11 +68,14 @@ pub fn resolve(flag: &str, addr: &str) -> Result<SocketAddr, String> {
 
 /// `mmt-host keygen FILE`.
 pub fn keygen(file: &std::path::Path) -> Result<(), String> {
-    net::keygen(file).map_err(|e| e.to_string())?;
+    let public = net::keygen(file).map_err(|e| e.to_string())?;
     eprintln!(
-        "mmt-host: wrote a new key to {} (mode 0600); copy it to the other site",
-        file.display()
+        "mmt-host: wrote this site's private key to {} (mode 0600; keep it here) and its \
+         public key to {}; give the other site the public key below as --peer-key",
+        file.display(),
+        net::key::public_path(file).display()
     );
+    println!("{public}");
     Ok(())
 }
 
@@ -147,13 +158,7 @@ pub struct SummaryArg {
 
 /// Unix time (us) at which `epoch` was: the origin of this site's clock.
 pub fn unix_us_at(epoch: std::time::Instant) -> i64 {
-    let now = std::time::SystemTime::now();
-    let since = epoch.elapsed();
-    let unix = now
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap_or_default()
-        .saturating_sub(since);
-    unix.as_micros() as i64
+    net::udp::unix_us_at(epoch) as i64
 }
 
 /// The link part of a summary; the relay counts are the caller's.

@@ -59,7 +59,7 @@ pub struct SlaveSiteArgs {
 
 pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let duration = a.common.duration()?;
-    let psk = a.common.key()?;
+    let keys = a.common.keys()?;
     let cfg = match &a.config {
         Some(p) => Config::load(p).map_err(|e| e.to_string())?,
         None => Config::default(),
@@ -68,7 +68,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let listen = resolve("--listen", &a.listen)?;
     let mut slave =
         SerialLink::open(DeviceKind::Slave, &a.slave, a.common.baud).map_err(|e| e.to_string())?;
-    let link = UdpLink::slave_site(listen, psk, net::Config::for_role(Role::SlaveSite))
+    let link = UdpLink::slave_site(listen, keys, net::Config::for_role(Role::SlaveSite))
         .map_err(|e| format!("--listen {listen}: {e}"))?;
     let mut log = create_log(a.log.as_deref())?;
     let mut link_log = a.link_log.as_deref().map(LinkLog::create).transpose()?;

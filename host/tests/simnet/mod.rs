@@ -4,15 +4,16 @@
 //! uses a part.
 #![allow(dead_code)]
 
-use host::net::{Config, Endpoint, Entropy, Psk, Role, Rx};
+use host::net::key::public_of;
+use host::net::{Config, Endpoint, PrivateKey, Role, Rx, SiteKeys};
 use protocol::datagram::MAX_DATAGRAM;
 use protocol::{Architecture, Force, HostToMaster, MasterToHost, Model, Packet, Pos, Vel};
 
 /// Deterministic randoms (splitmix64), distinct per seed.
 pub struct TestEntropy(u64);
 
-impl Entropy for TestEntropy {
-    fn fill(&mut self, buf: &mut [u8]) -> Result<(), String> {
+impl TestEntropy {
+    pub fn fill(&mut self, buf: &mut [u8]) -> Result<(), String> {
         for b in buf.iter_mut() {
             self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
             let mut z = self.0;
@@ -24,12 +25,19 @@ impl Entropy for TestEntropy {
     }
 }
 
-pub fn psk(b: u8) -> Psk {
-    Psk([b; 32])
+/// The keys of a site whose private key is `own` repeated, accepting the
+/// site whose private key is `peer` repeated.
+pub fn keys(own: u8, peer: u8) -> SiteKeys {
+    let peer = public_of(&PrivateKey::from([peer; 32])).unwrap();
+    SiteKeys::new(PrivateKey::from([own; 32]), peer).unwrap()
 }
 
-pub fn endpoint(role: Role, key: Psk, seed: u64, cfg: Config) -> Endpoint {
-    Endpoint::new(role, key, cfg, Box::new(TestEntropy(seed)))
+/// Master site 7 and slave site 17, as `Net::pair` has them.
+pub const MASTER: u8 = 7;
+pub const SLAVE: u8 = 17;
+
+pub fn endpoint(role: Role, keys: SiteKeys, cfg: Config) -> Endpoint {
+    Endpoint::new(role, keys, cfg)
 }
 
 pub fn up(seq: u16) -> Packet {
@@ -107,14 +115,12 @@ impl Net {
         Net::new(
             endpoint(
                 Role::MasterSite,
-                psk(7),
-                1,
+                keys(MASTER, SLAVE),
                 Config::for_role(Role::MasterSite),
             ),
             endpoint(
                 Role::SlaveSite,
-                psk(7),
-                2,
+                keys(SLAVE, MASTER),
                 Config::for_role(Role::SlaveSite),
             ),
         )
