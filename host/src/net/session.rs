@@ -63,8 +63,9 @@ pub struct Endpoint {
     current: Option<Session>,
     /// After a re-key: the session before, receive-only, until the time.
     previous: Option<(Session, u64)>,
-    /// Server: the answered, unconfirmed handshake.
-    pending: Option<Session>,
+    /// Server: the answered, unconfirmed handshakes, oldest first (the
+    /// initiator may complete any attempt still in flight).
+    pending: std::collections::VecDeque<Session>,
     initiator: Initiator,
     responder: Responder,
     retired: [u32; RETIRED],
@@ -80,12 +81,16 @@ pub struct Endpoint {
     stranger_noted: bool,
 }
 
+/// Unconfirmed handshakes the server keeps: as many as the attempts the
+/// initiator keeps in flight. Replayed `Hello`s never get one (stamp).
+const PENDING: usize = 3;
+
 /// Where a sealed datagram's session was found.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Slot {
     Current,
     Previous,
-    Pending,
+    Pending(usize),
 }
 
 fn unix_now_us() -> u64 {
@@ -105,7 +110,7 @@ impl Endpoint {
             wall_origin_us: unix_now_us(),
             current: None,
             previous: None,
-            pending: None,
+            pending: std::collections::VecDeque::new(),
             initiator: Initiator::new(cfg.hello_interval_us),
             responder: Responder::new(cfg.handshakes_per_s),
             retired: [0; RETIRED],
@@ -251,9 +256,12 @@ impl Endpoint {
         match self.responder.answer(&self.keys, now_us, parts, reply) {
             Ok((split, n)) => {
                 let s = Session::new(&split, false, self.cfg.first_counter, now_us);
-                if let Some(old) = self.pending.replace(s) {
-                    self.retire(old.id());
+                if self.pending.len() == PENDING {
+                    if let Some(old) = self.pending.pop_front() {
+                        self.retire(old.id());
+                    }
                 }
+                self.pending.push_back(s);
                 Rx::Reply(n)
             }
             Err(why) => self.refuse_handshake(why),
@@ -309,8 +317,8 @@ impl Endpoint {
         }
         if self.current.as_ref().is_some_and(|s| s.id() == id) {
             Some(Slot::Current)
-        } else if self.pending.as_ref().is_some_and(|s| s.id() == id) {
-            Some(Slot::Pending)
+        } else if let Some(i) = self.pending.iter().position(|s| s.id() == id) {
+            Some(Slot::Pending(i))
         } else if self.previous.as_ref().is_some_and(|(s, _)| s.id() == id) {
             Some(Slot::Previous)
         } else {
@@ -321,7 +329,7 @@ impl Endpoint {
     fn slot_mut(&mut self, slot: Slot) -> Option<&mut Session> {
         match slot {
             Slot::Current => self.current.as_mut(),
-            Slot::Pending => self.pending.as_mut(),
+            Slot::Pending(i) => self.pending.get_mut(i),
             Slot::Previous => self.previous.as_mut().map(|(s, _)| s),
         }
     }
@@ -363,8 +371,13 @@ impl Endpoint {
         let len = text.len();
         session.window.mark(h.counter);
         session.last_rx_us = now_us;
-        if slot == Slot::Pending {
-            if let Some(s) = self.pending.take() {
+        if let Slot::Pending(i) = slot {
+            // Confirmed: the others were attempts the initiator gave up.
+            let confirmed = self.pending.remove(i);
+            for other in std::mem::take(&mut self.pending) {
+                self.retire(other.id());
+            }
+            if let Some(s) = confirmed {
                 self.install(now_us, s);
             }
         }
