@@ -22,8 +22,10 @@ use std::net::IpAddr;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Instant;
 
-/// Datagrams one poll reads at most: 1 kHz brings one or two a tick.
-pub const RX_BUDGET: usize = 32;
+/// Datagrams one poll reads at most: 1 kHz brings one or two a tick; the
+/// rest of the budget bounds what a flood costs (about 0.5 us each, an
+/// AEAD open at most, as handshakes past the first are dropped unread).
+pub const RX_BUDGET: usize = 256;
 /// Handshakes taken per second from one source address.
 pub const HANDSHAKES_PER_SOURCE_PER_S: u32 = 4;
 /// Source addresses whose handshake rate is tracked (forgotten when full).
