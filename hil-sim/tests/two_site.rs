@@ -161,10 +161,15 @@ fn attack_datagrams_are_all_refused() {
     let (acc, acc_m) = n.kind("accepted");
     assert_eq!(rx - acc, iu.total(), "{:?}", n.kinds);
     assert_eq!(rx_m - acc_m, id.total(), "{:?}", n.kinds);
-    // Forged and tampered fail the tag of the live session, replays the
-    // window, the stranger's handshake our key.
-    assert_eq!(n.kind("tampered").0, iu.forged + iu.tampered);
-    assert_eq!(n.kind("replayed").0 + n.kind("stale").0, iu.replayed);
+    // Forged datagrams (new counters) fail the tag of the live session;
+    // tampered copies of datagrams already received and replays fail the
+    // window, which is checked before the tag; the stranger's handshake
+    // fails on its static key.
+    assert_eq!(n.kind("tampered").0, iu.forged);
+    assert_eq!(
+        n.kind("replayed").0 + n.kind("stale").0,
+        iu.tampered + iu.replayed
+    );
     assert_eq!(n.kind("wrong_key").0, iu.stranger);
     print_lost(&r);
     let lm = metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"));

@@ -31,12 +31,13 @@ fn diff(a: u64, b: u64) -> i64 {
 impl Sample {
     /// Offset `theta` (server minus client clock), us.
     pub fn offset_us(&self) -> f64 {
-        (diff(self.t2_us, self.t1_us) + diff(self.t3_us, self.t4_us)) as f64 / 2.0
+        // In f64: two i64 differences of crafted stamps could overflow i64.
+        (diff(self.t2_us, self.t1_us) as f64 + diff(self.t3_us, self.t4_us) as f64) / 2.0
     }
 
     /// Round trip `delta`, us (server dwell time excluded).
     pub fn round_trip_us(&self) -> i64 {
-        diff(self.t4_us, self.t1_us) - diff(self.t3_us, self.t2_us)
+        diff(self.t4_us, self.t1_us).saturating_sub(diff(self.t3_us, self.t2_us))
     }
 }
 

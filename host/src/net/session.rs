@@ -79,6 +79,7 @@ pub struct Endpoint {
     notices: Vec<String>,
     wrong_key_noted: bool,
     stranger_noted: bool,
+    local_noted: bool,
 }
 
 /// Unconfirmed handshakes the server keeps: as many as the attempts the
@@ -123,6 +124,7 @@ impl Endpoint {
             notices: Vec::new(),
             wrong_key_noted: false,
             stranger_noted: false,
+            local_noted: false,
         }
     }
 
@@ -245,7 +247,11 @@ impl Endpoint {
             Refusal::Stale => self.refuse(|c| &mut c.stale),
             Refusal::RateLimited => self.refuse(|c| &mut c.rate_limited),
             Refusal::Local => {
-                self.note("link: a handshake could not be made locally".to_string());
+                if !std::mem::replace(&mut self.local_noted, true) {
+                    self.note(
+                        "link: a handshake could not be made here (OS random source?)".into(),
+                    );
+                }
                 Rx::Refused
             }
         }
