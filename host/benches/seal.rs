@@ -86,7 +86,11 @@ fn cpu_per_op(tx: &mut Endpoint, rx: &mut Endpoint, packet: &Packet, n: u32) -> 
 }
 
 fn bench(c: &mut Criterion) {
-    c.bench_function("handshake IK (both ends)", |b| {
+    c.bench_function("two site key pairs", |b| {
+        b.iter(|| black_box(site_pair().unwrap()))
+    });
+    // Less the key pairs above: one IK handshake, both messages, both ends.
+    c.bench_function("two site key pairs + IK handshake", |b| {
         b.iter(|| black_box(established()))
     });
     for (name, packet) in packets() {

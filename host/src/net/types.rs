@@ -63,7 +63,7 @@ impl Config {
             hello_max_interval_us: 2_000_000,
             rekey_us: 120_000_000,
             rekey_counter: 1 << 60,
-            handshakes_per_s: 20,
+            handshakes_per_s: 5,
             keepalive_us: 100_000,
             probe_interval_us: if role == Role::SlaveSite { 20_000 } else { 0 },
             clock_window: 100,
