@@ -23,9 +23,10 @@ use std::net::{SocketAddr, UdpSocket};
 use std::time::Instant;
 
 /// Datagrams one poll reads at most: 1 kHz brings one or two a tick; the
-/// rest of the budget bounds what a flood costs (about 0.5 us each, an
-/// AEAD open at most, as handshakes past the first are dropped unread).
-pub const RX_BUDGET: usize = 256;
+/// rest of the budget bounds what a flood costs a tick (each datagram a
+/// receive call and at most one AEAD open, as handshakes past the first of
+/// a poll are dropped unread).
+pub const RX_BUDGET: usize = 64;
 /// Handshakes taken per second from one source address.
 pub const HANDSHAKES_PER_SOURCE_PER_S: u32 = 4;
 /// Source addresses whose handshake rate is tracked (forgotten when full).
