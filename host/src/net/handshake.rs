@@ -112,14 +112,7 @@ impl Responder {
         parts: &Parts<'_>,
         out: &mut [u8],
     ) -> Result<(Split, usize), Refusal> {
-        if !noise::mac1_ok(
-            &keys.local_public,
-            parts.header_bytes,
-            parts.body,
-            parts.tag,
-        ) {
-            return Err(Refusal::WrongKey);
-        }
+        mac1_check(keys, parts)?;
         if !self.budget.take(now_us) {
             return Err(Refusal::RateLimited);
         }
@@ -215,14 +208,7 @@ impl Initiator {
     /// Take a `HelloReply`: the new session if it answers an attempt in
     /// flight.
     pub fn take_reply(&mut self, keys: &SiteKeys, parts: &Parts<'_>) -> Result<Split, Refusal> {
-        if !noise::mac1_ok(
-            &keys.local_public,
-            parts.header_bytes,
-            parts.body,
-            parts.tag,
-        ) {
-            return Err(Refusal::WrongKey);
-        }
+        mac1_check(keys, parts)?;
         if self.in_flight.is_empty() {
             return Err(Refusal::Stale);
         }
@@ -251,5 +237,20 @@ impl Initiator {
         self.in_flight.clear();
         self.last_sent_us = None;
         self.wait_us = first_wait_us;
+    }
+}
+
+/// The cheap check before any Diffie-Hellman work: the datagram's `mac1`
+/// under this site's public key, which only a sender that knows it can make.
+fn mac1_check(keys: &SiteKeys, parts: &Parts<'_>) -> Result<(), Refusal> {
+    if noise::mac1_ok(
+        &keys.local_public,
+        parts.header_bytes,
+        parts.body,
+        parts.tag,
+    ) {
+        Ok(())
+    } else {
+        Err(Refusal::WrongKey)
     }
 }
