@@ -7,7 +7,8 @@
 
 mod simnet;
 
-use host::net::noise::{self, PATTERN};
+use host::net::key;
+use host::net::noise::PATTERN;
 use host::net::{Config, Role};
 use simnet::*;
 
@@ -48,7 +49,7 @@ fn the_ik_pattern_reproduces_the_cacophony_vector() {
         hex(PROLOGUE),
     );
     let rs_pub: [u8; 32] = hex(RESP_STATIC_PUBLIC).try_into().unwrap();
-    let ours = noise::public_key(&rs.clone().try_into().unwrap()).unwrap();
+    let ours = key::public_key(&rs.clone().try_into().unwrap()).unwrap();
     assert_eq!(ours, rs_pub, "public key of the responder's static key");
     let mut i = snow::Builder::new(params.clone())
         .local_private_key(&is)
@@ -78,7 +79,7 @@ fn the_ik_pattern_reproduces_the_cacophony_vector() {
     }
     assert_eq!(i.get_handshake_hash(), &hex(HANDSHAKE_HASH)[..]);
     assert_eq!(r.get_handshake_hash(), &hex(HANDSHAKE_HASH)[..]);
-    let our_public = noise::public_key(&is.try_into().unwrap()).unwrap();
+    let our_public = key::public_key(&is.try_into().unwrap()).unwrap();
     assert_eq!(r.get_remote_static(), Some(&our_public[..]));
 }
 

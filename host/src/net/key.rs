@@ -1,5 +1,5 @@
 //! Each site's static key pair (Curve25519, for the Noise handshake of
-//! [`super::noise`]): the private key in a file of its own, mode 0600, never
+//! the `noise` module): the private key in a file of its own, mode 0600, never
 //! leaving the site; the public key beside it (`FILE.pub`, base64), given to
 //! the other site (`--peer-key`). Nothing secret is copied between sites.
 //!
@@ -45,9 +45,7 @@ impl From<[u8; KEY_LEN]> for PrivateKey {
 impl PrivateKey {
     /// A fresh random key from the OS source.
     pub fn generate() -> Result<Self, KeyError> {
-        Ok(PrivateKey(
-            Zeroizing::new(super::noise::generate_private()?),
-        ))
+        Ok(PrivateKey(Zeroizing::new(generate_private()?)))
     }
 }
 
@@ -149,7 +147,7 @@ pub fn os_random(buf: &mut [u8]) -> Result<(), KeyError> {
 
 /// The public key of `private` (X25519 base point multiplication).
 pub fn public_of(private: &PrivateKey) -> Result<PublicKey, KeyError> {
-    super::noise::public_key(&private.0).map(PublicKey)
+    public_key(&private.0).map(PublicKey)
 }
 
 /// `FILE.pub` beside `FILE`.
@@ -374,4 +372,17 @@ pub fn b64_decode_key(text: &[u8]) -> Option<Zeroizing<[u8; KEY_LEN]>> {
     let mut key = Zeroizing::new([0u8; KEY_LEN]);
     key.copy_from_slice(&out[..KEY_LEN]);
     Some(key)
+}
+
+/// A fresh private key (a random Curve25519 scalar, clamped on use).
+pub fn generate_private() -> Result<[u8; KEY_LEN], KeyError> {
+    let mut k = [0u8; KEY_LEN];
+    os_random(&mut k)?;
+    Ok(k)
+}
+
+/// The public key of a private one (X25519 of the base point, RFC 7748).
+pub fn public_key(private: &[u8; KEY_LEN]) -> Result<[u8; KEY_LEN], KeyError> {
+    let scalar = Zeroizing::new(*private);
+    Ok(curve25519_dalek::MontgomeryPoint::mul_base_clamped(*scalar).to_bytes())
 }

@@ -24,7 +24,7 @@
 //! receiver's public key (WireGuard section 5.4.4), so a sender that does
 //! not even know whom it talks to costs one hash.
 
-use super::key::{os_random, KeyError, PrivateKey, PublicKey, KEY_LEN};
+use super::key::{PrivateKey, PublicKey, KEY_LEN};
 use blake2::digest::consts::U16;
 use blake2::digest::Mac;
 use blake2::{Blake2s256, Blake2sMac, Digest};
@@ -52,19 +52,6 @@ pub fn prologue() -> Vec<u8> {
     p.extend_from_slice(&PROTOCOL_VERSION.to_le_bytes());
     p.extend_from_slice(b", initiator master site, responder slave site");
     p
-}
-
-/// A fresh private key (a random Curve25519 scalar, clamped on use).
-pub fn generate_private() -> Result<[u8; KEY_LEN], KeyError> {
-    let mut k = [0u8; KEY_LEN];
-    os_random(&mut k)?;
-    Ok(k)
-}
-
-/// The public key of a private one (X25519 of the base point, RFC 7748).
-pub fn public_key(private: &[u8; KEY_LEN]) -> Result<[u8; KEY_LEN], KeyError> {
-    let scalar = Zeroizing::new(*private);
-    Ok(curve25519_dalek::MontgomeryPoint::mul_base_clamped(*scalar).to_bytes())
 }
 
 /// The master site's side of one handshake.
