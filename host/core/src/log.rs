@@ -355,6 +355,9 @@ pub struct SiteSummary {
     pub unauthenticated: u64,
     pub malformed: u64,
     pub wrong_key: u64,
+    /// Handshakes the rate limit dropped unread (a handshake flood).
+    #[serde(default)]
+    pub rate_limited: u64,
     pub sessions: u64,
     /// Datagrams sealed and sent, and sends the socket refused.
     pub sent: u64,
@@ -382,6 +385,7 @@ impl SiteSummary {
             + self.unauthenticated
             + self.malformed
             + self.wrong_key
+            + self.rate_limited
     }
 }
 

@@ -5,10 +5,10 @@
 //! safety is the board's own watchdog: when the link is silent the board
 //! fades the force out.
 
-use super::{link_status, resolve, site_summary, Common, SummaryArg};
+use super::{key_values, link_status, resolve, site_summary, Common, RekeyWatch, SummaryArg};
 use crate::link::SerialLink;
 use crate::master_log::MasterLog;
-use crate::net::{Config, Role, SendError, UdpLink};
+use crate::net::{Role, SendError, UdpLink};
 use crate::pacing::Pacer;
 use crate::run_control::{stop_flag, write_or_stop};
 use clap::Args;
@@ -57,11 +57,12 @@ struct Relay {
 
 pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
     let duration = a.common.duration()?;
+    let link_cfg = a.common.link_config(Role::MasterSite)?;
     let keys = a.common.keys()?;
     let peer = resolve("--peer", &a.peer)?;
     let mut board = SerialLink::open(DeviceKind::Master, &a.master, a.common.baud)
         .map_err(|e| e.to_string())?;
-    let link = UdpLink::master_site(peer, keys, Config::for_role(Role::MasterSite))
+    let link = UdpLink::master_site(peer, keys, link_cfg)
         .map_err(|e| format!("UDP socket for --peer {peer}: {e}"))?;
     let mut log = MasterLog::create(a.log.as_deref())?;
     let stop = stop_flag("mmt-host");
@@ -78,6 +79,7 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
     let (mut rx, mut up, mut down) = (Vec::new(), Vec::new(), Vec::new());
     let mut relay = Relay::default();
     let mut last_status = start;
+    let mut rekeys = RekeyWatch::new(link_cfg.rekey_us, start);
     while !stop.load(Ordering::SeqCst) {
         let now = pacer.wait();
         if duration.is_some_and(|d| now.duration_since(start) >= d) {
@@ -121,6 +123,9 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
         report(&mut board, &mut link);
         if now.duration_since(last_status) >= Duration::from_secs(1) {
             last_status = now;
+            if let Some(n) = rekeys.check(link.endpoint().session(), now) {
+                eprintln!("mmt-host master-site: {n}");
+            }
             eprintln!(
                 "mmt-host master-site: {:.0} s | board in {} bad {} | up {} down {} dropped {} | {}",
                 now.duration_since(start).as_secs_f64(),
@@ -157,7 +162,7 @@ fn exit_figures(
         relay.up,
         relay.down,
         relay.up_dropped,
-        c.key_values(),
+        key_values(&c),
         c.sessions,
         link.send_errors()
     );

@@ -6,9 +6,11 @@
 //! fault behaviour of the serial links: the slave holds position while the
 //! master side is silent, and sessions reopen on their own.
 
-use super::{link_status, resolve, site_summary, Common, LinkLog, SummaryArg};
+use super::{
+    key_values, link_status, resolve, site_summary, Common, LinkLog, RekeyWatch, SummaryArg,
+};
 use crate::link::SerialLink;
-use crate::net::{self, Role, UdpLink};
+use crate::net::{Role, UdpLink};
 use crate::pacing::Pacer;
 use crate::run_control::{stop_flag, write_or_stop};
 use crate::summary::{peer_summary, run_summary};
@@ -59,6 +61,7 @@ pub struct SlaveSiteArgs {
 
 pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let duration = a.common.duration()?;
+    let link_cfg = a.common.link_config(Role::SlaveSite)?;
     let keys = a.common.keys()?;
     let cfg = match &a.config {
         Some(p) => Config::load(p).map_err(|e| e.to_string())?,
@@ -68,7 +71,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let listen = resolve("--listen", &a.listen)?;
     let mut slave =
         SerialLink::open(DeviceKind::Slave, &a.slave, a.common.baud).map_err(|e| e.to_string())?;
-    let link = UdpLink::slave_site(listen, keys, net::Config::for_role(Role::SlaveSite))
+    let link = UdpLink::slave_site(listen, keys, link_cfg)
         .map_err(|e| format!("--listen {listen}: {e}"))?;
     let mut log = create_log(a.log.as_deref())?;
     let mut link_log = a.link_log.as_deref().map(LinkLog::create).transpose()?;
@@ -89,6 +92,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let (mut rx, mut packets) = (Vec::new(), Vec::new());
     let mut decoder = Decoder::new();
     let mut last_status = start;
+    let mut rekeys = RekeyWatch::new(link_cfg.rekey_us, start);
     while !stop.load(Ordering::SeqCst) {
         // Datagrams taken between ticks wait in `packets` for the tick.
         idle_poll(&mut link, &mut packets, &pacer, start)?;
@@ -129,6 +133,9 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
         }
         if now.duration_since(last_status) >= Duration::from_secs(1) {
             last_status = now;
+            if let Some(n) = rekeys.check(link.endpoint().session(), now) {
+                eprintln!("mmt-host slave-site: {n}");
+            }
             eprintln!(
                 "{}",
                 status(now.duration_since(start), &pacer, &engine, &link)
@@ -241,7 +248,7 @@ fn summary(elapsed: Duration, engine: &Engine, link: &UdpLink) -> String {
          rtt_min_us={} offset_us={} jitter_us={}",
         elapsed.as_secs_f64(),
         engine.stats().ticks,
-        c.key_values(),
+        key_values(&c),
         c.sessions,
         clock.map_or("-".into(), |e| format!("{:.0}", e.round_trip_us)),
         clock.map_or("-".into(), |e| format!("{:.0}", e.offset_us)),
