@@ -6,7 +6,8 @@
 //!
 //! The runs are on the wall clock, `#[ignore]`d in the default suite (see
 //! `tests/common`). Asserted is what load cannot change: what the relay
-//! injects, what each site accepts and refuses, the processes' fates.
+//! injects, what each site accepts and refuses, the processes' fates, and
+//! that each run re-keys without a master force step.
 //! The clock estimates, the frame counts across loopback and the agreement
 //! with lockstep depend on the load and are printed.
 //!
@@ -94,6 +95,34 @@ fn print_clock(r: &RealtimeRun) {
     );
 }
 
+/// The re-keys inside the run (the scenarios re-key every 2 s): at least
+/// one, each a new session at the master site, and no master force step
+/// across one larger than between any two other ticks (when and the steps
+/// are in the printed report). Printed: the sites' skipped and late ticks.
+fn rekeyed(r: &RealtimeRun) {
+    let n = r.network.as_ref().unwrap();
+    let k = &n.rekeys;
+    assert!(!k.at_s.is_empty(), "no re-key inside the run: {k:?}");
+    let sessions = n
+        .master_site
+        .summary
+        .and_then(|s| s.site)
+        .map(|s| s.sessions);
+    assert!(
+        sessions.is_some_and(|s| s > k.at_s.len() as u64),
+        "{sessions:?} sessions at the master site, {} re-keys",
+        k.at_s.len()
+    );
+    assert!(k.held(), "{k:?}");
+    let skipped = |h: &hil_sim::realtime::HostRun| h.summary.map(|s| (s.skipped, s.late));
+    eprintln!(
+        "{}: skipped and late ticks: slave site {:?}, master site {:?}",
+        r.trace.info.id,
+        skipped(&r.hosts[0]),
+        skipped(&n.master_site)
+    );
+}
+
 /// Clean loopback: the relay drops nothing and no datagram is refused; the
 /// slave site's clock estimate (RFC 5905 section 8) is in its log's
 /// columns. Printed: the estimate against the injected round trip (none)
@@ -107,6 +136,7 @@ fn clean_link_refuses_nothing_and_measures_the_clock() {
     let n = r.network.as_ref().unwrap();
     assert_eq!(n.relay.up.dropped() + n.relay.down.dropped(), 0);
     nothing_refused(&r);
+    rekeyed(&r);
     print_clock(&r);
     let log = slave_core::log::read_log(&r.hosts[0].log).expect("slave-site log");
     let last = log.last().expect("log rows");
@@ -165,14 +195,46 @@ fn attack_datagrams_are_all_refused() {
     // tampered copies of datagrams already received and replays fail the
     // window, which is checked before the tag; the stranger's handshake
     // fails on its static key.
-    assert_eq!(n.kind("tampered").0, iu.forged);
+    // A forgery made in the millisecond before a re-key carries the old
+    // session's identity and is stale once the new one is confirmed.
+    let (tampered, stale) = (n.kind("tampered").0, n.kind("stale").0);
+    let rekeys = n.rekeys.at_s.len() as u64;
+    assert!(
+        tampered <= iu.forged && tampered + rekeys >= iu.forged,
+        "{tampered} tampered, {} forged",
+        iu.forged
+    );
     assert_eq!(
-        n.kind("replayed").0 + n.kind("stale").0,
-        iu.tampered + iu.replayed
+        tampered + n.kind("replayed").0 + stale,
+        iu.forged + iu.tampered + iu.replayed
     );
     assert_eq!(n.kind("wrong_key").0, iu.stranger);
+    assert_eq!(n.kind("rate_limited"), (0, 0), "{:?}", n.kinds);
+    rekeyed(&r);
     print_lost(&r);
     let lm = metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"));
     print_comparison("two-site attack against lockstep", &metrics_of(&r), &lm);
+    cleanup(dir);
+}
+
+/// 10% loss, 3 ms jitter and 1% duplicates each way, re-keying every 2 s:
+/// a lost `Hello` or answer is retried, the stream goes on through each
+/// re-key. Nothing is accepted but the sites' own datagrams (duplicates
+/// are refused as replayed, reordered old-session ones as stale); the
+/// agreement with lockstep is printed.
+#[test]
+#[ignore = "wall clock: run with --ignored"]
+fn lossy_link_rekeys_without_a_gap() {
+    let rs = scenario("two-site-loss10", 4.0);
+    let (r, dir) = run(&rs);
+    let n = r.network.as_ref().unwrap();
+    assert!(n.relay.up.dropped() > 0 && n.relay.down.dropped() > 0);
+    for k in ["tampered", "unauthenticated", "malformed", "wrong_key"] {
+        assert_eq!(n.kind(k), (0, 0), "{k}: {:?}", n.kinds);
+    }
+    rekeyed(&r);
+    print_lost(&r);
+    let lm = metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"));
+    print_comparison("two-site loss10 against lockstep", &metrics_of(&r), &lm);
     cleanup(dir);
 }

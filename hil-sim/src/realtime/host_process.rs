@@ -123,6 +123,8 @@ pub(super) struct HostLauncher<'a> {
     pub config: PathBuf,
     pub baud: u32,
     pub rt_priority: Option<u8>,
+    /// Two sites: `--rekey-interval` of both roles (unset: their default).
+    pub rekey_interval_s: Option<f64>,
 }
 
 /// How one `mmt-host` process is started.
@@ -181,6 +183,9 @@ impl HostLauncher<'_> {
         }
         if let Some((own, peer)) = keys {
             cmd.arg("--key").arg(own).arg("--peer-key").arg(peer);
+            if let Some(s) = self.rekey_interval_s {
+                cmd.arg("--rekey-interval").arg(s.to_string());
+            }
         }
         // The master site runs no controller: no config, and its log holds
         // the board's task packets.

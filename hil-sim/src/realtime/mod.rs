@@ -25,7 +25,7 @@
 //! Modules: [`scenario`] (the file), [`pty`] (the lines), [`host_process`]
 //! (the child processes), [`host_log`] (the slave-side state from their
 //! logs), [`links`] (what the lines measure), [`network`] (the two-site
-//! relay), [`run`] (the loop and its results), [`error`], [`comparison`]
+//! relay), [`rekey`] (re-keys inside a run), [`run`] (the loop and its results), [`error`], [`comparison`]
 //! (against lockstep), [`cli`] (the command).
 
 pub mod cli;
@@ -36,6 +36,7 @@ pub mod host_process;
 pub mod links;
 pub mod network;
 pub mod pty;
+pub mod rekey;
 pub mod run;
 pub mod scenario;
 
@@ -45,5 +46,6 @@ pub use error::RealtimeError;
 pub use host_process::{find_host_bin, HostRun, HOST_BIN_ENV};
 pub use links::{DirFigures, LinkFigures, Spread};
 pub use network::{NetworkRun, NetworkSpec, Relay};
+pub use rekey::RekeyFigures;
 pub use run::{run_realtime, RealtimeOptions, RealtimeRun};
 pub use scenario::{Deployment, RealtimeScenario, RealtimeSpec};

@@ -44,6 +44,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::host_process::HostRun;
+use super::rekey::RekeyFigures;
 use crate::faults::{FaultError, FaultStage, FaultStats, LinkFaults};
 use slave_core::log::SiteSummary;
 
@@ -144,7 +145,7 @@ pub struct Relay {
     pub slave_listen: SocketAddr,
     stop: Arc<AtomicBool>,
     t0_us: Arc<AtomicU64>,
-    thread: Option<JoinHandle<RelayStats>>,
+    thread: Option<JoinHandle<(RelayStats, Vec<u64>)>>,
 }
 
 /// A free loopback UDP port (bound, then released for the slave site).
@@ -184,6 +185,7 @@ impl Relay {
             captured: [VecDeque::new(), VecDeque::new()],
             next_attack_us: [[0; 4]; 2],
             stats: RelayStats::default(),
+            answers_run_us: Vec::new(),
         };
         let master_facing = st.facing.local_addr()?;
         let (stop_t, t0_t) = (stop.clone(), t0_us.clone());
@@ -204,7 +206,7 @@ impl Relay {
                 }
                 st.stats.up = *st.up.stats();
                 st.stats.down = *st.down.stats();
-                st.stats
+                (st.stats, st.answers_run_us)
             })?;
         Ok(Relay {
             master_facing,
@@ -228,8 +230,10 @@ impl Relay {
         std::thread::sleep(POLL * 50);
     }
 
-    /// Stop the thread and return what it did.
-    pub fn finish(mut self) -> RelayStats {
+    /// Stop the thread and return what it did, and the run times (us) at
+    /// which it handed the master site a handshake answer: each a new
+    /// session there, so each after run time 0 a re-key.
+    pub fn finish(mut self) -> (RelayStats, Vec<u64>) {
         self.stop.store(true, Ordering::SeqCst);
         self.thread
             .take()
@@ -268,6 +272,8 @@ struct RelayState {
     /// Per direction, per attack kind: run time of the next injection, us.
     next_attack_us: [[u64; 4]; 2],
     stats: RelayStats,
+    /// Run times of the handshake answers delivered to the master site, us.
+    answers_run_us: Vec<u64>,
 }
 
 fn sealed(d: &[u8]) -> bool {
@@ -292,6 +298,9 @@ impl RelayState {
             self.send(0, &d);
         }
         while let Some(d) = self.down.pop_datagram(now) {
+            if t0 != u64::MAX && d.first() == Some(&(Kind::HelloReply as u8)) {
+                self.answers_run_us.push(now.saturating_sub(t0));
+            }
             self.send(1, &d);
         }
         if t0 != u64::MAX {
@@ -440,6 +449,8 @@ pub struct NetworkRun {
     pub offset_true_us: Option<f64>,
     pub offset_estimate_us: Option<f64>,
     pub offset_jitter_us: Option<f64>,
+    /// The re-keys inside the run and the master force steps across them.
+    pub rekeys: RekeyFigures,
 }
 
 impl NetworkRun {
@@ -465,6 +476,7 @@ impl NetworkRun {
             row("unauthenticated", |c| c.unauthenticated),
             row("malformed", |c| c.malformed),
             row("wrong_key", |c| c.wrong_key),
+            row("rate_limited", |c| c.rate_limited),
         ];
         let offset_true_us = s
             .zip(m)
@@ -478,6 +490,7 @@ impl NetworkRun {
             offset_true_us,
             offset_estimate_us: s.and_then(|s| s.offset_us),
             offset_jitter_us: s.and_then(|s| s.jitter_us),
+            rekeys: RekeyFigures::default(),
         }
     }
 
@@ -534,6 +547,6 @@ impl NetworkRun {
             ms(self.offset_true_us),
             ms(self.offset_jitter_us)
         );
-        s
+        s + &self.rekeys.markdown()
     }
 }

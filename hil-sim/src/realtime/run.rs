@@ -38,6 +38,7 @@ use super::host_process::{
 use super::links::{DirFigures, LinkFigures, Spread, Tap};
 use super::network::{NetworkRun, Relay};
 use super::pty::Line;
+use super::rekey::rekey_figures;
 use super::scenario::{Deployment, RealtimeScenario};
 use crate::faults::{FaultStage, FaultStats};
 use crate::link::{Dir, PerDir};
@@ -194,6 +195,7 @@ pub fn run_realtime(
         config: config_path,
         baud: rs.realtime.baud,
         rt_priority: opts.rt_priority,
+        rekey_interval_s: rs.realtime.rekey_interval_s,
     };
     // The board emulators run on this thread: give it the same real-time
     // priority as the host for the run, and normal scheduling afterwards.
@@ -559,10 +561,14 @@ impl<'a> RtLoop<'a> {
         }
         let master_site = self.hosts.master_site.take().map(stop_host);
         let hosts = std::mem::take(&mut self.hosts.done);
-        let network =
-            self.two_site.take().zip(master_site).map(|(ts, m)| {
-                NetworkRun::new(&self.rs.network, ts.relay.finish(), m, hosts.first())
-            });
+        let round_trip_s = self.rs.network_round_trip_us() * 1e-6;
+        let network = self.two_site.take().zip(master_site).map(|(ts, m)| {
+            let (relay, answers_us) = ts.relay.finish();
+            NetworkRun {
+                rekeys: rekey_figures(&self.samples, &answers_us, round_trip_s),
+                ..NetworkRun::new(&self.rs.network, relay, m, hosts.first())
+            }
+        });
         let side = fill_slave_side(&mut self.samples, &self.sample_cmd, &hosts)?;
         let link = self.link_figures(&hosts);
         let (taps, d) = (&self.taps, &link.dirs);

@@ -32,6 +32,9 @@ pub struct RealtimeSpec {
     pub startup_timeout: f64,
     /// `one-pc` (default) or `two-site`.
     pub deployment: Deployment,
+    /// Two sites: seconds between re-keys (`mmt-host --rekey-interval`);
+    /// unset, the sites' default (120 s, longer than most runs).
+    pub rekey_interval_s: Option<f64>,
 }
 
 impl Default for RealtimeSpec {
@@ -40,6 +43,7 @@ impl Default for RealtimeSpec {
             baud: 460_800,
             startup_timeout: 5.0,
             deployment: Deployment::OnePc,
+            rekey_interval_s: None,
         }
     }
 }
@@ -55,6 +59,18 @@ impl RealtimeSpec {
                     self.startup_timeout
                 ),
             });
+        }
+        if let Some(v) = self.rekey_interval_s {
+            host::site::rekey_interval_us(v).map_err(|e| ScenarioError::Invalid {
+                key: "realtime.rekey_interval_s".into(),
+                reason: e.replace("--rekey-interval: ", ""),
+            })?;
+            if self.deployment != Deployment::TwoSite {
+                return Err(ScenarioError::Invalid {
+                    key: "realtime.rekey_interval_s".into(),
+                    reason: "re-keys the two-site link: needs deployment = \"two-site\"".into(),
+                });
+            }
         }
         if self.baud == 0 {
             return Err(ScenarioError::Invalid {
@@ -262,6 +278,16 @@ mod tests {
         let e =
             RealtimeScenario::from_toml_str(&format!("{base}[realtime]\nbaud = 0\n")).unwrap_err();
         assert!(e.to_string().contains("realtime.baud"), "{e}");
+        for bad in ["0.5", "4000.0"] {
+            let text =
+                format!("{base}[realtime]\ndeployment = \"two-site\"\nrekey_interval_s = {bad}\n");
+            let e = RealtimeScenario::from_toml_str(&text).unwrap_err();
+            assert!(e.to_string().contains("realtime.rekey_interval_s"), "{e}");
+        }
+        let e =
+            RealtimeScenario::from_toml_str(&format!("{base}[realtime]\nrekey_interval_s = 2.0\n"))
+                .unwrap_err();
+        assert!(e.to_string().contains("two-site"), "{e}");
         let e = RealtimeScenario::from_toml_str(&format!("{base}bogus = 1\n")).unwrap_err();
         assert!(e.to_string().contains("bogus"), "{e}");
     }
