@@ -1,249 +1,29 @@
 //! The two-site roles of the real `mmt-host` binary: `keygen`, then a
 //! `slave-site` and a `master-site` process over 127.0.0.1, each with a
-//! scripted board on a pseudo-terminal. The master board's handshake comes
-//! from the slave site through the relay, its task packets reach the slave
-//! controller, the model comes back; a master site with another key gets
-//! nothing and is reported once. Each run lasts until what it claims has
-//! arrived (bounded by a generous deadline), never a fixed time, so the
-//! claims hold on a loaded machine.
+//! scripted board on a pseudo-terminal (`common/sites.rs`). The master
+//! board's handshake comes from the slave site, its task packets reach the
+//! slave controller, the model comes back; a master site with another key
+//! gets nothing and is reported once. Through an in-process relay: a
+//! genuine handshake replayed and a flood of handshake initiations are
+//! refused and counted while the live session streams on, and re-keys go
+//! through 20% loss. Each run lasts until what it claims has arrived
+//! (bounded by a generous deadline), never a fixed time, so the claims
+//! hold on a loaded machine.
 
-use std::collections::HashMap;
-use std::io::{Read, Write};
-use std::os::fd::{AsRawFd, FromRawFd, IntoRawFd, OwnedFd};
-use std::path::PathBuf;
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
-use std::thread::{self, JoinHandle};
+use std::net::UdpSocket;
+use std::process::Command;
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use protocol::frame::{Decoder, Frame};
-use protocol::{
-    Architecture, DeviceKind, Force, HelloAck, MasterToHost, Packet, Pos, SlaveState, Vel,
-    PROTOCOL_VERSION,
-};
-use serialport::{SerialPort, TTYPort};
+use protocol::Packet;
 
 mod common;
-use common::{num, start_host, wait_host, BIN};
-
-static PTY: Mutex<()> = Mutex::new(());
-
-struct Board {
-    stop: Arc<AtomicBool>,
-    /// The host's periodic packets received so far (models or commands).
-    periodic: Arc<AtomicUsize>,
-    handle: JoinHandle<Vec<Packet>>,
-    _keep: OwnedFd,
-    path: String,
-}
-
-/// A board on a pty that answers every Hello and then sends its periodic
-/// packet each millisecond; returns every packet it received.
-fn spawn_board(kind: DeviceKind) -> Board {
-    let (ours, theirs) = TTYPort::pair().expect("pty pair");
-    // pair() descriptors lack O_CLOEXEC: duplicate them so children do not
-    // inherit them (see tests/pty.rs).
-    // SAFETY: into_raw_fd released each descriptor; nothing else owns it.
-    let ours = unsafe { OwnedFd::from_raw_fd(ours.into_raw_fd()) }
-        .try_clone()
-        .unwrap();
-    let theirs = unsafe { OwnedFd::from_raw_fd(theirs.into_raw_fd()) }
-        .try_clone()
-        .unwrap();
-    let path = std::fs::read_link(format!("/proc/self/fd/{}", theirs.as_raw_fd()))
-        .unwrap()
-        .to_string_lossy()
-        .into_owned();
-    // SAFETY: we own `ours` and hand it over.
-    let mut port = unsafe { TTYPort::from_raw_fd(ours.into_raw_fd()) };
-    port.set_timeout(Duration::ZERO).unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let periodic = Arc::new(AtomicUsize::new(0));
-    let (s, count) = (stop.clone(), periodic.clone());
-    let handle = thread::spawn(move || {
-        let (mut dec, mut got, mut buf) = (Decoder::new(), Vec::new(), [0u8; 4096]);
-        let (mut session, mut seq, mut seen) = (false, 0u16, 0);
-        while !s.load(Ordering::SeqCst) {
-            thread::sleep(Duration::from_millis(1));
-            while let Ok(n @ 1..) = port.read(&mut buf) {
-                dec.feed(&buf[..n], |r| got.extend(r.ok()));
-            }
-            let hellos = got[seen..]
-                .iter()
-                .filter(|p| matches!(p, Packet::Hello(_)))
-                .count();
-            let host_periodic = got[seen..]
-                .iter()
-                .filter(|p| matches!(p, Packet::HostToMaster(_) | Packet::SlaveCommand(_)))
-                .count();
-            count.fetch_add(host_periodic, Ordering::SeqCst);
-            seen = got.len();
-            for _ in 0..hellos {
-                let ack = Packet::HelloAck(HelloAck {
-                    version: PROTOCOL_VERSION,
-                    device: kind,
-                    device_id: 7,
-                    firmware: 0x0100,
-                    accepted: true,
-                });
-                let _ = port.write_all(Frame::encode(&ack).as_bytes());
-                session = true;
-            }
-            if !session {
-                continue;
-            }
-            seq = seq.wrapping_add(1);
-            let p = match kind {
-                DeviceKind::Master => Packet::MasterToHost(MasterToHost {
-                    seq,
-                    t_master_us: seq as u32 * 1000,
-                    x_task: Pos::from_si(0.01),
-                    f_task: Force::ZERO,
-                    x_m: Pos::from_si(0.01),
-                    v_m: Vel::ZERO,
-                    architecture: Architecture::ModelMediated,
-                }),
-                DeviceKind::Slave => Packet::SlaveState(SlaveState {
-                    seq,
-                    t_slave_us: seq as u32 * 1000,
-                    x_s: Pos::from_si(0.01),
-                    v_s: Vel::ZERO,
-                    f_sensor: Force::ZERO,
-                }),
-            };
-            let _ = port.write_all(Frame::encode(&p).as_bytes());
-        }
-        got
-    });
-    Board {
-        stop,
-        periodic,
-        handle,
-        _keep: theirs,
-        path,
-    }
-}
-
-impl Board {
-    fn finish(self) -> Vec<Packet> {
-        self.stop.store(true, Ordering::SeqCst);
-        self.handle.join().expect("board thread")
-    }
-}
-
-fn summary(stderr: &str, role: &str) -> HashMap<String, String> {
-    common::summary_line(stderr, &format!("mmt-host {role}: summary "))
-}
-
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mmt-net-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn keygen(path: &std::path::Path) -> Output {
-    Command::new(BIN).arg("keygen").arg(path).output().unwrap()
-}
-
-fn free_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-/// Wait until `done` (or fail after a minute, naming `what`).
-fn wait_until(what: &str, mut done: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    while !done() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(60),
-            "no {what} within 60 s"
-        );
-        thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// A counter of the newest row of the slave site's `--link-log` (written
-/// and flushed once a second); 0 before the first row.
-fn link_log_count(path: &str, column: &str) -> u64 {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
-    let mut lines = text.lines();
-    let Some(i) = lines
-        .next()
-        .and_then(|h| h.split(',').position(|c| c == column))
-    else {
-        return 0;
-    };
-    lines
-        .rev()
-        .find(|l| l.split(',').count() > i)
-        .and_then(|l| l.split(',').nth(i)?.parse().ok())
-        .unwrap_or(0)
-}
-
-/// Stop a role with Ctrl-C, as an operator would.
-fn interrupt(child: &std::process::Child) {
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(status.success());
-}
-
-/// Run both sites until `done(master board, slave board)`; returns
-/// (slave-site stderr, master-site stderr, master board rx, slave board rx).
-fn two_sites(
-    [slave_key, slave_peer]: [&str; 2],
-    [master_key, master_peer]: [&str; 2],
-    link_log: &str,
-    mut done: impl FnMut(&Board, &Board) -> bool,
-) -> (String, String, Vec<Packet>, Vec<Packet>) {
-    let _g = PTY.lock().unwrap_or_else(|e| e.into_inner());
-    let (mb, sb) = (
-        spawn_board(DeviceKind::Master),
-        spawn_board(DeviceKind::Slave),
-    );
-    let listen = format!("127.0.0.1:{}", free_port());
-    let s = start_host(&[
-        "slave-site",
-        "--slave",
-        &sb.path,
-        "--listen",
-        &listen,
-        "--key",
-        slave_key,
-        "--peer-key",
-        slave_peer,
-        "--link-log",
-        link_log,
-    ]);
-    let m = start_host(&[
-        "master-site",
-        "--master",
-        &mb.path,
-        "--peer",
-        &listen,
-        "--key",
-        master_key,
-        "--peer-key",
-        master_peer,
-    ]);
-    wait_until("end of the run", || done(&mb, &sb));
-    interrupt(&m);
-    interrupt(&s);
-    let (mo, so) = (
-        wait_host(m, Duration::from_secs(30)),
-        wait_host(s, Duration::from_secs(30)),
-    );
-    let (mrx, srx) = (mb.finish(), sb.finish());
-    assert!(so.status.success() && mo.status.success());
-    let text = |o: &Output| String::from_utf8_lossy(&o.stderr).into_owned();
-    (text(&so), text(&mo), mrx, srx)
-}
+use common::{num, BIN};
+#[path = "common/sites.rs"]
+mod sites;
+use sites::{
+    dir, keygen, link_log_count, link_log_rows, summary, two_sites, wait_until, Relay, Setup, Sites,
+};
 
 #[test]
 fn keygen_then_two_sites_carry_the_handshake_tasks_and_models() {
@@ -268,13 +48,21 @@ fn keygen_then_two_sites_carry_the_handshake_tasks_and_models() {
     // slave's public key as printed.
     let slave = [sk.to_str().unwrap(), m_pub.to_str().unwrap()];
     let master = [mk.to_str().unwrap(), slave_public.as_str()];
-    let (s_err, m_err, master_rx, slave_rx) = two_sites(slave, master, log, |mb, sb| {
+    let setup = Setup {
+        slave_keys: slave,
+        master_keys: master,
+        link_log: log,
+        both: &[],
+    };
+    let run = two_sites(&setup, |mb, sb| {
         mb.periodic.load(Ordering::SeqCst) > 500
             && sb.periodic.load(Ordering::SeqCst) > 1000
             && link_log_count(log, "accepted") > 500
     });
-    let s = summary(&s_err, "slave-site");
-    let m = summary(&m_err, "master-site");
+    let (s_err, m_err) = (&run.slave_stderr, &run.master_stderr);
+    let (master_rx, slave_rx) = (&run.master_rx, &run.slave_rx);
+    let s = summary(s_err, "slave-site");
+    let m = summary(m_err, "master-site");
     for l in s_err.lines().chain(m_err.lines()) {
         if l.contains("summary") || l.contains("round trip") {
             println!("{l}");
@@ -331,10 +119,15 @@ fn a_master_site_with_a_strangers_static_key_gets_nothing_and_is_reported_once()
     // expects the master site's.
     let slave = [sk.to_str().unwrap(), m_pub.as_str()];
     let master = [stranger.to_str().unwrap(), s_pub.as_str()];
-    let (s_err, _m_err, master_rx, _) = two_sites(slave, master, log, |_, _| {
-        link_log_count(log, "wrong_key") >= 2
-    });
-    let s = summary(&s_err, "slave-site");
+    let setup = Setup {
+        slave_keys: slave,
+        master_keys: master,
+        link_log: log,
+        both: &[],
+    };
+    let run = two_sites(&setup, |_, _| link_log_count(log, "wrong_key") >= 2);
+    let (s_err, master_rx) = (&run.slave_stderr, &run.master_rx);
+    let s = summary(s_err, "slave-site");
     assert!(num(&s, "wrong_key") >= 2.0, "{s:?}");
     assert_eq!(num(&s, "accepted"), 0.0);
     assert_eq!(num(&s, "sessions"), 0.0);
@@ -373,5 +166,235 @@ fn a_pre_shared_key_file_is_refused_with_how_to_move_to_key_pairs() {
         err.contains("pre-shared") && err.contains("mmt-host keygen") && err.contains("--peer-key"),
         "{err}"
     );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A fresh pair of key pairs in `d`: (slave-site flags, master-site flags)
+/// as `[--key, --peer-key]`, and the slave site's public key file.
+fn pairs(d: &std::path::Path) -> ([String; 2], [String; 2], String) {
+    let (sk, mk) = (d.join("s.key"), d.join("m.key"));
+    assert!(keygen(&sk).status.success() && keygen(&mk).status.success());
+    let p = |p: std::path::PathBuf| p.to_str().unwrap().to_string();
+    let s_pub = p(d.join("s.key.pub"));
+    (
+        [p(sk), p(d.join("m.key.pub"))],
+        [p(mk), s_pub.clone()],
+        s_pub,
+    )
+}
+
+/// Both roles through a relay dropping `loss` of the datagrams each way.
+fn through_relay(setup: &Setup<'_>, loss: f64) -> (Sites, Relay) {
+    let mut relay = None;
+    let sites = Sites::start(setup, |listen| {
+        let r = Relay::start(listen, loss, 0x5eed);
+        let addr = r.addr;
+        relay = Some(r);
+        addr
+    });
+    (sites, relay.expect("relay started"))
+}
+
+/// An attacker's socket on another loopback address than the sites'.
+fn attacker() -> UdpSocket {
+    let s = UdpSocket::bind("127.0.0.2:0").expect("127.0.0.2 on loopback");
+    s.set_nonblocking(true).unwrap();
+    s
+}
+
+/// The session identities the slave site's link log shows, in order,
+/// each once.
+fn logged_sessions(log: &str) -> Vec<String> {
+    let mut ids: Vec<String> = Vec::new();
+    for r in link_log_rows(log) {
+        match r.get("session") {
+            Some(id) if !id.is_empty() && ids.last() != Some(id) => ids.push(id.clone()),
+            _ => {}
+        }
+    }
+    ids
+}
+
+/// The refusals an attacker could cause, none of which may happen on an
+/// honest link.
+const FORGERIES: [&str; 4] = ["tampered", "unauthenticated", "malformed", "wrong_key"];
+
+/// A genuine first handshake message, captured on the way from a real
+/// master site, replayed at the slave site from another address: each copy
+/// is refused on its stamp and counted `replayed`, nothing answers it, and
+/// the live session streams on untouched.
+#[test]
+fn a_replayed_genuine_handshake_is_refused_and_counted_and_the_session_streams_on() {
+    const REPLAYS: u64 = 5;
+    let d = dir("replay");
+    let (slave, master, _) = pairs(&d);
+    let link_log = d.join("link.csv");
+    let log = link_log.to_str().unwrap();
+    let setup = Setup {
+        slave_keys: [&slave[0], &slave[1]],
+        master_keys: [&master[0], &master[1]],
+        link_log: log,
+        both: &[],
+    };
+    let (sites, relay) = through_relay(&setup, 0.0);
+    wait_until("the stream", || {
+        sites.master_board.count() > 300 && link_log_count(log, "accepted") > 300
+    });
+    let hello = relay.first_hello().expect("the master site's handshake");
+    // At start-up the master site's first `Hello`s may wait in the socket
+    // together, and all but one of a poll are dropped unread.
+    let rate_limited = link_log_count(log, "rate_limited");
+    let a = attacker();
+    // Spaced out, so no copy is dropped unread by the rate limit: each
+    // one costs the slave site the Noise work and is refused on its stamp.
+    for _ in 0..REPLAYS {
+        a.send_to(&hello, sites.listen).unwrap();
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    wait_until("the replays counted", || {
+        link_log_count(log, "replayed") >= REPLAYS
+    });
+    let streamed = sites.master_board.count();
+    wait_until("the stream after the replays", || {
+        sites.master_board.count() > streamed + 300
+    });
+    let mut buf = [0u8; 256];
+    assert!(a.recv_from(&mut buf).is_err(), "a replay was answered");
+    let run = sites.finish();
+    let s = summary(&run.slave_stderr, "slave-site");
+    let m = summary(&run.master_stderr, "master-site");
+    assert_eq!(num(&s, "replayed"), REPLAYS as f64, "{s:?}");
+    assert_eq!(num(&s, "rate_limited"), rate_limited as f64, "{s:?}");
+    for k in FORGERIES {
+        assert_eq!(num(&s, k), 0.0, "{k}: {s:?}");
+    }
+    assert_eq!((num(&s, "sessions"), num(&m, "sessions")), (1.0, 1.0));
+    assert_eq!(logged_sessions(log).len(), 1, "the session changed");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A `Hello` from a stranger's key pair made for the slave site's public
+/// key: it passes `mac1`, so it costs the slave site the Noise work unless
+/// the rate limit drops it first.
+fn stranger_hello(slave_public: &str) -> Vec<u8> {
+    use host::net::{key, Config, Endpoint, PrivateKey, Role, SiteKeys};
+    let peer = key::load_peer(slave_public).unwrap();
+    let keys = SiteKeys::new(PrivateKey::generate().unwrap(), peer).unwrap();
+    let mut ep = Endpoint::new(Role::MasterSite, keys, Config::for_role(Role::MasterSite));
+    let mut out = [0u8; protocol::datagram::MAX_DATAGRAM];
+    let n = ep.poll_transmit(0, &mut out).expect("a Hello");
+    out[..n].to_vec()
+}
+
+/// A flood of handshake initiations (strangers' and a captured genuine one
+/// replayed) from one socket on another address, in bursts, for 2 s, while a real master site streams: no handshake of it is accepted
+/// (one session at each site all along), the honest stream goes on, and
+/// the slave site's counters show the refusals (`wrong_key`, `replayed`,
+/// and the ones the rate limit dropped unread, `rate_limited`).
+#[test]
+fn a_handshake_flood_is_refused_and_counted_while_the_honest_stream_goes_on() {
+    const FLOOD: Duration = Duration::from_secs(2);
+    // Bursts of 32 every half millisecond (up to 64,000 a second): the
+    // sender leaves the sites' loops a core on a loaded machine; the
+    // highest rate one sender reaches is `net_flood`'s.
+    const BURST: usize = 32;
+    let d = dir("hs-flood");
+    let (slave, master, s_pub) = pairs(&d);
+    let link_log = d.join("link.csv");
+    let log = link_log.to_str().unwrap();
+    let setup = Setup {
+        slave_keys: [&slave[0], &slave[1]],
+        master_keys: [&master[0], &master[1]],
+        link_log: log,
+        both: &[],
+    };
+    let (sites, relay) = through_relay(&setup, 0.0);
+    wait_until("the stream", || {
+        sites.master_board.count() > 300 && link_log_count(log, "accepted") > 300
+    });
+    // The replay first, as the rate limit's first token goes to it; then
+    // the kinds take turns.
+    let mut flood = vec![relay.first_hello().expect("the master site's handshake")];
+    flood.extend((0..8).map(|_| stranger_hello(&s_pub)));
+    let a = attacker();
+    let (models, commands) = (sites.master_board.count(), sites.slave_board.count());
+    let (t0, mut sent, mut refused_sends) = (Instant::now(), 0u64, 0u64);
+    while t0.elapsed() < FLOOD {
+        for _ in 0..BURST {
+            // A full socket buffer refuses some: only those sent count.
+            let d = &flood[(sent + refused_sends) as usize % flood.len()];
+            match a.send_to(d, sites.listen) {
+                Ok(_) => sent += 1,
+                Err(_) => refused_sends += 1,
+            }
+        }
+        std::thread::sleep(Duration::from_micros(500));
+    }
+    let during = (
+        sites.master_board.count() - models,
+        sites.slave_board.count() - commands,
+    );
+    wait_until("the flood counted", || {
+        link_log_count(log, "rate_limited") > 0
+    });
+    let run = sites.finish();
+    let s = summary(&run.slave_stderr, "slave-site");
+    let m = summary(&run.master_stderr, "master-site");
+    let refused = ["wrong_key", "replayed", "rate_limited"].map(|k| num(&s, k));
+    println!(
+        "handshake flood: {sent} sent in {FLOOD:?}; slave site refused wrong_key {} \
+         replayed {} rate_limited {}; honest stream during it: {} models, {} commands",
+        refused[0], refused[1], refused[2], during.0, during.1
+    );
+    assert!(refused.iter().all(|&n| n > 0.0), "{s:?}");
+    assert!(refused.iter().sum::<f64>() <= sent as f64, "{s:?}");
+    for k in ["tampered", "unauthenticated", "malformed"] {
+        assert_eq!(num(&s, k), 0.0, "{k}: {s:?}");
+    }
+    assert_eq!((num(&s, "sessions"), num(&m, "sessions")), (1.0, 1.0));
+    assert_eq!(logged_sessions(log).len(), 1, "the session changed");
+    // 1 kHz for 2 s each way; what a loaded machine loses is printed.
+    assert!(during.0 > 100 && during.1 > 100, "{during:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// 20% of the datagrams lost each way while the sites re-key every second:
+/// lost `Hello`s and answers are retried, every re-key completes, nothing
+/// but the sites' own datagrams is accepted, and the stream goes on.
+#[test]
+fn rekeys_go_through_20_percent_loss() {
+    let d = dir("rekey-loss");
+    let (slave, master, _) = pairs(&d);
+    let link_log = d.join("link.csv");
+    let log = link_log.to_str().unwrap();
+    let setup = Setup {
+        slave_keys: [&slave[0], &slave[1]],
+        master_keys: [&master[0], &master[1]],
+        link_log: log,
+        both: &["--rekey-interval", "1"],
+    };
+    let (sites, relay) = through_relay(&setup, 0.2);
+    wait_until("three sessions and the stream", || {
+        logged_sessions(log).len() >= 3
+            && relay.hellos.lock().unwrap().len() >= 5
+            && sites.master_board.count() > 2000
+    });
+    let hellos = relay.hellos.lock().unwrap().len();
+    let run = sites.finish();
+    let s = summary(&run.slave_stderr, "slave-site");
+    let m = summary(&run.master_stderr, "master-site");
+    println!(
+        "20% loss, re-key every 1 s: {hellos} Hellos sent, sessions slave {} master {}; \
+         slave site {s:?}",
+        num(&s, "sessions"),
+        num(&m, "sessions")
+    );
+    for sum in [&s, &m] {
+        assert!(num(sum, "sessions") >= 3.0, "{sum:?}");
+        for k in FORGERIES {
+            assert_eq!(num(sum, k), 0.0, "{k}: {sum:?}");
+        }
+    }
+    assert!(num(&s, "accepted") > 1000.0, "{s:?}");
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -5,6 +5,12 @@
 //! the master are unframed into datagrams. The engine's timeouts give the
 //! fault behaviour of the serial links: the slave holds position while the
 //! master side is silent, and sessions reopen on their own.
+//!
+//! The newest accepted handshake stamp lives in memory (as WireGuard's
+//! does): after a restart one captured `Hello` is answered again, with a
+//! pending session no one can complete without the master site's private
+//! key and the message's ephemeral key, dropped when the master site's own
+//! handshake is confirmed (README, two-site datagrams).
 
 use super::{
     key_values, link_status, resolve, site_summary, Common, LinkLog, RekeyWatch, SummaryArg,
