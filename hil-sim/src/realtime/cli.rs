@@ -185,6 +185,15 @@ fn print_summary(args: &RealtimeArgs, run: &RealtimeRun, m: &Metrics, agreement:
             us(n.offset_estimate_us),
             us(n.offset_true_us)
         );
+        let k = &n.rekeys;
+        if let Some(across) = k.step_across_n {
+            println!(
+                "re-keys: {} inside the run; largest master force step across one {across:.4} N, \
+                 between any two other ticks {:.4} N",
+                k.at_s.len(),
+                k.step_elsewhere_n
+            );
+        }
     }
     let agree = agreement.iter().filter(|a| a.held).count();
     println!(
