@@ -398,3 +398,40 @@ fn rekeys_go_through_20_percent_loss() {
     assert!(num(&s, "accepted") > 1000.0, "{s:?}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `--rekey-interval` outside 1 to 3600 s is refused by both roles before
+/// anything is opened, naming the flag.
+#[test]
+fn a_rekey_interval_out_of_range_is_refused_naming_the_flag() {
+    let roles = [
+        [
+            "slave-site",
+            "--slave",
+            "/dev/null",
+            "--listen",
+            "127.0.0.1:0",
+        ],
+        [
+            "master-site",
+            "--master",
+            "/dev/null",
+            "--peer",
+            "127.0.0.1:9",
+        ],
+    ];
+    for args in roles {
+        let role = args[0];
+        for bad in ["0.5", "4000", "nan"] {
+            let out = Command::new(BIN)
+                .args(args)
+                .args(["--key", "/nonexistent"])
+                .args(["--peer-key", "AAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAA="])
+                .args(["--rekey-interval", bad])
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(!out.status.success(), "{role} {bad}");
+            assert!(err.contains("--rekey-interval: "), "{role} {bad}: {err}");
+        }
+    }
+}
