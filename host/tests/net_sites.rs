@@ -6,7 +6,8 @@
 //! gets nothing and is reported once. Through an in-process relay: a
 //! genuine handshake replayed and a flood of handshake initiations are
 //! refused and counted while the live session streams on, and re-keys go
-//! through 20% loss. Each run lasts until what it claims has arrived
+//! through 20% loss; after a slave-site restart a replayed handshake is
+//! answered once and opens nothing. Each run lasts until what it claims has arrived
 //! (bounded by a generous deadline), never a fixed time, so the claims
 //! hold on a loaded machine.
 
@@ -434,4 +435,78 @@ fn a_rekey_interval_out_of_range_is_refused_naming_the_flag() {
             assert!(err.contains("--rekey-interval: "), "{role} {bad}: {err}");
         }
     }
+}
+
+/// The newest handshake stamp is kept in memory only: after a slave-site
+/// restart a captured genuine `Hello` is answered once more (what the
+/// README says a replay then can do), but the session it opens is never
+/// confirmed, a second copy is refused, and once the link is back the
+/// master site's own handshake is the one session of the new process.
+#[test]
+fn a_handshake_replayed_after_a_slave_site_restart_is_answered_once_and_opens_nothing() {
+    let d = dir("replay-restart");
+    let (slave, master, _) = pairs(&d);
+    let link_log = d.join("link.csv");
+    let log = link_log.to_str().unwrap();
+    let setup = Setup {
+        slave_keys: [&slave[0], &slave[1]],
+        master_keys: [&master[0], &master[1]],
+        link_log: log,
+        both: &[],
+    };
+    let (mut sites, relay) = through_relay(&setup, 0.0);
+    wait_until("the stream", || sites.master_board.count() > 300);
+    let hello = relay.first_hello().expect("the master site's handshake");
+    // The link cut while the slave site restarts, so the master site's
+    // own handshake cannot come first.
+    relay.cut.store(true, Ordering::SeqCst);
+    let old = sites.restart_slave();
+    assert!(old.status.success());
+    let a = attacker();
+    let mut buf = [0u8; 256];
+    let answer = |a: &UdpSocket, buf: &mut [u8]| {
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_millis(300) {
+            if let Ok((n, _)) = a.recv_from(buf) {
+                return Some(n);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        None
+    };
+    // Until the new process listens, copies are lost; the first it reads
+    // is answered, any other is refused on its stamp.
+    let mut answered = None;
+    for _ in 0..100 {
+        a.send_to(&hello, sites.listen).unwrap();
+        answered = answer(&a, &mut buf);
+        if answered.is_some() {
+            break;
+        }
+    }
+    let n = answered.expect("the restarted slave site answered the replay");
+    assert_eq!((n, buf[0]), (78, 2), "a HelloReply, smaller than the Hello");
+    a.send_to(&hello, sites.listen).unwrap();
+    assert_eq!(answer(&a, &mut buf), None, "a second copy was answered");
+    relay.cut.store(false, Ordering::SeqCst);
+    let streamed = sites.master_board.count();
+    wait_until("the stream after the restart", || {
+        sites.master_board.count() > streamed + 500 && link_log_count(log, "accepted") > 300
+    });
+    let run = sites.finish();
+    let s = summary(&run.slave_stderr, "slave-site");
+    let m = summary(&run.master_stderr, "master-site");
+    assert_eq!(
+        num(&s, "sessions"),
+        1.0,
+        "the replay's session was confirmed: {s:?}"
+    );
+    assert!(num(&s, "replayed") >= 1.0, "{s:?}");
+    // The master site's datagrams of the session before the restart are
+    // `unauthenticated` there until it re-handshakes.
+    for k in ["tampered", "malformed", "wrong_key"] {
+        assert_eq!(num(&s, k), 0.0, "{k}: {s:?}");
+    }
+    assert!(num(&m, "sessions") >= 2.0, "{m:?}");
+    let _ = std::fs::remove_dir_all(&d);
 }

@@ -238,6 +238,7 @@ pub struct Sites {
     /// The slave site's `--listen` address.
     pub listen: SocketAddr,
     slave: Child,
+    slave_args: Vec<String>,
     master: Child,
     _pty: MutexGuard<'static, ()>,
 }
@@ -266,6 +267,11 @@ impl Sites {
         let [mk, mp] = s.master_keys;
         let mut a = vec!["slave-site", "--slave", &sb.path, "--listen", &l];
         a.extend(["--key", sk, "--peer-key", sp, "--link-log", s.link_log]);
+        let slave_args: Vec<String> = [&a[..], s.both]
+            .concat()
+            .iter()
+            .map(|a| a.to_string())
+            .collect();
         let slave = start_host(&[&a[..], s.both].concat());
         let mut a = vec!["master-site", "--master", &mb.path, "--peer", &p];
         a.extend(["--key", mk, "--peer-key", mp]);
@@ -275,9 +281,29 @@ impl Sites {
             slave_board: sb,
             listen,
             slave,
+            slave_args,
             master,
             _pty: guard,
         }
+    }
+
+    /// Stop the slave site with Ctrl-C and start it again with the same
+    /// flags (a fresh process: nothing of the old one's state); returns the
+    /// old one's output.
+    pub fn restart_slave(&mut self) -> Output {
+        interrupt(&self.slave);
+        let args: Vec<&str> = self.slave_args.iter().map(String::as_str).collect();
+        // The old one first lets go of the port and the board's line.
+        let t0 = Instant::now();
+        while self.slave.try_wait().expect("wait").is_none() {
+            assert!(
+                t0.elapsed() < Duration::from_secs(30),
+                "slave site did not stop"
+            );
+            thread::sleep(Duration::from_millis(10));
+        }
+        let old = std::mem::replace(&mut self.slave, start_host(&args));
+        wait_host(old, Duration::from_secs(30))
     }
 
     /// Ctrl-C both roles; both must exit cleanly.
@@ -322,6 +348,8 @@ pub struct Relay {
     pub addr: SocketAddr,
     /// The master site's handshake first messages, in order.
     pub hellos: Arc<Mutex<Vec<Vec<u8>>>>,
+    /// While set, every datagram is dropped (a cut between the sites).
+    pub cut: Arc<AtomicBool>,
     stop: Arc<AtomicBool>,
     handle: Option<JoinHandle<()>>,
 }
@@ -336,7 +364,8 @@ impl Relay {
         let addr = facing.local_addr().unwrap();
         let hellos = Arc::new(Mutex::new(Vec::new()));
         let stop = Arc::new(AtomicBool::new(false));
-        let (h, s) = (hellos.clone(), stop.clone());
+        let cut = Arc::new(AtomicBool::new(false));
+        let (h, s, c) = (hellos.clone(), stop.clone(), cut.clone());
         let handle = thread::spawn(move || {
             let (mut buf, mut master, mut rng) = ([0u8; 2048], None, seed | 1);
             // xorshift64: a fixed, seeded loss pattern.
@@ -344,7 +373,7 @@ impl Relay {
                 rng ^= rng << 13;
                 rng ^= rng >> 7;
                 rng ^= rng << 17;
-                (rng >> 11) as f64 / (1u64 << 53) as f64 <= loss
+                c.load(Ordering::SeqCst) || (rng >> 11) as f64 / (1u64 << 53) as f64 <= loss
             };
             while !s.load(Ordering::SeqCst) {
                 while let Ok((n, from)) = facing.recv_from(&mut buf) {
@@ -367,6 +396,7 @@ impl Relay {
         Relay {
             addr,
             hellos,
+            cut,
             stop,
             handle: Some(handle),
         }
