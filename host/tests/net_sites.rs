@@ -7,9 +7,9 @@
 //! genuine handshake replayed and a flood of handshake initiations are
 //! refused and counted while the live session streams on, and re-keys go
 //! through 20% loss; after a slave-site restart a replayed handshake is
-//! answered once and opens nothing. Each run lasts until what it claims has arrived
-//! (bounded by a generous deadline), never a fixed time, so the claims
-//! hold on a loaded machine.
+//! answered once and opens nothing. Each run lasts until what it claims
+//! has arrived (bounded by a generous deadline), never a fixed time, so
+//! the claims hold on a loaded machine.
 
 use std::net::UdpSocket;
 use std::process::Command;
