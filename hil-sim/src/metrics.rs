@@ -15,10 +15,12 @@
 //!
 //! Modules: [`rules`] (the thresholds and their text), [`inputs`] (what a
 //! real run's logs lack), [`stability`], [`energy`] (the model's work),
-//! [`signal`] (rms, fits, filters).
+//! [`signal`] (rms, fits, filters), [`limits`] (the slave's actuator
+//! limits).
 
 pub mod energy;
 pub mod inputs;
+pub mod limits;
 pub mod rules;
 pub mod signal;
 pub mod stability;
@@ -111,6 +113,11 @@ pub struct Metrics {
     pub slave_oscillation_rms_max: Option<f64>,
     /// A state went non-finite or beyond 1 m.
     pub diverged: bool,
+    /// Largest arm speed on reaching the contact behind a detection, m/s
+    /// (None without a detection).
+    pub impact_speed: Option<f64>,
+    /// Total time the slave actuator command is at its limit, s.
+    pub actuator_saturated_time: f64,
     /// Work done by model changes on the rendered model during jump
     /// rendering (detection, removal, change of structure), J: the largest
     /// cumulative `|W|` over one master contact (see [`model_energy`]).
@@ -219,6 +226,12 @@ pub fn compute(trace: &Trace) -> Metrics {
         oscillation_rms_max: stab.master_rms_max,
         slave_oscillation_rms_max: stab.slave_rms_max,
         diverged: stab.diverged,
+        impact_speed: limits::impact_speed(s, &contact),
+        actuator_saturated_time: finite_or_zero(limits::actuator_saturated_time(
+            s,
+            info.slave_force_limit,
+            dt,
+        )),
         model_energy_jumps: energy.jumps,
         model_energy_updates: energy.updates,
         stiffness_estimate: stiffness_after(s, &contact, STIFFNESS_AT),

@@ -2,9 +2,10 @@
 //! no sustained oscillation (see
 //! [`stability_rule`](super::rules::stability_rule)).
 
+use super::limits::at_limit;
 use super::rules::{
-    DIVERGED_POSITION, SATURATION_FRACTION, SATURATION_TIME, STAB_BAND_HZ, STAB_MASTER_RMS,
-    STAB_SLAVE_RMS, STAB_WINDOW, STAB_WINDOWS,
+    DIVERGED_POSITION, SATURATION_TIME, STAB_BAND_HZ, STAB_MASTER_RMS, STAB_SLAVE_RMS, STAB_WINDOW,
+    STAB_WINDOWS,
 };
 use super::signal::{finite, finite_or_zero, highpass_zero_phase, lowpass_zero_phase, rms};
 use crate::trace::{Sample, Trace};
@@ -56,10 +57,6 @@ pub(super) fn stability(trace: &Trace, dt: f64) -> Stability {
         master_rms_max,
         slave_rms_max,
     }
-}
-
-fn at_limit(f: f64, limit: f64) -> bool {
-    limit.is_finite() && limit > 0.0 && f.abs() >= SATURATION_FRACTION * limit
 }
 
 /// Longest time the predicate holds without a break, s.

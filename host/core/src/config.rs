@@ -17,6 +17,10 @@ pub const NOMINAL_DT: f64 = 1e-3;
 pub const MAX_DELAY_MS: f64 = 10_000.0;
 /// Largest time constant (fade, move, switch) accepted, s.
 pub const MAX_TIME_S: f64 = 10.0;
+/// Default `max_speed`, m/s.
+pub const MAX_SPEED_DEFAULT: f64 = 0.3;
+/// Default `max_accel`, m/s^2.
+pub const MAX_ACCEL_DEFAULT: f64 = 6.0;
 
 /// Everything the host (and, through [`Config::master_params`], the master)
 /// needs. Defaults are the paper's values (Table 1, section 5.1).
@@ -136,6 +140,13 @@ pub struct Config {
     pub master_force_limit: f64,
     /// Slave actuator force limit, N.
     pub slave_force_limit: f64,
+    /// Speed limit of the slave's position command, m/s: the arm reaches
+    /// an object no faster than this.
+    pub max_speed: f64,
+    /// Acceleration limit of the slave's position command, m/s^2: with
+    /// the arm's mass it must leave part of `slave_force_limit` to the
+    /// position law's corrections.
+    pub max_accel: f64,
 }
 
 impl Default for Config {
@@ -192,6 +203,10 @@ impl Default for Config {
             kv_pp: defaults::KV_PP.to_si(),
             master_force_limit: defaults::MASTER_F_MAX.to_si(),
             slave_force_limit: 50.0,
+            // Above the hand's free-space speeds in the paper's runs (at
+            // most 0.25 m/s), a tool-safe impact speed.
+            max_speed: MAX_SPEED_DEFAULT,
+            max_accel: MAX_ACCEL_DEFAULT,
         }
     }
 }
@@ -376,6 +391,21 @@ impl Config {
             100_000.0,
             "N",
         )?;
+        positive("max_speed", self.max_speed)?;
+        within("max_speed", self.max_speed, 0.0, 10.0, "m/s")?;
+        positive("max_accel", self.max_accel)?;
+        within("max_accel", self.max_accel, 0.0, 1000.0, "m/s^2")?;
+        // Accelerating the arm at the limit must leave the actuator force.
+        if self.arm_mass * self.max_accel >= self.slave_force_limit {
+            return Err(invalid(
+                "max_accel",
+                format!(
+                    "arm_mass * max_accel ({} N) must be below slave_force_limit ({} N)",
+                    self.arm_mass * self.max_accel,
+                    self.slave_force_limit
+                ),
+            ));
+        }
         Ok(())
     }
 

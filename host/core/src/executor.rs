@@ -13,6 +13,14 @@
 //! to zero over `t_switch` (half cosine), so the commanded force never
 //! steps.
 //!
+//! Within the arm's limits: the position command of the model-mediated
+//! and position-force laws is shaped online to `max_speed` and `max_accel`
+//! ([`crate::shaper`]), so a hand faster than the arm does not drive the
+//! position law into the actuator limit, and the arm reaches an object no
+//! faster than `max_speed`. A command within the limits passes unchanged.
+//! Position-position is left as the paper's coupling: its command is the
+//! master's spring, and the operator feels the arm through it.
+//!
 //! Master link down (no task): position control at the place where the
 //! link went down. When it comes back, the position command glides from
 //! there to the task over `max(t_fade, |offset| / link_recovery_speed)`.
@@ -23,6 +31,7 @@ use crate::config::Config;
 use crate::estimator::Jump;
 use crate::fade::Fade;
 use crate::model::ObjectModel;
+use crate::shaper::Shaper;
 
 /// The master's task as it arrives at the slave, after the delay line.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -54,8 +63,8 @@ pub enum Mode {
 pub struct Command {
     /// The law in charge.
     pub mode: Mode,
-    /// Position command of the position law (task + offsets), m; in force
-    /// mode the task position.
+    /// Position command of the position law (task + offsets, shaped to the
+    /// arm's limits), m; in force mode the task position.
     pub x_cmd: f64,
     /// Actuator force, N, clamped to `slave_force_limit`.
     pub f_cmd: f64,
@@ -108,6 +117,8 @@ pub struct TaskExecutor {
     switch_offset: Fade,
     /// Previous command; `None` before the first tick.
     last_cmd: Option<f64>,
+    /// The position command within the arm's speed and acceleration.
+    shaper: Shaper,
 }
 
 impl TaskExecutor {
@@ -143,6 +154,7 @@ impl TaskExecutor {
             task_force_offset: Fade::ZERO,
             switch_offset: Fade::ZERO,
             last_cmd: None,
+            shaper: Shaper::new(cfg.max_speed, cfg.max_accel, crate::config::NOMINAL_DT),
         }
     }
 
@@ -156,6 +168,7 @@ impl TaskExecutor {
         arm: Arm,
     ) -> Command {
         let (law, jumped) = self.execute(master, model, jump, arm);
+        let law = self.shape(dt, law, arm);
         let f_cmd = self.hand_over(jumped || law.0 != self.mode, law.2);
         self.mode = law.0;
         self.pos_offset.advance(dt);
@@ -181,7 +194,7 @@ impl TaskExecutor {
                 self.hold_pos = arm.x_s;
                 self.pos_offset = Fade::ZERO;
             }
-            let f = self.p.kp_s * (self.hold_pos - arm.x_s) - self.p.kv_s * arm.v_s;
+            let f = self.position_law(self.hold_pos, arm);
             return ((Mode::Hold, self.hold_pos, f), false);
         };
         if self.mode == Mode::Hold {
@@ -210,8 +223,10 @@ impl TaskExecutor {
             }
             Architecture::PositionForce => {
                 let x_cmd = m.x_m + self.pos_offset.value();
-                let f = self.p.kp_s * (x_cmd - arm.x_s) - self.p.kv_s * arm.v_s;
-                ((Mode::Position, x_cmd, f), false)
+                (
+                    (Mode::Position, x_cmd, self.position_law(x_cmd, arm)),
+                    false,
+                )
             }
         }
     }
@@ -284,11 +299,29 @@ impl TaskExecutor {
             (Mode::Force, m.x_task, admittance + friction)
         } else {
             let x_cmd = m.x_task + self.pos_offset.value();
-            (
-                Mode::Position,
-                x_cmd,
-                p.kp_s * (x_cmd - arm.x_s) - p.kv_s * arm.v_s,
-            )
+            (Mode::Position, x_cmd, self.position_law(x_cmd, arm))
         }
+    }
+
+    /// The slave's position PD, N: `Kp_s (x_cmd - x_s) - Kv_s v_s`.
+    fn position_law(&self, x_cmd: f64, arm: Arm) -> f64 {
+        self.p.kp_s * (x_cmd - arm.x_s) - self.p.kv_s * arm.v_s
+    }
+
+    /// The position command within the arm's speed and acceleration (model
+    /// -mediated and position-force position laws); any other law resets
+    /// the shaper, so the next position law starts from its own command.
+    fn shape(&mut self, dt: f64, law: Law, arm: Arm) -> Law {
+        let shaped =
+            law.0 == Mode::Position && self.p.architecture != Architecture::PositionPosition;
+        if !shaped {
+            self.shaper.reset();
+            return law;
+        }
+        let x_cmd = self.shaper.step(dt, law.1).x;
+        if x_cmd == law.1 {
+            return law;
+        }
+        (law.0, x_cmd, self.position_law(x_cmd, arm))
     }
 }

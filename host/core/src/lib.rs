@@ -28,7 +28,8 @@
 //! - [`filter`]: the Butterworth sections of the detector and the metrics;
 //! - [`contact`], [`stiffness`], [`selection`], [`estimator`]: model
 //!   estimation;
-//! - [`fade`], [`executor`]: task execution;
+//! - [`fade`], [`shaper`], [`executor`]: task execution (the position
+//!   command shaped to the arm's speed and acceleration limits);
 //! - [`slave`]: the controller, composed of the two ([`slave::SlaveCore`]);
 //! - [`delay`], [`engine`]: the whole host without ports;
 //! - [`log`]: the log schema: the per-tick row, the master log's row, CSV
@@ -45,5 +46,6 @@ pub mod filter;
 pub mod log;
 pub mod model;
 pub mod selection;
+pub mod shaper;
 pub mod slave;
 pub mod stiffness;
