@@ -17,7 +17,13 @@
 //! and position-force laws is shaped online to `max_speed` and `max_accel`
 //! ([`crate::shaper`]), so a hand faster than the arm does not drive the
 //! position law into the actuator limit, and the arm reaches an object no
-//! faster than `max_speed`. A command within the limits passes unchanged.
+//! faster than `max_speed`. A command within the limits passes unchanged
+//! (to [`SHAPED_TOLERANCE`]); while the shaper holds the command back, the
+//! position law follows the shaped motion with its feedforward, `M_s a`
+//! and damping of the velocity error, since the underdamped position PD
+//! alone (Kp_s 2000 N/m, Kv_s 10 Ns/m on 7 kg: damping ratio 0.04) would
+//! ring at 2.7 Hz after each change of the command's acceleration, by
+//! `a / omega` in speed. The change between the two laws is bumpless.
 //! Position-position is left as the paper's coupling: its command is the
 //! master's spring, and the operator feels the arm through it.
 //!
@@ -32,6 +38,10 @@ use crate::estimator::Jump;
 use crate::fade::Fade;
 use crate::model::ObjectModel;
 use crate::shaper::Shaper;
+
+/// A shaped command closer than this to the raw one counts as unchanged,
+/// m (20 mN of the position law).
+pub const SHAPED_TOLERANCE: f64 = 1e-5;
 
 /// The master's task as it arrives at the slave, after the delay line.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -91,6 +101,7 @@ struct Gains {
     kp_s: f64,
     kv_s: f64,
     mass_ratio: f64,
+    arm_mass: f64,
     g_v: f64,
     friction_force: f64,
     friction_width: f64,
@@ -119,6 +130,8 @@ pub struct TaskExecutor {
     last_cmd: Option<f64>,
     /// The position command within the arm's speed and acceleration.
     shaper: Shaper,
+    /// The shaper held the previous command back.
+    shaping: bool,
 }
 
 impl TaskExecutor {
@@ -131,6 +144,7 @@ impl TaskExecutor {
             kp_s: cfg.kp_s,
             kv_s: cfg.kv_s,
             mass_ratio: cfg.arm_mass / cfg.m_d,
+            arm_mass: cfg.arm_mass,
             g_v: cfg.g_v,
             friction_force: if cfg.friction_comp {
                 cfg.friction_comp_force
@@ -154,7 +168,8 @@ impl TaskExecutor {
             task_force_offset: Fade::ZERO,
             switch_offset: Fade::ZERO,
             last_cmd: None,
-            shaper: Shaper::new(cfg.max_speed, cfg.max_accel, crate::config::NOMINAL_DT),
+            shaper: Shaper::new(cfg.max_speed, cfg.max_accel),
+            shaping: false,
         }
     }
 
@@ -168,8 +183,10 @@ impl TaskExecutor {
         arm: Arm,
     ) -> Command {
         let (law, jumped) = self.execute(master, model, jump, arm);
+        let was_shaping = self.shaping;
         let law = self.shape(dt, law, arm);
-        let f_cmd = self.hand_over(jumped || law.0 != self.mode, law.2);
+        let reshaped = self.shaping != was_shaping;
+        let f_cmd = self.hand_over(jumped || reshaped || law.0 != self.mode, law.2);
         self.mode = law.0;
         self.pos_offset.advance(dt);
         self.task_force_offset.advance(dt);
@@ -311,17 +328,21 @@ impl TaskExecutor {
     /// The position command within the arm's speed and acceleration (model
     /// -mediated and position-force position laws); any other law resets
     /// the shaper, so the next position law starts from its own command.
+    /// Held back, the command is followed with its feedforward.
     fn shape(&mut self, dt: f64, law: Law, arm: Arm) -> Law {
         let shaped =
             law.0 == Mode::Position && self.p.architecture != Architecture::PositionPosition;
         if !shaped {
             self.shaper.reset();
+            self.shaping = false;
             return law;
         }
-        let x_cmd = self.shaper.step(dt, law.1).x;
-        if x_cmd == law.1 {
+        let s = self.shaper.step(dt, law.1);
+        self.shaping = (s.x - law.1).abs() > SHAPED_TOLERANCE;
+        if !self.shaping {
             return law;
         }
-        (law.0, x_cmd, self.position_law(x_cmd, arm))
+        let f = self.position_law(s.x, arm) + self.p.kv_s * s.v + self.p.arm_mass * s.a;
+        (law.0, s.x, f)
     }
 }

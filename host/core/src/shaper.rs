@@ -1,139 +1,141 @@
 //! The slave's position command shaped online to the arm's speed and
-//! acceleration limits, by Ruckig's target tracking (Berscheid & Kröger,
-//! *Jerk-limited Real-time Trajectory Generation with Arbitrary Target
-//! States*, 2021).
+//! acceleration limits: a time-optimal, acceleration- and speed-limited
+//! tracker of a moving target (the second-order case of online trajectory
+//! generation; Berscheid & Kröger, *Jerk-limited Real-time Trajectory
+//! Generation with Arbitrary Target States*, 2021).
 //!
 //! Model-mediated teleoperation leaves the operator's hand free in free
 //! space, so the task position may run faster than the arm can follow:
 //! a 7 kg arm with a 50 N actuator needs 0.18 s to move 5 cm rest to rest.
 //! Unshaped, the position law then sits at the force limit and the arm
 //! reaches the object at the hand's speed. Shaped, the command moves at
-//! most `max_speed` with at most `max_accel`, and a command within the
-//! limits passes unchanged (Ruckig tracks a reachable moving target
-//! exactly).
+//! most `max_speed` with at most `max_accel`.
 //!
-//! Jerk is not limited (the limit is set far above what a 1 kHz tick can
-//! show): the arm's limits are its force and speed, and a jerk limit would
-//! make the shaper lag a command that is within them.
+//! Each tick the shaper moves as the target moves, plus a closing speed
+//! on the remaining gap that it can still brake from (`sqrt(2 a |gap|)`,
+//! in whole ticks, at most the whole gap in one tick), then limits the change of speed to
+//! `max_accel dt` and the speed to `max_speed`. A target that moves within
+//! the limits is therefore reproduced exactly, tick for tick. Jerk is not
+//! limited: the rig's limits are its force and speed.
 
-use rsruckig::prelude::*;
-use rsruckig::trackig::{TargetState, Trackig};
-
-/// Jerk bound given to the generator, m/s^3: accelerations change within
-/// one tick (1 kHz) of any `max_accel` up to 100 m/s^2.
-const UNLIMITED_JERK_M_PER_S3: f64 = 1.0e6;
-
-/// The shaped command: position m, velocity m/s.
+/// The shaped command: position m, velocity m/s, mean acceleration over
+/// the tick m/s^2.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shaped {
     pub x: f64,
     pub v: f64,
+    pub a: f64,
 }
 
 /// Online shaping of one position command.
+#[derive(Debug, Clone)]
 pub struct Shaper {
-    otg: Trackig<1, IgnoreErrorHandler>,
-    input: InputParameter<1>,
-    output: OutputParameter<1>,
-    target: TargetState<1>,
-    /// The previous raw command, m, and its velocity, m/s (finite
-    /// differences give the target's velocity and acceleration); `None`
-    /// after a reset.
-    last_x: Option<f64>,
-    last_v: Option<f64>,
-}
-
-impl std::fmt::Debug for Shaper {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Shaper")
-            .field("x", &self.input.current_position[0])
-            .field("v", &self.input.current_velocity[0])
-            .finish()
-    }
-}
-
-impl Clone for Shaper {
-    fn clone(&self) -> Self {
-        let mut s = Shaper::new(
-            self.input.max_velocity[0],
-            self.input.max_acceleration[0],
-            self.otg.delta_time,
-        );
-        s.input.current_position[0] = self.input.current_position[0];
-        s.input.current_velocity[0] = self.input.current_velocity[0];
-        s.input.current_acceleration[0] = self.input.current_acceleration[0];
-        s.last_x = self.last_x;
-        s.last_v = self.last_v;
-        s
-    }
+    max_speed: f64,
+    max_accel: f64,
+    /// The shaped command and its velocity; `None` after a reset.
+    state: Option<(f64, f64)>,
+    /// The previous raw command, m (its motion is the target's velocity).
+    last_raw: Option<f64>,
 }
 
 impl Shaper {
     /// A shaper with speed `max_speed` m/s and acceleration `max_accel`
-    /// m/s^2 limits for ticks of `dt` s.
-    pub fn new(max_speed: f64, max_accel: f64, dt: f64) -> Self {
-        let mut input = InputParameter::new(None);
-        input.max_velocity[0] = max_speed;
-        input.max_acceleration[0] = max_accel;
-        input.max_jerk[0] = UNLIMITED_JERK_M_PER_S3;
+    /// m/s^2 limits.
+    pub fn new(max_speed: f64, max_accel: f64) -> Self {
         Shaper {
-            otg: Trackig::new(None, dt),
-            input,
-            output: OutputParameter::new(None),
-            target: TargetState::new(None),
-            last_x: None,
-            last_v: None,
+            max_speed: max_speed.abs(),
+            max_accel: max_accel.abs(),
+            state: None,
+            last_raw: None,
         }
     }
 
-    /// Forget the past: the next two commands pass as they are and the
-    /// shaping starts from their motion (after a change of law, so the law
-    /// that takes over is not handed a motion it did not command).
+    /// Forget the past: the next command passes as it is and the shaping
+    /// starts from its motion (after a change of law, so the law that
+    /// takes over is not handed a motion it did not command).
     pub fn reset(&mut self) {
-        self.last_x = None;
-        self.last_v = None;
+        self.state = None;
+        self.last_raw = None;
     }
 
     /// One tick of `dt` s: the raw command `x_raw` m, shaped.
     pub fn step(&mut self, dt: f64, x_raw: f64) -> Shaped {
         let dt = dt.max(1e-6);
-        let v_raw = self.last_x.map(|x0| (x_raw - x0) / dt);
-        let a_raw = match (v_raw, self.last_v) {
-            (Some(v), Some(v0)) => Some((v - v0) / dt),
-            _ => None,
+        let v_raw = self.last_raw.map_or(0.0, |x0| (x_raw - x0) / dt);
+        self.last_raw = Some(x_raw).filter(|x| x.is_finite());
+        let Some((x, v)) = self.state.filter(|_| x_raw.is_finite()) else {
+            // Nothing to shape against yet: take the command as it is,
+            // moving as it moves once that is known.
+            self.state = Some((x_raw, 0.0)).filter(|s| s.0.is_finite());
+            return Shaped {
+                x: x_raw,
+                v: 0.0,
+                a: 0.0,
+            };
         };
-        self.last_x = Some(x_raw).filter(|x| x.is_finite());
-        self.last_v = v_raw.filter(|v| v.is_finite());
-        let (Some(v_raw), Some(a_raw)) = (v_raw, a_raw) else {
-            // Nothing to shape against yet.
-            return self.pass(x_raw, v_raw.unwrap_or(0.0));
-        };
-        let vmax = self.input.max_velocity[0];
-        let amax = self.input.max_acceleration[0];
-        self.target.position[0] = x_raw;
-        self.target.velocity[0] = v_raw.clamp(-vmax, vmax);
-        self.target.acceleration[0] = a_raw.clamp(-amax, amax);
-        self.otg.delta_time = dt;
-        let ok = self
-            .otg
-            .update(&self.target, &self.input, &mut self.output)
-            .is_ok();
-        if !ok || !self.output.new_position[0].is_finite() {
-            return self.pass(x_raw, v_raw);
-        }
-        self.output.pass_to_input(&mut self.input);
+        // The gap left if the shaper moved with the target this tick.
+        let gap = x_raw - (x + v_raw * dt);
+        // The speed braked to zero at max_accel over the gap, in whole
+        // ticks: k dv + (k - 1) dv + ... covers it (the continuous
+        // `sqrt(2 a gap)` would overshoot by up to a tick's travel).
+        let dv = self.max_accel * dt;
+        let braking = dv * ((0.25 + 2.0 * gap.abs() / (dv * dt)).sqrt() - 0.5);
+        let closing = (gap.abs() / dt).min(braking);
+        let v_want = v_raw + closing.copysign(gap);
+        let v_new = v_want
+            .clamp(v - dv, v + dv)
+            .clamp(-self.max_speed, self.max_speed);
+        let x_new = x + v_new * dt;
+        self.state = Some((x_new, v_new));
         Shaped {
-            x: self.input.current_position[0],
-            v: self.input.current_velocity[0],
+            x: x_new,
+            v: v_new,
+            a: (v_new - v) / dt,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 1e-3;
+
+    /// A target within the limits passes unchanged.
+    #[test]
+    fn a_slow_target_passes() {
+        let mut s = Shaper::new(0.3, 6.0);
+        for k in 0..2000 {
+            let t = k as f64 * DT;
+            // Peak speed 0.126 m/s, peak acceleration 0.79 m/s^2.
+            let x = 0.02 * (1.0 - (2.0 * std::f64::consts::PI * t).cos());
+            let out = s.step(DT, x);
+            assert!((out.x - x).abs() < 1e-12, "{t}: {} vs {x}", out.x);
         }
     }
 
-    /// Hand the command through and take its motion as the shaper's.
-    fn pass(&mut self, x: f64, v: f64) -> Shaped {
-        self.input.current_position[0] = x;
-        self.input.current_velocity[0] = v;
-        self.input.current_acceleration[0] = 0.0;
-        self.otg.reset();
-        Shaped { x, v }
+    /// A step of 5 cm is reached at no more than the limits, without
+    /// overshoot, in about the time-optimal time.
+    #[test]
+    fn a_step_is_reached_within_the_limits() {
+        let (vmax, amax) = (0.3, 6.0);
+        let mut s = Shaper::new(vmax, amax);
+        s.step(DT, 0.0);
+        let mut reached = None;
+        let mut last = s.step(DT, 0.0);
+        for k in 0..1000 {
+            let out = s.step(DT, 0.05);
+            assert!(out.v.abs() <= vmax + 1e-12, "speed {}", out.v);
+            assert!(out.a.abs() <= amax + 1e-9, "acceleration {}", out.a);
+            assert!(out.x <= 0.05 + 1e-6, "overshoot {}", out.x);
+            if reached.is_none() && (out.x - 0.05).abs() < 1e-9 {
+                reached = Some(k as f64 * DT);
+            }
+            last = out;
+        }
+        // Accelerate 50 ms, cruise, brake 50 ms: 0.05/0.3 + 0.05 = 0.217 s.
+        let t = reached.expect("the step is reached");
+        assert!((0.2..0.25).contains(&t), "reached at {t} s");
+        assert_eq!(last.v, 0.0);
     }
 }
