@@ -20,7 +20,7 @@ pub const MAX_TIME_S: f64 = 10.0;
 /// Default `max_speed`, m/s.
 pub const MAX_SPEED_DEFAULT: f64 = 0.3;
 /// Default `max_accel`, m/s^2.
-pub const MAX_ACCEL_DEFAULT: f64 = 6.0;
+pub const MAX_ACCEL_DEFAULT: f64 = 3.0;
 
 /// Everything the host (and, through [`Config::master_params`], the master)
 /// needs. Defaults are the paper's values (Table 1, section 5.1).
