@@ -150,18 +150,21 @@ pub fn metric_tables<S: AsRef<str>>(results: &[(S, Metrics)]) -> String {
     s.push('\n');
     s.push_str(
         "| scenario | max master force (N) | max force rate (N/s) | saturation max (s) | \
+         impact speed (m/s) | actuator saturated (s) | \
          oscillation rms max, master / contact (N) | frame bytes max up / down | frames up / down | \
          frames lost / bad | sim time (s) | sim speed (x real time) |\n",
     );
-    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for (id, m) in results {
         let _ = writeln!(
             s,
-            "| {} | {:.2} | {:.0} | {:.3} | {} / {} | {} / {} | {} / {} | {} / {} | {:.1} | {} |",
+            "| {} | {:.2} | {:.0} | {:.3} | {} | {:.3} | {} / {} | {} / {} | {} / {} | {} / {} | {:.1} | {} |",
             id.as_ref(),
             m.max_master_force,
             m.max_force_rate,
             m.saturation_max,
+            opt(m.impact_speed, 1.0, 3),
+            m.actuator_saturated_time,
             opt(m.oscillation_rms_max, 1.0, 3),
             opt(m.slave_oscillation_rms_max, 1.0, 3),
             m.frame_bytes_max_up,
@@ -204,7 +207,12 @@ pub fn write_run(dir: &Path, trace: &Trace) -> Result<RunFiles, String> {
 /// Unit of a metric key, for text output.
 pub fn unit(key: &str) -> &'static str {
     match key {
-        "round_trip_delay" | "sim_time" | "wall_time" | "saturation_max" => "s",
+        "round_trip_delay"
+        | "sim_time"
+        | "wall_time"
+        | "saturation_max"
+        | "actuator_saturated_time" => "s",
+        "impact_speed" => "m/s",
         "free_space_force_rms"
         | "contact_force_error_rms"
         | "contact_force_oscillation"

@@ -103,13 +103,9 @@ fn run_all(points: &[Point]) -> Vec<Metrics> {
 
 /// The containment claims, the sweeps' envelope requirements
 /// (`hil_sim::sweep::table::failures`) on the shipped script (one object,
-/// touched once and removed); `stable_required` is false only where the
-/// physics of the slave's actuator limit rules it out (see below).
-fn assert_contained(p: &Point, m: &Metrics, stable_required: bool) {
-    let missed: Vec<&str> = failures(m, &scenario(*p))
-        .into_iter()
-        .filter(|f| stable_required || *f != "stable")
-        .collect();
+/// touched once and removed). Fast approaches are `actuator_limits.rs`'s.
+fn assert_contained(p: &Point, m: &Metrics) {
+    let missed: Vec<&str> = failures(m, &scenario(*p));
     assert!(missed.is_empty(), "{missed:?} missed at {p:?}: {m:?}");
     assert_eq!(m.real_contacts, 1, "contacts needing a model {p:?}");
     assert_eq!(m.objects_removed, 1, "objects removed {p:?}");
@@ -179,7 +175,7 @@ fn every_edge_of_the_envelope_keeps_jumps_contained() {
         },
     ];
     for (p, m) in edges.iter().zip(run_all(&edges)) {
-        assert_contained(p, &m, true);
+        assert_contained(p, &m);
     }
 }
 
@@ -198,40 +194,6 @@ fn every_corner_of_the_envelope_keeps_jumps_contained() {
         });
     }
     for (p, m) in corners.iter().zip(run_all(&corners)) {
-        assert_contained(p, &m, true);
-    }
-}
-
-#[test]
-fn a_half_metre_per_second_approach_saturates_the_arm_but_stays_contained() {
-    // The hand target jumps 5 cm in 0.1 s and the master follows at up to
-    // 0.6 m/s. A 7 kg arm with a 50 N limit needs at least
-    // 2 sqrt(0.056 m * 7 kg / 50 N) = 0.18 s to move 5.6 cm rest to rest, so
-    // any slave law that follows saturates for most of the move: `stable`
-    // (no saturation over 50 ms) cannot hold, with or without delay. The
-    // jumps stay contained and nothing oscillates.
-    let fast = [
-        Point {
-            approach: Some(0.5),
-            ..Point::default()
-        },
-        Point {
-            approach: Some(0.5),
-            delay_ms: Some((0.0, 0.0)),
-            ..Point::default()
-        },
-    ];
-    for (p, m) in fast.iter().zip(run_all(&fast)) {
-        assert_contained(p, &m, false);
-        assert!(
-            m.saturation_max < 0.15,
-            "saturated {} s {p:?}",
-            m.saturation_max
-        );
-        let osc = m.oscillation_rms_max.expect("master force samples");
-        assert!(
-            osc < hil_sim::metrics::STAB_MASTER_RMS,
-            "master oscillates {osc} N {p:?}"
-        );
+        assert_contained(p, &m);
     }
 }

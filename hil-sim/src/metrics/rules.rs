@@ -95,13 +95,15 @@ of an object still there needs none: the model keeps it between contacts). \
 - `frame_bytes_max_up` / `_down`: largest framed packet master-to-host / host-to-master, bytes (COBS, CRC, delimiter included). `frames_lost`: sequence gaps seen.
 - `sim_speed`: simulated time / wall-clock time of the run.
 - `model_energy_jumps`, `model_energy_updates` (J): the hand's input at the rendering port splits as `-F_m v_m = dV/dt - P_model`, `V` the energy stored in the rendered model (a wall: the proxy spring, `Kp_m (x_m - x_obj)^2 / 2` beyond the surface; a spring: `k (x_m - x_obj)^2 / 2`), `P_model` the rate at which model changes (surface motion, stiffness change) alter it. Per 1 kHz sample `P_model dt = V(x_m, model[k]) - V(x_m, model[k-1])` at the new hand position (the exact discrete split). Summed while the master renders a jump (detection, removal, change of structure: `_jumps`) and otherwise (`_updates`), over each master contact (hand beyond the rendered surface, gaps under {ENERGY_MERGE_GAP} s merged); each metric is the largest `|sum|` over one contact. Positive work raises the stored energy (active), negative lowers it.
-- `impact_speed`: the largest slave arm speed `|v_s|` on reaching the contact behind each slave detection (the last sample before that contact began), m/s. `actuator_saturated_time`: total time the slave command `|f_cmd|` is at {:.0}% of its limit or more, s.
+- `impact_speed`: the largest slave arm speed `|v_s|` on reaching the contact behind each slave detection (the last sample before that contact began), m/s. `actuator_saturated_time`: total time the slave command `|f_cmd|` is at {:.0}% of its limit or more, s. Within the actuator limits a run keeps `impact_speed` <= the slave's `max_speed` x {:.2} and `actuator_saturated_time` <= {:.0} ms.
 - `stiffness_estimate`: the slave's online stiffness estimate {STIFFNESS_AT} s after the first contact began, N/m. `structure_changes`: the slave's wall-to-spring model changes. `spring_rendered_time`: time the master rendered a spring, s.
 ",
         REMOVAL_JUMP * 1e3,
         FREE_SPEED * 1e2,
         WINDOW * 1e3,
         SATURATION_FRACTION * 1e2,
+        1.0 + IMPACT_SPEED_MARGIN,
+        ACTUATOR_SATURATED_MAX * 1e3,
     )
 }
 
