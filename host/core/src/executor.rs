@@ -332,7 +332,10 @@ impl TaskExecutor {
     fn shape(&mut self, dt: f64, law: Law, arm: Arm) -> Law {
         let shaped =
             law.0 == Mode::Position && self.p.architecture != Architecture::PositionPosition;
-        if !shaped {
+        // A fading offset (removal, leaving a spring, link recovery, paper
+        // 4.3) already starts where the arm is and moves it smoothly.
+        let fading = self.pos_offset.value() != 0.0;
+        if !shaped || fading {
             self.shaper.reset();
             self.shaping = false;
             return law;
