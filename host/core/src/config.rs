@@ -20,7 +20,7 @@ pub const MAX_TIME_S: f64 = 10.0;
 /// Default `max_speed`, m/s.
 pub const MAX_SPEED_DEFAULT: f64 = 0.3;
 /// Default `max_accel`, m/s^2.
-pub const MAX_ACCEL_DEFAULT: f64 = 3.0;
+pub const MAX_ACCEL_DEFAULT: f64 = 5.0;
 
 /// Everything the host (and, through [`Config::master_params`], the master)
 /// needs. Defaults are the paper's values (Table 1, section 5.1).
@@ -145,7 +145,9 @@ pub struct Config {
     pub max_speed: f64,
     /// Acceleration limit of the slave's position command, m/s^2: with
     /// the arm's mass it must leave part of `slave_force_limit` to the
-    /// position law's corrections.
+    /// position law's corrections (the default, 35 N of the 7 kg arm's
+    /// 50 N, leaves 15 N for friction, the arm's damping and tracking
+    /// errors).
     pub max_accel: f64,
 }
 

@@ -13,19 +13,21 @@
 //! to zero over `t_switch` (half cosine), so the commanded force never
 //! steps.
 //!
-//! Within the arm's limits: the position command of the model-mediated
-//! and position-force laws is shaped online to `max_speed` and `max_accel`
-//! ([`crate::shaper`]), so a hand faster than the arm does not drive the
-//! position law into the actuator limit, and the arm reaches an object no
-//! faster than `max_speed`. A command within the limits passes unchanged
-//! (to [`SHAPED_TOLERANCE`]); while the shaper holds the command back, the
-//! position law follows the shaped motion with its feedforward, `M_s a`
-//! and damping of the velocity error, since the underdamped position PD
-//! alone (Kp_s 2000 N/m, Kv_s 10 Ns/m on 7 kg: damping ratio 0.04) would
-//! ring at 2.7 Hz after each change of the command's acceleration, by
-//! `a / omega` in speed. The change between the two laws is bumpless.
-//! Position-position is left as the paper's coupling: its command is the
-//! master's spring, and the operator feels the arm through it.
+//! Within the arm's limits: the model-mediated position command is shaped
+//! online to `max_speed` and `max_accel` ([`crate::shaper`]), so a hand
+//! faster than the arm does not drive the position law into the actuator
+//! limit, and the arm reaches an object no faster than `max_speed`. A
+//! command within the limits passes bit for bit. The shaping takes over
+//! from where the arm is, and while it holds the command back the position
+//! law follows the shaped motion with its feedforward, `M_s a` and damping
+//! of the velocity error, since the underdamped position PD alone (Kp_s
+//! 2000 N/m, Kv_s 10 Ns/m on 7 kg: damping ratio 0.04) would ring at
+//! 2.7 Hz after each change of the command's acceleration. The change
+//! between the two laws is bumpless. The baselines (paper 5.2) are left as
+//! the paper's couplings: the position-position command is the master's
+//! spring, through which the operator feels the arm, and the
+//! position-force slave follows the master as in the paper, whose
+//! instability under delay is what that baseline shows.
 //!
 //! Master link down (no task): position control at the place where the
 //! link went down. When it comes back, the position command glides from
@@ -38,10 +40,6 @@ use crate::estimator::Jump;
 use crate::fade::Fade;
 use crate::model::ObjectModel;
 use crate::shaper::Shaper;
-
-/// A shaped command closer than this to the raw one counts as unchanged,
-/// m (20 mN of the position law).
-pub const SHAPED_TOLERANCE: f64 = 1e-5;
 
 /// The master's task as it arrives at the slave, after the delay line.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -325,13 +323,13 @@ impl TaskExecutor {
         self.p.kp_s * (x_cmd - arm.x_s) - self.p.kv_s * arm.v_s
     }
 
-    /// The position command within the arm's speed and acceleration (model
-    /// -mediated and position-force position laws); any other law resets
-    /// the shaper, so the next position law starts from its own command.
-    /// Held back, the command is followed with its feedforward.
+    /// The position command within the arm's speed and acceleration (the
+    /// model-mediated position law); any other law resets the shaper, so
+    /// the next position law starts from its own command. Held back, the
+    /// command is followed with its feedforward.
     fn shape(&mut self, dt: f64, law: Law, arm: Arm) -> Law {
         let shaped =
-            law.0 == Mode::Position && self.p.architecture != Architecture::PositionPosition;
+            law.0 == Mode::Position && self.p.architecture == Architecture::ModelMediated;
         // A fading offset (removal, leaving a spring, link recovery, paper
         // 4.3) already starts where the arm is and moves it smoothly.
         let fading = self.pos_offset.value() != 0.0;
@@ -340,11 +338,11 @@ impl TaskExecutor {
             self.shaping = false;
             return law;
         }
-        let s = self.shaper.step(dt, law.1);
-        self.shaping = (s.x - law.1).abs() > SHAPED_TOLERANCE;
-        if !self.shaping {
+        let Some(s) = self.shaper.step(dt, law.1, (arm.x_s, arm.v_s)) else {
+            self.shaping = false;
             return law;
-        }
+        };
+        self.shaping = true;
         let f = self.position_law(s.x, arm) + self.p.kv_s * s.v + self.p.arm_mass * s.a;
         (law.0, s.x, f)
     }

@@ -2,7 +2,8 @@
 //! acceleration limits: a time-optimal, acceleration- and speed-limited
 //! tracker of a moving target (the second-order case of online trajectory
 //! generation; Berscheid & Kröger, *Jerk-limited Real-time Trajectory
-//! Generation with Arbitrary Target States*, 2021).
+//! Generation with Arbitrary Target States*, 2021), engaged only while the
+//! command leaves the limits.
 //!
 //! Model-mediated teleoperation leaves the operator's hand free in free
 //! space, so the task position may run faster than the arm can follow:
@@ -11,12 +12,24 @@
 //! reaches the object at the hand's speed. Shaped, the command moves at
 //! most `max_speed` with at most `max_accel`.
 //!
-//! Each tick the shaper moves as the target moves, plus a closing speed
-//! on the remaining gap that it can still brake from (`sqrt(2 a |gap|)`,
-//! in whole ticks, at most the whole gap in one tick), then limits the change of speed to
-//! `max_accel dt` and the speed to `max_speed`. A target that moves within
-//! the limits is therefore reproduced exactly, tick for tick. Jerk is not
-//! limited: the rig's limits are its force and speed.
+//! Within the limits the command passes bit for bit. Whether it is within
+//! them is judged on differences over [`WINDOW`] ticks: the task arrives
+//! quantized (1 µm, see `mmt_protocol::units`), so a smooth motion shows
+//! tick-to-tick accelerations of a few m/s^2 that are not the hand's.
+//! Engaged, the shaper moves as the target moves plus a closing speed on
+//! the remaining gap that it can still brake from (in whole ticks), with
+//! the change of speed limited to `max_accel dt` and the speed to
+//! `max_speed`. It lets go once it has met the target and the target has
+//! stayed within the limits for [`RELEASE_TICKS`] ticks (hysteresis).
+
+/// Ticks of the differences that judge the raw command's speed and
+/// acceleration (quantization noise `2 µm / (WINDOW dt)^2` = 0.08 m/s^2).
+pub const WINDOW: usize = 5;
+/// Ticks the target must stay met and within the limits before the shaper
+/// lets go.
+pub const RELEASE_TICKS: u32 = 20;
+/// The shaped command counts as having met the target this close, m.
+pub const MET: f64 = 1e-6;
 
 /// The shaped command: position m, velocity m/s, mean acceleration over
 /// the tick m/s^2.
@@ -32,10 +45,14 @@ pub struct Shaped {
 pub struct Shaper {
     max_speed: f64,
     max_accel: f64,
-    /// The shaped command and its velocity; `None` after a reset.
-    state: Option<(f64, f64)>,
-    /// The previous raw command, m (its motion is the target's velocity).
-    last_raw: Option<f64>,
+    /// The last `2 WINDOW + 1` raw commands, newest first, m.
+    raw: [f64; 2 * WINDOW + 1],
+    /// How many of `raw` are filled.
+    filled: usize,
+    /// The shaped command and its velocity while engaged.
+    engaged: Option<(f64, f64)>,
+    /// Consecutive ticks the engaged shaper met a target within the limits.
+    met_ticks: u32,
 }
 
 impl Shaper {
@@ -45,50 +62,87 @@ impl Shaper {
         Shaper {
             max_speed: max_speed.abs(),
             max_accel: max_accel.abs(),
-            state: None,
-            last_raw: None,
+            raw: [0.0; 2 * WINDOW + 1],
+            filled: 0,
+            engaged: None,
+            met_ticks: 0,
         }
     }
 
-    /// Forget the past: the next command passes as it is and the shaping
-    /// starts from its motion (after a change of law, so the law that
-    /// takes over is not handed a motion it did not command).
+    /// Forget the past (after a change of law, so the law that takes over
+    /// is not handed a motion it did not command).
     pub fn reset(&mut self) {
-        self.state = None;
-        self.last_raw = None;
+        self.filled = 0;
+        self.engaged = None;
+        self.met_ticks = 0;
     }
 
-    /// One tick of `dt` s: the raw command `x_raw` m, shaped.
-    pub fn step(&mut self, dt: f64, x_raw: f64) -> Shaped {
+    /// One tick of `dt` s: the raw command `x_raw` m, shaped; `None` while
+    /// the command passes unchanged. `arm` (position m, velocity m/s) is
+    /// where the shaping takes over: a command that ran away from the arm
+    /// is not the motion to continue, since the arm would have to make up
+    /// the lag beyond the limits.
+    pub fn step(&mut self, dt: f64, x_raw: f64, arm: (f64, f64)) -> Option<Shaped> {
         let dt = dt.max(1e-6);
-        let v_raw = self.last_raw.map_or(0.0, |x0| (x_raw - x0) / dt);
-        self.last_raw = Some(x_raw).filter(|x| x.is_finite());
-        let Some((x, v)) = self.state.filter(|_| x_raw.is_finite()) else {
-            // Nothing to shape against yet: take the command as it is,
-            // moving as it moves once that is known.
-            self.state = Some((x_raw, 0.0)).filter(|s| s.0.is_finite());
-            return Shaped {
-                x: x_raw,
-                v: 0.0,
-                a: 0.0,
-            };
+        if !x_raw.is_finite() {
+            self.reset();
+            return None;
+        }
+        self.raw.copy_within(0..2 * WINDOW, 1);
+        self.raw[0] = x_raw;
+        self.filled = (self.filled + 1).min(self.raw.len());
+        let (v_w, a_w) = self.windowed(dt)?;
+        let within = v_w.abs() <= self.max_speed && a_w.abs() <= self.max_accel;
+        let (x, v) = match self.engaged {
+            Some(s) => s,
+            None if within => return None,
+            None => (arm.0, arm.1.clamp(-self.max_speed, self.max_speed)),
         };
+        let v_target = (x_raw - self.raw[1]) / dt;
+        let out = self.track(dt, (x, v), x_raw, v_target);
+        let met = (out.x - x_raw).abs() <= MET;
+        self.met_ticks = if met && within { self.met_ticks + 1 } else { 0 };
+        self.engaged = Some((out.x, out.v));
+        if self.met_ticks >= RELEASE_TICKS {
+            self.engaged = None;
+            self.met_ticks = 0;
+            return None;
+        }
+        Some(out)
+    }
+
+    /// The raw command's speed (m/s, at this tick) and acceleration
+    /// (m/s^2) from differences over [`WINDOW`] ticks; `None` until the
+    /// window is full.
+    fn windowed(&self, dt: f64) -> Option<(f64, f64)> {
+        if self.filled < self.raw.len() {
+            return None;
+        }
+        let h = WINDOW as f64 * dt;
+        let (x0, x1, x2) = (self.raw[0], self.raw[WINDOW], self.raw[2 * WINDOW]);
+        let a = (x0 - 2.0 * x1 + x2) / (h * h);
+        // The difference is the speed half a window back.
+        let v = (x0 - x1) / h + a * h / 2.0;
+        Some((v, a))
+    }
+
+    /// One limited step from the shaped `(x, v)` towards the target at
+    /// `x_raw` m moving at `v_target` m/s.
+    fn track(&self, dt: f64, (x, v): (f64, f64), x_raw: f64, v_target: f64) -> Shaped {
         // The gap left if the shaper moved with the target this tick.
-        let gap = x_raw - (x + v_raw * dt);
+        let gap = x_raw - (x + v_target * dt);
         // The speed braked to zero at max_accel over the gap, in whole
         // ticks: k dv + (k - 1) dv + ... covers it (the continuous
         // `sqrt(2 a gap)` would overshoot by up to a tick's travel).
         let dv = self.max_accel * dt;
         let braking = dv * ((0.25 + 2.0 * gap.abs() / (dv * dt)).sqrt() - 0.5);
         let closing = (gap.abs() / dt).min(braking);
-        let v_want = v_raw + closing.copysign(gap);
+        let v_want = v_target + closing.copysign(gap);
         let v_new = v_want
             .clamp(v - dv, v + dv)
             .clamp(-self.max_speed, self.max_speed);
-        let x_new = x + v_new * dt;
-        self.state = Some((x_new, v_new));
         Shaped {
-            x: x_new,
+            x: x + v_new * dt,
             v: v_new,
             a: (v_new - v) / dt,
         }
@@ -101,41 +155,46 @@ mod tests {
 
     const DT: f64 = 1e-3;
 
-    /// A target within the limits passes unchanged.
+    /// A target within the limits passes unchanged, quantized to 1 µm.
     #[test]
-    fn a_slow_target_passes() {
-        let mut s = Shaper::new(0.3, 6.0);
+    fn a_slow_quantized_target_passes() {
+        let mut s = Shaper::new(0.3, 5.0);
         for k in 0..2000 {
             let t = k as f64 * DT;
             // Peak speed 0.126 m/s, peak acceleration 0.79 m/s^2.
             let x = 0.02 * (1.0 - (2.0 * std::f64::consts::PI * t).cos());
-            let out = s.step(DT, x);
-            assert!((out.x - x).abs() < 1e-12, "{t}: {} vs {x}", out.x);
+            let x = (x * 1e6).round() * 1e-6;
+            assert_eq!(s.step(DT, x, (x, 0.0)), None, "shaped at {t} s");
         }
     }
 
     /// A step of 5 cm is reached at no more than the limits, without
-    /// overshoot, in about the time-optimal time.
+    /// overshoot, in about the time-optimal time, and then let go.
     #[test]
     fn a_step_is_reached_within_the_limits() {
-        let (vmax, amax) = (0.3, 6.0);
+        let (vmax, amax) = (0.3, 5.0);
         let mut s = Shaper::new(vmax, amax);
-        s.step(DT, 0.0);
+        for _ in 0..=2 * WINDOW {
+            assert_eq!(s.step(DT, 0.0, (0.0, 0.0)), None);
+        }
         let mut reached = None;
-        let mut last = s.step(DT, 0.0);
+        let mut released = None;
         for k in 0..1000 {
-            let out = s.step(DT, 0.05);
+            let Some(out) = s.step(DT, 0.05, (0.0, 0.0)) else {
+                released.get_or_insert(k);
+                continue;
+            };
+            assert!(released.is_none(), "engaged again at {k}");
             assert!(out.v.abs() <= vmax + 1e-12, "speed {}", out.v);
             assert!(out.a.abs() <= amax + 1e-9, "acceleration {}", out.a);
             assert!(out.x <= 0.05 + 1e-6, "overshoot {}", out.x);
             if reached.is_none() && (out.x - 0.05).abs() < 1e-9 {
                 reached = Some(k as f64 * DT);
             }
-            last = out;
         }
-        // Accelerate 50 ms, cruise, brake 50 ms: 0.05/0.3 + 0.05 = 0.217 s.
+        // Accelerate 60 ms, cruise, brake 60 ms: 0.05/0.3 + 0.06 = 0.227 s.
         let t = reached.expect("the step is reached");
-        assert!((0.2..0.25).contains(&t), "reached at {t} s");
-        assert_eq!(last.v, 0.0);
+        assert!((0.2..0.26).contains(&t), "reached at {t} s");
+        assert!(released.is_some(), "let go after meeting the target");
     }
 }
