@@ -69,6 +69,8 @@ fn fast_approaches_stay_within_the_arm_limits_and_contained() {
         assert!(missed.is_empty(), "{missed:?} missed at {at}: {m:?}");
         assert_eq!(m.detections, 1, "one detection at {at}");
         assert_eq!(m.removals, 1, "one removal at {at}");
+        let free = m.free_space_force_rms.expect("free-space samples");
+        assert!(free < 0.3, "free-space force {free} N at {at}");
         let impact = m.impact_speed.expect("a detection");
         let bound = s.controller.max_speed * (1.0 + IMPACT_SPEED_MARGIN);
         assert!(impact <= bound, "impact {impact} m/s > {bound} at {at}");

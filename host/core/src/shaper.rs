@@ -14,7 +14,7 @@
 //!
 //! Within the limits the command passes bit for bit. Whether it is within
 //! them is judged on differences over [`WINDOW`] ticks: the task arrives
-//! quantized (1 µm, see `mmt_protocol::units`), so a smooth motion shows
+//! quantized to the wire's 1 µm ([`protocol::Pos`]), so a smooth motion shows
 //! tick-to-tick accelerations of a few m/s^2 that are not the hand's.
 //! Engaged, the shaper moves as the target moves plus a closing speed on
 //! the remaining gap that it can still brake from (in whole ticks), with
@@ -98,8 +98,7 @@ impl Shaper {
             None if within => return None,
             None => (arm.0, arm.1.clamp(-self.max_speed, self.max_speed)),
         };
-        let v_target = (x_raw - self.raw[1]) / dt;
-        let out = self.track(dt, (x, v), x_raw, v_target);
+        let out = self.track(dt, (x, v), x_raw, v_w);
         let met = (out.x - x_raw).abs() <= MET;
         self.met_ticks = if met && within { self.met_ticks + 1 } else { 0 };
         self.engaged = Some((out.x, out.v));
@@ -180,15 +179,22 @@ mod tests {
         let mut reached = None;
         let mut released = None;
         for k in 0..1000 {
-            let Some(out) = s.step(DT, 0.05, (0.0, 0.0)) else {
+            // Held with a 1 µm dither (the wire's quantization), which must
+            // neither delay the release nor engage the shaper again.
+            let target = 0.05 + (k % 2) as f64 * 1e-6;
+            let Some(out) = s.step(DT, target, (0.0, 0.0)) else {
                 released.get_or_insert(k);
                 continue;
             };
             assert!(released.is_none(), "engaged again at {k}");
             assert!(out.v.abs() <= vmax + 1e-12, "speed {}", out.v);
             assert!(out.a.abs() <= amax + 1e-9, "acceleration {}", out.a);
-            assert!(out.x <= 0.05 + 1e-6, "overshoot {}", out.x);
-            if reached.is_none() && (out.x - 0.05).abs() < 1e-9 {
+            // The dither makes the target's windowed speed alternate by
+            // 0.8 mm/s, which the acceleration limit rectifies into a lag
+            // of a few ticks while braking: a few tens of µm past, at most
+            // 0.1 N of the position law.
+            assert!(out.x <= 0.05 + 5e-5, "overshoot {}", out.x);
+            if reached.is_none() && (out.x - target).abs() <= MET {
                 reached = Some(k as f64 * DT);
             }
         }
@@ -196,5 +202,29 @@ mod tests {
         let t = reached.expect("the step is reached");
         assert!((0.2..0.26).contains(&t), "reached at {t} s");
         assert!(released.is_some(), "let go after meeting the target");
+    }
+
+    /// A target at the speed limit, quantized to 1 µm, is not shaped.
+    #[test]
+    fn a_quantized_target_at_the_limit_passes() {
+        let mut s = Shaper::new(0.3, 5.0);
+        for k in 0..1000 {
+            let x = (0.299 * k as f64 * DT * 1e6).round() * 1e-6;
+            assert_eq!(s.step(DT, x, (x, 0.299)), None, "shaped at tick {k}");
+        }
+    }
+
+    /// The shaping takes over from the arm, not from the command that ran
+    /// away from it.
+    #[test]
+    fn the_shaping_takes_over_from_the_arm() {
+        let mut s = Shaper::new(0.3, 5.0);
+        for _ in 0..=2 * WINDOW {
+            assert_eq!(s.step(DT, 0.0, (0.0, 0.0)), None);
+        }
+        let out = s.step(DT, 0.05, (0.01, 0.1)).expect("a step is shaped");
+        // From 0.1 m/s the speed may grow by 5 mm/s in the tick.
+        assert!((out.v - 0.105).abs() < 1e-12, "speed {}", out.v);
+        assert!((out.x - (0.01 + 0.105 * DT)).abs() < 1e-12, "at {}", out.x);
     }
 }

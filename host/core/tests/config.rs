@@ -239,3 +239,25 @@ fn estimator_keys_out_of_range_are_refused_by_name() {
         assert_eq!(k, Some(key), "{msg}");
     }
 }
+
+#[test]
+fn the_arm_limits_are_validated_by_name() {
+    for (text, key) in [
+        ("max_speed = 0.0", "max_speed"),
+        ("max_speed = -0.3", "max_speed"),
+        ("max_speed = 11.0", "max_speed"),
+        ("max_speed = nan", "max_speed"),
+        ("max_accel = 0.0", "max_accel"),
+        ("max_accel = inf", "max_accel"),
+    ] {
+        let (k, msg) = refused(text);
+        assert_eq!(k, Some(key), "{text}: {msg}");
+    }
+    // 7 kg at 7.5 m/s^2 takes 52.5 N of the 50 N actuator: nothing would
+    // be left to the position law.
+    let (k, msg) = refused("max_accel = 7.5");
+    assert_eq!(k, Some("max_accel"), "{msg}");
+    assert!(msg.contains("slave_force_limit"), "{msg}");
+    let c = Config::from_toml_str("max_speed = 0.5\nmax_accel = 6.0").unwrap();
+    assert_eq!((c.max_speed, c.max_accel), (0.5, 6.0));
+}
