@@ -328,8 +328,7 @@ impl TaskExecutor {
     /// the next position law starts from its own command. Held back, the
     /// command is followed with its feedforward.
     fn shape(&mut self, dt: f64, law: Law, arm: Arm) -> Law {
-        let shaped =
-            law.0 == Mode::Position && self.p.architecture == Architecture::ModelMediated;
+        let shaped = law.0 == Mode::Position && self.p.architecture == Architecture::ModelMediated;
         // A fading offset (removal, leaving a spring, link recovery, paper
         // 4.3) already starts where the arm is and moves it smoothly.
         let fading = self.pos_offset.value() != 0.0;

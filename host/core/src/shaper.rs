@@ -12,21 +12,30 @@
 //! reaches the object at the hand's speed. Shaped, the command moves at
 //! most `max_speed` with at most `max_accel`.
 //!
-//! Within the limits the command passes bit for bit. Whether it is within
-//! them is judged on differences over [`WINDOW`] ticks: the task arrives
-//! quantized to the wire's 1 µm ([`protocol::Pos`]), so a smooth motion shows
-//! tick-to-tick accelerations of a few m/s^2 that are not the hand's.
-//! Engaged, the shaper moves as the target moves plus a closing speed on
-//! the remaining gap that it can still brake from (in whole ticks), with
-//! the change of speed limited to `max_accel dt` and the speed to
-//! `max_speed`. It lets go once it has met the target and the target has
-//! stayed within the limits for [`RELEASE_TICKS`] ticks (hysteresis).
+//! Within the limits the command passes bit for bit. Within them means: a
+//! command that keeps the limits, a shadow of this one run all the time,
+//! stays within [`DEVIATION`] of it. A short burst of acceleration (a
+//! small change of speed) therefore passes; so does the wire's 1 µm
+//! quantization ([`protocol::Pos`]), whose tick-to-tick accelerations of a
+//! few m/s^2 are not the hand's. The shadow follows the target's speed
+//! from differences over [`WINDOW`] ticks. Once the shadow falls behind by
+//! more, the shaper takes over from where the arm is (a command that ran
+//! away from the arm is not the motion to continue: the arm would have to
+//! make up the lag beyond the limits) and moves as the target moves plus a
+//! closing speed on the remaining gap that it can still brake from (in
+//! whole ticks), with the change of speed limited to `max_accel dt` and
+//! the speed to `max_speed`. It lets go once it has met the target and the
+//! shadow has stayed with the target for [`RELEASE_TICKS`] ticks
+//! (hysteresis).
 
-/// Ticks of the differences that judge the raw command's speed and
-/// acceleration (quantization noise `2 µm / (WINDOW dt)^2` = 0.08 m/s^2).
+/// Ticks of the differences that give the target's speed (quantization
+/// noise `2 µm / (WINDOW dt)` = 0.4 mm/s).
 pub const WINDOW: usize = 5;
-/// Ticks the target must stay met and within the limits before the shaper
-/// lets go.
+/// The command is within the limits while the shadow keeping them stays
+/// this close to it, m (1 N of the paper's position law, Kp_s 2000 N/m).
+pub const DEVIATION: f64 = 0.5e-3;
+/// Ticks the target must stay met, and the shadow with it, before the
+/// shaper lets go.
 pub const RELEASE_TICKS: u32 = 20;
 /// The shaped command counts as having met the target this close, m.
 pub const MET: f64 = 1e-6;
@@ -49,6 +58,9 @@ pub struct Shaper {
     raw: [f64; 2 * WINDOW + 1],
     /// How many of `raw` are filled.
     filled: usize,
+    /// The shadow: a command within the limits following the raw one
+    /// (position m, velocity m/s); `None` until the window is full.
+    shadow: Option<(f64, f64)>,
     /// The shaped command and its velocity while engaged.
     engaged: Option<(f64, f64)>,
     /// Consecutive ticks the engaged shaper met a target within the limits.
@@ -64,6 +76,7 @@ impl Shaper {
             max_accel: max_accel.abs(),
             raw: [0.0; 2 * WINDOW + 1],
             filled: 0,
+            shadow: None,
             engaged: None,
             met_ticks: 0,
         }
@@ -73,6 +86,7 @@ impl Shaper {
     /// is not handed a motion it did not command).
     pub fn reset(&mut self) {
         self.filled = 0;
+        self.shadow = None;
         self.engaged = None;
         self.met_ticks = 0;
     }
@@ -91,8 +105,18 @@ impl Shaper {
         self.raw.copy_within(0..2 * WINDOW, 1);
         self.raw[0] = x_raw;
         self.filled = (self.filled + 1).min(self.raw.len());
-        let (v_w, a_w) = self.windowed(dt)?;
-        let within = v_w.abs() <= self.max_speed && a_w.abs() <= self.max_accel;
+        let v_w = self.windowed(dt)?;
+        let shadow = match self.shadow {
+            Some(sh) => self.track(dt, sh, x_raw, v_w),
+            // The target's own motion: the shadow starts on it.
+            None => Shaped {
+                x: x_raw,
+                v: v_w.clamp(-self.max_speed, self.max_speed),
+                a: 0.0,
+            },
+        };
+        self.shadow = Some((shadow.x, shadow.v));
+        let within = (shadow.x - x_raw).abs() <= DEVIATION;
         let (x, v) = match self.engaged {
             Some(s) => s,
             None if within => return None,
@@ -110,10 +134,9 @@ impl Shaper {
         Some(out)
     }
 
-    /// The raw command's speed (m/s, at this tick) and acceleration
-    /// (m/s^2) from differences over [`WINDOW`] ticks; `None` until the
-    /// window is full.
-    fn windowed(&self, dt: f64) -> Option<(f64, f64)> {
+    /// The raw command's speed (m/s, at this tick) from differences over
+    /// [`WINDOW`] ticks; `None` until the window is full.
+    fn windowed(&self, dt: f64) -> Option<f64> {
         if self.filled < self.raw.len() {
             return None;
         }
@@ -121,8 +144,7 @@ impl Shaper {
         let (x0, x1, x2) = (self.raw[0], self.raw[WINDOW], self.raw[2 * WINDOW]);
         let a = (x0 - 2.0 * x1 + x2) / (h * h);
         // The difference is the speed half a window back.
-        let v = (x0 - x1) / h + a * h / 2.0;
-        Some((v, a))
+        Some((x0 - x1) / h + a * h / 2.0)
     }
 
     /// One limited step from the shaped `(x, v)` towards the target at
@@ -226,5 +248,16 @@ mod tests {
         // From 0.1 m/s the speed may grow by 5 mm/s in the tick.
         assert!((out.v - 0.105).abs() < 1e-12, "speed {}", out.v);
         assert!((out.x - (0.01 + 0.105 * DT)).abs() < 1e-12, "at {}", out.x);
+    }
+
+    /// A target that starts at 44 mm/s from rest (an infinite acceleration
+    /// for a tick, a lag of 0.2 mm for the limits) is not shaped.
+    #[test]
+    fn a_small_change_of_speed_passes() {
+        let mut s = Shaper::new(0.3, 5.0);
+        for k in 0..500 {
+            let x = 0.0313 + (k.max(100) - 100) as f64 * 44e-6;
+            assert_eq!(s.step(DT, x, (0.03, 0.0)), None, "shaped at tick {k}");
+        }
     }
 }
