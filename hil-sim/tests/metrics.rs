@@ -618,3 +618,37 @@ fn the_stability_bounds_follow_from_friction_and_actuator_limits() {
     assert!((STAB_MASTER_RMS - bound(master.friction_static, f_max)).abs() < 1e-6);
     assert!((STAB_SLAVE_RMS - bound(arm.friction_static, arm.force_limit)).abs() < 1e-6);
 }
+
+#[test]
+fn impact_speed_is_the_arm_speed_on_reaching_the_detected_contact() {
+    // The arm slows from 0.3 m/s at 0.1 m/s^2 and meets a contact at 1 s
+    // (at 0.2 m/s); the slave detects it 20 ms later. The actuator sits at
+    // its 100 N limit from 0.5 s for 30 ms, and at 97 N (below 98%) later.
+    let m = compute(&trace(2.0, |t| Sample {
+        t,
+        v_s: if t < 1.0 { 0.3 - 0.1 * t } else { 0.0 },
+        f_e: if t >= 1.0 { 5.0 } else { 0.0 },
+        detections: u32::from(t >= 1.02),
+        f_cmd: if (0.5..0.53).contains(&t) {
+            -100.0
+        } else if (1.5..1.6).contains(&t) {
+            97.0
+        } else {
+            0.0
+        },
+        ..Sample::default()
+    }));
+    assert!(close(m.impact_speed, 0.2, 1e-3), "{:?}", m.impact_speed);
+    assert!(
+        (m.actuator_saturated_time - 0.03).abs() < 1.5e-3,
+        "{}",
+        m.actuator_saturated_time
+    );
+    let none = compute(&trace(1.0, |t| Sample {
+        t,
+        v_s: 0.1,
+        ..Sample::default()
+    }));
+    assert_eq!(none.impact_speed, None, "no detection, no impact");
+    assert_eq!(none.actuator_saturated_time, 0.0);
+}
