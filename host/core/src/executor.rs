@@ -13,6 +13,22 @@
 //! to zero over `t_switch` (half cosine), so the commanded force never
 //! steps.
 //!
+//! Within the arm's limits: the model-mediated position command is shaped
+//! online to `max_speed` and `max_accel` ([`crate::shaper`]), so a hand
+//! faster than the arm does not drive the position law into the actuator
+//! limit, and the arm reaches an object no faster than `max_speed`. A
+//! command within the limits passes bit for bit. The shaping takes over
+//! from where the arm is, and while it holds the command back the position
+//! law follows the shaped motion with its feedforward, `M_s a` and damping
+//! of the velocity error, since the underdamped position PD alone (Kp_s
+//! 2000 N/m, Kv_s 10 Ns/m on 7 kg: damping ratio 0.04) would ring at
+//! 2.7 Hz after each change of the command's acceleration. The change
+//! between the two laws is bumpless. The baselines (paper 5.2) are left as
+//! the paper's couplings: the position-position command is the master's
+//! spring, through which the operator feels the arm, and the
+//! position-force slave follows the master as in the paper, whose
+//! instability under delay is what that baseline shows.
+//!
 //! Master link down (no task): position control at the place where the
 //! link went down. When it comes back, the position command glides from
 //! there to the task over `max(t_fade, |offset| / link_recovery_speed)`.
@@ -23,6 +39,7 @@ use crate::config::Config;
 use crate::estimator::Jump;
 use crate::fade::Fade;
 use crate::model::ObjectModel;
+use crate::shaper::Shaper;
 
 /// The master's task as it arrives at the slave, after the delay line.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -54,8 +71,8 @@ pub enum Mode {
 pub struct Command {
     /// The law in charge.
     pub mode: Mode,
-    /// Position command of the position law (task + offsets), m; in force
-    /// mode the task position.
+    /// Position command of the position law (task + offsets, shaped to the
+    /// arm's limits), m; in force mode the task position.
     pub x_cmd: f64,
     /// Actuator force, N, clamped to `slave_force_limit`.
     pub f_cmd: f64,
@@ -82,6 +99,7 @@ struct Gains {
     kp_s: f64,
     kv_s: f64,
     mass_ratio: f64,
+    arm_mass: f64,
     g_v: f64,
     friction_force: f64,
     friction_width: f64,
@@ -108,6 +126,10 @@ pub struct TaskExecutor {
     switch_offset: Fade,
     /// Previous command; `None` before the first tick.
     last_cmd: Option<f64>,
+    /// The position command within the arm's speed and acceleration.
+    shaper: Shaper,
+    /// The shaper held the previous command back.
+    shaping: bool,
 }
 
 impl TaskExecutor {
@@ -120,6 +142,7 @@ impl TaskExecutor {
             kp_s: cfg.kp_s,
             kv_s: cfg.kv_s,
             mass_ratio: cfg.arm_mass / cfg.m_d,
+            arm_mass: cfg.arm_mass,
             g_v: cfg.g_v,
             friction_force: if cfg.friction_comp {
                 cfg.friction_comp_force
@@ -143,6 +166,8 @@ impl TaskExecutor {
             task_force_offset: Fade::ZERO,
             switch_offset: Fade::ZERO,
             last_cmd: None,
+            shaper: Shaper::new(cfg.max_speed, cfg.max_accel),
+            shaping: false,
         }
     }
 
@@ -156,7 +181,10 @@ impl TaskExecutor {
         arm: Arm,
     ) -> Command {
         let (law, jumped) = self.execute(master, model, jump, arm);
-        let f_cmd = self.hand_over(jumped || law.0 != self.mode, law.2);
+        let was_shaping = self.shaping;
+        let law = self.shape(dt, law, arm);
+        let reshaped = self.shaping != was_shaping;
+        let f_cmd = self.hand_over(jumped || reshaped || law.0 != self.mode, law.2);
         self.mode = law.0;
         self.pos_offset.advance(dt);
         self.task_force_offset.advance(dt);
@@ -181,7 +209,7 @@ impl TaskExecutor {
                 self.hold_pos = arm.x_s;
                 self.pos_offset = Fade::ZERO;
             }
-            let f = self.p.kp_s * (self.hold_pos - arm.x_s) - self.p.kv_s * arm.v_s;
+            let f = self.position_law(self.hold_pos, arm);
             return ((Mode::Hold, self.hold_pos, f), false);
         };
         if self.mode == Mode::Hold {
@@ -210,8 +238,10 @@ impl TaskExecutor {
             }
             Architecture::PositionForce => {
                 let x_cmd = m.x_m + self.pos_offset.value();
-                let f = self.p.kp_s * (x_cmd - arm.x_s) - self.p.kv_s * arm.v_s;
-                ((Mode::Position, x_cmd, f), false)
+                (
+                    (Mode::Position, x_cmd, self.position_law(x_cmd, arm)),
+                    false,
+                )
             }
         }
     }
@@ -284,11 +314,35 @@ impl TaskExecutor {
             (Mode::Force, m.x_task, admittance + friction)
         } else {
             let x_cmd = m.x_task + self.pos_offset.value();
-            (
-                Mode::Position,
-                x_cmd,
-                p.kp_s * (x_cmd - arm.x_s) - p.kv_s * arm.v_s,
-            )
+            (Mode::Position, x_cmd, self.position_law(x_cmd, arm))
         }
+    }
+
+    /// The slave's position PD, N: `Kp_s (x_cmd - x_s) - Kv_s v_s`.
+    fn position_law(&self, x_cmd: f64, arm: Arm) -> f64 {
+        self.p.kp_s * (x_cmd - arm.x_s) - self.p.kv_s * arm.v_s
+    }
+
+    /// The position command within the arm's speed and acceleration (the
+    /// model-mediated position law); any other law resets the shaper, so
+    /// the next position law starts from its own command. Held back, the
+    /// command is followed with its feedforward.
+    fn shape(&mut self, dt: f64, law: Law, arm: Arm) -> Law {
+        let shaped = law.0 == Mode::Position && self.p.architecture == Architecture::ModelMediated;
+        // A fading offset (removal, leaving a spring, link recovery, paper
+        // 4.3) already starts where the arm is and moves it smoothly.
+        let fading = self.pos_offset.value() != 0.0;
+        if !shaped || fading {
+            self.shaper.reset();
+            self.shaping = false;
+            return law;
+        }
+        let Some(s) = self.shaper.step(dt, law.1, (arm.x_s, arm.v_s)) else {
+            self.shaping = false;
+            return law;
+        };
+        self.shaping = true;
+        let f = self.position_law(s.x, arm) + self.p.kv_s * s.v + self.p.arm_mass * s.a;
+        (law.0, s.x, f)
     }
 }
