@@ -184,16 +184,27 @@ fn pairs(d: &std::path::Path) -> ([String; 2], [String; 2], String) {
     )
 }
 
-/// Both roles through a relay dropping `loss` of the datagrams each way.
-fn through_relay(setup: &Setup<'_>, loss: f64) -> (Sites, Relay) {
+/// Both roles with fresh key pairs in `d`, through a relay dropping `loss`
+/// of the datagrams each way, `both` passed to both roles and the slave
+/// site's link log in `d/link.csv`: the sites, the relay, the link log's
+/// path and the slave site's public key file.
+fn relayed(d: &std::path::Path, loss: f64, both: &[&str]) -> (Sites, Relay, String, String) {
+    let (slave, master, s_pub) = pairs(d);
+    let log = d.join("link.csv").to_str().unwrap().to_string();
+    let setup = Setup {
+        slave_keys: [&slave[0], &slave[1]],
+        master_keys: [&master[0], &master[1]],
+        link_log: &log,
+        both,
+    };
     let mut relay = None;
-    let sites = Sites::start(setup, |listen| {
+    let sites = Sites::start(&setup, |listen| {
         let r = Relay::start(listen, loss, 0x5eed);
         let addr = r.addr;
         relay = Some(r);
         addr
     });
-    (sites, relay.expect("relay started"))
+    (sites, relay.expect("relay started"), log, s_pub)
 }
 
 /// An attacker's socket on another loopback address than the sites'.
@@ -228,16 +239,8 @@ const FORGERIES: [&str; 4] = ["tampered", "unauthenticated", "malformed", "wrong
 fn a_replayed_genuine_handshake_is_refused_and_counted_and_the_session_streams_on() {
     const REPLAYS: u64 = 5;
     let d = dir("replay");
-    let (slave, master, _) = pairs(&d);
-    let link_log = d.join("link.csv");
-    let log = link_log.to_str().unwrap();
-    let setup = Setup {
-        slave_keys: [&slave[0], &slave[1]],
-        master_keys: [&master[0], &master[1]],
-        link_log: log,
-        both: &[],
-    };
-    let (sites, relay) = through_relay(&setup, 0.0);
+    let (sites, relay, log, _) = relayed(&d, 0.0, &[]);
+    let log = log.as_str();
     wait_until("the stream", || {
         sites.master_board.count() > 300 && link_log_count(log, "accepted") > 300
     });
@@ -300,16 +303,8 @@ fn a_handshake_flood_is_refused_and_counted_while_the_honest_stream_goes_on() {
     // highest rate one sender reaches is `net_flood`'s.
     const BURST: usize = 32;
     let d = dir("hs-flood");
-    let (slave, master, s_pub) = pairs(&d);
-    let link_log = d.join("link.csv");
-    let log = link_log.to_str().unwrap();
-    let setup = Setup {
-        slave_keys: [&slave[0], &slave[1]],
-        master_keys: [&master[0], &master[1]],
-        link_log: log,
-        both: &[],
-    };
-    let (sites, relay) = through_relay(&setup, 0.0);
+    let (sites, relay, log, s_pub) = relayed(&d, 0.0, &[]);
+    let log = log.as_str();
     wait_until("the stream", || {
         sites.master_board.count() > 300 && link_log_count(log, "accepted") > 300
     });
@@ -365,16 +360,8 @@ fn a_handshake_flood_is_refused_and_counted_while_the_honest_stream_goes_on() {
 #[test]
 fn rekeys_go_through_20_percent_loss() {
     let d = dir("rekey-loss");
-    let (slave, master, _) = pairs(&d);
-    let link_log = d.join("link.csv");
-    let log = link_log.to_str().unwrap();
-    let setup = Setup {
-        slave_keys: [&slave[0], &slave[1]],
-        master_keys: [&master[0], &master[1]],
-        link_log: log,
-        both: &["--rekey-interval", "1"],
-    };
-    let (sites, relay) = through_relay(&setup, 0.2);
+    let (sites, relay, log, _) = relayed(&d, 0.2, &["--rekey-interval", "1"]);
+    let log = log.as_str();
     wait_until("three sessions and the stream", || {
         logged_sessions(log).len() >= 3
             && relay.hellos.lock().unwrap().len() >= 5
@@ -445,16 +432,8 @@ fn a_rekey_interval_out_of_range_is_refused_naming_the_flag() {
 #[test]
 fn a_handshake_replayed_after_a_slave_site_restart_is_answered_once_and_opens_nothing() {
     let d = dir("replay-restart");
-    let (slave, master, _) = pairs(&d);
-    let link_log = d.join("link.csv");
-    let log = link_log.to_str().unwrap();
-    let setup = Setup {
-        slave_keys: [&slave[0], &slave[1]],
-        master_keys: [&master[0], &master[1]],
-        link_log: log,
-        both: &[],
-    };
-    let (mut sites, relay) = through_relay(&setup, 0.0);
+    let (mut sites, relay, log, _) = relayed(&d, 0.0, &[]);
+    let log = log.as_str();
     wait_until("the stream", || sites.master_board.count() > 300);
     let hello = relay.first_hello().expect("the master site's handshake");
     // The link cut while the slave site restarts, so the master site's
