@@ -6,6 +6,8 @@
 //! the wall at no more than `max_speed` (plus [`IMPACT_SPEED_MARGIN`]),
 //! while the jumps stay contained (the sweeps' envelope requirements).
 
+mod fig2d;
+
 use std::thread;
 
 use hil_sim::metrics::{compute, Metrics, ACTUATOR_SATURATED_MAX, IMPACT_SPEED_MARGIN};
@@ -16,18 +18,9 @@ use hil_sim::sweep::table::failures;
 /// fig2d with the approach to 5 cm at a mean `speed` m/s and symmetric
 /// one-way delays of `delay_ms`.
 fn scenario(speed: f64, delay_ms: f64) -> Scenario {
-    let mut s = Scenario::builtin_by_id("fig2d")
-        .expect("fig2d ships")
-        .expect("fig2d parses");
+    let mut s = fig2d::fig2d();
     (s.controller.delay_ms_up, s.controller.delay_ms_down) = (delay_ms, delay_ms);
-    let w = s
-        .operator
-        .trajectory
-        .iter_mut()
-        .find(|w| w[1] == 0.05)
-        .expect("fig2d approaches to 5 cm");
-    // The approach starts at 0.2 s.
-    w[0] = 0.2 + 0.05 / speed;
+    fig2d::set_approach_speed(&mut s, speed);
     s.validate().expect("a valid scenario");
     s
 }

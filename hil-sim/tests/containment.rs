@@ -9,6 +9,8 @@
 //! within `dx0` of the true surface, no master force in free motion (under
 //! the paper claim's bound) and a stable run.
 
+mod fig2d;
+
 use std::thread;
 
 use hil_sim::metrics::{compute, Metrics};
@@ -39,9 +41,7 @@ const WALL_X: f64 = 0.03;
 const SHIPPED_HAND_K: f64 = 500.0;
 
 fn scenario(p: Point) -> Scenario {
-    let mut s = Scenario::builtin_by_id("fig2d")
-        .expect("fig2d ships")
-        .expect("fig2d parses");
+    let mut s = fig2d::fig2d();
     if let Some(d) = p.damping {
         s.slave.damping = d;
     }
@@ -67,14 +67,7 @@ fn scenario(p: Point) -> Scenario {
         }
     }
     if let Some(v) = p.approach {
-        // The waypoint that reaches 5 cm after the start at 0.2 s.
-        let w = s
-            .operator
-            .trajectory
-            .iter_mut()
-            .find(|w| w[1] == 0.05)
-            .expect("fig2d approaches to 5 cm");
-        w[0] = 0.2 + 0.05 / v;
+        fig2d::set_approach_speed(&mut s, v);
     }
     s.validate().expect("envelope point is a valid scenario");
     s
