@@ -85,6 +85,72 @@ fn cpu_per_op(tx: &mut Endpoint, rx: &mut Endpoint, packet: &Packet, n: u32) -> 
     ((t1 - t0) as f64 / n as f64, (t2 - t1) as f64 / n as f64)
 }
 
+/// Mean thread CPU time of `f`, ns per call over `n` calls.
+fn cpu_mean(n: u32, mut f: impl FnMut()) -> f64 {
+    let t0 = cpu_ns();
+    for _ in 0..n {
+        f();
+    }
+    (cpu_ns() - t0) as f64 / n as f64
+}
+
+/// Where a datagram's time goes, in thread CPU time: the AEAD alone (the
+/// data path's, and the portable `chacha20poly1305` crate's for
+/// comparison), postcard each way, the replay window.
+fn breakdown(packet: &Packet) {
+    use chacha20poly1305::aead::{AeadInPlace, KeyInit};
+    use chacha20poly1305::{ChaCha20Poly1305, Key, Nonce};
+    let mut body = [0u8; protocol::frame::MAX_PAYLOAD];
+    let n = postcard::to_slice(packet, &mut body).unwrap().len();
+    let cipher = ChaCha20Poly1305::new(Key::from_slice(&[7u8; 32]));
+    let header = [1u8; HEADER_LEN];
+    let mut text = [0u8; protocol::frame::MAX_PAYLOAD];
+    let mut ctr = 0u64;
+    let aead = cpu_mean(200_000, || {
+        ctr += 1;
+        let mut nonce = [0u8; 12];
+        nonce[4..].copy_from_slice(&ctr.to_le_bytes());
+        black_box(
+            cipher
+                .encrypt_in_place_detached(Nonce::from_slice(&nonce), &header, &mut text[..n])
+                .unwrap(),
+        );
+    });
+    let enc = cpu_mean(200_000, || {
+        black_box(
+            postcard::to_slice(black_box(packet), &mut body)
+                .unwrap()
+                .len(),
+        );
+    });
+    let dec = cpu_mean(200_000, || {
+        black_box(postcard::from_bytes::<Packet>(black_box(&body[..n])).unwrap());
+    });
+    let mut w = host::net::replay::ReplayWindow::new();
+    let mut c = 0u64;
+    let win = cpu_mean(200_000, || {
+        c += 1;
+        black_box(w.check(c)).unwrap();
+        w.mark(c);
+    });
+    let ours = host::net::seal::Cipher::new(&[7u8; 32]);
+    let mut out = [0u8; MAX_DATAGRAM];
+    let mut h = protocol::datagram::Header {
+        kind: protocol::datagram::Kind::Data,
+        direction: protocol::datagram::Direction::MasterToSlave,
+        session: 1,
+        counter: 0,
+    };
+    let data_path = cpu_mean(200_000, || {
+        h.counter += 1;
+        black_box(host::net::seal::seal(&ours, &h, &body[..n], &mut out).unwrap());
+    });
+    println!(
+        "breakdown ({n} B body): AEAD seal {data_path:.0} ns (portable crate {aead:.0} ns), postcard encode {enc:.0} ns, \
+         decode {dec:.0} ns, replay check+mark {win:.0} ns"
+    );
+}
+
 fn bench(c: &mut Criterion) {
     c.bench_function("two site key pairs", |b| {
         b.iter(|| black_box(site_pair().unwrap()))
@@ -106,6 +172,7 @@ fn bench(c: &mut Criterion) {
             "{name} datagram: {n} bytes = header {HEADER_LEN} + payload {} + tag {TAG_LEN}",
             n - HEADER_LEN - TAG_LEN
         );
+        breakdown(&packet);
         let (seal_ns, open_ns) = cpu_per_op(&mut tx, &mut rx, &packet, 100_000);
         println!("{name}: thread CPU time seal {seal_ns:.0} ns, open {open_ns:.0} ns");
         c.bench_function(&format!("seal {name}"), |b| {

@@ -1,7 +1,8 @@
 //! The handshake pattern against the published test vector of the
 //! cacophony suite (the vectors `snow` is tested with) for
 //! `Noise_IK_25519_ChaChaPoly_BLAKE2s`, and this crate's public key
-//! derivation against the same vector; then re-keying in the simulated
+//! derivation against the same vector; the data path's AEAD against a
+//! second ChaCha20-Poly1305; then re-keying in the simulated
 //! network: every packet of the 1 kHz stream arrives across re-keys, and
 //! with 20% loss re-keying still completes.
 
@@ -81,6 +82,59 @@ fn the_ik_pattern_reproduces_the_cacophony_vector() {
     assert_eq!(r.get_handshake_hash(), &hex(HANDSHAKE_HASH)[..]);
     let our_public = key::public_key(&is.try_into().unwrap()).unwrap();
     assert_eq!(r.get_remote_static(), Some(&our_public[..]));
+}
+
+/// The data path's AEAD (ring) agrees byte for byte with a second
+/// ChaCha20-Poly1305 (RFC 8439), header as associated data, and refuses
+/// any altered byte.
+#[test]
+fn sealed_datagrams_open_under_a_second_chacha20_poly1305() {
+    use chacha20poly1305::aead::{AeadInPlace, KeyInit};
+    use chacha20poly1305::{ChaCha20Poly1305, Key, Nonce, Tag};
+    use host::net::seal;
+    use protocol::datagram::{self, Direction, Header, Kind, HEADER_LEN, MAX_DATAGRAM};
+    let key: [u8; 32] = std::array::from_fn(|i| i as u8 * 7 + 3);
+    let cipher = seal::Cipher::new(&key);
+    let other = ChaCha20Poly1305::new(Key::from_slice(&key));
+    let header = Header {
+        kind: Kind::Data,
+        direction: Direction::SlaveToMaster,
+        session: 0x1234_5678,
+        counter: 40_001,
+    };
+    let body: Vec<u8> = (0..23u8).collect();
+    let mut out = [0u8; MAX_DATAGRAM];
+    let n = seal::seal(&cipher, &header, &body, &mut out).unwrap();
+    let (head, rest) = out[..n].split_at(HEADER_LEN);
+    let (text, tag) = rest.split_at(body.len());
+    let mut plain = text.to_vec();
+    let nonce = seal::nonce(header.direction, header.session, header.counter);
+    other
+        .decrypt_in_place_detached(
+            Nonce::from_slice(&nonce),
+            head,
+            &mut plain,
+            Tag::from_slice(tag),
+        )
+        .unwrap();
+    assert_eq!(plain, body);
+    let mut again = body.clone();
+    let tag2 = other
+        .encrypt_in_place_detached(Nonce::from_slice(&nonce), head, &mut again)
+        .unwrap();
+    assert_eq!((&again[..], &tag2[..]), (text, tag));
+    let mut buf = [0u8; MAX_DATAGRAM];
+    for i in 0..n {
+        let mut bad = out[..n].to_vec();
+        bad[i] ^= 0x20;
+        let p = datagram::parse(&bad).map(|p| {
+            seal::open(&cipher, &p.header, p.header_bytes, p.body, p.tag, &mut buf).is_some()
+        });
+        assert_ne!(p, Ok(true), "byte {i} altered and still opened");
+    }
+    let p = datagram::parse(&out[..n]).unwrap();
+    let opened = seal::open(&cipher, &p.header, p.header_bytes, p.body, p.tag, &mut buf);
+    assert_eq!(opened, Some(&body[..]));
 }
 
 fn rekeying_pair(rekey_us: u64) -> Net {
