@@ -6,35 +6,17 @@
 //! timed; the ignored one measures poll time and tick lateness, quiet and
 //! flooded, side by side, and prints them.
 
-use host::net::key::public_of;
 use host::net::udp::RX_BUDGET;
-use host::net::{Config, Endpoint, PrivateKey, Role, SiteKeys, UdpLink};
+use host::net::{Config, Endpoint, Role, UdpLink};
 use protocol::datagram::{Direction, Header, Kind, MAX_DATAGRAM};
-use protocol::{Architecture, Force, MasterToHost, Packet, Pos, Vel};
+use protocol::Packet;
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-const M: [u8; 32] = [0x21; 32];
-const S: [u8; 32] = [0x42; 32];
-
-fn keys(own: [u8; 32], peer: [u8; 32]) -> SiteKeys {
-    let peer = public_of(&PrivateKey::from(peer)).unwrap();
-    SiteKeys::new(PrivateKey::from(own), peer).unwrap()
-}
-
-fn up(seq: u16) -> Packet {
-    Packet::MasterToHost(MasterToHost {
-        seq,
-        t_master_us: seq as u32,
-        x_task: Pos::from_si(0.01),
-        f_task: Force::from_si(0.5),
-        x_m: Pos::from_si(0.01),
-        v_m: Vel::from_si(0.0),
-        architecture: Architecture::ModelMediated,
-    })
-}
+mod simnet;
+use simnet::{keys, up, MASTER as M, SLAVE as S};
 
 /// Both sites on loopback with a session, and a genuine `Hello` of the
 /// master site's key pair (the slave site accepts it once).

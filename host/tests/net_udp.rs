@@ -5,21 +5,11 @@
 
 use host::net::key::site_pair;
 use host::net::{Config, PrivateKey, Role, SiteKeys, UdpLink};
-use protocol::{Architecture, Force, MasterToHost, Packet, Pos, Vel};
+use protocol::Packet;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::{Duration, Instant};
-
-fn up(seq: u16) -> Packet {
-    Packet::MasterToHost(MasterToHost {
-        seq,
-        t_master_us: seq as u32,
-        x_task: Pos::from_si(0.01),
-        f_task: Force::from_si(0.5),
-        x_m: Pos::from_si(0.01),
-        v_m: Vel::from_si(0.0),
-        architecture: Architecture::ModelMediated,
-    })
-}
+mod simnet;
+use simnet::up;
 
 fn loopback() -> SocketAddr {
     "127.0.0.1:0".parse().unwrap()
