@@ -551,3 +551,56 @@ fn after_a_link_cut_longer_than_the_silence_timeout_the_link_resumes_itself() {
     assert!(now == old || net.m.counters().sessions == 2);
     assert!(net.at_slave.len() > n + 500, "data flows again");
 }
+
+#[test]
+fn on_the_handshake_thread_a_hello_is_queued_answered_later_and_a_full_queue_counted() {
+    use host::net::handshake::Initiator;
+    let mut s = endpoint(
+        Role::SlaveSite,
+        keys(SLAVE, MASTER),
+        Config::for_role(Role::SlaveSite),
+    )
+    .with_handshake_thread()
+    .unwrap();
+    let master = keys(MASTER, SLAVE);
+    let mut init = Initiator::new();
+    let mut hello = [0u8; MAX_DATAGRAM];
+    let mut reply = [0u8; MAX_DATAGRAM];
+    let from: std::net::SocketAddr = "192.0.2.1:4000".parse().unwrap();
+    let hellos: Vec<Vec<u8>> = (0..20u64)
+        .map(|k| {
+            let n = init.start(&master, 1_000 + k, &mut hello).unwrap();
+            hello[..n].to_vec()
+        })
+        .collect();
+    let mut queued = 0;
+    for (k, h) in hellos.iter().enumerate() {
+        match s.receive_from(k as u64, h, Some(from), &mut reply) {
+            Rx::Queued => queued += 1,
+            Rx::Refused => {}
+            other => panic!("the tick answered a hello itself: {other:?}"),
+        }
+    }
+    assert!((1..20).contains(&queued), "{queued} queued");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    let mut answers = Vec::new();
+    loop {
+        while let Some((n, to)) = s.poll_handshake(30, &mut reply) {
+            assert_eq!(to, Some(from), "the answer goes to the hello's source");
+            answers.push(n);
+        }
+        let c = s.counters();
+        if answers.len() as u64 + c.rate_limited == 20 {
+            break;
+        }
+        assert!(std::time::Instant::now() < deadline, "{c:?}");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    // The worker's budget is 5 a second: the rest were dropped, counted.
+    assert!((1..=5).contains(&answers.len()), "{answers:?}");
+    assert!(
+        answers.iter().all(|&n| n < hellos[0].len()),
+        "no amplification"
+    );
+    assert_eq!(s.session(), None, "answered, not confirmed");
+}

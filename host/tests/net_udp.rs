@@ -1,7 +1,7 @@
 //! The link on real UDP sockets over 127.0.0.1: handshake, packets both
 //! ways, the slave site following the master site's address, the clock
-//! probes, and a stranger's datagrams refused. Bounded by a deadline, not
-//! timed.
+//! probes, a stranger's datagrams refused, and re-keying with the
+//! handshakes on their worker thread. Bounded by a deadline, not timed.
 
 use host::net::key::site_pair;
 use host::net::{Config, PrivateKey, Role, SiteKeys, UdpLink};
@@ -103,4 +103,44 @@ fn loopback_link_carries_packets_both_ways_and_refuses_a_stranger() {
         &mut got_s,
         |_, _, _, gs| gs.len() == 201
     ));
+}
+
+/// With the handshakes on the worker thread, re-keying every 200 ms keeps
+/// the stream whole: each packet arrives once, in order, across re-keys.
+#[test]
+fn re_keying_on_the_handshake_thread_leaves_no_gap() {
+    let (mk, sk) = site_pair().unwrap();
+    let mut s = UdpLink::slave_site(loopback(), sk, Config::for_role(Role::SlaveSite)).unwrap();
+    let mut cfg = Config::for_role(Role::MasterSite);
+    cfg.rekey_us = 200_000;
+    let mut m = UdpLink::master_site(s.local_addr().unwrap(), mk, cfg).unwrap();
+    let (mut got_m, mut got_s) = (Vec::new(), Vec::new());
+    assert!(pump(
+        &mut m,
+        &mut s,
+        &mut got_m,
+        &mut got_s,
+        |m, s, _, _| {
+            m.endpoint().session().is_some() && m.endpoint().session() == s.endpoint().session()
+        }
+    ));
+    let start = Instant::now();
+    let mut seq = 0u16;
+    while s.counters().sessions < 4 {
+        assert!(start.elapsed() < Duration::from_secs(20), "no re-keys");
+        m.send(&up(seq)).unwrap();
+        seq += 1;
+        m.poll(&mut got_m).unwrap();
+        s.poll(&mut got_s).unwrap();
+        std::thread::sleep(Duration::from_micros(500));
+    }
+    assert!(pump(
+        &mut m,
+        &mut s,
+        &mut got_m,
+        &mut got_s,
+        |_, _, _, gs| { gs.len() >= seq as usize }
+    ));
+    assert_eq!(got_s, (0..seq).map(up).collect::<Vec<_>>());
+    assert_eq!(s.counters().tampered + s.counters().stale, 0);
 }

@@ -9,9 +9,11 @@
 //! then the Diffie-Hellman work; then the initiator's static key against
 //! the configured peer's, and the stamp against the newest accepted.
 //! The initiator starts each attempt afresh (new ephemeral key, new stamp)
-//! and waits twice as long after each unanswered one.
+//! and waits twice as long after each unanswered one ([`Backoff`]).
+//! Everything here but `mac1` and [`Backoff`] is Diffie-Hellman work, run
+//! by the `worker` module off the real-time path.
 
-use super::key::SiteKeys;
+use super::key::{PublicKey, SiteKeys};
 use super::noise::{self, Split, INIT_LEN, RESPONSE_LEN, STAMP_LEN};
 use protocol::datagram::{
     Direction, Header, Kind, Parts, HEADER_LEN, HELLO_BODY_LEN, HELLO_REPLY_BODY_LEN, TAG_LEN,
@@ -39,12 +41,7 @@ pub enum Refusal {
 }
 
 /// `header ++ body ++ mac1(receiver)` into `out`.
-fn datagram(
-    keys_peer: &super::key::PublicKey,
-    header: &Header,
-    body: &[u8],
-    out: &mut [u8],
-) -> Option<usize> {
+fn datagram(keys_peer: &PublicKey, header: &Header, body: &[u8], out: &mut [u8]) -> Option<usize> {
     let h = header.to_bytes();
     let n = HEADER_LEN + body.len() + TAG_LEN;
     let out = out.get_mut(..n)?;
@@ -151,39 +148,34 @@ impl Responder {
 /// the next attempt on a long round trip).
 const IN_FLIGHT: usize = 3;
 
-/// The master site's side.
+/// The master site's side: the attempts in flight and the newest stamp.
 pub struct Initiator {
     in_flight: VecDeque<HandshakeState>,
-    last_sent_us: Option<u64>,
-    wait_us: u64,
     last_stamp_us: u64,
 }
 
+impl Default for Initiator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl Initiator {
-    pub fn new(first_wait_us: u64) -> Self {
+    pub fn new() -> Self {
         Initiator {
             in_flight: VecDeque::new(),
-            last_sent_us: None,
-            wait_us: first_wait_us,
             last_stamp_us: 0,
         }
     }
 
-    /// A new `Hello` in `out` if the last attempt's wait is over.
-    pub fn due(
+    /// A new attempt: its `Hello`, stamped `wall_us` (or just after the
+    /// last stamp), in `out`.
+    pub fn start(
         &mut self,
         keys: &SiteKeys,
-        now_us: u64,
         wall_us: u64,
-        max_wait_us: u64,
         out: &mut [u8],
-    ) -> Result<Option<usize>, Refusal> {
-        if let Some(t) = self.last_sent_us {
-            if now_us.saturating_sub(t) < self.wait_us {
-                return Ok(None);
-            }
-            self.wait_us = (self.wait_us * 2).min(max_wait_us);
-        }
+    ) -> Result<usize, Refusal> {
         let mut hs = noise::initiator(&keys.local, &keys.peer).map_err(|_| Refusal::Local)?;
         let stamp_us = wall_us.max(self.last_stamp_us + 1);
         self.last_stamp_us = stamp_us;
@@ -201,12 +193,11 @@ impl Initiator {
             self.in_flight.pop_front();
         }
         self.in_flight.push_back(hs);
-        self.last_sent_us = Some(now_us);
-        Ok(Some(n))
+        Ok(n)
     }
 
     /// Take a `HelloReply`: the new session if it answers an attempt in
-    /// flight.
+    /// flight (the other attempts are then forgotten).
     pub fn take_reply(&mut self, keys: &SiteKeys, parts: &Parts<'_>) -> Result<Split, Refusal> {
         mac1_check(keys, parts)?;
         if self.in_flight.is_empty() {
@@ -220,35 +211,64 @@ impl Initiator {
                 .read_message(parts.body, &mut payload)
                 .is_ok()
         });
-        if let Some(i) = found {
-            let hs = self.in_flight.remove(i).expect("index found above");
-            let split = noise::split(hs);
-            if split.session != parts.header.session {
-                return Err(Refusal::WrongKey);
-            }
-            return Ok(split);
+        let Some(i) = found else {
+            return Err(Refusal::Stale);
+        };
+        let hs = self.in_flight.remove(i).expect("index found above");
+        let split = noise::split(hs);
+        if split.session != parts.header.session {
+            return Err(Refusal::WrongKey);
         }
-        Err(Refusal::Stale)
+        self.in_flight.clear();
+        Ok(split)
+    }
+}
+
+/// The master site's pace of attempts: the wait after an unanswered
+/// `Hello` doubles, up to a longest wait; a session resets it.
+pub struct Backoff {
+    last_sent_us: Option<u64>,
+    wait_us: u64,
+    first_wait_us: u64,
+}
+
+impl Backoff {
+    pub fn new(first_wait_us: u64) -> Self {
+        Backoff {
+            last_sent_us: None,
+            wait_us: first_wait_us,
+            first_wait_us,
+        }
     }
 
-    /// A session came of it: forget the attempts, start the next wait
-    /// short again.
-    pub fn done(&mut self, first_wait_us: u64) {
-        self.in_flight.clear();
+    /// Is an attempt due at `now_us`? If so, it counts as made now.
+    pub fn due(&mut self, now_us: u64, max_wait_us: u64) -> bool {
+        if let Some(t) = self.last_sent_us {
+            if now_us.saturating_sub(t) < self.wait_us {
+                return false;
+            }
+            self.wait_us = (self.wait_us * 2).min(max_wait_us);
+        }
+        self.last_sent_us = Some(now_us);
+        true
+    }
+
+    /// A session came of it: the next wait starts short again.
+    pub fn reset(&mut self) {
         self.last_sent_us = None;
-        self.wait_us = first_wait_us;
+        self.wait_us = self.first_wait_us;
     }
 }
 
 /// The cheap check before any Diffie-Hellman work: the datagram's `mac1`
 /// under this site's public key, which only a sender that knows it can make.
-fn mac1_check(keys: &SiteKeys, parts: &Parts<'_>) -> Result<(), Refusal> {
-    if noise::mac1_ok(
-        &keys.local_public,
-        parts.header_bytes,
-        parts.body,
-        parts.tag,
-    ) {
+pub fn mac1_check(keys: &SiteKeys, parts: &Parts<'_>) -> Result<(), Refusal> {
+    mac1_check_for(&keys.local_public, parts)
+}
+
+/// [`mac1_check`] with only the public key at hand.
+pub fn mac1_check_for(ours: &PublicKey, parts: &Parts<'_>) -> Result<(), Refusal> {
+    if noise::mac1_ok(ours, parts.header_bytes, parts.body, parts.tag) {
         Ok(())
     } else {
         Err(Refusal::WrongKey)

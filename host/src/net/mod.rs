@@ -11,6 +11,7 @@
 //! - [`replay`]: the anti-replay window;
 //! - [`clock`]: four-timestamp offset and round trip, filtered;
 //! - [`types`]: roles, timings, counters;
+//! - [`worker`]: the handshakes' Diffie-Hellman work, off the tick;
 //! - [`session`]: the endpoint without I/O (sessions, counters, probes);
 //! - [`udp`]: the endpoint on a UDP socket, with its receive budget.
 //!
@@ -25,6 +26,7 @@ pub mod seal;
 pub mod session;
 pub mod types;
 pub mod udp;
+pub mod worker;
 
 pub use key::{keygen, load, KeyError, PrivateKey, PublicKey, SiteKeys, KEY_LEN};
 pub use session::{Config, Counters, Endpoint, Role, Rx, SendError};

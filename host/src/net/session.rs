@@ -1,7 +1,7 @@
 //! The two-site link endpoint without I/O: the sessions, the replay
 //! windows, the per-kind counters and the clock probes. Bytes and the time
-//! in, bytes and packets out; the handshake is the `handshake` module, the
-//! UDP socket the `udp` module.
+//! in, bytes and packets out; the handshake is the `handshake` module, run
+//! inline or on the `worker` thread, the UDP socket the `udp` module.
 //!
 //! The master site (initiator) starts a handshake when it has no session,
 //! when the slave site has been silent for [`Config::silence_us`] (a
@@ -14,14 +14,16 @@
 //! replayed or forged `Hello` cannot cut a live link either.
 
 use super::clock::{ClockFilter, Estimate, Sample};
-use super::handshake::{Initiator, Refusal, Responder};
-use super::key::SiteKeys;
+use super::handshake::{mac1_check_for, Backoff, Refusal};
+use super::key::{PublicKey, SiteKeys};
 use super::noise::Split;
 use super::replay::{Refused, ReplayWindow};
 use super::seal::{self, SessionSecret};
 pub use super::types::{Config, Counters, Role, Rx, SendError};
+use super::worker::{Datagram, Done, Handshaker, Job};
 use protocol::datagram::{self, Header, Kind, Parts, MAX_DATAGRAM, PROBE_REPLY_BODY_LEN};
 use protocol::Packet;
+use std::net::SocketAddr;
 
 struct Session {
     secret: SessionSecret,
@@ -57,7 +59,7 @@ const RETIRED: usize = 8;
 pub struct Endpoint {
     role: Role,
     cfg: Config,
-    keys: SiteKeys,
+    local_public: PublicKey,
     /// Unix time (us) at `now_us == 0`: the handshake stamp's clock.
     wall_origin_us: u64,
     current: Option<Session>,
@@ -66,8 +68,9 @@ pub struct Endpoint {
     /// Server: the answered, unconfirmed handshakes, oldest first (the
     /// initiator may complete any attempt still in flight).
     pending: std::collections::VecDeque<Session>,
-    initiator: Initiator,
-    responder: Responder,
+    handshaker: Handshaker,
+    /// Client: the pace of `Hello`s.
+    backoff: Backoff,
     retired: [u32; RETIRED],
     retired_next: usize,
     confirm_due: bool,
@@ -107,13 +110,13 @@ impl Endpoint {
         Endpoint {
             role,
             cfg,
-            keys,
+            local_public: keys.local_public,
+            handshaker: Handshaker::inline(keys, cfg.handshakes_per_s),
+            backoff: Backoff::new(cfg.hello_interval_us),
             wall_origin_us: unix_now_us(),
             current: None,
             previous: None,
             pending: std::collections::VecDeque::new(),
-            initiator: Initiator::new(cfg.hello_interval_us),
-            responder: Responder::new(cfg.handshakes_per_s),
             retired: [0; RETIRED],
             retired_next: 0,
             confirm_due: false,
@@ -126,6 +129,14 @@ impl Endpoint {
             stranger_noted: false,
             local_noted: false,
         }
+    }
+
+    /// Do the handshakes' Diffie-Hellman work on a worker thread from now
+    /// on: a handshake datagram is then queued ([`Rx::Queued`]) and its
+    /// outcome comes from [`Endpoint::poll_handshake`].
+    pub fn with_handshake_thread(mut self) -> std::io::Result<Self> {
+        self.handshaker.start_worker()?;
+        Ok(self)
     }
 
     /// Set the unix time (us) at which `now_us` reads 0.
@@ -197,15 +208,102 @@ impl Endpoint {
     /// Take in one datagram received at `now_us`. A reply to its sender,
     /// if any, is written to `reply`.
     pub fn receive(&mut self, now_us: u64, bytes: &[u8], reply: &mut [u8]) -> Rx {
+        self.receive_from(now_us, bytes, None, reply)
+    }
+
+    /// [`Endpoint::receive`] of a datagram from `from`, where the answer
+    /// to a handshake queued on the worker thread is to go.
+    pub fn receive_from(
+        &mut self,
+        now_us: u64,
+        bytes: &[u8],
+        from: Option<SocketAddr>,
+        reply: &mut [u8],
+    ) -> Rx {
         let parts = match datagram::parse(bytes) {
             Ok(p) => p,
             Err(_) => return self.refuse(|c| &mut c.malformed),
         };
-        match (parts.header.kind, self.role) {
-            (Kind::Hello, Role::SlaveSite) => self.on_hello(now_us, &parts, reply),
-            (Kind::HelloReply, Role::MasterSite) => self.on_hello_reply(now_us, &parts),
-            (Kind::Hello | Kind::HelloReply, _) => self.refuse(|c| &mut c.malformed),
-            _ => self.on_sealed(now_us, &parts, reply),
+        let job = match (parts.header.kind, self.role) {
+            (Kind::Hello, Role::SlaveSite) => Datagram::of(bytes).map(|hello| Job::Answer {
+                now_us,
+                hello,
+                from,
+            }),
+            (Kind::HelloReply, Role::MasterSite) => {
+                Datagram::of(bytes).map(|reply| Job::Take { reply })
+            }
+            (Kind::Hello | Kind::HelloReply, _) => return self.refuse(|c| &mut c.malformed),
+            _ => return self.on_sealed(now_us, &parts, reply),
+        };
+        if let Err(why) = mac1_check_for(&self.local_public, &parts) {
+            return self.refuse_handshake(why);
+        }
+        match job {
+            Some(job) => self.handshake(now_us, job, reply),
+            None => self.refuse(|c| &mut c.malformed),
+        }
+    }
+
+    /// Hand a handshake job over; inline, act on its outcome at once.
+    fn handshake(&mut self, now_us: u64, job: Job, reply: &mut [u8]) -> Rx {
+        if !self.handshaker.submit(job) {
+            return self.refuse(|c| &mut c.rate_limited);
+        }
+        if !self.handshaker.is_inline() {
+            return Rx::Queued;
+        }
+        match self.handshaker.take() {
+            Some(Done::Refused(why)) => self.refuse_handshake(why),
+            Some(done) => match self.apply(now_us, done, reply) {
+                Some((n, _)) => Rx::Reply(n),
+                None => Rx::Authentic,
+            },
+            None => Rx::Refused,
+        }
+    }
+
+    /// The next outcome of the handshake work: a datagram to send, its
+    /// length in `out` and where to (`None`: the peer). Call until `None`.
+    pub fn poll_handshake(
+        &mut self,
+        now_us: u64,
+        out: &mut [u8],
+    ) -> Option<(usize, Option<SocketAddr>)> {
+        while let Some(done) = self.handshaker.take() {
+            if let Some(sent) = self.apply(now_us, done, out) {
+                return Some(sent);
+            }
+        }
+        None
+    }
+
+    /// Act on one handshake outcome; a datagram to send goes to `out`.
+    fn apply(
+        &mut self,
+        now_us: u64,
+        done: Done,
+        out: &mut [u8],
+    ) -> Option<(usize, Option<SocketAddr>)> {
+        let send = |d: &Datagram, out: &mut [u8]| {
+            let b = d.as_bytes();
+            out.get_mut(..b.len())?.copy_from_slice(b);
+            Some(b.len())
+        };
+        match done {
+            Done::Answered { split, reply, from } => {
+                self.answered(now_us, &split);
+                send(&reply, out).map(|n| (n, from))
+            }
+            Done::Hello(hello) => send(&hello, out).map(|n| (n, None)),
+            Done::Established(split) => {
+                self.established(now_us, &split);
+                None
+            }
+            Done::Refused(why) => {
+                self.refuse_handshake(why);
+                None
+            }
         }
     }
 
@@ -257,35 +355,23 @@ impl Endpoint {
         }
     }
 
-    /// Server: answer a `Hello`; the session waits for its confirmation.
-    fn on_hello(&mut self, now_us: u64, parts: &Parts<'_>, reply: &mut [u8]) -> Rx {
-        match self.responder.answer(&self.keys, now_us, parts, reply) {
-            Ok((split, n)) => {
-                let s = Session::new(&split, false, self.cfg.first_counter, now_us);
-                if self.pending.len() == PENDING {
-                    if let Some(old) = self.pending.pop_front() {
-                        self.retire(old.id());
-                    }
-                }
-                self.pending.push_back(s);
-                Rx::Reply(n)
+    /// Server: a `Hello` answered; the session waits for its confirmation.
+    fn answered(&mut self, now_us: u64, split: &Split) {
+        let s = Session::new(split, false, self.cfg.first_counter, now_us);
+        if self.pending.len() == PENDING {
+            if let Some(old) = self.pending.pop_front() {
+                self.retire(old.id());
             }
-            Err(why) => self.refuse_handshake(why),
         }
+        self.pending.push_back(s);
     }
 
-    /// Client: take the answer to a `Hello` in flight.
-    fn on_hello_reply(&mut self, now_us: u64, parts: &Parts<'_>) -> Rx {
-        match self.initiator.take_reply(&self.keys, parts) {
-            Ok(split) => {
-                let s = Session::new(&split, true, self.cfg.first_counter, now_us);
-                self.install(now_us, s);
-                self.initiator.done(self.cfg.hello_interval_us);
-                self.confirm_due = true;
-                Rx::Authentic
-            }
-            Err(why) => self.refuse_handshake(why),
-        }
+    /// Client: the answer to a `Hello` in flight was taken.
+    fn established(&mut self, now_us: u64, split: &Split) {
+        let s = Session::new(split, true, self.cfg.first_counter, now_us);
+        self.install(now_us, s);
+        self.backoff.reset();
+        self.confirm_due = true;
     }
 
     fn retire(&mut self, id: u32) {
@@ -514,22 +600,22 @@ impl Endpoint {
             || now_us.saturating_sub(s.started_us) >= self.cfg.rekey_us
     }
 
-    /// Client: a `Hello` if a handshake is needed and one is due.
+    /// Client: a `Hello` if a handshake is needed and one is due (on the
+    /// worker thread, it comes later from [`Endpoint::poll_handshake`]).
     fn hello_due(&mut self, now_us: u64, out: &mut [u8]) -> Option<usize> {
-        if !self.handshake_needed(now_us) {
+        if !self.handshake_needed(now_us)
+            || !self.backoff.due(now_us, self.cfg.hello_max_interval_us)
+        {
             return None;
         }
         let wall_us = self.wall_origin_us.saturating_add(now_us);
-        let max_wait = self.cfg.hello_max_interval_us;
-        match self
-            .initiator
-            .due(&self.keys, now_us, wall_us, max_wait, out)
-        {
-            Ok(n) => n,
-            Err(why) => {
-                self.refuse_handshake(why);
-                None
-            }
+        if !self.handshaker.submit(Job::Start { wall_us }) {
+            self.refuse_handshake(Refusal::Local);
+            return None;
         }
+        if self.handshaker.is_inline() {
+            return self.poll_handshake(now_us, out).map(|(n, _)| n);
+        }
+        None
     }
 }

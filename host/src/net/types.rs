@@ -137,6 +137,9 @@ pub enum Rx {
     Authentic,
     /// Refused and counted.
     Refused,
+    /// A handshake handed to the worker thread; what comes of it comes
+    /// from `Endpoint::poll_handshake`.
+    Queued,
 }
 
 /// Why a packet was not sealed.

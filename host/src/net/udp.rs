@@ -8,8 +8,9 @@
 //! [`RX_BUDGET`] datagrams (the rest wait in the socket, or the kernel
 //! drops them when its buffer is full), and hands at most one handshake
 //! per poll, and [`HANDSHAKES_PER_SOURCE_PER_S`] a second per source
-//! address, to the Diffie-Hellman work; a flood therefore costs each tick
-//! a bounded time whatever its rate.
+//! address, to the handshake worker thread, which does all Diffie-Hellman
+//! work; a flood therefore costs each tick a bounded time whatever its
+//! rate, and a handshake costs it none.
 
 use super::handshake::Bucket;
 use super::key::SiteKeys;
@@ -71,7 +72,7 @@ impl UdpLink {
     ) -> io::Result<Self> {
         socket.set_nonblocking(true)?;
         let epoch = Instant::now();
-        let mut endpoint = Endpoint::new(role, keys, cfg);
+        let mut endpoint = Endpoint::new(role, keys, cfg).with_handshake_thread()?;
         endpoint.set_wall_origin(unix_us_at(epoch));
         Ok(UdpLink {
             socket,
@@ -196,6 +197,18 @@ impl UdpLink {
             .take(now_us)
     }
 
+    /// Send what the handshake worker finished: a `HelloReply` to the
+    /// `Hello`'s source (never longer than the `Hello`: no amplification),
+    /// a `Hello` to the peer.
+    fn send_handshakes(&mut self) {
+        let mut out = [0u8; MAX_DATAGRAM];
+        while let Some((n, to)) = self.endpoint.poll_handshake(self.now_us(), &mut out) {
+            if let Some(to) = to.or(self.peer) {
+                self.send_to(&out[..n], to);
+            }
+        }
+    }
+
     /// Receive up to [`RX_BUDGET`] datagrams (authentic packets go to
     /// `packets`), answer handshakes and probes, then send the control
     /// datagrams due.
@@ -203,6 +216,7 @@ impl UdpLink {
         let mut buf = [0u8; 2048];
         let mut reply = [0u8; MAX_DATAGRAM];
         let mut handshake_taken = false;
+        self.send_handshakes();
         for _ in 0..RX_BUDGET {
             let (n, from) = match self.socket.recv_from(&mut buf) {
                 Ok(r) => r,
@@ -218,7 +232,9 @@ impl UdpLink {
                 self.endpoint.count_rate_limited();
                 continue;
             }
-            let rx = self.endpoint.receive(now, &buf[..n], &mut reply);
+            let rx = self
+                .endpoint
+                .receive_from(now, &buf[..n], Some(from), &mut reply);
             if rx != Rx::Refused && !handshake && self.endpoint.role() == Role::SlaveSite {
                 self.peer = Some(from);
             }
@@ -227,9 +243,10 @@ impl UdpLink {
                 // A handshake answer, to a source not yet authenticated, is
                 // never longer than what came: no amplification.
                 Rx::Reply(m) if !handshake || m <= n => self.send_to(&reply[..m], from),
-                Rx::Reply(_) | Rx::Authentic | Rx::Refused => {}
+                Rx::Reply(_) | Rx::Authentic | Rx::Refused | Rx::Queued => {}
             }
         }
+        self.send_handshakes();
         if let Some(peer) = self.peer {
             let mut out = [0u8; MAX_DATAGRAM];
             while let Some(m) = self.endpoint.poll_transmit(self.now_us(), &mut out) {
