@@ -4,10 +4,13 @@
 //! is accepted, the honest stream goes on, and each poll reads a bounded
 //! number of datagrams. The default test is bounded by a deadline, not
 //! timed; the ignored one measures poll time and tick lateness, quiet and
-//! flooded, side by side, and prints them.
+//! flooded, side by side, with the tick under SCHED_FIFO where the process
+//! may (as the sites run it) and the flood at normal priority, and prints
+//! them.
 
 use host::net::udp::RX_BUDGET;
 use host::net::{Config, Endpoint, Role, UdpLink};
+use host::pacing::Pacer;
 use protocol::datagram::{Direction, Header, Kind, MAX_DATAGRAM};
 use protocol::Packet;
 use std::net::{SocketAddr, UdpSocket};
@@ -43,7 +46,8 @@ fn established() -> (UdpLink, UdpLink, Vec<u8>) {
     (m, s, hello[..n].to_vec())
 }
 
-/// Send the three kinds in turn as fast as one socket can until `stop`.
+/// Send the three kinds in turn as fast as one socket can until `stop`,
+/// at normal priority whatever the tick runs under.
 fn flood(
     to: SocketAddr,
     hello: Vec<u8>,
@@ -51,6 +55,7 @@ fn flood(
     stop: Arc<AtomicBool>,
     sent: Arc<AtomicU64>,
 ) {
+    host::pacing::clear_realtime_priority();
     let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut bad = Header {
         kind: Kind::Data,
@@ -79,34 +84,39 @@ fn flood(
     sent.store(i, Ordering::SeqCst);
 }
 
-/// Stream at 1 kHz for `ms` ticks; returns (packets at the slave site,
-/// each poll's duration in us, each tick's lateness in us).
-fn stream(
-    m: &mut UdpLink,
-    s: &mut UdpLink,
-    seq0: u16,
-    ms: u16,
-) -> (Vec<Packet>, Vec<u64>, Vec<u64>) {
+/// What a stretch of the 1 kHz stream saw.
+struct Stream {
+    /// Packets delivered at the slave site.
+    got: Vec<Packet>,
+    /// Each slave site poll's duration, us.
+    poll_us: Vec<u64>,
+    /// The ticks' pacing: lateness, late and missed ticks.
+    pacer: Pacer,
+}
+
+/// Stream at 1 kHz for `ms` ticks, paced as the sites pace their loop.
+fn stream(m: &mut UdpLink, s: &mut UdpLink, seq0: u16, ms: u16) -> Stream {
     let (mut got, mut ignored) = (Vec::new(), Vec::new());
-    let (mut poll_us, mut late_us) = (Vec::new(), Vec::new());
-    let t0 = Instant::now();
+    let mut poll_us = Vec::new();
+    let mut pacer = Pacer::new(Duration::from_millis(1), Instant::now());
     for k in 0..ms {
-        let due = t0 + Duration::from_millis(k as u64);
-        while Instant::now() < due {
-            std::hint::spin_loop();
-        }
-        late_us.push(due.elapsed().as_micros() as u64);
+        pacer.wait();
         m.send(&up(seq0.wrapping_add(k))).unwrap();
         m.poll(&mut ignored).unwrap();
         let t = Instant::now();
         s.poll(&mut got).unwrap();
         poll_us.push(t.elapsed().as_micros() as u64);
     }
-    (got, poll_us, late_us)
+    Stream {
+        got,
+        poll_us,
+        pacer,
+    }
 }
 
-fn flooded(ms: u16) -> (Vec<Packet>, Vec<u64>, Vec<u64>, u64, UdpLink) {
-    let (mut m, mut s, hello) = established();
+/// Stream `ms` ticks under a flood; also the datagrams the flood sent and
+/// the slave site's link.
+fn flooded(m: &mut UdpLink, mut s: UdpLink, hello: Vec<u8>, ms: u16) -> (Stream, u64, UdpLink) {
     let to = s.local_addr().unwrap();
     let session = s.endpoint().session().unwrap();
     let (stop, sent) = (
@@ -115,16 +125,17 @@ fn flooded(ms: u16) -> (Vec<Packet>, Vec<u64>, Vec<u64>, u64, UdpLink) {
     );
     let (st, se) = (stop.clone(), sent.clone());
     let th = std::thread::spawn(move || flood(to, hello, session, st, se));
-    let (got, poll_us, late_us) = stream(&mut m, &mut s, 0, ms);
+    let run = stream(m, &mut s, 0, ms);
     stop.store(true, Ordering::SeqCst);
     th.join().unwrap();
-    (got, poll_us, late_us, sent.load(Ordering::SeqCst), s)
+    (run, sent.load(Ordering::SeqCst), s)
 }
 
 #[test]
 fn a_flood_gets_nothing_accepted_and_the_honest_stream_goes_on() {
-    let (got, _, _, sent, s) = flooded(500);
-    let c = s.counters();
+    let (mut m, s, hello) = established();
+    let (run, sent, s) = flooded(&mut m, s, hello, 500);
+    let (got, c) = (run.got, s.counters());
     assert!(sent > 1_000, "the flood sent {sent}");
     assert!(!got.is_empty(), "honest packets arrived during the flood");
     assert!(got.iter().all(|p| matches!(p, Packet::MasterToHost(_))));
@@ -135,8 +146,8 @@ fn a_flood_gets_nothing_accepted_and_the_honest_stream_goes_on() {
     assert_eq!(c.wrong_key, 0, "the replayed hello is ours, only old");
     let read = c.accepted + c.malformed + c.tampered + c.replayed + c.rate_limited;
     assert!(
-        read <= 1_000 * RX_BUDGET as u64 + 2_000,
-        "{read} read in 1000 polls"
+        read <= 500 * RX_BUDGET as u64 + 2_000,
+        "{read} read in 500 polls"
     );
 }
 
@@ -145,27 +156,52 @@ fn p99(v: &mut [u64]) -> u64 {
     v[(v.len() * 99 / 100).min(v.len() - 1)]
 }
 
+/// SCHED_FIFO priority of the tick in the timed run (below the kernel's
+/// own threads at 50 and up).
+const TICK_PRIORITY: u8 = 40;
+
 #[test]
 #[ignore = "measures timing; run alone: cargo test --release --test net_flood -- --ignored"]
 fn flood_against_quiet_poll_time_and_tick_lateness() {
-    let (mut m, mut s, _) = established();
-    let (quiet_got, mut q_poll, mut q_late) = stream(&mut m, &mut s, 0, 10_000);
-    let (flood_got, mut f_poll, mut f_late, sent, s) = flooded(10_000);
+    let (mut m, s, hello) = established();
+    let fifo = host::pacing::set_realtime_priority(TICK_PRIORITY);
+    let mut s = s;
+    let mut quiet = stream(&mut m, &mut s, 0, 10_000);
+    let (mut flood, sent, s) = flooded(&mut m, s, hello, 10_000);
+    host::pacing::clear_realtime_priority();
+    let late = |p: &Pacer| p.lateness.percentile(0.99).unwrap_or(0);
+    let (q99, f99) = (late(&quiet.pacer), late(&flood.pacer));
+    match &fifo {
+        Ok(()) => println!("tick under SCHED_FIFO {TICK_PRIORITY}"),
+        Err(e) => println!("tick at normal priority: {e}"),
+    }
     println!(
-        "quiet: {} of 10000 delivered, poll p99 {} us max {} us, tick lateness p99 {} us",
-        quiet_got.len(),
-        p99(&mut q_poll),
-        q_poll.last().unwrap(),
-        p99(&mut q_late)
+        "quiet: {} of 10000 delivered, poll p99 {} us, tick lateness p99 {q99} us max {} us, \
+         {} late, {} missed",
+        quiet.got.len(),
+        p99(&mut quiet.poll_us),
+        quiet.pacer.lateness.max(),
+        quiet.pacer.late,
+        quiet.pacer.skipped
     );
     println!(
-        "flood: {sent} datagrams in 10 s, {} of 10000 delivered, poll p99 {} us max {} us, \
-         tick lateness p99 {} us max {} us; slave site: {}",
-        flood_got.len(),
-        p99(&mut f_poll),
-        f_poll.last().unwrap(),
-        p99(&mut f_late),
-        f_late.last().unwrap(),
-        s.counters().key_values()
+        "flood: {sent} datagrams in 10 s, {} of 10000 delivered, poll p99 {} us, \
+         tick lateness p99 {f99} us max {} us, {} late, {} missed; slave site: {} \
+         rate_limited={}",
+        flood.got.len(),
+        p99(&mut flood.poll_us),
+        flood.pacer.lateness.max(),
+        flood.pacer.late,
+        flood.pacer.skipped,
+        s.counters().key_values(),
+        s.counters().rate_limited
     );
+    println!(
+        "tick lateness p99 flood / quiet: {:.2}",
+        f99 as f64 / q99.max(1) as f64
+    );
+    assert_eq!(s.counters().sessions, 1, "the flood made no session");
+    if fifo.is_ok() {
+        assert_eq!(flood.pacer.skipped, 0, "a tick was missed under the flood");
+    }
 }
