@@ -560,7 +560,7 @@ fn on_the_handshake_thread_a_hello_is_queued_answered_later_and_a_full_queue_cou
         keys(SLAVE, MASTER),
         Config::for_role(Role::SlaveSite),
     )
-    .with_handshake_thread()
+    .with_handshake_thread(None)
     .unwrap();
     let master = keys(MASTER, SLAVE);
     let mut init = Initiator::new();
@@ -569,7 +569,7 @@ fn on_the_handshake_thread_a_hello_is_queued_answered_later_and_a_full_queue_cou
     let from: std::net::SocketAddr = "192.0.2.1:4000".parse().unwrap();
     let hellos: Vec<Vec<u8>> = (0..20u64)
         .map(|k| {
-            let n = init.start(&master, 1_000 + k, &mut hello).unwrap();
+            let n = init.start(&master, 0, 1_000 + k, &mut hello).unwrap();
             hello[..n].to_vec()
         })
         .collect();
@@ -587,19 +587,24 @@ fn on_the_handshake_thread_a_hello_is_queued_answered_later_and_a_full_queue_cou
     loop {
         while let Some((n, to)) = s.poll_handshake(30, &mut reply) {
             assert_eq!(to, Some(from), "the answer goes to the hello's source");
-            answers.push(n);
+            answers.push((datagram::parse(&reply[..n]).unwrap().header.kind, n));
         }
         let c = s.counters();
-        if answers.len() as u64 + c.rate_limited == 20 {
+        let replies = answers.iter().filter(|a| a.0 == Kind::HelloReply).count();
+        if replies as u64 + c.rate_limited == 20 {
             break;
         }
         assert!(std::time::Instant::now() < deadline, "{c:?}");
         std::thread::sleep(std::time::Duration::from_millis(1));
     }
-    // The worker's budget is 5 a second: the rest were dropped, counted.
-    assert!((1..=5).contains(&answers.len()), "{answers:?}");
+    // The worker's budget is 5 a second: the rest were dropped (counted
+    // rate-limited), those it read after the budget with a cookie reply.
+    let replies = answers.iter().filter(|a| a.0 == Kind::HelloReply).count();
+    assert!((1..=5).contains(&replies), "{answers:?}");
+    assert!(answers.iter().all(|a| a.0 != Kind::HelloReply || a.1 == 78));
+    assert!(answers.iter().all(|a| a.0 != Kind::Cookie || a.1 == 70));
     assert!(
-        answers.iter().all(|&n| n < hellos[0].len()),
+        answers.iter().all(|a| a.1 < hellos[0].len()),
         "no amplification"
     );
     assert_eq!(s.session(), None, "answered, not confirmed");

@@ -2,7 +2,9 @@
 //! site streams at 1 kHz: garbage, a captured handshake replayed, and
 //! datagrams with bad tags on the live session's identity. Nothing of it
 //! is accepted, the honest stream goes on, and each poll reads a bounded
-//! number of datagrams. The default test is bounded by a deadline, not
+//! number of datagrams. A flood of `Hello`s from many source addresses
+//! gets cookie replies, and the genuine master site still gets its
+//! session. The default tests is bounded by a deadline, not
 //! timed; the ignored one measures poll time and tick lateness, quiet and
 //! flooded, side by side, with the tick under SCHED_FIFO where the process
 //! may (as the sites run it) and the flood at normal priority, and prints
@@ -149,6 +151,60 @@ fn a_flood_gets_nothing_accepted_and_the_honest_stream_goes_on() {
         read <= 500 * RX_BUDGET as u64 + 2_000,
         "{read} read in 500 polls"
     );
+}
+
+/// Source addresses of the spoofed-source flood: each a loopback address
+/// of its own, as a sender forging source addresses would use.
+const SPOOFED: u8 = 200;
+
+/// The slave site over its handshake budget under a flood of `Hello`s from
+/// many addresses (each with a valid `mac1`: the flood knows the slave
+/// site's public key) answers them with cookies; the genuine master site
+/// takes its cookie, proves its address with `mac2` and gets its session.
+#[test]
+fn under_a_spoofed_source_handshake_flood_a_genuine_initiator_gets_a_session() {
+    let any: SocketAddr = "127.0.0.1:0".parse().unwrap();
+    let mut s = UdpLink::slave_site(any, keys(S, M), Config::for_role(Role::SlaveSite)).unwrap();
+    let to = s.local_addr().unwrap();
+    let mut stranger = Endpoint::new(
+        Role::MasterSite,
+        keys(0x33, S),
+        Config::for_role(Role::MasterSite),
+    );
+    let mut hello = [0u8; MAX_DATAGRAM];
+    let n = stranger.poll_transmit(0, &mut hello).unwrap();
+    let hello = hello[..n].to_vec();
+    let socks: Vec<UdpSocket> = (0..SPOOFED)
+        .map(|i| UdpSocket::bind((std::net::Ipv4Addr::new(127, 0, 1, i + 2), 0)).unwrap())
+        .collect();
+    let stop = Arc::new(AtomicBool::new(false));
+    let st = stop.clone();
+    let th = std::thread::spawn(move || {
+        while !st.load(Ordering::Relaxed) {
+            for sock in &socks {
+                let _ = sock.send_to(&hello, to);
+            }
+        }
+    });
+    let mut got = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while s.counters().rate_limited < 100 {
+        assert!(Instant::now() < deadline, "{}", s.endpoint().status_line());
+        s.poll(&mut got).unwrap();
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    let mut m = UdpLink::master_site(to, keys(M, S), Config::for_role(Role::MasterSite)).unwrap();
+    while s.endpoint().session().is_none() || m.endpoint().session() != s.endpoint().session() {
+        assert!(Instant::now() < deadline, "{}", s.endpoint().status_line());
+        m.poll(&mut got).unwrap();
+        s.poll(&mut got).unwrap();
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    stop.store(true, Ordering::SeqCst);
+    th.join().unwrap();
+    let c = s.counters();
+    assert_eq!(c.sessions, 1, "only the genuine master site's: {c:?}");
+    assert!(c.rate_limited >= 100 && c.accepted >= 1, "{c:?}");
 }
 
 fn p99(v: &mut [u64]) -> u64 {

@@ -11,20 +11,25 @@
 //!
 //! | kind         | body                                             | tag                         |
 //! |--------------|--------------------------------------------------|-----------------------------|
-//! | `Hello`      | Noise `IK` message 1 (104 B: ephemeral, static, stamp) | `mac1` for the receiver |
+//! | `Hello`      | Noise `IK` message 1 (104 B: ephemeral, static, stamp), `mac1` for the receiver (16 B) | `mac2` under a cookie, or zeros |
 //! | `HelloReply` | Noise `IK` message 2 (48 B: ephemeral, empty payload)  | `mac1` for the receiver |
+//! | `Cookie`     | 24-byte nonce, the encrypted 16-byte cookie      | its AEAD tag                |
 //! | `Data`       | postcard [`Packet`](crate::Packet), encrypted    | AEAD under the session key  |
 //! | `Keepalive`  | empty                                            | AEAD under the session key  |
 //! | `Probe`      | `t1` u64 LE (us), encrypted                      | AEAD under the session key  |
 //! | `ProbeReply` | `t1`, `t2`, `t3` u64 LE (us), encrypted          | AEAD under the session key  |
 //!
-//! `mac1` is a keyed BLAKE2s of header and body under a hash of the
-//! receiver's public key, checked before any Diffie-Hellman work. The
-//! header is the AEAD's associated data (authenticated, not hidden). A
-//! `Hello` carries session and counter 0; a `HelloReply` carries the new
-//! session's identity. Sealed datagrams count from 1 in each direction, so
-//! counter 0 never appears under a session key. A `HelloReply` is smaller
-//! than the `Hello` it answers, so the link never amplifies.
+//! `mac1` is a keyed BLAKE2s of header and Noise message under a hash of
+//! the receiver's public key, checked before any Diffie-Hellman work.
+//! `mac2` is a keyed BLAKE2s of everything before it under a cookie the
+//! responder gave this source address; a responder over its handshake
+//! budget answers a `Hello` without a valid `mac2` with a `Cookie` instead
+//! (WireGuard's cookie reply). The header is the AEAD's associated data
+//! (authenticated, not hidden). `Hello` and `Cookie` carry session and
+//! counter 0; a `HelloReply` carries the new session's identity. Sealed
+//! datagrams count from 1 in each direction, so counter 0 never appears
+//! under a session key. A `HelloReply` and a `Cookie` are smaller than the
+//! `Hello` they answer, so the link never amplifies.
 
 use crate::frame::MAX_PAYLOAD;
 
@@ -32,10 +37,14 @@ use crate::frame::MAX_PAYLOAD;
 pub const HEADER_LEN: usize = 1 + 1 + 4 + 8;
 /// Authentication tag bytes (Poly1305 tag, or the handshake `mac1`).
 pub const TAG_LEN: usize = 16;
-/// `Hello` body: Noise `IK` message 1, a 32-byte ephemeral key, the
+/// `Hello` Noise message: `IK` message 1, a 32-byte ephemeral key, the
 /// encrypted 32-byte static key and its tag, the encrypted 8-byte stamp
 /// and its tag.
-pub const HELLO_BODY_LEN: usize = 32 + (32 + 16) + (8 + 16);
+pub const HELLO_MESSAGE_LEN: usize = 32 + (32 + 16) + (8 + 16);
+/// `Hello` body: the Noise message and `mac1` (the tag is `mac2`).
+pub const HELLO_BODY_LEN: usize = HELLO_MESSAGE_LEN + TAG_LEN;
+/// `Cookie` body: a 24-byte nonce and the encrypted 16-byte cookie.
+pub const COOKIE_BODY_LEN: usize = 24 + 16;
 /// `HelloReply` body: Noise `IK` message 2, a 32-byte ephemeral key and the
 /// tag of the empty payload.
 pub const HELLO_REPLY_BODY_LEN: usize = 32 + 16;
@@ -63,6 +72,7 @@ pub enum Kind {
     Keepalive = 4,
     Probe = 5,
     ProbeReply = 6,
+    Cookie = 7,
 }
 
 impl Kind {
@@ -74,6 +84,7 @@ impl Kind {
             4 => Kind::Keepalive,
             5 => Kind::Probe,
             6 => Kind::ProbeReply,
+            7 => Kind::Cookie,
             _ => return None,
         })
     }
@@ -87,6 +98,7 @@ impl Kind {
             Kind::Keepalive => Some(0),
             Kind::Probe => Some(PROBE_BODY_LEN),
             Kind::ProbeReply => Some(PROBE_REPLY_BODY_LEN),
+            Kind::Cookie => Some(COOKIE_BODY_LEN),
         }
     }
 }
@@ -261,5 +273,14 @@ mod tests {
         );
         d[0] = 9;
         assert_eq!(parse(&d), Err(DatagramError::Kind(9)));
+    }
+
+    #[test]
+    fn handshake_answers_are_smaller_than_the_hello() {
+        let hello = HEADER_LEN + HELLO_BODY_LEN + TAG_LEN;
+        assert_eq!(hello, 150);
+        assert_eq!(HEADER_LEN + HELLO_REPLY_BODY_LEN + TAG_LEN, 78);
+        assert_eq!(HEADER_LEN + COOKIE_BODY_LEN + TAG_LEN, 70);
+        assert!(MAX_DATAGRAM >= hello);
     }
 }

@@ -22,7 +22,7 @@ pub use units::{
 };
 
 /// Protocol version carried in every handshake; bump on any wire change.
-pub const PROTOCOL_VERSION: u16 = 4;
+pub const PROTOCOL_VERSION: u16 = 5;
 
 /// Bits of the master clock echoed in `HostToMaster::t_echo_us`.
 pub const ECHO_MASK: u32 = (1 << 28) - 1;

@@ -5,23 +5,26 @@
 //! session.
 //!
 //! The responder checks the cheap things first: `mac1` (one keyed hash),
-//! then its handshake budget (a token bucket over all sources), and only
-//! then the Diffie-Hellman work; then the initiator's static key against
+//! then `mac2` or its handshake budget (a token bucket over all sources;
+//! spent, a `Hello` without a valid `mac2` gets a `Cookie`, see
+//! [`super::cookie`]), and only then the Diffie-Hellman work; then the initiator's static key against
 //! the configured peer's, and the stamp against the newest accepted.
 //! The initiator starts each attempt afresh (new ephemeral key, new stamp)
 //! and waits twice as long after each unanswered one ([`Backoff`]).
 //! Everything here but `mac1` and [`Backoff`] is Diffie-Hellman work, run
 //! by the `worker` module off the real-time path.
 
+use super::cookie::{self, CookieJar, COOKIE_LEN};
 use super::key::{PublicKey, SiteKeys};
 use super::noise::{self, Split, INIT_LEN, RESPONSE_LEN, STAMP_LEN};
 use protocol::datagram::{
-    Direction, Header, Kind, Parts, HEADER_LEN, HELLO_BODY_LEN, HELLO_REPLY_BODY_LEN, TAG_LEN,
+    Direction, Header, Kind, Parts, HEADER_LEN, HELLO_MESSAGE_LEN, HELLO_REPLY_BODY_LEN, TAG_LEN,
 };
 use snow::HandshakeState;
 use std::collections::VecDeque;
+use std::net::SocketAddr;
 
-const _: () = assert!(INIT_LEN == HELLO_BODY_LEN && RESPONSE_LEN == HELLO_REPLY_BODY_LEN);
+const _: () = assert!(INIT_LEN == HELLO_MESSAGE_LEN && RESPONSE_LEN == HELLO_REPLY_BODY_LEN);
 
 /// Why a handshake datagram was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -40,16 +43,42 @@ pub enum Refusal {
     Local,
 }
 
-/// `header ++ body ++ mac1(receiver)` into `out`.
-fn datagram(keys_peer: &PublicKey, header: &Header, body: &[u8], out: &mut [u8]) -> Option<usize> {
+/// `header ++ message ++ mac1(receiver)` into `out`, and for a `Hello`
+/// `++ mac2` (under `cookie`, zeros without one); its length.
+fn datagram(
+    receiver: &PublicKey,
+    header: &Header,
+    message: &[u8],
+    cookie: Option<&[u8; COOKIE_LEN]>,
+    out: &mut [u8],
+) -> Option<usize> {
     let h = header.to_bytes();
-    let n = HEADER_LEN + body.len() + TAG_LEN;
+    let hello = header.kind == Kind::Hello;
+    let body_len = message.len() + if hello { TAG_LEN } else { 0 };
+    let n = HEADER_LEN + body_len + TAG_LEN;
     let out = out.get_mut(..n)?;
     out[..HEADER_LEN].copy_from_slice(&h);
-    out[HEADER_LEN..HEADER_LEN + body.len()].copy_from_slice(body);
-    let tag = noise::mac1(keys_peer, &h, body);
-    out[HEADER_LEN + body.len()..].copy_from_slice(&tag);
+    out[HEADER_LEN..HEADER_LEN + message.len()].copy_from_slice(message);
+    let mac1 = noise::mac1(receiver, &h, message);
+    out[HEADER_LEN + message.len()..HEADER_LEN + message.len() + TAG_LEN].copy_from_slice(&mac1);
+    if hello {
+        let mac2 = cookie.map_or([0; TAG_LEN], |c| {
+            cookie::mac2(c, &h, &out[HEADER_LEN..HEADER_LEN + body_len])
+        });
+        out[n - TAG_LEN..].copy_from_slice(&mac2);
+    }
     Some(n)
+}
+
+/// A handshake datagram's Noise message and `mac1`: a `Hello` carries
+/// `mac1` at the end of its body (its tag is `mac2`), a `HelloReply` as its
+/// tag.
+pub fn message_and_mac1<'a>(parts: &Parts<'a>) -> (&'a [u8], &'a [u8]) {
+    if parts.header.kind == Kind::Hello {
+        parts.body.split_at(parts.body.len() - TAG_LEN)
+    } else {
+        (parts.body, parts.tag)
+    }
 }
 
 /// Token bucket: `per_s` tokens a second, at most `per_s` stored.
@@ -87,10 +116,19 @@ impl Bucket {
     }
 }
 
+/// What the responder made of a `Hello`.
+pub enum Answer {
+    /// A new, unconfirmed session and the `HelloReply` (its length).
+    Session(Split, usize),
+    /// Over budget without a valid `mac2`: the `Cookie` (its length).
+    Cookie(usize),
+}
+
 /// The slave site's side.
 pub struct Responder {
     newest_stamp_us: u64,
     budget: Bucket,
+    cookies: CookieJar,
 }
 
 impl Responder {
@@ -98,25 +136,40 @@ impl Responder {
         Responder {
             newest_stamp_us: 0,
             budget: Bucket::new(handshakes_per_s, 0),
+            cookies: CookieJar::default(),
         }
     }
 
-    /// Answer a `Hello`: the new session and the `HelloReply` in `out`.
+    /// Answer a `Hello` from `from`: a `HelloReply` for a new session or,
+    /// over the handshake budget, a `Cookie`, in `out`. A `Hello` whose
+    /// `mac2` carries `from`'s cookie is answered whatever the budget (the
+    /// per-source limit still holds it).
     pub fn answer(
         &mut self,
         keys: &SiteKeys,
         now_us: u64,
         parts: &Parts<'_>,
+        from: Option<SocketAddr>,
         out: &mut [u8],
-    ) -> Result<(Split, usize), Refusal> {
+    ) -> Result<Answer, Refusal> {
         mac1_check(keys, parts)?;
-        if !self.budget.take(now_us) {
-            return Err(Refusal::RateLimited);
+        let proven = from.is_some_and(|f| self.cookies.mac2_ok(now_us, f, parts));
+        if !proven && !self.budget.take(now_us) {
+            let (_, mac1) = message_and_mac1(parts);
+            return match from {
+                Some(f) => self
+                    .cookies
+                    .reply(now_us, f, &keys.local_public, mac1, out)
+                    .map(Answer::Cookie)
+                    .ok_or(Refusal::Local),
+                None => Err(Refusal::RateLimited),
+            };
         }
+        let (message, _) = message_and_mac1(parts);
         let mut hs = noise::responder(&keys.local).map_err(|_| Refusal::Local)?;
         let mut stamp = [0u8; STAMP_LEN + 16];
         let n = hs
-            .read_message(parts.body, &mut stamp)
+            .read_message(message, &mut stamp)
             .map_err(|_| Refusal::WrongKey)?;
         if hs.get_remote_static() != Some(&keys.peer.0[..]) {
             return Err(Refusal::Stranger);
@@ -139,8 +192,8 @@ impl Responder {
             session: split.session,
             counter: 0,
         };
-        let n = datagram(&keys.peer, &header, &body, out).ok_or(Refusal::Local)?;
-        Ok((split, n))
+        let n = datagram(&keys.peer, &header, &body, None, out).ok_or(Refusal::Local)?;
+        Ok(Answer::Session(split, n))
     }
 }
 
@@ -148,10 +201,19 @@ impl Responder {
 /// the next attempt on a long round trip).
 const IN_FLIGHT: usize = 3;
 
-/// The master site's side: the attempts in flight and the newest stamp.
+/// An attempt in flight: its state and its `Hello`'s `mac1` (a `Cookie`
+/// answering it must carry it); `None` once a cookie was taken for it.
+struct Attempt {
+    state: HandshakeState,
+    mac1: Option<[u8; TAG_LEN]>,
+}
+
+/// The master site's side: the attempts in flight, the newest stamp, and
+/// the slave site's latest cookie with the time it came.
 pub struct Initiator {
-    in_flight: VecDeque<HandshakeState>,
+    in_flight: VecDeque<Attempt>,
     last_stamp_us: u64,
+    cookie: Option<([u8; COOKIE_LEN], u64)>,
 }
 
 impl Default for Initiator {
@@ -165,14 +227,17 @@ impl Initiator {
         Initiator {
             in_flight: VecDeque::new(),
             last_stamp_us: 0,
+            cookie: None,
         }
     }
 
-    /// A new attempt: its `Hello`, stamped `wall_us` (or just after the
-    /// last stamp), in `out`.
+    /// A new attempt at `now_us`: its `Hello`, stamped `wall_us` (or just
+    /// after the last stamp), with `mac2` under a cookie younger than
+    /// [`cookie::LIFETIME_US`], in `out`.
     pub fn start(
         &mut self,
         keys: &SiteKeys,
+        now_us: u64,
         wall_us: u64,
         out: &mut [u8],
     ) -> Result<usize, Refusal> {
@@ -188,12 +253,41 @@ impl Initiator {
             session: 0,
             counter: 0,
         };
-        let n = datagram(&keys.peer, &header, &body, out).ok_or(Refusal::Local)?;
+        let cookie = self
+            .cookie
+            .as_ref()
+            .filter(|(_, t)| now_us.saturating_sub(*t) < cookie::LIFETIME_US)
+            .map(|(c, _)| c);
+        let n = datagram(&keys.peer, &header, &body, cookie, out).ok_or(Refusal::Local)?;
+        let mut mac1 = [0u8; TAG_LEN];
+        mac1.copy_from_slice(&out[HEADER_LEN + INIT_LEN..HEADER_LEN + INIT_LEN + TAG_LEN]);
         if self.in_flight.len() == IN_FLIGHT {
             self.in_flight.pop_front();
         }
-        self.in_flight.push_back(hs);
+        self.in_flight.push_back(Attempt {
+            state: hs,
+            mac1: Some(mac1),
+        });
         Ok(n)
+    }
+
+    /// Take a `Cookie` received at `now_us` if it answers an attempt in
+    /// flight (once per attempt); the next `Hello` carries its `mac2`.
+    pub fn take_cookie(
+        &mut self,
+        keys: &SiteKeys,
+        now_us: u64,
+        parts: &Parts<'_>,
+    ) -> Result<(), Refusal> {
+        for a in self.in_flight.iter_mut().rev() {
+            let Some(mac1) = a.mac1 else { continue };
+            if let Some(c) = cookie::open(&keys.peer, parts, &mac1) {
+                a.mac1 = None;
+                self.cookie = Some((c, now_us));
+                return Ok(());
+            }
+        }
+        Err(Refusal::Stale)
     }
 
     /// Take a `HelloReply`: the new session if it answers an attempt in
@@ -208,14 +302,15 @@ impl Initiator {
         let mut payload = [0u8; 16];
         let found = (0..self.in_flight.len()).rev().find(|&i| {
             self.in_flight[i]
+                .state
                 .read_message(parts.body, &mut payload)
                 .is_ok()
         });
         let Some(i) = found else {
             return Err(Refusal::Stale);
         };
-        let hs = self.in_flight.remove(i).expect("index found above");
-        let split = noise::split(hs);
+        let a = self.in_flight.remove(i).expect("index found above");
+        let split = noise::split(a.state);
         if split.session != parts.header.session {
             return Err(Refusal::WrongKey);
         }
@@ -258,6 +353,12 @@ impl Backoff {
         self.last_sent_us = None;
         self.wait_us = self.first_wait_us;
     }
+
+    /// A cookie came: the next attempt, which can prove its address, is
+    /// due at once; the wait after it stays as long as it was.
+    pub fn retry_now(&mut self) {
+        self.last_sent_us = None;
+    }
 }
 
 /// The cheap check before any Diffie-Hellman work: the datagram's `mac1`
@@ -268,7 +369,8 @@ pub fn mac1_check(keys: &SiteKeys, parts: &Parts<'_>) -> Result<(), Refusal> {
 
 /// [`mac1_check`] with only the public key at hand.
 pub fn mac1_check_for(ours: &PublicKey, parts: &Parts<'_>) -> Result<(), Refusal> {
-    if noise::mac1_ok(ours, parts.header_bytes, parts.body, parts.tag) {
+    let (message, mac1) = message_and_mac1(parts);
+    if noise::mac1_ok(ours, parts.header_bytes, message, mac1) {
         Ok(())
     } else {
         Err(Refusal::WrongKey)

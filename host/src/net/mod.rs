@@ -7,6 +7,7 @@
 //! - [`key`]: the key pair files (`keygen`, `load`);
 //! - [`noise`]: the Noise pattern, prologue, `mac1` and the key split;
 //! - [`handshake`]: both ends of the handshake on datagrams;
+//! - [`cookie`]: the cookie reply under load;
 //! - [`seal`]: nonce, AEAD seal and open;
 //! - [`replay`]: the anti-replay window;
 //! - [`clock`]: four-timestamp offset and round trip, filtered;
@@ -18,6 +19,7 @@
 //! The byte layout is `protocol::datagram`.
 
 pub mod clock;
+pub mod cookie;
 pub mod handshake;
 pub mod key;
 pub mod noise;

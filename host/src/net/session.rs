@@ -23,7 +23,7 @@ pub use super::types::{Config, Counters, Role, Rx, SendError};
 use super::worker::{Datagram, Done, Handshaker, Job};
 use protocol::datagram::{self, Header, Kind, Parts, MAX_DATAGRAM, PROBE_REPLY_BODY_LEN};
 use protocol::Packet;
-use std::net::SocketAddr;
+use std::net::{SocketAddr, UdpSocket};
 
 struct Session {
     secret: SessionSecret,
@@ -134,8 +134,9 @@ impl Endpoint {
     /// Do the handshakes' Diffie-Hellman work on a worker thread from now
     /// on: a handshake datagram is then queued ([`Rx::Queued`]) and its
     /// outcome comes from [`Endpoint::poll_handshake`].
-    pub fn with_handshake_thread(mut self) -> std::io::Result<Self> {
-        self.handshaker.start_worker()?;
+    /// With `socket`, the thread sends the `Cookie`s it makes itself.
+    pub fn with_handshake_thread(mut self, socket: Option<UdpSocket>) -> std::io::Result<Self> {
+        self.handshaker.start_worker(socket)?;
         Ok(self)
     }
 
@@ -233,11 +234,18 @@ impl Endpoint {
             (Kind::HelloReply, Role::MasterSite) => {
                 Datagram::of(bytes).map(|reply| Job::Take { reply })
             }
-            (Kind::Hello | Kind::HelloReply, _) => return self.refuse(|c| &mut c.malformed),
+            (Kind::Cookie, Role::MasterSite) => {
+                Datagram::of(bytes).map(|cookie| Job::Cookie { now_us, cookie })
+            }
+            (Kind::Hello | Kind::HelloReply | Kind::Cookie, _) => {
+                return self.refuse(|c| &mut c.malformed)
+            }
             _ => return self.on_sealed(now_us, &parts, reply),
         };
-        if let Err(why) = mac1_check_for(&self.local_public, &parts) {
-            return self.refuse_handshake(why);
+        let macs =
+            parts.header.kind == Kind::Cookie || mac1_check_for(&self.local_public, &parts).is_ok();
+        if !macs {
+            return self.refuse_handshake(Refusal::WrongKey);
         }
         match job {
             Some(job) => self.handshake(now_us, job, reply),
@@ -295,7 +303,15 @@ impl Endpoint {
                 self.answered(now_us, &split);
                 send(&reply, out).map(|n| (n, from))
             }
+            Done::Cookie { reply, from } => {
+                self.counters.rate_limited += 1;
+                send(&reply, out).map(|n| (n, from))
+            }
             Done::Hello(hello) => send(&hello, out).map(|n| (n, None)),
+            Done::CookieTaken => {
+                self.backoff.retry_now();
+                None
+            }
             Done::Established(split) => {
                 self.established(now_us, &split);
                 None
@@ -509,7 +525,7 @@ impl Endpoint {
                 });
                 Rx::Authentic
             }
-            Kind::Keepalive | Kind::Hello | Kind::HelloReply => {
+            Kind::Keepalive | Kind::Hello | Kind::HelloReply | Kind::Cookie => {
                 self.counters.accepted += 1;
                 Rx::Authentic
             }
@@ -609,7 +625,7 @@ impl Endpoint {
             return None;
         }
         let wall_us = self.wall_origin_us.saturating_add(now_us);
-        if !self.handshaker.submit(Job::Start { wall_us }) {
+        if !self.handshaker.submit(Job::Start { now_us, wall_us }) {
             self.refuse_handshake(Refusal::Local);
             return None;
         }

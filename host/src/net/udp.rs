@@ -6,10 +6,11 @@
 //!
 //! The loop comes first: one [`UdpLink::poll`] reads at most
 //! [`RX_BUDGET`] datagrams (the rest wait in the socket, or the kernel
-//! drops them when its buffer is full), and hands at most one handshake
-//! per poll, and [`HANDSHAKES_PER_SOURCE_PER_S`] a second per source
-//! address, to the handshake worker thread, which does all Diffie-Hellman
-//! work; a flood therefore costs each tick a bounded time whatever its
+//! drops them when its buffer is full), and hands at most
+//! [`HANDSHAKES_PER_SOURCE_PER_S`] handshake datagrams a second per source
+//! address to the handshake worker thread, through its bounded queue; the
+//! worker does all Diffie-Hellman work and sends the cookie replies of a
+//! flood. A flood therefore costs each tick a bounded time whatever its
 //! rate, and a handshake costs it none.
 
 use super::handshake::Bucket;
@@ -72,7 +73,8 @@ impl UdpLink {
     ) -> io::Result<Self> {
         socket.set_nonblocking(true)?;
         let epoch = Instant::now();
-        let mut endpoint = Endpoint::new(role, keys, cfg).with_handshake_thread()?;
+        let mut endpoint =
+            Endpoint::new(role, keys, cfg).with_handshake_thread(socket.try_clone().ok())?;
         endpoint.set_wall_origin(unix_us_at(epoch));
         Ok(UdpLink {
             socket,
@@ -182,12 +184,9 @@ impl UdpLink {
         Ok(())
     }
 
-    /// May a handshake from `from` be worked on now? At most one a poll
-    /// and [`HANDSHAKES_PER_SOURCE_PER_S`] per source.
-    fn handshake_allowed(&mut self, from: SocketAddr, now_us: u64, taken: &mut bool) -> bool {
-        if std::mem::replace(taken, true) {
-            return false;
-        }
+    /// May a handshake from `from` be worked on now? At most
+    /// [`HANDSHAKES_PER_SOURCE_PER_S`] per source.
+    fn handshake_allowed(&mut self, from: SocketAddr, now_us: u64) -> bool {
         if self.per_source.len() >= SOURCES && !self.per_source.contains_key(&from.ip()) {
             self.per_source.clear();
         }
@@ -215,7 +214,6 @@ impl UdpLink {
     pub fn poll(&mut self, packets: &mut Vec<Packet>) -> io::Result<()> {
         let mut buf = [0u8; 2048];
         let mut reply = [0u8; MAX_DATAGRAM];
-        let mut handshake_taken = false;
         self.send_handshakes();
         for _ in 0..RX_BUDGET {
             let (n, from) = match self.socket.recv_from(&mut buf) {
@@ -226,9 +224,11 @@ impl UdpLink {
                 Err(e) => return Err(e),
             };
             let now = self.now_us();
-            let handshake =
-                n > 0 && (buf[0] == Kind::Hello as u8 || buf[0] == Kind::HelloReply as u8);
-            if handshake && !self.handshake_allowed(from, now, &mut handshake_taken) {
+            let handshake = n > 0
+                && [Kind::Hello, Kind::HelloReply, Kind::Cookie]
+                    .iter()
+                    .any(|&k| buf[0] == k as u8);
+            if handshake && !self.handshake_allowed(from, now) {
                 self.endpoint.count_rate_limited();
                 continue;
             }

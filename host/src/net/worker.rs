@@ -6,12 +6,12 @@
 //! drops the job, and the caller counts it), whose results the 1 kHz tick
 //! collects without waiting.
 
-use super::handshake::{Initiator, Refusal, Responder};
+use super::handshake::{Answer, Initiator, Refusal, Responder};
 use super::key::SiteKeys;
 use super::noise::Split;
 use protocol::datagram::{self, MAX_DATAGRAM};
 use std::collections::VecDeque;
-use std::net::SocketAddr;
+use std::net::{SocketAddr, UdpSocket};
 use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
 
 /// Jobs waiting for the worker at most: the handshake budget is a few a
@@ -49,10 +49,13 @@ pub enum Job {
         hello: Datagram,
         from: Option<SocketAddr>,
     },
-    /// Master site: a new attempt, its `Hello` stamped `wall_us`.
-    Start { wall_us: u64 },
+    /// Master site: a new attempt at `now_us`, its `Hello` stamped
+    /// `wall_us`.
+    Start { now_us: u64, wall_us: u64 },
     /// Master site: take this `HelloReply`.
     Take { reply: Datagram },
+    /// Master site: take this `Cookie`, received at `now_us`.
+    Cookie { now_us: u64, cookie: Datagram },
 }
 
 /// What came of a [`Job`].
@@ -63,8 +66,15 @@ pub enum Done {
         reply: Datagram,
         from: Option<SocketAddr>,
     },
+    /// Over budget: the `Cookie` answering a `Hello` from `from`.
+    Cookie {
+        reply: Datagram,
+        from: Option<SocketAddr>,
+    },
     /// A new attempt's `Hello`, for the peer.
     Hello(Datagram),
+    /// A `Cookie` taken: the next attempt can be made at once.
+    CookieTaken,
     /// A `HelloReply` taken: the new session.
     Established(Split),
     /// Refused, to be counted by its cause.
@@ -90,19 +100,38 @@ impl Core {
                 let Ok(parts) = datagram::parse(hello.as_bytes()) else {
                     return Done::Refused(Refusal::WrongKey);
                 };
-                match self.responder.answer(&self.keys, now_us, &parts, &mut out) {
-                    Ok((split, n)) => Done::Answered {
+                let answer = self
+                    .responder
+                    .answer(&self.keys, now_us, &parts, from, &mut out);
+                let reply = |n: usize| Datagram::of(&out[..n]).expect("an answer fits a datagram");
+                match answer {
+                    Ok(Answer::Session(split, n)) => Done::Answered {
                         split,
-                        reply: Datagram::of(&out[..n]).expect("a reply fits a datagram"),
+                        reply: reply(n),
+                        from,
+                    },
+                    Ok(Answer::Cookie(n)) => Done::Cookie {
+                        reply: reply(n),
                         from,
                     },
                     Err(why) => Done::Refused(why),
                 }
             }
-            Job::Start { wall_us } => match self.initiator.start(&self.keys, wall_us, &mut out) {
-                Ok(n) => Done::Hello(Datagram::of(&out[..n]).expect("a hello fits a datagram")),
-                Err(why) => Done::Refused(why),
-            },
+            Job::Start { now_us, wall_us } => {
+                match self.initiator.start(&self.keys, now_us, wall_us, &mut out) {
+                    Ok(n) => Done::Hello(Datagram::of(&out[..n]).expect("a hello fits")),
+                    Err(why) => Done::Refused(why),
+                }
+            }
+            Job::Cookie { now_us, cookie } => {
+                let Ok(parts) = datagram::parse(cookie.as_bytes()) else {
+                    return Done::Refused(Refusal::Stale);
+                };
+                match self.initiator.take_cookie(&self.keys, now_us, &parts) {
+                    Ok(()) => Done::CookieTaken,
+                    Err(why) => Done::Refused(why),
+                }
+            }
             Job::Take { reply } => {
                 let Ok(parts) = datagram::parse(reply.as_bytes()) else {
                     return Done::Refused(Refusal::WrongKey);
@@ -145,9 +174,11 @@ impl Handshaker {
 
     /// Move the jobs to a worker thread at normal scheduling priority (a
     /// real-time policy the caller runs under is dropped there). The thread
-    /// ends when the handshaker is dropped. If the thread cannot be made,
-    /// every later job is dropped and the error returned.
-    pub fn start_worker(&mut self) -> std::io::Result<()> {
+    /// ends when the handshaker is dropped. With a socket, the thread sends
+    /// each `Cookie` itself (counted as a refusal for the rate limit), so
+    /// a flood of them costs the tick nothing. If the thread cannot be
+    /// made, every later job is dropped and the error returned.
+    pub fn start_worker(&mut self, socket: Option<UdpSocket>) -> std::io::Result<()> {
         if !self.is_inline() {
             return Ok(());
         }
@@ -162,7 +193,21 @@ impl Handshaker {
             .spawn(move || {
                 crate::pacing::clear_realtime_priority();
                 for job in job_rx {
-                    if done_tx.send(core.run(job)).is_err() {
+                    let done = match (core.run(job), &socket) {
+                        (
+                            Done::Cookie {
+                                reply,
+                                from: Some(to),
+                            },
+                            Some(sock),
+                        ) => {
+                            // Lost when the socket is full, like any datagram.
+                            let _ = sock.send_to(reply.as_bytes(), to);
+                            Done::Refused(Refusal::RateLimited)
+                        }
+                        (done, _) => done,
+                    };
+                    if done_tx.send(done).is_err() {
                         break;
                     }
                 }
