@@ -14,10 +14,12 @@
 //! - [`types`]: roles, timings, counters;
 //! - [`worker`]: the handshakes' Diffie-Hellman work, off the tick;
 //! - [`session`]: the endpoint without I/O (sessions, counters, probes);
-//! - [`udp`]: the endpoint on a UDP socket, with its receive budget.
+//! - [`udp`]: the endpoint on a UDP socket, with its receive budget;
+//! - [`batch`]: many datagrams per receive call.
 //!
 //! The byte layout is `protocol::datagram`.
 
+pub mod batch;
 pub mod clock;
 pub mod cookie;
 pub mod handshake;

@@ -13,6 +13,7 @@
 //! flood. A flood therefore costs each tick a bounded time whatever its
 //! rate, and a handshake costs it none.
 
+use super::batch::{recv_batch, Buffers, BATCH, BUF_LEN};
 use super::handshake::Bucket;
 use super::key::SiteKeys;
 use super::session::{Config, Counters, Endpoint, Role, Rx, SendError};
@@ -38,6 +39,7 @@ const SOURCES: usize = 1024;
 pub struct UdpLink {
     socket: UdpSocket,
     per_source: HashMap<IpAddr, Bucket>,
+    bufs: Box<Buffers>,
     endpoint: Endpoint,
     peer: Option<SocketAddr>,
     epoch: Instant,
@@ -79,6 +81,7 @@ impl UdpLink {
         Ok(UdpLink {
             socket,
             per_source: HashMap::new(),
+            bufs: Box::new([[0; BUF_LEN]; BATCH]),
             endpoint,
             peer,
             epoch,
@@ -184,6 +187,35 @@ impl UdpLink {
         Ok(())
     }
 
+    /// Act on the datagram in receive buffer `i`, `n` bytes from `from`.
+    fn take(&mut self, i: usize, n: usize, from: SocketAddr, packets: &mut Vec<Packet>) {
+        let mut reply = [0u8; MAX_DATAGRAM];
+        let now = self.now_us();
+        let b0 = self.bufs[i][0];
+        let handshake = n > 0
+            && [Kind::Hello, Kind::HelloReply, Kind::Cookie]
+                .iter()
+                .any(|&k| b0 == k as u8);
+        if handshake && !self.handshake_allowed(from, now) {
+            self.endpoint.count_rate_limited();
+            return;
+        }
+        let bytes = &self.bufs[i][..n.min(BUF_LEN)];
+        let rx = self
+            .endpoint
+            .receive_from(now, bytes, Some(from), &mut reply);
+        if rx != Rx::Refused && !handshake && self.endpoint.role() == Role::SlaveSite {
+            self.peer = Some(from);
+        }
+        match rx {
+            Rx::Packet(p) => packets.push(p),
+            // A handshake answer, to a source not yet authenticated, is
+            // never longer than what came: no amplification.
+            Rx::Reply(m) if !handshake || m <= n => self.send_to(&reply[..m], from),
+            Rx::Reply(_) | Rx::Authentic | Rx::Refused | Rx::Queued => {}
+        }
+    }
+
     /// May a handshake from `from` be worked on now? At most
     /// [`HANDSHAKES_PER_SOURCE_PER_S`] per source.
     fn handshake_allowed(&mut self, from: SocketAddr, now_us: u64) -> bool {
@@ -212,38 +244,27 @@ impl UdpLink {
     /// `packets`), answer handshakes and probes, then send the control
     /// datagrams due.
     pub fn poll(&mut self, packets: &mut Vec<Packet>) -> io::Result<()> {
-        let mut buf = [0u8; 2048];
-        let mut reply = [0u8; MAX_DATAGRAM];
         self.send_handshakes();
-        for _ in 0..RX_BUDGET {
-            let (n, from) = match self.socket.recv_from(&mut buf) {
-                Ok(r) => r,
-                Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+        let mut read = 0;
+        while read < RX_BUDGET {
+            let mut got = [(0usize, None); BATCH];
+            let k = match recv_batch(&self.socket, &mut self.bufs, &mut got) {
+                Ok(k) => k,
                 // ICMP port unreachable from an earlier send: not ours to act on.
-                Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => continue,
+                Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => {
+                    read += 1;
+                    continue;
+                }
                 Err(e) => return Err(e),
             };
-            let now = self.now_us();
-            let handshake = n > 0
-                && [Kind::Hello, Kind::HelloReply, Kind::Cookie]
-                    .iter()
-                    .any(|&k| buf[0] == k as u8);
-            if handshake && !self.handshake_allowed(from, now) {
-                self.endpoint.count_rate_limited();
-                continue;
+            for (i, &(n, from)) in got[..k].iter().enumerate() {
+                if let Some(from) = from {
+                    self.take(i, n, from, packets);
+                }
             }
-            let rx = self
-                .endpoint
-                .receive_from(now, &buf[..n], Some(from), &mut reply);
-            if rx != Rx::Refused && !handshake && self.endpoint.role() == Role::SlaveSite {
-                self.peer = Some(from);
-            }
-            match rx {
-                Rx::Packet(p) => packets.push(p),
-                // A handshake answer, to a source not yet authenticated, is
-                // never longer than what came: no amplification.
-                Rx::Reply(m) if !handshake || m <= n => self.send_to(&reply[..m], from),
-                Rx::Reply(_) | Rx::Authentic | Rx::Refused | Rx::Queued => {}
+            read += k;
+            if k < BATCH {
+                break;
             }
         }
         self.send_handshakes();
