@@ -27,9 +27,11 @@ use std::time::Instant;
 
 /// Datagrams one poll reads at most: 1 kHz brings one or two a tick; the
 /// rest of the budget bounds what a flood costs a tick (each datagram a
-/// receive call and at most one AEAD open, as handshakes past the first of
-/// a poll are dropped unread).
-pub const RX_BUDGET: usize = 64;
+/// share of a batched receive call and at most one AEAD open or one
+/// `mac1`; handshake work is queued for the worker thread). 128 a tick
+/// drain what one local sender reaches at about 0.2 ms a tick, so few
+/// honest datagrams are lost to a full socket buffer.
+pub const RX_BUDGET: usize = 128;
 /// Handshakes taken per second from one source address.
 pub const HANDSHAKES_PER_SOURCE_PER_S: u32 = 4;
 /// Source addresses whose handshake rate is tracked (forgotten when full).
