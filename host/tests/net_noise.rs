@@ -2,7 +2,8 @@
 //! cacophony suite (the vectors `snow` is tested with) for
 //! `Noise_IK_25519_ChaChaPoly_BLAKE2s`, and this crate's public key
 //! derivation against the same vector; the data path's AEAD against a
-//! second ChaCha20-Poly1305; then re-keying in the simulated
+//! second ChaCha20-Poly1305; the cookie reply bound to one source
+//! address; then re-keying in the simulated
 //! network: every packet of the 1 kHz stream arrives across re-keys, and
 //! with 20% loss re-keying still completes.
 
@@ -215,4 +216,39 @@ fn seq(p: &protocol::Packet) -> u16 {
         protocol::Packet::HostToMaster(h) => h.seq,
         _ => unreachable!("the simulated stream carries only these"),
     }
+}
+
+/// Over budget (here a budget of 0), a `Hello` gets a `Cookie`; the
+/// initiator takes it once, and its next `Hello` is answered from the
+/// address the cookie was made for, and from no other.
+#[test]
+fn a_cookie_proves_one_source_address_and_is_taken_once() {
+    use host::net::handshake::{Answer, Initiator, Responder};
+    use protocol::datagram::{self, Kind, MAX_DATAGRAM};
+    let (m, s) = (keys(MASTER, SLAVE), keys(SLAVE, MASTER));
+    let (a, b) = ("192.0.2.1:4000".parse().ok(), "192.0.2.2:4000".parse().ok());
+    let mut responder = Responder::new(0);
+    let mut initiator = Initiator::new();
+    let (mut hello, mut out) = ([0u8; MAX_DATAGRAM], [0u8; MAX_DATAGRAM]);
+    let n = initiator.start(&m, 0, 1, &mut hello).unwrap();
+    let parts = datagram::parse(&hello[..n]).unwrap();
+    let Ok(Answer::Cookie(c)) = responder.answer(&s, 10, &parts, a, &mut out) else {
+        panic!("over budget without mac2: a cookie");
+    };
+    assert!(c < n, "smaller than the hello");
+    let cookie = out[..c].to_vec();
+    let cp = datagram::parse(&cookie).unwrap();
+    assert_eq!(cp.header.kind, Kind::Cookie);
+    initiator.take_cookie(&m, 20, &cp).unwrap();
+    assert!(initiator.take_cookie(&m, 21, &cp).is_err(), "taken once");
+    let n = initiator.start(&m, 30, 2, &mut hello).unwrap();
+    let parts = datagram::parse(&hello[..n]).unwrap();
+    assert!(matches!(
+        responder.answer(&s, 40, &parts, b, &mut out),
+        Ok(Answer::Cookie(_))
+    ));
+    assert!(matches!(
+        responder.answer(&s, 40, &parts, a, &mut out),
+        Ok(Answer::Session(..))
+    ));
 }
