@@ -1,7 +1,9 @@
 //! The handshake pattern against the published test vector of the
 //! cacophony suite (the vectors `snow` is tested with) for
 //! `Noise_IK_25519_ChaChaPoly_BLAKE2s`, and this crate's public key
-//! derivation against the same vector; then re-keying in the simulated
+//! derivation against the same vector; the data path's AEAD against a
+//! second ChaCha20-Poly1305; the cookie reply bound to one source
+//! address; then re-keying in the simulated
 //! network: every packet of the 1 kHz stream arrives across re-keys, and
 //! with 20% loss re-keying still completes.
 
@@ -83,6 +85,59 @@ fn the_ik_pattern_reproduces_the_cacophony_vector() {
     assert_eq!(r.get_remote_static(), Some(&our_public[..]));
 }
 
+/// The data path's AEAD (ring) agrees byte for byte with a second
+/// ChaCha20-Poly1305 (RFC 8439), header as associated data, and refuses
+/// any altered byte.
+#[test]
+fn sealed_datagrams_open_under_a_second_chacha20_poly1305() {
+    use chacha20poly1305::aead::{AeadInPlace, KeyInit};
+    use chacha20poly1305::{ChaCha20Poly1305, Key, Nonce, Tag};
+    use host::net::seal;
+    use protocol::datagram::{self, Direction, Header, Kind, HEADER_LEN, MAX_DATAGRAM};
+    let key: [u8; 32] = std::array::from_fn(|i| i as u8 * 7 + 3);
+    let cipher = seal::Cipher::new(&key);
+    let other = ChaCha20Poly1305::new(Key::from_slice(&key));
+    let header = Header {
+        kind: Kind::Data,
+        direction: Direction::SlaveToMaster,
+        session: 0x1234_5678,
+        counter: 40_001,
+    };
+    let body: Vec<u8> = (0..23u8).collect();
+    let mut out = [0u8; MAX_DATAGRAM];
+    let n = seal::seal(&cipher, &header, &body, &mut out).unwrap();
+    let (head, rest) = out[..n].split_at(HEADER_LEN);
+    let (text, tag) = rest.split_at(body.len());
+    let mut plain = text.to_vec();
+    let nonce = seal::nonce(header.direction, header.session, header.counter);
+    other
+        .decrypt_in_place_detached(
+            Nonce::from_slice(&nonce),
+            head,
+            &mut plain,
+            Tag::from_slice(tag),
+        )
+        .unwrap();
+    assert_eq!(plain, body);
+    let mut again = body.clone();
+    let tag2 = other
+        .encrypt_in_place_detached(Nonce::from_slice(&nonce), head, &mut again)
+        .unwrap();
+    assert_eq!((&again[..], &tag2[..]), (text, tag));
+    let mut buf = [0u8; MAX_DATAGRAM];
+    for i in 0..n {
+        let mut bad = out[..n].to_vec();
+        bad[i] ^= 0x20;
+        let p = datagram::parse(&bad).map(|p| {
+            seal::open(&cipher, &p.header, p.header_bytes, p.body, p.tag, &mut buf).is_some()
+        });
+        assert_ne!(p, Ok(true), "byte {i} altered and still opened");
+    }
+    let p = datagram::parse(&out[..n]).unwrap();
+    let opened = seal::open(&cipher, &p.header, p.header_bytes, p.body, p.tag, &mut buf);
+    assert_eq!(opened, Some(&body[..]));
+}
+
 fn rekeying_pair(rekey_us: u64) -> Net {
     let mut cfg_m = Config::for_role(Role::MasterSite);
     cfg_m.rekey_us = rekey_us;
@@ -161,4 +216,39 @@ fn seq(p: &protocol::Packet) -> u16 {
         protocol::Packet::HostToMaster(h) => h.seq,
         _ => unreachable!("the simulated stream carries only these"),
     }
+}
+
+/// Over budget (here a budget of 0), a `Hello` gets a `Cookie`; the
+/// initiator takes it once, and its next `Hello` is answered from the
+/// address the cookie was made for, and from no other.
+#[test]
+fn a_cookie_proves_one_source_address_and_is_taken_once() {
+    use host::net::handshake::{Answer, Initiator, Responder};
+    use protocol::datagram::{self, Kind, MAX_DATAGRAM};
+    let (m, s) = (keys(MASTER, SLAVE), keys(SLAVE, MASTER));
+    let (a, b) = ("192.0.2.1:4000".parse().ok(), "192.0.2.2:4000".parse().ok());
+    let mut responder = Responder::new(0);
+    let mut initiator = Initiator::new();
+    let (mut hello, mut out) = ([0u8; MAX_DATAGRAM], [0u8; MAX_DATAGRAM]);
+    let n = initiator.start(&m, 0, 1, &mut hello).unwrap();
+    let parts = datagram::parse(&hello[..n]).unwrap();
+    let Ok(Answer::Cookie(c)) = responder.answer(&s, 10, &parts, a, &mut out) else {
+        panic!("over budget without mac2: a cookie");
+    };
+    assert!(c < n, "smaller than the hello");
+    let cookie = out[..c].to_vec();
+    let cp = datagram::parse(&cookie).unwrap();
+    assert_eq!(cp.header.kind, Kind::Cookie);
+    initiator.take_cookie(&m, 20, &cp).unwrap();
+    assert!(initiator.take_cookie(&m, 21, &cp).is_err(), "taken once");
+    let n = initiator.start(&m, 30, 2, &mut hello).unwrap();
+    let parts = datagram::parse(&hello[..n]).unwrap();
+    assert!(matches!(
+        responder.answer(&s, 40, &parts, b, &mut out),
+        Ok(Answer::Cookie(_))
+    ));
+    assert!(matches!(
+        responder.answer(&s, 40, &parts, a, &mut out),
+        Ok(Answer::Session(..))
+    ));
 }

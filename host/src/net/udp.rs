@@ -6,11 +6,14 @@
 //!
 //! The loop comes first: one [`UdpLink::poll`] reads at most
 //! [`RX_BUDGET`] datagrams (the rest wait in the socket, or the kernel
-//! drops them when its buffer is full), and hands at most one handshake
-//! per poll, and [`HANDSHAKES_PER_SOURCE_PER_S`] a second per source
-//! address, to the Diffie-Hellman work; a flood therefore costs each tick
-//! a bounded time whatever its rate.
+//! drops them when its buffer is full), and hands at most
+//! [`HANDSHAKES_PER_SOURCE_PER_S`] handshake datagrams a second per source
+//! address to the handshake worker thread, through its bounded queue; the
+//! worker does all Diffie-Hellman work and sends the cookie replies of a
+//! flood. A flood therefore costs each tick a bounded time whatever its
+//! rate, and a handshake costs it none.
 
+use super::batch::{recv_batch, Buffers, BATCH, BUF_LEN};
 use super::handshake::Bucket;
 use super::key::SiteKeys;
 use super::session::{Config, Counters, Endpoint, Role, Rx, SendError};
@@ -24,9 +27,11 @@ use std::time::Instant;
 
 /// Datagrams one poll reads at most: 1 kHz brings one or two a tick; the
 /// rest of the budget bounds what a flood costs a tick (each datagram a
-/// receive call and at most one AEAD open, as handshakes past the first of
-/// a poll are dropped unread).
-pub const RX_BUDGET: usize = 64;
+/// share of a batched receive call and at most one AEAD open or one
+/// `mac1`; handshake work is queued for the worker thread). 128 a tick
+/// drain what one local sender reaches at about 0.2 ms a tick, so few
+/// honest datagrams are lost to a full socket buffer.
+pub const RX_BUDGET: usize = 128;
 /// Handshakes taken per second from one source address.
 pub const HANDSHAKES_PER_SOURCE_PER_S: u32 = 4;
 /// Source addresses whose handshake rate is tracked (forgotten when full).
@@ -36,6 +41,7 @@ const SOURCES: usize = 1024;
 pub struct UdpLink {
     socket: UdpSocket,
     per_source: HashMap<IpAddr, Bucket>,
+    bufs: Box<Buffers>,
     endpoint: Endpoint,
     peer: Option<SocketAddr>,
     epoch: Instant,
@@ -71,11 +77,13 @@ impl UdpLink {
     ) -> io::Result<Self> {
         socket.set_nonblocking(true)?;
         let epoch = Instant::now();
-        let mut endpoint = Endpoint::new(role, keys, cfg);
+        let mut endpoint =
+            Endpoint::new(role, keys, cfg).with_handshake_thread(socket.try_clone().ok())?;
         endpoint.set_wall_origin(unix_us_at(epoch));
         Ok(UdpLink {
             socket,
             per_source: HashMap::new(),
+            bufs: Box::new([[0; BUF_LEN]; BATCH]),
             endpoint,
             peer,
             epoch,
@@ -181,12 +189,38 @@ impl UdpLink {
         Ok(())
     }
 
-    /// May a handshake from `from` be worked on now? At most one a poll
-    /// and [`HANDSHAKES_PER_SOURCE_PER_S`] per source.
-    fn handshake_allowed(&mut self, from: SocketAddr, now_us: u64, taken: &mut bool) -> bool {
-        if std::mem::replace(taken, true) {
-            return false;
+    /// Act on the datagram in receive buffer `i`, `n` bytes from `from`.
+    fn take(&mut self, i: usize, n: usize, from: SocketAddr, packets: &mut Vec<Packet>) {
+        let mut reply = [0u8; MAX_DATAGRAM];
+        let now = self.now_us();
+        let b0 = self.bufs[i][0];
+        let handshake = n > 0
+            && [Kind::Hello, Kind::HelloReply, Kind::Cookie]
+                .iter()
+                .any(|&k| b0 == k as u8);
+        if handshake && !self.handshake_allowed(from, now) {
+            self.endpoint.count_rate_limited();
+            return;
         }
+        let bytes = &self.bufs[i][..n.min(BUF_LEN)];
+        let rx = self
+            .endpoint
+            .receive_from(now, bytes, Some(from), &mut reply);
+        if rx != Rx::Refused && !handshake && self.endpoint.role() == Role::SlaveSite {
+            self.peer = Some(from);
+        }
+        match rx {
+            Rx::Packet(p) => packets.push(p),
+            // A handshake answer, to a source not yet authenticated, is
+            // never longer than what came: no amplification.
+            Rx::Reply(m) if !handshake || m <= n => self.send_to(&reply[..m], from),
+            Rx::Reply(_) | Rx::Authentic | Rx::Refused | Rx::Queued => {}
+        }
+    }
+
+    /// May a handshake from `from` be worked on now? At most
+    /// [`HANDSHAKES_PER_SOURCE_PER_S`] per source.
+    fn handshake_allowed(&mut self, from: SocketAddr, now_us: u64) -> bool {
         if self.per_source.len() >= SOURCES && !self.per_source.contains_key(&from.ip()) {
             self.per_source.clear();
         }
@@ -196,40 +230,46 @@ impl UdpLink {
             .take(now_us)
     }
 
+    /// Send what the handshake worker finished: a `HelloReply` to the
+    /// `Hello`'s source (never longer than the `Hello`: no amplification),
+    /// a `Hello` to the peer.
+    fn send_handshakes(&mut self) {
+        let mut out = [0u8; MAX_DATAGRAM];
+        while let Some((n, to)) = self.endpoint.poll_handshake(self.now_us(), &mut out) {
+            if let Some(to) = to.or(self.peer) {
+                self.send_to(&out[..n], to);
+            }
+        }
+    }
+
     /// Receive up to [`RX_BUDGET`] datagrams (authentic packets go to
     /// `packets`), answer handshakes and probes, then send the control
     /// datagrams due.
     pub fn poll(&mut self, packets: &mut Vec<Packet>) -> io::Result<()> {
-        let mut buf = [0u8; 2048];
-        let mut reply = [0u8; MAX_DATAGRAM];
-        let mut handshake_taken = false;
-        for _ in 0..RX_BUDGET {
-            let (n, from) = match self.socket.recv_from(&mut buf) {
-                Ok(r) => r,
-                Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+        self.send_handshakes();
+        let mut read = 0;
+        while read < RX_BUDGET {
+            let mut got = [(0usize, None); BATCH];
+            let k = match recv_batch(&self.socket, &mut self.bufs, &mut got) {
+                Ok(k) => k,
                 // ICMP port unreachable from an earlier send: not ours to act on.
-                Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => continue,
+                Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => {
+                    read += 1;
+                    continue;
+                }
                 Err(e) => return Err(e),
             };
-            let now = self.now_us();
-            let handshake =
-                n > 0 && (buf[0] == Kind::Hello as u8 || buf[0] == Kind::HelloReply as u8);
-            if handshake && !self.handshake_allowed(from, now, &mut handshake_taken) {
-                self.endpoint.count_rate_limited();
-                continue;
+            for (i, &(n, from)) in got[..k].iter().enumerate() {
+                if let Some(from) = from {
+                    self.take(i, n, from, packets);
+                }
             }
-            let rx = self.endpoint.receive(now, &buf[..n], &mut reply);
-            if rx != Rx::Refused && !handshake && self.endpoint.role() == Role::SlaveSite {
-                self.peer = Some(from);
-            }
-            match rx {
-                Rx::Packet(p) => packets.push(p),
-                // A handshake answer, to a source not yet authenticated, is
-                // never longer than what came: no amplification.
-                Rx::Reply(m) if !handshake || m <= n => self.send_to(&reply[..m], from),
-                Rx::Reply(_) | Rx::Authentic | Rx::Refused => {}
+            read += k;
+            if k < BATCH {
+                break;
             }
         }
+        self.send_handshakes();
         if let Some(peer) = self.peer {
             let mut out = [0u8; MAX_DATAGRAM];
             while let Some(m) = self.endpoint.poll_transmit(self.now_us(), &mut out) {
