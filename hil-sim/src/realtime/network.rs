@@ -276,8 +276,11 @@ struct RelayState {
     answers_run_us: Vec<u64>,
 }
 
+/// A datagram of a session, not of a handshake (the attacker replays and
+/// tampers with those).
 fn sealed(d: &[u8]) -> bool {
-    d.len() > HEADER_LEN && d[0] != Kind::Hello as u8 && d[0] != Kind::HelloReply as u8
+    let handshake = [Kind::Hello, Kind::HelloReply, Kind::Cookie].map(|k| k as u8);
+    d.len() > HEADER_LEN && !handshake.contains(&d[0])
 }
 
 impl RelayState {
