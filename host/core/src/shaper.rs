@@ -18,8 +18,9 @@
 //! small change of speed) therefore passes; so does the wire's 1 µm
 //! quantization ([`protocol::Pos`]), whose tick-to-tick accelerations of a
 //! few m/s^2 are not the hand's. The shadow follows the target's speed
-//! from differences over [`WINDOW`] ticks. Once the shadow falls behind by
-//! more, the shaper takes over from where the arm is (a command that ran
+//! from differences over [`WINDOW`] ticks. Once the shadow has been behind
+//! by more for [`ENGAGE_TICKS`] ticks, with the arm behind the command as
+//! well, the shaper takes over from where the arm is (a command that ran
 //! away from the arm is not the motion to continue: the arm would have to
 //! make up the lag beyond the limits) and moves as the target moves plus a
 //! closing speed on the remaining gap that it can still brake from (in
@@ -34,6 +35,10 @@ pub const WINDOW: usize = 5;
 /// The command is within the limits while the shadow keeping them stays
 /// this close to it, m (1 N of the paper's position law, Kp_s 2000 N/m).
 pub const DEVIATION: f64 = 0.5e-3;
+/// Consecutive ticks the shadow must stay farther than [`DEVIATION`] from
+/// the command before the shaper engages: a command that arrives late and
+/// then catches up (packets bunched by the link) is not a fast hand.
+pub const ENGAGE_TICKS: u32 = 3;
 /// Ticks the target must stay met, and the shadow with it, before the
 /// shaper lets go.
 pub const RELEASE_TICKS: u32 = 20;
@@ -65,6 +70,8 @@ pub struct Shaper {
     engaged: Option<(f64, f64)>,
     /// Consecutive ticks the engaged shaper met a target within the limits.
     met_ticks: u32,
+    /// Consecutive ticks the shadow has been farther than [`DEVIATION`].
+    outside_ticks: u32,
 }
 
 impl Shaper {
@@ -79,6 +86,7 @@ impl Shaper {
             shadow: None,
             engaged: None,
             met_ticks: 0,
+            outside_ticks: 0,
         }
     }
 
@@ -89,6 +97,7 @@ impl Shaper {
         self.shadow = None;
         self.engaged = None;
         self.met_ticks = 0;
+        self.outside_ticks = 0;
     }
 
     /// One tick of `dt` s: the raw command `x_raw` m, shaped; `None` while
@@ -117,9 +126,14 @@ impl Shaper {
         };
         self.shadow = Some((shadow.x, shadow.v));
         let within = (shadow.x - x_raw).abs() <= DEVIATION;
+        self.outside_ticks = if within { 0 } else { self.outside_ticks + 1 };
+        // The arm behind the command, on the shadow's side: an arm already
+        // past a command that stops faster than the limits allow is braked
+        // by the position law alone.
+        let arm_behind = (x_raw - arm.0) * (x_raw - shadow.x) > 0.0;
         let (x, v) = match self.engaged {
             Some(s) => s,
-            None if within => return None,
+            None if self.outside_ticks < ENGAGE_TICKS || !arm_behind => return None,
             None => (arm.0, arm.1.clamp(-self.max_speed, self.max_speed)),
         };
         let out = self.track(dt, (x, v), x_raw, v_w);
@@ -205,7 +219,10 @@ mod tests {
             // neither delay the release nor engage the shaper again.
             let target = 0.05 + (k % 2) as f64 * 1e-6;
             let Some(out) = s.step(DT, target, (0.0, 0.0)) else {
-                released.get_or_insert(k);
+                // Until the shadow has been behind for ENGAGE_TICKS.
+                if k + 1 >= ENGAGE_TICKS as usize {
+                    released.get_or_insert(k);
+                }
                 continue;
             };
             assert!(released.is_none(), "engaged again at {k}");
@@ -244,10 +261,31 @@ mod tests {
         for _ in 0..=2 * WINDOW {
             assert_eq!(s.step(DT, 0.0, (0.0, 0.0)), None);
         }
+        for _ in 1..ENGAGE_TICKS {
+            assert_eq!(s.step(DT, 0.05, (0.01, 0.1)), None, "engaged early");
+        }
         let out = s.step(DT, 0.05, (0.01, 0.1)).expect("a step is shaped");
         // From 0.1 m/s the speed may grow by 5 mm/s in the tick.
         assert!((out.v - 0.105).abs() < 1e-12, "speed {}", out.v);
         assert!((out.x - (0.01 + 0.105 * DT)).abs() < 1e-12, "at {}", out.x);
+    }
+
+    /// A command that stops faster than the limits allow, with the arm
+    /// already past it, is left to the position law: taking over from
+    /// the arm there would brake it at `max_accel` in one step.
+    #[test]
+    fn an_arm_past_a_stopping_command_is_not_taken_over() {
+        let mut s = Shaper::new(0.3, 5.0);
+        for k in 0..=2 * WINDOW {
+            let x = -0.1 * k as f64 * DT;
+            assert_eq!(s.step(DT, x, (x, -0.1)), None);
+        }
+        // The command stops dead; the arm runs on 3 mm past it.
+        let stop = -0.1 * (2 * WINDOW) as f64 * DT - 2e-3;
+        for k in 0..50 {
+            let arm = (stop - 3e-3, -0.1);
+            assert_eq!(s.step(DT, stop, arm), None, "taken over at tick {k}");
+        }
     }
 
     /// A target that starts at 44 mm/s from rest (an infinite acceleration
