@@ -11,7 +11,7 @@ use core::fmt;
 pub const CRC: crc::Crc<u16> = crc::Crc::<u16>::new(&crc::CRC_16_IBM_3740);
 
 /// Largest postcard payload of any packet.
-pub const MAX_PAYLOAD: usize = 48;
+pub const MAX_PAYLOAD: usize = 60;
 /// Largest framed packet, delimiter included; longer frames are refused.
 pub const MAX_FRAME: usize = MAX_PAYLOAD + 2 + 2 + 1;
 

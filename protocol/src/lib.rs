@@ -12,24 +12,30 @@ pub mod datagram;
 pub mod defaults;
 pub mod frame;
 pub mod seq;
+pub mod space;
 pub mod units;
 
 use core::fmt;
 use core::str::FromStr;
 use serde::{Deserialize, Serialize};
+pub use space::{
+    Feedback, Model, Structure, Surface, SurfaceSlot, UnitNormal, Vec3, MAX_SURFACES,
+};
 pub use units::{
     Damping, Force, Millis, Pos, Scale, SpringStiffness, Stiffness, Vel, SPRING_K_MAX,
 };
 
 /// Protocol version carried in every handshake; bump on any wire change.
-pub const PROTOCOL_VERSION: u16 = 5;
+pub const PROTOCOL_VERSION: u16 = 6;
 
 /// Bits of the master clock echoed in `HostToMaster::t_echo_us`.
 pub const ECHO_MASK: u32 = (1 << 28) - 1;
 
 /// Largest framed size (COBS, CRC and delimiter included) of any periodic
-/// packet; 1 kHz * 32 B * 10 bit = 320 kbit/s, under 70% of 460800 baud.
-pub const MAX_PERIODIC_FRAME: usize = 32;
+/// packet: three-axis state and three surfaces. 1 kHz * 64 B * 10 bit =
+/// 640 kbit/s, 69% of 921600 baud: both directions of a full-duplex link
+/// fit with a quarter to spare.
+pub const MAX_PERIODIC_FRAME: usize = 64;
 
 /// Which bilateral architecture the whole system runs: the paper's
 /// model-mediated one, or one of the two classical baselines of its
@@ -104,22 +110,6 @@ impl FromStr for Architecture {
     }
 }
 
-/// The environment model: a rigid wall at `x_obj`, a spring whose force
-/// `k (x - x_obj)` starts at `x_obj` (a soft object, beyond the paper's
-/// walls), or no object at all. "No object" is its own variant, never a magic position.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-pub enum Model {
-    #[default]
-    NoObject,
-    Wall {
-        x_obj: Pos,
-    },
-    Spring {
-        x_obj: Pos,
-        k: SpringStiffness,
-    },
-}
-
 /// Kind of board on the far end of a link.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum DeviceKind {
@@ -145,7 +135,7 @@ pub struct MasterParams {
     pub kp_pp: Stiffness,
     /// Position-position coupling damping.
     pub kv_pp: Damping,
-    /// Motor force limit along the rendered axis.
+    /// Motor force limit: the largest magnitude of the Cartesian force.
     pub f_max: Force,
 }
 
@@ -183,11 +173,12 @@ pub struct MasterToHost {
     /// Master clock when the packet was made, us (wraps).
     pub t_master_us: u32,
     /// Task position `x_task = x_proxy` (paper section 2.4).
-    pub x_task: Pos,
-    /// Task force `F_task = Kp_m (x_m - x_proxy) >= 0` (paper section 2.4).
-    pub f_task: Force,
-    pub x_m: Pos,
-    pub v_m: Vel,
+    pub x_task: Vec3<Pos>,
+    /// Task force `F_task = Kp_m (x_m - x_proxy)`, into the surfaces in
+    /// contact (paper section 2.4).
+    pub f_task: Vec3<Force>,
+    pub x_m: Vec3<Pos>,
+    pub v_m: Vec3<Vel>,
     pub architecture: Architecture,
 }
 
@@ -198,18 +189,11 @@ pub struct HostToMaster {
     /// Low 28 bits ([`ECHO_MASK`]) of the `t_master_us` of the newest
     /// master packet the host has acted on; `(now - t_echo_us) & ECHO_MASK`
     /// on the master is the round trip. 28 bits (a 268 s wrap, far above
-    /// any round trip) keep the varint at 4 bytes, which makes room for a
-    /// spring model within 32 framed bytes.
+    /// any round trip) keep the varint at 4 bytes.
     pub t_echo_us: u32,
-    /// Slave-side model (paper eq. 2 and section 4.1).
-    pub model: Model,
-    /// Incremented (wrapping) on every discrete model jump, so the master
-    /// tells a jump from a continuous adjustment even across lost packets.
-    pub jump_epoch: u8,
-    /// Slave position, velocity and environment force, for the baselines.
-    pub x_s: Pos,
-    pub v_s: Vel,
-    pub f_e: Force,
+    /// The model (paper eq. 2 and section 4.1) or, for the baselines, the
+    /// slave's state.
+    pub feedback: Feedback,
 }
 
 /// Host -> slave board, every host tick: the arm's actuator force.
@@ -217,7 +201,7 @@ pub struct HostToMaster {
 pub struct SlaveCommand {
     pub seq: u16,
     pub t_host_us: u32,
-    pub force: Force,
+    pub force: Vec3<Force>,
 }
 
 /// Slave board -> host, every slave tick.
@@ -225,10 +209,10 @@ pub struct SlaveCommand {
 pub struct SlaveState {
     pub seq: u16,
     pub t_slave_us: u32,
-    pub x_s: Pos,
-    pub v_s: Vel,
-    /// Wrist force sensor reading along the axis (push on the object > 0).
-    pub f_sensor: Force,
+    pub x_s: Vec3<Pos>,
+    pub v_s: Vec3<Vel>,
+    /// Wrist force sensor reading: the tool's push on the object.
+    pub f_sensor: Vec3<Force>,
 }
 
 /// Fault and status codes.

@@ -7,7 +7,8 @@
 //! | [`Force`] | mN    | 1 mN       | +-134.2 kN            |
 //!
 //! Every value is limited to `+-(2^27 - 1)` so that its zig-zag varint takes
-//! at most 4 bytes, which keeps every periodic frame within 32 bytes.
+//! at most 4 bytes, which keeps every periodic frame, three axes and
+//! three surfaces, within 64 bytes.
 //!
 //! Conversions from SI round to nearest and saturate; a wire value outside
 //! the range is refused on decode.
@@ -117,19 +118,37 @@ macro_rules! wire_scalar {
                 v.0
             }
         }
+
+        impl WireScalar for $name {
+            const ZERO: Self = Self(0);
+            fn from_si(si: f64) -> Self {
+                Self::from_si(si)
+            }
+            fn to_si(self) -> f64 {
+                self.to_si()
+            }
+        }
     };
 }
 
+/// What every signed wire scalar can do, so a [`crate::Vec3`] of any of
+/// them converts to and from SI in one implementation.
+pub trait WireScalar: Copy {
+    const ZERO: Self;
+    fn from_si(si: f64) -> Self;
+    fn to_si(self) -> f64;
+}
+
 wire_scalar!(
-    /// Position along the linked axis, micrometres.
+    /// Position (one Cartesian component), micrometres.
     Pos, 1e6, "um"
 );
 wire_scalar!(
-    /// Velocity along the linked axis, micrometres per second.
+    /// Velocity (one Cartesian component), micrometres per second.
     Vel, 1e6, "um/s"
 );
 wire_scalar!(
-    /// Force along the linked axis, millinewtons.
+    /// Force (one Cartesian component), millinewtons.
     Force, 1e3, "mN"
 );
 
@@ -218,7 +237,7 @@ wire_param!(
 /// Stiffness of a spring model, newtons per metre, `0..=SPRING_K_MAX`.
 ///
 /// Limited to 14 bits so its varint takes at most 2 bytes and a
-/// `HostToMaster` with a spring still frames within 32 bytes; anything
+/// `HostToMaster` with three springs still frames within 64 bytes; anything
 /// stiffer than 16 kN/m is far above what a haptic master renders and is a
 /// wall model.
 #[derive(

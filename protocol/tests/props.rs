@@ -5,13 +5,13 @@ use protocol::frame::{Decoder, Frame, FrameError, CRC};
 use protocol::units::WIRE_MAX;
 use protocol::*;
 
-fn pos() -> impl Strategy<Value = Pos> {
+fn pos() -> impl Strategy<Value = Pos> + Clone {
     (-WIRE_MAX..=WIRE_MAX).prop_map(Pos::from_raw)
 }
-fn vel() -> impl Strategy<Value = Vel> {
+fn vel() -> impl Strategy<Value = Vel> + Clone {
     (-WIRE_MAX..=WIRE_MAX).prop_map(Vel::from_raw)
 }
-fn force() -> impl Strategy<Value = Force> {
+fn force() -> impl Strategy<Value = Force> + Clone {
     (-WIRE_MAX..=WIRE_MAX).prop_map(Force::from_raw)
 }
 fn arch() -> impl Strategy<Value = Architecture> {
@@ -21,14 +21,43 @@ fn arch() -> impl Strategy<Value = Architecture> {
         Just(Architecture::PositionForce)
     ]
 }
-fn model() -> impl Strategy<Value = Model> {
+fn vec3<T: Copy + core::fmt::Debug>(c: impl Strategy<Value = T> + Clone) -> impl Strategy<Value = Vec3<T>> {
+    (c.clone(), c.clone(), c).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+}
+/// Any direction, including the axes and the Q14 extremes.
+fn normal() -> impl Strategy<Value = UnitNormal> {
     prop_oneof![
-        Just(Model::NoObject),
-        pos().prop_map(|x_obj| Model::Wall { x_obj }),
-        (pos(), 0..=SPRING_K_MAX).prop_map(|(x_obj, k)| Model::Spring {
-            x_obj,
-            k: SpringStiffness::from_raw(k),
-        })
+        Just(UnitNormal::MINUS_X),
+        Just(UnitNormal::PLUS_Z),
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)
+            .prop_filter_map("too short", |(x, y, z)| UnitNormal::from_si([x, y, z])),
+    ]
+}
+fn structure() -> impl Strategy<Value = Structure> {
+    prop_oneof![
+        Just(Structure::Wall),
+        (0..=SPRING_K_MAX).prop_map(|k| Structure::Spring {
+            k: SpringStiffness::from_raw(k)
+        }),
+    ]
+}
+fn slot() -> impl Strategy<Value = SurfaceSlot> {
+    let surface = (normal(), pos(), structure()).prop_map(|(normal, offset, structure)| Surface {
+        normal,
+        offset,
+        structure,
+    });
+    (any::<u8>(), proptest::option::of(surface))
+        .prop_map(|(epoch, surface)| SurfaceSlot { epoch, surface })
+}
+fn feedback() -> impl Strategy<Value = Feedback> {
+    prop_oneof![
+        (slot(), slot(), slot()).prop_map(|(a, b, c)| Feedback::Model(Model { slots: [a, b, c] })),
+        (vec3(pos()), vec3(vel()), vec3(force())).prop_map(|(x_s, v_s, f_e)| Feedback::Slave {
+            x_s,
+            v_s,
+            f_e
+        }),
     ]
 }
 fn device() -> impl Strategy<Value = DeviceKind> {
@@ -91,10 +120,10 @@ fn packet() -> impl Strategy<Value = Packet> {
         (
             any::<u16>(),
             any::<u32>(),
-            pos(),
-            force(),
-            pos(),
-            vel(),
+            vec3(pos()),
+            vec3(force()),
+            vec3(pos()),
+            vec3(vel()),
             arch()
         )
             .prop_map(
@@ -110,42 +139,36 @@ fn packet() -> impl Strategy<Value = Packet> {
                     })
                 }
             ),
-        (
-            any::<u16>(),
-            0..=ECHO_MASK,
-            model(),
-            any::<u8>(),
-            pos(),
-            vel(),
-            force()
-        )
-            .prop_map(|(seq, t_echo_us, model, jump_epoch, x_s, v_s, f_e)| {
-                Packet::HostToMaster(HostToMaster {
-                    seq,
-                    t_echo_us,
-                    model,
-                    jump_epoch,
-                    x_s,
-                    v_s,
-                    f_e,
-                })
-            }),
-        (any::<u16>(), any::<u32>(), force()).prop_map(|(seq, t_host_us, force)| {
+        (any::<u16>(), 0..=ECHO_MASK, feedback()).prop_map(|(seq, t_echo_us, feedback)| {
+            Packet::HostToMaster(HostToMaster {
+                seq,
+                t_echo_us,
+                feedback,
+            })
+        }),
+        (any::<u16>(), any::<u32>(), vec3(force())).prop_map(|(seq, t_host_us, force)| {
             Packet::SlaveCommand(SlaveCommand {
                 seq,
                 t_host_us,
                 force,
             })
         }),
-        (any::<u16>(), any::<u32>(), pos(), vel(), force()).prop_map(
-            |(seq, t_slave_us, x_s, v_s, f_sensor)| Packet::SlaveState(SlaveState {
-                seq,
-                t_slave_us,
-                x_s,
-                v_s,
-                f_sensor
-            })
-        ),
+        (
+            any::<u16>(),
+            any::<u32>(),
+            vec3(pos()),
+            vec3(vel()),
+            vec3(force())
+        )
+            .prop_map(|(seq, t_slave_us, x_s, v_s, f_sensor)| Packet::SlaveState(
+                SlaveState {
+                    seq,
+                    t_slave_us,
+                    x_s,
+                    v_s,
+                    f_sensor
+                }
+            )),
         (device(), status_code(), any::<u32>()).prop_map(|(device, code, detail)| {
             Packet::Status(Status {
                 device,
@@ -303,7 +326,7 @@ fn every_error_kind_is_reported_and_counted() {
     let p = Packet::SlaveCommand(SlaveCommand {
         seq: 1,
         t_host_us: 2,
-        force: Force::from_raw(3),
+        force: Vec3::along_x(Force::from_raw(3)),
     });
     let mut buf = Frame::encode(&p).as_bytes().to_vec();
     buf[2] ^= 0x40;

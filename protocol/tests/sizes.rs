@@ -5,6 +5,24 @@ use protocol::*;
 mod common;
 use common::typical;
 
+/// Three spring surfaces (the largest structure) at the offset `p`, with
+/// the largest epochs and diagonal normals (every component near +-0.58).
+fn three_springs(p: Pos) -> Feedback {
+    let slot = |n: [f64; 3]| SurfaceSlot {
+        epoch: u8::MAX,
+        surface: Some(Surface {
+            normal: UnitNormal::from_si(n).unwrap(),
+            offset: p,
+            structure: Structure::Spring {
+                k: SpringStiffness::MAX,
+            },
+        }),
+    };
+    Feedback::Model(Model {
+        slots: [slot([-1.0, -1.0, -1.0]), slot([1.0, -1.0, 1.0]), slot([-1.0, 1.0, -1.0])],
+    })
+}
+
 fn extremes() -> Vec<Packet> {
     let mut v = Vec::new();
     for &(p, f, vel) in &[
@@ -13,43 +31,41 @@ fn extremes() -> Vec<Packet> {
     ] {
         for &seq in &[u16::MAX, 0x7fff] {
             for &t in &[u32::MAX, 0x8000_0000] {
+                let (pv, fv, vv) = (Vec3::new(p, p, p), Vec3::new(f, f, f), Vec3::new(vel, vel, vel));
                 v.push(Packet::MasterToHost(MasterToHost {
                     seq,
                     t_master_us: t,
-                    x_task: p,
-                    f_task: f,
-                    x_m: p,
-                    v_m: vel,
+                    x_task: pv,
+                    f_task: fv,
+                    x_m: pv,
+                    v_m: vv,
                     architecture: Architecture::PositionForce,
                 }));
-                for model in [
-                    Model::Wall { x_obj: p },
-                    Model::Spring {
-                        x_obj: p,
-                        k: SpringStiffness::MAX,
+                for feedback in [
+                    three_springs(p),
+                    Feedback::Slave {
+                        x_s: pv,
+                        v_s: vv,
+                        f_e: fv,
                     },
                 ] {
                     v.push(Packet::HostToMaster(HostToMaster {
                         seq,
                         t_echo_us: t & ECHO_MASK,
-                        model,
-                        jump_epoch: u8::MAX,
-                        x_s: p,
-                        v_s: vel,
-                        f_e: f,
+                        feedback,
                     }));
                 }
                 v.push(Packet::SlaveCommand(SlaveCommand {
                     seq,
                     t_host_us: t,
-                    force: f,
+                    force: fv,
                 }));
                 v.push(Packet::SlaveState(SlaveState {
                     seq,
                     t_slave_us: t,
-                    x_s: p,
-                    v_s: vel,
-                    f_sensor: f,
+                    x_s: pv,
+                    v_s: vv,
+                    f_sensor: fv,
                 }));
             }
         }
@@ -58,7 +74,7 @@ fn extremes() -> Vec<Packet> {
 }
 
 #[test]
-fn periodic_frames_fit_32_bytes_at_worst_values() {
+fn periodic_frames_fit_64_bytes_at_worst_values() {
     for p in extremes() {
         let buf = Frame::encode(&p);
         let n = buf.len();

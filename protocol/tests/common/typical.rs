@@ -9,10 +9,10 @@ pub fn periodic() -> [(&'static str, Packet); 4] {
             Packet::MasterToHost(MasterToHost {
                 seq: 40_000,
                 t_master_us: 8_000_000,
-                x_task: Pos::from_si(0.0512),
-                f_task: Force::from_si(4.2),
-                x_m: Pos::from_si(0.0523),
-                v_m: Vel::from_si(-0.031),
+                x_task: Vec3::from_si([0.0512, -0.012, 0.004]),
+                f_task: Vec3::from_si([4.2, 0.0, -0.3]),
+                x_m: Vec3::from_si([0.0523, -0.012, 0.0041]),
+                v_m: Vec3::from_si([-0.031, 0.002, 0.0]),
                 architecture: Architecture::ModelMediated,
             }),
         ),
@@ -21,13 +21,16 @@ pub fn periodic() -> [(&'static str, Packet); 4] {
             Packet::HostToMaster(HostToMaster {
                 seq: 40_000,
                 t_echo_us: 7_925_000,
-                model: Model::Wall {
-                    x_obj: Pos::from_si(0.0512),
-                },
-                jump_epoch: 3,
-                x_s: Pos::from_si(0.0515),
-                v_s: Vel::from_si(0.002),
-                f_e: Force::from_si(4.0),
+                feedback: Feedback::Model(Model {
+                    slots: [
+                        SurfaceSlot {
+                            epoch: 3,
+                            surface: Some(Surface::along_x(Pos::from_si(0.0512), Structure::Wall)),
+                        },
+                        SurfaceSlot::default(),
+                        SurfaceSlot::default(),
+                    ],
+                }),
             }),
         ),
         (
@@ -35,7 +38,7 @@ pub fn periodic() -> [(&'static str, Packet); 4] {
             Packet::SlaveCommand(SlaveCommand {
                 seq: 40_000,
                 t_host_us: 8_000_000,
-                force: Force::from_si(-12.5),
+                force: Vec3::from_si([-12.5, 0.4, 3.0]),
             }),
         ),
         (
@@ -43,9 +46,9 @@ pub fn periodic() -> [(&'static str, Packet); 4] {
             Packet::SlaveState(SlaveState {
                 seq: 40_000,
                 t_slave_us: 8_000_000,
-                x_s: Pos::from_si(0.0515),
-                v_s: Vel::from_si(0.002),
-                f_sensor: Force::from_si(4.0),
+                x_s: Vec3::from_si([0.0515, -0.012, 0.004]),
+                v_s: Vec3::from_si([0.002, 0.0, 0.0]),
+                f_sensor: Vec3::from_si([4.0, 0.1, -0.2]),
             }),
         ),
     ]
