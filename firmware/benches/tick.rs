@@ -6,8 +6,9 @@ use firmware::master::{MasterCore, TickInput};
 use firmware::{BoardConfig, Phantom};
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::{Decoder, Frame};
+use protocol::{Feedback, Structure, Surface};
 use protocol::{
-    Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, Vel, PROTOCOL_VERSION,
+    Architecture, Hello, HostToMaster, Model, Packet, Pos, PROTOCOL_VERSION,
 };
 
 fn bench_tick(c: &mut Criterion) {
@@ -36,13 +37,7 @@ fn bench_tick(c: &mut Criterion) {
             Frame::encode(&Packet::HostToMaster(HostToMaster {
                 seq,
                 t_echo_us: 0,
-                model: Model::Wall {
-                    x_obj: Pos::from_raw(8_000),
-                },
-                jump_epoch: 1,
-                x_s: Pos::from_raw(7_990),
-                v_s: Vel::from_raw(0),
-                f_e: Force::from_raw(8_000),
+                feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::from_raw(8_000), Structure::Wall)), 1)),
             }))
         })
         .collect();

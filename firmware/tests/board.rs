@@ -8,8 +8,9 @@ use firmware::master::MasterCore;
 use firmware::{BoardConfig, Phantom};
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::{Decoder, Frame};
+use protocol::{Feedback, Structure, Surface};
 use protocol::{
-    Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, Vel, PROTOCOL_VERSION,
+    Architecture, Hello, HostToMaster, Model, Packet, Pos, PROTOCOL_VERSION,
 };
 use std::cell::Cell;
 use std::rc::Rc;
@@ -101,13 +102,7 @@ fn board_answers_renders_and_drives_the_motors_as_documented() {
             &Packet::HostToMaster(HostToMaster {
                 seq: k as u16,
                 t_echo_us: 0,
-                model: Model::Wall {
-                    x_obj: Pos::from_raw(1000),
-                },
-                jump_epoch: 1,
-                x_s: Pos::ZERO,
-                v_s: Vel::ZERO,
-                f_e: Force::ZERO,
+                feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::from_raw(1000), Structure::Wall)), 1)),
             }),
         );
         board.tick(k * 1000).unwrap();

@@ -6,6 +6,7 @@ use firmware::master::{MasterCore, TickInput, TickOutput};
 use firmware::{Axis, BoardConfig, Linear1Dof};
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::FrameError;
+use protocol::{Feedback, Structure, Surface, Vec3};
 use protocol::{
     Architecture, Damping, Force, Hello, HostToMaster, MasterParams, Model, Packet, Pos, Scale,
     StatusCode, Stiffness, Vel, PROTOCOL_VERSION,
@@ -61,13 +62,10 @@ impl Bench {
         let p = Packet::HostToMaster(HostToMaster {
             seq: self.seq,
             t_echo_us: self.now,
-            model: model.map_or(Model::NoObject, |x| Model::Wall {
-                x_obj: Pos::from_si(x),
-            }),
-            jump_epoch: epoch,
-            x_s: Pos::from_raw(self.x_nm / 1000),
-            v_s: Vel::ZERO,
-            f_e: Force::ZERO,
+            feedback: Feedback::Model(Model::single(
+                model.map(|x| Surface::along_x(Pos::from_si(x), Structure::Wall)),
+                epoch,
+            )),
         });
         self.tick_rx(Some(Ok(p)))
     }
@@ -287,8 +285,8 @@ fn task_is_consistent_with_the_model() {
             -t.f_m_un
         );
         if let Some(Packet::MasterToHost(m)) = out.tx {
-            assert_eq!(m.x_task, t.x_proxy());
-            assert_eq!(m.f_task, t.f_task());
+            assert_eq!(m.x_task.x, t.x_proxy());
+            assert_eq!(m.f_task.x, t.f_task());
         }
     }
 }
@@ -389,13 +387,7 @@ fn before_a_hello_the_master_is_silent_and_limp() {
             rx: Some(Ok(Packet::HostToMaster(HostToMaster {
                 seq: k as u16,
                 t_echo_us: 0,
-                model: Model::Wall {
-                    x_obj: Pos::from_raw(0),
-                },
-                jump_epoch: 1,
-                x_s: Pos::ZERO,
-                v_s: Vel::ZERO,
-                f_e: Force::from_raw(5000),
+                feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::from_raw(0), Structure::Wall)), 1)),
             }))),
         });
         assert_eq!(out.torques, [0; 3]);
@@ -481,11 +473,7 @@ fn force_and_torque_limits_hold() {
             Ok(Packet::HostToMaster(HostToMaster {
                 seq: k as u16,
                 t_echo_us: 0,
-                model: Model::Wall { x_obj: Pos::ZERO },
-                jump_epoch: 0,
-                x_s: Pos::ZERO,
-                v_s: Vel::ZERO,
-                f_e: Force::ZERO,
+                feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::ZERO, Structure::Wall)), 0)),
             })),
         );
         let out = core.tick(&TickInput {
@@ -514,11 +502,11 @@ fn baselines_render_their_couplings() {
         b.tick_rx(Some(Ok(Packet::HostToMaster(HostToMaster {
             seq: b.seq,
             t_echo_us: 0,
-            model: Model::NoObject,
-            jump_epoch: 0,
-            x_s: Pos::from_si(0.001),
-            v_s: Vel::from_si(0.1),
-            f_e: Force::ZERO,
+            feedback: Feedback::Slave {
+                x_s: Vec3::along_x(Pos::from_si(0.001)),
+                v_s: Vec3::along_x(Vel::from_si(0.1)),
+                f_e: Vec3::along_x(Force::ZERO),
+            },
         }))));
         let _ = k;
     }
@@ -531,11 +519,11 @@ fn baselines_render_their_couplings() {
         b.tick_rx(Some(Ok(Packet::HostToMaster(HostToMaster {
             seq: b.seq,
             t_echo_us: 0,
-            model: Model::NoObject,
-            jump_epoch: 0,
-            x_s: Pos::ZERO,
-            v_s: Vel::ZERO,
-            f_e: Force::from_si(8.0),
+            feedback: Feedback::Slave {
+                x_s: Vec3::along_x(Pos::ZERO),
+                v_s: Vec3::along_x(Vel::ZERO),
+                f_e: Vec3::along_x(Force::from_si(8.0)),
+            },
         }))));
     }
     assert!((b.f() + 0.8).abs() < 1e-3, "-alpha f_e: {}", b.f());
@@ -548,7 +536,7 @@ fn master_sends_its_state_every_tick_in_a_session() {
     let mut seqs = vec![];
     for _ in 0..20 {
         if let Some(Packet::MasterToHost(m)) = b.tick(None, 0).tx {
-            assert_eq!(m.x_m, Pos::from_raw(3000));
+            assert_eq!(m.x_m.x, Pos::from_raw(3000));
             assert_eq!(m.t_master_us, b.now);
             seqs.push(m.seq);
         }

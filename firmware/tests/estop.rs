@@ -12,8 +12,9 @@ use firmware::{BoardConfig, Phantom};
 use heapless::spsc::Queue;
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::{Decoder, Frame};
+use protocol::{Feedback, Structure, Surface};
 use protocol::{
-    Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, StatusCode, Vel, PROTOCOL_VERSION,
+    Architecture, Hello, HostToMaster, Model, Packet, Pos, StatusCode, PROTOCOL_VERSION,
 };
 
 type Motors = SignedMotors<PwmDirMotors<EmulatedPwm, EmulatedPin>>;
@@ -33,13 +34,7 @@ fn wall(seq: u16) -> Packet {
     Packet::HostToMaster(HostToMaster {
         seq,
         t_echo_us: 0,
-        model: Model::Wall {
-            x_obj: Pos::from_raw(1000),
-        },
-        jump_epoch: 1,
-        x_s: Pos::ZERO,
-        v_s: Vel::ZERO,
-        f_e: Force::ZERO,
+        feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::from_raw(1000), Structure::Wall)), 1)),
     })
 }
 

@@ -8,6 +8,7 @@ use common::{hello, Rig, Worst};
 use firmware::master::MasterCore;
 use firmware::{Axis, BoardConfig, Linear1Dof, Phantom};
 use protocol::defaults::MASTER_PARAMS;
+use protocol::{Feedback, Structure, Surface, Vec3};
 use protocol::{
     Architecture, Force, HostToMaster, MasterParams, Model, Packet, Pos, SpringStiffness, Vel,
 };
@@ -33,36 +34,36 @@ fn linear_rig(arch: Architecture, params: MasterParams) -> Rig<Linear1Dof> {
 
 /// A host packet: a wall at `model` (m) or no object, epoch and slave
 /// state in SI.
-fn h2m(seq: u16, model: Option<f64>, epoch: u8, x_s: f64, v_s: f64, f_e: f64) -> Packet {
-    h2m_spring(seq, model, None, epoch, x_s, v_s, f_e)
+fn h2m(seq: u16, model: Option<f64>, epoch: u8) -> Packet {
+    h2m_spring(seq, model, None, epoch)
 }
 
 /// As [`h2m`], a spring of stiffness `k` (N/m) when `k` is given.
-fn h2m_spring(
-    seq: u16,
-    model: Option<f64>,
-    k: Option<f64>,
-    epoch: u8,
-    x_s: f64,
-    v_s: f64,
-    f_e: f64,
-) -> Packet {
-    let x_obj = model.map(Pos::from_si);
+fn h2m_spring(seq: u16, model: Option<f64>, k: Option<f64>, epoch: u8) -> Packet {
+    let structure = match k {
+        Some(k) => Structure::Spring {
+            k: SpringStiffness::from_si(k),
+        },
+        None => Structure::Wall,
+    };
+    let surface = model.map(|x| Surface::along_x(Pos::from_si(x), structure));
     Packet::HostToMaster(HostToMaster {
         seq,
         t_echo_us: 0,
-        model: match (x_obj, k) {
-            (Some(x_obj), Some(k)) => Model::Spring {
-                x_obj,
-                k: SpringStiffness::from_si(k),
-            },
-            (Some(x_obj), None) => Model::Wall { x_obj },
-            (None, _) => Model::NoObject,
+        feedback: Feedback::Model(Model::single(surface, epoch)),
+    })
+}
+
+/// A baseline's feedback: the slave's state along the rendered axis.
+fn h2m_slave(seq: u16, x_s: f64, v_s: f64, f_e: f64) -> Packet {
+    Packet::HostToMaster(HostToMaster {
+        seq,
+        t_echo_us: 0,
+        feedback: Feedback::Slave {
+            x_s: Vec3::along_x(Pos::from_si(x_s)),
+            v_s: Vec3::along_x(Vel::from_si(v_s)),
+            f_e: Vec3::along_x(Force::from_si(f_e)),
         },
-        jump_epoch: epoch,
-        x_s: Pos::from_si(x_s),
-        v_s: Vel::from_si(v_s),
-        f_e: Force::from_si(f_e),
     })
 }
 
@@ -101,7 +102,7 @@ fn run_linear(name: &str, s: &Script) -> Worst {
         let pk: Vec<Packet> = match (s.host)(t) {
             Some((model, epoch)) => {
                 seq = seq.wrapping_add(1);
-                vec![h2m_spring(seq, model, (s.spring)(t), epoch, x, 0.0, 0.0)]
+                vec![h2m_spring(seq, model, (s.spring)(t), epoch)]
             }
             None => vec![],
         };
@@ -351,7 +352,7 @@ fn new_session_while_pressing() {
         if !(600..700).contains(&k) {
             seq = seq.wrapping_add(1);
             let epoch = if k < 600 { 3 } else { 0 };
-            pk.push(h2m(seq, Some(0.010), epoch, x - 0.001, 0.0, 0.0));
+            pk.push(h2m(seq, Some(0.010), epoch));
         }
         rig.step(now, linear_counts(x), &pk);
     }
@@ -373,7 +374,7 @@ fn position_position_baseline() {
         } else {
             0.0
         };
-        let pk = [h2m(k as u16, None, 0, xs, vs, 0.0)];
+        let pk = [h2m_slave(k as u16, xs, vs, 0.0)];
         rig.step(now, linear_counts(x), &pk);
     }
     let w = report("position_position", rig.worst);
@@ -388,7 +389,7 @@ fn position_force_baseline() {
         let t = now as f64 * 1e-6;
         let x = 0.012 * smooth(t, 0.0, 0.5);
         let fe = (4000.0 * (x - 0.010)).max(0.0);
-        let pk = [h2m(k as u16, None, 0, x, 0.0, fe)];
+        let pk = [h2m_slave(k as u16, x, 0.0, fe)];
         rig.step(now, linear_counts(x), &pk);
     }
     let w = report("position_force", rig.worst);
@@ -426,14 +427,7 @@ fn phantom_kinematics_in_the_loop() {
         let q1 = (y / r).asin();
         let counts = [q1, q2, q3].map(|q| (q / std::f64::consts::TAU * CPR).round() as i32);
         let model = if t < 0.9 { Some(0.010) } else { None };
-        let pk = [h2m(
-            k as u16,
-            model,
-            if t < 0.9 { 1 } else { 2 },
-            y,
-            0.0,
-            0.0,
-        )];
+        let pk = [h2m(k as u16, model, if t < 0.9 { 1 } else { 2 })];
         rig.step(now, counts, &pk);
     }
     let w = report("phantom_in_the_loop", rig.worst);
@@ -458,7 +452,7 @@ fn lossy_reordering_link() {
             300..=1199 => (Some(0.010 + 0.0005 * (t * 7.0).sin()), 1),
             _ => (None, 2),
         };
-        let p = h2m(k as u16, model, epoch, x, 0.0, 0.0);
+        let p = h2m(k as u16, model, epoch);
         rng ^= rng << 13;
         rng ^= rng >> 7;
         rng ^= rng << 17;

@@ -5,6 +5,7 @@ use firmware::master::{MasterCore, TickInput};
 use firmware::{Axis, BoardConfig, Kinematics, Linear1Dof, Phantom};
 use proptest::prelude::*;
 use protocol::frame::{Decoder, FrameError};
+use protocol::{Feedback, Structure, Surface, Vec3};
 use protocol::{
     Architecture, Damping, Force, Hello, HostToMaster, MasterParams, Millis, Model, Packet, Pos,
     Scale, Stiffness, Vel, PROTOCOL_VERSION,
@@ -52,22 +53,22 @@ fn hello() -> impl Strategy<Value = Packet> {
 }
 
 fn host() -> impl Strategy<Value = Packet> {
-    (any::<(u16, u32, bool, i32, u8)>(), any::<(i32, i32, i32)>()).prop_map(
-        |((seq, t_echo_us, wall, x, jump_epoch), (xs, vs, fe))| {
+    (any::<(u16, u32, bool, i32, u8)>(), any::<(i32, i32, i32, bool)>()).prop_map(
+        |((seq, t_echo_us, wall, x, epoch), (xs, vs, fe, slave))| {
+            let feedback = if slave {
+                Feedback::Slave {
+                    x_s: Vec3::new(Pos::from_raw(xs), Pos::from_raw(vs), Pos::from_raw(fe)),
+                    v_s: Vec3::along_x(Vel::from_raw(vs)),
+                    f_e: Vec3::new(Force::from_raw(fe), Force::from_raw(xs), Force::ZERO),
+                }
+            } else {
+                let surface = wall.then(|| Surface::along_x(Pos::from_raw(x), Structure::Wall));
+                Feedback::Model(Model::single(surface, epoch))
+            };
             Packet::HostToMaster(HostToMaster {
                 seq,
                 t_echo_us,
-                model: if wall {
-                    Model::Wall {
-                        x_obj: Pos::from_raw(x),
-                    }
-                } else {
-                    Model::NoObject
-                },
-                jump_epoch,
-                x_s: Pos::from_raw(xs),
-                v_s: Vel::from_raw(vs),
-                f_e: Force::from_raw(fe),
+                feedback,
             })
         },
     )

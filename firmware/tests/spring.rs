@@ -6,8 +6,9 @@
 use firmware::master::{MasterCore, TickInput};
 use firmware::{Axis, BoardConfig, Linear1Dof};
 use protocol::defaults::MASTER_PARAMS;
+use protocol::{Feedback, Structure, Surface};
 use protocol::{
-    Architecture, Force, Hello, HostToMaster, Model, Packet, Pos, SpringStiffness, Vel,
+    Architecture, Hello, HostToMaster, Model, Packet, Pos, SpringStiffness,
     PROTOCOL_VERSION,
 };
 
@@ -24,17 +25,14 @@ struct Bench {
     x_nm: i32,
 }
 
-fn spring(k: f64) -> Model {
-    Model::Spring {
-        x_obj: Pos::from_si(X_OBJ),
+fn spring(k: f64) -> Structure {
+    Structure::Spring {
         k: SpringStiffness::from_si(k),
     }
 }
 
-fn wall() -> Model {
-    Model::Wall {
-        x_obj: Pos::from_si(X_OBJ),
-    }
+fn wall() -> Structure {
+    Structure::Wall
 }
 
 impl Bench {
@@ -64,22 +62,21 @@ impl Bench {
     }
 
     /// One tick with the hand at `x_m` (m) and a host packet of `model`.
-    fn tick(&mut self, x_m: f64, model: Model, epoch: u8) {
+    fn tick(&mut self, x_m: f64, model: Structure, epoch: u8) {
         self.x_nm = (x_m * 1e9).round() as i32;
         self.seq = self.seq.wrapping_add(1);
         self.rx(Some(Packet::HostToMaster(HostToMaster {
             seq: self.seq,
             t_echo_us: self.now,
-            model,
-            jump_epoch: epoch,
-            x_s: Pos::from_raw(self.x_nm / 1000),
-            v_s: Vel::ZERO,
-            f_e: Force::ZERO,
+            feedback: Feedback::Model(Model::single(
+                Some(Surface::along_x(Pos::from_si(X_OBJ), model)),
+                epoch,
+            )),
         })));
     }
 
     /// Past the session's fade-in and the detection move.
-    fn settle(&mut self, x_m: f64, model: Model, epoch: u8) {
+    fn settle(&mut self, x_m: f64, model: Structure, epoch: u8) {
         for _ in 0..800 {
             self.tick(x_m, model, epoch);
         }

@@ -227,6 +227,14 @@ impl Model {
         }; MAX_SURFACES],
     };
 
+    /// One surface (or none) in slot 0, at `epoch`: the paper's one-axis
+    /// model.
+    pub const fn single(surface: Option<Surface>, epoch: u8) -> Self {
+        let mut m = Self::EMPTY;
+        m.slots[0] = SurfaceSlot { epoch, surface };
+        m
+    }
+
     /// The number of jumps the model has made, modulo 256: one jump adds
     /// one to exactly one slot's epoch, so the wrapping sum counts them.
     pub fn jump_count(&self) -> u8 {

@@ -10,7 +10,7 @@
 use super::params::{stiffness_q16, SessionParams};
 use super::stiffness::StiffnessUpdate;
 use crate::fixed::{lerp, ratio_q30, scale_q30, ONE_Q30};
-use protocol::Model;
+use protocol::{Model, Structure};
 
 /// An object as the master renders it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -119,24 +119,28 @@ impl JumpRenderer {
         self.rendered_r_q30 = o.map_or(ONE_Q30, |o| o.r_q30);
     }
 
-    /// The object of a received model, and whether it is a spring.
+    /// The object of a received model, and whether it is a spring: the
+    /// first surface present, on the rendered axis (its normal taken as
+    /// `-x`, the paper's one-axis study).
     fn object(&mut self, model: &Model, params: &SessionParams) -> (Option<Object>, bool) {
-        match *model {
-            Model::NoObject => (None, false),
-            Model::Wall { x_obj } => (
+        let Some((_, surface)) = model.surfaces().next() else {
+            return (None, false);
+        };
+        let x_nm = surface.offset.raw().saturating_neg().saturating_mul(1000);
+        match surface.structure {
+            Structure::Wall => (
                 Some(Object {
-                    x_nm: x_obj.raw().saturating_mul(1000),
+                    x_nm,
                     r_q30: ONE_Q30,
                 }),
                 false,
             ),
-            Model::Spring { x_obj, k } => {
+            Structure::Spring { k } => {
                 if k.raw() != self.k_cache.0 {
                     let k_q16 = stiffness_q16(k.raw() as u32 * 1000);
                     self.k_cache = (k.raw(), ratio_q30(k_q16, params.kp_m_q16));
                 }
                 let r_q30 = self.k_cache.1;
-                let x_nm = x_obj.raw().saturating_mul(1000);
                 (Some(Object { x_nm, r_q30 }), true)
             }
         }

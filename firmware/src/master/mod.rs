@@ -80,7 +80,7 @@ use measure::Measurement;
 use packet::{Outgoing, TaskReport};
 use params::SessionParams;
 use protocol::frame::FrameError;
-use protocol::{Architecture, MasterParams, Packet, StatusCode, PROTOCOL_VERSION};
+use protocol::{Architecture, Feedback, MasterParams, Packet, StatusCode, PROTOCOL_VERSION};
 use render::{architecture_force_un, haptic_proxy_nm, task_force_un, SlaveFeedback};
 use session::{hello_ack, Session};
 use watchdog::{LinkEvent, LinkWatchdog};
@@ -286,8 +286,14 @@ impl<K: Kinematics> MasterCore<K> {
     fn apply_host(&mut self, now_us: u32, x_m_nm: i32, p: &SessionParams) {
         let applied = match self.session.take_pending() {
             Some(h) => {
-                self.slave_feedback = SlaveFeedback::from_host(&h);
-                self.jump.receive(now_us, x_m_nm, h.jump_epoch, &h.model, p);
+                match h.feedback {
+                    Feedback::Model(m) => {
+                        self.jump.receive(now_us, x_m_nm, m.jump_count(), &m, p)
+                    }
+                    Feedback::Slave { x_s, v_s, f_e } => {
+                        self.slave_feedback = SlaveFeedback::from_wire(&x_s, &v_s, &f_e)
+                    }
+                }
                 true
             }
             None => false,

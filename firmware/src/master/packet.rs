@@ -3,7 +3,7 @@
 
 use crate::fixed::div1000_round;
 use protocol::{
-    Architecture, DeviceKind, Force, MasterToHost, Packet, Pos, Status, StatusCode, Vel,
+    Architecture, DeviceKind, Force, MasterToHost, Packet, Pos, Status, StatusCode, Vec3, Vel,
 };
 
 /// What the periodic packet reports, in internal units.
@@ -87,10 +87,10 @@ impl Outgoing {
         Packet::MasterToHost(MasterToHost {
             seq,
             t_master_us: now_us,
-            x_task: Pos::from_raw(div1000_round(r.x_task_nm)),
-            f_task: Force::from_raw(div1000_round(r.f_task_un)),
-            x_m: Pos::from_raw(div1000_round(r.x_m_nm)),
-            v_m: Vel::from_raw(r.v_m_um_s),
+            x_task: Vec3::along_x(Pos::from_raw(div1000_round(r.x_task_nm))),
+            f_task: Vec3::along_x(Force::from_raw(div1000_round(r.f_task_un))),
+            x_m: Vec3::along_x(Pos::from_raw(div1000_round(r.x_m_nm))),
+            v_m: Vec3::along_x(Vel::from_raw(r.v_m_um_s)),
             architecture: r.arch,
         })
     }

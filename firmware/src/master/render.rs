@@ -4,7 +4,7 @@
 
 use super::params::SessionParams;
 use crate::fixed::{limit, mul_shr, scale_q30, ONE_Q30};
-use protocol::{Architecture, HostToMaster};
+use protocol::{Architecture, Force, Pos, Vec3, Vel};
 
 /// What the baselines feed back from the slave: its position, velocity and
 /// environment force in the newest applied `HostToMaster`, in internal
@@ -26,11 +26,12 @@ impl SlaveFeedback {
         }
     }
 
-    pub fn from_host(h: &HostToMaster) -> Self {
+    /// The rendered axis of the slave's reported state.
+    pub fn from_wire(x_s: &Vec3<Pos>, v_s: &Vec3<Vel>, f_e: &Vec3<Force>) -> Self {
         Self {
-            x_s_nm: h.x_s.raw().saturating_mul(1000),
-            v_s_um_s: h.v_s.raw(),
-            f_e_un: h.f_e.raw().saturating_mul(1000),
+            x_s_nm: x_s.x.raw().saturating_mul(1000),
+            v_s_um_s: v_s.x.raw(),
+            f_e_un: f_e.x.raw().saturating_mul(1000),
         }
     }
 }

@@ -5,7 +5,10 @@
 
 use firmware::master::{MasterCore, TickInput};
 use firmware::Kinematics;
-use protocol::{Architecture, Hello, HostToMaster, MasterParams, Model, Packet, PROTOCOL_VERSION};
+use protocol::{
+    Architecture, Feedback, Hello, HostToMaster, MasterParams, Model, Packet, Structure,
+    PROTOCOL_VERSION,
+};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Trans {
@@ -289,22 +292,25 @@ impl RefMaster {
         self.x_m = x_m;
     }
 
-    /// The newest host packet: slave state, model, jumps (paper 4.2) and
-    /// the return from a watchdog outage.
-    fn apply_host(&mut self, t: f64, x_m: f64, h: &HostToMaster) {
-        self.x_s = h.x_s.to_si();
-        self.v_s = h.v_s.to_si();
-        self.f_e = h.f_e.to_si();
-        let (target, k, spring) = match h.model {
-            Model::NoObject => (None, self.kp, false),
-            Model::Wall { x_obj } => (Some(x_obj.to_si()), self.kp, false),
-            Model::Spring { x_obj, k } => (Some(x_obj.to_si()), k.to_si().min(self.kp), true),
+    /// A received model: its one surface on the rendered axis, and the
+    /// jump it makes (paper 4.2).
+    fn apply_model(&mut self, t: f64, x_m: f64, model: &Model) {
+        let epoch = model.jump_count();
+        let (target, k, spring) = match model.surfaces().next() {
+            None => (None, self.kp, false),
+            Some((_, s)) => {
+                let x_obj = -s.offset.to_si();
+                match s.structure {
+                    Structure::Wall => (Some(x_obj), self.kp, false),
+                    Structure::Spring { k } => (Some(x_obj), k.to_si().min(self.kp), true),
+                }
+            }
         };
-        let jump = self.epoch != Some(h.jump_epoch)
+        let jump = self.epoch != Some(epoch)
             || target.is_some() != self.target.is_some()
             || (target.is_some() && spring != self.spring);
         let cur = self.rendered_now(t);
-        self.epoch = Some(h.jump_epoch);
+        self.epoch = Some(epoch);
         self.target = target;
         self.target_k = k;
         if jump && self.arch == Architecture::ModelMediated {
@@ -329,6 +335,19 @@ impl RefMaster {
             self.off = 0.0;
         } else if jump {
             self.spring = spring;
+        }
+    }
+
+    /// The newest host packet: slave state, model, jumps (paper 4.2) and
+    /// the return from a watchdog outage.
+    fn apply_host(&mut self, t: f64, x_m: f64, h: &HostToMaster) {
+        match h.feedback {
+            Feedback::Slave { x_s, v_s, f_e } => {
+                self.x_s = x_s.x.to_si();
+                self.v_s = v_s.x.to_si();
+                self.f_e = f_e.x.to_si();
+            }
+            Feedback::Model(m) => self.apply_model(t, x_m, &m),
         }
         if !self.link_up {
             // Back from a watchdog outage with the hand in the object:
