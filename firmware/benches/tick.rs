@@ -6,10 +6,8 @@ use firmware::master::{MasterCore, TickInput};
 use firmware::{BoardConfig, Phantom};
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::{Decoder, Frame};
+use protocol::{Architecture, Hello, HostToMaster, Model, Packet, Pos, PROTOCOL_VERSION};
 use protocol::{Feedback, Structure, Surface};
-use protocol::{
-    Architecture, Hello, HostToMaster, Model, Packet, Pos, PROTOCOL_VERSION,
-};
 
 fn bench_tick(c: &mut Criterion) {
     let cfg = BoardConfig::default();
@@ -37,7 +35,10 @@ fn bench_tick(c: &mut Criterion) {
             Frame::encode(&Packet::HostToMaster(HostToMaster {
                 seq,
                 t_echo_us: 0,
-                feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::from_raw(8_000), Structure::Wall)), 1)),
+                feedback: Feedback::Model(Model::single(
+                    Some(Surface::along_x(Pos::from_raw(8_000), Structure::Wall)),
+                    1,
+                )),
             }))
         })
         .collect();

@@ -8,10 +8,8 @@ use firmware::master::MasterCore;
 use firmware::{BoardConfig, Phantom};
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::{Decoder, Frame};
+use protocol::{Architecture, Hello, HostToMaster, Model, Packet, Pos, PROTOCOL_VERSION};
 use protocol::{Feedback, Structure, Surface};
-use protocol::{
-    Architecture, Hello, HostToMaster, Model, Packet, Pos, PROTOCOL_VERSION,
-};
 use std::cell::Cell;
 use std::rc::Rc;
 
@@ -102,7 +100,10 @@ fn board_answers_renders_and_drives_the_motors_as_documented() {
             &Packet::HostToMaster(HostToMaster {
                 seq: k as u16,
                 t_echo_us: 0,
-                feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::from_raw(1000), Structure::Wall)), 1)),
+                feedback: Feedback::Model(Model::single(
+                    Some(Surface::along_x(Pos::from_raw(1000), Structure::Wall)),
+                    1,
+                )),
             }),
         );
         board.tick(k * 1000).unwrap();

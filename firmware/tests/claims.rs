@@ -6,11 +6,11 @@ use firmware::master::{MasterCore, TickInput, TickOutput};
 use firmware::{Axis, BoardConfig, Linear1Dof};
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::FrameError;
-use protocol::{Feedback, Structure, Surface, Vec3};
 use protocol::{
     Architecture, Damping, Force, Hello, HostToMaster, MasterParams, Model, Packet, Pos, Scale,
     StatusCode, Stiffness, Vel, PROTOCOL_VERSION,
 };
+use protocol::{Feedback, Structure, Surface, Vec3};
 
 const KP: f64 = 4000.0;
 
@@ -387,7 +387,10 @@ fn before_a_hello_the_master_is_silent_and_limp() {
             rx: Some(Ok(Packet::HostToMaster(HostToMaster {
                 seq: k as u16,
                 t_echo_us: 0,
-                feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::from_raw(0), Structure::Wall)), 1)),
+                feedback: Feedback::Model(Model::single(
+                    Some(Surface::along_x(Pos::from_raw(0), Structure::Wall)),
+                    1,
+                )),
             }))),
         });
         assert_eq!(out.torques, [0; 3]);
@@ -473,7 +476,10 @@ fn force_and_torque_limits_hold() {
             Ok(Packet::HostToMaster(HostToMaster {
                 seq: k as u16,
                 t_echo_us: 0,
-                feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::ZERO, Structure::Wall)), 0)),
+                feedback: Feedback::Model(Model::single(
+                    Some(Surface::along_x(Pos::ZERO, Structure::Wall)),
+                    0,
+                )),
             })),
         );
         let out = core.tick(&TickInput {

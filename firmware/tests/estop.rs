@@ -12,10 +12,10 @@ use firmware::{BoardConfig, Phantom};
 use heapless::spsc::Queue;
 use protocol::defaults::MASTER_PARAMS;
 use protocol::frame::{Decoder, Frame};
-use protocol::{Feedback, Structure, Surface};
 use protocol::{
     Architecture, Hello, HostToMaster, Model, Packet, Pos, StatusCode, PROTOCOL_VERSION,
 };
+use protocol::{Feedback, Structure, Surface};
 
 type Motors = SignedMotors<PwmDirMotors<EmulatedPwm, EmulatedPin>>;
 type Rig<'a> = Board<Phantom, EmulatedEncoders, Motors, QueuedSerial<'a, 512, 256>>;
@@ -34,7 +34,10 @@ fn wall(seq: u16) -> Packet {
     Packet::HostToMaster(HostToMaster {
         seq,
         t_echo_us: 0,
-        feedback: Feedback::Model(Model::single(Some(Surface::along_x(Pos::from_raw(1000), Structure::Wall)), 1)),
+        feedback: Feedback::Model(Model::single(
+            Some(Surface::along_x(Pos::from_raw(1000), Structure::Wall)),
+            1,
+        )),
     })
 }
 

@@ -8,10 +8,10 @@ use common::{hello, Rig, Worst};
 use firmware::master::MasterCore;
 use firmware::{Axis, BoardConfig, Linear1Dof, Phantom};
 use protocol::defaults::MASTER_PARAMS;
-use protocol::{Feedback, Structure, Surface, Vec3};
 use protocol::{
     Architecture, Force, HostToMaster, MasterParams, Model, Packet, Pos, SpringStiffness, Vel,
 };
+use protocol::{Feedback, Structure, Surface, Vec3};
 
 /// Linear rig resolution: 50 nm per count.
 const NM_PER_COUNT: i32 = 50;

@@ -5,11 +5,11 @@ use firmware::master::{MasterCore, TickInput};
 use firmware::{Axis, BoardConfig, Kinematics, Linear1Dof, Phantom};
 use proptest::prelude::*;
 use protocol::frame::{Decoder, FrameError};
-use protocol::{Feedback, Structure, Surface, Vec3};
 use protocol::{
     Architecture, Damping, Force, Hello, HostToMaster, MasterParams, Millis, Model, Packet, Pos,
     Scale, Stiffness, Vel, PROTOCOL_VERSION,
 };
+use protocol::{Feedback, Structure, Surface, Vec3};
 
 #[derive(Debug, Clone)]
 enum Op {
@@ -53,8 +53,11 @@ fn hello() -> impl Strategy<Value = Packet> {
 }
 
 fn host() -> impl Strategy<Value = Packet> {
-    (any::<(u16, u32, bool, i32, u8)>(), any::<(i32, i32, i32, bool)>()).prop_map(
-        |((seq, t_echo_us, wall, x, epoch), (xs, vs, fe, slave))| {
+    (
+        any::<(u16, u32, bool, i32, u8)>(),
+        any::<(i32, i32, i32, bool)>(),
+    )
+        .prop_map(|((seq, t_echo_us, wall, x, epoch), (xs, vs, fe, slave))| {
             let feedback = if slave {
                 Feedback::Slave {
                     x_s: Vec3::new(Pos::from_raw(xs), Pos::from_raw(vs), Pos::from_raw(fe)),
@@ -70,8 +73,7 @@ fn host() -> impl Strategy<Value = Packet> {
                 t_echo_us,
                 feedback,
             })
-        },
-    )
+        })
 }
 
 fn frame_error() -> impl Strategy<Value = FrameError> {

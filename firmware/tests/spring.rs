@@ -6,11 +6,10 @@
 use firmware::master::{MasterCore, TickInput};
 use firmware::{Axis, BoardConfig, Linear1Dof};
 use protocol::defaults::MASTER_PARAMS;
-use protocol::{Feedback, Structure, Surface};
 use protocol::{
-    Architecture, Hello, HostToMaster, Model, Packet, Pos, SpringStiffness,
-    PROTOCOL_VERSION,
+    Architecture, Hello, HostToMaster, Model, Packet, Pos, SpringStiffness, PROTOCOL_VERSION,
 };
+use protocol::{Feedback, Structure, Surface};
 
 /// Kp_m of the default parameters, N/m.
 const KP: f64 = 4000.0;

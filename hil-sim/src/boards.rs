@@ -12,6 +12,7 @@
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm, MemSerial};
 use firmware::{Board, BoardConfig, MasterCore, Phantom, PwmDirMotors};
 use protocol::frame::{Decoder, Frame};
+use protocol::Vec3;
 use protocol::{DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION};
 
 use crate::plant::SlaveArm;
@@ -133,7 +134,7 @@ impl SlaveBoard {
             }
             Packet::SlaveCommand(c) if self.session => {
                 self.commands += 1;
-                self.last_force = c.force.to_si();
+                self.last_force = c.force.x.to_si();
                 arm.command(self.last_force);
                 self.last_cmd_us = Some(now_us);
             }
@@ -160,9 +161,9 @@ impl SlaveBoard {
             let st = Packet::SlaveState(SlaveState {
                 seq: self.seq,
                 t_slave_us: now_us as u32,
-                x_s: Pos::from_si(arm.x),
-                v_s: Vel::from_si(arm.v),
-                f_sensor: Force::from_si(f_sensor),
+                x_s: Vec3::along_x(Pos::from_si(arm.x)),
+                v_s: Vec3::along_x(Vel::from_si(arm.v)),
+                f_sensor: Vec3::along_x(Force::from_si(f_sensor)),
             });
             self.seq = self.seq.wrapping_add(1);
             let f = Frame::encode(&st);
@@ -202,7 +203,7 @@ mod tests {
             frame(&Packet::SlaveCommand(SlaveCommand {
                 seq,
                 t_host_us: 0,
-                force: Force::from_si(f),
+                force: Vec3::along_x(Force::from_si(f)),
             }))
         };
         board.receive(0, &cmd(0, 5.0), &mut arm, &mut out);

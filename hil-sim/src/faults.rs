@@ -474,15 +474,15 @@ impl FaultStage {
 mod tests {
     use super::*;
     use protocol::frame::{Decoder, Frame};
-    use protocol::{Force, Packet, Pos, SlaveState, Vel};
+    use protocol::{Force, Packet, Pos, SlaveState, Vec3, Vel};
 
     fn frame(seq: u16) -> Vec<u8> {
         let p = Packet::SlaveState(SlaveState {
             seq,
             t_slave_us: seq as u32 * 1000,
-            x_s: Pos::from_si(0.01 * seq as f64 * 1e-3),
-            v_s: Vel::from_si(-0.05),
-            f_sensor: Force::from_si(1.5),
+            x_s: Vec3::along_x(Pos::from_si(0.01 * seq as f64 * 1e-3)),
+            v_s: Vec3::along_x(Vel::from_si(-0.05)),
+            f_sensor: Vec3::along_x(Force::from_si(1.5)),
         });
         let b = Frame::encode(&p);
         b.as_bytes().to_vec()

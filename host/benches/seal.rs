@@ -9,6 +9,7 @@ use host::net::key::site_pair;
 use host::net::{Config, Endpoint, Role, Rx};
 use protocol::datagram::{HEADER_LEN, MAX_DATAGRAM, TAG_LEN};
 use protocol::{Architecture, Force, HostToMaster, MasterToHost, Model, Packet, Pos, Vel};
+use protocol::{Feedback, Structure, Surface, Vec3};
 use std::time::Duration;
 
 /// Run the handshake between the two in memory.
@@ -33,22 +34,19 @@ fn packets() -> [(&'static str, Packet); 2] {
     let up = Packet::MasterToHost(MasterToHost {
         seq: 40_000,
         t_master_us: 3_000_000_000,
-        x_task: Pos::from_si(0.0523),
-        f_task: Force::from_si(12.5),
-        x_m: Pos::from_si(0.0531),
-        v_m: Vel::from_si(-0.031),
+        x_task: Vec3::along_x(Pos::from_si(0.0523)),
+        f_task: Vec3::along_x(Force::from_si(12.5)),
+        x_m: Vec3::along_x(Pos::from_si(0.0531)),
+        v_m: Vec3::along_x(Vel::from_si(-0.031)),
         architecture: Architecture::ModelMediated,
     });
     let down = Packet::HostToMaster(HostToMaster {
         seq: 40_000,
         t_echo_us: 3_000_000_000,
-        model: Model::Wall {
-            x_obj: Pos::from_si(0.05),
-        },
-        jump_epoch: 17,
-        x_s: Pos::from_si(0.0519),
-        v_s: Vel::from_si(-0.029),
-        f_e: Force::from_si(11.8),
+        feedback: Feedback::Model(Model::single(
+            Some(Surface::along_x(Pos::from_si(0.05), Structure::Wall)),
+            17,
+        )),
     });
     [("MasterToHost", up), ("HostToMaster", down)]
 }

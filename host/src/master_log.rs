@@ -9,7 +9,7 @@ use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::Path;
 
-use protocol::{HostToMaster, MasterToHost};
+use protocol::{Feedback, HostToMaster, MasterToHost};
 use slave_core::log::{create_log, LogWriter, MasterLogRow};
 use slave_core::model::ObjectModel;
 
@@ -35,10 +35,10 @@ impl MasterLog {
             seq: m.seq,
             t_master_us: m.t_master_us,
             architecture: Some(m.architecture),
-            x_task: m.x_task.to_si(),
-            f_task: m.f_task.to_si(),
-            x_m: m.x_m.to_si(),
-            v_m: m.v_m.to_si(),
+            x_task: m.x_task.x.to_si(),
+            f_task: m.f_task.x.to_si(),
+            x_m: m.x_m.x.to_si(),
+            v_m: m.v_m.x.to_si(),
             ..self.row
         };
         self.w.write(&self.row)
@@ -47,10 +47,12 @@ impl MasterLog {
     /// A model packet sent to the board: its model is kept for the next
     /// rows.
     pub fn model_sent(&mut self, h: &HostToMaster) {
-        let model = ObjectModel::from_wire(&h.model);
-        self.row.x_obj = model.x_obj();
-        self.row.k_obj = model.k_obj();
-        self.row.jump_epoch = Some(h.jump_epoch);
+        if let Feedback::Model(m) = &h.feedback {
+            let model = ObjectModel::from_wire(m);
+            self.row.x_obj = model.x_obj();
+            self.row.k_obj = model.k_obj();
+            self.row.jump_epoch = Some(m.jump_count());
+        }
     }
 
     pub fn flush(&mut self) -> io::Result<()> {

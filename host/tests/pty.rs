@@ -16,8 +16,9 @@ use std::time::{Duration, Instant};
 
 use protocol::frame::{Decoder, Frame};
 use protocol::seq::SeqTracker;
+use protocol::Vec3;
 use protocol::{
-    Architecture, DeviceKind, Force, Hello, HelloAck, MasterToHost, Packet, Pos, SlaveState, Vel,
+    Architecture, DeviceKind, Hello, HelloAck, MasterToHost, Packet, Pos, SlaveState,
     PROTOCOL_VERSION,
 };
 use serialport::{SerialPort, TTYPort};
@@ -219,18 +220,18 @@ fn run_board(
             DeviceKind::Master => Packet::MasterToHost(MasterToHost {
                 seq,
                 t_master_us: t_us,
-                x_task: Pos::from_si(0.01),
-                f_task: Force::ZERO,
-                x_m: Pos::from_si(0.01),
-                v_m: Vel::ZERO,
+                x_task: Vec3::along_x(Pos::from_si(0.01)),
+                f_task: Vec3::ZERO,
+                x_m: Vec3::along_x(Pos::from_si(0.01)),
+                v_m: Vec3::ZERO,
                 architecture: Architecture::ModelMediated,
             }),
             DeviceKind::Slave => Packet::SlaveState(SlaveState {
                 seq,
                 t_slave_us: t_us,
-                x_s: Pos::from_si(0.01),
-                v_s: Vel::ZERO,
-                f_sensor: Force::ZERO,
+                x_s: Vec3::along_x(Pos::from_si(0.01)),
+                v_s: Vec3::ZERO,
+                f_sensor: Vec3::ZERO,
             }),
         };
         seq = seq.wrapping_add(1);
@@ -373,7 +374,7 @@ fn handshake_1_khz_exchange_delay_and_garbage_recovery_over_ptys() {
         Packet::SlaveCommand(c) => Some(c.force),
         _ => None,
     });
-    assert_eq!(last_cmd, Some(Force::ZERO));
+    assert_eq!(last_cmd, Some(Vec3::ZERO));
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -602,10 +603,10 @@ fn spawn_latency_probe(epoch: Instant, stop: Arc<AtomicBool>) -> JoinHandle<(Vec
             let p = Packet::MasterToHost(MasterToHost {
                 seq,
                 t_master_us: epoch.elapsed().as_micros() as u32,
-                x_task: Pos::ZERO,
-                f_task: Force::ZERO,
-                x_m: Pos::ZERO,
-                v_m: Vel::ZERO,
+                x_task: Vec3::ZERO,
+                f_task: Vec3::ZERO,
+                x_m: Vec3::ZERO,
+                v_m: Vec3::ZERO,
                 architecture: Architecture::ModelMediated,
             });
             seq = seq.wrapping_add(1);

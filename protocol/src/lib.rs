@@ -18,9 +18,7 @@ pub mod units;
 use core::fmt;
 use core::str::FromStr;
 use serde::{Deserialize, Serialize};
-pub use space::{
-    Feedback, Model, Structure, Surface, SurfaceSlot, UnitNormal, Vec3, MAX_SURFACES,
-};
+pub use space::{Feedback, Model, Structure, Surface, SurfaceSlot, UnitNormal, Vec3, MAX_SURFACES};
 pub use units::{
     Damping, Force, Millis, Pos, Scale, SpringStiffness, Stiffness, Vel, SPRING_K_MAX,
 };

@@ -238,9 +238,7 @@ impl Model {
     /// The number of jumps the model has made, modulo 256: one jump adds
     /// one to exactly one slot's epoch, so the wrapping sum counts them.
     pub fn jump_count(&self) -> u8 {
-        self.slots
-            .iter()
-            .fold(0u8, |n, s| n.wrapping_add(s.epoch))
+        self.slots.iter().fold(0u8, |n, s| n.wrapping_add(s.epoch))
     }
 
     /// The surfaces present, with their slot index.

@@ -21,7 +21,9 @@ fn arch() -> impl Strategy<Value = Architecture> {
         Just(Architecture::PositionForce)
     ]
 }
-fn vec3<T: Copy + core::fmt::Debug>(c: impl Strategy<Value = T> + Clone) -> impl Strategy<Value = Vec3<T>> {
+fn vec3<T: Copy + core::fmt::Debug>(
+    c: impl Strategy<Value = T> + Clone,
+) -> impl Strategy<Value = Vec3<T>> {
     (c.clone(), c.clone(), c).prop_map(|(x, y, z)| Vec3::new(x, y, z))
 }
 /// Any direction, including the axes and the Q14 extremes.

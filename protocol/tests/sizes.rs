@@ -19,7 +19,11 @@ fn three_springs(p: Pos) -> Feedback {
         }),
     };
     Feedback::Model(Model {
-        slots: [slot([-1.0, -1.0, -1.0]), slot([1.0, -1.0, 1.0]), slot([-1.0, 1.0, -1.0])],
+        slots: [
+            slot([-1.0, -1.0, -1.0]),
+            slot([1.0, -1.0, 1.0]),
+            slot([-1.0, 1.0, -1.0]),
+        ],
     })
 }
 
@@ -31,7 +35,11 @@ fn extremes() -> Vec<Packet> {
     ] {
         for &seq in &[u16::MAX, 0x7fff] {
             for &t in &[u32::MAX, 0x8000_0000] {
-                let (pv, fv, vv) = (Vec3::new(p, p, p), Vec3::new(f, f, f), Vec3::new(vel, vel, vel));
+                let (pv, fv, vv) = (
+                    Vec3::new(p, p, p),
+                    Vec3::new(f, f, f),
+                    Vec3::new(vel, vel, vel),
+                );
                 v.push(Packet::MasterToHost(MasterToHost {
                     seq,
                     t_master_us: t,

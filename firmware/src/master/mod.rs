@@ -287,9 +287,7 @@ impl<K: Kinematics> MasterCore<K> {
         let applied = match self.session.take_pending() {
             Some(h) => {
                 match h.feedback {
-                    Feedback::Model(m) => {
-                        self.jump.receive(now_us, x_m_nm, m.jump_count(), &m, p)
-                    }
+                    Feedback::Model(m) => self.jump.receive(now_us, x_m_nm, m.jump_count(), &m, p),
                     Feedback::Slave { x_s, v_s, f_e } => {
                         self.slave_feedback = SlaveFeedback::from_wire(&x_s, &v_s, &f_e)
                     }

@@ -33,8 +33,8 @@ use std::fmt;
 use protocol::frame::{DecodeStats, Decoder, Frame, FrameError};
 use protocol::seq::{SeqEvent, SeqStats, SeqTracker};
 use protocol::{
-    DeviceKind, Force, Hello, HelloAck, HostToMaster, MasterToHost, Packet, Pos, SlaveCommand,
-    SlaveState, Status, Vel, PROTOCOL_VERSION,
+    Architecture, DeviceKind, Feedback, Force, Hello, HelloAck, HostToMaster, MasterToHost, Packet,
+    SlaveCommand, SlaveState, Status, Vec3, PROTOCOL_VERSION,
 };
 
 use crate::config::{Config, NOMINAL_DT};
@@ -553,9 +553,9 @@ impl Engine {
                 // is not fed into the discretised filters.
                 dt: NOMINAL_DT,
                 master,
-                x_s: s.pkt.x_s.to_si(),
-                v_s: s.pkt.v_s.to_si(),
-                f_sensor: s.pkt.f_sensor.to_si(),
+                x_s: s.pkt.x_s.x.to_si(),
+                v_s: s.pkt.v_s.x.to_si(),
+                f_sensor: s.pkt.f_sensor.x.to_si(),
             };
             let o = self.core.step(&input);
             self.last_out = Some(o);
@@ -569,7 +569,7 @@ impl Engine {
             let cmd = Packet::SlaveCommand(SlaveCommand {
                 seq: self.slave.next_seq(),
                 t_host_us: now_us as u32,
-                force: Force::from_si(f_cmd),
+                force: Vec3::along_x(Force::from_si(f_cmd)),
             });
             self.send(DeviceKind::Slave, &cmd, &mut to_slave);
         }
@@ -608,10 +608,10 @@ impl Engine {
             self.stats.master_down_ticks += 1;
         }
         self.acted_on.filter(|_| master_up).map(|m| MasterSample {
-            x_task: m.pkt.x_task.to_si(),
-            f_task: m.pkt.f_task.to_si(),
-            x_m: m.pkt.x_m.to_si(),
-            v_m: m.pkt.v_m.to_si(),
+            x_task: m.pkt.x_task.x.to_si(),
+            f_task: m.pkt.f_task.x.to_si(),
+            x_m: m.pkt.x_m.x.to_si(),
+            v_m: m.pkt.v_m.x.to_si(),
         })
     }
 
@@ -635,6 +635,24 @@ impl Engine {
         slave_alive
     }
 
+    /// What goes back to the master: the model for model mediation, the
+    /// slave's state for the baselines.
+    fn feedback(&self) -> Feedback {
+        match self.cfg.architecture {
+            Architecture::ModelMediated => {
+                Feedback::Model(self.core.model().to_wire(self.core.jump_epoch()))
+            }
+            Architecture::PositionPosition | Architecture::PositionForce => {
+                let (x_s, v_s, f_e) = self
+                    .newest_slave
+                    .map_or((Vec3::ZERO, Vec3::ZERO, Vec3::ZERO), |s| {
+                        (s.pkt.x_s, s.pkt.v_s, s.pkt.f_sensor)
+                    });
+                Feedback::Slave { x_s, v_s, f_e }
+            }
+        }
+    }
+
     /// Model and slave state into the down delay line; what it releases
     /// now goes to the master (the newest of it is returned).
     fn send_down(&mut self, now_us: u64, to_master: &mut Vec<u8>) -> Option<HostToMaster> {
@@ -642,20 +660,11 @@ impl Engine {
         // Model and slave state go back to the master once the host has
         // acted on a master packet, so `t_echo_us` is always a real echo.
         if let (true, Some(m)) = (self.master.session, self.acted_on) {
-            let (x_s, v_s, f_e) = self
-                .newest_slave
-                .map_or((Pos::ZERO, Vel::ZERO, Force::ZERO), |s| {
-                    (s.pkt.x_s, s.pkt.v_s, s.pkt.f_sensor)
-                });
-            let model = self.core.model().to_wire();
+            let feedback = self.feedback();
             let h = HostToMaster {
                 seq: self.master.next_seq(),
                 t_echo_us: m.pkt.t_master_us & protocol::ECHO_MASK,
-                model,
-                jump_epoch: self.core.jump_epoch(),
-                x_s,
-                v_s,
-                f_e,
+                feedback,
             };
             self.down.push(
                 now_us,
@@ -688,7 +697,7 @@ impl Engine {
             let cmd = Packet::SlaveCommand(SlaveCommand {
                 seq: self.slave.next_seq(),
                 t_host_us: now_us as u32,
-                force: Force::ZERO,
+                force: Vec3::ZERO,
             });
             self.send(DeviceKind::Slave, &cmd, &mut to_slave);
         }
@@ -709,9 +718,9 @@ impl Engine {
         let st = &self.stats;
         LogRow {
             t: now_us as f64 * 1e-6,
-            x_s: slave.map(|s| s.x_s.to_si()),
-            v_s: slave.map(|s| s.v_s.to_si()),
-            f_sensor: slave.map(|s| s.f_sensor.to_si()),
+            x_s: slave.map(|s| s.x_s.x.to_si()),
+            v_s: slave.map(|s| s.v_s.x.to_si()),
+            f_sensor: slave.map(|s| s.f_sensor.x.to_si()),
             f_cmd,
             x_task: master.map(|m| m.x_task),
             f_task: master.map(|m| m.f_task),

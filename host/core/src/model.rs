@@ -3,7 +3,7 @@
 //! estimated online (beyond the paper, see [`crate::selection`]), or no
 //! object. Its wire form is [`protocol::Model`].
 
-use protocol::{Pos, SpringStiffness};
+use protocol::{Pos, SpringStiffness, Structure, Surface};
 
 /// The slave's model of the object.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -35,31 +35,37 @@ impl ObjectModel {
         }
     }
 
-    /// A model as it came over the wire.
+    /// A model as it came over the wire: its first surface, taken as
+    /// lying across the paper's axis (normal `-x`).
     pub fn from_wire(m: &protocol::Model) -> Self {
-        match *m {
-            protocol::Model::NoObject => ObjectModel::NoObject,
-            protocol::Model::Wall { x_obj } => ObjectModel::Wall {
-                x_obj: x_obj.to_si(),
-            },
-            protocol::Model::Spring { x_obj, k } => ObjectModel::Spring {
-                x_obj: x_obj.to_si(),
+        let Some((_, s)) = m.surfaces().next() else {
+            return ObjectModel::NoObject;
+        };
+        let x_obj = -s.offset.to_si();
+        match s.structure {
+            Structure::Wall => ObjectModel::Wall { x_obj },
+            Structure::Spring { k } => ObjectModel::Spring {
+                x_obj,
                 k_obj: k.to_si(),
             },
         }
     }
 
-    /// The model as it is sent to the master.
-    pub fn to_wire(&self) -> protocol::Model {
-        match *self {
-            ObjectModel::NoObject => protocol::Model::NoObject,
-            ObjectModel::Wall { x_obj } => protocol::Model::Wall {
-                x_obj: Pos::from_si(x_obj),
-            },
-            ObjectModel::Spring { x_obj, k_obj } => protocol::Model::Spring {
-                x_obj: Pos::from_si(x_obj),
-                k: SpringStiffness::from_si(k_obj),
-            },
-        }
+    /// The model as it is sent to the master: one surface across the
+    /// paper's axis, its jumps counted by `epoch`.
+    pub fn to_wire(&self, epoch: u8) -> protocol::Model {
+        let surface = match *self {
+            ObjectModel::NoObject => None,
+            ObjectModel::Wall { x_obj } => {
+                Some(Surface::along_x(Pos::from_si(x_obj), Structure::Wall))
+            }
+            ObjectModel::Spring { x_obj, k_obj } => Some(Surface::along_x(
+                Pos::from_si(x_obj),
+                Structure::Spring {
+                    k: SpringStiffness::from_si(k_obj),
+                },
+            )),
+        };
+        protocol::Model::single(surface, epoch)
     }
 }

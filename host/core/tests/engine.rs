@@ -3,8 +3,8 @@
 
 use protocol::frame::{Decoder, Frame};
 use protocol::{
-    Architecture, DeviceKind, Force, HelloAck, HostToMaster, MasterToHost, Model, Packet, Pos,
-    SlaveState, Vel, PROTOCOL_VERSION,
+    Architecture, DeviceKind, Feedback, Force, HelloAck, HostToMaster, MasterToHost, Model, Packet,
+    Pos, SlaveState, Structure, Surface, Vec3, PROTOCOL_VERSION,
 };
 use slave_core::config::Config;
 use slave_core::engine::{
@@ -78,10 +78,10 @@ impl Rig {
             let p = Packet::MasterToHost(MasterToHost {
                 seq: self.m_seq,
                 t_master_us,
-                x_task: Pos::from_si(0.01),
-                f_task: Force::ZERO,
-                x_m: Pos::from_si(0.01),
-                v_m: Vel::ZERO,
+                x_task: Vec3::along_x(Pos::from_si(0.01)),
+                f_task: Vec3::ZERO,
+                x_m: Vec3::along_x(Pos::from_si(0.01)),
+                v_m: Vec3::ZERO,
                 architecture: Architecture::ModelMediated,
             });
             self.m_seq = self.m_seq.wrapping_add(1);
@@ -92,9 +92,9 @@ impl Rig {
             let p = Packet::SlaveState(SlaveState {
                 seq: self.s_seq,
                 t_slave_us: self.now as u32,
-                x_s: Pos::from_si(self.x_s),
-                v_s: Vel::ZERO,
-                f_sensor: Force::from_si(self.f_sensor),
+                x_s: Vec3::along_x(Pos::from_si(self.x_s)),
+                v_s: Vec3::ZERO,
+                f_sensor: Vec3::along_x(Force::from_si(self.f_sensor)),
             });
             self.s_seq = self.s_seq.wrapping_add(1);
             self.eng.on_slave_bytes(self.now, &frame(&p));
@@ -364,7 +364,7 @@ fn a_silent_slave_board_gets_zero_force_until_it_speaks_again() {
         let (rx, log) = rig.tick();
         for p in rx.slave {
             if let Packet::SlaveCommand(c) = p {
-                forces.push((c.force, log.mode));
+                forces.push((c.force.x, log.mode));
             }
         }
     }
@@ -474,12 +474,12 @@ fn a_reconnect_keeps_the_detected_object() {
     }
     let h = last.expect("model sent after the reconnect");
     assert_eq!(
-        h.model,
-        Model::Wall {
-            x_obj: Pos::from_si(model)
-        }
+        h.feedback,
+        Feedback::Model(Model::single(
+            Some(Surface::along_x(Pos::from_si(model), Structure::Wall)),
+            epoch
+        ))
     );
-    assert_eq!(h.jump_epoch, epoch);
     assert_eq!(rig.eng.stats().master.sessions, 2);
 }
 
@@ -534,10 +534,10 @@ fn the_engine_hands_over_every_task_packet_it_decodes_and_the_newest_model_it_se
         frame(&Packet::MasterToHost(MasterToHost {
             seq,
             t_master_us: 1000 * seq as u32,
-            x_task: Pos::from_si(0.01),
-            f_task: Force::ZERO,
-            x_m: Pos::from_si(0.01),
-            v_m: Vel::ZERO,
+            x_task: Vec3::along_x(Pos::from_si(0.01)),
+            f_task: Vec3::ZERO,
+            x_m: Vec3::along_x(Pos::from_si(0.01)),
+            v_m: Vec3::ZERO,
             architecture: Architecture::ModelMediated,
         }))
     };

@@ -21,9 +21,9 @@ use std::time::{Duration, Instant};
 
 use protocol::datagram::Kind;
 use protocol::frame::{Decoder, Frame};
+use protocol::Vec3;
 use protocol::{
-    Architecture, DeviceKind, Force, HelloAck, MasterToHost, Packet, Pos, SlaveState, Vel,
-    PROTOCOL_VERSION,
+    Architecture, DeviceKind, HelloAck, MasterToHost, Packet, Pos, SlaveState, PROTOCOL_VERSION,
 };
 use serialport::{SerialPort, TTYPort};
 
@@ -47,18 +47,18 @@ fn periodic_packet(kind: DeviceKind, seq: u16) -> Packet {
         DeviceKind::Master => Packet::MasterToHost(MasterToHost {
             seq,
             t_master_us: seq as u32 * 1000,
-            x_task: Pos::from_si(0.01),
-            f_task: Force::ZERO,
-            x_m: Pos::from_si(0.01),
-            v_m: Vel::ZERO,
+            x_task: Vec3::along_x(Pos::from_si(0.01)),
+            f_task: Vec3::ZERO,
+            x_m: Vec3::along_x(Pos::from_si(0.01)),
+            v_m: Vec3::ZERO,
             architecture: Architecture::ModelMediated,
         }),
         DeviceKind::Slave => Packet::SlaveState(SlaveState {
             seq,
             t_slave_us: seq as u32 * 1000,
-            x_s: Pos::from_si(0.01),
-            v_s: Vel::ZERO,
-            f_sensor: Force::ZERO,
+            x_s: Vec3::along_x(Pos::from_si(0.01)),
+            v_s: Vec3::ZERO,
+            f_sensor: Vec3::ZERO,
         }),
     }
 }

@@ -8,6 +8,7 @@ use host::net::key::public_of;
 use host::net::{Config, Endpoint, PrivateKey, Role, Rx, SiteKeys};
 use protocol::datagram::MAX_DATAGRAM;
 use protocol::{Architecture, Force, HostToMaster, MasterToHost, Model, Packet, Pos, Vel};
+use protocol::{Feedback, Structure, Surface, Vec3};
 
 /// Deterministic randoms (splitmix64), distinct per seed.
 pub struct TestEntropy(u64);
@@ -44,10 +45,10 @@ pub fn up(seq: u16) -> Packet {
     Packet::MasterToHost(MasterToHost {
         seq,
         t_master_us: 1_000 * seq as u32,
-        x_task: Pos::from_si(0.0123),
-        f_task: Force::from_si(1.5),
-        x_m: Pos::from_si(0.0124),
-        v_m: Vel::from_si(-0.02),
+        x_task: Vec3::along_x(Pos::from_si(0.0123)),
+        f_task: Vec3::along_x(Force::from_si(1.5)),
+        x_m: Vec3::along_x(Pos::from_si(0.0124)),
+        v_m: Vec3::along_x(Vel::from_si(-0.02)),
         architecture: Architecture::ModelMediated,
     })
 }
@@ -56,13 +57,10 @@ pub fn down(seq: u16) -> Packet {
     Packet::HostToMaster(HostToMaster {
         seq,
         t_echo_us: 1_000 * seq as u32,
-        model: Model::Wall {
-            x_obj: Pos::from_si(0.05),
-        },
-        jump_epoch: 3,
-        x_s: Pos::from_si(0.012),
-        v_s: Vel::from_si(-0.019),
-        f_e: Force::from_si(2.25),
+        feedback: Feedback::Model(Model::single(
+            Some(Surface::along_x(Pos::from_si(0.05), Structure::Wall)),
+            3,
+        )),
     })
 }
 

@@ -6,7 +6,10 @@
 use firmware::master::{MasterCore, TickInput};
 use firmware::{BoardConfig, Linear1Dof};
 use plant::{EnvElement, Environment, SlaveArm, SlaveArmParams};
-use protocol::{Force, Hello, HostToMaster, Packet, Pos, Vel, ECHO_MASK, PROTOCOL_VERSION};
+use protocol::{
+    Architecture, Feedback, Force, Hello, HostToMaster, Packet, Pos, Vec3, Vel, ECHO_MASK,
+    PROTOCOL_VERSION,
+};
 use slave_core::config::Config;
 use slave_core::slave::{Jump, MasterSample, SlaveCore, SlaveInput, SlaveOutput};
 
@@ -147,6 +150,7 @@ pub struct Master {
     pub t_master_us: u32,
     /// Force the core commands along the axis, N.
     pub f_m: f64,
+    pub architecture: Architecture,
 }
 
 impl Master {
@@ -170,23 +174,29 @@ impl Master {
             task: None,
             t_master_us: 0,
             f_m: 0.0,
+            architecture: cfg.architecture,
         };
         // Sends the HelloAck.
         m.tick(0.0, None);
         m
     }
 
-    /// The host's packet with the model and the slave state of tick `r`.
+    /// The host's packet of tick `r`: its model, or for the baselines the
+    /// slave's state.
     pub fn host_packet(&mut self, r: &Rec) -> HostToMaster {
         self.seq = self.seq.wrapping_add(1);
+        let feedback = match self.architecture {
+            Architecture::ModelMediated => Feedback::Model(r.out.model.to_wire(r.out.jump_epoch)),
+            Architecture::PositionPosition | Architecture::PositionForce => Feedback::Slave {
+                x_s: Vec3::along_x(Pos::from_si(r.x_a)),
+                v_s: Vec3::along_x(Vel::from_si(r.v_a)),
+                f_e: Vec3::along_x(Force::from_si(r.f_sensor)),
+            },
+        };
         HostToMaster {
             seq: self.seq,
             t_echo_us: self.t_master_us & ECHO_MASK,
-            model: r.out.model.to_wire(),
-            jump_epoch: r.out.jump_epoch,
-            x_s: Pos::from_si(r.x_a),
-            v_s: Vel::from_si(r.v_a),
-            f_e: Force::from_si(r.f_sensor),
+            feedback,
         }
     }
 
@@ -204,10 +214,10 @@ impl Master {
         if let Some(Packet::MasterToHost(m)) = out.tx {
             self.t_master_us = m.t_master_us;
             self.task = Some(MasterSample {
-                x_task: m.x_task.to_si(),
-                f_task: m.f_task.to_si(),
-                x_m: m.x_m.to_si(),
-                v_m: m.v_m.to_si(),
+                x_task: m.x_task.x.to_si(),
+                f_task: m.f_task.x.to_si(),
+                x_m: m.x_m.x.to_si(),
+                v_m: m.v_m.x.to_si(),
             });
         }
         self.task
