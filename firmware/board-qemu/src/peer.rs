@@ -1,13 +1,13 @@
 //! A scripted host peer (not a controller): opens the session with a
 //! `Hello`, then answers every master packet with a `HostToMaster` that
 //! carries a fixed wall model, from a given time a spring at the same
-//! surface (a new `jump_epoch`: a change of structure), and echoes the
+//! surface (a new epoch of its slot: a change of structure), and echoes the
 //! master's timestamp.
 
 use protocol::frame::{encode, Decoder, MAX_FRAME};
 use protocol::{
-    Architecture, Hello, HelloAck, HostToMaster, MasterParams, MasterToHost, Model, Packet, Pos,
-    SpringStiffness, Vel, PROTOCOL_VERSION,
+    Architecture, Feedback, Hello, HelloAck, HostToMaster, MasterParams, MasterToHost, Model,
+    Packet, Pos, SpringStiffness, Structure, Surface, PROTOCOL_VERSION,
 };
 
 /// Hello retry period of the host (contracts: every 100 ms until acked).
@@ -83,22 +83,16 @@ impl Peer {
         let packet = match (self.ack, self.last_master) {
             (Some(a), Some(m)) if a.accepted => {
                 self.seq = self.seq.wrapping_add(1);
-                let (model, jump_epoch) = if now_us < self.spring_from_us {
-                    (Model::Wall { x_obj: self.wall }, 1)
+                let (structure, epoch) = if now_us < self.spring_from_us {
+                    (Structure::Wall, 1)
                 } else {
-                    let (x_obj, k) = (self.wall, self.spring_k);
-                    (Model::Spring { x_obj, k }, 2)
+                    (Structure::Spring { k: self.spring_k }, 2)
                 };
-                // The slave fields stand for an ideal slave that follows the
-                // task; the model-mediated master does not use them.
+                let surface = Surface::along_x(self.wall, structure);
                 Packet::HostToMaster(HostToMaster {
                     seq: self.seq,
                     t_echo_us: m.t_master_us,
-                    model,
-                    jump_epoch,
-                    x_s: m.x_task,
-                    v_s: Vel::from_raw(m.v_m.raw()),
-                    f_e: m.f_task,
+                    feedback: Feedback::Model(Model::single(Some(surface), epoch)),
                 })
             }
             (Some(a), _) if a.accepted => return None,

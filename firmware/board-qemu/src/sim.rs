@@ -91,7 +91,7 @@ impl Sim {
             self.session_tick = Some(k);
         }
         if k == SPRING_TICK - 1 {
-            self.wall_f_task_mn = self.peer.last_master.map_or(0, |m| m.f_task.raw());
+            self.wall_f_task_mn = self.peer.last_master.map_or(0, |m| m.f_task.x.raw());
         }
         let mut frame = [0u8; MAX_FRAME];
         if let Some(f) = self.peer.send((k + 1) * PERIOD_US, &mut frame) {
@@ -139,7 +139,7 @@ impl Sim {
     /// section 2.4): `F_task = Kp_m (x_m - x_proxy) = -F_m`, on the wall and
     /// on the spring. Returns both, mN.
     pub fn check_task(&self, wall: &Steady, spring: &Steady) -> (i32, i32) {
-        let f_task = self.peer.last_master.map_or(0, |m| m.f_task.raw());
+        let f_task = self.peer.last_master.map_or(0, |m| m.f_task.x.raw());
         for (f_task, s) in [(self.wall_f_task_mn, wall), (f_task, spring)] {
             if ((f_task as f32 * 1e-3) + s.f).abs() > s.tol {
                 failure("F_task ")
