@@ -155,7 +155,7 @@ pub enum BoardError<E, M, S> {
 }
 
 /// Largest number of serial bytes taken per tick (bounds the tick time;
-/// 460800 baud delivers 46 bytes per ms).
+/// 921600 baud delivers 92 bytes per ms).
 pub const MAX_RX_BYTES_PER_TICK: usize = 256;
 
 /// The core plus its hardware.

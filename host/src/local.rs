@@ -34,9 +34,9 @@ pub struct LocalArgs {
     #[arg(long, value_name = "PORT")]
     pub slave: String,
 
-    /// Baud rate of both ports (8N1). 1 kHz of 32-byte frames needs at
-    /// least 320000.
-    #[arg(long, default_value_t = 460_800)]
+    /// Baud rate of both ports (8N1). 1 kHz of the largest (64-byte)
+    /// frames needs at least 640000; 921600 leaves a quarter to spare.
+    #[arg(long, default_value_t = 921_600)]
     pub baud: u32,
 
     /// Controller configuration (TOML; every key optional, defaults are the
