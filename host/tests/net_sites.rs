@@ -366,6 +366,7 @@ fn rekeys_go_through_20_percent_loss() {
         logged_sessions(log).len() >= 3
             && relay.hellos.lock().unwrap().len() >= 5
             && sites.master_board.count() > 2000
+            && relay.data_up.load(Ordering::SeqCst) > 1200
     });
     let hellos = relay.hellos.lock().unwrap().len();
     let run = sites.finish();

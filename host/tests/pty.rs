@@ -17,10 +17,7 @@ use std::time::{Duration, Instant};
 use protocol::frame::{Decoder, Frame};
 use protocol::seq::SeqTracker;
 use protocol::Vec3;
-use protocol::{
-    Architecture, DeviceKind, Hello, HelloAck, MasterToHost, Packet, Pos, SlaveState,
-    PROTOCOL_VERSION,
-};
+use protocol::{Architecture, DeviceKind, Hello, HelloAck, MasterToHost, Packet, PROTOCOL_VERSION};
 use serialport::{SerialPort, TTYPort};
 use slave_core::config::Config;
 use slave_core::log::CsvRow;
@@ -216,24 +213,7 @@ fn run_board(
             break;
         }
         let t_us = now.as_micros() as u32;
-        let p = match kind {
-            DeviceKind::Master => Packet::MasterToHost(MasterToHost {
-                seq,
-                t_master_us: t_us,
-                x_task: Vec3::along_x(Pos::from_si(0.01)),
-                f_task: Vec3::ZERO,
-                x_m: Vec3::along_x(Pos::from_si(0.01)),
-                v_m: Vec3::ZERO,
-                architecture: Architecture::ModelMediated,
-            }),
-            DeviceKind::Slave => Packet::SlaveState(SlaveState {
-                seq,
-                t_slave_us: t_us,
-                x_s: Vec3::along_x(Pos::from_si(0.01)),
-                v_s: Vec3::ZERO,
-                f_sensor: Vec3::ZERO,
-            }),
-        };
+        let p = common::periodic_packet(kind, seq, t_us);
         seq = seq.wrapping_add(1);
         let f = frame(&p);
         let mut out = f.clone();

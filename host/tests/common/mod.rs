@@ -1,5 +1,6 @@
 //! Helpers shared by the test binaries that run `mmt-host` as a process.
 
+use protocol::{Architecture, DeviceKind, MasterToHost, Packet, Pos, SlaveState, Vec3};
 use std::collections::HashMap;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -53,4 +54,27 @@ pub fn num(s: &HashMap<String, String>, key: &str) -> f64 {
     s.get(key)
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("summary has no number `{key}`: {s:?}"))
+}
+
+/// A scripted board's periodic packet number `seq`, stamped `t_us` on its
+/// clock: the master at rest 10 mm out, or the slave's tool there.
+pub fn periodic_packet(kind: DeviceKind, seq: u16, t_us: u32) -> Packet {
+    match kind {
+        DeviceKind::Master => Packet::MasterToHost(MasterToHost {
+            seq,
+            t_master_us: t_us,
+            x_task: Vec3::along_x(Pos::from_si(0.01)),
+            f_task: Vec3::ZERO,
+            x_m: Vec3::along_x(Pos::from_si(0.01)),
+            v_m: Vec3::ZERO,
+            architecture: Architecture::ModelMediated,
+        }),
+        DeviceKind::Slave => Packet::SlaveState(SlaveState {
+            seq,
+            t_slave_us: t_us,
+            x_s: Vec3::along_x(Pos::from_si(0.01)),
+            v_s: Vec3::ZERO,
+            f_sensor: Vec3::ZERO,
+        }),
+    }
 }

@@ -21,13 +21,10 @@ use std::time::{Duration, Instant};
 
 use protocol::datagram::Kind;
 use protocol::frame::{Decoder, Frame};
-use protocol::Vec3;
-use protocol::{
-    Architecture, DeviceKind, HelloAck, MasterToHost, Packet, Pos, SlaveState, PROTOCOL_VERSION,
-};
+use protocol::{DeviceKind, HelloAck, Packet, PROTOCOL_VERSION};
 use serialport::{SerialPort, TTYPort};
 
-use crate::common::{start_host, summary_line, wait_host, BIN};
+use crate::common::{periodic_packet, start_host, summary_line, wait_host, BIN};
 
 /// Pty pair creation is not thread-safe: one run at a time.
 static PTY: Mutex<()> = Mutex::new(());
@@ -39,28 +36,6 @@ pub struct Board {
     handle: JoinHandle<Vec<Packet>>,
     _keep: OwnedFd,
     path: String,
-}
-
-/// The board's periodic packet number `seq`.
-fn periodic_packet(kind: DeviceKind, seq: u16) -> Packet {
-    match kind {
-        DeviceKind::Master => Packet::MasterToHost(MasterToHost {
-            seq,
-            t_master_us: seq as u32 * 1000,
-            x_task: Vec3::along_x(Pos::from_si(0.01)),
-            f_task: Vec3::ZERO,
-            x_m: Vec3::along_x(Pos::from_si(0.01)),
-            v_m: Vec3::ZERO,
-            architecture: Architecture::ModelMediated,
-        }),
-        DeviceKind::Slave => Packet::SlaveState(SlaveState {
-            seq,
-            t_slave_us: seq as u32 * 1000,
-            x_s: Vec3::along_x(Pos::from_si(0.01)),
-            v_s: Vec3::ZERO,
-            f_sensor: Vec3::ZERO,
-        }),
-    }
 }
 
 /// A pty pair: our end as a port, the far end's path and descriptor.
@@ -121,7 +96,7 @@ pub fn spawn_board(kind: DeviceKind) -> Board {
             }
             if session {
                 seq = seq.wrapping_add(1);
-                let p = periodic_packet(kind, seq);
+                let p = periodic_packet(kind, seq, seq as u32 * 1000);
                 let _ = port.write_all(Frame::encode(&p).as_bytes());
             }
         }
@@ -350,6 +325,8 @@ pub struct Relay {
     pub hellos: Arc<Mutex<Vec<Vec<u8>>>>,
     /// While set, every datagram is dropped (a cut between the sites).
     pub cut: Arc<AtomicBool>,
+    /// Data datagrams passed on toward the slave site.
+    pub data_up: Arc<AtomicUsize>,
     stop: Arc<AtomicBool>,
     handle: Option<JoinHandle<()>>,
 }
@@ -365,7 +342,8 @@ impl Relay {
         let hellos = Arc::new(Mutex::new(Vec::new()));
         let stop = Arc::new(AtomicBool::new(false));
         let cut = Arc::new(AtomicBool::new(false));
-        let (h, s, c) = (hellos.clone(), stop.clone(), cut.clone());
+        let data_up = Arc::new(AtomicUsize::new(0));
+        let (h, s, c, up) = (hellos.clone(), stop.clone(), cut.clone(), data_up.clone());
         let handle = thread::spawn(move || {
             let (mut buf, mut master, mut rng) = ([0u8; 2048], None, seed | 1);
             // xorshift64: a fixed, seeded loss pattern.
@@ -382,6 +360,9 @@ impl Relay {
                         h.lock().unwrap().push(buf[..n].to_vec());
                     }
                     if !lost() {
+                        if buf[0] == Kind::Data as u8 {
+                            up.fetch_add(1, Ordering::SeqCst);
+                        }
                         let _ = toward.send_to(&buf[..n], slave);
                     }
                 }
@@ -397,6 +378,7 @@ impl Relay {
             addr,
             hellos,
             cut,
+            data_up,
             stop,
             handle: Some(handle),
         }
