@@ -61,6 +61,10 @@ pub struct Config {
     pub redetect_confirm_ms: f64,
     /// Position uncertainty `dx0` of the jumps and the grey zone, m.
     pub dx0: f64,
+    /// Surface normals: `x` (the paper's 1-DOF rig: every surface faces
+    /// `-x`, one contact at a time) or `estimated` (up to three surfaces of
+    /// any orientation, each normal estimated from the contact).
+    pub surface_normals: NormalSource,
 
     // Model structure (beyond the paper, see the `selection` module).
     /// `wall` (the paper's rigid wall), `spring` (a spring estimated online)
@@ -73,6 +77,11 @@ pub struct Config {
     /// Stiffness of the tool mount in series with the object, N/m (the
     /// estimate is the object's own stiffness); 0 = rigid mount.
     pub tool_mount_stiffness: f64,
+    /// Damping of that mount, Ns/m. With `surface_normals = "estimated"`
+    /// the tool's own acceleration is taken through the mount (stiffness
+    /// and damping) off the wrist force: the arm's acceleration leaves the
+    /// tool's ringing after a removal, which reads as a push the other way.
+    pub tool_mount_damping: f64,
     /// The estimate is trusted (and the model structure chosen) when its
     /// standard deviation is below this fraction of the estimate.
     pub spring_confidence: f64,
@@ -171,12 +180,15 @@ impl Default for Config {
             // Longer than half a period of the tool ringing on its mount.
             redetect_confirm_ms: 20.0,
             dx0: 0.004,
+            surface_normals: NormalSource::X,
             model: ModelChoice::Wall,
             // About 0.2 s of memory when every tick updates.
             spring_forgetting: 0.995,
             spring_min_step: 20e-6,
             // A tool on a 10 kN/m compliant mount.
             tool_mount_stiffness: 10_000.0,
+            // Lossy pads: the mount's ringing decays within a few periods.
+            tool_mount_damping: 60.0,
             spring_confidence: 0.03,
             spring_update_band: 0.05,
             // What the master can render: the proxy stiffness Kp_m.
@@ -348,6 +360,13 @@ impl Config {
             1.0e9,
             "N/m",
         )?;
+        within(
+            "tool_mount_damping",
+            self.tool_mount_damping,
+            0.0,
+            1.0e6,
+            "Ns/m",
+        )?;
         within("spring_confidence", self.spring_confidence, 0.001, 1.0, "")?;
         within("spring_update_band", self.spring_update_band, 0.0, 1.0, "")?;
         within("auto_threshold", self.auto_threshold, 0.01, 100.0, "")?;
@@ -468,6 +487,17 @@ pub enum ModelChoice {
     /// Per contact: a wall when the stiffness estimate is above
     /// `auto_threshold * kp_m`, a spring below, with hysteresis.
     Auto,
+}
+
+/// Where the surfaces' normals come from (`surface_normals`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NormalSource {
+    /// Every surface faces `-x` (the paper's 1-DOF case study).
+    #[default]
+    X,
+    /// Each surface's normal is estimated from its contact.
+    Estimated,
 }
 
 /// The architecture as its name in TOML (`model-mediated`, ...); the names

@@ -1,0 +1,281 @@
+//! The outward normal of one surface in contact, from three sources:
+//!
+//! - **The contact force's direction.** Exact only without friction: on a
+//!   rough surface the force is tilted inside its friction cone by up to
+//!   `atan(mu)`, toward where the tool drags the surface.
+//! - **The motion.** Coulomb friction is opposite the sliding velocity and
+//!   the sliding velocity is tangent to the surface, so while the tool
+//!   slides, the force without its component along the velocity is along
+//!   the normal. At rest (a stroke's reversal, static friction) the force
+//!   may lie anywhere in the cone; once the tool has slid far enough to
+//!   have told the normal, a resting force no longer moves it.
+//! - **The contact points.** A plane fitted to where the tool touched
+//!   ([`crate::plane_fit`]) takes over once the points span the surface in
+//!   two directions and lie flat (by default from 3 mm of second-widest
+//!   RMS spread, alone from 8 mm), blended in by a low-passed weight that
+//!   grows with that spread, so the normal never jumps.
+//!
+//! The first two are low-passed continuously (a unit vector filtered
+//! first-order and renormalised): a direction frozen near the entry
+//! threshold keeps the noise of that instant.
+
+use crate::plane_fit::PlaneFit;
+use crate::vec3::Vec3;
+
+/// Settings of the normal estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalSettings {
+    /// Contact force below which its direction is not used, N.
+    pub f_min_n: f64,
+    /// Time constant of the direction's low-pass, s.
+    pub tau_s: f64,
+    /// Arm speed above which the tool counts as sliding, m/s.
+    pub slide_speed_m_s: f64,
+    /// A velocity counts as sliding only within this cosine of the tangent
+    /// plane: `|v . n| / |v|` at most this (pressing in is not sliding).
+    pub slide_max_cos: f64,
+    /// Sliding distance after which a resting force no longer moves the
+    /// normal, m.
+    pub slide_evidence_m: f64,
+    /// Contact points closer than this to the last one taken are skipped, m.
+    pub fit_min_step_m: f64,
+    /// Second-widest RMS spread of the points where the fit starts to
+    /// count, and where it carries the normal alone, m.
+    pub fit_spread_m: (f64, f64),
+    /// The fit counts only while the points' RMS distance from their plane
+    /// is below this fraction of their spread.
+    pub fit_max_flatness: f64,
+}
+
+impl Default for NormalSettings {
+    fn default() -> Self {
+        NormalSettings {
+            f_min_n: 1.0,
+            tau_s: 0.05,
+            slide_speed_m_s: 0.01,
+            slide_max_cos: 0.5,
+            slide_evidence_m: 0.005,
+            fit_min_step_m: 5e-4,
+            fit_spread_m: (0.003, 0.008),
+            fit_max_flatness: 0.2,
+        }
+    }
+}
+
+/// What the normal estimate concluded this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalSample {
+    /// The estimate: unit, pointing into free space.
+    pub normal: Vec3,
+    /// The raw force's direction (`-f_contact`, unit) this tick.
+    pub force_direction: Option<Vec3>,
+    /// The tool slid this tick (the motion corrected the force).
+    pub sliding: bool,
+    /// Weight of the plane fit in `normal`, 0..1.
+    pub fit_weight: f64,
+}
+
+/// Normal estimate of one surface (state per surface).
+#[derive(Debug, Clone)]
+pub struct NormalEstimator {
+    s: NormalSettings,
+    /// Force direction corrected by the motion, low-passed.
+    n_motion: Vec3,
+    slid_m: f64,
+    fit: PlaneFit,
+    /// Weight of the fit, low-passed like the direction: points arrive
+    /// one every `fit_min_step_m`, and the weight must not step with them.
+    fit_weight: f64,
+    out: NormalSample,
+}
+
+impl NormalEstimator {
+    /// Starting from `n0` (unit: the push's direction at the detection),
+    /// so the first ticks can already tell sliding from pressing in.
+    pub fn new(s: NormalSettings, n0: Vec3) -> Self {
+        NormalEstimator {
+            s,
+            n_motion: n0,
+            slid_m: 0.0,
+            fit: PlaneFit::new(),
+            fit_weight: 0.0,
+            out: NormalSample {
+                normal: n0,
+                force_direction: None,
+                sliding: false,
+                fit_weight: 0.0,
+            },
+        }
+    }
+
+    /// The estimate so far.
+    pub fn normal(&self) -> Vec3 {
+        self.out.normal
+    }
+
+    /// One tick in contact with this surface: the arm's position and
+    /// velocity (m, m/s) and the tool's push on the environment (N).
+    pub fn step(&mut self, dt_s: f64, x_arm: Vec3, v_arm: Vec3, f_contact: Vec3) -> NormalSample {
+        let d = match (f_contact.norm() >= self.s.f_min_n).then(|| (-f_contact).unit()) {
+            Some(Some(d)) => d,
+            _ => {
+                self.out.force_direction = None;
+                self.out.sliding = false;
+                return self.out;
+            }
+        };
+        let corrected = self
+            .sliding_direction(v_arm)
+            .and_then(|u| d.reject(u).unit());
+        let (target, gain) = match corrected {
+            Some(c) => {
+                self.slid_m += v_arm.norm() * dt_s;
+                (c, 1.0)
+            }
+            None => (d, 1.0 - (self.slid_m / self.s.slide_evidence_m).min(1.0)),
+        };
+        let alpha = 1.0 - (-dt_s / self.s.tau_s).exp();
+        let n = self.n_motion;
+        let n_motion = (n + (target - n) * (gain * alpha)).unit().unwrap_or(n);
+        self.n_motion = n_motion;
+        self.fit.add(x_arm, self.s.fit_min_step_m);
+        let (normal, w) = self.blend(n_motion, alpha);
+        self.out = NormalSample {
+            normal,
+            force_direction: Some(d),
+            sliding: corrected.is_some(),
+            fit_weight: w,
+        };
+        self.out
+    }
+
+    /// The unit sliding velocity, if the arm moves fast enough and along
+    /// the surface (within `slide_max_cos` of its tangent plane).
+    fn sliding_direction(&self, v_arm: Vec3) -> Option<Vec3> {
+        if v_arm.norm() < self.s.slide_speed_m_s {
+            return None;
+        }
+        let u = v_arm.unit()?;
+        (u.dot(self.n_motion).abs() <= self.s.slide_max_cos).then_some(u)
+    }
+
+    /// The motion's normal and the plane fit's, weighted by how far the
+    /// points span the surface (and only while they lie flat); the weight
+    /// low-passed with gain `alpha`.
+    fn blend(&mut self, n_motion: Vec3, alpha: f64) -> (Vec3, f64) {
+        let Some(p) = self.fit.estimate() else {
+            return (n_motion, 0.0);
+        };
+        let (lo, hi) = self.s.fit_spread_m;
+        let spread_w = smoothstep((p.spread_m - lo) / (hi - lo));
+        let flat = p.thickness_m / p.spread_m.max(1e-12);
+        let flat_w = smoothstep(2.0 - 2.0 * flat / self.s.fit_max_flatness);
+        self.fit_weight += alpha * (spread_w * flat_w - self.fit_weight);
+        let w = self.fit_weight;
+        let n_fit = if p.normal.dot(n_motion) < 0.0 {
+            -p.normal
+        } else {
+            p.normal
+        };
+        let n = (n_motion * (1.0 - w) + n_fit * w)
+            .unit()
+            .unwrap_or(n_motion);
+        (n, w)
+    }
+}
+
+/// 0 below 0, 1 above 1, a smooth cubic between (no step in the weight
+/// nor in its slope).
+fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn z() -> Vec3 {
+        Vec3::new(0.0, 0.0, 1.0)
+    }
+
+    /// The push of a tool pressing `f_n` into a table (normal `+z`) while
+    /// sliding along `u` with friction `mu`: the drag is along `u`.
+    fn push(f_n: f64, mu: f64, u: Vec3) -> Vec3 {
+        z() * -f_n + u * (mu * f_n)
+    }
+
+    #[test]
+    fn sliding_takes_the_friction_out_of_the_force() {
+        let tilted = push(8.0, 0.5, Vec3::new(1.0, 0.0, 0.0));
+        let mut e = NormalEstimator::new(NormalSettings::default(), (-tilted).unit().unwrap());
+        let v = Vec3::new(0.1, 0.0, 0.0);
+        for k in 0..1000 {
+            let x = v * (k as f64 * 1e-3);
+            e.step(1e-3, Vec3::new(x.0[0], 0.0, 0.0), v, tilted);
+        }
+        assert!(
+            e.normal().angle_to(z()).to_degrees() < 0.01,
+            "{:?}",
+            e.normal()
+        );
+    }
+
+    #[test]
+    fn once_slid_a_resting_push_inside_the_cone_does_not_turn_the_normal() {
+        let mut e = NormalEstimator::new(NormalSettings::default(), z());
+        let v = Vec3::new(0.1, 0.0, 0.0);
+        for k in 0..100 {
+            e.step(
+                1e-3,
+                v * (k as f64 * 1e-3),
+                v,
+                push(8.0, 0.5, v.unit().unwrap()),
+            );
+        }
+        let at_rest = push(8.0, -0.5, Vec3::new(1.0, 0.0, 0.0));
+        for _ in 0..1000 {
+            e.step(1e-3, Vec3::new(0.01, 0.0, 0.0), Vec3::ZERO, at_rest);
+        }
+        assert!(
+            e.normal().angle_to(z()).to_degrees() < 0.01,
+            "{:?}",
+            e.normal()
+        );
+    }
+
+    #[test]
+    fn before_any_sliding_the_normal_follows_the_force() {
+        let mut e = NormalEstimator::new(NormalSettings::default(), z());
+        let f = Vec3::new(0.0, 1.0, -2.0);
+        for _ in 0..1000 {
+            e.step(1e-3, Vec3::ZERO, Vec3::ZERO, f);
+        }
+        assert!(e.normal().angle_to(-f).to_degrees() < 0.01);
+    }
+
+    #[test]
+    fn the_fit_blends_in_with_the_spread_without_a_step() {
+        // The force (and so the motion's normal) says 10 deg off; the
+        // points lie on the true plane, a spiral widening at 1 cm/s.
+        let n_force = Vec3::new(10f64.to_radians().sin(), 0.0, 10f64.to_radians().cos());
+        let mut e = NormalEstimator::new(NormalSettings::default(), n_force);
+        let (mut last, mut step_deg, mut w_seen): (Vec3, f64, f64) = (n_force, 0.0, 0.0);
+        for k in 0..4000 {
+            let a = k as f64 * 2e-3;
+            let r = 1e-5 * k as f64;
+            let x = Vec3::new(r * a.cos(), r * a.sin(), 0.0);
+            let s = e.step(1e-3, x, Vec3::ZERO, -n_force * 8.0);
+            step_deg = step_deg.max(last.angle_to(s.normal).to_degrees());
+            w_seen = w_seen.max(s.fit_weight);
+            last = s.normal;
+        }
+        assert!(w_seen > 0.99);
+        assert!(
+            e.normal().angle_to(z()).to_degrees() < 0.01,
+            "{:?}",
+            e.normal()
+        );
+        assert!(step_deg < 0.05, "{step_deg} deg in one tick");
+    }
+}
