@@ -12,7 +12,10 @@ use firmware::master::Telemetry;
 use firmware::BoardConfig;
 
 use crate::boards::{master_board, motor_torques, SimMasterBoard, SlaveBoard};
-use crate::plant::{Environment, Hand, MasterDevice, OutOfWorkspace, Rail, SlaveArm};
+use crate::plant::{
+    Environment3, Hand3, MasterDevice, MasterDevice3, MasterPlant, OutOfWorkspace, Rail, SlaveArm3,
+    Vec3,
+};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::Sample;
 
@@ -53,12 +56,12 @@ impl From<ScenarioError> for SimError {
 
 /// Plants and boards of one run.
 pub struct Rig {
-    pub hand: Hand,
-    pub master: MasterDevice,
+    pub hand: Hand3,
+    pub master: MasterPlant,
     pub board: SimMasterBoard,
-    pub arm: SlaveArm,
+    pub arm: SlaveArm3,
     pub slave_board: SlaveBoard,
-    pub env: Environment,
+    pub env: Environment3,
     substeps: u32,
 }
 
@@ -80,14 +83,19 @@ impl Rig {
     pub fn new(s: &Scenario, bcfg: &BoardConfig) -> Result<Self, SimError> {
         let geom = Rail::from_board(bcfg);
         let hand = s.operator.hand();
-        let master = MasterDevice::new(s.master, geom, hand.mass).map_err(|e| workspace(e, 0.0))?;
+        let to_err = |e| workspace(e, 0.0);
+        let master = if s.on_x_axis() {
+            MasterPlant::Rail(MasterDevice::new(s.master, geom, hand.mass()).map_err(to_err)?)
+        } else {
+            MasterPlant::Free(MasterDevice3::new(s.master, geom, hand.mass()).map_err(to_err)?)
+        };
         Ok(Self {
             hand,
             master,
             board: master_board(bcfg),
-            arm: SlaveArm::new(s.slave, s.seed),
+            arm: SlaveArm3::new(s.slave, s.seed),
             slave_board: SlaveBoard::new(s.slave.command_timeout),
-            env: Environment::new(&s.environment),
+            env: Environment3::new(&s.surfaces()),
             substeps: s.substeps,
         })
     }
@@ -117,7 +125,7 @@ impl Rig {
 
     /// One slave board tick: command watchdog, sensor sample, state frame
     /// appended to `out`. Returns the sensor reading, N.
-    pub fn slave_tick(&mut self, now_us: u64, out: &mut Vec<u8>) -> f64 {
+    pub fn slave_tick(&mut self, now_us: u64, out: &mut Vec<u8>) -> Vec3 {
         self.slave_board.tick(now_us, &mut self.arm, out)
     }
 
@@ -132,30 +140,55 @@ impl Rig {
     }
 
     /// The plant side of the sample of `t` (master device, firmware
-    /// telemetry, arm, environment); the slave-controller fields stay at
-    /// their defaults for the runner to fill.
-    pub fn sample(&self, t: f64, f_sensor: f64) -> Sample {
-        let (master, arm, tel) = (&self.master, &self.arm, self.telemetry());
+    /// telemetry, arm, environment) with the wrist sensor's reading
+    /// `f_sensor`; the slave-controller fields stay at their defaults for
+    /// the runner to fill.
+    pub fn sample(&self, t: f64, f_sensor: Vec3) -> Sample {
+        let (arm, tel) = (&self.arm, self.telemetry());
+        let (x_m, v_m, f_m) = self.master.state();
+        let (x_ref, f_hand) = (self.hand.target(t), self.hand_force(t));
+        let f_e = on_environment(self.env.force_at(arm.x_tool_m, arm.v_tool_m_s));
+        let (x_s, v_s, f_cmd) = (arm.x_m, arm.v_m_s, arm.f_cmd_n);
         Sample {
             t,
-            x_hand_ref: self.hand.target(t),
-            f_hand: self.hand.force(t, master.x, master.v),
-            x_m: master.x,
-            v_m: master.v,
-            f_m: master.f_motor,
+            x_hand_ref: x_ref.x,
+            f_hand: f_hand.x,
+            x_m: x_m.x,
+            v_m: v_m.x,
+            f_m: f_m.x,
             x_proxy: tel.x_proxy().to_si(),
             x_obj_master: tel.x_obj().map(|p| p.to_si()),
             k_master: tel.model_stiffness().map(|k| k.to_si()),
             jump_rendering: tel.jump_in_progress(),
-            x_s: arm.x,
-            v_s: arm.v,
-            f_e: self.env.force(arm.x_tool, arm.v_tool),
-            f_sensor,
-            x_env: self.env.surface(),
+            x_s: x_s.x,
+            v_s: v_s.x,
+            f_e: f_e.x,
+            f_sensor: f_sensor.x,
+            x_env: self.nearest_surface_x(),
             x_task: tel.x_proxy().to_si(),
             f_task: tel.f_task().to_si(),
-            f_cmd: arm.f_cmd,
+            f_cmd: f_cmd.x,
             watchdog: tel.watchdog,
+            x_hand_ref_y: x_ref.y,
+            x_hand_ref_z: x_ref.z,
+            f_hand_y: f_hand.y,
+            f_hand_z: f_hand.z,
+            x_m_y: x_m.y,
+            x_m_z: x_m.z,
+            v_m_y: v_m.y,
+            v_m_z: v_m.z,
+            f_m_y: f_m.y,
+            f_m_z: f_m.z,
+            x_s_y: x_s.y,
+            x_s_z: x_s.z,
+            v_s_y: v_s.y,
+            v_s_z: v_s.z,
+            f_e_y: f_e.y,
+            f_e_z: f_e.z,
+            f_sensor_y: f_sensor.y,
+            f_sensor_z: f_sensor.z,
+            f_cmd_y: f_cmd.y,
+            f_cmd_z: f_cmd.z,
             ..Sample::default()
         }
     }
@@ -168,12 +201,36 @@ impl Rig {
         for i in 0..n_sub {
             let ts = t + i as f64 * dt;
             self.env.update_presence(ts);
-            let f_hand = self.hand.force(ts, self.master.x, self.master.v);
+            let f_hand = self.hand_force(ts);
             self.master.step(dt, f_hand);
             self.arm.step(dt, &mut self.env);
         }
-        finite(t, self.master.x, "master position")?;
-        finite(t, self.arm.x, "slave arm position")?;
-        finite(t, self.arm.x_tool, "slave tool position")
+        finite(t, self.master.state().0.norm(), "master position")?;
+        finite(t, self.arm.x_m.norm(), "slave arm position")?;
+        finite(t, self.arm.x_tool_m.norm(), "slave tool position")
     }
+
+    /// The hand's force on the master device, N.
+    fn hand_force(&self, t: f64) -> Vec3 {
+        let (x_m, v_m, _) = self.master.state();
+        self.hand.force(t, x_m, v_m)
+    }
+
+    /// Where the nearest surface present meets the x axis through its
+    /// point (the paper's `x` of an object facing `-x`), m; None in free
+    /// space.
+    fn nearest_surface_x(&self) -> Option<f64> {
+        self.env
+            .present()
+            .map(|s| s.point_m.x)
+            .min_by(f64::total_cmp)
+    }
+}
+
+/// The force of the tool on the environment from the environment's force
+/// on the tool, N: along `x`, the paper's contact force (`>= 0` on an
+/// object facing `-x`; `0 - f` keeps a zero force +0, as a sum of contacts
+/// starts).
+fn on_environment(f_on_tool_n: Vec3) -> Vec3 {
+    Vec3::ZERO - f_on_tool_n
 }
