@@ -23,6 +23,7 @@ pub mod inputs;
 pub mod limits;
 pub mod rules;
 pub mod signal;
+pub mod spatial;
 pub mod stability;
 
 use serde::{Deserialize, Serialize};
@@ -135,10 +136,40 @@ pub struct Metrics {
     pub free_space_samples: usize,
     /// 50 ms windows behind the contact force metrics.
     pub contact_windows: usize,
+    /// Largest angle between a slave surface's normal and the truth, deg,
+    /// from 0.5 s after the surface was taken.
+    pub normal_error_deg: Option<f64>,
+    /// Surfaces the slave's model took on (a slot filled, or its normal
+    /// turned by more than 10 deg at once).
+    pub surfaces_detected: u32,
+    /// Scenario surfaces the slave arm pressed into.
+    pub surfaces_touched: u32,
 }
 
-/// Compute every metric of a run.
+/// Compute every metric of a run. A run whose first surface does not face
+/// `-x` is measured along that surface's normal (the contact, force and
+/// stiffness metrics), with the free-space force taken as the magnitude
+/// of the master force in three axes.
 pub fn compute(trace: &Trace) -> Metrics {
+    let mut m = match spatial::measuring_normal(trace) {
+        None => compute_along_axis(trace),
+        Some(n) => {
+            let along = spatial::along_normal(trace, n);
+            let mut m = compute_along_axis(&along);
+            let free = spatial::free_motion_3d(trace);
+            m.free_space_force_rms = spatial::free_space_force_rms_3d(trace, &free);
+            m.free_space_samples = free.len();
+            m
+        }
+    };
+    m.normal_error_deg = spatial::normal_error_deg(trace);
+    m.surfaces_detected = spatial::surfaces_detected(trace);
+    m.surfaces_touched = spatial::surfaces_touched(trace);
+    m
+}
+
+/// Every metric of a run along the paper's axis `x`.
+fn compute_along_axis(trace: &Trace) -> Metrics {
     let s = &trace.samples;
     let info = &trace.info;
     let dt = sample_period(s);
@@ -239,6 +270,9 @@ pub fn compute(trace: &Trace) -> Metrics {
         spring_rendered_time: s.iter().filter(|p| p.k_master.is_some()).count() as f64 * dt,
         free_space_samples: free.len(),
         contact_windows: cf.windows,
+        normal_error_deg: None,
+        surfaces_detected: 0,
+        surfaces_touched: 0,
     }
 }
 
@@ -321,7 +355,11 @@ fn sample_period(s: &[Sample]) -> f64 {
 /// Per sample, the time from the latest contact transition at or before it
 /// (`forward = false`) or to the next one after it (`forward = true`);
 /// None when there is no such transition.
-fn time_since_transition(s: &[Sample], contact: &[bool], forward: bool) -> Vec<Option<f64>> {
+pub(crate) fn time_since_transition(
+    s: &[Sample],
+    contact: &[bool],
+    forward: bool,
+) -> Vec<Option<f64>> {
     let n = s.len();
     let mut out = vec![None; n];
     let mut edge: Option<f64> = None;

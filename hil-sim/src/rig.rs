@@ -189,6 +189,11 @@ impl Rig {
             f_sensor_z: f_sensor.z,
             f_cmd_y: f_cmd.y,
             f_cmd_z: f_cmd.z,
+            x_task_y: tel.space.x_proxy_nm[1] as f64 * 1e-9,
+            x_task_z: tel.space.x_proxy_nm[2] as f64 * 1e-9,
+            f_task_y: tel.space.f_task_un[1] as f64 * 1e-6,
+            f_task_z: tel.space.f_task_un[2] as f64 * 1e-6,
+            true_offset: self.env.surface(0).map(|s| s.normal().dot(s.point_m)),
             ..Sample::default()
         }
     }

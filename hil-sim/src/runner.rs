@@ -122,6 +122,12 @@ impl Host {
         smp.structure_changes = so.map_or(0, |o| o.structure_changes);
         smp.detections = self.jumps_before.0 + so.map_or(0, |o| o.detections);
         smp.removals = self.jumps_before.1 + so.map_or(0, |o| o.removals);
+        if let Some(o) = so {
+            smp.set_estimated_surfaces(o.model3.slots.map(|slot| {
+                slot.surface
+                    .map(|s| (s.normal.0, s.offset_m))
+            }));
+        }
     }
 
     /// Sequence gaps and refused frames seen by every engine of the run.

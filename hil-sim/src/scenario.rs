@@ -34,8 +34,10 @@ use serde::Deserialize;
 use slave_core::config::{Config, ConfigError};
 
 use crate::faults::{FaultConfig, FaultError};
-use crate::plant::{waypoints_3d, Hand3, MasterDeviceParams, Rail, SlaveArmParams, Surface, Vec3};
-use crate::trace::RunInfo;
+use crate::plant::{
+    waypoints_3d, Hand3, MasterDeviceParams, Rail, SlaveArmParams, Surface, SurfaceKind, Vec3,
+};
+use crate::trace::{RunInfo, TrueSurface};
 
 mod environment;
 
@@ -394,6 +396,7 @@ impl Scenario {
             kp_m: cfg.kp_m,
             master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
             slave_force_limit: cfg.slave_force_limit.min(self.slave.force_limit),
+            surfaces: self.surfaces().iter().map(true_surface).collect(),
             ..RunInfo::default()
         }
     }
@@ -620,5 +623,16 @@ mod tests {
             "{MIN}substeps = 1\n[[environment]]\nkind = \"wall\"\nx = 0.03\nstiffness = 100000.0\n"
         );
         assert_eq!(key_of(&text), "substeps");
+    }
+}
+
+/// A plant surface as the run's facts record it.
+fn true_surface(s: &Surface) -> TrueSurface {
+    let (n, p) = (s.normal(), s.point_m);
+    TrueSurface {
+        normal: [n.x, n.y, n.z],
+        point: [p.x, p.y, p.z],
+        removed_at: s.removed_at_s,
+        stiffness: (s.kind == SurfaceKind::Spring).then_some(s.stiffness_n_per_m),
     }
 }

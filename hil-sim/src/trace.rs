@@ -143,6 +143,84 @@ pub struct Sample {
     pub f_cmd_y: f64,
     #[serde(rename = "f_cmd_z_N", default)]
     pub f_cmd_z: f64,
+    /// The first scenario surface where it is now: its offset `n . p`, m
+    /// (free space is `n . x >= offset`; the paper's `-x_env`), empty once
+    /// it is taken away.
+    #[serde(rename = "true_offset_m", default)]
+    pub true_offset: Option<f64>,
+    /// The slave's model slot by slot: each surface's outward normal and
+    /// offset, m (empty for a free slot).
+    #[serde(default)]
+    pub s0_nx: Option<f64>,
+    #[serde(default)]
+    pub s0_ny: Option<f64>,
+    #[serde(default)]
+    pub s0_nz: Option<f64>,
+    #[serde(rename = "s0_offset_m", default)]
+    pub s0_offset: Option<f64>,
+    #[serde(default)]
+    pub s1_nx: Option<f64>,
+    #[serde(default)]
+    pub s1_ny: Option<f64>,
+    #[serde(default)]
+    pub s1_nz: Option<f64>,
+    #[serde(rename = "s1_offset_m", default)]
+    pub s1_offset: Option<f64>,
+    #[serde(default)]
+    pub s2_nx: Option<f64>,
+    #[serde(default)]
+    pub s2_ny: Option<f64>,
+    #[serde(default)]
+    pub s2_nz: Option<f64>,
+    #[serde(rename = "s2_offset_m", default)]
+    pub s2_offset: Option<f64>,
+}
+
+/// A surface of the slave's model: outward unit normal and offset, m.
+pub type EstimatedSurface = ([f64; 3], f64);
+
+impl Sample {
+    /// The slave's surfaces, slot by slot.
+    pub fn estimated_surfaces(&self) -> [Option<EstimatedSurface>; 3] {
+        let slot = |nx: Option<f64>, ny, nz, offset| Some(([nx?, ny?, nz?], offset?));
+        [
+            slot(self.s0_nx, self.s0_ny, self.s0_nz, self.s0_offset),
+            slot(self.s1_nx, self.s1_ny, self.s1_nz, self.s1_offset),
+            slot(self.s2_nx, self.s2_ny, self.s2_nz, self.s2_offset),
+        ]
+    }
+
+    /// Sets the slave's surfaces, slot by slot.
+    pub fn set_estimated_surfaces(&mut self, slots: [Option<EstimatedSurface>; 3]) {
+        let cols = [
+            (&mut self.s0_nx, &mut self.s0_ny, &mut self.s0_nz, &mut self.s0_offset),
+            (&mut self.s1_nx, &mut self.s1_ny, &mut self.s1_nz, &mut self.s1_offset),
+            (&mut self.s2_nx, &mut self.s2_ny, &mut self.s2_nz, &mut self.s2_offset),
+        ];
+        for (slot, (nx, ny, nz, offset)) in slots.into_iter().zip(cols) {
+            *nx = slot.map(|s| s.0[0]);
+            *ny = slot.map(|s| s.0[1]);
+            *nz = slot.map(|s| s.0[2]);
+            *offset = slot.map(|s| s.1);
+        }
+    }
+}
+
+/// A surface of the scenario as it was given: outward unit normal, a
+/// point on it (m), when it is taken away (s) and a spring's stiffness.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrueSurface {
+    pub normal: [f64; 3],
+    pub point: [f64; 3],
+    pub removed_at: Option<f64>,
+    pub stiffness: Option<f64>,
+}
+
+impl TrueSurface {
+    /// `n . p`, m.
+    pub fn offset(&self) -> f64 {
+        (0..3).map(|i| self.normal[i] * self.point[i]).sum()
+    }
 }
 
 /// One detection jump as seen on the slave.
@@ -185,6 +263,8 @@ pub struct RunInfo {
     /// the slave's estimate and `x_obj_master` the model delivered to the
     /// board, not the path it renders.
     pub from_logs: bool,
+    /// The scenario's surfaces (empty for a trace from logs).
+    pub surfaces: Vec<TrueSurface>,
 }
 
 /// A whole run.

@@ -69,6 +69,15 @@ pub const ENERGY_MERGE_GAP: f64 = CONTACT_MERGE_GAP;
 /// Divergence: positions beyond this are a runaway, m.
 pub const DIVERGED_POSITION: f64 = 1.0;
 
+/// A slave surface's normal is judged from this long after the slot took
+/// it (the estimate settles as the contact force is filtered), s.
+pub const NORMAL_SETTLE_TIME: f64 = 0.5;
+/// The slave arm has touched a surface when it is this far inside, m.
+pub const TOUCH_DEPTH: f64 = 1e-4;
+/// A slot's normal turning by more than this without the slot emptying is
+/// a new surface, deg.
+pub const NEW_SURFACE_TURN_DEG: f64 = 10.0;
+
 /// The definitions as Markdown, for the reports.
 pub fn definitions() -> String {
     format!(

@@ -14,7 +14,7 @@ use slave_core::slave::Mode;
 
 use super::error::RealtimeError;
 use super::host_process::HostRun;
-use crate::trace::{JumpEvent, JumpLog, Sample};
+use crate::trace::{EstimatedSurface, JumpEvent, JumpLog, Sample};
 
 /// Slave-side state of one host tick.
 #[derive(Debug, Clone, Copy, Default)]
@@ -23,6 +23,7 @@ struct HostRow {
     force_mode: bool,
     detections: u32,
     removals: u32,
+    surfaces: [Option<EstimatedSurface>; 3],
 }
 
 impl From<&LogRow> for HostRow {
@@ -32,6 +33,10 @@ impl From<&LogRow> for HostRow {
             force_mode: r.mode == Some(Mode::Force),
             detections: r.detections,
             removals: r.removals,
+            surfaces: r
+                .surfaces()
+                .slots
+                .map(|slot| slot.surface.map(|s| (s.normal.0, s.offset_m))),
         }
     }
 }
@@ -96,6 +101,7 @@ pub(super) fn fill_slave_side(
         smp.force_mode = prev.force_mode;
         smp.detections = prev.detections;
         smp.removals = prev.removals;
+        smp.set_estimated_surfaces(prev.surfaces);
         jumps.record(smp);
     }
     Ok(SlaveSide {

@@ -247,6 +247,11 @@ impl Environment3 {
         self.surfaces.iter().filter(|st| st.present).map(|st| &st.s)
     }
 
+    /// Surface `i` in the order given, where it is now, if still present.
+    pub fn surface(&self, i: usize) -> Option<&Surface> {
+        self.surfaces.get(i).filter(|st| st.present).map(|st| &st.s)
+    }
+
     /// Each surface's force on the tool in the last substep, in the order
     /// given (zero for a surface taken away).
     pub fn forces(&self) -> impl Iterator<Item = SurfaceForce> + '_ {
