@@ -49,3 +49,6 @@ pub mod selection;
 pub mod shaper;
 pub mod slave;
 pub mod stiffness;
+pub mod vec3;
+pub mod force3;
+pub mod plane_fit;
