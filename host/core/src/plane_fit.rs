@@ -169,7 +169,10 @@ mod tests {
         let mut fit = PlaneFit::new();
         for k in 0..200 {
             let a = k as f64 * 0.1;
-            fit.add(p0 + t1 * (0.02 * a.sin()) + t2 * (0.01 * (2.0 * a).cos()), 1e-4);
+            fit.add(
+                p0 + t1 * (0.02 * a.sin()) + t2 * (0.01 * (2.0 * a).cos()),
+                1e-4,
+            );
         }
         let e = fit.estimate().unwrap();
         assert!(e.normal.dot(n).abs() > 1.0 - 1e-12, "{e:?}");

@@ -85,7 +85,11 @@ mod tests {
 
     #[test]
     fn cross_follows_the_right_hand_and_reject_leaves_the_perpendicular() {
-        let (x, y, z) = (Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 0.0, 1.0));
+        let (x, y, z) = (
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+        );
         assert_eq!(x.cross(y), z);
         assert_eq!(Vec3::new(2.0, 3.0, 4.0).reject(y), Vec3::new(2.0, 0.0, 4.0));
         assert!((x.angle_to(Vec3::new(1.0, 1.0, 0.0)) - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
