@@ -6,6 +6,14 @@
 //! resonance) is subtracted, force and acceleration through the same
 //! per-axis Butterworth low-pass so the two stay aligned in time.
 //!
+//! Below its mount resonance the tool follows the arm; above it (the
+//! ringing after a removal, when the preloaded mount throws the freed tool)
+//! it does not, and the arm's acceleration leaves that ringing in the
+//! contact force, where it reads as a push the other way. With the mount
+//! known (stiffness `k`, damping `c`), the tool's velocity is the arm's
+//! minus the mount's deflection rate, the deflection `r` following
+//! `c dr/dt + k r = F_wrist`, and the tool's own acceleration is taken off.
+//!
 //! Sign: as in 1-D, `f_contact` is the push of the tool on the
 //! environment; a surface whose outward normal is `n` is pushed along
 //! `-n`.
@@ -23,23 +31,41 @@ pub struct Force3Sample {
     pub f_contact: Vec3,
 }
 
-/// Per-axis low-pass of the wrist force and of the arm's acceleration.
+/// The tool's compliant mount, the same on every axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolMount {
+    pub stiffness_n_per_m: f64,
+    pub damping_ns_per_m: f64,
+}
+
+/// Per-axis low-pass of the wrist force and of the tool's acceleration.
 #[derive(Debug, Clone)]
 pub struct ContactForce3 {
     tool_mass_kg: f64,
+    mount: Option<ToolMount>,
     lpf_force: Option<[Biquad; 3]>,
     lpf_accel: Option<[Biquad; 3]>,
+    /// Mount deflection, m (arm minus tool), when the mount is known.
+    deflection_m: Option<Vec3>,
     last_v: Option<Vec3>,
 }
 
 impl ContactForce3 {
-    /// `lpf_hz` = `None`: the raw signals; `dt_s` the nominal period.
-    pub fn new(tool_mass_kg: f64, lpf_hz: Option<f64>, dt_s: f64) -> Self {
+    /// `lpf_hz` = `None`: the raw signals; `dt_s` the nominal period;
+    /// `mount` = `None`: the tool taken to move with the arm.
+    pub fn new(
+        tool_mass_kg: f64,
+        lpf_hz: Option<f64>,
+        dt_s: f64,
+        mount: Option<ToolMount>,
+    ) -> Self {
         let lpf = lpf_hz.map(|hz| [Biquad::butterworth_lowpass(hz, dt_s); 3]);
         ContactForce3 {
             tool_mass_kg,
+            mount,
             lpf_force: lpf,
             lpf_accel: lpf,
+            deflection_m: None,
             last_v: None,
         }
     }
@@ -47,8 +73,9 @@ impl ContactForce3 {
     /// One tick `dt_s` after the previous: the arm's velocity (m/s) and the
     /// raw wrist force (N).
     pub fn step(&mut self, dt_s: f64, v_arm: Vec3, f_wrist: Vec3) -> Force3Sample {
-        let accel = match self.last_v.replace(v_arm) {
-            Some(prev) => (v_arm - prev) * (1.0 / dt_s),
+        let v_tool = v_arm - self.deflection_rate(dt_s, f_wrist);
+        let accel = match self.last_v.replace(v_tool) {
+            Some(prev) => (v_tool - prev) * (1.0 / dt_s),
             None => Vec3::ZERO,
         };
         let f = low_pass(&mut self.lpf_force, f_wrist, dt_s);
@@ -57,6 +84,28 @@ impl ContactForce3 {
             f_sensor_filtered: f,
             f_contact: f - a * self.tool_mass_kg,
         }
+    }
+}
+
+impl ContactForce3 {
+    /// Rate of the mount's deflection, m/s: `c dr/dt + k r = F_wrist`
+    /// solved exactly over the tick for a constant force (zero without a
+    /// known mount; `F_wrist / k` for an undamped one).
+    fn deflection_rate(&mut self, dt_s: f64, f_wrist: Vec3) -> Vec3 {
+        let Some(m) = self.mount else {
+            return Vec3::ZERO;
+        };
+        let r_static = f_wrist * (1.0 / m.stiffness_n_per_m);
+        let prev = *self.deflection_m.get_or_insert(r_static);
+        let tau_s = m.damping_ns_per_m / m.stiffness_n_per_m;
+        let g = if tau_s > 0.0 {
+            1.0 - (-dt_s / tau_s).exp()
+        } else {
+            1.0
+        };
+        let r = prev + (r_static - prev) * g;
+        self.deflection_m = Some(r);
+        (r - prev) * (1.0 / dt_s)
     }
 }
 
@@ -75,7 +124,7 @@ mod tests {
     fn the_tools_inertia_is_taken_off_on_every_axis() {
         // Free arm on a 3 Hz ellipse, 10 m/s^2 peak: the sensor reads
         // m_tool a, the contact force is zero.
-        let mut f3 = ContactForce3::new(0.3, Some(50.0), 1e-3);
+        let mut f3 = ContactForce3::new(0.3, Some(50.0), 1e-3, None);
         let w = std::f64::consts::TAU * 3.0;
         let mut worst: f64 = 0.0;
         for n in 0..3000 {

@@ -64,9 +64,8 @@ impl Default for NormalSettings {
 /// What the normal estimate concluded this tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NormalSample {
-    /// The estimate: unit, pointing into free space; `None` before the
-    /// first firm force.
-    pub normal: Option<Vec3>,
+    /// The estimate: unit, pointing into free space.
+    pub normal: Vec3,
     /// The raw force's direction (`-f_contact`, unit) this tick.
     pub force_direction: Option<Vec3>,
     /// The tool slid this tick (the motion corrected the force).
@@ -80,21 +79,23 @@ pub struct NormalSample {
 pub struct NormalEstimator {
     s: NormalSettings,
     /// Force direction corrected by the motion, low-passed.
-    n_motion: Option<Vec3>,
+    n_motion: Vec3,
     slid_m: f64,
     fit: PlaneFit,
     out: NormalSample,
 }
 
 impl NormalEstimator {
-    pub fn new(s: NormalSettings) -> Self {
+    /// Starting from `n0` (unit: the push's direction at the detection),
+    /// so the first ticks can already tell sliding from pressing in.
+    pub fn new(s: NormalSettings, n0: Vec3) -> Self {
         NormalEstimator {
             s,
-            n_motion: None,
+            n_motion: n0,
             slid_m: 0.0,
             fit: PlaneFit::new(),
             out: NormalSample {
-                normal: None,
+                normal: n0,
                 force_direction: None,
                 sliding: false,
                 fit_weight: 0.0,
@@ -103,7 +104,7 @@ impl NormalEstimator {
     }
 
     /// The estimate so far.
-    pub fn normal(&self) -> Option<Vec3> {
+    pub fn normal(&self) -> Vec3 {
         self.out.normal
     }
 
@@ -127,15 +128,13 @@ impl NormalEstimator {
             None => (d, 1.0 - (self.slid_m / self.s.slide_evidence_m).min(1.0)),
         };
         let alpha = gain * (1.0 - (-dt_s / self.s.tau_s).exp());
-        let n_motion = match self.n_motion {
-            None => target,
-            Some(n) => (n + (target - n) * alpha).unit().unwrap_or(n),
-        };
-        self.n_motion = Some(n_motion);
+        let n = self.n_motion;
+        let n_motion = (n + (target - n) * alpha).unit().unwrap_or(n);
+        self.n_motion = n_motion;
         self.fit.add(x_arm, self.s.fit_min_step_m);
         let (normal, w) = self.blend(n_motion);
         self.out = NormalSample {
-            normal: Some(normal),
+            normal,
             force_direction: Some(d),
             sliding: slide.is_some(),
             fit_weight: w,
@@ -150,10 +149,7 @@ impl NormalEstimator {
             return None;
         }
         let u = v_arm.unit()?;
-        match self.n_motion {
-            Some(n) if u.dot(n).abs() > self.s.slide_max_cos => None,
-            _ => Some(u),
-        }
+        (u.dot(self.n_motion).abs() <= self.s.slide_max_cos).then_some(u)
     }
 
     /// The motion's normal and the plane fit's, weighted by how far the

@@ -78,11 +78,12 @@ impl Surface3 {
     /// A detection: the surface where the contact began (`x_onset`, m),
     /// facing against the push `f_contact` (N); `None` for no push.
     pub fn detect(s: SurfaceSettings, x_onset: Vec3, f_contact: Vec3) -> Option<Self> {
+        let normal = (-f_contact).unit()?;
         Some(Surface3 {
             s,
             point: x_onset,
-            normal: (-f_contact).unit()?,
-            estimator: NormalEstimator::new(s.normal),
+            normal,
+            estimator: NormalEstimator::new(s.normal, normal),
         })
     }
 
@@ -129,9 +130,7 @@ impl Surface3 {
         firm: bool,
     ) -> NormalSample {
         let sample = self.estimator.step(dt_s, x_arm, v_arm, f_contact);
-        if let Some(n) = sample.normal {
-            self.normal = n;
-        }
+        self.normal = sample.normal;
         if firm {
             let g = eq2_gain(self.s.lambda_rad_s, dt_s);
             self.point += self.normal * (g * self.distance_m(x_arm));
