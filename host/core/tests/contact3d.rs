@@ -193,12 +193,16 @@ struct Errors {
     /// Largest change of the estimate in one tick, from 0.1 s after
     /// detection (the blend into the fit must not jump).
     step_deg: f64,
-    fit_weight: f64,
+    /// Stroke time at which the plane fit starts to count and at which it
+    /// carries the normal alone, s.
+    fit_from_s: Option<f64>,
+    fit_full_s: Option<f64>,
     detections: usize,
 }
 
 /// Detect on the first firm contact, then follow it with one surface.
 fn estimate(
+    settings: SurfaceSettings,
     pl: Plane,
     seed: u64,
     t_end: f64,
@@ -217,7 +221,7 @@ fn estimate(
         let fc = force.step(DT, tick.v_arm, tick.f_wrist).f_contact;
         let firm = fc.norm() >= F_THRESHOLD;
         if surface.is_none() && firm {
-            surface = Surface3::detect(SurfaceSettings::default(), tick.x_arm, fc).map(|s| (t, s));
+            surface = Surface3::detect(settings, tick.x_arm, fc).map(|s| (t, s));
             e.detections += 1;
         }
         let Some((t_det, s)) = surface.as_mut() else {
@@ -238,24 +242,54 @@ fn estimate(
         if let (Some(m), true) = (last_n.replace(n), t > *t_det + 0.1) {
             e.step_deg = e.step_deg.max(deg(m, n));
         }
-        e.fit_weight = sample.fit_weight;
+        if sample.fit_weight > 0.0 {
+            e.fit_from_s.get_or_insert(t - 0.7);
+        }
+        if sample.fit_weight >= 1.0 {
+            e.fit_full_s.get_or_insert(t - 0.7);
+        }
     }
     e.force_sliding_deg = sum / count.max(1) as f64;
     e
 }
 
+/// The settings with the plane fit out of reach: the motion alone.
+fn without_fit() -> SurfaceSettings {
+    let mut s = SurfaceSettings::default();
+    s.normal.fit_spread_m = (1e3, 2e3);
+    s
+}
+
 #[test]
 fn friction_tilts_the_force_by_atan_mu_but_the_estimate_stays_within_5_deg() {
-    println!("tilt  mu   force-dir  estimate  spanned  step/tick  fit-w  (deg)");
+    println!(
+        "largest error, deg: force direction (mean while sliding) | estimate from 0.5 s after \
+         detection | once spanned | motion alone, once spanned | largest step per tick; \
+         fit counts from / alone from (s into the stroke)"
+    );
     for &tilt in &[0.0, 30.0, 60.0] {
         for &mu in &[0.0, 0.3, 0.5] {
             for seed in 1..=3 {
-                let e = estimate(tilted_wall(tilt, mu), seed, 5.5, &figure_eight);
+                let pl = tilted_wall(tilt, mu);
+                let e = estimate(SurfaceSettings::default(), pl, seed, 5.5, &figure_eight);
+                let motion = estimate(without_fit(), pl, seed, 5.5, &figure_eight);
                 println!(
-                    "{tilt:4.0} {mu:4.1} {:9.2} {:9.2} {:8.3} {:9.3} {:6.2}  seed {seed}",
-                    e.force_sliding_deg, e.estimate_deg, e.spanned_deg, e.step_deg, e.fit_weight
+                    "tilt {tilt:2.0} mu {mu:.1} seed {seed}: {:6.2} | {:5.2} | {:6.3} | {:5.2} | \
+                     {:5.3}; {:.2} / {:.2}",
+                    e.force_sliding_deg,
+                    e.estimate_deg,
+                    e.spanned_deg,
+                    motion.spanned_deg,
+                    e.step_deg,
+                    e.fit_from_s.unwrap_or(f64::NAN),
+                    e.fit_full_s.unwrap_or(f64::NAN),
                 );
                 assert_eq!(e.detections, 1);
+                assert!(
+                    e.estimate_deg < 5.0 && motion.spanned_deg < 5.0,
+                    "{e:?} {motion:?}"
+                );
+                assert!(e.step_deg < 0.5, "the blend must not jump: {e:?}");
                 let atan_mu = mu.atan().to_degrees();
                 assert!(
                     (e.force_sliding_deg - atan_mu).abs() < 3.0,
