@@ -33,7 +33,12 @@
 //! - [`slave`]: the controller, composed of the two ([`slave::SlaveCore`]);
 //! - [`delay`], [`engine`]: the whole host without ports;
 //! - [`log`]: the log schema: the per-tick row, the master log's row, CSV
-//!   reading and writing, and the exit summary as plain data.
+//!   reading and writing, and the exit summary as plain data;
+//! - [`vec3`], [`force3`], [`plane_fit`], [`normal3`], [`surface3`]: the
+//!   estimate of one contact in 3-D (not yet wired into [`estimator`]):
+//!   the contact force as a vector, the surface normal from that force,
+//!   the sliding motion and the contact points, and a half-space surface
+//!   with eq. 2 along its normal and the matching rule of a contact.
 
 pub mod config;
 pub mod contact;

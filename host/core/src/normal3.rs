@@ -11,8 +11,9 @@
 //!   have told the normal, a resting force no longer moves it.
 //! - **The contact points.** A plane fitted to where the tool touched
 //!   ([`crate::plane_fit`]) takes over once the points span the surface in
-//!   two directions and lie flat, blended in by a weight that grows with
-//!   that spread, so the normal never jumps.
+//!   two directions and lie flat (by default from 3 mm of second-widest
+//!   RMS spread, alone from 8 mm), blended in by a low-passed weight that
+//!   grows with that spread, so the normal never jumps.
 //!
 //! The first two are low-passed continuously (a unit vector filtered
 //! first-order and renormalised): a direction frozen near the entry
@@ -82,6 +83,9 @@ pub struct NormalEstimator {
     n_motion: Vec3,
     slid_m: f64,
     fit: PlaneFit,
+    /// Weight of the fit, low-passed like the direction: points arrive
+    /// one every `fit_min_step_m`, and the weight must not step with them.
+    fit_weight: f64,
     out: NormalSample,
 }
 
@@ -94,6 +98,7 @@ impl NormalEstimator {
             n_motion: n0,
             slid_m: 0.0,
             fit: PlaneFit::new(),
+            fit_weight: 0.0,
             out: NormalSample {
                 normal: n0,
                 force_direction: None,
@@ -127,12 +132,12 @@ impl NormalEstimator {
             }
             None => (d, 1.0 - (self.slid_m / self.s.slide_evidence_m).min(1.0)),
         };
-        let alpha = gain * (1.0 - (-dt_s / self.s.tau_s).exp());
+        let alpha = 1.0 - (-dt_s / self.s.tau_s).exp();
         let n = self.n_motion;
-        let n_motion = (n + (target - n) * alpha).unit().unwrap_or(n);
+        let n_motion = (n + (target - n) * (gain * alpha)).unit().unwrap_or(n);
         self.n_motion = n_motion;
         self.fit.add(x_arm, self.s.fit_min_step_m);
-        let (normal, w) = self.blend(n_motion);
+        let (normal, w) = self.blend(n_motion, alpha);
         self.out = NormalSample {
             normal,
             force_direction: Some(d),
@@ -153,8 +158,9 @@ impl NormalEstimator {
     }
 
     /// The motion's normal and the plane fit's, weighted by how far the
-    /// points span the surface (and only while they lie flat).
-    fn blend(&self, n_motion: Vec3) -> (Vec3, f64) {
+    /// points span the surface (and only while they lie flat); the weight
+    /// low-passed with gain `alpha`.
+    fn blend(&mut self, n_motion: Vec3, alpha: f64) -> (Vec3, f64) {
         let Some(p) = self.fit.estimate() else {
             return (n_motion, 0.0);
         };
@@ -162,7 +168,8 @@ impl NormalEstimator {
         let spread_w = smoothstep((p.spread_m - lo) / (hi - lo));
         let flat = p.thickness_m / p.spread_m.max(1e-12);
         let flat_w = smoothstep(2.0 - 2.0 * flat / self.s.fit_max_flatness);
-        let w = spread_w * flat_w;
+        self.fit_weight += alpha * (spread_w * flat_w - self.fit_weight);
+        let w = self.fit_weight;
         let n_fit = if p.normal.dot(n_motion) < 0.0 {
             -p.normal
         } else {
@@ -180,4 +187,93 @@ impl NormalEstimator {
 fn smoothstep(x: f64) -> f64 {
     let x = x.clamp(0.0, 1.0);
     x * x * (3.0 - 2.0 * x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn z() -> Vec3 {
+        Vec3::new(0.0, 0.0, 1.0)
+    }
+
+    /// The push of a tool pressing `f_n` into a table (normal `+z`) while
+    /// sliding along `u` with friction `mu`: the drag is along `u`.
+    fn push(f_n: f64, mu: f64, u: Vec3) -> Vec3 {
+        z() * -f_n + u * (mu * f_n)
+    }
+
+    #[test]
+    fn sliding_takes_the_friction_out_of_the_force() {
+        let tilted = push(8.0, 0.5, Vec3::new(1.0, 0.0, 0.0));
+        let mut e = NormalEstimator::new(NormalSettings::default(), (-tilted).unit().unwrap());
+        let v = Vec3::new(0.1, 0.0, 0.0);
+        for k in 0..1000 {
+            let x = v * (k as f64 * 1e-3);
+            e.step(1e-3, Vec3::new(x.0[0], 0.0, 0.0), v, tilted);
+        }
+        assert!(
+            e.normal().angle_to(z()).to_degrees() < 0.01,
+            "{:?}",
+            e.normal()
+        );
+    }
+
+    #[test]
+    fn once_slid_a_resting_push_inside_the_cone_does_not_turn_the_normal() {
+        let mut e = NormalEstimator::new(NormalSettings::default(), z());
+        let v = Vec3::new(0.1, 0.0, 0.0);
+        for k in 0..100 {
+            e.step(
+                1e-3,
+                v * (k as f64 * 1e-3),
+                v,
+                push(8.0, 0.5, v.unit().unwrap()),
+            );
+        }
+        let at_rest = push(8.0, -0.5, Vec3::new(1.0, 0.0, 0.0));
+        for _ in 0..1000 {
+            e.step(1e-3, Vec3::new(0.01, 0.0, 0.0), Vec3::ZERO, at_rest);
+        }
+        assert!(
+            e.normal().angle_to(z()).to_degrees() < 0.01,
+            "{:?}",
+            e.normal()
+        );
+    }
+
+    #[test]
+    fn before_any_sliding_the_normal_follows_the_force() {
+        let mut e = NormalEstimator::new(NormalSettings::default(), z());
+        let f = Vec3::new(0.0, 1.0, -2.0);
+        for _ in 0..1000 {
+            e.step(1e-3, Vec3::ZERO, Vec3::ZERO, f);
+        }
+        assert!(e.normal().angle_to(-f).to_degrees() < 0.01);
+    }
+
+    #[test]
+    fn the_fit_blends_in_with_the_spread_without_a_step() {
+        // The force (and so the motion's normal) says 10 deg off; the
+        // points lie on the true plane, a spiral widening at 1 cm/s.
+        let n_force = Vec3::new(10f64.to_radians().sin(), 0.0, 10f64.to_radians().cos());
+        let mut e = NormalEstimator::new(NormalSettings::default(), n_force);
+        let (mut last, mut step_deg, mut w_seen): (Vec3, f64, f64) = (n_force, 0.0, 0.0);
+        for k in 0..4000 {
+            let a = k as f64 * 2e-3;
+            let r = 1e-5 * k as f64;
+            let x = Vec3::new(r * a.cos(), r * a.sin(), 0.0);
+            let s = e.step(1e-3, x, Vec3::ZERO, -n_force * 8.0);
+            step_deg = step_deg.max(last.angle_to(s.normal).to_degrees());
+            w_seen = w_seen.max(s.fit_weight);
+            last = s.normal;
+        }
+        assert!(w_seen > 0.99);
+        assert!(
+            e.normal().angle_to(z()).to_degrees() < 0.01,
+            "{:?}",
+            e.normal()
+        );
+        assert!(step_deg < 0.05, "{step_deg} deg in one tick");
+    }
 }

@@ -245,7 +245,7 @@ fn estimate(
         if sample.fit_weight > 0.0 {
             e.fit_from_s.get_or_insert(t - 0.7);
         }
-        if sample.fit_weight >= 1.0 {
+        if sample.fit_weight > 0.99 {
             e.fit_full_s.get_or_insert(t - 0.7);
         }
     }
