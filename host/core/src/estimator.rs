@@ -26,6 +26,7 @@ use crate::config::{Config, NOMINAL_DT};
 use crate::contact::{ContactDetector, ContactSample, ContactSettings};
 use crate::model::ObjectModel;
 use crate::selection::{Choice, ModelSelector};
+use crate::surface3::eq2_gain;
 
 /// A discrete model jump (paper 4.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,7 +96,7 @@ impl ModelEstimator {
             }),
             free_for: 0.0,
             contact_for: 0.0,
-            adjust_gain: (NOMINAL_DT, 1.0 - (-lambda * NOMINAL_DT).exp()),
+            adjust_gain: (NOMINAL_DT, eq2_gain(lambda, NOMINAL_DT)),
             x_obj: None,
             selector: ModelSelector::new(cfg),
             jump_epoch: 0,
@@ -169,7 +170,7 @@ impl ModelEstimator {
             (true, Some(_)) if self.selector.spring().is_some() => None,
             (true, Some(x_obj)) if contact.firm => {
                 if self.adjust_gain.0 != dt {
-                    self.adjust_gain = (dt, 1.0 - (-self.lambda * dt).exp());
+                    self.adjust_gain = (dt, eq2_gain(self.lambda, dt));
                 }
                 self.x_obj = Some(x_obj + self.adjust_gain.1 * (x_s - x_obj));
                 None

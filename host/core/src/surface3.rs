@@ -47,7 +47,8 @@ impl Default for SurfaceSettings {
 }
 
 /// Gain of paper eq. (2) over one tick: the exact solution of
-/// `dx/dt = lambda (x_s - x)` for a constant `x_s`, `1 - exp(-lambda dt)`.
+/// `dx/dt = lambda (x_s - x)` for a constant `x_s`, `1 - exp(-lambda dt)`
+/// (the 1-D estimator's too).
 pub fn eq2_gain(lambda_rad_s: f64, dt_s: f64) -> f64 {
     1.0 - (-lambda_rad_s * dt_s).exp()
 }
@@ -168,6 +169,22 @@ mod tests {
         assert!((s.point().0[0] - 0.002).abs() < 1e-9, "{:?}", s.point());
         assert_eq!(s.point().0[1], 0.0);
         assert!((s.offset_m() + 0.002).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_contact_more_than_dx0_in_front_of_a_surface_is_not_on_it() {
+        let f = Vec3::new(0.0, 0.0, -5.0);
+        let s = Surface3::detect(SurfaceSettings::default(), Vec3::ZERO, f).unwrap();
+        assert!(
+            s.matches(Vec3::new(0.1, 0.0, 0.0039), f),
+            "along it, within dx0"
+        );
+        assert!(s.matches(Vec3::new(0.0, 0.0, -0.01), f), "pressed into it");
+        assert!(
+            !s.matches(Vec3::new(0.0, 0.0, 0.0041), f),
+            "beyond dx0 in front"
+        );
+        assert_eq!(match_surface(&[s], Vec3::ZERO, f), Some(0));
     }
 
     #[test]
