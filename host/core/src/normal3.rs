@@ -124,9 +124,11 @@ impl NormalEstimator {
                 return self.out;
             }
         };
-        let slide = self.sliding_direction(v_arm);
-        let (target, gain) = match slide.and_then(|u| d.reject(u).unit().map(|c| (c, u))) {
-            Some((c, _)) => {
+        let corrected = self
+            .sliding_direction(v_arm)
+            .and_then(|u| d.reject(u).unit());
+        let (target, gain) = match corrected {
+            Some(c) => {
                 self.slid_m += v_arm.norm() * dt_s;
                 (c, 1.0)
             }
@@ -141,7 +143,7 @@ impl NormalEstimator {
         self.out = NormalSample {
             normal,
             force_direction: Some(d),
-            sliding: slide.is_some(),
+            sliding: corrected.is_some(),
             fit_weight: w,
         };
         self.out
