@@ -139,4 +139,42 @@ mod tests {
         }
         assert!(worst < 0.1, "{worst} N");
     }
+
+    #[test]
+    fn a_tool_ringing_on_its_known_mount_pushes_on_nothing() {
+        // Arm held still, tool pressed 1 mm into its 10 kN/m, 60 Ns/m mount
+        // by an object that vanishes at 50 ms: after that the wrist reads
+        // the ringing, and nothing is touched.
+        let mount = ToolMount {
+            stiffness_n_per_m: 10_000.0,
+            damping_ns_per_m: 60.0,
+        };
+        let (mut x_t, mut v_t) = (-1e-3, 0.0);
+        let mut known = ContactForce3::new(0.3, Some(50.0), 1e-3, Some(mount));
+        let mut arm_only = ContactForce3::new(0.3, Some(50.0), 1e-3, None);
+        let (mut worst_known, mut worst_arm): (f64, f64) = (0.0, 0.0);
+        for n in 0..300 {
+            let mut f = 0.0;
+            for _ in 0..100 {
+                f = -10_000.0 * x_t - 60.0 * v_t;
+                if n >= 50 {
+                    v_t += 1e-5 * f / 0.3;
+                    x_t += 1e-5 * v_t;
+                }
+            }
+            let f = Vec3::new(0.0, 0.0, f);
+            let (a, b) = (
+                known.step(1e-3, Vec3::ZERO, f),
+                arm_only.step(1e-3, Vec3::ZERO, f),
+            );
+            // A push the other way: the ringing read as a phantom object.
+            worst_known = worst_known.max(-a.f_contact.0[2]);
+            worst_arm = worst_arm.max(-b.f_contact.0[2]);
+        }
+        assert!(worst_arm > 2.5, "{worst_arm} N");
+        assert!(
+            worst_known < 1.0 && worst_known < 0.35 * worst_arm,
+            "{worst_known} N vs {worst_arm} N"
+        );
+    }
 }
