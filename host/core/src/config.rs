@@ -61,6 +61,10 @@ pub struct Config {
     pub redetect_confirm_ms: f64,
     /// Position uncertainty `dx0` of the jumps and the grey zone, m.
     pub dx0: f64,
+    /// Surface normals: `x` (the paper's 1-DOF rig: every surface faces
+    /// `-x`, one contact at a time) or `estimated` (up to three surfaces of
+    /// any orientation, each normal estimated from the contact).
+    pub surface_normals: NormalSource,
 
     // Model structure (beyond the paper, see the `selection` module).
     /// `wall` (the paper's rigid wall), `spring` (a spring estimated online)
@@ -171,6 +175,7 @@ impl Default for Config {
             // Longer than half a period of the tool ringing on its mount.
             redetect_confirm_ms: 20.0,
             dx0: 0.004,
+            surface_normals: NormalSource::X,
             model: ModelChoice::Wall,
             // About 0.2 s of memory when every tick updates.
             spring_forgetting: 0.995,
@@ -468,6 +473,17 @@ pub enum ModelChoice {
     /// Per contact: a wall when the stiffness estimate is above
     /// `auto_threshold * kp_m`, a spring below, with hysteresis.
     Auto,
+}
+
+/// Where the surfaces' normals come from (`surface_normals`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NormalSource {
+    /// Every surface faces `-x` (the paper's 1-DOF case study).
+    #[default]
+    X,
+    /// Each surface's normal is estimated from its contact.
+    Estimated,
 }
 
 /// The architecture as its name in TOML (`model-mediated`, ...); the names

@@ -20,8 +20,15 @@
 //!
 //! The force law keeps using the filtered sensor force itself: the arm feels
 //! the mount force, not the contact force.
+//!
+//! In 3-D the force is a vector ([`crate::force3`]); the noise level is that
+//! of its length, and each contact's hysteresis and onset ([`Touch`]) are
+//! judged on the push along that contact's direction. The 1-D detector is
+//! the special case of forces along `x`, bit for bit.
 
 use crate::filter::Biquad;
+use crate::force3::ContactForce3;
+use crate::vec3::Vec3;
 
 /// Fraction of the entry threshold below which the force counts as not
 /// yet begun (the onset position is taken there).
@@ -49,42 +56,32 @@ pub struct ContactSettings {
     pub dt: f64,
 }
 
-/// What the detector concluded this tick.
+/// The contact force of this tick and the entry threshold it is judged by.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ContactSample {
+pub struct ContactForce {
     /// Low-passed sensor force, N (what the arm feels through its mount).
-    pub f_sensor_filtered: f64,
-    /// Estimated contact force on the tool, N (sensor minus tool inertia).
-    pub f_contact: f64,
-    /// In contact (with hysteresis).
-    pub in_contact: bool,
-    /// Contact force at or above the entry threshold (not just inside the
-    /// hysteresis band): only a firm contact moves the model.
-    pub firm: bool,
+    pub f_sensor_filtered: Vec3,
+    /// Estimated push of the tool on the environment, N (sensor minus tool
+    /// inertia).
+    pub f_contact: Vec3,
     /// Entry threshold in force this tick, N.
     pub threshold: f64,
-    /// Arm position when the contact force last rose through
-    /// `ONSET_FRACTION` of the threshold, m: where the contact began.
-    pub x_onset: f64,
 }
 
-/// Contact detector state.
+/// The contact force as a vector and the noise-aware entry threshold.
 #[derive(Debug, Clone)]
 pub struct ContactDetector {
     s: ContactSettings,
-    lpf_force: Option<Biquad>,
-    lpf_accel: Option<Biquad>,
+    force: ContactForce3,
     /// Fraction of white-noise variance the low-pass passes, and the
     /// fraction its complement (raw minus filtered) passes.
     noise_gain_pass: f64,
     noise_gain_reject: f64,
-    /// Mean square of raw minus filtered force (its complement), N^2.
+    /// Mean square of raw minus filtered force (its complement, summed
+    /// over the axes), N^2.
     residual_ms: f64,
     /// Samples in that mean so far (a plain mean until `NOISE_TAU_S`).
     noise_samples: u32,
-    last_v: Option<f64>,
-    in_contact: bool,
-    x_onset: Option<f64>,
 }
 
 impl ContactDetector {
@@ -96,19 +93,16 @@ impl ContactDetector {
         };
         ContactDetector {
             s,
-            lpf_force: lpf,
-            lpf_accel: lpf,
+            force: ContactForce3::new(s.tool_mass, s.lpf_hz, s.dt, None),
             noise_gain_pass: pass,
             noise_gain_reject: reject,
             residual_ms: 0.0,
             noise_samples: 0,
-            last_v: None,
-            in_contact: false,
-            x_onset: None,
         }
     }
 
-    /// Standard deviation of the sensor noise left after the low-pass, N.
+    /// Standard deviation of the sensor noise left after the low-pass
+    /// (of its vector length), N.
     pub fn filtered_noise_sigma(&self) -> f64 {
         if self.noise_gain_reject <= 0.0 {
             return 0.0;
@@ -117,57 +111,82 @@ impl ContactDetector {
         (raw_var * self.noise_gain_pass).sqrt()
     }
 
-    /// One tick: arm position and velocity (m, m/s), raw sensor force (N).
-    pub fn step(&mut self, dt: f64, x_s: f64, v_s: f64, f_sensor: f64) -> ContactSample {
-        let accel = match self.last_v.replace(v_s) {
-            Some(prev) => (v_s - prev) / dt,
-            None => 0.0,
-        };
-        let (f_filt, a_filt) = match (&mut self.lpf_force, &mut self.lpf_accel) {
-            (Some(lf), Some(la)) => (lf.filter(f_sensor, dt), la.filter(accel, dt)),
-            _ => (f_sensor, accel),
-        };
-        self.track_noise(dt, f_sensor - f_filt);
-
-        let f_contact = f_filt - self.s.tool_mass * a_filt;
-        let threshold = self
-            .s
-            .f_threshold
-            .max(self.s.noise_sigmas * self.filtered_noise_sigma());
-        self.in_contact = if self.in_contact {
-            f_contact >= self.s.release * threshold
-        } else {
-            f_contact >= threshold
-        };
-        if f_contact < ONSET_FRACTION * threshold || self.x_onset.is_none() {
-            self.x_onset = Some(x_s);
-        }
-        ContactSample {
-            f_sensor_filtered: f_filt,
-            f_contact,
-            in_contact: self.in_contact,
-            firm: f_contact >= threshold,
-            threshold,
-            x_onset: self.x_onset.unwrap_or(x_s),
+    /// One tick: the arm's velocity (m/s) and the raw sensor force (N).
+    pub fn step(&mut self, dt: f64, v_s: Vec3, f_sensor: Vec3) -> ContactForce {
+        let f = self.force.step(dt, v_s, f_sensor);
+        let r = f_sensor - f.f_sensor_filtered;
+        self.track_noise(dt, r.dot(r));
+        ContactForce {
+            f_sensor_filtered: f.f_sensor_filtered,
+            f_contact: f.f_contact,
+            threshold: self
+                .s
+                .f_threshold
+                .max(self.s.noise_sigmas * self.filtered_noise_sigma()),
         }
     }
 
-    /// Exponential mean of the squared residual; a plain mean while it
+    /// Exponential mean of the squared residual `r2`; a plain mean while it
     /// has fewer samples than its time constant, and clipped only then.
-    fn track_noise(&mut self, dt: f64, residual: f64) {
-        if !residual.is_finite() {
+    fn track_noise(&mut self, dt: f64, r2: f64) {
+        if !r2.is_finite() {
             return;
         }
         let g_ewma = 1.0 - (-dt / NOISE_TAU_S).exp();
         self.noise_samples = self.noise_samples.saturating_add(1);
         let g_mean = 1.0 / self.noise_samples as f64;
-        let r = if g_mean > g_ewma {
-            residual
+        let r2 = if g_mean > g_ewma {
+            r2
         } else {
             let clip = NOISE_CLIP_SIGMAS * self.residual_ms.sqrt();
-            residual.clamp(-clip, clip)
+            r2.min(clip * clip)
         };
-        self.residual_ms += g_mean.max(g_ewma) * (r * r - self.residual_ms);
+        self.residual_ms += g_mean.max(g_ewma) * (r2 - self.residual_ms);
+    }
+}
+
+/// What one contact's hysteresis concluded this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TouchSample {
+    /// In contact (with hysteresis).
+    pub in_contact: bool,
+    /// The push at or above the entry threshold (not just inside the
+    /// hysteresis band): only a firm contact moves the model.
+    pub firm: bool,
+    /// Arm position when the push last rose through `ONSET_FRACTION` of
+    /// the threshold, m: where the contact began.
+    pub x_onset: Vec3,
+}
+
+/// Paper eq. (1) for one contact, with hysteresis and its onset: judged on
+/// the push along one direction (in 1-D the force along `x`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Touch {
+    in_contact: bool,
+    x_onset: Option<Vec3>,
+}
+
+impl Touch {
+    /// One tick: the push `push` N against `threshold` N (contact ends
+    /// below `release` of it), the arm at `x_s` m.
+    pub fn step(&mut self, push: f64, threshold: f64, release: f64, x_s: Vec3) -> TouchSample {
+        self.in_contact = if self.in_contact {
+            push >= release * threshold
+        } else {
+            push >= threshold
+        };
+        if push < ONSET_FRACTION * threshold || self.x_onset.is_none() {
+            self.x_onset = Some(x_s);
+        }
+        TouchSample {
+            in_contact: self.in_contact,
+            firm: push >= threshold,
+            x_onset: self.x_onset.unwrap_or(x_s),
+        }
+    }
+
+    pub fn in_contact(&self) -> bool {
+        self.in_contact
     }
 }
 
@@ -215,13 +234,28 @@ mod tests {
         assert!(reject > 1.0 && reject < 1.12, "{reject}");
     }
 
+    /// The 1-D detector: the force along `x`, one contact.
+    struct Detector1(ContactDetector, Touch);
+
+    impl Detector1 {
+        fn new() -> Self {
+            Detector1(ContactDetector::new(settings()), Touch::default())
+        }
+
+        fn step(&mut self, x: f64, v: f64, f: f64) -> TouchSample {
+            let c = self.0.step(1e-3, Vec3::along_x(v), Vec3::along_x(f));
+            self.1
+                .step(c.f_contact.x(), c.threshold, 0.5, Vec3::along_x(x))
+        }
+    }
+
     #[test]
     fn noise_estimate_recovers_the_sensor_noise_level() {
         for &sigma in &[0.2, 0.6, 1.0] {
             let mut d = ContactDetector::new(settings());
             let mut noise = plant::Gaussian::new(7);
             for _ in 0..5000 {
-                d.step(1e-3, 0.0, 0.0, sigma * noise.sample());
+                d.step(1e-3, Vec3::ZERO, Vec3::along_x(sigma * noise.sample()));
             }
             let expected = sigma * (55.5f64 / 500.0).sqrt();
             let got = d.filtered_noise_sigma();
@@ -234,10 +268,10 @@ mod tests {
 
     #[test]
     fn one_newton_rms_noise_alone_never_reads_as_contact() {
-        let mut d = ContactDetector::new(settings());
+        let mut d = Detector1::new();
         let mut noise = plant::Gaussian::new(11);
         let contacts = (0..60_000)
-            .filter(|_| d.step(1e-3, 0.0, 0.0, noise.sample()).in_contact)
+            .filter(|_| d.step(0.0, 0.0, noise.sample()).in_contact)
             .count();
         assert_eq!(contacts, 0);
     }
@@ -246,7 +280,7 @@ mod tests {
     fn the_tools_inertia_on_the_sensor_is_not_contact() {
         // Free arm ringing at 3 Hz with 10 m/s^2 peak acceleration: the
         // sensor reads m_tool * a = 3 N peak, the contact force is zero.
-        let mut d = ContactDetector::new(settings());
+        let mut d = Detector1::new();
         let w = std::f64::consts::TAU * 3.0;
         let amp = 10.0 / (w * w);
         let mut peak_sensor: f64 = 0.0;
@@ -259,7 +293,7 @@ mod tests {
             );
             let f_sensor = 0.3 * a;
             peak_sensor = peak_sensor.max(f_sensor);
-            let s = d.step(1e-3, x, v, f_sensor);
+            let s = d.step(x, v, f_sensor);
             assert!(!s.in_contact, "t {t}: {s:?}");
         }
         assert!(peak_sensor > 2.9);
@@ -267,8 +301,8 @@ mod tests {
 
     #[test]
     fn hysteresis_keeps_a_contact_through_a_dip_and_ends_it_on_release() {
-        let mut d = ContactDetector::new(settings());
-        let mut run = |f: f64, n: usize| (0..n).map(|_| d.step(1e-3, 0.0, 0.0, f)).last();
+        let mut d = Detector1::new();
+        let mut run = |f: f64, n: usize| (0..n).map(|_| d.step(0.0, 0.0, f)).last();
         assert!(run(2.0, 100).unwrap().in_contact);
         assert!(run(0.7, 100).unwrap().in_contact, "0.7 N is above release");
         assert!(!run(0.3, 100).unwrap().in_contact, "0.3 N is below release");
@@ -279,7 +313,7 @@ mod tests {
     fn onset_position_is_where_the_force_began_not_where_the_tool_went() {
         // The tool reaches a wall at x = 0.03 and is thrown back at 0.2 m/s
         // while the filtered force crosses the threshold.
-        let mut d = ContactDetector::new(settings());
+        let mut d = Detector1::new();
         let mut first = None;
         for n in 0..40 {
             let (x, f) = if n < 20 {
@@ -287,9 +321,9 @@ mod tests {
             } else {
                 (0.03 - 0.0002 * (n - 20) as f64, 20.0)
             };
-            let s = d.step(1e-3, x, 0.0, f);
+            let s = d.step(x, 0.0, f);
             if s.in_contact && first.is_none() {
-                first = Some((x, s.x_onset));
+                first = Some((x, s.x_onset.x()));
             }
         }
         let (x_now, x_onset) = first.expect("contact detected");

@@ -21,12 +21,26 @@
 //! - a removal needs free space beyond the object for `removal_confirm`
 //!   without a break, so one dip of force during an impact rebound is not
 //!   taken for a removed object.
+//!
+//! In 3-D the model is up to three surfaces ([`crate::surfaces`]), each with
+//! the rules above along its own normal: every contact ([`Channel`]) has its
+//! own hysteresis and onset and belongs to one surface while it lasts. A new
+//! contact whose push lies in a known surface's matching cone (angle or
+//! friction cone, [`crate::surface3`]) is on that surface: it adjusts it, or,
+//! more than `dx0` in front of it once confirmed, moves it there (the old
+//! boundary is hidden behind the new one: a detection in that slot). Any
+//! other contact is a detection in a free slot, or in place of the oldest
+//! surface not in contact. The paper's 1-D rig is the special case of
+//! normals fixed at `-x` (config `surface_normals = "x"`): one contact at a
+//! time, one surface, bit for bit the 1-D estimator.
 
-use crate::config::{Config, NOMINAL_DT};
-use crate::contact::{ContactDetector, ContactSample, ContactSettings};
-use crate::model::ObjectModel;
-use crate::selection::{Choice, ModelSelector};
-use crate::surface3::eq2_gain;
+use crate::config::{Config, NormalSource, NOMINAL_DT};
+use crate::contact::{ContactDetector, ContactForce, ContactSettings, Touch};
+use crate::model::{Model3, MAX_SURFACES};
+use crate::selection::Choice;
+use crate::surface3::{inside_cone, Surface3, SurfaceSettings};
+use crate::surfaces::SurfaceSet;
+use crate::vec3::Vec3;
 
 /// A discrete model jump (paper 4.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,48 +58,96 @@ pub enum Jump {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
     /// The model after this tick.
-    pub model: ObjectModel,
-    /// The jump of this tick, if any.
-    pub jump: Option<Jump>,
-    /// The contact detector's conclusion (its filtered force drives the
-    /// force law too).
-    pub contact: ContactSample,
+    pub model: Model3,
+    /// The jump of each slot this tick, if any.
+    pub jumps: [Option<Jump>; MAX_SURFACES],
+    /// The contact force (its filtered sensor force drives the force law
+    /// too).
+    pub force: ContactForce,
+    /// Some contact is in progress (paper eq. 1, with hysteresis).
+    pub in_contact: bool,
 }
 
+impl Estimate {
+    /// The first jump of this tick (1-D: the jump).
+    pub fn jump(&self) -> Option<Jump> {
+        self.jumps.iter().find_map(|j| *j)
+    }
+}
+
+/// Which surface a contact is on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Owner {
+    /// A known surface, in this slot.
+    Known(usize),
+    /// A new surface, to be detected in this slot once the contact is
+    /// confirmed, facing `normal`.
+    New(usize, Vec3),
+}
+
+/// One contact: its hysteresis and onset, how long it has lasted, and its
+/// surface while it lasts.
+#[derive(Debug, Clone, Copy, Default)]
+struct Channel {
+    touch: Touch,
+    /// Time this contact has lasted, s (0 out of contact), and the same
+    /// one tick before.
+    contact_for: f64,
+    before: f64,
+    /// Of this tick: the push at or above the entry threshold, and where
+    /// the contact began, m.
+    firm: bool,
+    x_onset: Vec3,
+    /// The hysteresis has seen this tick's push.
+    stepped: bool,
+    owner: Option<Owner>,
+}
+
+impl Channel {
+    fn step(&mut self, push: f64, threshold: f64, release: f64, x_s: Vec3) {
+        let s = self.touch.step(push, threshold, release, x_s);
+        (self.firm, self.x_onset, self.stepped) = (s.firm, s.x_onset, true);
+    }
+
+    /// True on the one tick at which the contact has lasted `confirm` s.
+    fn confirmed_now(&self, confirm: f64) -> bool {
+        self.touch.in_contact() && self.before <= confirm && self.contact_for > confirm
+    }
+}
 /// Model estimator state.
 #[derive(Debug, Clone)]
 pub struct ModelEstimator {
-    lambda: f64,
     removal_confirm: f64,
     redetect_confirm: f64,
-    dx0: f64,
+    release: f64,
+    /// The normal every surface has, if given (the 1-D rig: `-x`).
+    fixed_normal: Option<Vec3>,
+    settings: SurfaceSettings,
     detector: ContactDetector,
-    /// Time the removal condition has held without a break, s.
-    free_for: f64,
-    /// Time the present contact has lasted, s (0 out of contact).
-    contact_for: f64,
-    /// `(dt, 1 - exp(-lambda dt))` of the last tick (eq. 2 discretised).
-    adjust_gain: (f64, f64),
-    /// Surface of the object, m; `None` = no object.
-    x_obj: Option<f64>,
-    /// Structure of the model and the spring estimate.
-    selector: ModelSelector,
-    jump_epoch: u8,
-    detections: u32,
-    removals: u32,
-    structure_changes: u32,
-    last_jump_t: Option<f64>,
+    /// Contacts in progress, and at most one waiting for the next.
+    channels: Vec<Channel>,
+    /// Contacts at once (1 with a fixed normal).
+    max_contacts: usize,
+    surfaces: SurfaceSet,
 }
 
 impl ModelEstimator {
     /// No object, epoch 0.
     pub fn new(cfg: &Config) -> Self {
-        let lambda = cfg.lambda();
+        let fixed_normal = match cfg.surface_normals {
+            NormalSource::X => Some(Vec3::MINUS_X),
+            NormalSource::Estimated => None,
+        };
         ModelEstimator {
-            lambda,
             removal_confirm: cfg.removal_confirm_ms * 1e-3,
             redetect_confirm: cfg.redetect_confirm_ms * 1e-3,
-            dx0: cfg.dx0,
+            release: cfg.contact_release,
+            fixed_normal,
+            settings: SurfaceSettings {
+                lambda_rad_s: cfg.lambda(),
+                dx0_m: cfg.dx0,
+                ..SurfaceSettings::default()
+            },
             detector: ContactDetector::new(ContactSettings {
                 f_threshold: cfg.f_threshold,
                 lpf_hz: cfg.force_lpf.then_some(cfg.force_lpf_hz),
@@ -94,137 +156,250 @@ impl ModelEstimator {
                 release: cfg.contact_release,
                 dt: NOMINAL_DT,
             }),
-            free_for: 0.0,
-            contact_for: 0.0,
-            adjust_gain: (NOMINAL_DT, eq2_gain(lambda, NOMINAL_DT)),
-            x_obj: None,
-            selector: ModelSelector::new(cfg),
-            jump_epoch: 0,
-            detections: 0,
-            removals: 0,
-            structure_changes: 0,
-            last_jump_t: None,
+            channels: vec![Channel::default()],
+            max_contacts: if fixed_normal.is_some() {
+                1
+            } else {
+                MAX_SURFACES
+            },
+            surfaces: SurfaceSet::new(cfg),
         }
     }
 
     /// The present model.
-    pub fn model(&self) -> ObjectModel {
-        match (self.x_obj, self.selector.spring()) {
-            (Some(x_obj), Some(e)) => ObjectModel::Spring { x_obj, k_obj: e.k },
-            (Some(x_obj), None) => ObjectModel::Wall { x_obj },
-            (None, _) => ObjectModel::NoObject,
-        }
+    pub fn model(&self) -> Model3 {
+        self.surfaces.model()
     }
 
-    /// Newest online stiffness estimate, N/m (`model` = `spring` or `auto`).
+    /// Newest online stiffness estimate, N/m (`model` = `spring` or
+    /// `auto`), of the lowest slot that has one.
     pub fn k_estimate(&self) -> Option<f64> {
-        self.selector.k_estimate()
+        self.surfaces.k_estimate()
     }
 
-    /// Incremented (wrapping) on every jump.
+    /// Incremented (wrapping) on every jump: the sum of the slots' epochs.
     pub fn jump_epoch(&self) -> u8 {
-        self.jump_epoch
+        self.surfaces.jump_epoch()
     }
 
     /// Detections, removals and changes of structure so far.
     pub fn jumps(&self) -> (u32, u32, u32) {
-        (self.detections, self.removals, self.structure_changes)
+        self.surfaces.jumps()
     }
 
     /// Time of the latest jump, s.
     pub fn last_jump_t(&self) -> Option<f64> {
-        self.last_jump_t
+        self.surfaces.last_jump_t()
     }
 
     /// One tick at `t` s, `dt` s after the previous: the arm's position and
     /// velocity (m, m/s) and the wrist sensor's force (N).
-    pub fn step(&mut self, t: f64, dt: f64, (x_s, v_s): (f64, f64), f_sensor: f64) -> Estimate {
-        let contact = self.detector.step(dt, x_s, v_s, f_sensor);
-        let jump = self.follow(t, dt, x_s, &contact);
-        let jump = jump.or_else(|| self.select(t, dt, (x_s, v_s), &contact));
+    pub fn step(&mut self, t: f64, dt: f64, (x_s, v_s): (Vec3, Vec3), f_sensor: Vec3) -> Estimate {
+        let force = self.detector.step(dt, v_s, f_sensor);
+        let mut jumps = [None; MAX_SURFACES];
+        self.touch(dt, x_s, &force);
+        for k in 0..self.channels.len() {
+            let (owner, jump) = self.follow(t, dt, (x_s, v_s), &force, self.channels[k]);
+            self.channels[k].owner = owner;
+            if let Some((slot, j)) = jump {
+                jumps[slot] = Some(j);
+            }
+        }
+        let (dx0, confirm) = (self.settings.dx0_m, self.removal_confirm);
+        for (slot, jump) in jumps.iter_mut().enumerate() {
+            let owned = self.owned(slot);
+            if jump.is_none()
+                && self
+                    .surfaces
+                    .removal(t, slot, (dt, x_s), dx0, confirm, owned)
+            {
+                *jump = Some(Jump::Removal);
+            }
+        }
         Estimate {
             model: self.model(),
-            jump,
-            contact,
+            jumps,
+            force,
+            in_contact: self.channels.iter().any(|c| c.touch.in_contact()),
         }
     }
 
-    /// Continuous adjustment (paper eq. 2), detections and removals.
-    fn follow(&mut self, t: f64, dt: f64, x_s: f64, contact: &ContactSample) -> Option<Jump> {
-        let (in_contact, dx0) = (contact.in_contact, self.dx0);
-        let confirm = if self.x_obj.is_some() {
-            self.redetect_confirm
-        } else {
-            0.0
-        };
-        let before = self.contact_for;
-        self.contact_for = if in_contact { before + dt } else { 0.0 };
-        // True on the one tick at which the present contact has lasted `confirm`.
-        let new_contact = in_contact && before <= confirm && self.contact_for > confirm;
-        let beyond = matches!(self.x_obj, Some(x_obj) if !in_contact && x_s > x_obj + dx0);
-        self.free_for = if beyond { self.free_for + dt } else { 0.0 };
-        let jump = match (in_contact, self.x_obj) {
-            (true, None) => Some(Jump::Detection),
-            (true, Some(x_obj)) if new_contact && x_s < x_obj - dx0 => Some(Jump::Detection),
-            // A spring's surface is its estimate (see `select`), not eq. 2.
-            (true, Some(_)) if self.selector.spring().is_some() => None,
-            (true, Some(x_obj)) if contact.firm => {
-                if self.adjust_gain.0 != dt {
-                    self.adjust_gain = (dt, eq2_gain(self.lambda, dt));
-                }
-                self.x_obj = Some(x_obj + self.adjust_gain.1 * (x_s - x_obj));
-                None
+    /// Whether a contact in progress is on the surface in `slot`.
+    fn owned(&self, slot: usize) -> bool {
+        self.channels
+            .iter()
+            .any(|c| c.owner == Some(Owner::Known(slot)))
+    }
+
+    /// Every contact's hysteresis on its own push; a contact that ended
+    /// waits for the next unless another already does; the waiting one,
+    /// on what the contacts in progress leave of the push, is given its
+    /// surface when it begins.
+    fn touch(&mut self, dt: f64, x_s: Vec3, force: &ContactForce) {
+        let (thr, release) = (force.threshold, self.release);
+        for ch in &mut self.channels {
+            ch.stepped = false;
+            let Some(owner) = ch.owner else { continue };
+            let n = match owner {
+                Owner::Known(slot) => self.surfaces.normal(slot),
+                Owner::New(_, n) => Some(n),
+            };
+            ch.step(
+                n.map_or(0.0, |n| -n.dot(force.f_contact)),
+                thr,
+                release,
+                x_s,
+            );
+            if !ch.touch.in_contact() {
+                ch.owner = None;
             }
-            (false, Some(_)) if beyond && self.free_for >= self.removal_confirm => {
-                Some(Jump::Removal)
-            }
-            _ => None,
-        };
-        match jump {
-            Some(Jump::Detection) => {
-                self.x_obj = Some(contact.x_onset);
-                self.selector.on_detection(contact.x_onset);
-                self.detections = self.detections.wrapping_add(1);
-            }
-            Some(Jump::Removal) => {
-                self.x_obj = None;
-                self.selector.on_removal();
-                self.removals = self.removals.wrapping_add(1);
-            }
-            Some(Jump::Structure) | None => return None,
         }
-        self.mark_jump(t);
-        jump
+        // At most one contact waits (the one that waited before, if any),
+        // and one does while fewer than `max_contacts` are in progress.
+        self.channels
+            .sort_by_key(|c| (c.owner.is_some(), c.stepped));
+        let mut waiting = false;
+        self.channels
+            .retain(|c| c.owner.is_some() || !std::mem::replace(&mut waiting, true));
+        if !waiting && self.channels.len() < self.max_contacts {
+            self.channels.push(Channel::default());
+        }
+        if let Some(w) = self
+            .channels
+            .iter()
+            .position(|c| c.owner.is_none() && !c.stepped)
+        {
+            let r = self.free_push(force.f_contact);
+            let q = match self.fixed_normal {
+                Some(n) => -n.dot(r),
+                None => r.norm() - self.friction_allowance(force.f_contact),
+            };
+            self.channels[w].step(q, thr, release, x_s);
+            if self.channels[w].touch.in_contact() {
+                self.channels[w].owner = self.attribute(r);
+            }
+        }
+        for ch in &mut self.channels {
+            ch.before = ch.contact_for;
+            ch.contact_for = if ch.touch.in_contact() {
+                ch.before + dt
+            } else {
+                0.0
+            };
+        }
     }
 
-    fn mark_jump(&mut self, t: f64) {
-        self.jump_epoch = self.jump_epoch.wrapping_add(1);
-        self.last_jump_t = Some(t);
+    /// The push that the contacts in progress leave: `f` without its
+    /// components into their surfaces.
+    fn free_push(&self, f: Vec3) -> Vec3 {
+        self.pushes(f, None).fold(f, |r, (n, p)| r + n * p)
     }
 
-    /// Model structure and spring estimate: in firm contact the contact
-    /// force and the arm position update the recursive least-squares
-    /// estimate (Ljung and Soderstrom 1983, with forgetting), which chooses
-    /// the structure once per object; while a spring, the model surface is
-    /// the estimate's. Wall to spring is a jump.
-    fn select(
+    /// The share of `f` of the contact on `slot`: without the pushes into
+    /// the other surfaces in contact (a table's push must not tilt a
+    /// wall's normal in a corner).
+    fn share(&self, f: Vec3, slot: usize) -> Vec3 {
+        self.pushes(f, Some(slot)).fold(f, |r, (n, p)| r + n * p)
+    }
+
+    /// Tangential force the contacts in progress may take as friction, N.
+    fn friction_allowance(&self, f: Vec3) -> f64 {
+        self.settings.friction_ratio * self.pushes(f, None).map(|(_, p)| p).sum::<f64>()
+    }
+
+    /// The normal of each contact in progress (but the one on `except`)
+    /// and its push into it, N.
+    fn pushes(&self, f: Vec3, except: Option<usize>) -> impl Iterator<Item = (Vec3, f64)> + '_ {
+        self.channels.iter().filter_map(move |c| {
+            let n = match c.owner? {
+                Owner::Known(slot) if Some(slot) == except => return None,
+                Owner::Known(slot) => self.surfaces.normal(slot)?,
+                Owner::New(_, n) => n,
+            };
+            Some((n, (-n.dot(f)).max(0.0)))
+        })
+    }
+
+    /// The surface a new contact pushing `r` is on: the known one not in
+    /// contact whose matching cone holds the push, closest in angle; else a
+    /// new one in a free slot or in place of the oldest not in contact.
+    fn attribute(&self, r: Vec3) -> Option<Owner> {
+        let s = &self.settings;
+        let busy = |slot: usize| {
+            self.channels
+                .iter()
+                .any(|c| matches!(c.owner, Some(Owner::Known(k) | Owner::New(k, _)) if k == slot))
+        };
+        let known = (0..MAX_SURFACES)
+            .filter(|&k| !busy(k))
+            .filter_map(|k| self.surfaces.normal(k).map(|n| (k, n)))
+            .filter(|&(_, n)| inside_cone(r, n, s.match_angle_rad, s.friction_ratio))
+            .min_by(|a, b| a.1.angle_to(-r).total_cmp(&b.1.angle_to(-r)));
+        if let Some((k, _)) = known {
+            return Some(Owner::Known(k));
+        }
+        let normal = self.fixed_normal.or_else(|| (-r).unit())?;
+        let slot = self.surfaces.slot_for_new(|k| busy(k) || self.owned(k))?;
+        Some(Owner::New(slot, normal))
+    }
+
+    /// One tick of a contact on its surface (paper 4.1 per surface): the
+    /// detection once confirmed, else the continuous adjustment (eq. 2) and
+    /// the structure. The surface it is on after the tick, and its jump.
+    fn follow(
         &mut self,
         t: f64,
         dt: f64,
-        arm: (f64, f64),
-        contact: &ContactSample,
-    ) -> Option<Jump> {
-        if !(contact.firm && self.x_obj.is_some()) {
-            return None;
+        arm: (Vec3, Vec3),
+        force: &ContactForce,
+        ch: Channel,
+    ) -> (Option<Owner>, Option<(usize, Jump)>) {
+        let x_s = arm.0;
+        let f = match ch.owner {
+            Some(Owner::Known(slot)) => self.share(force.f_contact, slot),
+            _ => force.f_contact,
+        };
+        let set = &mut self.surfaces;
+        let slot = match ch.owner {
+            Some(Owner::New(slot, n)) => {
+                let confirm = if set.any() {
+                    self.redetect_confirm
+                } else {
+                    0.0
+                };
+                if !ch.confirmed_now(confirm) {
+                    return (ch.owner, None);
+                }
+                let surface = match self.fixed_normal {
+                    Some(n) => Surface3::detect_along(self.settings, ch.x_onset, n),
+                    None => Surface3::detect(self.settings, ch.x_onset, -n)
+                        .unwrap_or_else(|| Surface3::detect_along(self.settings, ch.x_onset, n)),
+                };
+                set.detect(t, slot, surface);
+                return (Some(Owner::Known(slot)), Some((slot, Jump::Detection)));
+            }
+            Some(Owner::Known(slot)) => slot,
+            None => return (None, None),
+        };
+        let Some(surface) = set.surface(slot) else {
+            return (None, None);
+        };
+        let in_front = surface.depth_m(x_s) < surface.boundary_depth_m() - self.settings.dx0_m;
+        if ch.confirmed_now(self.redetect_confirm) && in_front {
+            let surface = match self.fixed_normal {
+                Some(n) => Surface3::detect_along(self.settings, ch.x_onset, n),
+                None => Surface3::detect(self.settings, ch.x_onset, -surface.normal())
+                    .unwrap_or_else(|| surface.clone()),
+            };
+            set.detect(t, slot, surface);
+            return (ch.owner, Some((slot, Jump::Detection)));
         }
-        let choice = self.selector.update(arm, contact.f_contact, dt);
-        if let Some(e) = self.selector.spring() {
-            self.x_obj = Some(e.x_obj);
+        // A spring's surface is its estimate (see `select`), not eq. 2.
+        if !set.is_spring(slot) {
+            set.follow(slot, dt, arm, f, ch.firm);
         }
-        (choice == Choice::BecameSpring).then(|| {
-            self.structure_changes = self.structure_changes.wrapping_add(1);
-            self.mark_jump(t);
-            Jump::Structure
-        })
+        let jump = (ch.firm && set.select(t, slot, arm, f, dt) == Choice::BecameSpring)
+            .then_some((slot, Jump::Structure));
+        (ch.owner, jump)
     }
 }

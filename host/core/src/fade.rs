@@ -2,6 +2,8 @@
 //! fades to zero along a half cosine, so neither it nor its slope steps at
 //! the start.
 
+use crate::vec3::Vec3;
+
 /// A value that fades from `start` to zero over `duration` s.
 #[derive(Debug, Clone, Copy)]
 pub struct Fade {
@@ -41,6 +43,32 @@ impl Fade {
     pub fn advance(&mut self, dt: f64) {
         if self.elapsed < self.duration {
             self.elapsed += dt;
+        }
+    }
+}
+
+/// Three fades at once, one per axis of the device frame (or per slot).
+#[derive(Debug, Clone, Copy)]
+pub struct Fades(pub [Fade; 3]);
+
+impl Fades {
+    /// Nothing to fade.
+    pub const ZERO: Fades = Fades([Fade::ZERO; 3]);
+
+    /// Each component of `value` fades over `duration` s.
+    pub fn start(value: Vec3, duration: f64) -> Fades {
+        Fades(value.0.map(|v| Fade::start(v, duration)))
+    }
+
+    /// The values now.
+    pub fn value(&self) -> Vec3 {
+        Vec3(self.0.map(|f| f.value()))
+    }
+
+    /// Let `dt` s pass.
+    pub fn advance(&mut self, dt: f64) {
+        for f in &mut self.0 {
+            f.advance(dt);
         }
     }
 }

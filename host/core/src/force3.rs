@@ -75,7 +75,7 @@ impl ContactForce3 {
     pub fn step(&mut self, dt_s: f64, v_arm: Vec3, f_wrist: Vec3) -> Force3Sample {
         let v_tool = v_arm - self.deflection_rate(dt_s, f_wrist);
         let accel = match self.last_v.replace(v_tool) {
-            Some(prev) => (v_tool - prev) * (1.0 / dt_s),
+            Some(prev) => (v_tool - prev) / dt_s,
             None => Vec3::ZERO,
         };
         let f = low_pass(&mut self.lpf_force, f_wrist, dt_s);
@@ -105,7 +105,7 @@ impl ContactForce3 {
         };
         let r = prev + (r_static - prev) * g;
         self.deflection_m = Some(r);
-        (r - prev) * (1.0 / dt_s)
+        (r - prev) / dt_s
     }
 }
 

@@ -34,12 +34,17 @@
 //! - [`delay`], [`engine`]: the whole host without ports;
 //! - [`log`]: the log schema: the per-tick row, the master log's row, CSV
 //!   reading and writing, and the exit summary as plain data;
-//! - [`vec3`], [`force3`], [`plane_fit`], [`normal3`], [`surface3`]: the
-//!   estimate of one contact in 3-D (not yet wired into [`estimator`]):
-//!   the contact force as a vector, the surface normal from that force,
-//!   the sliding motion and the contact points, and a half-space surface
-//!   with eq. 2 along its normal and the matching rule of a contact.
-
+//! - [`vec3`], [`force3`], [`plane_fit`], [`normal3`], [`surface3`],
+//!   [`surfaces`]: the model in 3-D, up to three half-space surfaces, each
+//!   with its own slot and jump epoch: the contact force as a vector, the
+//!   surface normal from that force, the sliding motion and the contact
+//!   points, eq. 2 along the normal and the matching rule of a contact;
+//! - [`hybrid`]: the force- and position-controlled directions of hybrid
+//!   execution (Raibert and Craig 1981).
+//!
+//! The paper's 1-DOF study is the special case of one surface facing `-x`
+//! (`surface_normals = "x"`, the default): the estimator and the executor
+//! run their 3-D code and give the 1-D results bit for bit.
 pub mod config;
 pub mod contact;
 pub mod delay;
@@ -49,6 +54,7 @@ pub mod executor;
 pub mod fade;
 pub mod filter;
 pub mod force3;
+pub mod hybrid;
 pub mod log;
 pub mod model;
 pub mod normal3;
@@ -58,4 +64,5 @@ pub mod shaper;
 pub mod slave;
 pub mod stiffness;
 pub mod surface3;
+pub mod surfaces;
 pub mod vec3;

@@ -14,8 +14,9 @@ pub use crate::config::NOMINAL_DT;
 pub use crate::estimator::Jump;
 use crate::estimator::ModelEstimator;
 use crate::executor::{Arm, TaskExecutor};
-pub use crate::executor::{MasterSample, Mode};
-use crate::model::ObjectModel;
+pub use crate::executor::{MasterSample, MasterSample3, Mode};
+use crate::model::{Model3, ObjectModel, MAX_SURFACES};
+use crate::vec3::Vec3;
 
 /// Inputs of one control tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -32,6 +33,34 @@ pub struct SlaveInput {
     pub v_s: f64,
     /// Wrist force sensor along `x`, N (push on the object > 0).
     pub f_sensor: f64,
+}
+
+/// Inputs of one control tick in 3-D, in the device frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SlaveInput3 {
+    /// Time of this tick, s, and since the previous, s.
+    pub t: f64,
+    pub dt: f64,
+    /// Newest master task after the delay line; `None` = master link down.
+    pub master: Option<MasterSample3>,
+    /// Arm (tool) position and velocity, m and m/s.
+    pub x_s: Vec3,
+    pub v_s: Vec3,
+    /// Wrist force sensor, N (the tool's push on the environment).
+    pub f_sensor: Vec3,
+}
+
+impl From<&SlaveInput> for SlaveInput3 {
+    fn from(i: &SlaveInput) -> Self {
+        SlaveInput3 {
+            t: i.t,
+            dt: i.dt,
+            master: i.master.map(MasterSample3::from),
+            x_s: Vec3::along_x(i.x_s),
+            v_s: Vec3::along_x(i.v_s),
+            f_sensor: Vec3::along_x(i.f_sensor),
+        }
+    }
 }
 
 /// Outputs of one control tick.
@@ -63,6 +92,16 @@ pub struct SlaveOutput {
     pub jump: Option<Jump>,
     /// The law in charge.
     pub mode: Mode,
+    /// The 3-D model: every slot's surface (normal, offset, structure) and
+    /// its epoch.
+    pub model3: Model3,
+    /// The jump of each slot this tick.
+    pub jumps: [Option<Jump>; MAX_SURFACES],
+    /// The slots under force control along their normal.
+    pub force_slots: [bool; MAX_SURFACES],
+    /// Actuator force command and position command as vectors, N and m.
+    pub f_cmd3: Vec3,
+    pub x_cmd3: Vec3,
 }
 
 /// Slave-side controller state: the estimator and the executor.
@@ -71,9 +110,9 @@ pub struct SlaveCore {
     estimator: ModelEstimator,
     executor: TaskExecutor,
     /// Last finite inputs, used when an input is not finite.
-    last_x: f64,
-    last_v: f64,
-    last_f: f64,
+    last_x: Vec3,
+    last_v: Vec3,
+    last_f: Vec3,
 }
 
 impl SlaveCore {
@@ -84,14 +123,19 @@ impl SlaveCore {
         SlaveCore {
             estimator: ModelEstimator::new(cfg),
             executor: TaskExecutor::new(cfg),
-            last_x: 0.0,
-            last_v: 0.0,
-            last_f: 0.0,
+            last_x: Vec3::ZERO,
+            last_v: Vec3::ZERO,
+            last_f: Vec3::ZERO,
         }
     }
 
-    /// The present model of the object.
+    /// The present model of the object along `x` (the 1-D object).
     pub fn model(&self) -> ObjectModel {
+        self.estimator.model().along_x()
+    }
+
+    /// The present model in 3-D.
+    pub fn model3(&self) -> Model3 {
         self.estimator.model()
     }
 
@@ -105,8 +149,13 @@ impl SlaveCore {
         self.estimator.last_jump_t()
     }
 
-    /// One control tick (1 kHz).
+    /// One control tick (1 kHz) along `x` (the paper's 1-DOF case).
     pub fn step(&mut self, input: &SlaveInput) -> SlaveOutput {
+        self.step3(&SlaveInput3::from(input))
+    }
+
+    /// One control tick (1 kHz) in 3-D.
+    pub fn step3(&mut self, input: &SlaveInput3) -> SlaveOutput {
         let dt = if input.dt.is_finite() && input.dt > 0.0 {
             input.dt.min(0.1)
         } else {
@@ -114,46 +163,49 @@ impl SlaveCore {
         };
         // Inputs limited to what the wire can carry (+-134 m, m/s, kN).
         let (x_max, f_max) = (Pos::MAX.to_si(), Force::MAX.to_si());
-        let x_s = finite_or(input.x_s, &mut self.last_x).clamp(-x_max, x_max);
-        let v_s = finite_or(input.v_s, &mut self.last_v).clamp(-x_max, x_max);
-        let f_sensor = finite_or(input.f_sensor, &mut self.last_f).clamp(-f_max, f_max);
+        let x_s = finite_or(input.x_s, &mut self.last_x).map(|c| c.clamp(-x_max, x_max));
+        let v_s = finite_or(input.v_s, &mut self.last_v).map(|c| c.clamp(-x_max, x_max));
+        let f_sensor = finite_or(input.f_sensor, &mut self.last_f).map(|c| c.clamp(-f_max, f_max));
 
         let est = self.estimator.step(input.t, dt, (x_s, v_s), f_sensor);
-        let f_e = est.contact.f_sensor_filtered;
+        let f_e = est.force.f_sensor_filtered;
         // A task that is not finite is treated like a silent link.
-        let master = input.master.filter(|m| {
-            m.x_task.is_finite() && m.f_task.is_finite() && m.x_m.is_finite() && m.v_m.is_finite()
-        });
+        let master = input.master.filter(MasterSample3::is_finite);
         let arm = Arm { x_s, v_s, f_e };
-        let cmd = self.executor.step(dt, master, (est.model, est.jump), arm);
+        let cmd = self.executor.step(dt, master, (&est.model, est.jumps), arm);
         let (detections, removals, structure_changes) = self.estimator.jumps();
         SlaveOutput {
-            f_cmd: cmd.f_cmd,
-            model: est.model,
+            f_cmd: cmd.f_cmd.x(),
+            model: est.model.along_x(),
             k_estimate: self.estimator.k_estimate(),
             jump_epoch: self.estimator.jump_epoch(),
             force_mode: cmd.mode == Mode::Force,
-            x_cmd: cmd.x_cmd,
-            f_e_filtered: f_e,
-            in_contact: est.contact.in_contact,
+            x_cmd: cmd.x_cmd.x(),
+            f_e_filtered: f_e.x(),
+            in_contact: est.in_contact,
             detections,
             removals,
             structure_changes,
-            jump: est.jump,
+            jump: est.jump(),
             mode: cmd.mode,
+            model3: est.model,
+            jumps: est.jumps,
+            force_slots: cmd.force_slots,
+            f_cmd3: cmd.f_cmd,
+            x_cmd3: cmd.x_cmd,
         }
     }
 }
 
-fn finite_or(v: f64, last: &mut f64) -> f64 {
-    if v.is_finite() {
-        *last = v;
-        v
-    } else {
-        *last
+/// Each component of `v`, or where it is not finite the last finite one.
+fn finite_or(v: Vec3, last: &mut Vec3) -> Vec3 {
+    for (c, l) in v.0.iter().zip(last.0.iter_mut()) {
+        if c.is_finite() {
+            *l = *c;
+        }
     }
+    *last
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;

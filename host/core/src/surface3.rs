@@ -72,7 +72,8 @@ pub struct Surface3 {
     s: SurfaceSettings,
     point: Vec3,
     normal: Vec3,
-    estimator: NormalEstimator,
+    /// `None`: the normal is given (the 1-D rig's `-x`) and stays.
+    estimator: Option<NormalEstimator>,
 }
 
 impl Surface3 {
@@ -84,8 +85,35 @@ impl Surface3 {
             s,
             point: x_onset,
             normal,
-            estimator: NormalEstimator::new(s.normal, normal),
+            estimator: Some(NormalEstimator::new(s.normal, normal)),
         })
+    }
+
+    /// A detection of a surface whose outward normal is known (unit) and
+    /// kept: only its offset is estimated.
+    pub fn detect_along(s: SurfaceSettings, x_onset: Vec3, normal: Vec3) -> Self {
+        Surface3 {
+            s,
+            point: x_onset,
+            normal,
+            estimator: None,
+        }
+    }
+
+    /// How deep `x` lies along the push direction `-n`, m (1-D: `x`).
+    pub fn depth_m(&self, x: Vec3) -> f64 {
+        -self.normal.dot(x)
+    }
+
+    /// Depth of the boundary along `-n`, m (1-D: `x_obj`).
+    pub fn boundary_depth_m(&self) -> f64 {
+        -self.offset_m()
+    }
+
+    /// Move the boundary along the normal to depth `depth_m` (a spring
+    /// model's estimate; 1-D: `x_obj := depth_m` exactly).
+    pub fn set_boundary_depth(&mut self, depth_m: f64) {
+        self.point = self.point.reject(self.normal) - self.normal * depth_m;
     }
 
     /// Outward unit normal.
@@ -123,15 +151,21 @@ impl Surface3 {
 
     /// One tick in contact with this surface; `firm` = the force is at
     /// or above the entry threshold (only a firm contact moves the model).
+    /// The normal's estimate of the tick, unless the normal is given.
     pub fn follow(
         &mut self,
         dt_s: f64,
         (x_arm, v_arm): (Vec3, Vec3),
         f_contact: Vec3,
         firm: bool,
-    ) -> NormalSample {
-        let sample = self.estimator.step(dt_s, x_arm, v_arm, f_contact);
-        self.normal = sample.normal;
+    ) -> Option<NormalSample> {
+        let sample = self
+            .estimator
+            .as_mut()
+            .map(|e| e.step(dt_s, x_arm, v_arm, f_contact));
+        if let Some(sample) = sample {
+            self.normal = sample.normal;
+        }
         if firm {
             let g = eq2_gain(self.s.lambda_rad_s, dt_s);
             self.point += self.normal * (g * self.distance_m(x_arm));

@@ -2,7 +2,7 @@
 //! 3-D contact estimation ([`crate::force3`], [`crate::plane_fit`],
 //! [`crate::normal3`], [`crate::surface3`]).
 
-use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
 /// Cartesian vector in the device frame (x toward the object, z up).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -13,6 +13,29 @@ impl Vec3 {
 
     pub fn new(x: f64, y: f64, z: f64) -> Vec3 {
         Vec3([x, y, z])
+    }
+
+    /// Unit vector `-x`: the outward normal of the paper's 1-D wall.
+    pub const MINUS_X: Vec3 = Vec3([-1.0, 0.0, 0.0]);
+
+    /// The 1-D special case: `v` along `x`.
+    pub fn along_x(v: f64) -> Vec3 {
+        Vec3([v, 0.0, 0.0])
+    }
+
+    /// The `x` component.
+    pub fn x(self) -> f64 {
+        self.0[0]
+    }
+
+    /// Each component through `f`.
+    pub fn map(self, f: impl FnMut(f64) -> f64) -> Vec3 {
+        Vec3(self.0.map(f))
+    }
+
+    /// Whether every component is finite.
+    pub fn is_finite(self) -> bool {
+        self.0.iter().all(|c| c.is_finite())
     }
 
     pub fn dot(self, o: Vec3) -> f64 {
@@ -69,6 +92,15 @@ impl Neg for Vec3 {
     type Output = Vec3;
     fn neg(self) -> Vec3 {
         self * -1.0
+    }
+}
+
+/// Component by component (not times `1 / k`: the 1-D special case
+/// divides as the scalar code does, bit for bit).
+impl Div<f64> for Vec3 {
+    type Output = Vec3;
+    fn div(self, k: f64) -> Vec3 {
+        Vec3(self.0.map(|c| c / k))
     }
 }
 

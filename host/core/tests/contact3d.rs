@@ -227,7 +227,9 @@ fn estimate(
         let Some((t_det, s)) = surface.as_mut() else {
             continue;
         };
-        let sample = s.follow(DT, (tick.x_arm, tick.v_arm), fc, firm);
+        let sample = s
+            .follow(DT, (tick.x_arm, tick.v_arm), fc, firm)
+            .expect("an estimated normal");
         let n = s.normal();
         if let (true, Some(d)) = (sample.sliding && tick.in_touch, sample.force_direction) {
             sum += deg(d, pl.n);
