@@ -716,7 +716,7 @@ impl Engine {
         let acted_on = self.acted_on.filter(|_| master.is_some());
         let model = self.core.model();
         let st = &self.stats;
-        LogRow {
+        let mut row = LogRow {
             t: now_us as f64 * 1e-6,
             x_s: slave.map(|s| s.x_s.x.to_si()),
             v_s: slave.map(|s| s.v_s.x.to_si()),
@@ -751,7 +751,9 @@ impl Engine {
             rtt_us: st.rtt_us,
             // The link clock columns are the slave site's to fill.
             ..LogRow::default()
-        }
+        };
+        row.set_surfaces(&self.core.model3());
+        row
     }
 }
 

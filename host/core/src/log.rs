@@ -13,6 +13,8 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::executor::Mode;
+use crate::model::{Model3, SurfaceModel};
+use crate::vec3::Vec3;
 use protocol::Architecture;
 
 /// One tick of the CSV log. SI units; an empty field means "none" (no
@@ -87,6 +89,115 @@ pub struct LogRow {
     pub link_delay_back_us: Option<f64>,
     /// Offset jitter over the filter window, us.
     pub link_jitter_us: Option<f64>,
+    /// The slave's 3-D model, slot by slot (`s0_` to `s2_`): the surface's
+    /// outward unit normal, its offset `n . p` m (free space is
+    /// `n . x >= offset`; 1-D: `-x_obj`), a spring's stiffness N/m (empty:
+    /// a wall), all empty for a free slot; and the slot's jump epoch.
+    #[serde(default)]
+    pub s0_nx: Option<f64>,
+    #[serde(default)]
+    pub s0_ny: Option<f64>,
+    #[serde(default)]
+    pub s0_nz: Option<f64>,
+    #[serde(default)]
+    pub s0_offset: Option<f64>,
+    #[serde(default)]
+    pub s0_k: Option<f64>,
+    #[serde(default)]
+    pub s0_epoch: u8,
+    #[serde(default)]
+    pub s1_nx: Option<f64>,
+    #[serde(default)]
+    pub s1_ny: Option<f64>,
+    #[serde(default)]
+    pub s1_nz: Option<f64>,
+    #[serde(default)]
+    pub s1_offset: Option<f64>,
+    #[serde(default)]
+    pub s1_k: Option<f64>,
+    #[serde(default)]
+    pub s1_epoch: u8,
+    #[serde(default)]
+    pub s2_nx: Option<f64>,
+    #[serde(default)]
+    pub s2_ny: Option<f64>,
+    #[serde(default)]
+    pub s2_nz: Option<f64>,
+    #[serde(default)]
+    pub s2_offset: Option<f64>,
+    #[serde(default)]
+    pub s2_k: Option<f64>,
+    #[serde(default)]
+    pub s2_epoch: u8,
+}
+
+impl LogRow {
+    /// The slot columns from the model.
+    pub fn set_surfaces(&mut self, m: &Model3) {
+        let cols = [
+            (&mut self.s0_nx, &mut self.s0_ny, &mut self.s0_nz),
+            (&mut self.s1_nx, &mut self.s1_ny, &mut self.s1_nz),
+            (&mut self.s2_nx, &mut self.s2_ny, &mut self.s2_nz),
+        ];
+        for (slot, (nx, ny, nz)) in m.slots.iter().zip(cols) {
+            let n = slot.surface.map(|s| s.normal.0);
+            (*nx, *ny, *nz) = (n.map(|n| n[0]), n.map(|n| n[1]), n.map(|n| n[2]));
+        }
+        let rest = [
+            (&mut self.s0_offset, &mut self.s0_k, &mut self.s0_epoch),
+            (&mut self.s1_offset, &mut self.s1_k, &mut self.s1_epoch),
+            (&mut self.s2_offset, &mut self.s2_k, &mut self.s2_epoch),
+        ];
+        for (slot, (offset, k, epoch)) in m.slots.iter().zip(rest) {
+            *offset = slot.surface.map(|s| s.offset_m);
+            *k = slot.surface.and_then(|s| s.k_obj);
+            *epoch = slot.epoch;
+        }
+    }
+
+    /// The slots' surfaces as logged: normal, offset m, spring stiffness
+    /// N/m, and each slot's epoch.
+    pub fn surfaces(&self) -> Model3 {
+        let cols = [
+            (
+                self.s0_nx,
+                self.s0_ny,
+                self.s0_nz,
+                self.s0_offset,
+                self.s0_k,
+                self.s0_epoch,
+            ),
+            (
+                self.s1_nx,
+                self.s1_ny,
+                self.s1_nz,
+                self.s1_offset,
+                self.s1_k,
+                self.s1_epoch,
+            ),
+            (
+                self.s2_nx,
+                self.s2_ny,
+                self.s2_nz,
+                self.s2_offset,
+                self.s2_k,
+                self.s2_epoch,
+            ),
+        ];
+        let mut m = Model3::default();
+        for (slot, (nx, ny, nz, offset, k_obj, epoch)) in m.slots.iter_mut().zip(cols) {
+            slot.epoch = epoch;
+            slot.surface = match (nx, ny, nz, offset) {
+                (Some(x), Some(y), Some(z), Some(offset_m)) => Some(SurfaceModel {
+                    normal: Vec3::new(x, y, z),
+                    offset_m,
+                    k_obj,
+                }),
+                _ => None,
+            };
+        }
+        m
+    }
 }
 
 /// One task packet of the master board in the master log (`mmt-host
@@ -456,7 +567,14 @@ mod tests {
 
     #[test]
     fn a_row_reads_back_bit_for_bit_under_its_header() {
-        let row = LogRow {
+        let mut model = Model3::default();
+        model.slots[1].epoch = 3;
+        model.slots[1].surface = Some(SurfaceModel {
+            normal: Vec3::new(-0.6, 0.0, 0.8),
+            offset_m: -0.0123,
+            k_obj: Some(600.0),
+        });
+        let mut row = LogRow {
             t: 0.001234,
             x_s: Some(0.1 + 0.2),
             f_cmd: -1.0 / 3.0,
@@ -470,6 +588,8 @@ mod tests {
             link_offset_us: Some(-1234.5),
             ..LogRow::default()
         };
+        row.set_surfaces(&model);
+        assert_eq!(row.surfaces(), model);
         let dir = std::env::temp_dir().join(format!("host-log-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("log.csv");
@@ -479,7 +599,7 @@ mod tests {
         drop(w);
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(text.lines().next(), Some(LogRow::csv_header().as_str()));
-        assert_eq!(LogRow::csv_header().split(',').count(), 37);
+        assert_eq!(LogRow::csv_header().split(',').count(), 37 + 18);
         assert_eq!(read_log(&path).unwrap(), vec![row]);
         // A row cut short by a kill is left out.
         std::fs::write(&path, format!("{text}0.002,0.1,")).unwrap();
