@@ -77,6 +77,11 @@ pub struct Config {
     /// Stiffness of the tool mount in series with the object, N/m (the
     /// estimate is the object's own stiffness); 0 = rigid mount.
     pub tool_mount_stiffness: f64,
+    /// Damping of that mount, Ns/m. With `surface_normals = "estimated"`
+    /// the tool's own acceleration is taken through the mount (stiffness
+    /// and damping) off the wrist force: the arm's acceleration leaves the
+    /// tool's ringing after a removal, which reads as a push the other way.
+    pub tool_mount_damping: f64,
     /// The estimate is trusted (and the model structure chosen) when its
     /// standard deviation is below this fraction of the estimate.
     pub spring_confidence: f64,
@@ -182,6 +187,8 @@ impl Default for Config {
             spring_min_step: 20e-6,
             // A tool on a 10 kN/m compliant mount.
             tool_mount_stiffness: 10_000.0,
+            // Lossy pads: the mount's ringing decays within a few periods.
+            tool_mount_damping: 60.0,
             spring_confidence: 0.03,
             spring_update_band: 0.05,
             // What the master can render: the proxy stiffness Kp_m.
@@ -352,6 +359,13 @@ impl Config {
             0.0,
             1.0e9,
             "N/m",
+        )?;
+        within(
+            "tool_mount_damping",
+            self.tool_mount_damping,
+            0.0,
+            1.0e6,
+            "Ns/m",
         )?;
         within("spring_confidence", self.spring_confidence, 0.001, 1.0, "")?;
         within("spring_update_band", self.spring_update_band, 0.0, 1.0, "")?;

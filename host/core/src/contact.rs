@@ -27,7 +27,7 @@
 //! the special case of forces along `x`, bit for bit.
 
 use crate::filter::Biquad;
-use crate::force3::ContactForce3;
+use crate::force3::{ContactForce3, ToolMount};
 use crate::vec3::Vec3;
 
 /// Fraction of the entry threshold below which the force counts as not
@@ -54,6 +54,9 @@ pub struct ContactSettings {
     pub release: f64,
     /// Nominal sample period, s.
     pub dt: f64,
+    /// The tool's mount, if the tool's acceleration is taken through it
+    /// (else the arm's).
+    pub mount: Option<ToolMount>,
 }
 
 /// The contact force of this tick and the entry threshold it is judged by.
@@ -93,7 +96,7 @@ impl ContactDetector {
         };
         ContactDetector {
             s,
-            force: ContactForce3::new(s.tool_mass, s.lpf_hz, s.dt, None),
+            force: ContactForce3::new(s.tool_mass, s.lpf_hz, s.dt, s.mount),
             noise_gain_pass: pass,
             noise_gain_reject: reject,
             residual_ms: 0.0,
@@ -219,6 +222,7 @@ mod tests {
             noise_sigmas: 5.0,
             release: 0.5,
             dt: 1e-3,
+            mount: None,
         }
     }
 

@@ -36,6 +36,7 @@
 
 use crate::config::{Config, NormalSource, NOMINAL_DT};
 use crate::contact::{ContactDetector, ContactForce, ContactSettings, Touch};
+use crate::force3::ToolMount;
 use crate::model::{Model3, MAX_SURFACES};
 use crate::selection::Choice;
 use crate::surface3::{inside_cone, Surface3, SurfaceSettings};
@@ -155,6 +156,12 @@ impl ModelEstimator {
                 noise_sigmas: cfg.contact_noise_sigmas,
                 release: cfg.contact_release,
                 dt: NOMINAL_DT,
+                mount: (fixed_normal.is_none() && cfg.tool_mount_stiffness > 0.0).then_some(
+                    ToolMount {
+                        stiffness_n_per_m: cfg.tool_mount_stiffness,
+                        damping_ns_per_m: cfg.tool_mount_damping,
+                    },
+                ),
             }),
             channels: vec![Channel::default()],
             max_contacts: if fixed_normal.is_some() {
