@@ -15,6 +15,9 @@ use crate::vec3::Vec3;
 /// Surfaces the slave estimates and the master renders at once.
 pub const MAX_SURFACES: usize = 3;
 
+/// `1 + n_x` at most this for a normal to count as `-x` (1e-9: 4.5 urad).
+const ALONG_X_TOLERANCE: f64 = 1e-9;
+
 /// One half-space object: free space is `n . x >= offset`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfaceModel {
@@ -43,10 +46,12 @@ impl SurfaceModel {
         -self.normal.dot(f)
     }
 
-    /// The 1-D object this surface is, if its normal is exactly `-x`.
+    /// The 1-D object this surface is, if its normal is `-x` (to rounding:
+    /// an estimated normal of forces along `x` alone).
     pub fn along_x(&self) -> Option<ObjectModel> {
         let x_obj = self.boundary_depth_m();
-        (self.normal == Vec3::MINUS_X).then_some(match self.k_obj {
+        let facing_minus_x = 1.0 + self.normal.x() <= ALONG_X_TOLERANCE;
+        facing_minus_x.then_some(match self.k_obj {
             Some(k_obj) => ObjectModel::Spring { x_obj, k_obj },
             None => ObjectModel::Wall { x_obj },
         })
