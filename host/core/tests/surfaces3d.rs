@@ -194,3 +194,64 @@ fn on_a_table_the_normal_is_under_force_control_and_the_tangents_under_position(
     );
     assert_eq!(out.f_cmd3.0[1], 0.0);
 }
+
+/// Largest per-tick change of the command vector while a corner's wall
+/// comes under force control (the task reaching it while the table is
+/// under force control already), with the hand-over over `t_switch` s.
+fn corner_switch_step(t_switch: f64) -> (f64, usize) {
+    let cfg = Config {
+        t_switch,
+        ..estimated()
+    };
+    let mut core = SlaveCore::new(&cfg);
+    let planes = [
+        Plane(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO),
+        Plane(Vec3::MINUS_X, Vec3::new(0.05, 0.0, 0.0)),
+    ];
+    let (mut prev, mut worst, mut switches, mut was) = (None, 0.0f64, 0, [false; 3]);
+    for k in 0..3000 {
+        let t = k as f64 * NOMINAL_DT;
+        // On the table from the start, slid into the wall by 0.6 s.
+        let x = Vec3::new(lerp_1(0.04, 0.0504, (t - 0.3) / 0.3), 0.0, -0.0004);
+        // The task presses 5 N on the table and approaches the wall from
+        // 2 cm, reaching it at 2.5 s.
+        let master = MasterSample3 {
+            x_task: Vec3::new(lerp_1(0.03, 0.05, (t - 0.5) / 2.0), 0.0, 0.0),
+            f_task: Vec3::new(0.0, 0.0, -5.0),
+            ..MasterSample3::default()
+        };
+        let out = core.step3(&SlaveInput3 {
+            t,
+            dt: NOMINAL_DT,
+            master: Some(master),
+            x_s: x,
+            v_s: Vec3::ZERO,
+            f_sensor: push(&planes, x),
+        });
+        if t > 1.0 {
+            if let Some(p) = prev {
+                worst = worst.max((out.f_cmd3 - p).norm());
+            }
+            switches += usize::from(out.force_slots != was);
+        }
+        (prev, was) = (Some(out.f_cmd3), out.force_slots);
+    }
+    (worst, switches)
+}
+
+fn lerp_1(a: f64, b: f64, u: f64) -> f64 {
+    a + (b - a) * u.clamp(0.0, 1.0)
+}
+
+#[test]
+fn a_second_surface_coming_under_force_control_does_not_step_the_command() {
+    let (smooth, switches) = corner_switch_step(Config::default().t_switch);
+    let (hard, _) = corner_switch_step(1e-6);
+    println!("largest step {smooth:.3} N bumpless, {hard:.3} N switched hard");
+    assert_eq!(
+        switches, 1,
+        "the wall joins the table under force control once"
+    );
+    assert!(smooth < 1.0, "{smooth} N");
+    assert!(hard > 3.0 * smooth, "{hard} N");
+}
