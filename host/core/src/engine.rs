@@ -7,9 +7,12 @@
 //! Timing (all times are the caller's clock, us):
 //! - master packets enter the up delay line when they arrive and reach the
 //!   slave controller `delay_up` later (the paper's `T_d`, section 5.1);
-//! - every [`Engine::tick`] (1 kHz) runs [`SlaveCore::step`] once, sends a
-//!   [`SlaveCommand`] to the slave board and puts a [`HostToMaster`] into
-//!   the down delay line, which releases it `delay_down` later;
+//! - every [`Engine::tick`] (1 kHz) runs [`SlaveCore::step3`] once on the
+//!   3-D task and slave state, sends the 3-D force as a [`SlaveCommand`] to
+//!   the slave board and puts a [`HostToMaster`] into the down delay line,
+//!   which releases it `delay_down` later: the model as its surfaces, slot
+//!   by slot with their epochs (model mediation), or the slave's state (the
+//!   baselines);
 //! - the slave board is local to the host: that link has no artificial delay.
 //!
 //! Link states:
@@ -34,13 +37,14 @@ use protocol::frame::{DecodeStats, Decoder, Frame, FrameError};
 use protocol::seq::{SeqEvent, SeqStats, SeqTracker};
 use protocol::{
     Architecture, DeviceKind, Feedback, Force, Hello, HelloAck, HostToMaster, MasterToHost, Packet,
-    SlaveCommand, SlaveState, Status, Vec3, PROTOCOL_VERSION,
+    SlaveCommand, SlaveState, Status, Vec3 as WireVec3, PROTOCOL_VERSION,
 };
 
 use crate::config::{Config, NOMINAL_DT};
 use crate::delay::DelayLine;
 use crate::log::LogRow;
-use crate::slave::{MasterSample, SlaveCore, SlaveInput, SlaveOutput};
+use crate::slave::{MasterSample3, SlaveCore, SlaveInput3, SlaveOutput};
+use crate::vec3::Vec3;
 
 /// Control period, us (1 kHz).
 pub const TICK_US: u64 = 1_000;
@@ -547,36 +551,36 @@ impl Engine {
 
         let mut out = None;
         if let (true, Some(s)) = (slave_alive, self.newest_slave) {
-            let input = SlaveInput {
+            let input = SlaveInput3 {
                 t: now_us as f64 * 1e-6,
                 // Ticks are paced at the nominal rate; the real-time jitter
                 // is not fed into the discretised filters.
                 dt: NOMINAL_DT,
                 master,
-                x_s: s.pkt.x_s.x.to_si(),
-                v_s: s.pkt.v_s.x.to_si(),
-                f_sensor: s.pkt.f_sensor.x.to_si(),
+                x_s: Vec3(s.pkt.x_s.to_si()),
+                v_s: Vec3(s.pkt.v_s.to_si()),
+                f_sensor: Vec3(s.pkt.f_sensor.to_si()),
             };
-            let o = self.core.step(&input);
+            let o = self.core.step3(&input);
             self.last_out = Some(o);
             out = Some(o);
         } else {
             self.stats.slave_silent_ticks += 1;
         }
-        let f_cmd = out.map_or(0.0, |o| o.f_cmd);
+        let f_cmd = out.map_or(Vec3::ZERO, |o| o.f_cmd3);
 
         if self.slave.session {
             let cmd = Packet::SlaveCommand(SlaveCommand {
                 seq: self.slave.next_seq(),
                 t_host_us: now_us as u32,
-                force: Vec3::along_x(Force::from_si(f_cmd)),
+                force: WireVec3::<Force>::from_si(f_cmd.0),
             });
             self.send(DeviceKind::Slave, &cmd, &mut to_slave);
         }
 
         let to_master_newest = self.send_down(now_us, &mut to_master);
 
-        let log = self.log_row(now_us, master, out, f_cmd);
+        let log = self.log_row(now_us, master, out, f_cmd.x());
         TickOut {
             to_master,
             to_slave,
@@ -587,7 +591,7 @@ impl Engine {
 
     /// The newest master packet whose delay has elapsed (paper 5.1, T_d),
     /// `None` while the master link is down.
-    fn master_sample(&mut self, now_us: u64) -> Option<MasterSample> {
+    fn master_sample(&mut self, now_us: u64) -> Option<MasterSample3> {
         while let Some(m) = self.up.pop_ready(now_us) {
             self.acted_on = Some(m);
         }
@@ -607,11 +611,11 @@ impl Engine {
         if !master_up {
             self.stats.master_down_ticks += 1;
         }
-        self.acted_on.filter(|_| master_up).map(|m| MasterSample {
-            x_task: m.pkt.x_task.x.to_si(),
-            f_task: m.pkt.f_task.x.to_si(),
-            x_m: m.pkt.x_m.x.to_si(),
-            v_m: m.pkt.v_m.x.to_si(),
+        self.acted_on.filter(|_| master_up).map(|m| MasterSample3 {
+            x_task: Vec3(m.pkt.x_task.to_si()),
+            f_task: Vec3(m.pkt.f_task.to_si()),
+            x_m: Vec3(m.pkt.x_m.to_si()),
+            v_m: Vec3(m.pkt.v_m.to_si()),
         })
     }
 
@@ -639,13 +643,11 @@ impl Engine {
     /// slave's state for the baselines.
     fn feedback(&self) -> Feedback {
         match self.cfg.architecture {
-            Architecture::ModelMediated => {
-                Feedback::Model(self.core.model().to_wire(self.core.jump_epoch()))
-            }
+            Architecture::ModelMediated => Feedback::Model(self.core.model3().to_wire()),
             Architecture::PositionPosition | Architecture::PositionForce => {
                 let (x_s, v_s, f_e) = self
                     .newest_slave
-                    .map_or((Vec3::ZERO, Vec3::ZERO, Vec3::ZERO), |s| {
+                    .map_or((WireVec3::ZERO, WireVec3::ZERO, WireVec3::ZERO), |s| {
                         (s.pkt.x_s, s.pkt.v_s, s.pkt.f_sensor)
                     });
                 Feedback::Slave { x_s, v_s, f_e }
@@ -697,7 +699,7 @@ impl Engine {
             let cmd = Packet::SlaveCommand(SlaveCommand {
                 seq: self.slave.next_seq(),
                 t_host_us: now_us as u32,
-                force: Vec3::ZERO,
+                force: WireVec3::ZERO,
             });
             self.send(DeviceKind::Slave, &cmd, &mut to_slave);
         }
@@ -707,7 +709,7 @@ impl Engine {
     fn log_row(
         &self,
         now_us: u64,
-        master: Option<MasterSample>,
+        master: Option<MasterSample3>,
         out: Option<SlaveOutput>,
         f_cmd: f64,
     ) -> LogRow {
@@ -722,10 +724,10 @@ impl Engine {
             v_s: slave.map(|s| s.v_s.x.to_si()),
             f_sensor: slave.map(|s| s.f_sensor.x.to_si()),
             f_cmd,
-            x_task: master.map(|m| m.x_task),
-            f_task: master.map(|m| m.f_task),
-            x_m: master.map(|m| m.x_m),
-            v_m: master.map(|m| m.v_m),
+            x_task: master.map(|m| m.x_task.x()),
+            f_task: master.map(|m| m.f_task.x()),
+            x_m: master.map(|m| m.x_m.x()),
+            v_m: master.map(|m| m.v_m.x()),
             architecture: acted_on.map(|m| m.pkt.architecture),
             master_age_us: acted_on.map(|m| now_us.saturating_sub(m.at_us)),
             t_master_us: acted_on.map(|m| m.pkt.t_master_us),

@@ -2,8 +2,8 @@
 //! detector (paper eq. 1, [`crate::contact`]) places the object, the model
 //! follows a lasting contact continuously (paper eq. 2) and jumps at a
 //! detection or a removal; per contact the structure may become a spring
-//! estimated online ([`crate::selection`]). The output is the
-//! [`ObjectModel`] itself, with the jump of the tick.
+//! estimated online ([`crate::selection`]). The output is the model
+//! ([`crate::model::Model3`]) itself, with the jump of each slot this tick.
 //!
 //! The jumps are kept isolated (paper section 4):
 //! - a detection places the object where the contact began (`x_onset`);
@@ -23,7 +23,7 @@
 //!   taken for a removed object.
 //!
 //! In 3-D the model is up to three surfaces ([`crate::surfaces`]), each with
-//! the rules above along its own normal: every contact ([`Channel`]) has its
+//! the rules above along its own normal: every contact has its
 //! own hysteresis and onset and belongs to one surface while it lasts. A new
 //! contact whose push lies in a known surface's matching cone (angle or
 //! friction cone, [`crate::surface3`]) is on that surface: it adjusts it, or,

@@ -8,7 +8,7 @@
 //! object is the special case of one surface with outward normal `-x`,
 //! whose offset along the normal is `-x_obj`.
 
-use protocol::{Pos, SpringStiffness, Structure, Surface};
+use protocol::{Pos, SpringStiffness, Structure, Surface, UnitNormal};
 
 use crate::vec3::Vec3;
 
@@ -81,6 +81,45 @@ impl Model3 {
             .filter_map(|(i, s)| s.surface.as_ref().map(|m| (i, m)))
     }
 
+    /// The model as it is sent to the master: each slot's surface (its
+    /// normal rounded to Q14, its offset to 1 um) and epoch.
+    pub fn to_wire(&self) -> protocol::Model {
+        let mut m = protocol::Model::EMPTY;
+        for (wire, slot) in m.slots.iter_mut().zip(&self.slots) {
+            wire.epoch = slot.epoch;
+            wire.surface = slot.surface.and_then(|s| {
+                Some(Surface {
+                    normal: UnitNormal::from_si(s.normal.0)?,
+                    offset: Pos::from_si(s.offset_m),
+                    structure: match s.k_obj {
+                        Some(k) => Structure::Spring {
+                            k: SpringStiffness::from_si(k),
+                        },
+                        None => Structure::Wall,
+                    },
+                })
+            });
+        }
+        m
+    }
+
+    /// A model as it came over the wire.
+    pub fn from_wire(m: &protocol::Model) -> Model3 {
+        let mut out = Model3::default();
+        for (slot, wire) in out.slots.iter_mut().zip(&m.slots) {
+            slot.epoch = wire.epoch;
+            slot.surface = wire.surface.map(|s| SurfaceModel {
+                normal: Vec3(s.normal.to_si()),
+                offset_m: s.offset.to_si(),
+                k_obj: match s.structure {
+                    Structure::Spring { k } => Some(k.to_si()),
+                    Structure::Wall => None,
+                },
+            });
+        }
+        out
+    }
+
     /// The 1-D object: the first surface whose normal is `-x`.
     pub fn along_x(&self) -> ObjectModel {
         self.surfaces()
@@ -151,5 +190,55 @@ impl ObjectModel {
             )),
         };
         protocol::Model::single(surface, epoch)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_1d_object_goes_on_the_wire_as_the_one_axis_surface_does() {
+        for x_obj in [0.05, -0.0123456, 0.0] {
+            for k_obj in [None, Some(612.5)] {
+                let object = match k_obj {
+                    Some(k_obj) => ObjectModel::Spring { x_obj, k_obj },
+                    None => ObjectModel::Wall { x_obj },
+                };
+                let mut m = Model3::default();
+                m.slots[0] = SurfaceSlot {
+                    epoch: 7,
+                    surface: Some(SurfaceModel {
+                        normal: Vec3::MINUS_X,
+                        offset_m: -x_obj,
+                        k_obj,
+                    }),
+                };
+                assert_eq!(m.to_wire(), object.to_wire(7));
+                let wire = object.to_wire(7);
+                assert_eq!(
+                    Model3::from_wire(&wire).along_x(),
+                    ObjectModel::from_wire(&wire)
+                );
+            }
+        }
+        assert_eq!(
+            Model3::default().to_wire(),
+            ObjectModel::NoObject.to_wire(0)
+        );
+    }
+
+    #[test]
+    fn a_tilted_surface_reads_back_within_the_q14_rounding() {
+        let n = Vec3::new(-0.6, 0.0, 0.8);
+        let mut m = Model3::default();
+        m.slots[2].surface = Some(SurfaceModel {
+            normal: n,
+            offset_m: 0.0321,
+            k_obj: None,
+        });
+        let back = Model3::from_wire(&m.to_wire()).slots[2].surface.unwrap();
+        assert!(back.normal.angle_to(n) < 1e-4);
+        assert!((back.offset_m - 0.0321).abs() < 1e-6);
     }
 }

@@ -40,6 +40,8 @@ struct Rig {
     /// What the slave board reports.
     x_s: f64,
     f_sensor: f64,
+    /// The sensor's direction (unit; the push along `x` by default).
+    f_direction: [f64; 3],
     /// Master packets stop being sent while false.
     master_on: bool,
     slave_on: bool,
@@ -65,6 +67,7 @@ impl Rig {
             s_seq: 0,
             x_s: 0.0,
             f_sensor: 0.0,
+            f_direction: [1.0, 0.0, 0.0],
             master_on: true,
             slave_on: true,
             master_sent_at: Vec::new(),
@@ -94,7 +97,7 @@ impl Rig {
                 t_slave_us: self.now as u32,
                 x_s: Vec3::along_x(Pos::from_si(self.x_s)),
                 v_s: Vec3::ZERO,
-                f_sensor: Vec3::along_x(Force::from_si(self.f_sensor)),
+                f_sensor: Vec3::from_si(self.f_direction.map(|c| c * self.f_sensor)),
             });
             self.s_seq = self.s_seq.wrapping_add(1);
             self.eng.on_slave_bytes(self.now, &frame(&p));
@@ -481,6 +484,42 @@ fn a_reconnect_keeps_the_detected_object() {
         ))
     );
     assert_eq!(rig.eng.stats().master.sessions, 2);
+}
+
+#[test]
+fn a_push_on_a_tilted_surface_goes_to_the_master_as_that_surface() {
+    use slave_core::config::NormalSource;
+    let cfg = Config {
+        surface_normals: NormalSource::Estimated,
+        ..Config::default()
+    };
+    let mut rig = Rig::new(cfg);
+    rig.open();
+    // 5 N into a table tilted 30 deg about y (outward normal n, push -n).
+    let a = 30f64.to_radians();
+    let n = [a.sin(), 0.0, a.cos()];
+    (rig.x_s, rig.f_sensor, rig.f_direction) = (0.012, 5.0, n.map(|c| -c));
+    let mut last = None;
+    for _ in 0..300 {
+        for p in rig.tick().0.master {
+            if let Packet::HostToMaster(h) = p {
+                last = Some(h);
+            }
+        }
+    }
+    let Some(HostToMaster {
+        feedback: Feedback::Model(m),
+        ..
+    }) = last
+    else {
+        panic!("no model sent: {last:?}");
+    };
+    assert_eq!(m.jump_count(), 1);
+    let s = m.slots[0].surface.expect("the surface in slot 0");
+    let got = s.normal.to_si();
+    let dot: f64 = got.iter().zip(n).map(|(g, n)| g * n).sum();
+    assert!(dot.acos().to_degrees() < 0.1, "{got:?}");
+    assert!(m.slots[1].surface.is_none() && m.slots[2].surface.is_none());
 }
 
 #[test]
