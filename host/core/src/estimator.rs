@@ -39,7 +39,7 @@ use crate::contact::{ContactDetector, ContactForce, ContactSettings, Touch};
 use crate::force3::ToolMount;
 use crate::model::{Model3, MAX_SURFACES};
 use crate::selection::Choice;
-use crate::surface3::{inside_cone, Surface3, SurfaceSettings};
+use crate::surface3::{match_surface, Surface3, SurfaceSettings};
 use crate::surfaces::SurfaceSet;
 use crate::vec3::Vec3;
 
@@ -331,22 +331,18 @@ impl ModelEstimator {
     /// contact whose matching cone holds the push, closest in angle; else a
     /// new one in a free slot or in place of the oldest not in contact.
     fn attribute(&self, r: Vec3) -> Option<Owner> {
-        let s = &self.settings;
         let busy = |slot: usize| {
             self.channels
                 .iter()
                 .any(|c| matches!(c.owner, Some(Owner::Known(k) | Owner::New(k, _)) if k == slot))
         };
-        let known = (0..MAX_SURFACES)
-            .filter(|&k| !busy(k))
-            .filter_map(|k| self.surfaces.normal(k).map(|n| (k, n)))
-            .filter(|&(_, n)| inside_cone(r, n, s.match_angle_rad, s.friction_ratio))
-            .min_by(|a, b| a.1.angle_to(-r).total_cmp(&b.1.angle_to(-r)));
-        if let Some((k, _)) = known {
+        let open = (0..MAX_SURFACES).filter(|&k| !busy(k));
+        let known = open.filter_map(|k| self.surfaces.surface(k).map(|s| (k, s)));
+        if let Some(k) = match_surface(known, r) {
             return Some(Owner::Known(k));
         }
         let normal = self.fixed_normal.or_else(|| (-r).unit())?;
-        let slot = self.surfaces.slot_for_new(|k| busy(k) || self.owned(k))?;
+        let slot = self.surfaces.slot_for_new(busy)?;
         Some(Owner::New(slot, normal))
     }
 
@@ -391,8 +387,7 @@ impl ModelEstimator {
         let Some(surface) = set.surface(slot) else {
             return (None, None);
         };
-        let in_front = surface.depth_m(x_s) < surface.boundary_depth_m() - self.settings.dx0_m;
-        if ch.confirmed_now(self.redetect_confirm) && in_front {
+        if ch.confirmed_now(self.redetect_confirm) && surface.in_front(x_s) {
             let surface = match self.fixed_normal {
                 Some(n) => Surface3::detect_along(self.settings, ch.x_onset, n),
                 None => Surface3::detect(self.settings, ch.x_onset, -surface.normal())

@@ -7,14 +7,15 @@
 //!   `d(n . p)/dt = lambda n . (x_s - p)`, discretised exactly over a tick;
 //!   the point moves only along `n`, so sliding does not drag it.
 //! - **Normal.** From [`crate::normal3`]; the plane turns about `p`.
-//! - **Matching (paper 4.1, per surface).** A contact belongs to a known
-//!   surface if the arm is no more than `dx0` in front of it (the paper's
-//!   detection rule `x_s < x_obj - dx0`, along the normal) and the tool
-//!   pushes into it with a force inside the matching cone. That cone is
-//!   the wider of a fixed angle and the friction cone: a tangential force
-//!   up to `friction_ratio` of the normal force is friction on this
-//!   surface, not a new surface (a stroke's reversal on a rough table
-//!   tilts the force by up to `atan(mu)`).
+//! - **Matching (paper 4.1, per surface).** A new contact is on a known
+//!   surface if the tool pushes into it with a force inside the matching
+//!   cone ([`Surface3::faces`]). That cone is the wider of a fixed angle and
+//!   the friction cone: a tangential force up to `friction_ratio` of the
+//!   normal force is friction on this surface, not a new surface (a
+//!   stroke's reversal on a rough table tilts the force by up to
+//!   `atan(mu)`). A contact on it that began more than `dx0` in front of it
+//!   ([`Surface3::in_front`], the paper's detection rule `x_s < x_obj -
+//!   dx0` along the normal) moves it there once confirmed: a detection.
 
 use crate::normal3::{NormalEstimator, NormalSample, NormalSettings};
 use crate::vec3::Vec3;
@@ -137,16 +138,20 @@ impl Surface3 {
         self.normal.dot(x - self.point)
     }
 
-    /// Whether a contact at arm position `x_arm` pushing `f_contact`
-    /// belongs to this surface.
-    pub fn matches(&self, x_arm: Vec3, f_contact: Vec3) -> bool {
-        self.distance_m(x_arm) <= self.s.dx0_m
-            && inside_cone(
-                f_contact,
-                self.normal,
-                self.s.match_angle_rad,
-                self.s.friction_ratio,
-            )
+    /// Whether a push `f_contact` lies in this surface's matching cone.
+    pub fn faces(&self, f_contact: Vec3) -> bool {
+        inside_cone(
+            f_contact,
+            self.normal,
+            self.s.match_angle_rad,
+            self.s.friction_ratio,
+        )
+    }
+
+    /// Whether `x_arm` is more than `dx0` in front of the boundary (the
+    /// paper's `x_s < x_obj - dx0`, along the normal).
+    pub fn in_front(&self, x_arm: Vec3) -> bool {
+        self.depth_m(x_arm) < self.boundary_depth_m() - self.s.dx0_m
     }
 
     /// One tick in contact with this surface; `firm` = the force is at
@@ -174,13 +179,16 @@ impl Surface3 {
     }
 }
 
-/// The known surface a contact belongs to: of those it matches, the one
-/// whose normal is closest to the push's direction.
-pub fn match_surface(surfaces: &[Surface3], x_arm: Vec3, f_contact: Vec3) -> Option<usize> {
+/// The known surface a new contact pushing `f_contact` is on: of those
+/// (given with their slot) that face it, the one whose normal is closest
+/// to the push's direction.
+pub fn match_surface<'a>(
+    surfaces: impl IntoIterator<Item = (usize, &'a Surface3)>,
+    f_contact: Vec3,
+) -> Option<usize> {
     surfaces
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.matches(x_arm, f_contact))
+        .into_iter()
+        .filter(|(_, s)| s.faces(f_contact))
         .min_by(|(_, a), (_, b)| {
             let angle = |s: &Surface3| s.normal.angle_to(-f_contact);
             angle(a).total_cmp(&angle(b))
@@ -206,19 +214,25 @@ mod tests {
     }
 
     #[test]
-    fn a_contact_more_than_dx0_in_front_of_a_surface_is_not_on_it() {
+    fn a_contact_more_than_dx0_in_front_of_a_surface_is_in_front_of_it() {
         let f = Vec3::new(0.0, 0.0, -5.0);
         let s = Surface3::detect(SurfaceSettings::default(), Vec3::ZERO, f).unwrap();
         assert!(
-            s.matches(Vec3::new(0.1, 0.0, 0.0039), f),
+            !s.in_front(Vec3::new(0.1, 0.0, 0.0039)),
             "along it, within dx0"
         );
-        assert!(s.matches(Vec3::new(0.0, 0.0, -0.01), f), "pressed into it");
+        assert!(!s.in_front(Vec3::new(0.0, 0.0, -0.01)), "pressed into it");
         assert!(
-            !s.matches(Vec3::new(0.0, 0.0, 0.0041), f),
+            s.in_front(Vec3::new(0.0, 0.0, 0.0041)),
             "beyond dx0 in front"
         );
-        assert_eq!(match_surface(&[s], Vec3::ZERO, f), Some(0));
+        let side = Surface3::detect(
+            SurfaceSettings::default(),
+            Vec3::ZERO,
+            Vec3::new(5.0, 0.0, 0.0),
+        )
+        .unwrap();
+        assert_eq!(match_surface([(0, &side), (2, &s)], f), Some(2));
     }
 
     #[test]

@@ -336,7 +336,7 @@ fn a_static_friction_reversal_on_a_rough_table_is_not_a_new_surface() {
                 continue;
             }
             let x = (tick.x_arm, tick.v_arm);
-            match match_surface(&known, tick.x_arm, fc) {
+            match match_surface(known.iter().enumerate(), fc) {
                 Some(i) => {
                     let n = known[i].normal();
                     tilt_deg = tilt_deg.max(n.angle_to(-fc).to_degrees());
