@@ -43,6 +43,7 @@ use protocol::{
 use crate::config::{Config, NOMINAL_DT};
 use crate::delay::DelayLine;
 use crate::log::LogRow;
+use crate::model::MAX_SURFACES;
 use crate::slave::{MasterSample3, SlaveCore, SlaveInput3, SlaveOutput};
 use crate::vec3::Vec3;
 
@@ -754,7 +755,8 @@ impl Engine {
             // The link clock columns are the slave site's to fill.
             ..LogRow::default()
         };
-        row.set_surfaces(&self.core.model3());
+        let force_slots = out.map_or([false; MAX_SURFACES], |o| o.force_slots);
+        row.set_surfaces(&self.core.model3(), force_slots);
         row
     }
 }

@@ -13,7 +13,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::executor::Mode;
-use crate::model::{Model3, SurfaceModel};
+use crate::model::{Model3, SurfaceModel, MAX_SURFACES};
 use crate::vec3::Vec3;
 use protocol::Architecture;
 
@@ -92,7 +92,9 @@ pub struct LogRow {
     /// The slave's 3-D model, slot by slot (`s0_` to `s2_`): the surface's
     /// outward unit normal, its offset `n . p` m (free space is
     /// `n . x >= offset`; 1-D: `-x_obj`), a spring's stiffness N/m (empty:
-    /// a wall), all empty for a free slot; and the slot's jump epoch.
+    /// a wall), all empty for a free slot; the slot's jump epoch; and
+    /// whether the command is under force control along its normal (hybrid
+    /// execution).
     #[serde(default)]
     pub s0_nx: Option<f64>,
     #[serde(default)]
@@ -105,6 +107,8 @@ pub struct LogRow {
     pub s0_k: Option<f64>,
     #[serde(default)]
     pub s0_epoch: u8,
+    #[serde(default, with = "bit")]
+    pub s0_force: bool,
     #[serde(default)]
     pub s1_nx: Option<f64>,
     #[serde(default)]
@@ -117,6 +121,8 @@ pub struct LogRow {
     pub s1_k: Option<f64>,
     #[serde(default)]
     pub s1_epoch: u8,
+    #[serde(default, with = "bit")]
+    pub s1_force: bool,
     #[serde(default)]
     pub s2_nx: Option<f64>,
     #[serde(default)]
@@ -129,11 +135,15 @@ pub struct LogRow {
     pub s2_k: Option<f64>,
     #[serde(default)]
     pub s2_epoch: u8,
+    #[serde(default, with = "bit")]
+    pub s2_force: bool,
 }
 
 impl LogRow {
-    /// The slot columns from the model.
-    pub fn set_surfaces(&mut self, m: &Model3) {
+    /// The slot columns from the model and the slots under force control.
+    pub fn set_surfaces(&mut self, m: &Model3, force_slots: [bool; MAX_SURFACES]) {
+        (self.s0_force, self.s1_force, self.s2_force) =
+            (force_slots[0], force_slots[1], force_slots[2]);
         let cols = [
             (&mut self.s0_nx, &mut self.s0_ny, &mut self.s0_nz),
             (&mut self.s1_nx, &mut self.s1_ny, &mut self.s1_nz),
@@ -588,7 +598,7 @@ mod tests {
             link_offset_us: Some(-1234.5),
             ..LogRow::default()
         };
-        row.set_surfaces(&model);
+        row.set_surfaces(&model, [false, true, false]);
         assert_eq!(row.surfaces(), model);
         let dir = std::env::temp_dir().join(format!("host-log-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -599,7 +609,7 @@ mod tests {
         drop(w);
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(text.lines().next(), Some(LogRow::csv_header().as_str()));
-        assert_eq!(LogRow::csv_header().split(',').count(), 37 + 18);
+        assert_eq!(LogRow::csv_header().split(',').count(), 37 + 21);
         assert_eq!(read_log(&path).unwrap(), vec![row]);
         // A row cut short by a kill is left out.
         std::fs::write(&path, format!("{text}0.002,0.1,")).unwrap();
