@@ -213,12 +213,13 @@ impl ModelEstimator {
             }
         }
         let (dx0, confirm) = (self.settings.dx0_m, self.removal_confirm);
+        // A surface with a contact on it (every one that jumped this tick)
+        // is not removed.
         for (slot, jump) in jumps.iter_mut().enumerate() {
             let owned = self.owned(slot);
-            if jump.is_none()
-                && self
-                    .surfaces
-                    .removal(t, slot, (dt, x_s), dx0, confirm, owned)
+            if self
+                .surfaces
+                .removal(t, slot, (dt, x_s), dx0, confirm, owned)
             {
                 *jump = Some(Jump::Removal);
             }
