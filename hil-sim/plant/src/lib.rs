@@ -19,11 +19,15 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+#[cfg(feature = "alloc")]
+mod contact;
 mod master;
 mod rail;
 mod real;
 #[cfg(feature = "alloc")]
 mod slave;
+#[cfg(feature = "alloc")]
+mod space;
 #[cfg(feature = "alloc")]
 mod waypoints;
 
@@ -32,6 +36,11 @@ pub use rail::{OutOfReach, Pose, Rail};
 pub use real::{round_i32, Real};
 #[cfg(feature = "alloc")]
 pub use slave::{EnvElement, Environment, Gaussian, SlaveArm, SlaveArmParams};
+#[cfg(feature = "alloc")]
+pub use space::{
+    friction_step_3d, waypoints_3d, BadWaypointRow, Environment3, Hand3, SlaveArm3, Surface,
+    SurfaceForce, SurfaceKind, Vec3,
+};
 #[cfg(feature = "alloc")]
 pub use waypoints::{Hand, Waypoints};
 

@@ -1,6 +1,7 @@
 //! The slave arm (paper section 5.1: PR2 arm with a wrist force sensor
 //! and a flexible tool mount) and its environment, in f64.
 
+use crate::contact::spring_damper_one_sided;
 use crate::master::friction_step;
 use crate::real::Real;
 use alloc::vec::Vec;
@@ -337,9 +338,6 @@ impl Environment {
 
 /// One-sided spring-damper contact; never pulls.
 fn contact(el: &EnvElement, penetration: f64, v_rel: f64) -> f64 {
-    if penetration <= 0.0 {
-        return 0.0;
-    }
     let (k, c) = match *el {
         EnvElement::Wall {
             stiffness, damping, ..
@@ -351,7 +349,7 @@ fn contact(el: &EnvElement, penetration: f64, v_rel: f64) -> f64 {
             stiffness, damping, ..
         } => (stiffness, damping),
     };
-    (k * penetration + c * v_rel).max(0.0)
+    spring_damper_one_sided(k, c, penetration, v_rel)
 }
 
 /// The slave arm (encoder position `x`), the tool behind a flexible,
@@ -404,12 +402,13 @@ impl SlaveArm {
         let d = self.x - self.x_tool;
         let half = 0.5 * p.backlash;
         let dv = self.v - self.v_tool;
-        if d > half {
-            (p.tool_stiffness * (d - half) + p.tool_damping * dv).max(0.0)
-        } else if d < -half {
-            (p.tool_stiffness * (d + half) + p.tool_damping * dv).min(0.0)
+        let (k, c) = (p.tool_stiffness, p.tool_damping);
+        if d < -half {
+            // Pulled the other way: the same law mirrored (0 - f keeps a
+            // released mount at +0).
+            0.0 - spring_damper_one_sided(k, c, -(d + half), -dv)
         } else {
-            0.0
+            spring_damper_one_sided(k, c, d - half, dv)
         }
     }
 

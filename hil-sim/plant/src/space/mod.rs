@@ -1,0 +1,21 @@
+//! The slave side's plants and the operator's hand in 3-D (the device is
+//! a 3-DOF interface; the paper's study, "a single degree of freedom case
+//! study", is the special case of one surface with normal `-x`).
+//!
+//! Vectors are in the device frame: x toward the object, z up. The
+//! equations are the 1-D plants' ([`crate::friction_step`], the one-sided
+//! spring-damper contact, the hand's spring-damper), applied along the
+//! direction they act in; with one surface of normal `-x` and no
+//! friction the 3-D plants follow the 1-D ones' trajectories.
+
+mod arm;
+mod friction;
+mod hand;
+mod surface;
+mod vec3;
+
+pub use arm::SlaveArm3;
+pub use friction::friction_step_3d;
+pub use hand::{waypoints_3d, BadWaypointRow, Hand3};
+pub use surface::{Environment3, Surface, SurfaceForce, SurfaceKind};
+pub use vec3::Vec3;
