@@ -128,14 +128,17 @@ fn energy_never_grows_in_a_passive_contact() {
     let v0 = Vec3::new(0.3, 0.1, -0.2);
     (arm.v_m_s, arm.v_tool_m_s) = (v0, v0);
     let e0 = total_energy_j(&arm, &env);
-    let mut e_max = e0;
+    let (mut e_prev, mut rise, mut f_peak) = (e0, 0.0f64, 0.0f64);
     for _ in 0..20_000 {
         arm.step(DT, &mut env);
-        e_max = e_max.max(total_energy_j(&arm, &env));
+        let e = total_energy_j(&arm, &env);
+        rise = rise.max(e - e_prev);
+        e_prev = e;
+        f_peak = f_peak.max(arm.f_contact_n.norm());
     }
-    let e_end = total_energy_j(&arm, &env);
-    assert!(e_max <= e0 * (1.0 + 1e-3), "{e_max} > {e0}");
-    assert!(e_end < 0.2 * e0, "{e_end} of {e0}");
+    assert!(f_peak > 20.0, "the tool hits: {f_peak} N");
+    assert!(rise <= 1e-9 * e0, "energy rose by {rise} J in a substep");
+    assert!(e_prev < 0.2 * e0, "{e_prev} of {e0}");
 }
 
 #[test]
