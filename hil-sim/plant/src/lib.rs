@@ -38,8 +38,8 @@ pub use real::{round_i32, Real};
 pub use slave::{EnvElement, Environment, Gaussian, SlaveArm, SlaveArmParams};
 #[cfg(feature = "alloc")]
 pub use space::{
-    friction_step_3d, waypoints_3d, BadWaypointRow, Environment3, Hand3, SlaveArm3, Surface,
-    SurfaceForce, SurfaceKind, Vec3,
+    friction_step_3d, waypoints_3d, BadWaypointRow, Environment3, Hand3, SlaveArm3, SlidingObject,
+    Surface, SurfaceForce, SurfaceKind, Vec3,
 };
 #[cfg(feature = "alloc")]
 pub use waypoints::{Hand, Waypoints};

@@ -6,7 +6,7 @@ mod common;
 use common::DT;
 use plant::{
     waypoints_3d, EnvElement, Environment, Environment3, Hand, Hand3, SlaveArm, SlaveArm3,
-    SlaveArmParams, Surface, SurfaceKind, Vec3, Waypoints,
+    SlaveArmParams, SlidingObject, Surface, SurfaceKind, Vec3, Waypoints,
 };
 
 /// The fig2d hand script, [t s, x m].
@@ -77,6 +77,50 @@ fn one_surface_along_minus_x_reproduces_the_1d_plant_over_a_fig2d_press() {
     assert!(dx <= 1e-9 && dx_tool <= 1e-9, "{dx} {dx_tool}");
     assert_eq!(off_axis, 0.0);
     assert!(df <= 1e-9, "the x sensor keeps the 1-D noise stream: {df}");
+}
+
+#[test]
+fn a_sliding_object_along_minus_x_moves_as_the_1d_one() {
+    let box_1d = EnvElement::Sliding {
+        x: 0.01,
+        mass: 0.5,
+        friction: 6.0,
+        friction_static: 6.5,
+        stiffness: 30_000.0,
+        damping: 30.0,
+    };
+    let object = SlidingObject {
+        mass_kg: 0.5,
+        friction_n: 6.0,
+        friction_static_n: 6.5,
+    };
+    let box_3d = Surface::new(
+        SurfaceKind::Wall,
+        Vec3::new(-1.0, 0.0, 0.0),
+        Vec3::along_x(0.01),
+        30_000.0,
+        30.0,
+    )
+    .unwrap()
+    .sliding(object)
+    .unwrap();
+    let (mut env1, mut env3) = (Environment::new(&[box_1d]), Environment3::new(&[box_3d]));
+    let p = SlaveArmParams::default();
+    let (mut arm1, mut arm3) = (SlaveArm::new(p, 1), SlaveArm3::new(p, 1));
+    // 12 N: past the box's stiction plus the arm's, then 2 N: it stops.
+    let mut dx = 0.0f64;
+    for k in 0..20_000 {
+        let f = if k < 10_000 { 12.0 } else { 2.0 };
+        arm1.command(f);
+        arm3.command(Vec3::along_x(f));
+        arm1.step(DT, &mut env1);
+        arm3.step(DT, &mut env3);
+        dx = dx.max((arm3.x_tool_m.x - arm1.x_tool).abs());
+    }
+    let moved = env3.present().next().unwrap().point_m.x - 0.01;
+    assert!(moved > 0.02, "the box was pushed: {moved} m");
+    assert_eq!(Some(moved + 0.01), env1.surface());
+    assert!(dx <= 1e-9, "{dx}");
 }
 
 #[test]

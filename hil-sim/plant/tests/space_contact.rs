@@ -6,7 +6,7 @@ mod common;
 use common::{angle_deg, total_energy_j, wall, DT};
 use plant::{
     friction_step_3d, symplectic_euler_spectral_radius, Environment3, SlaveArm3, SlaveArmParams,
-    Surface, SurfaceKind, Vec3,
+    SlidingObject, Surface, SurfaceKind, Vec3,
 };
 
 fn run(arm: &mut SlaveArm3, env: &mut Environment3, seconds: f64) {
@@ -185,6 +185,29 @@ fn semi_implicit_euler_is_stable_at_the_default_substep_with_the_stiffest_shippe
     );
     let f = env.forces().next().unwrap();
     assert!(f.tangent_n.norm() <= 0.3 * f.normal_n);
+}
+
+#[test]
+fn a_tilted_sliding_object_is_pushed_along_its_normal_against_its_support_friction() {
+    let object = SlidingObject {
+        mass_kg: 0.5,
+        friction_n: 6.0,
+        friction_static_n: 6.5,
+    };
+    let s = wall([-1.0, 0.0, 1.0], [0.005, 0.0, 0.0])
+        .sliding(object)
+        .unwrap();
+    let (n, point0) = (s.normal(), s.point_m);
+    let mut env = Environment3::new(&[s]);
+    let mut arm = SlaveArm3::new(SlaveArmParams::default(), 1);
+    arm.command(n * -15.0);
+    run(&mut arm, &mut env, 2.0);
+    let moved = env.present().next().unwrap().point_m - point0;
+    assert!(moved.norm() > 0.02, "{moved:?}");
+    assert!(angle_deg(moved, -n) < 1e-6);
+    // Steady sliding: the tool pushes as hard as the support holds.
+    let f_n = env.forces().next().unwrap().normal_n;
+    assert!((f_n - 6.0).abs() < 0.1, "{f_n}");
 }
 
 #[test]

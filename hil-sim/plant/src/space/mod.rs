@@ -17,5 +17,5 @@ mod vec3;
 pub use arm::SlaveArm3;
 pub use friction::friction_step_3d;
 pub use hand::{waypoints_3d, BadWaypointRow, Hand3};
-pub use surface::{Environment3, Surface, SurfaceForce, SurfaceKind};
+pub use surface::{Environment3, SlidingObject, Surface, SurfaceForce, SurfaceKind};
 pub use vec3::Vec3;

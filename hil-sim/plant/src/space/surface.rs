@@ -14,6 +14,7 @@
 
 use super::vec3::Vec3;
 use crate::contact::spring_damper_one_sided;
+use crate::master::friction_step;
 use alloc::vec::Vec;
 use firmware::config::{check_positive, check_range, OutOfRange};
 
@@ -42,6 +43,19 @@ pub struct Surface {
     pub mu: f64,
     /// Time at which the object is (secretly) taken away, s.
     pub removed_at_s: Option<f64>,
+    /// A movable object: the tool pushes it along `-normal`.
+    pub sliding: Option<SlidingObject>,
+}
+
+/// A hard object resting on a support with Coulomb friction (the 1-D
+/// plant's sliding element); it moves only along its surface's normal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlidingObject {
+    pub mass_kg: f64,
+    /// Coulomb friction of its support, N.
+    pub friction_n: f64,
+    /// Static friction of its support, N (>= friction).
+    pub friction_static_n: f64,
 }
 
 impl Surface {
@@ -63,6 +77,7 @@ impl Surface {
             damping_ns_per_m,
             mu: 0.0,
             removed_at_s: None,
+            sliding: None,
         };
         s.validate()?;
         Ok(s)
@@ -79,6 +94,16 @@ impl Surface {
     pub fn removed_at(self, t_s: f64) -> Result<Self, OutOfRange> {
         let s = Self {
             removed_at_s: Some(t_s),
+            ..self
+        };
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The same surface on a movable object.
+    pub fn sliding(self, object: SlidingObject) -> Result<Self, OutOfRange> {
+        let s = Self {
+            sliding: Some(object),
             ..self
         };
         s.validate()?;
@@ -107,6 +132,11 @@ impl Surface {
         if let Some(t) = self.removed_at_s {
             check_range("removed_at", t, 0.0, 1e4)?;
         }
+        if let Some(o) = self.sliding {
+            check_range("mass", o.mass_kg, 1e-3, 1e3)?;
+            check_range("friction", o.friction_n, 0.0, 1e4)?;
+            check_range("friction_static", o.friction_static_n, 0.0, 1e4)?;
+        }
         Ok(())
     }
 }
@@ -129,7 +159,10 @@ impl SurfaceForce {
 /// One surface during a run.
 #[derive(Debug, Clone, Copy)]
 struct SurfaceState {
+    /// The surface, its point where a sliding object has pushed it.
     s: Surface,
+    /// Speed of a sliding object along `-normal`, m/s.
+    speed_m_s: f64,
     present: bool,
     /// Stretch of the stick spring, tangent to the surface, m.
     stick_m: Vec3,
@@ -141,15 +174,16 @@ impl SurfaceState {
     fn contact(&self, dt: f64, p_m: Vec3, v_m_s: Vec3) -> (SurfaceForce, Vec3) {
         let s = &self.s;
         let n = s.normal;
+        let v_rel = v_m_s - n * -self.speed_m_s;
         let normal_n = spring_damper_one_sided(
             s.stiffness_n_per_m,
             s.damping_ns_per_m,
             s.depth_m(p_m),
-            -v_m_s.dot(n),
+            -v_rel.dot(n),
         );
         let k = s.stiffness_n_per_m;
         let cap_m = if k > 0.0 { s.mu * normal_n / k } else { 0.0 };
-        let trial = self.stick_m + v_m_s.tangent_to(n) * dt;
+        let trial = self.stick_m + v_rel.tangent_to(n) * dt;
         let len = trial.norm();
         let stick_m = if len > cap_m {
             trial * (cap_m / len)
@@ -161,6 +195,16 @@ impl SurfaceState {
             tangent_n: stick_m * -k,
         };
         (f, stick_m)
+    }
+
+    /// A sliding object moves one substep under the normal force `f_n`.
+    fn slide(&mut self, dt: f64, f_n: f64) {
+        let Some(o) = self.s.sliding else {
+            return;
+        };
+        let fs = o.friction_static_n.max(o.friction_n);
+        self.speed_m_s = friction_step(self.speed_m_s, f_n, o.mass_kg, dt, o.friction_n, fs);
+        self.s.point_m += self.s.normal * -(dt * self.speed_m_s);
     }
 }
 
@@ -176,6 +220,7 @@ impl Environment3 {
             .iter()
             .map(|&s| SurfaceState {
                 s,
+                speed_m_s: 0.0,
                 present: true,
                 stick_m: Vec3::ZERO,
                 last: SurfaceForce::default(),
@@ -195,8 +240,8 @@ impl Environment3 {
         }
     }
 
-    /// The surfaces still present (the truth the slave's estimate is
-    /// measured against).
+    /// The surfaces still present, where they are now (the truth the
+    /// slave's estimate is measured against).
     pub fn present(&self) -> impl Iterator<Item = &Surface> {
         self.surfaces.iter().filter(|st| st.present).map(|st| &st.s)
     }
@@ -231,6 +276,7 @@ impl Environment3 {
             let (f, stick_m) = st.contact(dt, p_m, v_m_s);
             st.stick_m = stick_m;
             st.last = f;
+            st.slide(dt, f.normal_n);
             total += f.on_tool(st.s.normal);
         }
         total
