@@ -1,6 +1,7 @@
-//! The slave side's plants and the operator's hand in 3-D (the device is
-//! a 3-DOF interface; the paper's study, "a single degree of freedom case
-//! study", is the special case of one surface with normal `-x`).
+//! The slave side's plants and the operator's hand in 3-D. The device is a
+//! 3-DOF interface; the study of *Stability of Model-Mediated
+//! Teleoperation* (section 1: "a single degree of freedom case study") is
+//! the special case of one surface with normal `-x`.
 //!
 //! Vectors are in the device frame: x toward the object, z up. The
 //! equations are the 1-D plants' ([`crate::friction_step`], the one-sided
