@@ -211,6 +211,58 @@ fn a_tilted_sliding_object_is_pushed_along_its_normal_against_its_support_fricti
 }
 
 #[test]
+fn a_tilted_soft_spring_gives_along_its_normal_by_its_stiffness() {
+    // 600 N/m, 60 deg from x, pressed with 6 N along its normal: 1 cm deep.
+    let s = Surface::new(
+        SurfaceKind::Spring,
+        Vec3::new(-0.5, 0.0, 0.866_025_403_784_438_6),
+        Vec3::along_x(0.002),
+        600.0,
+        2.0,
+    )
+    .unwrap();
+    let n = s.normal();
+    let mut env = Environment3::new(&[s]);
+    let p = SlaveArmParams {
+        friction: 0.0,
+        friction_static: 0.0,
+        ..SlaveArmParams::default()
+    };
+    let mut arm = SlaveArm3::new(p, 1);
+    arm.command(n * -6.0);
+    run(&mut arm, &mut env, 4.0);
+    let depth = env.present().next().unwrap().depth_m(arm.x_tool_m);
+    assert!((depth - 0.01).abs() < 1e-5, "{depth}");
+    assert!(angle_deg(arm.f_contact_n, n) < 1e-6);
+}
+
+#[test]
+fn a_tool_pressed_into_a_corner_is_held_by_both_surfaces() {
+    // A wall (normal -x) on a table (normal +z): each takes its share.
+    let surfaces = [
+        wall([-1.0, 0.0, 0.0], [0.005, 0.0, 0.0]),
+        wall([0.0, 0.0, 1.0], [0.0, 0.0, -0.005]),
+    ];
+    let mut env = Environment3::new(&surfaces);
+    let p = SlaveArmParams {
+        friction: 0.0,
+        friction_static: 0.0,
+        ..SlaveArmParams::default()
+    };
+    let mut arm = SlaveArm3::new(p, 1);
+    arm.command(Vec3::new(8.0, 0.0, -5.0));
+    // The arm rings on the two contacts in series with the mount (lightly
+    // damped by its 30 Ns/m) for a few seconds.
+    run(&mut arm, &mut env, 6.0);
+    let f: Vec<f64> = env.forces().map(|f| f.normal_n).collect();
+    assert!(
+        (f[0] - 8.0).abs() < 1e-3 && (f[1] - 5.0).abs() < 1e-3,
+        "{f:?}"
+    );
+    assert!((arm.f_mount_n - Vec3::new(8.0, 0.0, -5.0)).norm() < 1e-3);
+}
+
+#[test]
 fn a_removed_surface_is_gone() {
     let s = wall([-1.0, 0.0, 0.0], [0.002, 0.0, 0.0])
         .removed_at(0.5)
