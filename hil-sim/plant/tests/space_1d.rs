@@ -71,12 +71,17 @@ fn one_surface_along_minus_x_reproduces_the_1d_plant_over_a_fig2d_press() {
             off_axis = off_axis.max(arm3.x_tool_m.y.abs().max(arm3.x_tool_m.z.abs()));
             f_peak = f_peak.max(arm1.f_contact);
         }
+        let f1 = env1.force(arm1.x_tool, arm1.v_tool);
+        df = df.max((env3.force_at(arm3.x_tool_m, arm3.v_tool_m_s).x + f1).abs());
         df = df.max((arm3.sensor().x - arm1.sensor()).abs());
     }
     assert!(f_peak > 50.0, "the script presses: {f_peak} N");
     assert!(dx <= 1e-9 && dx_tool <= 1e-9, "{dx} {dx_tool}");
     assert_eq!(off_axis, 0.0);
-    assert!(df <= 1e-9, "the x sensor keeps the 1-D noise stream: {df}");
+    assert!(
+        df <= 1e-9,
+        "contact and sensor (its 1-D noise stream): {df}"
+    );
 }
 
 #[test]
@@ -136,7 +141,7 @@ fn a_1d_hand_and_its_3d_hand_pull_alike_and_hold_y_and_z() {
     };
     assert_eq!(y.eval(3.3), (0.0, 0.0));
     assert_eq!(z.eval(3.3), (0.0, 0.0));
-    let h3 = Hand3::new(500.0, 10.0, 0.2, [x, y, z]);
+    let h3 = Hand3::new(500.0, 10.0, 0.2, [x, y, z], h3_none());
     let along = Hand3::along_x(hand.clone());
     let (p, v) = (Vec3::new(0.02, 0.003, -0.001), Vec3::new(0.1, -0.02, 0.05));
     for t in [0.0, 0.5, 1.7, 7.3, 9.9] {
@@ -149,6 +154,24 @@ fn a_1d_hand_and_its_3d_hand_pull_alike_and_hold_y_and_z() {
         assert_eq!(h3.target(t), Vec3::along_x(hand.target(t)));
     }
     assert_eq!(h3.mass(), 0.2);
+    // A push given as [t, fx, fy, fz] acts on every axis.
+    let push: [&[f64]; 2] = [&[0.0, 1.0, 2.0, -3.0], &[1.0, 1.0, 2.0, -3.0]];
+    let pushing = Hand3::new(
+        0.0,
+        0.0,
+        0.2,
+        h3_none(),
+        waypoints_3d(&push, false).unwrap(),
+    );
+    assert_eq!(pushing.force(0.5, p, Vec3::ZERO), Vec3::new(1.0, 2.0, -3.0));
+}
+
+fn h3_none() -> [Waypoints; 3] {
+    [
+        Waypoints::default(),
+        Waypoints::default(),
+        Waypoints::default(),
+    ]
 }
 
 #[test]

@@ -24,7 +24,8 @@ impl core::fmt::Display for BadWaypointRow {
     }
 }
 
-/// Per-axis waypoints of `[t, x]` (y = z = 0) or `[t, x, y, z]` rows.
+/// Per-axis waypoints of `[t, x]` (y = z = 0) or `[t, x, y, z]` rows
+/// (positions, m, or push forces, N).
 pub fn waypoints_3d(rows: &[&[f64]], smooth: bool) -> Result<[Waypoints; 3], BadWaypointRow> {
     let mut axes: [Vec<(f64, f64)>; 3] = [Vec::new(), Vec::new(), Vec::new()];
     for (index, row) in rows.iter().enumerate() {
@@ -53,16 +54,27 @@ pub struct Hand3 {
 
 impl Hand3 {
     /// A hand of `stiffness` (N/m), `damping` (Ns/m) and `mass` (kg)
-    /// following `trajectory` (per axis, from [`waypoints_3d`]); no push.
-    pub fn new(stiffness: f64, damping: f64, mass: f64, trajectory: [Waypoints; 3]) -> Self {
-        let axes = trajectory.map(|trajectory| Hand {
+    /// following `trajectory` and pushing with `push` (per axis, m and N,
+    /// from [`waypoints_3d`]).
+    pub fn new(
+        stiffness: f64,
+        damping: f64,
+        mass: f64,
+        trajectory: [Waypoints; 3],
+        push: [Waypoints; 3],
+    ) -> Self {
+        let [tx, ty, tz] = trajectory;
+        let [px, py, pz] = push;
+        let axis = |trajectory, push| Hand {
             stiffness,
             damping,
             mass,
             trajectory,
-            push: Waypoints::default(),
-        });
-        Self { axes }
+            push,
+        };
+        Self {
+            axes: [axis(tx, px), axis(ty, py), axis(tz, pz)],
+        }
     }
 
     /// The 1-D hand along x, held at y = z = 0 by the same spring (its

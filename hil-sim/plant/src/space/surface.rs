@@ -170,7 +170,8 @@ struct SurfaceState {
 }
 
 impl SurfaceState {
-    /// Normal force and stretched stick spring for the tool at `p`, `v`.
+    /// Normal force and the stick spring stretched by a substep `dt` (0:
+    /// as it is) for the tool at `p`, `v`.
     fn contact(&self, dt: f64, p_m: Vec3, v_m_s: Vec3) -> (SurfaceForce, Vec3) {
         let s = &self.s;
         let n = s.normal;
@@ -252,11 +253,16 @@ impl Environment3 {
         self.surfaces.iter().map(|st| st.last)
     }
 
-    /// Total force on the tool of the last substep, N.
-    pub fn force(&self) -> Vec3 {
+    /// Force on the tool at `p`, `v`, N, without moving anything: the
+    /// normal contacts there and the stick springs as they are, each
+    /// within its cone.
+    pub fn force_at(&self, p_m: Vec3, v_m_s: Vec3) -> Vec3 {
         self.surfaces
             .iter()
-            .fold(Vec3::ZERO, |acc, st| acc + st.last.on_tool(st.s.normal))
+            .filter(|st| st.present)
+            .fold(Vec3::ZERO, |acc, st| {
+                acc + st.contact(0.0, p_m, v_m_s).0.on_tool(st.s.normal)
+            })
     }
 
     /// Stored elastic energy of the stick springs, J (the normal springs'
