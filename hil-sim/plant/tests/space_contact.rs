@@ -303,3 +303,23 @@ fn vector_coulomb_friction_never_overshoots_zero_velocity() {
     let v = friction_step_3d(Vec3::ZERO, above, m, DT, fk, fs);
     assert!((v - above * (DT * (5.0 - fk) / (5.0 * m))).norm() < 1e-15);
 }
+
+#[test]
+fn the_wrist_sensor_reads_the_mount_force_with_seeded_noise_on_each_axis() {
+    let p = SlaveArmParams::default();
+    let (mut a, mut b) = (SlaveArm3::new(p, 5), SlaveArm3::new(p, 5));
+    let n = 20_000;
+    let (mut sq, mut xy) = (Vec3::ZERO, 0.0);
+    for _ in 0..n {
+        let r = a.sensor();
+        assert_eq!(r, b.sensor(), "seeded");
+        sq += Vec3::new(r.x * r.x, r.y * r.y, r.z * r.z);
+        xy += r.x * r.y;
+    }
+    let ms = sq / n as f64;
+    for rms in [ms.x.sqrt(), ms.y.sqrt(), ms.z.sqrt()] {
+        assert!((rms - p.sensor_noise).abs() < 0.01, "{rms}");
+    }
+    // The axes' streams are independent.
+    assert!((xy / n as f64).abs() < 0.002);
+}
