@@ -12,10 +12,9 @@
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm, MemSerial};
 use firmware::{Board, BoardConfig, MasterCore, Phantom, PwmDirMotors};
 use protocol::frame::{Decoder, Frame};
-use protocol::Vec3;
 use protocol::{DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION};
 
-use crate::plant::SlaveArm;
+use crate::plant::{SlaveArm3, Vec3};
 
 /// PWM resolution of the emulated motor drivers (an 84 MHz timer at 20 kHz).
 pub const PWM_MAX_DUTY: u16 = 4200;
@@ -104,7 +103,7 @@ impl SlaveBoard {
     }
 
     /// Bytes from the host; replies (HelloAck) are appended to `out`.
-    pub fn receive(&mut self, now_us: u64, bytes: &[u8], arm: &mut SlaveArm, out: &mut Vec<u8>) {
+    pub fn receive(&mut self, now_us: u64, bytes: &[u8], arm: &mut SlaveArm3, out: &mut Vec<u8>) {
         // One delimiter at most per piece, so one packet at most.
         for piece in bytes.split_inclusive(|&b| b == 0) {
             let mut got = None;
@@ -115,7 +114,7 @@ impl SlaveBoard {
         }
     }
 
-    fn on_packet(&mut self, now_us: u64, p: Packet, arm: &mut SlaveArm, out: &mut Vec<u8>) {
+    fn on_packet(&mut self, now_us: u64, p: Packet, arm: &mut SlaveArm3, out: &mut Vec<u8>) {
         match p {
             Packet::Hello(_) => {
                 // A new session starts with every Hello (host restart).
@@ -135,7 +134,7 @@ impl SlaveBoard {
             Packet::SlaveCommand(c) if self.session => {
                 self.commands += 1;
                 self.last_force = c.force.x.to_si();
-                arm.command(self.last_force);
+                arm.command(Vec3::along_x(self.last_force));
                 self.last_cmd_us = Some(now_us);
             }
             _ => {}
@@ -144,26 +143,26 @@ impl SlaveBoard {
 
     /// One board tick: the command watchdog, then the state report (with a
     /// fresh sensor sample) appended to `out` while a session is open.
-    pub fn tick(&mut self, now_us: u64, arm: &mut SlaveArm, out: &mut Vec<u8>) -> f64 {
+    pub fn tick(&mut self, now_us: u64, arm: &mut SlaveArm3, out: &mut Vec<u8>) -> f64 {
         // Commands stopped: like a real drive, ramp the force down over
         // STOP_RAMP_US instead of cutting it (a cut is a step on the arm).
         match self.last_cmd_us {
             Some(t) if now_us.saturating_sub(t) > self.timeout_us => {
                 let since = now_us.saturating_sub(t + self.timeout_us);
                 let s = (since as f64 / STOP_RAMP_US as f64).min(1.0);
-                arm.command(self.last_force * (1.0 - s));
+                arm.command(Vec3::along_x(self.last_force * (1.0 - s)));
             }
             Some(_) => {}
-            None => arm.command(0.0),
+            None => arm.command(Vec3::ZERO),
         }
-        let f_sensor = arm.sensor();
+        let f_sensor = arm.sensor().x;
         if self.session {
             let st = Packet::SlaveState(SlaveState {
                 seq: self.seq,
                 t_slave_us: now_us as u32,
-                x_s: Vec3::along_x(Pos::from_si(arm.x)),
-                v_s: Vec3::along_x(Vel::from_si(arm.v)),
-                f_sensor: Vec3::along_x(Force::from_si(f_sensor)),
+                x_s: protocol::Vec3::along_x(Pos::from_si(arm.x_m.x)),
+                v_s: protocol::Vec3::along_x(Vel::from_si(arm.v_m_s.x)),
+                f_sensor: protocol::Vec3::along_x(Force::from_si(f_sensor)),
             });
             self.seq = self.seq.wrapping_add(1);
             let f = Frame::encode(&st);
@@ -193,7 +192,7 @@ mod tests {
 
     #[test]
     fn slave_board_answers_hello_applies_commands_and_reports_state() {
-        let mut arm = SlaveArm::new(SlaveArmParams::default(), 1);
+        let mut arm = SlaveArm3::new(SlaveArmParams::default(), 1);
         let mut board = SlaveBoard::new(0.05);
         let mut out = Vec::new();
         // No session: silent, and commands are ignored.
@@ -203,11 +202,11 @@ mod tests {
             frame(&Packet::SlaveCommand(SlaveCommand {
                 seq,
                 t_host_us: 0,
-                force: Vec3::along_x(Force::from_si(f)),
+                force: protocol::Vec3::along_x(Force::from_si(f)),
             }))
         };
         board.receive(0, &cmd(0, 5.0), &mut arm, &mut out);
-        assert_eq!(arm.f_cmd, 0.0);
+        assert_eq!(arm.f_cmd_n.x, 0.0);
 
         let hello = Packet::Hello(Hello {
             version: PROTOCOL_VERSION,
@@ -224,20 +223,22 @@ mod tests {
         }
         out.clear();
         board.receive(2000, &cmd(0, 5.0), &mut arm, &mut out);
-        assert!((arm.f_cmd - 5.0).abs() < 1e-9);
+        assert!((arm.f_cmd_n.x - 5.0).abs() < 1e-9);
         board.tick(2000, &mut arm, &mut out);
         assert!(matches!(decode(&out).as_slice(), [Packet::SlaveState(s)] if s.seq == 0));
         // Commands stop: after the 50 ms timeout the actuator ramps down
         // over 100 ms, without a step, and is then off.
         board.tick(40_000, &mut arm, &mut out);
-        assert!((arm.f_cmd - 5.0).abs() < 1e-9);
-        let mut prev = arm.f_cmd;
+        assert!((arm.f_cmd_n.x - 5.0).abs() < 1e-9);
+        let mut prev = arm.f_cmd_n.x;
         for t in (53_000..=160_000).step_by(1000) {
             board.tick(t, &mut arm, &mut out);
-            assert!(arm.f_cmd <= prev && prev - arm.f_cmd <= 5.0 * 1000.0 / 100_000.0 + 1e-9);
-            prev = arm.f_cmd;
+            assert!(
+                arm.f_cmd_n.x <= prev && prev - arm.f_cmd_n.x <= 5.0 * 1000.0 / 100_000.0 + 1e-9
+            );
+            prev = arm.f_cmd_n.x;
         }
-        assert_eq!(arm.f_cmd, 0.0);
+        assert_eq!(arm.f_cmd_n.x, 0.0);
     }
 
     #[test]

@@ -12,7 +12,7 @@ use firmware::master::Telemetry;
 use firmware::BoardConfig;
 
 use crate::boards::{master_board, motor_torques, SimMasterBoard, SlaveBoard};
-use crate::plant::{Environment, Hand, MasterDevice, OutOfWorkspace, Rail, SlaveArm};
+use crate::plant::{Environment3, Hand3, MasterDevice, OutOfWorkspace, Rail, SlaveArm3, Vec3};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::Sample;
 
@@ -53,12 +53,12 @@ impl From<ScenarioError> for SimError {
 
 /// Plants and boards of one run.
 pub struct Rig {
-    pub hand: Hand,
+    pub hand: Hand3,
     pub master: MasterDevice,
     pub board: SimMasterBoard,
-    pub arm: SlaveArm,
+    pub arm: SlaveArm3,
     pub slave_board: SlaveBoard,
-    pub env: Environment,
+    pub env: Environment3,
     substeps: u32,
 }
 
@@ -80,14 +80,15 @@ impl Rig {
     pub fn new(s: &Scenario, bcfg: &BoardConfig) -> Result<Self, SimError> {
         let geom = Rail::from_board(bcfg);
         let hand = s.operator.hand();
-        let master = MasterDevice::new(s.master, geom, hand.mass).map_err(|e| workspace(e, 0.0))?;
+        let master =
+            MasterDevice::new(s.master, geom, hand.mass()).map_err(|e| workspace(e, 0.0))?;
         Ok(Self {
             hand,
             master,
             board: master_board(bcfg),
-            arm: SlaveArm::new(s.slave, s.seed),
+            arm: SlaveArm3::new(s.slave, s.seed),
             slave_board: SlaveBoard::new(s.slave.command_timeout),
-            env: Environment::new(&s.environment),
+            env: Environment3::new(&s.surfaces()),
             substeps: s.substeps,
         })
     }
@@ -138,8 +139,8 @@ impl Rig {
         let (master, arm, tel) = (&self.master, &self.arm, self.telemetry());
         Sample {
             t,
-            x_hand_ref: self.hand.target(t),
-            f_hand: self.hand.force(t, master.x, master.v),
+            x_hand_ref: self.hand.target(t).x,
+            f_hand: self.hand_force(t),
             x_m: master.x,
             v_m: master.v,
             f_m: master.f_motor,
@@ -147,14 +148,14 @@ impl Rig {
             x_obj_master: tel.x_obj().map(|p| p.to_si()),
             k_master: tel.model_stiffness().map(|k| k.to_si()),
             jump_rendering: tel.jump_in_progress(),
-            x_s: arm.x,
-            v_s: arm.v,
-            f_e: self.env.force(arm.x_tool, arm.v_tool),
+            x_s: arm.x_m.x,
+            v_s: arm.v_m_s.x,
+            f_e: toward_minus_x(self.env.force_at(arm.x_tool_m, arm.v_tool_m_s)),
             f_sensor,
-            x_env: self.env.surface(),
+            x_env: self.nearest_surface_x(),
             x_task: tel.x_proxy().to_si(),
             f_task: tel.f_task().to_si(),
-            f_cmd: arm.f_cmd,
+            f_cmd: arm.f_cmd_n.x,
             watchdog: tel.watchdog,
             ..Sample::default()
         }
@@ -168,12 +169,35 @@ impl Rig {
         for i in 0..n_sub {
             let ts = t + i as f64 * dt;
             self.env.update_presence(ts);
-            let f_hand = self.hand.force(ts, self.master.x, self.master.v);
+            let f_hand = self.hand_force(ts);
             self.master.step(dt, f_hand);
             self.arm.step(dt, &mut self.env);
         }
         finite(t, self.master.x, "master position")?;
-        finite(t, self.arm.x, "slave arm position")?;
-        finite(t, self.arm.x_tool, "slave tool position")
+        finite(t, self.arm.x_m.norm(), "slave arm position")?;
+        finite(t, self.arm.x_tool_m.norm(), "slave tool position")
     }
+
+    /// The hand's force on the master device along its rendered axis, N.
+    fn hand_force(&self, t: f64) -> f64 {
+        let m = &self.master;
+        let on_axis = |v| Vec3::along_x(v);
+        self.hand.force(t, on_axis(m.x), on_axis(m.v)).x
+    }
+
+    /// Where the nearest surface present meets the x axis through its
+    /// point (the paper's `x` of an object facing `-x`), m; None in free
+    /// space.
+    fn nearest_surface_x(&self) -> Option<f64> {
+        self.env
+            .present()
+            .map(|s| s.point_m.x)
+            .min_by(f64::total_cmp)
+    }
+}
+
+/// A 3-D force as the 1-D plants' contact force: its push toward `-x`, N
+/// (`0 - f` keeps a zero force +0, as a sum of contacts starts).
+fn toward_minus_x(f_n: Vec3) -> f64 {
+    0.0 - f_n.x
 }

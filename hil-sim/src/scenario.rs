@@ -12,12 +12,12 @@
 //! [operator]              # hand impedance and script
 //! stiffness = 500.0
 //! damping = 10.0
-//! trajectory = [[0.0, 0.0], [1.0, 0.06]]   # [t s, hand target m]
-//! force = [[0.0, 0.0]]                     # [t s, push N], added
+//! trajectory = [[0.0, 0.0], [1.0, 0.06]]   # [t s, x m] or [t, x, y, z]: hand target
+//! force = [[0.0, 0.0]]                     # [t s, F N] or [t, Fx, Fy, Fz]: push, added
 //! [slave]                 # slave arm plant (plant::SlaveArmParams)
-//! [[environment]]         # any number of elements, summed
+//! [[environment]]         # any number of surfaces, summed (see `EnvElement`)
 //! kind = "wall"           # wall | spring | sliding
-//! x = 0.04
+//! x = 0.04                # or point = [x, y, z]; normal = [nx, ny, nz]; mu
 //! removed_at = 6.0
 //! [faults.up]             # optional link faults (crate::faults::FaultConfig)
 //! loss = 0.01
@@ -34,8 +34,12 @@ use serde::Deserialize;
 use slave_core::config::{Config, ConfigError};
 
 use crate::faults::{FaultConfig, FaultError};
-use crate::plant::{EnvElement, Hand, MasterDeviceParams, Rail, SlaveArmParams, Waypoints};
+use crate::plant::{waypoints_3d, Hand3, MasterDeviceParams, Rail, SlaveArmParams, Surface};
 use crate::trace::RunInfo;
+
+mod environment;
+
+pub use environment::{BadElement, EnvElement, Placement, DEFAULT_NORMAL};
 
 /// The operator: hand impedance and its script.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -49,10 +53,12 @@ pub struct OperatorSpec {
     pub mass: f64,
     /// Quintic smoothstep between waypoints (else linear).
     pub smooth: bool,
-    /// Hand target waypoints `[t, x]` (s, m); empty = no position target.
-    pub trajectory: Vec<[f64; 2]>,
-    /// Scripted push waypoints `[t, F]` (s, N), added to the impedance.
-    pub force: Vec<[f64; 2]>,
+    /// Hand target waypoints `[t, x]` or `[t, x, y, z]` (s, m; `[t, x]`
+    /// holds y = z = 0); empty = no position target.
+    pub trajectory: Vec<Vec<f64>>,
+    /// Scripted push waypoints `[t, F]` or `[t, Fx, Fy, Fz]` (s, N), added
+    /// to the impedance.
+    pub force: Vec<Vec<f64>>,
 }
 
 impl Default for OperatorSpec {
@@ -78,15 +84,20 @@ impl OperatorSpec {
         check_waypoints("operator.force", &self.force, -1e3, 1e3)
     }
 
-    pub fn hand(&self) -> Hand {
-        let pts = |v: &[[f64; 2]]| v.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>();
-        Hand {
-            stiffness: self.stiffness,
-            damping: self.damping,
-            mass: self.mass,
-            trajectory: Waypoints::new(pts(&self.trajectory), self.smooth),
-            push: Waypoints::new(pts(&self.force), self.smooth),
-        }
+    /// The hand of a validated operator.
+    pub fn hand(&self) -> Hand3 {
+        let axes = |v: &[Vec<f64>]| {
+            let rows: Vec<&[f64]> = v.iter().map(Vec::as_slice).collect();
+            // validate() has refused rows of other lengths.
+            waypoints_3d(&rows, self.smooth).unwrap_or_default()
+        };
+        Hand3::new(
+            self.stiffness,
+            self.damping,
+            self.mass,
+            axes(&self.trajectory),
+            axes(&self.force),
+        )
     }
 }
 
@@ -191,12 +202,20 @@ fn check(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
     Ok(())
 }
 
-fn check_waypoints(key: &str, pts: &[[f64; 2]], lo: f64, hi: f64) -> Result<(), ScenarioError> {
+fn check_waypoints(key: &str, pts: &[Vec<f64>], lo: f64, hi: f64) -> Result<(), ScenarioError> {
     let mut prev = f64::NEG_INFINITY;
     for (i, p) in pts.iter().enumerate() {
         let k = format!("{key}[{i}]");
+        if !matches!(p.len(), 2 | 4) {
+            return Err(invalid(
+                k,
+                format!("must be [t, x] or [t, x, y, z] (got {} elements)", p.len()),
+            ));
+        }
         check(&k, p[0], 0.0, 1e4)?;
-        check(&k, p[1], lo, hi)?;
+        for &c in &p[1..] {
+            check(&k, c, lo, hi)?;
+        }
         if p[0] < prev {
             return Err(invalid(
                 k,
@@ -335,6 +354,14 @@ impl Scenario {
         Ok(())
     }
 
+    /// The environment's surfaces (of a validated scenario).
+    pub fn surfaces(&self) -> Vec<Surface> {
+        self.environment
+            .iter()
+            .filter_map(|e| e.surface().ok())
+            .collect()
+    }
+
     /// Round-trip delay of the controller, s.
     pub fn round_trip_delay(&self) -> f64 {
         (self.controller.delay_ms_up + self.controller.delay_ms_down) * 1e-3
@@ -350,8 +377,8 @@ impl Scenario {
             architecture: cfg.architecture.name().to_string(),
             round_trip_delay: self.round_trip_delay(),
             transition_render_time: cfg.delay_ms_down * 1e-3 + cfg.t_fade.max(cfg.t_move),
-            true_stiffness: self.environment.iter().find_map(|e| match *e {
-                EnvElement::Spring { stiffness, .. } => Some(stiffness),
+            true_stiffness: self.environment.iter().find_map(|e| match e {
+                EnvElement::Spring { stiffness, .. } => Some(*stiffness),
                 _ => None,
             }),
             kp_m: cfg.kp_m,
@@ -396,8 +423,8 @@ impl Scenario {
             .validate()
             .map_err(|e| out_of_range("slave", e))?;
         for (i, el) in self.environment.iter().enumerate() {
-            el.validate()
-                .map_err(|e| out_of_range(&format!("environment[{i}]"), e))?;
+            el.surface()
+                .map_err(|e| invalid(format!("environment[{i}].{}", e.key), e.reason))?;
         }
         self.check_integration()?;
         self.faults
@@ -449,6 +476,7 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plant::Vec3;
     use firmware::Axis;
 
     fn key_of(text: &str) -> String {
@@ -489,13 +517,11 @@ mod tests {
             assert_eq!(s.id, id);
             assert!((8.0..=10.0).contains(&s.duration), "{id}: {} s", s.duration);
             assert!(!s.environment.is_empty(), "{id}");
-            for el in &s.environment {
-                let x = match *el {
-                    EnvElement::Wall { x, .. }
-                    | EnvElement::Spring { x, .. }
-                    | EnvElement::Sliding { x, .. } => x,
-                };
-                assert!(x > s.master.x0 && x > s.slave.x0, "{id} starts in contact");
+            for surface in s.surfaces() {
+                for x0 in [s.master.x0, s.slave.x0] {
+                    let depth = surface.depth_m(Vec3::along_x(x0));
+                    assert!(depth < 0.0, "{id} starts in contact");
+                }
             }
         }
     }

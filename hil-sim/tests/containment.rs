@@ -14,8 +14,8 @@ mod fig2d;
 use std::thread;
 
 use hil_sim::metrics::{compute, Metrics};
-use hil_sim::plant::EnvElement;
 use hil_sim::runner::run_lockstep;
+use hil_sim::scenario::EnvElement;
 use hil_sim::scenario::Scenario;
 use hil_sim::sweep::table::failures;
 

@@ -2,8 +2,9 @@
 
 use firmware::{BoardConfig, Kinematics, Phantom};
 use hil_sim::plant::{
-    friction_step, symplectic_euler_spectral_radius, EnvElement, Environment, Gaussian,
-    MasterDevice, MasterDeviceParams, Rail, SlaveArm, SlaveArmParams, Waypoints,
+    friction_step, symplectic_euler_spectral_radius, Environment3, Gaussian, MasterDevice,
+    MasterDeviceParams, Rail, SlaveArm3, SlaveArmParams, SlidingObject, Surface, SurfaceKind, Vec3,
+    Waypoints,
 };
 
 const DT: f64 = 1e-4;
@@ -24,33 +25,40 @@ fn integrator_is_stable_for_the_stiffest_contact_at_10_khz() {
 
 #[test]
 fn arm_pressing_a_stiff_wall_settles_to_the_pushing_force() {
-    let wall = EnvElement::Wall {
-        x: 0.002,
-        stiffness: 50_000.0,
-        damping: 30.0,
-        removed_at: None,
-    };
-    let mut env = Environment::new(&[wall]);
-    let mut arm = SlaveArm::new(SlaveArmParams::default(), 1);
-    arm.command(10.0);
+    let mut env = Environment3::new(&[wall_at(0.002, 50_000.0, 30.0)]);
+    let mut arm = SlaveArm3::new(SlaveArmParams::default(), 1);
+    arm.command(Vec3::along_x(10.0));
     let mut peak = 0.0f64;
     for _ in 0..30_000 {
         arm.step(DT, &mut env);
-        peak = peak.max(arm.f_contact);
+        peak = peak.max(-arm.f_contact_n.x);
     }
     // After 3 s the 10 N push is carried by the wall, minus at most the
     // stiction the arm can hold (3.5 N).
+    let f_contact = -arm.f_contact_n.x;
     assert!(
-        (arm.f_contact - 10.0).abs() <= 3.5 + 1e-9,
-        "contact {} N",
-        arm.f_contact
+        (f_contact - 10.0).abs() <= 3.5 + 1e-9,
+        "contact {f_contact} N"
     );
-    assert!(arm.v.abs() < 1e-3 && arm.v_tool.abs() < 1e-3);
+    assert!(arm.v_m_s.norm() < 1e-3 && arm.v_tool_m_s.norm() < 1e-3);
     // Bounded impact: no numerical energy gain.
     assert!(peak < 60.0, "peak contact force {peak} N");
     // The wrist sensor reads the coupling force, which equals the contact
     // force at rest.
-    assert!((arm.f_coupling - arm.f_contact).abs() < 0.05);
+    assert!((arm.f_mount_n.x - f_contact).abs() < 0.05);
+}
+
+/// A surface facing `-x` at `x` (the paper's objects), N/m and Ns/m.
+fn wall_at(x: f64, stiffness: f64, damping: f64) -> Surface {
+    let minus_x = Vec3::new(-1.0, 0.0, 0.0);
+    Surface::new(
+        SurfaceKind::Wall,
+        minus_x,
+        Vec3::along_x(x),
+        stiffness,
+        damping,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -77,55 +85,39 @@ fn coulomb_friction_holds_below_stiction_and_drags_above() {
 
 #[test]
 fn sliding_object_waits_for_static_friction_then_slides() {
-    let obj = EnvElement::Sliding {
-        x: 0.0,
-        mass: 0.5,
-        friction: 6.0,
-        friction_static: 6.5,
-        stiffness: 30_000.0,
-        damping: 30.0,
+    let obj = SlidingObject {
+        mass_kg: 0.5,
+        friction_n: 6.0,
+        friction_static_n: 6.5,
     };
-    let mut env = Environment::new(&[obj]);
+    let mut env = Environment3::new(&[wall_at(0.0, 30_000.0, 30.0).sliding(obj).unwrap()]);
+    let surface_x = |env: &Environment3| env.present().next().unwrap().point_m.x;
     // Tool pressed 0.2 mm in: 6 N, under the 6.5 N static friction.
     for _ in 0..5000 {
-        env.step(DT, 0.0002, 0.0);
+        env.step(DT, Vec3::along_x(0.0002), Vec3::ZERO);
     }
-    assert_eq!(
-        env.surface(),
-        Some(0.0),
-        "object moved under static friction"
-    );
+    assert_eq!(surface_x(&env), 0.0, "object moved under static friction");
     // 1 mm in: 30 N, it slides away from the tool.
     for _ in 0..100 {
-        env.step(DT, 0.001, 0.0);
+        env.step(DT, Vec3::along_x(0.001), Vec3::ZERO);
     }
-    assert!(env.surface().unwrap() > 0.0);
+    assert!(surface_x(&env) > 0.0);
 }
 
 #[test]
 fn soft_object_is_a_spring_and_a_removed_wall_is_gone() {
-    let soft = EnvElement::Spring {
-        x: 0.03,
-        stiffness: 600.0,
-        damping: 0.0,
-        removed_at: None,
-    };
-    let env = Environment::new(&[soft]);
-    assert!((env.force(0.04, 0.0) - 6.0).abs() < 1e-9);
-    assert_eq!(env.force(0.029, 0.0), 0.0);
+    let force = |env: &Environment3, x| -env.force_at(Vec3::along_x(x), Vec3::ZERO).x;
+    let env = Environment3::new(&[wall_at(0.03, 600.0, 0.0)]);
+    assert!((force(&env, 0.04) - 6.0).abs() < 1e-9);
+    assert_eq!(force(&env, 0.029), 0.0);
 
-    let wall = EnvElement::Wall {
-        x: 0.03,
-        stiffness: 30_000.0,
-        damping: 30.0,
-        removed_at: Some(6.0),
-    };
-    let mut env = Environment::new(&[wall]);
+    let wall = wall_at(0.03, 30_000.0, 30.0).removed_at(6.0).unwrap();
+    let mut env = Environment3::new(&[wall]);
     env.update_presence(5.999);
-    assert!((env.force(0.031, 0.0) - 30.0).abs() < 1e-9);
+    assert!((force(&env, 0.031) - 30.0).abs() < 1e-9);
     env.update_presence(6.0);
-    assert_eq!(env.force(0.031, 0.0), 0.0);
-    assert_eq!(env.surface(), None);
+    assert_eq!(force(&env, 0.031), 0.0);
+    assert_eq!(env.present().count(), 0);
 }
 
 #[test]
@@ -197,13 +189,13 @@ fn master_device_moves_under_the_hand_against_its_friction() {
 
 #[test]
 fn sensor_noise_has_the_configured_rms_and_is_seeded() {
-    let mut a = SlaveArm::new(SlaveArmParams::default(), 7);
-    let mut b = SlaveArm::new(SlaveArmParams::default(), 7);
-    let mut c = SlaveArm::new(SlaveArmParams::default(), 8);
+    let mut a = SlaveArm3::new(SlaveArmParams::default(), 7);
+    let mut b = SlaveArm3::new(SlaveArmParams::default(), 7);
+    let mut c = SlaveArm3::new(SlaveArmParams::default(), 8);
     let n = 20_000;
     let (mut ss, mut differ) = (0.0, false);
     for _ in 0..n {
-        let (x, y, z) = (a.sensor(), b.sensor(), c.sensor());
+        let (x, y, z) = (a.sensor().x, b.sensor().x, c.sensor().x);
         assert_eq!(x, y, "same seed, same noise");
         differ |= x != z;
         ss += x * x;

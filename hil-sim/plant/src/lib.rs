@@ -35,7 +35,7 @@ pub use master::{friction_step, MasterDevice, MasterDeviceParams, OutOfWorkspace
 pub use rail::{OutOfReach, Pose, Rail};
 pub use real::{round_i32, Real};
 #[cfg(feature = "alloc")]
-pub use slave::{EnvElement, Environment, Gaussian, SlaveArm, SlaveArmParams};
+pub use slave::{Gaussian, SlaveArmParams};
 #[cfg(feature = "alloc")]
 pub use space::{
     friction_step_3d, waypoints_3d, BadWaypointRow, Environment3, Hand3, SlaveArm3, SlidingObject,

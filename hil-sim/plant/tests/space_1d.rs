@@ -5,8 +5,8 @@ mod common;
 
 use common::DT;
 use plant::{
-    waypoints_3d, EnvElement, Environment, Environment3, Hand, Hand3, SlaveArm, SlaveArm3,
-    SlaveArmParams, SlidingObject, Surface, SurfaceKind, Vec3, Waypoints,
+    waypoints_3d, Environment3, Hand, Hand3, SlaveArm3, SlaveArmParams, SlidingObject, Surface,
+    SurfaceKind, Vec3, Waypoints,
 };
 
 /// The fig2d hand script, [t s, x m].
@@ -26,18 +26,30 @@ const FIG2D: [[f64; 2]; 13] = [
     [9.4, 0.0],
 ];
 
+/// FNV-1a over the bits of `values`: one number that changes if any
+/// value of a run changes in its last bit.
+fn fnv(h: u64, values: &[f64]) -> u64 {
+    values
+        .iter()
+        .fold(h, |h, v| (h ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3))
+}
+
+const FNV_START: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// The 1-D force toward -x of a 3-D one (`0 - f`: a zero force is +0 as
+/// the 1-D plant's sum of contacts is).
+fn toward_minus_x(f: Vec3) -> f64 {
+    0.0 - f.x
+}
+
 #[test]
 fn one_surface_along_minus_x_reproduces_the_1d_plant_over_a_fig2d_press() {
-    // The fig2d wall (3 cm, 30 kN/m, 30 Ns/m, removed at 7 s); each arm
-    // driven by the same PD law toward the fig2d script from its own
-    // state, into the force limit while pressed.
-    let wall_1d = EnvElement::Wall {
-        x: 0.03,
-        stiffness: 30_000.0,
-        damping: 30.0,
-        removed_at: Some(7.0),
-    };
-    let wall_3d = Surface::new(
+    // The fig2d wall (3 cm, 30 kN/m, 30 Ns/m, removed at 7 s); the arm
+    // driven by a PD law toward the fig2d script, into the force limit
+    // while pressed. The fingerprint is that of the 1-D plant (arm, tool,
+    // contact, mount, environment force and sensor each substep or tick)
+    // before it became this special case: the same run to the last bit.
+    let wall = Surface::new(
         SurfaceKind::Wall,
         Vec3::new(-3.0, 0.0, 0.0),
         Vec3::along_x(0.03),
@@ -47,59 +59,42 @@ fn one_surface_along_minus_x_reproduces_the_1d_plant_over_a_fig2d_press() {
     .unwrap()
     .removed_at(7.0)
     .unwrap();
-    let (mut env1, mut env3) = (Environment::new(&[wall_1d]), Environment3::new(&[wall_3d]));
-    let p = SlaveArmParams::default();
-    let (mut arm1, mut arm3) = (SlaveArm::new(p, 7), SlaveArm3::new(p, 7));
+    let mut env = Environment3::new(&[wall]);
+    let mut arm = SlaveArm3::new(SlaveArmParams::default(), 7);
     let script = Waypoints::new(FIG2D.iter().map(|r| (r[0], r[1])).collect(), true);
     let (kp, kd) = (2500.0, 80.0);
-    let (mut dx, mut dx_tool, mut df, mut off_axis) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    let mut f_peak = 0.0f64;
+    let (mut h, mut off_axis, mut f_peak) = (FNV_START, 0.0f64, 0.0f64);
     for k in 0..9_500 {
         let t = k as f64 * 1e-3;
         let (xr, vr) = script.eval(t);
-        arm1.command(kp * (xr - arm1.x) + kd * (vr - arm1.v));
-        let e3 = Vec3::along_x(xr) - arm3.x_m;
-        arm3.command(e3 * kp + (Vec3::along_x(vr) - arm3.v_m_s) * kd);
+        let e = Vec3::along_x(xr) - arm.x_m;
+        arm.command(e * kp + (Vec3::along_x(vr) - arm.v_m_s) * kd);
         for i in 0..10 {
-            let ts = t + i as f64 * DT;
-            env1.update_presence(ts);
-            env3.update_presence(ts);
-            arm1.step(DT, &mut env1);
-            arm3.step(DT, &mut env3);
-            dx = dx.max((arm3.x_m.x - arm1.x).abs());
-            dx_tool = dx_tool.max((arm3.x_tool_m.x - arm1.x_tool).abs());
-            off_axis = off_axis.max(arm3.x_tool_m.y.abs().max(arm3.x_tool_m.z.abs()));
-            f_peak = f_peak.max(arm1.f_contact);
+            env.update_presence(t + i as f64 * DT);
+            arm.step(DT, &mut env);
+            let f_contact = toward_minus_x(arm.f_contact_n);
+            let state = [arm.x_m.x, arm.v_m_s.x, arm.x_tool_m.x, arm.v_tool_m_s.x];
+            h = fnv(h, &state);
+            h = fnv(h, &[f_contact, arm.f_mount_n.x]);
+            off_axis = off_axis.max(arm.x_tool_m.y.abs().max(arm.x_tool_m.z.abs()));
+            f_peak = f_peak.max(f_contact);
         }
-        let f1 = env1.force(arm1.x_tool, arm1.v_tool);
-        df = df.max((env3.force_at(arm3.x_tool_m, arm3.v_tool_m_s).x + f1).abs());
-        df = df.max((arm3.sensor().x - arm1.sensor()).abs());
+        let f_env = toward_minus_x(env.force_at(arm.x_tool_m, arm.v_tool_m_s));
+        h = fnv(h, &[f_env, arm.sensor().x]);
     }
     assert!(f_peak > 50.0, "the script presses: {f_peak} N");
-    assert!(dx <= 1e-9 && dx_tool <= 1e-9, "{dx} {dx_tool}");
     assert_eq!(off_axis, 0.0);
-    assert!(
-        df <= 1e-9,
-        "contact and sensor (its 1-D noise stream): {df}"
-    );
+    assert_eq!(h, 0x557b_2c03_f5b7_5809, "fingerprint {h:#018x}");
 }
 
 #[test]
 fn a_sliding_object_along_minus_x_moves_as_the_1d_one() {
-    let box_1d = EnvElement::Sliding {
-        x: 0.01,
-        mass: 0.5,
-        friction: 6.0,
-        friction_static: 6.5,
-        stiffness: 30_000.0,
-        damping: 30.0,
-    };
     let object = SlidingObject {
         mass_kg: 0.5,
         friction_n: 6.0,
         friction_static_n: 6.5,
     };
-    let box_3d = Surface::new(
+    let block = Surface::new(
         SurfaceKind::Wall,
         Vec3::new(-1.0, 0.0, 0.0),
         Vec3::along_x(0.01),
@@ -109,23 +104,22 @@ fn a_sliding_object_along_minus_x_moves_as_the_1d_one() {
     .unwrap()
     .sliding(object)
     .unwrap();
-    let (mut env1, mut env3) = (Environment::new(&[box_1d]), Environment3::new(&[box_3d]));
-    let p = SlaveArmParams::default();
-    let (mut arm1, mut arm3) = (SlaveArm::new(p, 1), SlaveArm3::new(p, 1));
+    let mut env = Environment3::new(&[block]);
+    let mut arm = SlaveArm3::new(SlaveArmParams::default(), 1);
     // 12 N: past the box's stiction plus the arm's, then 2 N: it stops.
-    let mut dx = 0.0f64;
+    // The fingerprint and the end position are the 1-D plant's.
+    let mut h = FNV_START;
     for k in 0..20_000 {
         let f = if k < 10_000 { 12.0 } else { 2.0 };
-        arm1.command(f);
-        arm3.command(Vec3::along_x(f));
-        arm1.step(DT, &mut env1);
-        arm3.step(DT, &mut env3);
-        dx = dx.max((arm3.x_tool_m.x - arm1.x_tool).abs());
+        arm.command(Vec3::along_x(f));
+        arm.step(DT, &mut env);
+        let state = [arm.x_m.x, arm.v_m_s.x, arm.x_tool_m.x, arm.v_tool_m_s.x];
+        h = fnv(h, &state);
+        h = fnv(h, &[toward_minus_x(arm.f_contact_n)]);
     }
-    let moved = env3.present().next().unwrap().point_m.x - 0.01;
-    assert!(moved > 0.02, "the box was pushed: {moved} m");
-    assert_eq!(Some(moved + 0.01), env1.surface());
-    assert!(dx <= 1e-9, "{dx}");
+    let x_end = env.present().next().unwrap().point_m.x;
+    assert_eq!(x_end, 0.10546128111878077);
+    assert_eq!(h, 0x46d7_6aff_1f5e_7114, "fingerprint {h:#018x}");
 }
 
 #[test]

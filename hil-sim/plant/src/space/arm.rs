@@ -1,7 +1,8 @@
 //! The slave arm in 3-D (paper section 5.1's PR2 arm, wrist force sensor
-//! and flexible tool mount, with every force and motion a vector): the
-//! same parameters and equations as the 1-D [`crate::SlaveArm`], which is
-//! its special case along `x`.
+//! and flexible tool mount, with every force and motion a vector). Along
+//! `x` alone it is the paper's 1-D arm: the same parameters, and the same
+//! equations to the last bit (each law below reduces to its 1-D form when
+//! every vector lies on one axis).
 
 use super::friction::friction_step_3d;
 use super::surface::Environment3;

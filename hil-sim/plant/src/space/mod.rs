@@ -6,8 +6,10 @@
 //! Vectors are in the device frame: x toward the object, z up. The
 //! equations are the 1-D plants' ([`crate::friction_step`], the one-sided
 //! spring-damper contact, the hand's spring-damper), applied along the
-//! direction they act in; with one surface of normal `-x` and no
-//! friction the 3-D plants follow the 1-D ones' trajectories.
+//! direction they act in. With one surface of normal `-x`, no friction
+//! and motion along `x` they are the paper's 1-D plants (a run's
+//! trajectory is the same to the last bit, so the paper's scenarios need
+//! no plants of their own).
 
 mod arm;
 mod friction;

@@ -47,8 +47,8 @@ pub struct Surface {
     pub sliding: Option<SlidingObject>,
 }
 
-/// A hard object resting on a support with Coulomb friction (the 1-D
-/// plant's sliding element); it moves only along its surface's normal.
+/// A hard object resting on a support with Coulomb friction (the paper's
+/// fig. 3(a) sliding object); it moves only along its surface's normal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlidingObject {
     pub mass_kg: f64,

@@ -5,9 +5,9 @@
 
 use firmware::master::{MasterCore, TickInput};
 use firmware::{BoardConfig, Linear1Dof};
-use plant::{EnvElement, Environment, SlaveArm, SlaveArmParams};
+use plant::{Environment3, SlaveArm3, SlaveArmParams, SlidingObject, Surface, SurfaceKind, Vec3};
 use protocol::{
-    Architecture, Feedback, Force, Hello, HostToMaster, Packet, Pos, Vec3, Vel, ECHO_MASK,
+    Architecture, Feedback, Force, Hello, HostToMaster, Packet, Pos, Vel, ECHO_MASK,
     PROTOCOL_VERSION,
 };
 use slave_core::config::Config;
@@ -36,26 +36,31 @@ pub fn arm_params() -> SlaveArmParams {
 }
 
 /// A hard wall (1e5 N/m, 100 Ns/m) at `x`, taken away at `removed_at`.
-pub fn wall(x: f64, removed_at: Option<f64>) -> EnvElement {
-    EnvElement::Wall {
-        x,
-        stiffness: 1e5,
-        damping: 100.0,
-        removed_at,
+pub fn wall(x: f64, removed_at: Option<f64>) -> Surface {
+    let wall = facing_minus_x(x);
+    match removed_at {
+        Some(t) => wall.removed_at(t).expect("valid removal time"),
+        None => wall,
     }
+}
+
+/// A hard surface (1e5 N/m, 100 Ns/m) at `x` facing `-x`: the 1-D object.
+fn facing_minus_x(x: f64) -> Surface {
+    let minus_x = Vec3::new(-1.0, 0.0, 0.0);
+    Surface::new(SurfaceKind::Wall, minus_x, Vec3::along_x(x), 1e5, 100.0).expect("valid wall")
 }
 
 /// Arm, flexible tool, wrist sensor and environment.
 pub struct Slave {
-    pub arm: SlaveArm,
-    pub env: Environment,
+    pub arm: SlaveArm3,
+    pub env: Environment3,
 }
 
 impl Slave {
-    pub fn new(params: SlaveArmParams, env: &[EnvElement], seed: u64) -> Slave {
+    pub fn new(params: SlaveArmParams, env: &[Surface], seed: u64) -> Slave {
         Slave {
-            arm: SlaveArm::new(params, seed),
-            env: Environment::new(env),
+            arm: SlaveArm3::new(params, seed),
+            env: Environment3::new(env),
         }
     }
 
@@ -66,12 +71,12 @@ impl Slave {
     /// What the controller measures: arm position and velocity (the tool's
     /// flexibility is invisible to the encoders) and the wrist force.
     pub fn sense(&mut self) -> (f64, f64, f64) {
-        (self.arm.x, self.arm.v, self.arm.sensor())
+        (self.arm.x_m.x, self.arm.v_m_s.x, self.arm.sensor().x)
     }
 
     /// Apply actuator force `u` for the control period starting at `t`.
     pub fn advance(&mut self, t: f64, u: f64) {
-        self.arm.command(u);
+        self.arm.command(Vec3::along_x(u));
         let h = DT / SUBSTEPS as f64;
         for i in 0..SUBSTEPS {
             self.env.update_presence(t + i as f64 * h);
@@ -81,7 +86,7 @@ impl Slave {
 
     /// True contact force between tool and environment, N (>= 0).
     pub fn contact_force(&self) -> f64 {
-        self.env.force(self.arm.x_tool, self.arm.v_tool)
+        0.0 - self.env.force_at(self.arm.x_tool_m, self.arm.v_tool_m_s).x
     }
 }
 
@@ -127,8 +132,8 @@ pub fn run(
             t,
             out,
             task: m,
-            x_a: slave.arm.x,
-            v_a: slave.arm.v,
+            x_a: slave.arm.x_m.x,
+            v_a: slave.arm.v_m_s.x,
             f_sensor,
             f_env: slave.contact_force(),
         });
@@ -188,9 +193,9 @@ impl Master {
         let feedback = match self.architecture {
             Architecture::ModelMediated => Feedback::Model(r.out.model.to_wire(r.out.jump_epoch)),
             Architecture::PositionPosition | Architecture::PositionForce => Feedback::Slave {
-                x_s: Vec3::along_x(Pos::from_si(r.x_a)),
-                v_s: Vec3::along_x(Vel::from_si(r.v_a)),
-                f_e: Vec3::along_x(Force::from_si(r.f_sensor)),
+                x_s: protocol::Vec3::along_x(Pos::from_si(r.x_a)),
+                v_s: protocol::Vec3::along_x(Vel::from_si(r.v_a)),
+                f_e: protocol::Vec3::along_x(Force::from_si(r.f_sensor)),
             },
         };
         HostToMaster {
@@ -283,14 +288,13 @@ pub fn jump_times(recs: &[Rec], kind: Jump) -> Vec<f64> {
 /// A light (0.1 kg) object with 6 N of friction: pressed lightly (3 N, it
 /// sticks) until 2 s, then pushed with a force-mode task `F_task` = 8 N.
 pub fn push_sliding(cfg: &Config, seed: u64, duration: f64) -> (Vec<Rec>, f64) {
-    let obj = EnvElement::Sliding {
-        x: WALL,
-        mass: 0.1,
-        friction: 6.0,
-        friction_static: 6.0,
-        stiffness: 1e5,
-        damping: 100.0,
-    };
+    let obj = facing_minus_x(WALL)
+        .sliding(SlidingObject {
+            mass_kg: 0.1,
+            friction_n: 6.0,
+            friction_static_n: 6.0,
+        })
+        .expect("valid object");
     let arm = arm_params();
     let moving_mass = arm.mass + arm.tool_mass + 0.1;
     let mut slave = Slave::new(arm, &[obj], seed);
