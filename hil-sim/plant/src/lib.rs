@@ -1,6 +1,7 @@
-//! Simulated plants: the master device with its
-//! PHANToM-style 3-DOF geometry on a rail, the operator's hand, the slave
-//! arm with a flexible tool and wrist sensor, and the environment.
+//! Simulated plants: the master device with its PHANToM-style 3-DOF
+//! geometry, on a rail along the rendered axis ([`MasterDevice`]) or free
+//! in 3-D ([`MasterDevice3`]), the operator's hand, the slave arm with a
+//! flexible tool and wrist sensor, and the environment's surfaces.
 //!
 //! One implementation serves the simulator (f64, with `std`), the Cortex-M4
 //! self-test (f32, `no_std`, no allocator) and the host tests. Everything
@@ -38,8 +39,8 @@ pub use real::{round_i32, Real};
 pub use slave::{Gaussian, SlaveArmParams};
 #[cfg(feature = "alloc")]
 pub use space::{
-    friction_step_3d, waypoints_3d, BadWaypointRow, Environment3, Hand3, SlaveArm3, SlidingObject,
-    Surface, SurfaceForce, SurfaceKind, Vec3,
+    friction_step_3d, from_cartesian, to_cartesian, waypoints_3d, BadWaypointRow, Environment3,
+    Hand3, MasterDevice3, SlaveArm3, SlidingObject, Surface, SurfaceForce, SurfaceKind, Vec3,
 };
 #[cfg(feature = "alloc")]
 pub use waypoints::{Hand, Waypoints};

@@ -81,9 +81,15 @@ impl<R: Real> Rail<R> {
 
     /// Inverse kinematics on the rail: the pose with the tip `y` from home
     /// along the axis, on the elbow branch of the home pose.
-    #[inline(never)]
+    #[inline]
     pub fn pose_at(&self, y: R) -> Result<Pose<R>, OutOfReach> {
-        let p = self.point_at(y);
+        self.pose_of(self.point_at(y))
+    }
+
+    /// Inverse kinematics: the pose with the tip at the Cartesian point
+    /// `p` (m), on the elbow branch of the home pose.
+    #[inline(never)]
+    pub fn pose_of(&self, p: [R; 3]) -> Result<Pose<R>, OutOfReach> {
         let r = (p[0] * p[0] + p[1] * p[1]).sqrt_r();
         if r <= R::ZERO {
             return Err(OutOfReach);
@@ -127,21 +133,21 @@ impl<R: Real> Rail<R> {
         c
     }
 
-    /// `dq/dy`: joint velocities per unit tip velocity along the rail
-    /// (solves `J(q) w = e_axis` by Cramer's rule).
-    fn dq_dy(&self, pose: &Pose<R>) -> [R; 3] {
+    /// The Jacobian's columns `dp/dq1`, `dp/dq2`, `dp/dq3` at `pose`.
+    fn jacobian_columns(&self, pose: &Pose<R>) -> [[R; 3]; 3] {
         let [(s1, c1), (s2, c2), (s3, c3)] = pose.sc;
         let r = pose.r;
-        // Columns dp/dq1, dp/dq2, dp/dq3.
-        let j = [
+        [
             [-s1 * r, c1 * r, R::ZERO],
             [-self.l1 * s2 * c1, -self.l1 * s2 * s1, self.l1 * c2],
             [self.l2 * c3 * c1, self.l2 * c3 * s1, self.l2 * s3],
-        ];
-        let det3 = |a: [R; 3], b: [R; 3], c: [R; 3]| {
-            a[0] * (b[1] * c[2] - b[2] * c[1]) - b[0] * (a[1] * c[2] - a[2] * c[1])
-                + c[0] * (a[1] * b[2] - a[2] * b[1])
-        };
+        ]
+    }
+
+    /// `dq/dy`: joint velocities per unit tip velocity along the rail
+    /// (solves `J(q) w = e_axis` by Cramer's rule).
+    fn dq_dy(&self, pose: &Pose<R>) -> [R; 3] {
+        let j = self.jacobian_columns(pose);
         let d = det3(j[0], j[1], j[2]);
         let mut e = [R::ZERO; 3];
         e[self.axis] = R::ONE;
@@ -152,6 +158,22 @@ impl<R: Real> Rail<R> {
         ]
     }
 
+    /// Cartesian force of the joint torques `tau` (Nm) at the tip, N: the
+    /// `F` with `J(q)^T F = tau` (virtual work), by Cramer's rule (the rows
+    /// of `J^T` are the Jacobian's columns). Not finite at a singular pose.
+    pub fn tip_force(&self, pose: &Pose<R>, tau: [R; 3]) -> [R; 3] {
+        let [a, b, c] = self.jacobian_columns(pose);
+        // det(J^T) = det(J); column k of J^T replaced by tau.
+        let col = |k: usize| [a[k], b[k], c[k]];
+        let (c0, c1, c2) = (col(0), col(1), col(2));
+        let d = det3(c0, c1, c2);
+        [
+            det3(tau, c1, c2) / d,
+            det3(c0, tau, c2) / d,
+            det3(c0, c1, tau) / d,
+        ]
+    }
+
     /// Force the joint torques `tau` (Nm) exert along the rail, N (virtual
     /// work).
     #[inline(never)]
@@ -159,4 +181,10 @@ impl<R: Real> Rail<R> {
         let w = self.dq_dy(pose);
         tau[0] * w[0] + tau[1] * w[1] + tau[2] * w[2]
     }
+}
+
+/// Determinant of the 3x3 matrix of columns `a`, `b`, `c`.
+fn det3<R: Real>(a: [R; 3], b: [R; 3], c: [R; 3]) -> R {
+    a[0] * (b[1] * c[2] - b[2] * c[1]) - b[0] * (a[1] * c[2] - a[2] * c[1])
+        + c[0] * (a[1] * b[2] - a[2] * b[1])
 }

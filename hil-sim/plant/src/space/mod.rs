@@ -14,11 +14,13 @@
 mod arm;
 mod friction;
 mod hand;
+mod master;
 mod surface;
 mod vec3;
 
 pub use arm::SlaveArm3;
 pub use friction::friction_step_3d;
 pub use hand::{waypoints_3d, BadWaypointRow, Hand3};
+pub use master::{from_cartesian, to_cartesian, MasterDevice3};
 pub use surface::{Environment3, SlidingObject, Surface, SurfaceForce, SurfaceKind};
 pub use vec3::Vec3;
