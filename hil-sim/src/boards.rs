@@ -143,7 +143,7 @@ impl SlaveBoard {
 
     /// One board tick: the command watchdog, then the state report (with a
     /// fresh sensor sample) appended to `out` while a session is open.
-    pub fn tick(&mut self, now_us: u64, arm: &mut SlaveArm3, out: &mut Vec<u8>) -> f64 {
+    pub fn tick(&mut self, now_us: u64, arm: &mut SlaveArm3, out: &mut Vec<u8>) -> Vec3 {
         // Commands stopped: like a real drive, ramp the force down over
         // STOP_RAMP_US instead of cutting it (a cut is a step on the arm).
         match self.last_cmd_us {
@@ -155,14 +155,14 @@ impl SlaveBoard {
             Some(_) => {}
             None => arm.command(Vec3::ZERO),
         }
-        let f_sensor = arm.sensor().x;
+        let f_sensor = arm.sensor();
         if self.session {
             let st = Packet::SlaveState(SlaveState {
                 seq: self.seq,
                 t_slave_us: now_us as u32,
                 x_s: protocol::Vec3::along_x(Pos::from_si(arm.x_m.x)),
                 v_s: protocol::Vec3::along_x(Vel::from_si(arm.v_m_s.x)),
-                f_sensor: protocol::Vec3::along_x(Force::from_si(f_sensor)),
+                f_sensor: protocol::Vec3::along_x(Force::from_si(f_sensor.x)),
             });
             self.seq = self.seq.wrapping_add(1);
             let f = Frame::encode(&st);

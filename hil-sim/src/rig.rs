@@ -118,7 +118,7 @@ impl Rig {
 
     /// One slave board tick: command watchdog, sensor sample, state frame
     /// appended to `out`. Returns the sensor reading, N.
-    pub fn slave_tick(&mut self, now_us: u64, out: &mut Vec<u8>) -> f64 {
+    pub fn slave_tick(&mut self, now_us: u64, out: &mut Vec<u8>) -> Vec3 {
         self.slave_board.tick(now_us, &mut self.arm, out)
     }
 
@@ -133,14 +133,18 @@ impl Rig {
     }
 
     /// The plant side of the sample of `t` (master device, firmware
-    /// telemetry, arm, environment); the slave-controller fields stay at
-    /// their defaults for the runner to fill.
-    pub fn sample(&self, t: f64, f_sensor: f64) -> Sample {
+    /// telemetry, arm, environment) with the wrist sensor's reading
+    /// `f_sensor`; the slave-controller fields stay at their defaults for
+    /// the runner to fill.
+    pub fn sample(&self, t: f64, f_sensor: Vec3) -> Sample {
         let (master, arm, tel) = (&self.master, &self.arm, self.telemetry());
+        let (x_ref, f_hand) = (self.hand.target(t), self.hand_force(t));
+        let f_e = on_environment(self.env.force_at(arm.x_tool_m, arm.v_tool_m_s));
+        let (x_s, v_s, f_cmd) = (arm.x_m, arm.v_m_s, arm.f_cmd_n);
         Sample {
             t,
-            x_hand_ref: self.hand.target(t).x,
-            f_hand: self.hand_force(t),
+            x_hand_ref: x_ref.x,
+            f_hand: f_hand.x,
             x_m: master.x,
             v_m: master.v,
             f_m: master.f_motor,
@@ -148,15 +152,29 @@ impl Rig {
             x_obj_master: tel.x_obj().map(|p| p.to_si()),
             k_master: tel.model_stiffness().map(|k| k.to_si()),
             jump_rendering: tel.jump_in_progress(),
-            x_s: arm.x_m.x,
-            v_s: arm.v_m_s.x,
-            f_e: toward_minus_x(self.env.force_at(arm.x_tool_m, arm.v_tool_m_s)),
-            f_sensor,
+            x_s: x_s.x,
+            v_s: v_s.x,
+            f_e: f_e.x,
+            f_sensor: f_sensor.x,
             x_env: self.nearest_surface_x(),
             x_task: tel.x_proxy().to_si(),
             f_task: tel.f_task().to_si(),
-            f_cmd: arm.f_cmd_n.x,
+            f_cmd: f_cmd.x,
             watchdog: tel.watchdog,
+            x_hand_ref_y: x_ref.y,
+            x_hand_ref_z: x_ref.z,
+            f_hand_y: f_hand.y,
+            f_hand_z: f_hand.z,
+            x_s_y: x_s.y,
+            x_s_z: x_s.z,
+            v_s_y: v_s.y,
+            v_s_z: v_s.z,
+            f_e_y: f_e.y,
+            f_e_z: f_e.z,
+            f_sensor_y: f_sensor.y,
+            f_sensor_z: f_sensor.z,
+            f_cmd_y: f_cmd.y,
+            f_cmd_z: f_cmd.z,
             ..Sample::default()
         }
     }
@@ -170,7 +188,7 @@ impl Rig {
             let ts = t + i as f64 * dt;
             self.env.update_presence(ts);
             let f_hand = self.hand_force(ts);
-            self.master.step(dt, f_hand);
+            self.master.step(dt, f_hand.x);
             self.arm.step(dt, &mut self.env);
         }
         finite(t, self.master.x, "master position")?;
@@ -178,11 +196,10 @@ impl Rig {
         finite(t, self.arm.x_tool_m.norm(), "slave tool position")
     }
 
-    /// The hand's force on the master device along its rendered axis, N.
-    fn hand_force(&self, t: f64) -> f64 {
+    /// The hand's force on the master device, N.
+    fn hand_force(&self, t: f64) -> Vec3 {
         let m = &self.master;
-        let on_axis = |v| Vec3::along_x(v);
-        self.hand.force(t, on_axis(m.x), on_axis(m.v)).x
+        self.hand.force(t, Vec3::along_x(m.x), Vec3::along_x(m.v))
     }
 
     /// Where the nearest surface present meets the x axis through its
@@ -196,8 +213,10 @@ impl Rig {
     }
 }
 
-/// A 3-D force as the 1-D plants' contact force: its push toward `-x`, N
-/// (`0 - f` keeps a zero force +0, as a sum of contacts starts).
-fn toward_minus_x(f_n: Vec3) -> f64 {
-    0.0 - f_n.x
+/// The force of the tool on the environment from the environment's force
+/// on the tool, N: along `x`, the paper's contact force (`>= 0` on an
+/// object facing `-x`; `0 - f` keeps a zero force +0, as a sum of contacts
+/// starts).
+fn on_environment(f_on_tool_n: Vec3) -> Vec3 {
+    Vec3::ZERO - f_on_tool_n
 }

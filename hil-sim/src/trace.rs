@@ -4,8 +4,10 @@
 
 use serde::{Deserialize, Serialize};
 
-/// One control tick of a run. Signs, on the one device axis: `x` grows
-/// toward the object, contact forces are `>= 0`, `f_m` is signed along `x`.
+/// One control tick of a run. Signs: `x` grows toward the object, contact
+/// forces along `x` are `>= 0` for the paper's objects (facing `-x`), `f_m`
+/// is signed along `x`; the `_y` and `_z` columns are the device frame's
+/// other components (z up) of the same vectors.
 /// The serde names are the CSV columns (the `csv` module), SI unit in the name.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct Sample {
@@ -79,6 +81,68 @@ pub struct Sample {
     /// Master link watchdog has faded the force out.
     #[serde(with = "slave_core::log::bit")]
     pub watchdog: bool,
+    // The device frame's y and z components of the vectors above (their
+    // columns keep the x component; all are 0 in a 1-D run).
+    /// Scripted hand target, along y and z.
+    #[serde(rename = "x_hand_ref_y_m", default)]
+    pub x_hand_ref_y: f64,
+    #[serde(rename = "x_hand_ref_z_m", default)]
+    pub x_hand_ref_z: f64,
+    /// Hand force on the device, along y and z.
+    #[serde(rename = "f_hand_y_N", default)]
+    pub f_hand_y: f64,
+    #[serde(rename = "f_hand_z_N", default)]
+    pub f_hand_z: f64,
+    /// Master device position, along y and z.
+    #[serde(rename = "x_m_y_m", default)]
+    pub x_m_y: f64,
+    #[serde(rename = "x_m_z_m", default)]
+    pub x_m_z: f64,
+    /// Master device velocity, along y and z.
+    #[serde(rename = "v_m_y_m_per_s", default)]
+    pub v_m_y: f64,
+    #[serde(rename = "v_m_z_m_per_s", default)]
+    pub v_m_z: f64,
+    /// Master motor force, along y and z.
+    #[serde(rename = "f_m_y_N", default)]
+    pub f_m_y: f64,
+    #[serde(rename = "f_m_z_N", default)]
+    pub f_m_z: f64,
+    /// Slave arm position, along y and z.
+    #[serde(rename = "x_s_y_m", default)]
+    pub x_s_y: f64,
+    #[serde(rename = "x_s_z_m", default)]
+    pub x_s_z: f64,
+    /// Slave arm velocity, along y and z.
+    #[serde(rename = "v_s_y_m_per_s", default)]
+    pub v_s_y: f64,
+    #[serde(rename = "v_s_z_m_per_s", default)]
+    pub v_s_z: f64,
+    /// Contact force (of the tool on the environment), along y and z.
+    #[serde(rename = "f_e_y_N", default)]
+    pub f_e_y: f64,
+    #[serde(rename = "f_e_z_N", default)]
+    pub f_e_z: f64,
+    /// Wrist sensor reading, along y and z.
+    #[serde(rename = "f_sensor_y_N", default)]
+    pub f_sensor_y: f64,
+    #[serde(rename = "f_sensor_z_N", default)]
+    pub f_sensor_z: f64,
+    /// Task position, along y and z.
+    #[serde(rename = "x_task_y_m", default)]
+    pub x_task_y: f64,
+    #[serde(rename = "x_task_z_m", default)]
+    pub x_task_z: f64,
+    /// Task force, along y and z.
+    #[serde(rename = "f_task_y_N", default)]
+    pub f_task_y: f64,
+    #[serde(rename = "f_task_z_N", default)]
+    pub f_task_z: f64,
+    /// Slave actuator force command, along y and z.
+    #[serde(rename = "f_cmd_y_N", default)]
+    pub f_cmd_y: f64,
+    #[serde(rename = "f_cmd_z_N", default)]
+    pub f_cmd_z: f64,
 }
 
 /// One detection jump as seen on the slave.
