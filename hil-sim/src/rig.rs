@@ -12,7 +12,10 @@ use firmware::master::Telemetry;
 use firmware::BoardConfig;
 
 use crate::boards::{master_board, motor_torques, SimMasterBoard, SlaveBoard};
-use crate::plant::{Environment3, Hand3, MasterDevice, OutOfWorkspace, Rail, SlaveArm3, Vec3};
+use crate::plant::{
+    Environment3, Hand3, MasterDevice, MasterDevice3, MasterPlant, OutOfWorkspace, Rail, SlaveArm3,
+    Vec3,
+};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::trace::Sample;
 
@@ -54,7 +57,7 @@ impl From<ScenarioError> for SimError {
 /// Plants and boards of one run.
 pub struct Rig {
     pub hand: Hand3,
-    pub master: MasterDevice,
+    pub master: MasterPlant,
     pub board: SimMasterBoard,
     pub arm: SlaveArm3,
     pub slave_board: SlaveBoard,
@@ -80,8 +83,12 @@ impl Rig {
     pub fn new(s: &Scenario, bcfg: &BoardConfig) -> Result<Self, SimError> {
         let geom = Rail::from_board(bcfg);
         let hand = s.operator.hand();
-        let master =
-            MasterDevice::new(s.master, geom, hand.mass()).map_err(|e| workspace(e, 0.0))?;
+        let to_err = |e| workspace(e, 0.0);
+        let master = if s.on_x_axis() {
+            MasterPlant::Rail(MasterDevice::new(s.master, geom, hand.mass()).map_err(to_err)?)
+        } else {
+            MasterPlant::Free(MasterDevice3::new(s.master, geom, hand.mass()).map_err(to_err)?)
+        };
         Ok(Self {
             hand,
             master,
@@ -137,7 +144,8 @@ impl Rig {
     /// `f_sensor`; the slave-controller fields stay at their defaults for
     /// the runner to fill.
     pub fn sample(&self, t: f64, f_sensor: Vec3) -> Sample {
-        let (master, arm, tel) = (&self.master, &self.arm, self.telemetry());
+        let (arm, tel) = (&self.arm, self.telemetry());
+        let (x_m, v_m, f_m) = self.master.state();
         let (x_ref, f_hand) = (self.hand.target(t), self.hand_force(t));
         let f_e = on_environment(self.env.force_at(arm.x_tool_m, arm.v_tool_m_s));
         let (x_s, v_s, f_cmd) = (arm.x_m, arm.v_m_s, arm.f_cmd_n);
@@ -145,9 +153,9 @@ impl Rig {
             t,
             x_hand_ref: x_ref.x,
             f_hand: f_hand.x,
-            x_m: master.x,
-            v_m: master.v,
-            f_m: master.f_motor,
+            x_m: x_m.x,
+            v_m: v_m.x,
+            f_m: f_m.x,
             x_proxy: tel.x_proxy().to_si(),
             x_obj_master: tel.x_obj().map(|p| p.to_si()),
             k_master: tel.model_stiffness().map(|k| k.to_si()),
@@ -165,6 +173,12 @@ impl Rig {
             x_hand_ref_z: x_ref.z,
             f_hand_y: f_hand.y,
             f_hand_z: f_hand.z,
+            x_m_y: x_m.y,
+            x_m_z: x_m.z,
+            v_m_y: v_m.y,
+            v_m_z: v_m.z,
+            f_m_y: f_m.y,
+            f_m_z: f_m.z,
             x_s_y: x_s.y,
             x_s_z: x_s.z,
             v_s_y: v_s.y,
@@ -188,18 +202,18 @@ impl Rig {
             let ts = t + i as f64 * dt;
             self.env.update_presence(ts);
             let f_hand = self.hand_force(ts);
-            self.master.step(dt, f_hand.x);
+            self.master.step(dt, f_hand);
             self.arm.step(dt, &mut self.env);
         }
-        finite(t, self.master.x, "master position")?;
+        finite(t, self.master.state().0.norm(), "master position")?;
         finite(t, self.arm.x_m.norm(), "slave arm position")?;
         finite(t, self.arm.x_tool_m.norm(), "slave tool position")
     }
 
     /// The hand's force on the master device, N.
     fn hand_force(&self, t: f64) -> Vec3 {
-        let m = &self.master;
-        self.hand.force(t, Vec3::along_x(m.x), Vec3::along_x(m.v))
+        let (x_m, v_m, _) = self.master.state();
+        self.hand.force(t, x_m, v_m)
     }
 
     /// Where the nearest surface present meets the x axis through its

@@ -34,7 +34,7 @@ use serde::Deserialize;
 use slave_core::config::{Config, ConfigError};
 
 use crate::faults::{FaultConfig, FaultError};
-use crate::plant::{waypoints_3d, Hand3, MasterDeviceParams, Rail, SlaveArmParams, Surface};
+use crate::plant::{waypoints_3d, Hand3, MasterDeviceParams, Rail, SlaveArmParams, Surface, Vec3};
 use crate::trace::RunInfo;
 
 mod environment;
@@ -362,6 +362,16 @@ impl Scenario {
             .collect()
     }
 
+    /// The paper's one-axis case: the hand's script and push on `x` alone
+    /// and every surface facing `-x` (its master device runs on a rail).
+    pub fn on_x_axis(&self) -> bool {
+        let on_x = |rows: &[Vec<f64>]| rows.iter().all(|r| r[2..].iter().all(|&c| c == 0.0));
+        let minus_x = Vec3::new(-1.0, 0.0, 0.0);
+        on_x(&self.operator.trajectory)
+            && on_x(&self.operator.force)
+            && self.surfaces().iter().all(|s| s.normal() == minus_x)
+    }
+
     /// Round-trip delay of the controller, s.
     pub fn round_trip_delay(&self) -> f64 {
         (self.controller.delay_ms_up + self.controller.delay_ms_down) * 1e-3
@@ -476,7 +486,6 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plant::Vec3;
     use firmware::Axis;
 
     fn key_of(text: &str) -> String {

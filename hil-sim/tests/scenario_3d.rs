@@ -198,3 +198,17 @@ fn a_sweep_sets_a_normal_and_the_orientation_sweep_spans_0_to_75_deg() {
     assert_eq!(delays.first(), Some(&0.0));
     assert_eq!(delays.last(), Some(&1000.0));
 }
+
+#[test]
+fn the_paper_scenarios_are_on_the_x_axis_and_the_3d_ones_are_not() {
+    let shipped = Scenario::builtin()
+        .into_iter()
+        .chain(Scenario::beyond().into_iter().map(|(i, t, _)| (i, t)));
+    for (id, text) in shipped {
+        let s = Scenario::from_toml_str(text).expect(id);
+        assert!(s.on_x_axis(), "{id}");
+    }
+    for (id, s) in scenarios_3d() {
+        assert!(!s.on_x_axis(), "{id}");
+    }
+}

@@ -40,7 +40,8 @@ pub use slave::{Gaussian, SlaveArmParams};
 #[cfg(feature = "alloc")]
 pub use space::{
     friction_step_3d, from_cartesian, to_cartesian, waypoints_3d, BadWaypointRow, Environment3,
-    Hand3, MasterDevice3, SlaveArm3, SlidingObject, Surface, SurfaceForce, SurfaceKind, Vec3,
+    Hand3, MasterDevice3, MasterPlant, SlaveArm3, SlidingObject, Surface, SurfaceForce,
+    SurfaceKind, Vec3,
 };
 #[cfg(feature = "alloc")]
 pub use waypoints::{Hand, Waypoints};

@@ -10,7 +10,7 @@
 
 use super::friction::friction_step_3d;
 use super::vec3::Vec3;
-use crate::master::{MasterDeviceParams, OutOfWorkspace};
+use crate::master::{MasterDevice, MasterDeviceParams, OutOfWorkspace};
 use crate::rail::{OutOfReach, Pose, Rail};
 
 /// The device, its tip at `x_m` from home.
@@ -117,4 +117,60 @@ pub fn to_cartesian(axis: usize, v: Vec3) -> [f64; 3] {
 /// [`to_cartesian`]).
 pub fn from_cartesian(axis: usize, c: [f64; 3]) -> Vec3 {
     Vec3::new(c[axis % 3], c[(axis + 1) % 3], c[(axis + 2) % 3])
+}
+
+/// The master device of a run: on its rail for the paper's one-axis case
+/// (the device of its 1-D study, the rail taking every off-axis force), or
+/// free in 3-D.
+#[derive(Debug, Clone)]
+pub enum MasterPlant {
+    Rail(MasterDevice),
+    Free(MasterDevice3),
+}
+
+impl MasterPlant {
+    /// Recompute the joint angles for the current position.
+    pub fn update_joints(&mut self) -> Result<(), OutOfWorkspace> {
+        match self {
+            MasterPlant::Rail(d) => d.update_joints(),
+            MasterPlant::Free(d) => d.update_joints(),
+        }
+    }
+
+    /// Encoder counts at the current joint angles.
+    pub fn encoder_counts(&self) -> [i32; 3] {
+        match self {
+            MasterPlant::Rail(d) => d.encoder_counts(),
+            MasterPlant::Free(d) => d.encoder_counts(),
+        }
+    }
+
+    /// Set the motor torques (Nm) for the coming tick.
+    pub fn set_torques(&mut self, tau_nm: [f64; 3]) {
+        match self {
+            MasterPlant::Rail(d) => d.set_torques(tau_nm),
+            MasterPlant::Free(d) => d.set_torques(tau_nm),
+        }
+    }
+
+    /// One physics substep with the hand force `f_hand_n` (on the rail,
+    /// its `x` alone).
+    pub fn step(&mut self, dt: f64, f_hand_n: Vec3) {
+        match self {
+            MasterPlant::Rail(d) => d.step(dt, f_hand_n.x),
+            MasterPlant::Free(d) => d.step(dt, f_hand_n),
+        }
+    }
+
+    /// Tip position from home, m, velocity, m/s, and motor force, N.
+    pub fn state(&self) -> (Vec3, Vec3, Vec3) {
+        match self {
+            MasterPlant::Rail(d) => (
+                Vec3::along_x(d.x),
+                Vec3::along_x(d.v),
+                Vec3::along_x(d.f_motor),
+            ),
+            MasterPlant::Free(d) => (d.x_m, d.v_m_s, d.f_motor_n),
+        }
+    }
 }

@@ -21,6 +21,6 @@ mod vec3;
 pub use arm::SlaveArm3;
 pub use friction::friction_step_3d;
 pub use hand::{waypoints_3d, BadWaypointRow, Hand3};
-pub use master::{from_cartesian, to_cartesian, MasterDevice3};
+pub use master::{from_cartesian, to_cartesian, MasterDevice3, MasterPlant};
 pub use surface::{Environment3, SlidingObject, Surface, SurfaceForce, SurfaceKind};
 pub use vec3::Vec3;
