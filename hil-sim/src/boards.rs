@@ -7,7 +7,9 @@
 //!   `Read + ReadReady + Write`, [`firmware::emulated::MemSerial`]).
 //! - Slave board: there is no slave firmware; [`SlaveBoard`] is the robot's
 //!   side of the host link: it answers `Hello`, applies each
-//!   `SlaveCommand.force` to the arm and sends a `SlaveState` every tick.
+//!   `SlaveCommand.force` (a 3-D vector) to the arm and sends a
+//!   `SlaveState` (the arm's 3-D position and velocity, the wrist force)
+//!   every tick.
 
 use firmware::emulated::{EmulatedEncoders, EmulatedPin, EmulatedPwm, MemSerial};
 use firmware::{Board, BoardConfig, MasterCore, Phantom, PwmDirMotors};
@@ -71,7 +73,7 @@ pub struct SlaveBoard {
     seq: u16,
     /// Time and force of the newest command, us and N.
     last_cmd_us: Option<u64>,
-    last_force: f64,
+    last_force: Vec3,
     timeout_us: u64,
     /// Commands applied and Hellos answered.
     pub commands: u64,
@@ -87,7 +89,7 @@ impl SlaveBoard {
             session: false,
             seq: 0,
             last_cmd_us: None,
-            last_force: 0.0,
+            last_force: Vec3::ZERO,
             timeout_us: (timeout * 1e6).round().max(1.0) as u64,
             commands: 0,
             hellos: 0,
@@ -133,8 +135,8 @@ impl SlaveBoard {
             }
             Packet::SlaveCommand(c) if self.session => {
                 self.commands += 1;
-                self.last_force = c.force.x.to_si();
-                arm.command(Vec3::along_x(self.last_force));
+                self.last_force = c.force.to_si().into();
+                arm.command(self.last_force);
                 self.last_cmd_us = Some(now_us);
             }
             _ => {}
@@ -150,7 +152,7 @@ impl SlaveBoard {
             Some(t) if now_us.saturating_sub(t) > self.timeout_us => {
                 let since = now_us.saturating_sub(t + self.timeout_us);
                 let s = (since as f64 / STOP_RAMP_US as f64).min(1.0);
-                arm.command(Vec3::along_x(self.last_force * (1.0 - s)));
+                arm.command(self.last_force * (1.0 - s));
             }
             Some(_) => {}
             None => arm.command(Vec3::ZERO),
@@ -160,9 +162,9 @@ impl SlaveBoard {
             let st = Packet::SlaveState(SlaveState {
                 seq: self.seq,
                 t_slave_us: now_us as u32,
-                x_s: protocol::Vec3::along_x(Pos::from_si(arm.x_m.x)),
-                v_s: protocol::Vec3::along_x(Vel::from_si(arm.v_m_s.x)),
-                f_sensor: protocol::Vec3::along_x(Force::from_si(f_sensor.x)),
+                x_s: protocol::Vec3::<Pos>::from_si(arm.x_m.to_array()),
+                v_s: protocol::Vec3::<Vel>::from_si(arm.v_m_s.to_array()),
+                f_sensor: protocol::Vec3::<Force>::from_si(f_sensor.to_array()),
             });
             self.seq = self.seq.wrapping_add(1);
             let f = Frame::encode(&st);
@@ -239,6 +241,52 @@ mod tests {
             prev = arm.f_cmd_n.x;
         }
         assert_eq!(arm.f_cmd_n.x, 0.0);
+    }
+
+    #[test]
+    fn slave_board_takes_a_3d_force_and_reports_the_3d_state() {
+        let mut arm = SlaveArm3::new(SlaveArmParams::default(), 1);
+        let mut env = crate::plant::Environment3::new(&[]);
+        let mut board = SlaveBoard::new(0.05);
+        let mut out = Vec::new();
+        let hello = Packet::Hello(Hello {
+            version: PROTOCOL_VERSION,
+            architecture: Architecture::ModelMediated,
+            params: protocol::defaults::MASTER_PARAMS,
+        });
+        board.receive(0, &frame(&hello), &mut arm, &mut out);
+        let force = protocol::Vec3::<Force>::from_si([2.0, -12.0, 9.0]);
+        let cmd = Packet::SlaveCommand(SlaveCommand {
+            seq: 0,
+            t_host_us: 0,
+            force,
+        });
+        board.receive(1000, &frame(&cmd), &mut arm, &mut out);
+        assert_eq!(arm.f_cmd_n, Vec3::from(force.to_si()));
+        for _ in 0..1000 {
+            arm.step(1e-4, &mut env);
+        }
+        out.clear();
+        let f_sensor = board.tick(2000, &mut arm, &mut out);
+        let [Packet::SlaveState(s)] = decode(&out)[..] else {
+            panic!("one state report")
+        };
+        let (x, v) = (s.x_s.to_si(), s.v_s.to_si());
+        // Pushed in -y and +z past its friction: the report follows.
+        assert!(
+            x[1] < -1e-3 && x[2] > 1e-3 && v[1] < 0.0 && v[2] > 0.0,
+            "{x:?} {v:?}"
+        );
+        let mut wire_vs_arm = x.into_iter().zip(arm.x_m.to_array());
+        assert!(
+            wire_vs_arm.all(|(w, a)| (w - a).abs() <= 1e-6),
+            "1 um on the wire"
+        );
+        let mut wire_vs_sensor = s.f_sensor.to_si().into_iter().zip(f_sensor.to_array());
+        assert!(
+            wire_vs_sensor.all(|(w, a)| (w - a).abs() <= 1e-3),
+            "1 mN on the wire"
+        );
     }
 
     #[test]

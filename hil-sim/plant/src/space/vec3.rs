@@ -42,6 +42,11 @@ impl Vec3 {
         self - n * self.dot(n)
     }
 
+    /// The components as an array, `[x, y, z]`.
+    pub const fn to_array(self) -> [f64; 3] {
+        [self.x, self.y, self.z]
+    }
+
     pub fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.z.is_finite()
     }
