@@ -216,13 +216,14 @@ impl Rig {
         self.hand.force(t, x_m, v_m)
     }
 
-    /// Where the nearest surface present meets the x axis through its
-    /// point (the paper's `x` of an object facing `-x`), m; None in free
-    /// space.
+    /// Where the device's x axis enters the nearest object present, m (the
+    /// paper's `x` of an object facing `-x`); None when no surface present
+    /// faces the approach along `+x`.
     fn nearest_surface_x(&self) -> Option<f64> {
         self.env
             .present()
-            .map(|s| s.point_m.x)
+            .filter(|s| s.normal().x < 0.0)
+            .map(|s| s.point_m.dot(s.normal()) / s.normal().x)
             .min_by(f64::total_cmp)
     }
 }
