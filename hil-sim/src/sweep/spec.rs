@@ -15,6 +15,10 @@
 //! keys = ["operator.stiffness", "operator.trajectory.2.1"]
 //! values = [[200, 0.08], [500, 0.05]]
 //! labels = ["200 N/m", "500 N/m"]   # optional tick labels
+//! [[axis]]
+//! key = "environment.0.normal"  # a value may be a list: a surface's normal
+//! values = [[-1.0, 0.0, 0.0], [-0.866, 0.0, 0.5]]
+//! labels = ["0 deg", "30 deg"]
 //! ```
 //!
 //! Keys: list elements are indexed by number (`operator.trajectory.2.0` is
