@@ -88,9 +88,14 @@ pub enum EnvElement {
 /// kind shares.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Placement {
+    /// `x`: shorthand for `point = [x, 0, 0]`, m.
     pub x: Option<f64>,
+    /// `point`: a point on the surface, m.
     pub point: Option<[f64; 3]>,
+    /// `normal`: from the object into free space, any non-zero length
+    /// (absent: [`DEFAULT_NORMAL`]).
     pub normal: Option<[f64; 3]>,
+    /// `mu`: tangential Coulomb friction coefficient.
     pub mu: f64,
 }
 
