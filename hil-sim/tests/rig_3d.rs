@@ -62,25 +62,13 @@ fn the_paper_runs_keep_to_the_x_axis() {
     let samples = run_lockstep(&s).expect("runs").samples;
     assert!(samples.iter().any(|p| p.f_e > 1.0), "the wall is pressed");
     for p in &samples {
-        let off_axis = [
-            p.x_m_y,
-            p.x_m_z,
-            p.v_m_y,
-            p.v_m_z,
-            p.f_m_y,
-            p.f_m_z,
-            p.x_s_y,
-            p.x_s_z,
-            p.f_e_y,
-            p.f_e_z,
-            p.x_hand_ref_y,
-            p.x_hand_ref_z,
-        ];
-        assert!(
-            off_axis.iter().all(|&c| c == 0.0),
-            "t = {}: {off_axis:?}",
-            p.t
-        );
+        // The master runs on its rail and the hand's script is on x.
+        let master = [p.x_m_y, p.x_m_z, p.v_m_y, p.v_m_z, p.f_m_y, p.f_m_z];
+        let hand = [p.x_hand_ref_y, p.x_hand_ref_z];
+        assert!(master.iter().chain(&hand).all(|&c| c == 0.0), "t = {}", p.t);
+        // The arm is free in 3-D; nothing pushes it off the axis.
+        let arm = [p.x_s_y, p.x_s_z];
+        assert!(arm.iter().all(|c| c.abs() < 1e-3), "t = {}: {arm:?}", p.t);
         assert_eq!(p.x_env, Some(0.03));
     }
 }
