@@ -53,6 +53,7 @@ pub mod kinematics;
 pub mod master;
 pub mod motor_signs;
 pub mod serial_queue;
+pub mod spatial;
 
 pub use crate::board::{Board, BoardError, Encoders, MotorDrive, PwmDirMotors};
 pub use crate::config::{Axis, BoardConfig};

@@ -1,0 +1,124 @@
+//! What the proxy needs from the normals alone, computed when they change:
+//! for each pair of planes the direction from one plane to the line where
+//! both meet, and for the three the vertex coefficients. A pair within
+//! [`PARALLEL_SIN_Q30`] of parallel has no line, three normals within
+//! [`COPLANAR_DET_Q30`] of one plane have no vertex.
+
+use super::scaled::{Recip, Scaled3};
+use super::vec3::{cross_q30, dot_q30, mul_q30, shr_round, UnitNormal};
+use crate::fixed::sat;
+
+/// `sin` of the angle below which two planes count as parallel: 2^-8
+/// (0.22 deg). The line of two planes at angle `a` moves `1 / sin a` times
+/// as far as either plane, so the nm rounding of the tick grows by up to
+/// 256 there; for planes closer than this the line is ignored (see
+/// [`super::proxy`]).
+pub const PARALLEL_SIN_Q30: i32 = 1 << 22;
+
+/// `|n1 . (n2 x n3)|` below which three normals count as coplanar: 2^-8,
+/// for the same reason (the vertex moves `1 / det` times as far as a plane).
+pub const COPLANAR_DET_Q30: i32 = 1 << 22;
+
+/// Rounding of the tick's inputs (the distances to the planes, rounded to
+/// nm) and products, nm: the base of every tolerance below.
+const ROUNDING_NM: i32 = 3;
+
+/// Two planes `i < j` meeting in a line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Pair {
+    /// `n_i . n_j`, Q30.
+    pub c_q30: i32,
+    /// `(n_j - c n_i) / s^2`, `s = |n_i x n_j|`: from the foot of the hand
+    /// on plane `i` to the line, per nm of `c d_i - d_j`.
+    pub to_line: Scaled3,
+    /// Bound on the error of a point on the line, nm: `ROUNDING_NM (1 + 1/s)`.
+    pub tol_nm: i32,
+}
+
+impl Pair {
+    pub fn new(ni: &UnitNormal, nj: &UnitNormal) -> Option<Self> {
+        let (a, b) = (ni.q30(), nj.q30());
+        let s = cross_q30(a, b);
+        let s2_q30 = sat(shr_round(dot_q30(s, s), 30));
+        if s2_q30
+            < sat(shr_round(
+                PARALLEL_SIN_Q30 as i64 * PARALLEL_SIN_Q30 as i64,
+                30,
+            ))
+        {
+            return None;
+        }
+        let c_q30 = sat(shr_round(dot_q30(a, b), 30));
+        let v = [0, 1, 2].map(|k| b[k].saturating_sub(mul_q30(a[k], c_q30)));
+        let r = Recip::of_q30(s2_q30)?;
+        let inv_s = super::vec3::isqrt_u64(r.ceil() as u64) as i32 + 1;
+        Some(Self {
+            c_q30,
+            to_line: Scaled3::div(v, r),
+            tol_nm: ROUNDING_NM * (1 + inv_s),
+        })
+    }
+}
+
+/// Three planes meeting in a vertex.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Triple {
+    /// `n2 x n3, n3 x n1, n1 x n2`, Q30, signed so that `det > 0`: the
+    /// multiplier of plane `i` has the sign of `cross[i] . (x_proxy - x_m)`.
+    pub cross: [[i32; 3]; 3],
+    /// `cross[i] / det`: `x_vertex - x_m = -sum d_i vertex[i]`.
+    pub vertex: [Scaled3; 3],
+    /// Bound on the error of the vertex, nm: `ROUNDING_NM (1 + 2/det)`.
+    pub tol_nm: i32,
+}
+
+impl Triple {
+    pub fn new(n: &[UnitNormal; 3]) -> Option<Self> {
+        let [a, b, c] = n.map(|v| v.q30());
+        let mut cross = [cross_q30(b, c), cross_q30(c, a), cross_q30(a, b)];
+        let mut det = sat(shr_round(dot_q30(a, cross[0]), 30));
+        if det < 0 {
+            cross = cross.map(|v| v.map(i32::saturating_neg));
+            det = det.saturating_neg();
+        }
+        if det < COPLANAR_DET_Q30 {
+            return None;
+        }
+        let r = Recip::of_q30(det)?;
+        Some(Self {
+            cross,
+            vertex: cross.map(|v| Scaled3::div(v, r)),
+            tol_nm: ROUNDING_NM * (1 + 2 * r.ceil() as i32),
+        })
+    }
+}
+
+/// The pairs `(0, 1), (0, 2), (1, 2)` and the triple of up to three
+/// normals (`None` where absent or degenerate).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Geometry {
+    pub pairs: [Option<Pair>; 3],
+    pub triple: Option<Triple>,
+}
+
+impl Geometry {
+    /// Index of the pair `(i, j)`, `i < j < 3`, in [`Geometry::pairs`].
+    pub const fn pair_index(i: usize, j: usize) -> usize {
+        i + j - 1
+    }
+
+    pub fn new(n: &[Option<UnitNormal>; 3]) -> Self {
+        let pair = |i: usize, j: usize| match (&n[i], &n[j]) {
+            (Some(a), Some(b)) => Pair::new(a, b),
+            _ => None,
+        };
+        let triple = match n {
+            [Some(a), Some(b), Some(c)] => Triple::new(&[*a, *b, *c]),
+            _ => None,
+        };
+        Self {
+            pairs: [pair(0, 1), pair(0, 2), pair(1, 2)],
+            triple,
+        }
+    }
+}

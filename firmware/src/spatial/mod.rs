@@ -1,0 +1,43 @@
+//! Three axes: fixed-point 3-D vectors, half-space surfaces of any
+//! orientation, and the 3-D haptic proxy over up to three of them (the
+//! paper's 1-DOF wall, *Stability of Model-Mediated Teleoperation*,
+//! eq. 4, is the case of one surface with normal `-x`).
+//!
+//! - [`vec3`]: [`Nm3`] positions and [`UnitNormal`] normals.
+//! - [`proxy`]: [`FreeSpace`], its [`Contact`] and the rendered force.
+//! - `geometry`, `scaled`: what the proxy precomputes from the normals.
+//!
+//! # Numbers
+//! Positions and displacements are the tick's: nm in `i32` per axis
+//! (the wire's 1 um, times 1000), clamped to `±REACH_NM` (537 mm);
+//! forces uN, stiffness Q16 uN/nm, as in [`crate::fixed`].
+//!
+//! Normals travel as three Q14 `i16` components (`1.0 = 16384`): Q14
+//! holds `±1.0` with room (Q15 cannot hold `+1.0`), and three of them are
+//! 6 bytes. Rounding each component to `2^-14` moves a unit vector by at
+//! most `(sqrt 3 / 2) 2^-14 = 5.3e-5` rad, 0.003 deg; a plane tilted by
+//! that moves 2.6 um at 50 mm from its point and 15 um at the reach of
+//! the default device (`l1 + l2` = 280 mm). The slave places the point at
+//! the contact, where the hand is, so what the hand feels is off by far
+//! less than the resolution of the slave's own estimate. The rounded
+//! triple is up to `1e-4` off unit length; used as it is, the foot of the
+//! hand on the plane, `x_m - d n`, would miss the plane by `1e-4 d` and
+//! distances would be scaled by as much, so [`UnitNormal::from_q14`]
+//! renormalises to Q30 (`|n| = 1` within `2^-28`): the proxy's own
+//! arithmetic then adds about 1 nm per product, far below the 1 um
+//! resolution. Any nonzero triple decodes (only its direction counts);
+//! the zero triple is no surface.
+//!
+//! # Cost
+//! [`FreeSpace::new`] (normals changed) runs integer square roots and
+//! 32-bit long divisions; [`FreeSpace::set_point`] (a surface moved) and
+//! [`FreeSpace::proxy`] (every tick) only multiply, shift and compare.
+
+mod geometry;
+pub mod proxy;
+mod scaled;
+pub mod vec3;
+
+pub use geometry::{COPLANAR_DET_Q30, PARALLEL_SIN_Q30};
+pub use proxy::{Contact, FreeSpace, Surface, MAX_STEP_NM};
+pub use vec3::{Nm3, UnitNormal, REACH_NM};

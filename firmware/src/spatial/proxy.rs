@@ -1,0 +1,238 @@
+//! The 3-D haptic proxy: the point of free space closest to the hand, free
+//! space being the intersection of up to three half-spaces
+//! `n_i . (x - p_i) >= 0` (god-object of Zilles & Salisbury, 1995; virtual
+//! proxy of Ruspini, 1997), and the force `Kp_m (x_proxy - x_m)` that
+//! renders it (paper eq. 4 in 3-D).
+//!
+//! # Method
+//! The closest point solves `min |x - x_m|^2` under the constraints; its
+//! KKT conditions say `x = x_m + sum_A l_i n_i` over an active set `A` of
+//! planes the point lies on, every `l_i >= 0`, every other constraint
+//! met. With `d_i = n_i . (x_m - p_i)` (the hand's signed distance, `< 0`
+//! inside object `i`) the candidates are: the hand itself; its foot
+//! `x_m - d_i n_i` on one plane; the closest point of the line where two
+//! planes meet; the vertex of three. They are tried in that order, the
+//! first that satisfies the conditions (within the rounding bound of its
+//! kind, [`super::geometry`]) is the proxy: for a nonempty free space
+//! exactly one does in exact arithmetic.
+//!
+//! # Degenerate cases (defined results)
+//! - Planes within 0.22 deg of parallel ([`super::PARALLEL_SIN_Q30`]) have no
+//!   line: the same plane twice, or a wall and its copy, act as the more
+//!   restrictive one. Three normals within [`super::COPLANAR_DET_Q30`] of one
+//!   plane have no vertex: free space is then a prism, and a plane or line
+//!   of it is the answer (as it is for exactly coplanar normals).
+//! - Empty free space (a slot whose walls cross: `n_1 = -n_2` with
+//!   `p_1` and `p_2` the wrong way round, or three normals in one plane
+//!   around an empty triangle), or a nearly parallel pair whose line would
+//!   be needed: the last surface is left out and the rest rendered, so
+//!   slot order is priority. [`Contact::kept`] says how many surfaces the
+//!   proxy satisfies.
+//! - A candidate farther than [`MAX_STEP_NM`] from the hand on any axis
+//!   is not taken (free space that far away counts as empty).
+//! - Positions are clamped to `±REACH_NM`; nothing overflows, panics or
+//!   divides in [`FreeSpace::proxy`].
+
+use super::geometry::{Geometry, Pair, Triple};
+use super::vec3::{dot_q30, mul_q30, shr_round, Nm3, UnitNormal, REACH_NM};
+use crate::fixed::{mul_shr, sat};
+
+/// Largest displacement of the proxy from the hand per axis, nm (2^30 nm,
+/// 1.07 m, twice the clamped reach).
+pub const MAX_STEP_NM: i32 = 1 << 30;
+
+/// Rounding bound of a foot on one plane, nm (the distances and the three
+/// products of the foot each round by half a nm).
+const FOOT_TOL_NM: i32 = 3;
+
+/// A half-space object's surface: unit normal pointing from the object
+/// into free space, and a point on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Surface {
+    pub normal: UnitNormal,
+    pub point: Nm3,
+}
+
+/// Masks of the candidate active sets, hand first, vertex last.
+const ORDER: [u8; 8] = [0b000, 0b001, 0b010, 0b100, 0b011, 0b101, 0b110, 0b111];
+
+/// Free space of up to three surfaces, with what the proxy needs from
+/// their normals ([`Geometry`]) computed once in [`FreeSpace::new`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FreeSpace {
+    surfaces: [Option<Surface>; 3],
+    len: usize,
+    geometry: Geometry,
+}
+
+/// The proxy of one hand position.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Contact {
+    /// The proxy, nm.
+    pub proxy: Nm3,
+    /// `proxy - x_m` (the hand clamped to the reach), nm.
+    pub step: Nm3,
+    /// Bit `i`: the proxy lies on surface `i` and it pushes (in contact).
+    pub active: u8,
+    /// `d_i = n_i . (x_m - p_i)`, nm: `< 0` when the hand is inside object
+    /// `i`; `i32::MAX` for an empty slot.
+    pub gap_nm: [i32; 3],
+    /// The proxy is in the free space of surfaces `0..kept` (all of them
+    /// unless that free space is empty, see the module doc).
+    pub kept: usize,
+}
+
+impl Contact {
+    /// `Kp_m (x_proxy - x_m)`, uN, for `kp_q16` in Q16 uN/nm (saturated).
+    pub fn force_un(&self, kp_q16: i32) -> [i32; 3] {
+        self.step.0.map(|s| mul_shr::<16>(s, kp_q16))
+    }
+
+    /// Surface `slot` is in contact.
+    pub fn touches(&self, slot: usize) -> bool {
+        slot < 3 && self.active & (1 << slot) != 0
+    }
+}
+
+impl FreeSpace {
+    /// Free space of the first three of `surfaces` (none: all of space).
+    pub fn new(surfaces: &[Surface]) -> Self {
+        let mut s = [None; 3];
+        for (slot, surface) in s.iter_mut().zip(surfaces) {
+            *slot = Some(Surface {
+                normal: surface.normal,
+                point: surface.point.within_reach(),
+            });
+        }
+        Self {
+            surfaces: s,
+            len: surfaces.len().min(3),
+            geometry: Geometry::new(&s.map(|o| o.map(|v| v.normal))),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Moves surface `slot` to pass through `point` (jump rendering,
+    /// continuous adjustments): no recomputation. Ignored for an empty slot.
+    pub fn set_point(&mut self, slot: usize, point: Nm3) {
+        if let Some(Some(s)) = self.surfaces.get_mut(slot) {
+            s.point = point.within_reach();
+        }
+    }
+
+    /// The point of free space closest to `x_m`.
+    pub fn proxy(&self, x_m: Nm3) -> Contact {
+        let x = x_m.within_reach();
+        let gap_nm = self
+            .surfaces
+            .map(|s| s.map_or(i32::MAX, |s| s.normal.dot_nm(x.saturating_sub(s.point).0)));
+        let mut kept = self.len;
+        let (step, active) = loop {
+            if let Some(found) = self.solve(&gap_nm, kept) {
+                break found;
+            }
+            // Only `kept > 0` can fail: the hand alone always qualifies.
+            kept -= 1;
+        };
+        Contact {
+            proxy: x.saturating_add(Nm3(step)),
+            step: Nm3(step),
+            active,
+            gap_nm,
+            kept,
+        }
+    }
+
+    /// The first candidate over surfaces `0..kept` that satisfies the
+    /// KKT conditions: `(proxy - x_m, active set)`.
+    fn solve(&self, d: &[i32; 3], kept: usize) -> Option<([i32; 3], u8)> {
+        let all = (1u8 << kept) - 1;
+        ORDER
+            .iter()
+            .filter(|&&mask| mask & !all == 0)
+            .find_map(|&mask| self.candidate(mask, all, d).map(|s| (s, mask)))
+    }
+
+    /// The candidate of active set `mask`, if its multipliers are
+    /// nonnegative and it meets the other constraints of `all`.
+    fn candidate(&self, mask: u8, all: u8, d: &[i32; 3]) -> Option<[i32; 3]> {
+        let slots = |m: u8| (0..3).filter(move |i| m & (1 << i) != 0);
+        let mut it = slots(mask);
+        let (step, tol) = match (it.next(), it.next(), it.next()) {
+            (None, ..) => ([0; 3], 0),
+            (Some(i), None, _) if d[i] <= 0 => (self.foot(i, d[i])?, FOOT_TOL_NM),
+            (Some(_), None, _) => return None,
+            (Some(i), Some(j), None) => {
+                let pair = self.geometry.pairs[Geometry::pair_index(i, j)].as_ref()?;
+                (self.line(i, j, pair, d)?, pair.tol_nm)
+            }
+            (Some(_), Some(_), Some(_)) => {
+                let triple = self.geometry.triple.as_ref()?;
+                (vertex(triple, d)?, 0)
+            }
+        };
+        let meets = |k: usize| match &self.surfaces[k] {
+            Some(s) => d[k] as i64 + shr_round(dot_q30(s.normal.q30(), step), 30) >= -(tol as i64),
+            None => true,
+        };
+        slots(all & !mask).all(meets).then_some(step)
+    }
+
+    /// The foot of the hand on plane `i`: `x_m - d_i n_i`.
+    fn foot(&self, i: usize, d_i: i32) -> Option<[i32; 3]> {
+        let n = self.surfaces[i]?.normal.q30();
+        Some(n.map(|c| mul_q30(d_i, c).saturating_neg()))
+    }
+
+    /// The closest point of the line of planes `i < j` (their multipliers
+    /// are `(c d_j - d_i) / s^2` and `(c d_i - d_j) / s^2`).
+    fn line(&self, i: usize, j: usize, pair: &Pair, d: &[i32; 3]) -> Option<[i32; 3]> {
+        let cd = |k: usize| mul_q30(d[k], pair.c_q30) as i64;
+        let l_i = cd(j) - d[i] as i64;
+        let l_j = cd(i) - d[j] as i64;
+        let tol = -(LAMBDA_TOL_NM as i64);
+        if l_i < tol || l_j < tol || l_j.unsigned_abs() > MAX_STEP_NM as u64 {
+            return None;
+        }
+        let foot = self.foot(i, d[i])?;
+        let along = pair.to_line.times(l_j as i32);
+        bounded([0, 1, 2].map(|k| foot[k] as i64 + along[k]))
+    }
+}
+
+/// Rounding bound of a line's scaled multipliers `l_i s^2`, nm.
+const LAMBDA_TOL_NM: i32 = 3;
+
+/// The vertex of three planes, if every multiplier is nonnegative.
+fn vertex(t: &Triple, d: &[i32; 3]) -> Option<[i32; 3]> {
+    let mut sum = [0i64; 3];
+    for (w, &d_i) in t.vertex.iter().zip(d) {
+        let p = w.times(d_i);
+        for k in 0..3 {
+            sum[k] -= p[k];
+        }
+    }
+    let step = bounded(sum)?;
+    let tol = -(t.tol_nm as i64);
+    t.cross
+        .iter()
+        .all(|c| shr_round(dot_q30(*c, step), 30) >= tol)
+        .then_some(step)
+}
+
+/// `v` if every component is within `±MAX_STEP_NM`.
+fn bounded(v: [i64; 3]) -> Option<[i32; 3]> {
+    v.iter()
+        .all(|c| c.unsigned_abs() <= MAX_STEP_NM as u64)
+        .then(|| v.map(sat))
+}
+
+// A hand anywhere in reach may take a proxy anywhere in reach.
+const _: () = assert!(MAX_STEP_NM as i64 >= 2 * REACH_NM as i64);

@@ -1,0 +1,192 @@
+//! 3-D positions in nm and unit normals in Q30, decoded from Q14.
+
+use crate::fixed::{ratio_q30, sat};
+
+/// Largest coordinate a position may have, nm (2^29 nm = 537 mm, beyond
+/// the reach `l1 + l2` = 280 mm of the default device): positions are
+/// clamped to this cube, so the difference of two positions and a
+/// position's distance to a plane through another both fit an `i32`.
+pub const REACH_NM: i32 = 1 << 29;
+
+/// A position or displacement, nm per axis `[x, y, z]` (the tick's
+/// position format).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Nm3(pub [i32; 3]);
+
+impl Nm3 {
+    pub const ZERO: Self = Self([0; 3]);
+
+    /// Clamped to the cube `±REACH_NM`.
+    #[inline]
+    pub fn within_reach(self) -> Self {
+        Self(self.0.map(|c| c.clamp(-REACH_NM, REACH_NM)))
+    }
+
+    #[inline]
+    pub fn saturating_add(self, o: Self) -> Self {
+        Self([0, 1, 2].map(|i| self.0[i].saturating_add(o.0[i])))
+    }
+
+    #[inline]
+    pub fn saturating_sub(self, o: Self) -> Self {
+        Self([0, 1, 2].map(|i| self.0[i].saturating_sub(o.0[i])))
+    }
+}
+
+/// A unit vector in Q30 (`|n| = 1` within `2^-28`), made from any nonzero
+/// Q14 triple by renormalising it; its direction is that of the triple.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UnitNormal([i32; 3]);
+
+impl UnitNormal {
+    /// 1.0 in the wire's Q14.
+    pub const ONE_Q14: i16 = 1 << 14;
+
+    /// The direction of `raw` (Q14, any length: only the direction is
+    /// kept), or `None` for the zero vector. Integer square root and
+    /// 32-bit long divisions only.
+    pub fn from_q14(raw: [i16; 3]) -> Option<Self> {
+        let big = raw.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0) as u32;
+        if big == 0 {
+            return None;
+        }
+        // Scale the largest component into [2^14, 2^15] so the root below
+        // keeps 29 significant bits whatever the triple's length.
+        let up = big.leading_zeros().saturating_sub(17);
+        let a = raw.map(|c| (c as i32) << up);
+        let len2: u64 = a.iter().map(|&c| (c as i64 * c as i64) as u64).sum();
+        // sqrt(len2) 2^15 in [2^29, 1.86e9]: len2 <= 3 2^30.
+        let len_q15 = isqrt_u64(len2 << 30) as i32;
+        Some(Self(a.map(|c| {
+            let q = ratio_q30(c.abs() << 15, len_q15);
+            if c < 0 {
+                -q
+            } else {
+                q
+            }
+        })))
+    }
+
+    /// The normal in the wire's Q14, rounded (each component in
+    /// `-ONE_Q14..=ONE_Q14`).
+    pub fn to_q14(&self) -> [i16; 3] {
+        self.0.map(|c| ((c + (1 << 15)) >> 16) as i16)
+    }
+
+    /// Components, Q30.
+    #[inline]
+    pub fn q30(&self) -> [i32; 3] {
+        self.0
+    }
+
+    /// `n . v`, nm, rounded; `v` within `±2^30` nm per axis keeps it
+    /// within `±2^31 sqrt(3)`: saturated to `i32`.
+    #[inline]
+    pub fn dot_nm(&self, v: [i32; 3]) -> i32 {
+        sat(shr_round(dot_q30(self.0, v), 30))
+    }
+}
+
+/// `a . b` for a Q30 vector `a` and `|b_i| <= 2^31`: exact, `< 3 2^61`.
+#[inline]
+pub(crate) fn dot_q30(a: [i32; 3], b: [i32; 3]) -> i64 {
+    (0..3).map(|i| a[i] as i64 * b[i] as i64).sum()
+}
+
+/// Cross product of two Q30 vectors, Q30, rounded.
+pub(crate) fn cross_q30(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
+    let m = |i: usize, j: usize| a[i] as i64 * b[j] as i64 - a[j] as i64 * b[i] as i64;
+    [m(1, 2), m(2, 0), m(0, 1)].map(|p| sat(shr_round(p, 30)))
+}
+
+/// `x / 2^s`, rounded to nearest (ties up); `s` is capped at 62. The
+/// caller keeps `|x| < 2^62`.
+#[inline]
+pub(crate) fn shr_round(x: i64, s: u32) -> i64 {
+    match s.min(62) {
+        0 => x,
+        s => (x + (1i64 << (s - 1))) >> s,
+    }
+}
+
+/// `x` scaled by `g` (Q30, `|g| <= 1`), rounded: `|result| <= |x|`.
+#[inline]
+pub(crate) fn mul_q30(x: i32, g: i32) -> i32 {
+    sat(shr_round(x as i64 * g as i64, 30))
+}
+
+/// `floor(sqrt(x))`, bit by bit (32 steps, no division).
+pub(crate) fn isqrt_u64(x: u64) -> u64 {
+    let mut rem = x;
+    let mut root = 0u64;
+    let mut bit = 1u64 << 62;
+    while bit > x {
+        bit >>= 2;
+    }
+    while bit != 0 {
+        if rem >= root + bit {
+            rem -= root + bit;
+            root = (root >> 1) + bit;
+        } else {
+            root >>= 1;
+        }
+        bit >>= 2;
+    }
+    root
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::fixed::ONE_Q30;
+
+    #[test]
+    fn isqrt_is_the_floor_of_the_root() {
+        let mut x = 0u64;
+        while x < u64::MAX / 3 {
+            let r = isqrt_u64(x);
+            assert!(r * r <= x && (r + 1) * (r + 1) > x, "isqrt({x}) = {r}");
+            x = x * 3 + 7;
+        }
+        assert_eq!(isqrt_u64(u64::MAX), u32::MAX as u64);
+        assert_eq!(isqrt_u64(1 << 62), 1 << 31);
+    }
+
+    #[test]
+    fn any_nonzero_triple_decodes_to_a_unit_vector_in_its_direction() {
+        let mut seed = 12345u64;
+        for k in 0..20_000 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let scale = 1 + (k % 16) as u32;
+            let raw = [0, 21, 42].map(|s| ((seed >> s) as i16) >> (scale - 1));
+            let Some(n) = UnitNormal::from_q14(raw) else {
+                assert_eq!(raw, [0; 3]);
+                continue;
+            };
+            let f = raw.map(|c| c as f64);
+            let len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+            for i in 0..3 {
+                let err = n.q30()[i] as f64 / ONE_Q30 as f64 - f[i] / len;
+                assert!(err.abs() < 4e-9, "{raw:?}: component {i} off by {err}");
+            }
+        }
+        assert_eq!(UnitNormal::from_q14([0; 3]), None);
+        let extreme = UnitNormal::from_q14([i16::MIN; 3]).unwrap();
+        assert!(extreme.q30().iter().all(|&c| c < 0));
+    }
+
+    #[test]
+    fn q14_round_trip_keeps_unit_triples() {
+        for raw in [
+            [16384, 0, 0],
+            [0, -16384, 0],
+            [11585, 0, -11585],
+            [9459, 9459, 9459],
+        ] {
+            assert_eq!(UnitNormal::from_q14(raw).unwrap().to_q14(), raw);
+        }
+    }
+}
