@@ -35,7 +35,7 @@
 
 use super::geometry::{Geometry, Pair, Triple};
 use super::vec3::{dot_q30, mul_q30, shr_round, Nm3, UnitNormal, REACH_NM};
-use crate::fixed::{mul_shr, sat};
+use crate::fixed::sat;
 
 /// Largest displacement of the proxy from the hand per axis, nm (2^30 nm,
 /// 1.07 m, twice the clamped reach).
@@ -83,9 +83,15 @@ pub struct Contact {
 }
 
 impl Contact {
-    /// `Kp_m (x_proxy - x_m)`, uN, for `kp_q16` in Q16 uN/nm (saturated).
+    /// `Kp_m (x_proxy - x_m)`, uN, for `kp_q16` in Q16 uN/nm. A force
+    /// beyond `±2^31` uN (2147 N) on an axis is halved until it fits,
+    /// keeping its direction (saturating each axis would turn it).
     pub fn force_un(&self, kp_q16: i32) -> [i32; 3] {
-        self.step.0.map(|s| mul_shr::<16>(s, kp_q16))
+        let f = self.step.0.map(|s| s as i64 * kp_q16 as i64);
+        let big = f.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0);
+        // |f| < 2^61: 16 bits of Q16, plus what keeps the result in 31 bits.
+        let over = (64 - big.leading_zeros()).saturating_sub(16 + 31);
+        f.map(|c| sat(shr_round(c, 16 + over)))
     }
 
     /// Surface `slot` is in contact.

@@ -168,8 +168,8 @@ mod tests {
             };
             let f = raw.map(|c| c as f64);
             let len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
-            for i in 0..3 {
-                let err = n.q30()[i] as f64 / ONE_Q30 as f64 - f[i] / len;
+            for (i, (&got, want)) in n.q30().iter().zip(f).enumerate() {
+                let err = got as f64 / ONE_Q30 as f64 - want / len;
                 assert!(err.abs() < 4e-9, "{raw:?}: component {i} off by {err}");
             }
         }
