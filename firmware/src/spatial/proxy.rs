@@ -60,7 +60,9 @@ const ORDER: [u8; 8] = [0b000, 0b001, 0b010, 0b100, 0b011, 0b101, 0b110, 0b111];
 /// their normals ([`Geometry`]) computed once in [`FreeSpace::new`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FreeSpace {
-    surfaces: [Option<Surface>; 3],
+    /// Normals (Q30) and points (nm, within reach) of slots `0..len`.
+    n: [[i32; 3]; 3],
+    p: [Nm3; 3],
     len: usize,
     geometry: Geometry,
 }
@@ -103,18 +105,20 @@ impl Contact {
 impl FreeSpace {
     /// Free space of the first three of `surfaces` (none: all of space).
     pub fn new(surfaces: &[Surface]) -> Self {
-        let mut s = [None; 3];
-        for (slot, surface) in s.iter_mut().zip(surfaces) {
-            *slot = Some(Surface {
-                normal: surface.normal,
-                point: surface.point.within_reach(),
-            });
-        }
-        Self {
-            surfaces: s,
+        let mut normals = [None; 3];
+        let mut space = Self {
+            n: [[0; 3]; 3],
+            p: [Nm3::ZERO; 3],
             len: surfaces.len().min(3),
-            geometry: Geometry::new(&s.map(|o| o.map(|v| v.normal))),
+            geometry: Geometry::new(&[None; 3]),
+        };
+        for (k, s) in surfaces.iter().take(3).enumerate() {
+            normals[k] = Some(s.normal);
+            space.n[k] = s.normal.q30();
+            space.p[k] = s.point.within_reach();
         }
+        space.geometry = Geometry::new(&normals);
+        space
     }
 
     pub fn len(&self) -> usize {
@@ -128,17 +132,21 @@ impl FreeSpace {
     /// Moves surface `slot` to pass through `point` (jump rendering,
     /// continuous adjustments): no recomputation. Ignored for an empty slot.
     pub fn set_point(&mut self, slot: usize, point: Nm3) {
-        if let Some(Some(s)) = self.surfaces.get_mut(slot) {
-            s.point = point.within_reach();
+        if slot < self.len {
+            if let Some(p) = self.p.get_mut(slot) {
+                *p = point.within_reach();
+            }
         }
     }
 
     /// The point of free space closest to `x_m`.
     pub fn proxy(&self, x_m: Nm3) -> Contact {
         let x = x_m.within_reach();
-        let gap_nm = self
-            .surfaces
-            .map(|s| s.map_or(i32::MAX, |s| s.normal.dot_nm(x.saturating_sub(s.point).0)));
+        let mut gap_nm = [i32::MAX; 3];
+        for (k, g) in gap_nm.iter_mut().enumerate().take(self.len) {
+            let v = x.saturating_sub(self.p[k]).0;
+            *g = sat(shr_round(dot_q30(self.n[k], v), 30));
+        }
         let mut kept = self.len;
         let (step, active) = loop {
             if let Some(found) = self.solve(&gap_nm, kept) {
@@ -159,47 +167,59 @@ impl FreeSpace {
     /// The first candidate over surfaces `0..kept` that satisfies the
     /// KKT conditions: `(proxy - x_m, active set)`.
     fn solve(&self, d: &[i32; 3], kept: usize) -> Option<([i32; 3], u8)> {
-        let all = (1u8 << kept) - 1;
-        ORDER
-            .iter()
-            .filter(|&&mask| mask & !all == 0)
-            .find_map(|&mask| self.candidate(mask, all, d).map(|s| (s, mask)))
+        let all = (1u8 << kept.min(3)) - 1;
+        for mask in ORDER {
+            if mask & !all == 0 {
+                if let Some(step) = self.candidate(mask, all, d) {
+                    return Some((step, mask));
+                }
+            }
+        }
+        None
     }
 
     /// The candidate of active set `mask`, if its multipliers are
     /// nonnegative and it meets the other constraints of `all`.
     fn candidate(&self, mask: u8, all: u8, d: &[i32; 3]) -> Option<[i32; 3]> {
-        let slots = |m: u8| (0..3).filter(move |i| m & (1 << i) != 0);
-        let mut it = slots(mask);
-        let (step, tol) = match (it.next(), it.next(), it.next()) {
-            (None, ..) => ([0; 3], 0),
-            (Some(i), None, _) if d[i] <= 0 => (self.foot(i, d[i])?, FOOT_TOL_NM),
-            (Some(_), None, _) => return None,
-            (Some(i), Some(j), None) => {
-                let pair = self.geometry.pairs[Geometry::pair_index(i, j)].as_ref()?;
-                (self.line(i, j, pair, d)?, pair.tol_nm)
-            }
-            (Some(_), Some(_), Some(_)) => {
-                let triple = self.geometry.triple.as_ref()?;
-                (vertex(triple, d)?, 0)
-            }
+        let (step, tol) = match mask {
+            0 => ([0; 3], 0),
+            0b001 => (self.foot_inside(0, d)?, FOOT_TOL_NM),
+            0b010 => (self.foot_inside(1, d)?, FOOT_TOL_NM),
+            0b100 => (self.foot_inside(2, d)?, FOOT_TOL_NM),
+            0b011 => self.line(0, 1, d)?,
+            0b101 => self.line(0, 2, d)?,
+            0b110 => self.line(1, 2, d)?,
+            _ => (vertex(self.geometry.triple.as_ref()?, d)?, 0),
         };
-        let meets = |k: usize| match &self.surfaces[k] {
-            Some(s) => d[k] as i64 + shr_round(dot_q30(s.normal.q30(), step), 30) >= -(tol as i64),
-            None => true,
-        };
-        slots(all & !mask).all(meets).then_some(step)
+        let others = all & !mask;
+        for (k, (&d_k, &n_k)) in d.iter().zip(&self.n).enumerate() {
+            let g = d_k as i64 + shr_round(dot_q30(n_k, step), 30);
+            if others & (1 << k) != 0 && g < -(tol as i64) {
+                return None;
+            }
+        }
+        Some(step)
     }
 
-    /// The foot of the hand on plane `i`: `x_m - d_i n_i`.
-    fn foot(&self, i: usize, d_i: i32) -> Option<[i32; 3]> {
-        let n = self.surfaces[i]?.normal.q30();
-        Some(n.map(|c| mul_q30(d_i, c).saturating_neg()))
+    /// The foot of the hand on plane `i`, `x_m - d_i n_i`.
+    #[inline]
+    fn foot(&self, i: usize, d_i: i32) -> [i32; 3] {
+        self.n[i].map(|c| mul_q30(d_i, c).saturating_neg())
     }
 
-    /// The closest point of the line of planes `i < j` (their multipliers
-    /// are `(c d_j - d_i) / s^2` and `(c d_i - d_j) / s^2`).
-    fn line(&self, i: usize, j: usize, pair: &Pair, d: &[i32; 3]) -> Option<[i32; 3]> {
+    /// The foot on plane `i` if the hand is inside it (multiplier `-d_i`).
+    #[inline]
+    fn foot_inside(&self, i: usize, d: &[i32; 3]) -> Option<[i32; 3]> {
+        (d[i] <= 0).then(|| self.foot(i, d[i]))
+    }
+
+    /// The closest point of the line of planes `i < j`, with its
+    /// tolerance (their multipliers are `(c d_j - d_i) / s^2` and
+    /// `(c d_i - d_j) / s^2`). Not inlined: the optimiser would otherwise
+    /// compute every line and the vertex before the first test.
+    #[inline(never)]
+    fn line(&self, i: usize, j: usize, d: &[i32; 3]) -> Option<([i32; 3], i32)> {
+        let pair: &Pair = self.geometry.pairs[Geometry::pair_index(i, j)].as_ref()?;
         let cd = |k: usize| mul_q30(d[k], pair.c_q30) as i64;
         let l_i = cd(j) - d[i] as i64;
         let l_j = cd(i) - d[j] as i64;
@@ -207,16 +227,19 @@ impl FreeSpace {
         if l_i < tol || l_j < tol || l_j.unsigned_abs() > MAX_STEP_NM as u64 {
             return None;
         }
-        let foot = self.foot(i, d[i])?;
+        let foot = self.foot(i, d[i]);
         let along = pair.to_line.times(l_j as i32);
-        bounded([0, 1, 2].map(|k| foot[k] as i64 + along[k]))
+        let step = bounded([0, 1, 2].map(|k| foot[k] as i64 + along[k]))?;
+        Some((step, pair.tol_nm))
     }
 }
 
 /// Rounding bound of a line's scaled multipliers `l_i s^2`, nm.
 const LAMBDA_TOL_NM: i32 = 3;
 
-/// The vertex of three planes, if every multiplier is nonnegative.
+/// The vertex of three planes, if every multiplier is nonnegative (not
+/// inlined, as [`FreeSpace::line`]).
+#[inline(never)]
 fn vertex(t: &Triple, d: &[i32; 3]) -> Option<[i32; 3]> {
     let mut sum = [0i64; 3];
     for (w, &d_i) in t.vertex.iter().zip(d) {
