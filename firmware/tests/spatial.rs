@@ -79,7 +79,21 @@ fn deviation(
         .zip(points)
         .map(|(&n, &p)| surface(n, p))
         .collect();
-    let c = FreeSpace::new(&surfaces).proxy(Nm3(x_m));
+    let space = FreeSpace::new(&surfaces);
+    let c = space.proxy(Nm3(x_m));
+    assert_eq!(
+        c.kept,
+        surfaces.len(),
+        "well-posed free space is never empty"
+    );
+    for hint in 1..8 {
+        let h = space.proxy_from(Nm3(x_m), hint);
+        let moved = norm(sub(f64s(h.proxy.0), f64s(c.proxy.0)));
+        assert!(
+            moved <= 100.0,
+            "hint {hint:#b} moves the proxy {moved} nm: {h:?} vs {c:?}"
+        );
+    }
     assert_eq!(
         c.kept,
         surfaces.len(),
@@ -225,9 +239,9 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(3000))]
 
     #[test]
-    fn physical_claims_hold_on_any_input((normals, points, x_m, kp) in any_scene()) {
+    fn physical_claims_hold_on_any_input((normals, points, x_m, kp) in any_scene(), hint in 0u8..=255) {
         let surfaces: Vec<Surface> = normals.iter().zip(&points).map(|(&n, &p)| surface(n, p)).collect();
-        let c = FreeSpace::new(&surfaces).proxy(Nm3(x_m));
+        let c = FreeSpace::new(&surfaces).proxy_from(Nm3(x_m), hint);
         check_claims(&surfaces, x_m, kp, &c)?;
     }
 

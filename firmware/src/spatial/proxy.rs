@@ -92,8 +92,10 @@ impl Contact {
         let f = self.step.0.map(|s| s as i64 * kp_q16 as i64);
         let big = f.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0);
         // |f| < 2^61: 16 bits of Q16, plus what keeps the result in 31 bits.
-        let over = (64 - big.leading_zeros()).saturating_sub(16 + 31);
-        f.map(|c| sat(shr_round(c, 16 + over)))
+        match (64 - big.leading_zeros()).saturating_sub(16 + 31) {
+            0 => f.map(|c| sat(shr_round(c, 16))),
+            over => f.map(|c| sat(shr_round(c, 16 + over))),
+        }
     }
 
     /// Surface `slot` is in contact.
@@ -141,6 +143,14 @@ impl FreeSpace {
 
     /// The point of free space closest to `x_m`.
     pub fn proxy(&self, x_m: Nm3) -> Contact {
+        self.proxy_from(x_m, 0)
+    }
+
+    /// [`FreeSpace::proxy`], trying the active set `hint` first (the last
+    /// tick's [`Contact::active`]: in steady contact it is still right, and
+    /// one candidate is computed instead of up to eight). The answer is the
+    /// same within the rounding bounds whatever the hint.
+    pub fn proxy_from(&self, x_m: Nm3, hint: u8) -> Contact {
         let x = x_m.within_reach();
         let mut gap_nm = [i32::MAX; 3];
         for (k, g) in gap_nm.iter_mut().enumerate().take(self.len) {
@@ -149,7 +159,7 @@ impl FreeSpace {
         }
         let mut kept = self.len;
         let (step, active) = loop {
-            if let Some(found) = self.solve(&gap_nm, kept) {
+            if let Some(found) = self.solve(&gap_nm, kept, hint) {
                 break found;
             }
             // Only `kept > 0` can fail: the hand alone always qualifies.
@@ -164,12 +174,16 @@ impl FreeSpace {
         }
     }
 
-    /// The first candidate over surfaces `0..kept` that satisfies the
-    /// KKT conditions: `(proxy - x_m, active set)`.
-    fn solve(&self, d: &[i32; 3], kept: usize) -> Option<([i32; 3], u8)> {
+    /// The first candidate over surfaces `0..kept`, `hint` first, that
+    /// satisfies the KKT conditions: `(proxy - x_m, active set)`. A set
+    /// with no plane the hand is inside is skipped (its candidate is the
+    /// hand, already tried first).
+    fn solve(&self, d: &[i32; 3], kept: usize, hint: u8) -> Option<([i32; 3], u8)> {
         let all = (1u8 << kept.min(3)) - 1;
-        for mask in ORDER {
-            if mask & !all == 0 {
+        let inside = (0..3).fold(0u8, |m, k| m | (((d[k] < 0) as u8) << k));
+        let hint = [hint & all];
+        for mask in hint.iter().filter(|&&m| m != 0).chain(&ORDER).copied() {
+            if mask & !all == 0 && (mask == 0 || mask & inside != 0) {
                 if let Some(step) = self.candidate(mask, all, d) {
                     return Some((step, mask));
                 }
@@ -179,7 +193,9 @@ impl FreeSpace {
     }
 
     /// The candidate of active set `mask`, if its multipliers are
-    /// nonnegative and it meets the other constraints of `all`.
+    /// nonnegative and it meets the other constraints of `all`. Not
+    /// inlined, so that only the candidates tried are computed.
+    #[inline(never)]
     fn candidate(&self, mask: u8, all: u8, d: &[i32; 3]) -> Option<[i32; 3]> {
         let (step, tol) = match mask {
             0 => ([0; 3], 0),
@@ -193,8 +209,9 @@ impl FreeSpace {
         };
         let others = all & !mask;
         for (k, (&d_k, &n_k)) in d.iter().zip(&self.n).enumerate() {
-            let g = d_k as i64 + shr_round(dot_q30(n_k, step), 30);
-            if others & (1 << k) != 0 && g < -(tol as i64) {
+            if others & (1 << k) != 0
+                && d_k as i64 + shr_round(dot_q30(n_k, step), 30) < -(tol as i64)
+            {
                 return None;
             }
         }
@@ -215,8 +232,7 @@ impl FreeSpace {
 
     /// The closest point of the line of planes `i < j`, with its
     /// tolerance (their multipliers are `(c d_j - d_i) / s^2` and
-    /// `(c d_i - d_j) / s^2`). Not inlined: the optimiser would otherwise
-    /// compute every line and the vertex before the first test.
+    /// `(c d_i - d_j) / s^2`). Not inlined, as [`FreeSpace::candidate`].
     #[inline(never)]
     fn line(&self, i: usize, j: usize, d: &[i32; 3]) -> Option<([i32; 3], i32)> {
         let pair: &Pair = self.geometry.pairs[Geometry::pair_index(i, j)].as_ref()?;
@@ -238,7 +254,7 @@ impl FreeSpace {
 const LAMBDA_TOL_NM: i32 = 3;
 
 /// The vertex of three planes, if every multiplier is nonnegative (not
-/// inlined, as [`FreeSpace::line`]).
+/// inlined, as [`FreeSpace::candidate`]).
 #[inline(never)]
 fn vertex(t: &Triple, d: &[i32; 3]) -> Option<[i32; 3]> {
     let mut sum = [0i64; 3];
