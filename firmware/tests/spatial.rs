@@ -82,8 +82,8 @@ fn deviation(
     let space = FreeSpace::new(&surfaces);
     let c = space.proxy(Nm3(x_m));
     assert_eq!(
-        c.kept,
-        surfaces.len(),
+        c.kept as usize,
+        (1 << surfaces.len()) - 1,
         "well-posed free space is never empty"
     );
     for hint in 1..8 {
@@ -94,11 +94,6 @@ fn deviation(
             "hint {hint:#b} moves the proxy {moved} nm: {h:?} vs {c:?}"
         );
     }
-    assert_eq!(
-        c.kept,
-        surfaces.len(),
-        "well-posed free space is never empty"
-    );
     let want = spatial_reference::proxy(&planes, f64s(x_m)).expect("reference finds the proxy");
     let k = kp as f64 / 65536.0;
     let f_want = sub(want, f64s(x_m)).map(|s| k * s);
@@ -216,7 +211,11 @@ fn check_claims(
     let planes: Vec<Plane> = surfaces.iter().map(plane_of).collect();
     let x = f64s(x_m);
     let f = f64s(c.force_un(kp));
-    for (i, p) in planes.iter().enumerate().take(c.kept) {
+    for (i, p) in planes
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| c.kept & (1 << i) != 0)
+    {
         let g = p.gap(f64s(c.proxy.0));
         prop_assert!(g >= -1000.0, "surface {i}: proxy {g} nm inside");
         if p.gap(x) < 0.0 {
@@ -231,7 +230,7 @@ fn check_claims(
         prop_assert_eq!(c.force_un(kp), [0; 3]);
         prop_assert_eq!(c.active, 0);
     }
-    prop_assert!(c.kept <= surfaces.len());
+    prop_assert!(c.kept < 1 << surfaces.len());
     Ok(())
 }
 
@@ -365,7 +364,7 @@ fn the_same_plane_twice_acts_as_one() {
     let x = Nm3(mm([53.0, 1.0, 2.0]));
     let one = FreeSpace::new(&[wall]).proxy(x);
     let two = FreeSpace::new(&[wall, copy]).proxy(x);
-    assert_eq!((two.proxy, two.kept), (one.proxy, 2));
+    assert_eq!((two.proxy, two.kept), (one.proxy, 0b11));
     // Nearly parallel (0.1 deg) and crossing in the workspace: still in free space of both.
     let skew = surface([-16384, 29, 0], mm([50.0, 0.0, 0.0]));
     for y in [-30.0, -1.0, 0.0, 1.0, 30.0] {
@@ -376,6 +375,35 @@ fn the_same_plane_twice_acts_as_one() {
 }
 
 #[test]
+fn a_near_copy_of_a_wall_is_left_out_before_the_table() {
+    // Two estimates of one wall, 0.1 deg apart, crossing at y = 0 (slots 0
+    // and 1), and a table (slot 2): pressed down and into the wall at the
+    // crossing, the line of the two walls is ignored, and the surface left
+    // out must be a wall, not the table.
+    let wall = surface([-16384, 0, 0], mm([50.0, 0.0, 0.0]));
+    let copy = surface([-16384, 29, 0], mm([50.0, 0.0, 0.0]));
+    let table = surface([0, 0, 16384], [0; 3]);
+    let all = [wall, copy, table];
+    let mut fallbacks = 0;
+    for y in [-0.01, 0.0, 0.01] {
+        let x = mm([60.0, y, -10.0]);
+        let c = FreeSpace::new(&all).proxy(Nm3(x));
+        assert_ne!(c.kept & 0b100, 0, "the table is kept: {c:?}");
+        fallbacks += (c.kept != 0b111) as usize;
+        let planes: Vec<Plane> = all.iter().map(plane_of).collect();
+        for (i, p) in planes.iter().enumerate() {
+            let g = p.gap(f64s(c.proxy.0));
+            assert!(g > -1000.0, "y {y}: surface {i} entered by {g} nm: {c:?}");
+        }
+        let want = spatial_reference::proxy(&planes, f64s(x)).unwrap();
+        let off = norm(sub(f64s(c.proxy.0), want));
+        // Off by at most 2^-8 of the 10 mm depth (the proxy's module doc).
+        assert!(off < 10e6 / 256.0, "y {y}: {off} nm from the exact proxy");
+    }
+    assert!(fallbacks > 0, "one of the hands needs the ignored line");
+}
+
+#[test]
 fn an_empty_slot_keeps_the_first_wall() {
     // Walls facing away from each other with no gap: x <= 40 mm and x >= 50 mm.
     let a = surface([-16384, 0, 0], mm([40.0, 0.0, 0.0]));
@@ -383,14 +411,14 @@ fn an_empty_slot_keeps_the_first_wall() {
     let c = FreeSpace::new(&[a, b]).proxy(Nm3(mm([45.0, 0.0, 0.0])));
     assert_eq!(
         (c.kept, c.proxy, c.active),
-        (1, Nm3(mm([40.0, 0.0, 0.0])), 0b01)
+        (0b01, Nm3(mm([40.0, 0.0, 0.0])), 0b01)
     );
     // A slot that is open: a hand pushed past one wall meets that one.
     let b = surface([16384, 0, 0], mm([30.0, 0.0, 0.0]));
     let c = FreeSpace::new(&[a, b]).proxy(Nm3(mm([28.0, 0.0, 0.0])));
     assert_eq!(
         (c.kept, c.proxy, c.active),
-        (2, Nm3(mm([30.0, 0.0, 0.0])), 0b10)
+        (0b11, Nm3(mm([30.0, 0.0, 0.0])), 0b10)
     );
 }
 
@@ -410,7 +438,7 @@ fn three_normals_in_one_plane_make_a_prism() {
         [20.0, -40.0, 100.0],
     ] {
         let c = space.proxy(Nm3(mm(x)));
-        assert_eq!(c.kept, 3, "{x:?}");
+        assert_eq!(c.kept, 0b111, "{x:?}");
         check_claims(&walls, mm(x), KP_4000_Q16, &c).unwrap();
         let want = spatial_reference::proxy(&walls.map(|w| plane_of(&w)), f64s(mm(x))).unwrap();
         assert!(

@@ -25,9 +25,13 @@
 //! - Empty free space (a slot whose walls cross: `n_1 = -n_2` with
 //!   `p_1` and `p_2` the wrong way round, or three normals in one plane
 //!   around an empty triangle), or a nearly parallel pair whose line would
-//!   be needed: the last surface is left out and the rest rendered, so
-//!   slot order is priority. [`Contact::kept`] says how many surfaces the
-//!   proxy satisfies.
+//!   be needed: one surface is left out, the one whose omission leaves the
+//!   proxy least deep inside it (a wall's near copy rather than the table
+//!   under both); on a tie the later slot. If no pair of surfaces has a
+//!   proxy, the best single one. [`Contact::kept`] says which surfaces the
+//!   proxy satisfies. Where a line is ignored the proxy lands on one plane
+//!   instead of the line: off by about `2^-8` of the hand's depth (39 um
+//!   at 10 mm), and inside the other plane by about `2^-16` of it.
 //! - A candidate farther than [`MAX_STEP_NM`] from the hand on any axis
 //!   is not taken (free space that far away counts as empty).
 //! - Positions are clamped to `±REACH_NM`; nothing overflows, panics or
@@ -79,9 +83,9 @@ pub struct Contact {
     /// `d_i = n_i . (x_m - p_i)`, nm: `< 0` when the hand is inside object
     /// `i`; `i32::MAX` for an empty slot.
     pub gap_nm: [i32; 3],
-    /// The proxy is in the free space of surfaces `0..kept` (all of them
-    /// unless that free space is empty, see the module doc).
-    pub kept: usize,
+    /// Bit `i`: the proxy is in the free space of surface `i` (every
+    /// surface unless their free space is empty, see the module doc).
+    pub kept: u8,
 }
 
 impl Contact {
@@ -157,13 +161,10 @@ impl FreeSpace {
             let v = x.saturating_sub(self.p[k]).0;
             *g = sat(shr_round(dot_q30(self.n[k], v), 30));
         }
-        let mut kept = self.len;
-        let (step, active) = loop {
-            if let Some(found) = self.solve(&gap_nm, kept, hint) {
-                break found;
-            }
-            // Only `kept > 0` can fail: the hand alone always qualifies.
-            kept -= 1;
+        let all = (1u8 << self.len.min(3)) - 1;
+        let (step, active, kept) = match self.solve(&gap_nm, all, hint) {
+            Some((step, active)) => (step, active, all),
+            None => self.fallback(&gap_nm, all),
         };
         Contact {
             proxy: x.saturating_add(Nm3(step)),
@@ -174,22 +175,61 @@ impl FreeSpace {
         }
     }
 
-    /// The first candidate over surfaces `0..kept`, `hint` first, that
+    /// The first candidate over the surfaces of `set`, `hint` first, that
     /// satisfies the KKT conditions: `(proxy - x_m, active set)`. A set
     /// with no plane the hand is inside is skipped (its candidate is the
     /// hand, already tried first).
-    fn solve(&self, d: &[i32; 3], kept: usize, hint: u8) -> Option<([i32; 3], u8)> {
-        let all = (1u8 << kept.min(3)) - 1;
+    fn solve(&self, d: &[i32; 3], set: u8, hint: u8) -> Option<([i32; 3], u8)> {
         let inside = (0..3).fold(0u8, |m, k| m | (((d[k] < 0) as u8) << k));
-        let hint = [hint & all];
+        let hint = [hint & set];
         for mask in hint.iter().filter(|&&m| m != 0).chain(&ORDER).copied() {
-            if mask & !all == 0 && (mask == 0 || mask & inside != 0) {
-                if let Some(step) = self.candidate(mask, all, d) {
+            if mask & !set == 0 && (mask == 0 || mask & inside != 0) {
+                if let Some(step) = self.candidate(mask, set, d) {
                     return Some((step, mask));
                 }
             }
         }
         None
+    }
+
+    /// No point meets every constraint of `all` (empty free space, or a
+    /// nearly parallel pair whose line was needed): of the subsets with
+    /// one surface fewer that have a proxy, the one whose proxy enters the
+    /// left-out surfaces least, earlier slots first on a tie; then two
+    /// fewer. `(step, active set, subset)`.
+    #[inline(never)]
+    fn fallback(&self, d: &[i32; 3], all: u8) -> ([i32; 3], u8, u8) {
+        // Subsets by size, largest first; within a size, later slots go first.
+        const SUBSETS: [u8; 7] = [0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000];
+        let mut best: Option<(i64, [i32; 3], u8, u8)> = None;
+        for set in SUBSETS {
+            let size = set.count_ones();
+            if set & !all != 0 || size >= all.count_ones() {
+                continue;
+            }
+            if best.is_some_and(|b| b.3.count_ones() > size) {
+                break;
+            }
+            if let Some((step, active)) = self.solve(d, set, 0) {
+                let entry = self.depth_outside(d, all & !set, step);
+                if best.is_none_or(|b| entry < b.0) {
+                    best = Some((entry, step, active, set));
+                }
+            }
+        }
+        best.map_or(([0; 3], 0, 0), |b| (b.1, b.2, b.3))
+    }
+
+    /// How deep `x_m + step` is inside the surfaces of `set`, nm (0 if in
+    /// the free space of all of them).
+    fn depth_outside(&self, d: &[i32; 3], set: u8, step: [i32; 3]) -> i64 {
+        let mut depth = 0;
+        for (k, (&d_k, &n_k)) in d.iter().zip(&self.n).enumerate() {
+            if set & (1 << k) != 0 {
+                depth = depth.max(-(d_k as i64 + shr_round(dot_q30(n_k, step), 30)));
+            }
+        }
+        depth
     }
 
     /// The candidate of active set `mask`, if its multipliers are
