@@ -17,21 +17,22 @@
 //! 6 bytes. Rounding each component to `2^-14` moves a unit vector by at
 //! most `(sqrt 3 / 2) 2^-14 = 5.3e-5` rad, 0.003 deg; a plane tilted by
 //! that moves 2.6 um at 50 mm from its point and 15 um at the reach of
-//! the default device (`l1 + l2` = 280 mm). The slave places the point at
-//! the contact, where the hand is, so what the hand feels is off by far
-//! less than the resolution of the slave's own estimate. The rounded
-//! triple is up to `1e-4` off unit length; used as it is, the foot of the
-//! hand on the plane, `x_m - d n`, would miss the plane by `1e-4 d` and
-//! distances would be scaled by as much, so [`UnitNormal::from_q14`]
-//! renormalises to Q30 (`|n| = 1` within `2^-28`): the proxy's own
-//! arithmetic then adds about 1 nm per product, far below the 1 um
-//! resolution. Any nonzero triple decodes (only its direction counts);
-//! the zero triple is no surface.
+//! the default device (`l1 + l2` = 280 mm). With the point placed at the
+//! contact, where the hand is, it moves 0.5 um under a hand 10 mm away.
+//! The rounded triple is up to `5.3e-5` off unit length: used as it is,
+//! every distance would be scaled by as much and the foot of the hand on
+//! the plane, `x_m - d n`, would miss the plane by twice that (1 um at a
+//! 10 mm push). So [`UnitNormal::from_q14`] renormalises to Q30 (`|n| = 1`
+//! within `2^-28`), and the proxy's own arithmetic adds a few nm, far
+//! below the 1 um resolution. Any nonzero triple decodes (only its
+//! direction counts); the zero triple is no surface.
 //!
 //! # Cost
-//! [`FreeSpace::new`] (normals changed) runs integer square roots and
-//! 32-bit long divisions; [`FreeSpace::set_point`] (a surface moved) and
-//! [`FreeSpace::proxy`] (every tick) only multiply, shift and compare.
+//! [`UnitNormal::from_q14`] and [`FreeSpace::new`] (a normal changed) run
+//! integer square roots and 32-bit long divisions.
+//! [`FreeSpace::set_point`] (a surface moved) and [`FreeSpace::proxy`]
+//! (every tick) only multiply, shift and compare; the proxy tries up to
+//! eight active sets, [`FreeSpace::proxy_from`] the last tick's first.
 
 mod geometry;
 pub mod proxy;

@@ -13,7 +13,7 @@
 //! `x_m - d_i n_i` on one plane; the closest point of the line where two
 //! planes meet; the vertex of three. They are tried in that order, the
 //! first that satisfies the conditions (within the rounding bound of its
-//! kind, [`super::geometry`]) is the proxy: for a nonempty free space
+//! kind, module `geometry`) is the proxy: for a nonempty free space
 //! exactly one does in exact arithmetic.
 //!
 //! # Degenerate cases (defined results)
@@ -61,7 +61,7 @@ pub struct Surface {
 const ORDER: [u8; 8] = [0b000, 0b001, 0b010, 0b100, 0b011, 0b101, 0b110, 0b111];
 
 /// Free space of up to three surfaces, with what the proxy needs from
-/// their normals ([`Geometry`]) computed once in [`FreeSpace::new`].
+/// their normals (lines and vertex) computed once in [`FreeSpace::new`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FreeSpace {
     /// Normals (Q30) and points (nm, within reach) of slots `0..len`.
