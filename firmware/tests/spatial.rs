@@ -219,7 +219,13 @@ fn check_claims(
         let g = p.gap(f64s(c.proxy.0));
         prop_assert!(g >= -1000.0, "surface {i}: proxy {g} nm inside");
         if p.gap(x) < 0.0 {
-            let push = dot(p.n, f);
+            let push = surfaces[i].normal.dot(c.force_un(kp)) as f64;
+            let exact = dot(p.n, f);
+            let saturated = exact.abs() >= i32::MAX as f64;
+            prop_assert!(
+                saturated || (push - exact).abs() <= 1.0,
+                "surface {i}: n . F {push} vs {exact}"
+            );
             prop_assert!(
                 push >= -(kp as f64 / 65536.0) * 1000.0,
                 "surface {i}: force {push} uN into it"

@@ -111,26 +111,21 @@ impl Contact {
 impl FreeSpace {
     /// Free space of the first three of `surfaces` (none: all of space).
     pub fn new(surfaces: &[Surface]) -> Self {
-        let mut normals = [None; 3];
-        let mut space = Self {
-            n: [[0; 3]; 3],
-            p: [Nm3::ZERO; 3],
+        let slot = |k: usize| surfaces.get(k);
+        Self {
+            n: [0, 1, 2].map(|k| slot(k).map_or([0; 3], |s| s.normal.q30())),
+            p: [0, 1, 2].map(|k| slot(k).map_or(Nm3::ZERO, |s| s.point.within_reach())),
             len: surfaces.len().min(3),
-            geometry: Geometry::new(&[None; 3]),
-        };
-        for (k, s) in surfaces.iter().take(3).enumerate() {
-            normals[k] = Some(s.normal);
-            space.n[k] = s.normal.q30();
-            space.p[k] = s.point.within_reach();
+            geometry: Geometry::new(&[0, 1, 2].map(|k| slot(k).map(|s| s.normal))),
         }
-        space.geometry = Geometry::new(&normals);
-        space
     }
 
+    /// Number of surfaces (at most 3).
     pub fn len(&self) -> usize {
         self.len
     }
 
+    /// No surface: all of space is free.
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }

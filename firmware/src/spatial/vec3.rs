@@ -79,10 +79,10 @@ impl UnitNormal {
         self.0
     }
 
-    /// `n . v`, nm, rounded; `v` within `±2^30` nm per axis keeps it
-    /// within `±2^31 sqrt(3)`: saturated to `i32`.
+    /// `n . v` in the units of `v` (nm, uN), rounded and saturated (it
+    /// can reach `sqrt 3` times the largest component).
     #[inline]
-    pub fn dot_nm(&self, v: [i32; 3]) -> i32 {
+    pub fn dot(&self, v: [i32; 3]) -> i32 {
         sat(shr_round(dot_q30(self.0, v), 30))
     }
 }
