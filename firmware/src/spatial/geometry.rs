@@ -4,8 +4,9 @@
 //! [`PARALLEL_SIN_Q30`] of parallel has no line, three normals within
 //! [`COPLANAR_DET_Q30`] of one plane have no vertex.
 
+use super::arith::{isqrt_u64, shr_round};
 use super::scaled::{Recip, Scaled3};
-use super::vec3::{cross_q30, dot_q30, mul_q30, shr_round, UnitNormal};
+use super::vec3::{cross_q30, dot_q30, mul_q30, UnitNormal};
 use crate::fixed::sat;
 
 /// `sin` of the angle below which two planes count as parallel: 2^-8
@@ -51,7 +52,7 @@ impl Pair {
         let c_q30 = sat(shr_round(dot_q30(a, b), 30));
         let v = [0, 1, 2].map(|k| b[k].saturating_sub(mul_q30(a[k], c_q30)));
         let r = Recip::of_q30(s2_q30)?;
-        let inv_s = super::vec3::isqrt_u64(r.ceil() as u64) as i32 + 1;
+        let inv_s = isqrt_u64(r.ceil() as u64) as i32 + 1;
         Some(Self {
             c_q30,
             to_line: Scaled3::div(v, r),

@@ -5,7 +5,8 @@
 //!
 //! - [`vec3`]: [`Nm3`] positions and [`UnitNormal`] normals.
 //! - [`proxy`]: [`FreeSpace`], its [`Contact`] and the rendered force.
-//! - `geometry`, `scaled`: what the proxy precomputes from the normals.
+//! - `geometry`, `scaled`, `arith`: what the proxy precomputes from the
+//!   normals, and the integer helpers.
 //!
 //! # Numbers
 //! Positions and displacements are the tick's: nm in `i32` per axis
@@ -29,11 +30,12 @@
 //!
 //! # Cost
 //! [`UnitNormal::from_q14`] and [`FreeSpace::new`] (a normal changed) run
-//! integer square roots and 32-bit long divisions.
+//! integer square roots and 32-bit divisions.
 //! [`FreeSpace::set_point`] (a surface moved) and [`FreeSpace::proxy`]
 //! (every tick) only multiply, shift and compare; the proxy tries up to
 //! eight active sets, [`FreeSpace::proxy_from`] the last tick's first.
 
+mod arith;
 mod geometry;
 pub mod proxy;
 mod scaled;

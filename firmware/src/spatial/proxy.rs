@@ -37,8 +37,9 @@
 //! - Positions are clamped to `±REACH_NM`; nothing overflows, panics or
 //!   divides in [`FreeSpace::proxy`].
 
+use super::arith::shr_round;
 use super::geometry::{Geometry, Pair, Triple};
-use super::vec3::{dot_q30, mul_q30, shr_round, Nm3, UnitNormal, REACH_NM};
+use super::vec3::{dot_q30, mul_q30, Nm3, UnitNormal, REACH_NM};
 use crate::fixed::sat;
 
 /// Largest displacement of the proxy from the hand per axis, nm (2^30 nm,

@@ -1,11 +1,11 @@
 //! Reciprocals and vectors with a shared binary exponent, for the
 //! coefficients of a line or a vertex (they grow as `1 / sin` of the angle
 //! between the planes, up to 2^8 here, and must keep 30 significant bits).
-//! Built when the normals change, with 32-bit long divisions only; applied
+//! Built when the normals change, with 32-bit divisions only; applied
 //! in the tick with one multiply and one shift per component.
 
-use super::vec3::shr_round;
-use crate::fixed::{ratio_q30, sat, ONE_Q30};
+use super::arith::{recip_u32, shr_round};
+use crate::fixed::sat;
 
 /// `1 / x` as `m 2^-exp`, `m` in `(2^29, 2^30]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -15,17 +15,17 @@ pub(crate) struct Recip {
 }
 
 impl Recip {
-    /// `1 / x` for `x` in Q30, `1 <= x <= ONE_Q30` (a value above it is
-    /// taken as `ONE_Q30 - 1`, 1e-9 off); `None` for `x <= 0`.
+    /// `1 / x` for `x` in Q30, `x >= 1`; `None` for `x <= 0`.
     pub fn of_q30(x: i32) -> Option<Self> {
         if x <= 0 {
             return None;
         }
-        // den = x 2^k in [2^29, 2^30): 1 / x_real = 2^(30 + k) / den.
-        let x = x.min(ONE_Q30 - 1);
-        let k = x.leading_zeros() - 2;
-        let m = ratio_q30(1 << 29, x << k);
-        Some(Self { m, exp: 29 - k })
+        // 1 / x_real = 2^30 / x = m 2^(30 - e), e = 61 - lz(x) >= 30.
+        let (m, e) = recip_u32(x as u32);
+        Some(Self {
+            m: m as i32,
+            exp: e - 30,
+        })
     }
 
     /// `ceil(1 / x)`, for error bounds.
@@ -65,6 +65,7 @@ impl Scaled3 {
 mod tests {
     extern crate std;
     use super::*;
+    use crate::fixed::ONE_Q30;
 
     fn real(s: &Scaled3) -> [f64; 3] {
         s.m.map(|c| c as f64 / 2f64.powi(s.exp as i32))

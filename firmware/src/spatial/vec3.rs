@@ -1,6 +1,7 @@
 //! 3-D positions in nm and unit normals in Q30, decoded from Q14.
 
-use crate::fixed::{ratio_q30, sat};
+use super::arith::{isqrt_u64, recip_u32, shr_round};
+use crate::fixed::sat;
 
 /// Largest coordinate a position may have, nm (2^29 nm = 537 mm, beyond
 /// the reach `l1 + l2` = 280 mm of the default device): positions are
@@ -56,15 +57,10 @@ impl UnitNormal {
         let a = raw.map(|c| (c as i32) << up);
         let len2: u64 = a.iter().map(|&c| (c as i64 * c as i64) as u64).sum();
         // sqrt(len2) 2^15 in [2^29, 1.86e9]: len2 <= 3 2^30.
-        let len_q15 = isqrt_u64(len2 << 30) as i32;
-        Some(Self(a.map(|c| {
-            let q = ratio_q30(c.abs() << 15, len_q15);
-            if c < 0 {
-                -q
-            } else {
-                q
-            }
-        })))
+        let len_q15 = isqrt_u64(len2 << 30) as u32;
+        // n = a 2^45 / len_q15 = a m 2^(45 - e), e in 59..=60.
+        let (m, e) = recip_u32(len_q15);
+        Some(Self(a.map(|c| sat(shr_round(c as i64 * m as i64, e - 45)))))
     }
 
     /// The normal in the wire's Q14, rounded (each component in
@@ -99,40 +95,10 @@ pub(crate) fn cross_q30(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
     [m(1, 2), m(2, 0), m(0, 1)].map(|p| sat(shr_round(p, 30)))
 }
 
-/// `x / 2^s`, rounded to nearest (ties up); `s` is capped at 62. The
-/// caller keeps `|x| < 2^62`.
-#[inline]
-pub(crate) fn shr_round(x: i64, s: u32) -> i64 {
-    match s.min(62) {
-        0 => x,
-        s => (x + (1i64 << (s - 1))) >> s,
-    }
-}
-
 /// `x` scaled by `g` (Q30, `|g| <= 1`), rounded: `|result| <= |x|`.
 #[inline]
 pub(crate) fn mul_q30(x: i32, g: i32) -> i32 {
     sat(shr_round(x as i64 * g as i64, 30))
-}
-
-/// `floor(sqrt(x))`, bit by bit (32 steps, no division).
-pub(crate) fn isqrt_u64(x: u64) -> u64 {
-    let mut rem = x;
-    let mut root = 0u64;
-    let mut bit = 1u64 << 62;
-    while bit > x {
-        bit >>= 2;
-    }
-    while bit != 0 {
-        if rem >= root + bit {
-            rem -= root + bit;
-            root = (root >> 1) + bit;
-        } else {
-            root >>= 1;
-        }
-        bit >>= 2;
-    }
-    root
 }
 
 #[cfg(test)]
@@ -140,18 +106,6 @@ mod tests {
     extern crate std;
     use super::*;
     use crate::fixed::ONE_Q30;
-
-    #[test]
-    fn isqrt_is_the_floor_of_the_root() {
-        let mut x = 0u64;
-        while x < u64::MAX / 3 {
-            let r = isqrt_u64(x);
-            assert!(r * r <= x && (r + 1) * (r + 1) > x, "isqrt({x}) = {r}");
-            x = x * 3 + 7;
-        }
-        assert_eq!(isqrt_u64(u64::MAX), u32::MAX as u64);
-        assert_eq!(isqrt_u64(1 << 62), 1 << 31);
-    }
 
     #[test]
     fn any_nonzero_triple_decodes_to_a_unit_vector_in_its_direction() {
