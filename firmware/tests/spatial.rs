@@ -138,6 +138,25 @@ proptest! {
             prop_assert!(df <= 5000.0, "force off by {df} uN");
         }
     }
+
+    /// The closest point of a convex set moves no farther than the hand
+    /// (it is a projection): a hand moving 10 um in a tick never makes the
+    /// proxy, and so the force, jump, even where the active set changes.
+    #[test]
+    fn the_proxy_never_moves_farther_than_the_hand(
+        (normals, points, x_m, _kp) in scene(),
+        dx in prop::array::uniform3(-10_000i32..=10_000),
+    ) {
+        let planes: Vec<Plane> = normals.iter().zip(&points).map(|(&n, &p)| Plane::from_q14(n, p)).collect();
+        prop_assume!(well_posed(&planes));
+        let surfaces: Vec<Surface> = normals.iter().zip(&points).map(|(&n, &p)| surface(n, p)).collect();
+        let space = FreeSpace::new(&surfaces);
+        let a = space.proxy(Nm3(x_m));
+        let y = [0, 1, 2].map(|k| x_m[k] + dx[k]);
+        let b = space.proxy_from(Nm3(y), a.active);
+        let moved = norm(sub(f64s(b.proxy.0), f64s(a.proxy.0)));
+        prop_assert!(moved <= norm(f64s(dx)) + 100.0, "hand {:?} nm, proxy {moved} nm", dx);
+    }
 }
 
 /// The same comparison over a seeded sweep, printing the worst deviations.
