@@ -41,12 +41,8 @@ impl Pair {
         let (a, b) = (ni.q30(), nj.q30());
         let s = cross_q30(a, b);
         let s2_q30 = sat(shr_round(dot_q30(s, s), 30));
-        if s2_q30
-            < sat(shr_round(
-                PARALLEL_SIN_Q30 as i64 * PARALLEL_SIN_Q30 as i64,
-                30,
-            ))
-        {
+        // s^2 against the threshold's square, 2^-16 (2^14 in Q30).
+        if s2_q30 < (PARALLEL_SIN_Q30 >> 15) * (PARALLEL_SIN_Q30 >> 15) {
             return None;
         }
         let c_q30 = sat(shr_round(dot_q30(a, b), 30));
@@ -121,5 +117,38 @@ impl Geometry {
             pairs: [pair(0, 1), pair(0, 2), pair(1, 2)],
             triple,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+
+    /// A unit normal at `deg` degrees from `+x` in the x-y plane.
+    fn at(deg: f64) -> UnitNormal {
+        let r = deg.to_radians();
+        UnitNormal::from_q14([(r.cos() * 16384.0) as i16, (r.sin() * 16384.0) as i16, 0]).unwrap()
+    }
+
+    #[test]
+    fn planes_closer_than_the_threshold_have_no_line() {
+        // 2^-8 rad = 0.224 deg.
+        assert!(Pair::new(&at(0.0), &at(0.2)).is_none());
+        assert!(Pair::new(&at(0.0), &at(180.2)).is_none());
+        assert!(Pair::new(&at(0.0), &at(0.25)).is_some());
+        let p = Pair::new(&at(0.0), &at(90.0)).unwrap();
+        assert_eq!((p.c_q30, p.tol_nm), (0, ROUNDING_NM * 3));
+    }
+
+    #[test]
+    fn coplanar_normals_have_no_vertex() {
+        assert!(Triple::new(&[at(0.0), at(120.0), at(240.0)]).is_none());
+        let z = UnitNormal::from_q14([0, 0, 16384]).unwrap();
+        assert!(Triple::new(&[at(0.0), at(90.0), z]).is_some());
+        // Ordered either way round, the multipliers' signs come out right.
+        let t = Triple::new(&[at(90.0), at(0.0), z]).unwrap();
+        let step = [-1000, -1000, -1000];
+        assert!(t.cross.iter().all(|c| dot_q30(*c, step) < 0));
     }
 }
