@@ -1,5 +1,5 @@
-//! Scalar integer helpers of the 3-D code: rounding shifts, the integer
-//! square root and the reciprocal that renormalising a normal and the
+//! Scalar integer helpers of the 3-D code: rounding shifts, and the
+//! inverse square root and reciprocal that renormalising a normal and the
 //! lines and vertex of the proxy need (run when a normal changes).
 
 /// `x / 2^s`, rounded to nearest (ties up); `s` is capped at 62. The
@@ -12,22 +12,36 @@ pub(crate) fn shr_round(x: i64, s: u32) -> i64 {
     }
 }
 
-/// `floor(sqrt(x))`, bit by bit (32 steps, no division).
-pub(crate) fn isqrt_u64(x: u64) -> u64 {
-    let mut rem = x;
-    let mut root = 0u64;
-    // The highest power of 4 not above x (1 for x = 0).
-    let mut bit = 1u64 << ((63 - (x | 1).leading_zeros()) & !1);
-    while bit != 0 {
-        if rem >= root + bit {
-            rem -= root + bit;
-            root = (root >> 1) + bit;
-        } else {
-            root >>= 1;
-        }
-        bit >>= 2;
+/// `1 / sqrt(x)` for `x` in Q30, `x >= 1`, as `(m, e)`: `m 2^-e` with
+/// `m` in `(2^29, 2^30]`, within `2^-28`. A 12-entry seed and Newton
+/// steps `y (3 - x y^2) / 2`: multiplies and shifts only.
+pub(crate) fn rsqrt_q30(x: u32) -> (u32, u32) {
+    // 1 / sqrt((i + 1/2) / 4), Q30, for s in [i, i + 1) 2^28.
+    const SEED: [u32; 12] = [
+        1_012_333_500,
+        915_690_104,
+        842_312_387,
+        784_150_157,
+        736_580_814,
+        696_735_698,
+        662_727_842,
+        633_258_380,
+        607_400_100,
+        584_471_019,
+        563_956_835,
+        545_461_392,
+    ];
+    // x = s 2^-2j with s in [2^30, 2^32): 1 / sqrt(x) = (1 / sqrt(s)) 2^j.
+    let j = x.max(1).leading_zeros() / 2;
+    let s = (x.max(1) << (2 * j)) as i64;
+    let mut y = SEED[((s >> 28) as usize).saturating_sub(4).min(11)] as i64;
+    // Seed within 4.5%: three steps leave 3e-10, rounding a few 2^-30.
+    for _ in 0..3 {
+        let y2 = shr_round(y * y, 30);
+        let t = 3 * (1i64 << 30) - shr_round(s * y2, 30);
+        y = shr_round(y * t, 31);
     }
-    root
+    (y.clamp(1, 1 << 30) as u32, 30 - j)
 }
 
 /// `1 / x` for `x >= 1` as `(m, e)`, `1 / x = m 2^-e` with `m` in
@@ -62,15 +76,22 @@ mod tests {
     use super::*;
 
     #[test]
-    fn isqrt_is_the_floor_of_the_root() {
-        let mut x = 0u64;
-        while x < u64::MAX / 3 {
-            let r = isqrt_u64(x);
-            assert!(r * r <= x && (r + 1) * (r + 1) > x, "isqrt({x}) = {r}");
-            x = x * 3 + 7;
+    fn the_inverse_root_keeps_28_bits() {
+        let mut x = 1u32;
+        while x < u32::MAX / 3 {
+            let (m, e) = rsqrt_q30(x);
+            let got = m as f64 / 2f64.powi(e as i32);
+            let want = 1.0 / (x as f64 / (1u64 << 30) as f64).sqrt();
+            assert!(
+                (got / want - 1.0).abs() < 4e-9,
+                "1 / sqrt({x}): {got} vs {want}"
+            );
+            x = x + 1 + x / 1000;
         }
-        assert_eq!(isqrt_u64(u64::MAX), u32::MAX as u64);
-        assert_eq!(isqrt_u64(1 << 62), 1 << 31);
+        let (one, e) = rsqrt_q30(1 << 30);
+        assert_eq!(e, 30);
+        assert!(one.abs_diff(1 << 30) <= 4, "1 / sqrt(1) = {one}");
+        assert!(rsqrt_q30(0).0 > 0 && rsqrt_q30(u32::MAX).0 > 0);
     }
 
     #[test]

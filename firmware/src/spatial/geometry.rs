@@ -4,7 +4,7 @@
 //! [`PARALLEL_SIN_Q30`] of parallel has no line, three normals within
 //! [`COPLANAR_DET_Q30`] of one plane have no vertex.
 
-use super::arith::{isqrt_u64, shr_round};
+use super::arith::{rsqrt_q30, shr_round};
 use super::scaled::{Recip, Scaled3};
 use super::vec3::{cross_q30, dot_q30, mul_q30, UnitNormal};
 use crate::fixed::sat;
@@ -48,7 +48,8 @@ impl Pair {
         let c_q30 = sat(shr_round(dot_q30(a, b), 30));
         let v = [0, 1, 2].map(|k| b[k].saturating_sub(mul_q30(a[k], c_q30)));
         let r = Recip::of_q30(s2_q30)?;
-        let inv_s = isqrt_u64(r.ceil() as u64) as i32 + 1;
+        let (m, e) = rsqrt_q30(s2_q30 as u32);
+        let inv_s = (m >> e) as i32 + 1;
         Some(Self {
             c_q30,
             to_line: Scaled3::div(v, r),
@@ -138,7 +139,15 @@ mod tests {
         assert!(Pair::new(&at(0.0), &at(180.2)).is_none());
         assert!(Pair::new(&at(0.0), &at(0.25)).is_some());
         let p = Pair::new(&at(0.0), &at(90.0)).unwrap();
-        assert_eq!((p.c_q30, p.tol_nm), (0, ROUNDING_NM * 3));
+        assert_eq!(p.c_q30, 0);
+        assert!(
+            (2 * ROUNDING_NM..=3 * ROUNDING_NM).contains(&p.tol_nm),
+            "{}",
+            p.tol_nm
+        );
+        let narrow = Pair::new(&at(0.0), &at(0.25)).unwrap();
+        let inv_s = 1.0 / 0.25f64.to_radians().sin();
+        assert!(narrow.tol_nm as f64 >= ROUNDING_NM as f64 * (1.0 + inv_s));
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! 3-D positions in nm and unit normals in Q30, decoded from Q14.
 
-use super::arith::{isqrt_u64, recip_u32, shr_round};
+use super::arith::{rsqrt_q30, shr_round};
 use crate::fixed::sat;
 
 /// Largest coordinate a position may have, nm (2^29 nm = 537 mm, beyond
@@ -44,8 +44,7 @@ impl UnitNormal {
     pub const ONE_Q14: i16 = 1 << 14;
 
     /// The direction of `raw` (Q14, any length: only the direction is
-    /// kept), or `None` for the zero vector. Integer square root and
-    /// 32-bit long divisions only.
+    /// kept), or `None` for the zero vector. Multiplies and shifts only.
     pub fn from_q14(raw: [i16; 3]) -> Option<Self> {
         let big = raw.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0) as u32;
         if big == 0 {
@@ -55,12 +54,10 @@ impl UnitNormal {
         // keeps 29 significant bits whatever the triple's length.
         let up = big.leading_zeros().saturating_sub(17);
         let a = raw.map(|c| (c as i32) << up);
-        let len2: u64 = a.iter().map(|&c| (c as i64 * c as i64) as u64).sum();
-        // sqrt(len2) 2^15 in [2^29, 1.86e9]: len2 <= 3 2^30.
-        let len_q15 = isqrt_u64(len2 << 30) as u32;
-        // n = a 2^45 / len_q15 = a m 2^(45 - e), e in 59..=60.
-        let (m, e) = recip_u32(len_q15);
-        Some(Self(a.map(|c| sat(shr_round(c as i64 * m as i64, e - 45)))))
+        // |a|^2 in [2^28, 3 2^30]; n = a / |a| = a m 2^(15 - e), e in 29..=30.
+        let len2: u32 = a.iter().map(|&c| (c * c) as u32).sum();
+        let (m, e) = rsqrt_q30(len2);
+        Some(Self(a.map(|c| sat(shr_round(c as i64 * m as i64, e - 15)))))
     }
 
     /// The normal in the wire's Q14, rounded (each component in
