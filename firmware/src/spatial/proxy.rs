@@ -177,12 +177,13 @@ impl FreeSpace {
     /// hand, already tried first).
     fn solve(&self, d: &[i32; 3], set: u8, hint: u8) -> Option<([i32; 3], u8)> {
         let inside = (0..3).fold(0u8, |m, k| m | (((d[k] < 0) as u8) << k));
-        let hint = [hint & set];
-        for mask in hint.iter().filter(|&&m| m != 0).chain(&ORDER).copied() {
-            if mask & !set == 0 && (mask == 0 || mask & inside != 0) {
-                if let Some(step) = self.candidate(mask, set, d) {
-                    return Some((step, mask));
-                }
+        let hint = hint & set;
+        let worth = |m: u8| m & !set == 0 && (m == 0 || m & inside != 0);
+        let hinted = [hint].into_iter().filter(|&m| m != 0);
+        let rest = ORDER.into_iter().filter(|&m| m != hint || m == 0);
+        for mask in hinted.chain(rest).filter(|&m| worth(m)) {
+            if let Some(step) = self.candidate(mask, set, d) {
+                return Some((step, mask));
             }
         }
         None
