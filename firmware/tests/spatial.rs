@@ -282,8 +282,12 @@ proptest! {
             .filter_map(|(&n, &p)| Some(Surface { normal: UnitNormal::from_q14(n)?, point: Nm3(p) }))
             .collect();
         let c = FreeSpace::new(&surfaces).proxy(Nm3(x_m));
-        let _ = c.force_un(kp);
+        let f = c.force_un(kp);
         prop_assert!(c.proxy.0.iter().all(|v| v.abs() <= 3 * REACH_NM));
+        if kp >= 0 {
+            // Along the step, axis by axis, however large (no wrap-around).
+            prop_assert!((0..3).all(|k| f[k] as i64 * c.step.0[k] as i64 >= 0), "{f:?} vs {c:?}");
+        }
     }
 }
 
