@@ -5,7 +5,7 @@
 //! [`COPLANAR_DET_Q30`] of one plane have no vertex.
 
 use super::arith::{rsqrt_q30, shr_round};
-use super::scaled::{Recip, Scaled3};
+use super::scaled::{Recip, Scaled1, Scaled3};
 use super::vec3::{cross_q30, dot_q30, mul_q30, UnitNormal};
 use crate::fixed::sat;
 
@@ -32,12 +32,15 @@ pub(crate) struct Pair {
     /// `(n_j - c n_i) / s^2`, `s = |n_i x n_j|`: from the foot of the hand
     /// on plane `i` to the line, per nm of `c d_i - d_j`.
     pub to_line: Scaled3,
+    /// `n_k . to_line` for the third normal `n_k` (0 if there is none):
+    /// the line's point enters plane `k` as `d_k - c_ik d_i + l_j third`.
+    pub third: Scaled1,
     /// Bound on the error of a point on the line, nm: `ROUNDING_NM (1 + 1/s)`.
     pub tol_nm: i32,
 }
 
 impl Pair {
-    pub fn new(ni: &UnitNormal, nj: &UnitNormal) -> Option<Self> {
+    pub fn new(ni: &UnitNormal, nj: &UnitNormal, nk: Option<&UnitNormal>) -> Option<Self> {
         let (a, b) = (ni.q30(), nj.q30());
         let s = cross_q30(a, b);
         let s2_q30 = sat(shr_round(dot_q30(s, s), 30));
@@ -50,9 +53,11 @@ impl Pair {
         let r = Recip::of_q30(s2_q30)?;
         let (m, e) = rsqrt_q30(s2_q30 as u32);
         let inv_s = (m >> e) as i32 + 1;
+        let to_line = Scaled3::div(v, r);
         Some(Self {
             c_q30,
-            to_line: Scaled3::div(v, r),
+            to_line,
+            third: nk.map_or(Scaled1::default(), |n| to_line.dot_q30(n.q30())),
             tol_nm: ROUNDING_NM * (1 + inv_s),
         })
     }
@@ -95,6 +100,8 @@ impl Triple {
 /// normals (`None` where absent or degenerate).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Geometry {
+    /// `n_i . n_k`, Q30 (0 where a normal is absent).
+    pub cos_q30: [[i32; 3]; 3],
     pub pairs: [Option<Pair>; 3],
     pub triple: Option<Triple>,
 }
@@ -106,16 +113,21 @@ impl Geometry {
     }
 
     pub fn new(n: &[Option<UnitNormal>; 3]) -> Self {
-        let pair = |i: usize, j: usize| match (&n[i], &n[j]) {
-            (Some(a), Some(b)) => Pair::new(a, b),
+        let pair = |i: usize, j: usize, k: usize| match (&n[i], &n[j]) {
+            (Some(a), Some(b)) => Pair::new(a, b, n[k].as_ref()),
             _ => None,
+        };
+        let cos = |i: usize, k: usize| match (&n[i], &n[k]) {
+            (Some(a), Some(b)) => sat(shr_round(dot_q30(a.q30(), b.q30()), 30)),
+            _ => 0,
         };
         let triple = match n {
             [Some(a), Some(b), Some(c)] => Triple::new(&[*a, *b, *c]),
             _ => None,
         };
         Self {
-            pairs: [pair(0, 1), pair(0, 2), pair(1, 2)],
+            cos_q30: [0, 1, 2].map(|i| [0, 1, 2].map(|k| cos(i, k))),
+            pairs: [pair(0, 1, 2), pair(0, 2, 1), pair(1, 2, 0)],
             triple,
         }
     }
@@ -135,17 +147,17 @@ mod tests {
     #[test]
     fn planes_closer_than_the_threshold_have_no_line() {
         // 2^-8 rad = 0.224 deg.
-        assert!(Pair::new(&at(0.0), &at(0.2)).is_none());
-        assert!(Pair::new(&at(0.0), &at(180.2)).is_none());
-        assert!(Pair::new(&at(0.0), &at(0.25)).is_some());
-        let p = Pair::new(&at(0.0), &at(90.0)).unwrap();
+        assert!(Pair::new(&at(0.0), &at(0.2), None).is_none());
+        assert!(Pair::new(&at(0.0), &at(180.2), None).is_none());
+        assert!(Pair::new(&at(0.0), &at(0.25), None).is_some());
+        let p = Pair::new(&at(0.0), &at(90.0), None).unwrap();
         assert_eq!(p.c_q30, 0);
         assert!(
             (2 * ROUNDING_NM..=3 * ROUNDING_NM).contains(&p.tol_nm),
             "{}",
             p.tol_nm
         );
-        let narrow = Pair::new(&at(0.0), &at(0.25)).unwrap();
+        let narrow = Pair::new(&at(0.0), &at(0.25), None).unwrap();
         let inv_s = 1.0 / 0.25f64.to_radians().sin();
         assert!(narrow.tol_nm as f64 >= ROUNDING_NM as f64 * (1.0 + inv_s));
     }

@@ -230,29 +230,25 @@ impl FreeSpace {
     }
 
     /// The candidate of active set `mask`, if its multipliers are
-    /// nonnegative and it meets the other constraints of `all`. Not
-    /// inlined, so that only the candidates tried are computed.
+    /// nonnegative and it meets the other constraints of `set`. The tests
+    /// are scalar (the foot or line point entering plane `k`, from the
+    /// cosines and `Pair::third`); the step is computed once they pass.
+    /// Not inlined, so that only the candidates tried are computed.
     #[inline(never)]
-    fn candidate(&self, mask: u8, all: u8, d: &[i32; 3]) -> Option<[i32; 3]> {
-        let (step, tol) = match mask {
-            0 => ([0; 3], 0),
-            0b001 => (self.foot_inside(0, d)?, FOOT_TOL_NM),
-            0b010 => (self.foot_inside(1, d)?, FOOT_TOL_NM),
-            0b100 => (self.foot_inside(2, d)?, FOOT_TOL_NM),
-            0b011 => self.line(0, 1, d)?,
-            0b101 => self.line(0, 2, d)?,
-            0b110 => self.line(1, 2, d)?,
-            _ => (vertex(self.geometry.triple.as_ref()?, d)?, 0),
-        };
-        let others = all & !mask;
-        for (k, (&d_k, &n_k)) in d.iter().zip(&self.n).enumerate() {
-            if others & (1 << k) != 0
-                && d_k as i64 + shr_round(dot_q30(n_k, step), 30) < -(tol as i64)
-            {
-                return None;
-            }
+    fn candidate(&self, mask: u8, set: u8, d: &[i32; 3]) -> Option<[i32; 3]> {
+        let others = set & !mask;
+        match mask {
+            0 => (0..3)
+                .all(|k| others & (1 << k) == 0 || d[k] >= 0)
+                .then_some([0; 3]),
+            0b001 => self.single(0, others, d),
+            0b010 => self.single(1, others, d),
+            0b100 => self.single(2, others, d),
+            0b011 => self.line(0, 1, 2, others, d),
+            0b101 => self.line(0, 2, 1, others, d),
+            0b110 => self.line(1, 2, 0, others, d),
+            _ => vertex(self.geometry.triple.as_ref()?, d),
         }
-        Some(step)
     }
 
     /// The foot of the hand on plane `i`, `x_m - d_i n_i`.
@@ -261,29 +257,48 @@ impl FreeSpace {
         self.n[i].map(|c| mul_q30(d_i, c).saturating_neg())
     }
 
-    /// The foot on plane `i` if the hand is inside it (multiplier `-d_i`).
+    /// The foot on plane `i`, if the hand is inside it (multiplier `-d_i`)
+    /// and the foot is outside the planes of `others`
+    /// (`d_k - c_ik d_i >= 0`).
     #[inline]
-    fn foot_inside(&self, i: usize, d: &[i32; 3]) -> Option<[i32; 3]> {
-        (d[i] <= 0).then(|| self.foot(i, d[i]))
+    fn single(&self, i: usize, others: u8, d: &[i32; 3]) -> Option<[i32; 3]> {
+        if d[i] > 0 {
+            return None;
+        }
+        let cos = &self.geometry.cos_q30[i];
+        for k in 0..3 {
+            if others & (1 << k) != 0
+                && (d[k] as i64 - mul_q30(d[i], cos[k]) as i64) < -(FOOT_TOL_NM as i64)
+            {
+                return None;
+            }
+        }
+        Some(self.foot(i, d[i]))
     }
 
-    /// The closest point of the line of planes `i < j`, with its
-    /// tolerance (their multipliers are `(c d_j - d_i) / s^2` and
-    /// `(c d_i - d_j) / s^2`). Not inlined, as [`FreeSpace::candidate`].
+    /// The closest point of the line of planes `i < j`, if both
+    /// multipliers, `(c d_j - d_i) / s^2` and `(c d_i - d_j) / s^2`, are
+    /// nonnegative and the point is outside plane `k` when `others` has it.
+    /// Not inlined, as [`FreeSpace::candidate`].
     #[inline(never)]
-    fn line(&self, i: usize, j: usize, d: &[i32; 3]) -> Option<([i32; 3], i32)> {
+    fn line(&self, i: usize, j: usize, k: usize, others: u8, d: &[i32; 3]) -> Option<[i32; 3]> {
         let pair: &Pair = self.geometry.pairs[Geometry::pair_index(i, j)].as_ref()?;
-        let cd = |k: usize| mul_q30(d[k], pair.c_q30) as i64;
+        let cd = |m: usize| mul_q30(d[m], pair.c_q30) as i64;
         let l_i = cd(j) - d[i] as i64;
         let l_j = cd(i) - d[j] as i64;
         let tol = -(LAMBDA_TOL_NM as i64);
         if l_i < tol || l_j < tol || l_j.unsigned_abs() > MAX_STEP_NM as u64 {
             return None;
         }
+        if others & (1 << k) != 0 {
+            let foot_k = d[k] as i64 - mul_q30(d[i], self.geometry.cos_q30[i][k]) as i64;
+            if foot_k + pair.third.times(l_j as i32) < -(pair.tol_nm as i64) {
+                return None;
+            }
+        }
         let foot = self.foot(i, d[i]);
         let along = pair.to_line.times(l_j as i32);
-        let step = bounded([0, 1, 2].map(|k| foot[k] as i64 + along[k]))?;
-        Some((step, pair.tol_nm))
+        bounded([0, 1, 2].map(|m| foot[m] as i64 + along[m]))
     }
 }
 

@@ -59,6 +59,31 @@ impl Scaled3 {
     pub fn times(&self, x: i32) -> [i64; 3] {
         self.m.map(|c| shr_round(x as i64 * c as i64, self.exp))
     }
+
+    /// `n . self` for a Q30 vector `n` (`|n| <= 1`).
+    pub fn dot_q30(&self, n_q30: [i32; 3]) -> Scaled1 {
+        let p: i64 = (0..3).map(|k| n_q30[k] as i64 * self.m[k] as i64).sum();
+        let drop = (64 - p.unsigned_abs().leading_zeros()).saturating_sub(30);
+        Scaled1 {
+            m: sat(shr_round(p, drop)),
+            exp: (30 + self.exp).saturating_sub(drop),
+        }
+    }
+}
+
+/// A real number `m 2^-exp` with `|m| <= 2^30`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) struct Scaled1 {
+    m: i32,
+    exp: u32,
+}
+
+impl Scaled1 {
+    /// `x self`, nm, for `x` in nm; not saturated: `|x m| < 2^61`.
+    #[inline]
+    pub fn times(&self, x: i32) -> i64 {
+        shr_round(x as i64 * self.m as i64, self.exp)
+    }
 }
 
 #[cfg(test)]
@@ -99,6 +124,8 @@ mod tests {
         let p = s.times(-1_000_000);
         assert!((p[0] + 256_000_000).abs() <= 2, "{p:?}");
         assert_eq!(Scaled3::div([0; 3], r).times(i32::MAX), [0; 3]);
+        let along = s.dot_q30([0, ONE_Q30, 0]).times(3_000_000);
+        assert!((along + 256_000_000).abs() <= 2, "{along}");
         let huge = Scaled3::div([i32::MIN; 3], Recip::of_q30(1).unwrap());
         let t = huge.times(i32::MIN);
         assert!(t.iter().all(|&c| c > 0), "{t:?}");
