@@ -1,6 +1,7 @@
 //! What the proxy needs from the normals alone, computed when they change:
-//! for each pair of planes the direction from one plane to the line where
-//! both meet, and for the three the vertex coefficients. A pair within
+//! their cosines; for each pair of planes the direction from one plane to
+//! the line where both meet and that direction's slope into the third
+//! plane; for the three the vertex coefficients. A pair within
 //! [`PARALLEL_SIN_Q30`] of parallel has no line, three normals within
 //! [`COPLANAR_DET_Q30`] of one plane have no vertex.
 
