@@ -23,6 +23,27 @@ impl Axis {
             Axis::Z => 2,
         }
     }
+
+    /// A device-frame vector in the task frame of the model and the wire,
+    /// whose `x` is this axis (the paper's axis, toward its object): the
+    /// cyclic permutation `(a, a+1, a+2)` of the device axes, so the frame
+    /// stays right-handed. With `X` it is the device frame itself.
+    #[inline]
+    pub const fn to_task(self, v: [i32; 3]) -> [i32; 3] {
+        let a = self.index();
+        [v[a], v[(a + 1) % 3], v[(a + 2) % 3]]
+    }
+
+    /// A task-frame vector in the device frame (inverse of [`Axis::to_task`]).
+    #[inline]
+    pub const fn from_task(self, v: [i32; 3]) -> [i32; 3] {
+        let a = self.index();
+        let mut d = [0; 3];
+        d[a] = v[0];
+        d[(a + 1) % 3] = v[1];
+        d[(a + 2) % 3] = v[2];
+        d
+    }
 }
 
 /// Encoder resolution of the default device, counts per joint revolution
@@ -57,6 +78,10 @@ pub struct BoardConfig {
     pub home_q: [f32; 3],
     /// Cartesian axis that renders the 1-DOF model.
     pub axis: Axis,
+    /// The paper's 1-DOF special case: a centering spring-damper holds the
+    /// two axes other than `axis` at home (with a 3-D model, where surfaces
+    /// of any orientation hold the hand, turn it off).
+    pub centering: bool,
     /// Centering stiffness holding the two other axes at home, N/m.
     pub k_center: f32,
     /// Centering damping of the two other axes, Ns/m.
@@ -80,6 +105,7 @@ impl Default for BoardConfig {
             axis: Axis::Y,
             // Soft: 2 cm off-axis costs 1 N; 0.5 Hz with the 0.4 kg device
             // would be 4 N/m, 50 N/m keeps the hand near the rendered axis.
+            centering: true,
             k_center: 50.0,
             b_center: 2.0,
             torque_limit: [3.0; 3],
@@ -110,9 +136,13 @@ impl BoardConfig {
     }
 
     /// Centering stiffness, Q16 uN/nm, and damping, Q16 uN per um/s
-    /// (N/m -> Q16 uN/nm is `* 65536 / 1000`; Ns/m -> Q16 is `* 65536`).
+    /// (N/m -> Q16 uN/nm is `* 65536 / 1000`; Ns/m -> Q16 is `* 65536`);
+    /// both zero with `centering` off.
     #[inline]
     pub fn centering_q16(&self) -> (i32, i32) {
+        if !self.centering {
+            return (0, 0);
+        }
         (
             si_to_int(self.k_center.abs(), 65.536),
             si_to_int(self.b_center.abs(), 65_536.0),

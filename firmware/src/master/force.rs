@@ -6,39 +6,76 @@ use super::measure::Measurement;
 use super::session::STATUS_PERIOD_US;
 use super::watchdog::Fade;
 use crate::config::Axis;
-use crate::fixed::{limit, mul_shr, scale_q30, Ramp, ONE_Q30};
+use crate::fixed::{limit, mul_shr, ratio_q30, sat, scale_q30, Ramp, ONE_Q30};
 
 /// The force of a closed session, fading out linearly over the new
-/// session's carry fade (`SessionParams::carry_fade`). If the old session rendered a model the push is also
-/// capped by the old wall, `Kp_m,old (x_proxy,old - x_m)`: a hand that backs
-/// off the old contact point feels nothing, as in a removal (paper 4.2).
+/// session's carry fade (`SessionParams::carry_fade`). If the old session
+/// rendered a model the push is also capped by the old model along the
+/// carried force: at most `Kp_m,old` times the hand's depth beyond the old
+/// proxy in that direction, so a hand that backs off the old contact point
+/// feels nothing, as in a removal (paper 4.2).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Carry {
-    f0_un: i32,
+    f0_un: [i32; 3],
     t0_us: u32,
     /// Old proxy, nm, and old `Kp_m`, Q16 uN/nm.
-    wall: Option<(i32, i32)>,
+    wall: Option<([i32; 3], i32)>,
 }
 
 impl Carry {
-    pub const fn new(f0_un: i32, t0_us: u32, wall: Option<(i32, i32)>) -> Self {
+    pub const fn new(f0_un: [i32; 3], t0_us: u32, wall: Option<([i32; 3], i32)>) -> Self {
         Self { f0_un, t0_us, wall }
     }
 
     /// The carried force at `now_us`, uN, and whether the fade has ended.
-    #[inline]
-    pub fn force_un(&self, now_us: u32, x_m_nm: i32, fade: &Ramp) -> (i32, bool) {
+    #[inline(never)]
+    pub fn force_un(&self, now_us: u32, x_m_nm: [i32; 3], fade: &Ramp) -> ([i32; 3], bool) {
         let s = fade.progress(now_us.wrapping_sub(self.t0_us));
-        let mut f = scale_q30(self.f0_un, ONE_Q30 - s);
+        let mut g_q30 = ONE_Q30 - s;
         if let Some((proxy_nm, kp_q16)) = self.wall {
-            // Never push harder than the old wall would at this x_m.
-            f = f.max(mul_shr::<16>(
-                proxy_nm.min(x_m_nm).saturating_sub(x_m_nm),
-                kp_q16,
-            ));
+            g_q30 = g_q30.min(self.wall_share_q30(proxy_nm, kp_q16, x_m_nm));
         }
-        (f, s == ONE_Q30)
+        (self.f0_un.map(|c| scale_q30(c, g_q30)), s == ONE_Q30)
     }
+
+    /// The old model's push along the carried force over its size, Q30 in
+    /// `0..=1`: `Kp (p - x_m) . f0 / |f0|^2`, both terms shifted into 31
+    /// bits so the division is a 32-bit one.
+    #[cold]
+    fn wall_share_q30(&self, proxy_nm: [i32; 3], kp_q16: i32, x_m_nm: [i32; 3]) -> i32 {
+        let w = [0, 1, 2].map(|i| mul_shr::<16>(proxy_nm[i].saturating_sub(x_m_nm[i]), kp_q16));
+        let dot = |a: [i32; 3], b: [i32; 3]| -> i64 {
+            (0..3).map(|i| ((a[i] as i64) * (b[i] as i64)) >> 2).sum()
+        };
+        let (num, den) = (dot(w, self.f0_un), dot(self.f0_un, self.f0_un));
+        let shift = (64 - den.leading_zeros()).saturating_sub(31);
+        ratio_q30(sat(num >> shift), sat(den >> shift))
+    }
+}
+
+/// `f_un` within `±l` on every axis, its direction kept: the largest
+/// component becomes `±l`, the others are scaled with it.
+#[inline]
+pub(crate) fn limit_vec(f_un: [i32; 3], l: i32) -> [i32; 3] {
+    let big = f_un.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0);
+    if big <= l.max(0) as u32 {
+        return f_un;
+    }
+    scale_to(f_un, big, l)
+}
+
+/// [`limit_vec`] beyond the limit (rare: not inlined).
+#[cold]
+#[inline(never)]
+fn scale_to(f_un: [i32; 3], big: u32, l: i32) -> [i32; 3] {
+    let g_q30 = ratio_q30(l, big.min(i32::MAX as u32) as i32);
+    f_un.map(|c| {
+        if c.unsigned_abs() == big {
+            limit(c, l)
+        } else {
+            scale_q30(c, g_q30)
+        }
+    })
 }
 
 /// The Cartesian force limit, and its `Status{ForceLimit}` reported on the
@@ -61,9 +98,9 @@ impl ForceLimit {
     /// `f_un` within `f_max_un`, and the status detail (the limited force,
     /// uN) when a `Status{ForceLimit}` is due.
     #[inline]
-    pub fn apply(&mut self, now_us: u32, f_un: i32, f_max_un: i32) -> (i32, Option<u32>) {
-        let limited = f_un > f_max_un || f_un < -f_max_un;
-        let f = limit(f_un, f_max_un);
+    pub fn apply(&mut self, now_us: u32, f_un: [i32; 3], f_max_un: i32) -> ([i32; 3], Option<u32>) {
+        let f = limit_vec(f_un, f_max_un);
+        let limited = f != f_un;
         let quiet = self
             .status_t_us
             .is_none_or(|t| now_us.wrapping_sub(t) >= STATUS_PERIOD_US);
@@ -72,12 +109,14 @@ impl ForceLimit {
             self.status_t_us = Some(now_us);
         }
         self.limited = limited;
-        (f, report.then_some(f.unsigned_abs()))
+        let big = f.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0);
+        (f, report.then_some(big))
     }
 }
 
-/// A soft spring-damper holding the two axes that do not render the model
-/// at home; it fades in over the centering fade
+/// A soft spring-damper holding the two axes that do not render the
+/// paper's 1-DOF model at home (the 1-D special case's option,
+/// `BoardConfig::centering`); it fades in over the centering fade
 /// (`SessionParams::centering_fade`) at the first session and after a
 /// safe state.
 #[derive(Debug, Clone, Copy)]
@@ -114,14 +153,14 @@ impl Centering {
         self.fade = None;
     }
 
-    /// The Cartesian force command, uN: `f_axis_un` on the rendered axis,
-    /// the centering force (limited to `f_max_un`) on the two others.
+    /// The Cartesian force command, uN: `f_un` on the rendered axis, plus
+    /// the centering force on the two others (each limited to `f_max_un`).
     #[inline]
     pub fn forces_un(
         &self,
         now_us: u32,
         fade: &Ramp,
-        f_axis_un: i32,
+        f_un: [i32; 3],
         f_max_un: i32,
         m: &Measurement,
     ) -> [i32; 3] {
@@ -129,16 +168,14 @@ impl Centering {
             Some(f) => f.gain_q30(now_us, fade),
             None => 0,
         };
-        let mut f = [0i32; 3];
+        let mut f = f_un;
         for (i, fi) in f.iter_mut().enumerate() {
-            if i == self.axis.index() {
-                *fi = f_axis_un;
-            } else {
+            if i != self.axis.index() {
                 let dx = self.home_nm[i].saturating_sub(m.p_nm[i]);
                 let spring = mul_shr::<16>(dx, self.k_q16);
                 let damper = mul_shr::<16>(m.v_um_s[i], self.b_q16);
                 let c = scale_q30(spring.saturating_sub(damper), g_q30);
-                *fi = limit(c, f_max_un);
+                *fi = limit(fi.saturating_add(c), f_max_un);
             }
         }
         f

@@ -1,8 +1,10 @@
-//! Jump rendering (paper section 4.2): where and how stiff the master
-//! renders its object while the received model jumps. A jump is recognised
-//! by a change of `jump_epoch` (or, defensively, of the model structure:
-//! no object, wall, spring); several jumps between two ticks render as
-//! one. Every transition starts at the object rendered at that moment,
+//! Jump rendering (paper section 4.2) of one surface along its normal:
+//! where and how stiff the master renders it while the received model
+//! jumps, in the coordinate `s = -n . x` (the paper's `x` for a normal
+//! `-x`; the object is `s > x_obj`). A jump is recognised by a change of
+//! the surface's epoch (or, defensively, of its structure: no object,
+//! wall, spring), or is announced by the caller (a normal that turned);
+//! several jumps between two ticks render as one. Every transition starts at the object rendered at that moment,
 //! surface and stiffness, so the rendered force never steps. Within one
 //! epoch a spring's stiffness changes by the passive rules of
 //! [`super::stiffness`]; surface adjustments pass through, as for a wall.
@@ -10,7 +12,6 @@
 use super::params::{stiffness_q16, SessionParams};
 use super::stiffness::StiffnessUpdate;
 use crate::fixed::{lerp, ratio_q30, scale_q30, ONE_Q30};
-use protocol::{Model, Structure};
 
 /// An object as the master renders it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -67,6 +68,24 @@ pub fn jump_start<T: Copy>(
     }
 }
 
+/// A received surface along its normal: where it is, nm, and its
+/// structure (`k_n_per_m`: a spring of that stiffness, N/m; `None`: a
+/// wall).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Target {
+    pub x_nm: i32,
+    pub k_n_per_m: Option<u16>,
+}
+
+/// One received surface: its epoch, where it is (`None`: no object), and
+/// a jump the caller announces (see [`JumpRenderer::receive`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Received {
+    pub epoch: u8,
+    pub target: Option<Target>,
+    pub jump: Option<Option<Object>>,
+}
+
 /// The received model and the object the master renders from it.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct JumpRenderer {
@@ -119,31 +138,36 @@ impl JumpRenderer {
         self.rendered_r_q30 = o.map_or(ONE_Q30, |o| o.r_q30);
     }
 
-    /// The object of a received model, and whether it is a spring: the
-    /// first surface present, on the rendered axis (its normal taken as
-    /// `-x`, the paper's one-axis study).
-    fn object(&mut self, model: &Model, params: &SessionParams) -> (Option<Object>, bool) {
-        let Some((_, surface)) = model.surfaces().next() else {
+    /// The object of a received surface, and whether it is a spring.
+    fn object(&mut self, target: Option<Target>, params: &SessionParams) -> (Option<Object>, bool) {
+        let Some(t) = target else {
             return (None, false);
         };
-        let x_nm = surface.offset.raw().saturating_neg().saturating_mul(1000);
-        match surface.structure {
-            Structure::Wall => (
-                Some(Object {
-                    x_nm,
-                    r_q30: ONE_Q30,
-                }),
-                false,
-            ),
-            Structure::Spring { k } => {
-                if k.raw() != self.k_cache.0 {
-                    let k_q16 = stiffness_q16(k.raw() as u32 * 1000);
-                    self.k_cache = (k.raw(), ratio_q30(k_q16, params.kp_m_q16));
-                }
-                let r_q30 = self.k_cache.1;
-                (Some(Object { x_nm, r_q30 }), true)
-            }
+        let Some(k) = t.k_n_per_m else {
+            let wall = Object {
+                x_nm: t.x_nm,
+                r_q30: ONE_Q30,
+            };
+            return (Some(wall), false);
+        };
+        if k != self.k_cache.0 {
+            let k_q16 = stiffness_q16(k as u32 * 1000);
+            self.k_cache = (k, ratio_q30(k_q16, params.kp_m_q16));
         }
+        let spring = Object {
+            x_nm: t.x_nm,
+            r_q30: self.k_cache.1,
+        };
+        (Some(spring), true)
+    }
+
+    /// `rx` is a jump: a new epoch, another structure, or the caller's.
+    pub fn jumps(&self, rx: &Received) -> bool {
+        let structure = match rx.target {
+            None => self.target_nm.is_some(),
+            Some(t) => self.target_nm.is_none() || t.k_n_per_m.is_some() != self.spring,
+        };
+        self.epoch != Some(rx.epoch) || structure || rx.jump.is_some()
     }
 
     /// A newly received model of `epoch` (paper eq. 3). With model
@@ -151,25 +175,26 @@ impl JumpRenderer {
     /// beyond the new object, or pressing the old one) moves from the
     /// contact point to the new object over `t_move`; removal while in
     /// contact fades toward the hand over the removal fade; out of contact the
-    /// object is placed or removed at once.
-    pub fn receive(
-        &mut self,
-        now_us: u32,
-        x_m_nm: i32,
-        epoch: u8,
-        model: &Model,
-        params: &SessionParams,
-    ) {
-        let (target, spring) = self.object(model, params);
-        let structure = target.is_some() != self.target_nm.is_some()
-            || (target.is_some() && spring != self.spring);
-        if self.epoch == Some(epoch) && !structure {
+    /// object is placed or removed at once. `jump`: the caller's own jump
+    /// (a turned normal), with the object rendered until now re-expressed
+    /// along the new normal (`None`: the tick's own).
+    ///
+    /// With other surfaces rendered, `x_m_nm` is the hand or, if farther
+    /// along this normal, the proxy of the other surfaces (see
+    /// `super::surfaces`).
+    pub fn receive(&mut self, now_us: u32, x_m_nm: i32, rx: Received, params: &SessionParams) {
+        let jumps = self.jumps(&rx);
+        let (target, spring) = self.object(rx.target, params);
+        if !jumps {
             self.set_target(target);
             return;
         }
         // Only a jump needs the object rendered until now.
-        let cur = self.rendered_at(now_us, x_m_nm, params);
-        self.epoch = Some(epoch);
+        let cur = match rx.jump {
+            Some(c) => c,
+            None => self.rendered_at(now_us, x_m_nm, params),
+        };
+        self.epoch = Some(rx.epoch);
         self.set_target(target);
         if !params.model_mediated() {
             self.spring = spring;
@@ -238,7 +263,7 @@ impl JumpRenderer {
     }
 
     /// Rendered object at `now_us` for the current transition.
-    fn rendered_at(&self, now_us: u32, x_m_nm: i32, params: &SessionParams) -> Option<Object> {
+    pub fn rendered_at(&self, now_us: u32, x_m_nm: i32, params: &SessionParams) -> Option<Object> {
         match self.trans {
             Transition::None => self.target_nm.map(|x_nm| Object {
                 x_nm: x_nm.saturating_add(self.stiff.off_nm),
@@ -320,6 +345,11 @@ impl JumpRenderer {
         self.rendered_nm
             .filter(|_| self.spring)
             .map(|_| scale_q30(kp_m_q16, self.rendered_r_q30))
+    }
+
+    /// A removal fade is in progress.
+    pub fn fading(&self) -> bool {
+        matches!(self.trans, Transition::Fade { .. })
     }
 
     pub fn in_transition(&self) -> bool {

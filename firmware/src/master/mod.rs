@@ -2,13 +2,20 @@
 //!
 //! Per tick ([`MasterCore::tick`] is this pipeline, one module per part):
 //! kinematics ([`measure`]) -> the newest host packet and the link watchdog
-//! ([`session`], [`watchdog`]) -> the object rendered through model jumps
-//! (paper section 4.2, [`jump`]) and passive spring updates
-//! ([`stiffness`]) -> haptic proxy (paper eq. 4; a spring of stiffness
-//! `k <= Kp_m` puts it on its deformed surface) or a baseline coupling, and
-//! the task (paper 2.4) ([`render`]) -> session
-//! fades, force limit and centering of the two other axes ([`force`]) ->
-//! `J^T` -> torque limit -> the outgoing packet ([`packet`]).
+//! ([`session`], [`watchdog`]) -> each surface rendered through its model
+//! jumps along its normal (paper section 4.2, [`jump`]) with passive
+//! spring updates ([`stiffness`]) -> the 3-D haptic proxy over them (paper
+//! eq. 4; a spring of stiffness `k <= Kp_m` puts its plane at its
+//! deformed surface) ([`surfaces`]) -> its force or a baseline coupling,
+//! and the task (paper 2.4) ([`render`]) -> session fades, the force limit
+//! on the vector and, in the 1-D special case, centering of the two other
+//! axes ([`force`]) -> `J^T` -> torque limit -> the outgoing packet
+//! ([`packet`]).
+//!
+//! The model, the task and the wire are in the task frame: the device
+//! frame turned so that its `x` is the configured axis (`BoardConfig::axis`,
+//! [`Axis::to_task`]). The paper's 1-DOF model is one surface with the
+//! normal `-x` and renders exactly as along that axis.
 //!
 //! Units inside: nm, um/s, uN, uNm (see [`crate::fixed`]). Every gain and
 //! time is converted to these units once, in [`MasterCore::new`] and when a
@@ -64,26 +71,46 @@ mod params;
 mod render;
 mod session;
 mod stiffness;
+mod surfaces;
 mod telemetry;
 mod watchdog;
 
 pub use jump::{jump_start, JumpStart};
 pub use session::FIRMWARE_VERSION;
+pub use surfaces::{MAX_SURFACES, NORMAL_JUMP_COS_Q30};
 pub use telemetry::Telemetry;
 
 use crate::config::{Axis, BoardConfig};
 use crate::fixed::{limit, scale_q30};
 use crate::kinematics::Kinematics;
+use crate::spatial::Nm3;
 use force::{Carry, Centering, ForceLimit};
-use jump::JumpRenderer;
 use measure::Measurement;
 use packet::{Outgoing, TaskReport};
 use params::SessionParams;
 use protocol::frame::FrameError;
-use protocol::{Architecture, Feedback, MasterParams, Packet, StatusCode, PROTOCOL_VERSION};
-use render::{architecture_force_un, haptic_proxy_nm, task_force_un, SlaveFeedback};
+use protocol::{
+    Architecture, Feedback, MasterParams, Model, Packet, StatusCode, Structure, PROTOCOL_VERSION,
+};
+use render::{architecture_force_un, task_force_un, SlaveFeedback};
 use session::{hello_ack, Session};
+use surfaces::{SlotIn, SurfaceIn, Surfaces};
 use watchdog::{LinkEvent, LinkWatchdog};
+
+/// The slots of a received model, as the renderer takes them (nm).
+fn slots(m: &Model) -> [SlotIn; 3] {
+    m.slots.map(|s| SlotIn {
+        epoch: s.epoch,
+        surface: s.surface.map(|f| SurfaceIn {
+            normal_q14: f.normal.q14(),
+            offset_nm: f.offset.raw().saturating_mul(1000),
+            k_n_per_m: match f.structure {
+                Structure::Wall => None,
+                Structure::Spring { k } => Some(k.raw()),
+            },
+        }),
+    })
+}
 
 /// Inputs of one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,10 +136,10 @@ pub struct TickOutput {
 /// carries over).
 #[derive(Debug, Clone, Copy)]
 struct Shown {
-    proxy_nm: i32,
-    f_task_un: i32,
-    /// Force along the rendered axis, uN.
-    f_m_un: i32,
+    proxy_nm: [i32; 3],
+    f_task_un: [i32; 3],
+    /// The architecture's force after fades and limit (without centering), uN.
+    f_m_un: [i32; 3],
     torques_unm: [i32; 3],
 }
 
@@ -131,7 +158,7 @@ pub struct MasterCore<K: Kinematics> {
     meas: Measurement,
     session: Session,
     watchdog: LinkWatchdog,
-    jump: JumpRenderer,
+    surfaces: Surfaces,
     slave_feedback: SlaveFeedback,
     carry: Option<Carry>,
     force_limit: ForceLimit,
@@ -163,16 +190,16 @@ impl<K: Kinematics> MasterCore<K> {
             meas: Measurement::new(),
             session: Session::new(),
             watchdog: LinkWatchdog::new(0),
-            jump: JumpRenderer::new(),
+            surfaces: Surfaces::new(),
             slave_feedback: SlaveFeedback::at(0),
             carry: None,
             force_limit: ForceLimit::new(),
             centering: Centering::new(axis, home_nm, k_center_q16, b_center_q16),
             out: Outgoing::new(),
             shown: Shown {
-                proxy_nm: 0,
-                f_task_un: 0,
-                f_m_un: 0,
+                proxy_nm: [0; 3],
+                f_task_un: [0; 3],
+                f_m_un: [0; 3],
                 torques_unm: [0; 3],
             },
         }
@@ -222,33 +249,34 @@ impl<K: Kinematics> MasterCore<K> {
         let Some(params) = self.session.params() else {
             return self.idle(now);
         };
-        let x_m = self.x_m_nm();
+        let x_m = self.x_m3_nm();
         self.apply_host(now, x_m, &params);
-        let x_obj = self.jump.render(now, x_m, &params);
-        let proxy = haptic_proxy_nm(x_obj, self.jump.rendered_r_q30(), x_m);
-        let v_m = self.meas.v_um_s[self.axis.index()];
-        let f_arch = architecture_force_un(&params, x_m, v_m, proxy, &self.slave_feedback);
+        let contact = self.surfaces.render(now, x_m, &params);
+        let f_model = contact.force_un(params.kp_m_q16);
+        let v_m = self.axis.to_task(self.meas.v_um_s);
+        let fb = &self.slave_feedback;
+        let f_arch = architecture_force_un(&params, f_model, x_m.0[0], v_m[0], fb);
         let gain = self.watchdog.gain_q30(now, params.watchdog_fade());
-        let f_task = task_force_un(&params, x_m, proxy, gain);
-        let f_m = self.axis_force_un(now, x_m, scale_q30(f_arch, gain), &params);
+        let f_task = task_force_un(&params, f_model, gain);
+        let f_m = self.limited_force_un(now, x_m, f_arch.map(|c| scale_q30(c, gain)), &params);
         let f = self.centering.forces_un(
             now,
             params.centering_fade(),
-            f_m,
+            self.axis.from_task(f_m),
             params.f_max_un,
             &self.meas,
         );
         let torques = self.joint_torques_unm(f);
         self.shown = Shown {
-            proxy_nm: proxy,
+            proxy_nm: contact.proxy.0,
             f_task_un: f_task,
             f_m_un: f_m,
             torques_unm: torques,
         };
         let report = TaskReport {
-            x_task_nm: proxy,
+            x_task_nm: contact.proxy.0,
             f_task_un: f_task,
-            x_m_nm: x_m,
+            x_m_nm: x_m.0,
             v_m_um_s: v_m,
             arch: params.arch,
         };
@@ -263,9 +291,9 @@ impl<K: Kinematics> MasterCore<K> {
     #[inline(never)]
     fn idle(&mut self, now_us: u32) -> TickOutput {
         self.shown = Shown {
-            proxy_nm: self.x_m_nm(),
-            f_task_un: 0,
-            f_m_un: 0,
+            proxy_nm: self.x_m3_nm().0,
+            f_task_un: [0; 3],
+            f_m_un: [0; 3],
             torques_unm: [0; 3],
         };
         if self.session.safe_status_due(now_us) {
@@ -277,17 +305,20 @@ impl<K: Kinematics> MasterCore<K> {
         }
     }
 
-    fn x_m_nm(&self) -> i32 {
-        self.meas.p_nm[self.axis.index()].saturating_sub(self.home_nm[self.axis.index()])
+    /// The hand relative to home, nm, in the task frame (`x` along the
+    /// configured axis, see [`Axis::to_task`]).
+    fn x_m3_nm(&self) -> Nm3 {
+        let d = [0, 1, 2].map(|i| self.meas.p_nm[i].saturating_sub(self.home_nm[i]));
+        Nm3(self.axis.to_task(d))
     }
 
     /// Applies the newest host packet (slave feedback, and the model of paper
     /// eq. 3 through the jump renderer) and runs the watchdog.
-    fn apply_host(&mut self, now_us: u32, x_m_nm: i32, p: &SessionParams) {
+    fn apply_host(&mut self, now_us: u32, x_m: Nm3, p: &SessionParams) {
         let applied = match self.session.take_pending() {
             Some(h) => {
                 match h.feedback {
-                    Feedback::Model(m) => self.jump.receive(now_us, x_m_nm, m.jump_count(), &m, p),
+                    Feedback::Model(m) => self.surfaces.receive(now_us, x_m, &slots(&m), p),
                     Feedback::Slave { x_s, v_s, f_e } => {
                         self.slave_feedback = SlaveFeedback::from_wire(&x_s, &v_s, &f_e)
                     }
@@ -304,7 +335,7 @@ impl<K: Kinematics> MasterCore<K> {
             LinkEvent::Recovered => {
                 self.out.status(StatusCode::LinkRecovered, 0);
                 let gain = self.watchdog.gain_q30(now_us, p.watchdog_fade());
-                if self.jump.reintroduce_at_hand(now_us, x_m_nm, gain, p) {
+                if self.surfaces.reintroduce_at_hand(now_us, x_m, gain, p) {
                     self.watchdog.restore_full(now_us);
                 }
             }
@@ -315,12 +346,20 @@ impl<K: Kinematics> MasterCore<K> {
     }
 
     /// The faded architecture force plus a closed session's fading force,
-    /// within the force limit: the force shown along the rendered axis.
-    fn axis_force_un(&mut self, now_us: u32, x_m_nm: i32, f_un: i32, p: &SessionParams) -> i32 {
+    /// within the force limit (scaled, direction kept).
+    fn limited_force_un(
+        &mut self,
+        now_us: u32,
+        x_m: Nm3,
+        f_un: [i32; 3],
+        p: &SessionParams,
+    ) -> [i32; 3] {
         let mut f = f_un;
         if let Some(c) = self.carry {
-            let (f_carry, done) = c.force_un(now_us, x_m_nm, p.carry_fade());
-            f = f.saturating_add(f_carry);
+            let (f_carry, done) = c.force_un(now_us, x_m.0, p.carry_fade());
+            for (fi, ci) in f.iter_mut().zip(f_carry) {
+                *fi = fi.saturating_add(ci);
+            }
             if done {
                 self.carry = None;
             }
@@ -343,8 +382,8 @@ impl<K: Kinematics> MasterCore<K> {
 
     /// Model `NoObject`, slave at the hand.
     fn reset_model(&mut self) {
-        self.jump = JumpRenderer::new();
-        self.slave_feedback = SlaveFeedback::at(self.x_m_nm());
+        self.surfaces = Surfaces::new();
+        self.slave_feedback = SlaveFeedback::at(self.x_m3_nm().0[0]);
     }
 
     #[cold]
@@ -365,7 +404,7 @@ impl<K: Kinematics> MasterCore<K> {
         let params = SessionParams::from_hello(arch, p, self.board_f_max_un);
         // Whatever was commanded fades out over the new session's carry fade.
         self.carry = match self.session.params() {
-            Some(old) if self.shown.f_m_un != 0 => Some(Carry::new(
+            Some(old) if self.shown.f_m_un != [0; 3] => Some(Carry::new(
                 self.shown.f_m_un,
                 now_us,
                 old.model_mediated()
@@ -385,21 +424,22 @@ impl<K: Kinematics> MasterCore<K> {
     pub fn telemetry(&self) -> Telemetry {
         let (rx_applied, rx_dropped, rx_lost) = self.session.rx_counters();
         let params = self.session.params();
+        let x_m = self.x_m3_nm().0[0];
         Telemetry {
-            x_m_nm: self.x_m_nm(),
-            v_m_um_s: self.meas.v_um_s[self.axis.index()],
-            f_m_un: self.shown.f_m_un,
-            x_proxy_nm: self.shown.proxy_nm,
-            x_obj_nm: self.jump.rendered_nm(),
-            f_task_un: self.shown.f_task_un,
+            x_m_nm: x_m,
+            v_m_um_s: self.axis.to_task(self.meas.v_um_s)[0],
+            f_m_un: self.shown.f_m_un[0],
+            x_proxy_nm: self.shown.proxy_nm[0],
+            x_obj_nm: self.surfaces.rendered_nm(0),
+            f_task_un: self.shown.f_task_un[0],
             torques_unm: self.shown.torques_unm,
             watchdog: self.watchdog.tripped(),
             safe: self.session.safe(),
             rtt_us: self.session.rtt_us(),
             session: params.is_some(),
             architecture: params.map_or(Architecture::ModelMediated, |p| p.arch),
-            transition: self.jump.in_transition(),
-            k_model_q16: params.and_then(|p| self.jump.rendered_spring_k_q16(p.kp_m_q16)),
+            transition: self.surfaces.in_transition(),
+            k_model_q16: params.and_then(|p| self.surfaces.rendered_spring_k_q16(0, p.kp_m_q16)),
             rx_applied,
             rx_dropped,
             rx_lost,

@@ -6,14 +6,19 @@ use protocol::{
     Architecture, DeviceKind, Force, MasterToHost, Packet, Pos, Status, StatusCode, Vec3, Vel,
 };
 
-/// What the periodic packet reports, in internal units.
+/// What the periodic packet reports, in internal units, task frame.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct TaskReport {
-    pub x_task_nm: i32,
-    pub f_task_un: i32,
-    pub x_m_nm: i32,
-    pub v_m_um_s: i32,
+    pub x_task_nm: [i32; 3],
+    pub f_task_un: [i32; 3],
+    pub x_m_nm: [i32; 3],
+    pub v_m_um_s: [i32; 3],
     pub arch: Architecture,
+}
+
+/// nm or uN -> the wire's um or mN, rounded.
+fn to_wire<T: Copy>(v: [i32; 3], unit: fn(i32) -> T) -> Vec3<T> {
+    Vec3::from_array(v.map(|c| unit(div1000_round(c))))
 }
 
 /// Event packets waiting to be sent, and the periodic packets' sequence.
@@ -87,10 +92,10 @@ impl Outgoing {
         Packet::MasterToHost(MasterToHost {
             seq,
             t_master_us: now_us,
-            x_task: Vec3::along_x(Pos::from_raw(div1000_round(r.x_task_nm))),
-            f_task: Vec3::along_x(Force::from_raw(div1000_round(r.f_task_un))),
-            x_m: Vec3::along_x(Pos::from_raw(div1000_round(r.x_m_nm))),
-            v_m: Vec3::along_x(Vel::from_raw(r.v_m_um_s)),
+            x_task: to_wire(r.x_task_nm, Pos::from_raw),
+            f_task: to_wire(r.f_task_un, Force::from_raw),
+            x_m: to_wire(r.x_m_nm, Pos::from_raw),
+            v_m: Vec3::from_array(r.v_m_um_s.map(Vel::from_raw)),
             architecture: r.arch,
         })
     }

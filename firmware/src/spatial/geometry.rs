@@ -41,6 +41,8 @@ pub(crate) struct Pair {
 }
 
 impl Pair {
+    // Construction runs when a normal changes: one copy, not one per pair.
+    #[inline(never)]
     pub fn new(ni: &UnitNormal, nj: &UnitNormal, nk: Option<&UnitNormal>) -> Option<Self> {
         let (a, b) = (ni.q30(), nj.q30());
         let s = cross_q30(a, b);
@@ -77,6 +79,7 @@ pub(crate) struct Triple {
 }
 
 impl Triple {
+    #[inline(never)]
     pub fn new(n: &[UnitNormal; 3]) -> Option<Self> {
         let [a, b, c] = n.map(|v| v.q30());
         let mut cross = [cross_q30(b, c), cross_q30(c, a), cross_q30(a, b)];
@@ -113,6 +116,7 @@ impl Geometry {
         i + j - 1
     }
 
+    #[inline(never)]
     pub fn new(n: &[Option<UnitNormal>; 3]) -> Self {
         let pair = |i: usize, j: usize, k: usize| match (&n[i], &n[j]) {
             (Some(a), Some(b)) => Pair::new(a, b, n[k].as_ref()),

@@ -111,6 +111,7 @@ impl Contact {
 
 impl FreeSpace {
     /// Free space of the first three of `surfaces` (none: all of space).
+    #[inline(never)]
     pub fn new(surfaces: &[Surface]) -> Self {
         let slot = |k: usize| surfaces.get(k);
         Self {
@@ -150,6 +151,7 @@ impl FreeSpace {
     /// tick's [`Contact::active`]: in steady contact it is still right, and
     /// one candidate is computed instead of up to eight). The answer is the
     /// same within the rounding bounds whatever the hint.
+    #[inline(never)]
     pub fn proxy_from(&self, x_m: Nm3, hint: u8) -> Contact {
         let x = x_m.within_reach();
         let mut gap_nm = [i32::MAX; 3];
@@ -169,6 +171,23 @@ impl FreeSpace {
             gap_nm,
             kept,
         }
+    }
+
+    /// The proxy over the surfaces of `set` only (bit `k`: surface `k`),
+    /// trying `hint` first; `None` where their free space is empty. A
+    /// surface being removed needs where the proxy would be without it.
+    pub fn proxy_within(&self, x_m: Nm3, set: u8, hint: u8) -> Option<Nm3> {
+        let x = x_m.within_reach();
+        let set = set & ((1u8 << self.len.min(3)) - 1);
+        let mut gap_nm = [i32::MAX; 3];
+        for (k, g) in gap_nm.iter_mut().enumerate().take(self.len) {
+            if set & (1 << k) != 0 {
+                let v = x.saturating_sub(self.p[k]).0;
+                *g = sat(shr_round(dot_q30(self.n[k], v), 30));
+            }
+        }
+        let (step, _) = self.solve(&gap_nm, set, hint)?;
+        Some(x.saturating_add(Nm3(step)))
     }
 
     /// The first candidate over the surfaces of `set`, `hint` first, that

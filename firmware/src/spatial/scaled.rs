@@ -16,6 +16,7 @@ pub(crate) struct Recip {
 
 impl Recip {
     /// `1 / x` for `x` in Q30, `x >= 1`; `None` for `x <= 0`.
+    #[inline(never)]
     pub fn of_q30(x: i32) -> Option<Self> {
         if x <= 0 {
             return None;
@@ -43,6 +44,7 @@ pub(crate) struct Scaled3 {
 
 impl Scaled3 {
     /// `v / x` for a Q30 vector `v` (`|v_i| <= 2^31`) and `r = 1 / x`.
+    #[inline(never)]
     pub fn div(v_q30: [i32; 3], r: Recip) -> Self {
         let p = v_q30.map(|c| c as i64 * r.m as i64);
         let big = p.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0);

@@ -43,12 +43,31 @@ impl UnitNormal {
     /// 1.0 in the wire's Q14.
     pub const ONE_Q14: i16 = 1 << 14;
 
+    /// `-x`: the normal of the paper's 1-DOF wall.
+    pub const MINUS_X: Self = Self([-(1 << 30), 0, 0]);
+
+    /// The unit vector along `axis` (0, 1, 2: `x`, `y`, `z`; others are
+    /// `z`), negated when `negative`.
+    pub const fn axis(axis: usize, negative: bool) -> Self {
+        let c = if negative { -(1 << 30) } else { 1 << 30 };
+        match axis {
+            0 => Self([c, 0, 0]),
+            1 => Self([0, c, 0]),
+            _ => Self([0, 0, c]),
+        }
+    }
+
     /// The direction of `raw` (Q14, any length: only the direction is
     /// kept), or `None` for the zero vector. Multiplies and shifts only.
     pub fn from_q14(raw: [i16; 3]) -> Option<Self> {
         let big = raw.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0) as u32;
         if big == 0 {
             return None;
+        }
+        // Along an axis (the paper's 1-DOF wall): exact, not within 2^-28.
+        if let [c, 0, 0] | [0, c, 0] | [0, 0, c] = raw {
+            let k = raw.iter().position(|&r| r != 0).unwrap_or(0);
+            return Some(Self::axis(k, c < 0));
         }
         // Scale the largest component into [2^14, 2^15] so the root below
         // keeps 29 significant bits whatever the triple's length.
@@ -127,6 +146,17 @@ mod tests {
         assert_eq!(UnitNormal::from_q14([0; 3]), None);
         let extreme = UnitNormal::from_q14([i16::MIN; 3]).unwrap();
         assert!(extreme.q30().iter().all(|&c| c < 0));
+    }
+
+    #[test]
+    fn axis_normals_decode_exactly() {
+        for a in 0..3 {
+            for neg in [false, true] {
+                let n = UnitNormal::axis(a, neg);
+                assert_eq!(UnitNormal::from_q14(n.to_q14()), Some(n));
+            }
+        }
+        assert_eq!(UnitNormal::axis(0, true), UnitNormal::MINUS_X);
     }
 
     #[test]
