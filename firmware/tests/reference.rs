@@ -4,14 +4,17 @@
 
 mod common;
 
+use common::space;
 use common::{hello, Rig, Worst};
 use firmware::master::MasterCore;
+use firmware::master::TickInput;
+use firmware::Kinematics;
 use firmware::{Axis, BoardConfig, Linear1Dof, Phantom};
 use protocol::defaults::MASTER_PARAMS;
 use protocol::{
     Architecture, Force, HostToMaster, MasterParams, Model, Packet, Pos, SpringStiffness, Vel,
 };
-use protocol::{Feedback, Structure, Surface, Vec3};
+use protocol::{Feedback, Structure, Surface, UnitNormal, Vec3};
 
 /// Linear rig resolution: 50 nm per count.
 const NM_PER_COUNT: i32 = 50;
@@ -480,4 +483,179 @@ fn lossy_reordering_link() {
     let tel = rig.core.telemetry();
     assert!(tel.rx_dropped > 50 && tel.rx_lost > 100, "{tel:?}");
     assert!(w.max_force_n > 5.0 && w.transition_ticks > 300);
+}
+
+// ---- Three axes: the core's 3-D rendering against `common::space` ----
+
+/// Cartesian rig: 50 nm per count on each axis, `J^T` the identity.
+#[derive(Debug, Clone)]
+struct Cartesian;
+
+impl Kinematics for Cartesian {
+    fn forward(&mut self, counts: [i32; 3]) -> [i32; 3] {
+        counts.map(|c| c * NM_PER_COUNT)
+    }
+    fn jt(&self, f_un: [i32; 3]) -> [i32; 3] {
+        f_un
+    }
+}
+
+/// A surface of normal `n` (any length) through `point` (m).
+fn surface(n: [f64; 3], point: [f64; 3], k: Option<f64>) -> Surface {
+    let normal = UnitNormal::from_si(n).unwrap();
+    let u = normal.to_si();
+    let len = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+    let offset: f64 = (0..3).map(|i| u[i] / len * point[i]).sum();
+    Surface {
+        normal,
+        offset: Pos::from_si(offset),
+        structure: match k {
+            Some(k) => Structure::Spring {
+                k: SpringStiffness::from_si(k),
+            },
+            None => Structure::Wall,
+        },
+    }
+}
+
+/// Runs `ms` ticks of the core (task frame = device frame, no centering)
+/// and the 3-D reference with the hand at `x_m(t)` (m) and the model
+/// `model(t)` sent every tick; asserts agreement within 5 mN and 2 um on
+/// every axis. Returns the largest force and the ticks in transition.
+fn run_3d(
+    name: &str,
+    ms: u32,
+    x_m: impl Fn(f64) -> [f64; 3],
+    model: impl Fn(f64) -> Model,
+) -> (f64, u32) {
+    let cfg = BoardConfig {
+        axis: Axis::X,
+        centering: false,
+        ..BoardConfig::default()
+    };
+    let mut core = MasterCore::new(&cfg, Cartesian);
+    let mut reference = space::Ref3::new(&MASTER_PARAMS, cfg.force_limit as f64);
+    core.receive(0, Ok(hello(Architecture::ModelMediated, MASTER_PARAMS)));
+    let (mut worst_f, mut worst_p, mut max_f, mut trans) = (0.0f64, 0.0f64, 0.0f64, 0);
+    for k in 1..=ms {
+        let now = k * 1000;
+        let t = now as f64 * 1e-6;
+        let counts = x_m(t).map(|c| (c * 1e9 / NM_PER_COUNT as f64).round() as i32);
+        let x = counts.map(|c| c as f64 * NM_PER_COUNT as f64 * 1e-9);
+        let h = HostToMaster {
+            seq: k as u16,
+            t_echo_us: 0,
+            feedback: Feedback::Model(model(t)),
+        };
+        core.receive(now, Ok(Packet::HostToMaster(h)));
+        core.tick(&TickInput {
+            now_us: now,
+            encoders: counts,
+            rx: None,
+        });
+        reference.receive(t, x, &h);
+        reference.tick(t, x);
+        let s = core.telemetry().space;
+        for i in 0..3 {
+            let df = (s.f_m_un[i] as f64 * 1e-6 - reference.f_m[i]).abs();
+            let dt = (s.f_task_un[i] as f64 * 1e-6 - reference.f_task[i]).abs();
+            let dp = (s.x_proxy_nm[i] as f64 * 1e-9 - reference.proxy[i]).abs();
+            assert!(
+                df <= 5e-3 && dt <= 5e-3 && dp <= 2e-6,
+                "{name} t={t:.3}s axis {i}: force {:?} uN vs {:?} N, proxy {:?} nm vs {:?} m",
+                s.f_m_un,
+                reference.f_m,
+                s.x_proxy_nm,
+                reference.proxy
+            );
+            worst_f = worst_f.max(df);
+            worst_p = worst_p.max(dp);
+        }
+        let f = reference.f_m;
+        max_f = max_f.max((f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt());
+        trans += reference.transition as u32;
+    }
+    println!(
+        "{name}: worst force {:.3} mN, proxy {:.3} um",
+        worst_f * 1e3,
+        worst_p * 1e6
+    );
+    (max_f, trans)
+}
+
+const TABLE: [f64; 3] = [0.0, 0.0, 1.0];
+
+#[test]
+fn three_axes_tilted_wall_agrees_with_the_reference() {
+    // A wall tilted 30 deg from -x toward +z through x = 10 mm; the hand
+    // presses 8 mm past it along x, slides along y and backs out.
+    let r = 30f64.to_radians();
+    let wall = Model::single(
+        Some(surface([-r.cos(), 0.0, r.sin()], [0.010, 0.0, 0.0], None)),
+        1,
+    );
+    let x = |t: f64| {
+        let push = (0.018 * (t * 1.5).sin()).max(0.0);
+        [push, 0.02 * (t * 2.0).sin(), 0.003 * (t * 3.0).cos()]
+    };
+    let (max_f, _) = run_3d("tilted wall", 3000, x, |_| wall);
+    assert!(max_f > 10.0, "the wall was pressed: {max_f} N");
+}
+
+#[test]
+fn three_axes_corner_of_three_surfaces_agrees_with_the_reference() {
+    // Table, a wall facing -x at 20 mm and one facing -y at 20 mm (an
+    // oblique one, 20 deg off -y toward -x), pressed into their vertex.
+    let r = 20f64.to_radians();
+    let mut m = Model::EMPTY;
+    m.slots[0].surface = Some(surface(TABLE, [0.0; 3], None));
+    m.slots[1].surface = Some(surface([-1.0, 0.0, 0.0], [0.020, 0.0, 0.0], None));
+    m.slots[2].surface = Some(surface(
+        [-r.sin(), -r.cos(), 0.0],
+        [0.0, 0.020, 0.0],
+        Some(1500.0),
+    ));
+    let x = |t: f64| {
+        let a = (t * 1.2).sin().max(0.0);
+        [0.026 * a, 0.026 * a, 0.004 - 0.009 * a]
+    };
+    let (max_f, _) = run_3d("corner", 3000, x, |_| m);
+    assert!(max_f > 20.0, "the corner was pressed: {max_f} N");
+}
+
+#[test]
+fn three_axes_jumps_while_another_surface_is_pressed_agree_with_the_reference() {
+    // Pressing the table 4 mm deep while sliding along x: a wall is
+    // detected beyond the hand (an overhang, facing -x and down), moves,
+    // turns by 10 deg (a jump) and is removed under the hand; a second
+    // wall appears out of contact and jumps by 5 mm.
+    let x = |t: f64| [(0.02 * t).min(0.024), 0.002 * (t * 5.0).sin(), -0.004];
+    let model = |t: f64| {
+        let mut m = Model::EMPTY;
+        m.slots[0] = protocol::SurfaceSlot {
+            epoch: 1,
+            surface: Some(surface(TABLE, [0.0; 3], None)),
+        };
+        let (ep, overhang) = match t {
+            t if t < 0.4 => (0, None),
+            t if t < 1.2 => (1, Some(([-1.0, 0.0, -1.0], 0.010 + 0.001 * t))),
+            t if t < 2.0 => (2, Some(([-1.0, 0.0, -0.8], 0.012))),
+            _ => (3, None),
+        };
+        m.slots[1] = protocol::SurfaceSlot {
+            epoch: ep,
+            surface: overhang.map(|(n, x0)| surface(n, [x0, 0.0, 0.0], None)),
+        };
+        let (ep2, x2) = if t < 1.6 { (1, 0.040) } else { (2, 0.035) };
+        m.slots[2] = protocol::SurfaceSlot {
+            epoch: ep2,
+            surface: Some(surface([-1.0, 0.0, 0.0], [x2, 0.0, 0.0], None)),
+        };
+        m
+    };
+    let (max_f, trans) = run_3d("jumps while pressed", 3000, x, model);
+    assert!(
+        max_f > 16.0 && trans > 1000,
+        "{max_f} N, {trans} transition ticks"
+    );
 }

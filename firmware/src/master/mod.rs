@@ -78,7 +78,7 @@ mod watchdog;
 pub use jump::{jump_start, JumpStart};
 pub use session::FIRMWARE_VERSION;
 pub use surfaces::{MAX_SURFACES, NORMAL_JUMP_COS_Q30};
-pub use telemetry::Telemetry;
+pub use telemetry::{Space, Telemetry};
 
 use crate::config::{Axis, BoardConfig};
 use crate::fixed::{limit, scale_q30};
@@ -424,7 +424,8 @@ impl<K: Kinematics> MasterCore<K> {
     pub fn telemetry(&self) -> Telemetry {
         let (rx_applied, rx_dropped, rx_lost) = self.session.rx_counters();
         let params = self.session.params();
-        let x_m = self.x_m3_nm().0[0];
+        let x_m3 = self.x_m3_nm().0;
+        let x_m = x_m3[0];
         Telemetry {
             x_m_nm: x_m,
             v_m_um_s: self.axis.to_task(self.meas.v_um_s)[0],
@@ -440,6 +441,12 @@ impl<K: Kinematics> MasterCore<K> {
             architecture: params.map_or(Architecture::ModelMediated, |p| p.arch),
             transition: self.surfaces.in_transition(),
             k_model_q16: params.and_then(|p| self.surfaces.rendered_spring_k_q16(0, p.kp_m_q16)),
+            space: Space {
+                x_m_nm: x_m3,
+                x_proxy_nm: self.shown.proxy_nm,
+                f_m_un: self.shown.f_m_un,
+                f_task_un: self.shown.f_task_un,
+            },
             rx_applied,
             rx_dropped,
             rx_lost,

@@ -4,6 +4,8 @@
 use crate::fixed::div1000_round;
 use protocol::{Architecture, Force, Pos, SpringStiffness, Vel};
 
+/// The scalar quantities are along the rendered axis, the task frame's
+/// `x`; the `space` ones are the same in all three axes of the task frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Telemetry {
     /// Hand (device) position along the rendered axis from home, nm.
@@ -36,10 +38,21 @@ pub struct Telemetry {
     /// Stiffness rendered now when the rendered object is a spring, Q16
     /// uN/nm (at most `Kp_m`); `None` for a wall or no object.
     pub k_model_q16: Option<i32>,
+    /// Hand, proxy, commanded force and task force in the task frame.
+    pub space: Space,
     /// Counters: host packets applied, stale or duplicate dropped, seq gaps.
     pub rx_applied: u32,
     pub rx_dropped: u32,
     pub rx_lost: u32,
+}
+
+/// What the core renders in three axes (task frame: nm, uN).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Space {
+    pub x_m_nm: [i32; 3],
+    pub x_proxy_nm: [i32; 3],
+    pub f_m_un: [i32; 3],
+    pub f_task_un: [i32; 3],
 }
 
 fn pos(nm: i32) -> Pos {

@@ -3,6 +3,8 @@
 //! independent of the fixed-point core, plus a rig that drives both.
 #![allow(dead_code)]
 
+pub mod space;
+
 use firmware::master::{MasterCore, TickInput};
 use firmware::Kinematics;
 use protocol::{
