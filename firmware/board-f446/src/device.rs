@@ -32,6 +32,7 @@ pub fn device() -> Device {
             encoder_counts_per_rev: [DEFAULT_COUNTS_PER_REV; 3],
             home_q: [0.0; 3],
             axis: Axis::Y,
+            centering: true,
             k_center: 50.0,
             b_center: 2.0,
             torque_limit: [3.0; 3],

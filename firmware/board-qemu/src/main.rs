@@ -4,8 +4,9 @@
 //! `J^T`, PWM motors, framed replies) runs at 1 kHz from SysTick against a
 //! simulated PHANToM-style device on a rail ([`plant`]) and a scripted host
 //! ([`peer`]) over an in-memory UART. The operator's hand pulls the device
-//! from free space 10 mm into a host-side wall, which the host then turns
-//! into a 600 N/m spring. The run checks the physics (no force in free
+//! from free space 10 mm into a host-side corner of three walls (the
+//! proxy at their vertex, see [`peer`]), which the host then turns into
+//! three 600 N/m springs (a jump of every surface). The run checks the physics (no force in free
 //! space, contact force `Kp_m * penetration` on the wall and `k *
 //! penetration` on the spring, no pass through the wall, the change of
 //! model rendered without a force step), counts the instructions of every

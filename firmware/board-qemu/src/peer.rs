@@ -1,14 +1,29 @@
 //! A scripted host peer (not a controller): opens the session with a
 //! `Hello`, then answers every master packet with a `HostToMaster` that
-//! carries a fixed wall model, from a given time a spring at the same
-//! surface (a new epoch of its slot: a change of structure), and echoes the
-//! master's timestamp.
+//! carries a corner of three walls, from a given time three springs at
+//! the same surfaces (each slot's epoch moves on: a jump, a change of
+//! structure), and echoes the master's timestamp.
+//!
+//! The corner: three planes through the point `wall` on the rendered axis
+//! (the task frame's `x`), their normals 30 deg off `-x` and 120 deg
+//! apart around it, so free space is a cone and the hand on the axis
+//! beyond `wall` has its proxy at the vertex, all three in contact: the
+//! force is `Kp_m` (or a spring's `k`) times the penetration along the
+//! axis, as for one wall.
 
 use protocol::frame::{encode, Decoder, MAX_FRAME};
 use protocol::{
     Architecture, Feedback, Hello, HelloAck, HostToMaster, MasterParams, MasterToHost, Model,
-    Packet, Pos, SpringStiffness, Structure, Surface, PROTOCOL_VERSION,
+    Packet, Pos, SpringStiffness, Structure, Surface, SurfaceSlot, UnitNormal, PROTOCOL_VERSION,
 };
+
+/// The corner's normals, Q14: `(-cos 30, sin 30 cos p, sin 30 sin p)` for
+/// `p` = 0, 120, 240 deg.
+const CORNER_Q14: [[i16; 3]; 3] = [
+    [-14189, 8192, 0],
+    [-14189, -4096, 7094],
+    [-14189, -4096, -7094],
+];
 
 /// Hello retry period of the host (contracts: every 100 ms until acked).
 const HELLO_PERIOD_US: u32 = 100_000;
@@ -50,6 +65,26 @@ impl Peer {
         }
     }
 
+    /// The corner at `wall`, every slot at `epoch`.
+    fn corner(&self, structure: Structure, epoch: u8) -> Model {
+        let x_obj = self.wall.raw() as i64;
+        Model {
+            slots: CORNER_Q14.map(|q| {
+                let normal = UnitNormal::from_q14(q).unwrap_or(UnitNormal::MINUS_X);
+                // n . (x_obj, 0, 0), um, rounded.
+                let offset = Pos::from_raw(((q[0] as i64 * x_obj + (1 << 13)) >> 14) as i32);
+                SurfaceSlot {
+                    epoch,
+                    surface: Some(Surface {
+                        normal,
+                        offset,
+                        structure,
+                    }),
+                }
+            }),
+        }
+    }
+
     pub fn ack(&self) -> Option<HelloAck> {
         self.ack
     }
@@ -88,11 +123,10 @@ impl Peer {
                 } else {
                     (Structure::Spring { k: self.spring_k }, 2)
                 };
-                let surface = Surface::along_x(self.wall, structure);
                 Packet::HostToMaster(HostToMaster {
                     seq: self.seq,
                     t_echo_us: m.t_master_us,
-                    feedback: Feedback::Model(Model::single(Some(surface), epoch)),
+                    feedback: Feedback::Model(self.corner(structure, epoch)),
                 })
             }
             (Some(a), _) if a.accepted => return None,
