@@ -76,7 +76,9 @@ pub struct BoardConfig {
     pub encoder_counts_per_rev: [u32; 3],
     /// Joint angles (rad) at encoder count 0, the workspace centre.
     pub home_q: [f32; 3],
-    /// Cartesian axis that renders the 1-DOF model.
+    /// The device axis toward the paper's object: the task frame's `x`
+    /// (the model, the task and the wire are in that frame, see
+    /// [`Axis::to_task`]); the 1-DOF model is rendered along it.
     pub axis: Axis,
     /// The paper's 1-DOF special case: a centering spring-damper holds the
     /// two axes other than `axis` at home (with a 3-D model, where surfaces

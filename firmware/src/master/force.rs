@@ -153,8 +153,9 @@ impl Centering {
         self.fade = None;
     }
 
-    /// The Cartesian force command, uN: `f_un` on the rendered axis, plus
-    /// the centering force on the two others (each limited to `f_max_un`).
+    /// The Cartesian force command, uN (device frame): `f_un`, plus on the
+    /// two axes other than the rendered one the centering force (each of
+    /// them limited to `f_max_un`).
     #[inline]
     pub fn forces_un(
         &self,
@@ -179,5 +180,42 @@ impl Centering {
             }
         }
         f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{limit_vec, Carry};
+    use crate::fixed::Ramp;
+
+    #[test]
+    fn the_limit_scales_the_vector_and_keeps_its_direction() {
+        assert_eq!(limit_vec([3, -4, 0], 10), [3, -4, 0]);
+        let f = limit_vec([30_000_000, -15_000_000, 6_000_000], 20_000_000);
+        assert_eq!(f[0], 20_000_000);
+        assert!(
+            (f[1] + 10_000_000).abs() <= 1 && (f[2] - 4_000_000).abs() <= 1,
+            "{f:?}"
+        );
+        assert_eq!(
+            limit_vec([0, -25_000_000, 0], 20_000_000),
+            [0, -20_000_000, 0]
+        );
+    }
+
+    #[test]
+    fn a_carried_push_is_capped_by_the_old_wall_along_its_direction() {
+        // 8 N pushing back along -x from an old proxy 2 mm behind the hand
+        // (Kp = 4000 N/m = 262144 in Q16 uN/nm).
+        let c = Carry::new([-8_000_000, 0, 0], 0, Some(([0, 0, 0], 262_144)));
+        let fade = Ramp::new(300_000);
+        let (f, _) = c.force_un(0, [2_000_000, 0, 0], &fade);
+        assert!((f[0] + 8_000_000).abs() <= 8, "{f:?}");
+        // Backed off to 1 mm: the old wall gives 4 N, not the faded 8 N.
+        let (f, _) = c.force_un(1_000, [1_000_000, 0, 0], &fade);
+        assert!((f[0] + 4_000_000).abs() <= 8, "{f:?}");
+        // Behind the old proxy: nothing.
+        let (f, done) = c.force_un(2_000, [-1_000_000, 0, 0], &fade);
+        assert_eq!((f, done), ([0; 3], false));
     }
 }

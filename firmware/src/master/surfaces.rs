@@ -100,14 +100,12 @@ impl Slot {
     fn render(
         &mut self,
         now_us: u32,
-        x_m: Nm3,
-        h_nm: i32,
+        (s_m, h_nm): (i32, i32),
         p: &SessionParams,
     ) -> Option<(UnitNormal, i32)> {
         let n = self.normal?;
         let s_obj = self.jump.render(now_us, h_nm, p)?;
         let r = self.jump.rendered_r_q30();
-        let s_m = along(&n, x_m);
         Some((n, haptic_proxy_nm(Some(s_obj), r, s_m.max(s_obj))))
     }
 }
@@ -231,18 +229,21 @@ impl Surfaces {
     /// The proxy of this tick over the rendered surfaces (ending finished
     /// transitions); the hand itself when nothing is rendered.
     pub fn render(&mut self, now_us: u32, x_m: Nm3, p: &SessionParams) -> Contact {
-        let mut hands = [0; MAX_SURFACES];
+        // Along each normal: the hand, and the hand as its jump rendering
+        // sees it.
+        let mut hands = [(0, 0); MAX_SURFACES];
         for (i, h) in hands.iter_mut().enumerate() {
             if let Some(n) = self.slots[i].normal {
+                let s_m = along(&n, x_m);
                 *h = match self.slots[i].jump.fading() {
-                    true => self.hand_along(x_m, i, &n),
-                    false => along(&n, x_m),
+                    true => (s_m, self.hand_along(x_m, i, &n)),
+                    false => (s_m, s_m),
                 };
             }
         }
         let mut planes = [None; MAX_SURFACES];
         for ((slot, plane), h) in self.slots.iter_mut().zip(planes.iter_mut()).zip(hands) {
-            *plane = slot.render(now_us, x_m, h, p);
+            *plane = slot.render(now_us, h, p);
         }
         self.place(&planes);
         let hint = self.contact.map_or(0, |k| k.active);
