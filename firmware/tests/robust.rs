@@ -9,7 +9,7 @@ use protocol::{
     Architecture, Damping, Force, Hello, HostToMaster, MasterParams, Millis, Model, Packet, Pos,
     Scale, Stiffness, Vel, PROTOCOL_VERSION,
 };
-use protocol::{Feedback, Structure, Surface, Vec3};
+use protocol::{Feedback, SpringStiffness, Structure, Surface, UnitNormal, Vec3};
 
 #[derive(Debug, Clone)]
 enum Op {
@@ -74,6 +74,47 @@ fn host() -> impl Strategy<Value = Packet> {
                 feedback,
             })
         })
+}
+
+/// A model of up to three surfaces of any orientation, offset, structure
+/// and epoch (the normals as decoding admits them: unit length within 2%).
+fn model3() -> impl Strategy<Value = Model> {
+    let slot = (
+        any::<(bool, [i16; 3], i32, u8)>(),
+        prop::option::of(any::<u16>()),
+    )
+        .prop_map(|((present, raw, offset, epoch), k)| {
+            let normal = UnitNormal::from_si(raw.map(|c| c as f64)).filter(|_| present);
+            protocol::SurfaceSlot {
+                epoch,
+                surface: normal.map(|normal| Surface {
+                    normal,
+                    offset: Pos::from_raw(offset >> (offset as u32 % 16)),
+                    structure: match k {
+                        Some(k) => Structure::Spring {
+                            k: SpringStiffness::from_raw(k),
+                        },
+                        None => Structure::Wall,
+                    },
+                }),
+            }
+        });
+    [slot.clone(), slot.clone(), slot].prop_map(|slots| Model { slots })
+}
+
+fn op3() -> impl Strategy<Value = Op> {
+    prop_oneof![
+        6 => (prop_oneof![4 => 900u32..1100, 1 => any::<u32>()], any::<[i32; 3]>())
+            .prop_map(|(dt, counts)| Op::Tick { dt, counts }),
+        1 => hello().prop_map(|p| Op::Rx(Ok(p))),
+        4 => (any::<(u16, u32)>(), model3()).prop_map(|((seq, t_echo_us), m)| {
+            Op::Rx(Ok(Packet::HostToMaster(HostToMaster {
+                seq,
+                t_echo_us,
+                feedback: Feedback::Model(m),
+            })))
+        }),
+    ]
 }
 
 fn frame_error() -> impl Strategy<Value = FrameError> {
@@ -149,6 +190,32 @@ proptest! {
     ) {
         let cfg = BoardConfig::default();
         run(MasterCore::new(&cfg, Linear1Dof::new(Axis::X, nm_per_count)), &cfg, &ops);
+    }
+
+    #[test]
+    fn three_axis_models_keep_the_limits(ops in proptest::collection::vec(op3(), 1..300)) {
+        let cfg = BoardConfig { axis: Axis::X, centering: false, ..BoardConfig::default() };
+        let mut core = MasterCore::new(&cfg, Phantom::new(&cfg));
+        let limits = cfg.torque_limits_unm();
+        let mut now = 0u32;
+        for op in &ops {
+            match op {
+                Op::Tick { dt, counts } => {
+                    now = now.wrapping_add(*dt);
+                    let out = core.tick(&TickInput { now_us: now, encoders: *counts, rx: None });
+                    for (t, l) in out.torques.iter().zip(limits) {
+                        prop_assert!(t.unsigned_abs() <= l, "torque limit");
+                    }
+                    let s = core.telemetry().space;
+                    for i in 0..3 {
+                        prop_assert!(s.f_m_un[i].abs() <= 20_000_000, "force limit {:?}", s);
+                        prop_assert!(s.f_task_un[i].abs() <= 20_000_000, "task limit {:?}", s);
+                    }
+                }
+                Op::Rx(r) => core.receive(now, *r),
+                Op::Bytes(_) => {}
+            }
+        }
     }
 
     #[test]
