@@ -16,7 +16,10 @@
 //! packets is a jump of that surface: the rendered surface is carried over
 //! to the new normal through the contact point and moves to the received
 //! one like a detection; smaller turns pass through, like continuous
-//! adjustments.
+//! adjustments. The plane itself is not turned gradually (that would
+//! rebuild the lines and vertex every tick), so a hand pressing with force
+//! `F` feels it turn with the normal at once, a change of about
+//! `F sin(turn)` (0.35 N for 2 N and 10 deg), and then the move.
 //!
 //! A slot's jump rendering sees the hand along its normal, or the proxy of
 //! the other surfaces where that is farther: a surface that appears beyond
