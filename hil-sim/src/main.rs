@@ -150,7 +150,11 @@ fn run_one(s: &Scenario, dir: &Path) -> Outcome {
 fn paper_scenarios(a: &PaperArgs) -> Result<Vec<Scenario>, String> {
     let mut scenarios = Vec::new();
     let beyond = Scenario::beyond().into_iter().map(|(i, t, _)| (i, t));
-    for (id, text) in Scenario::builtin().into_iter().chain(beyond) {
+    let shipped = Scenario::builtin()
+        .into_iter()
+        .chain(beyond)
+        .chain(Scenario::spatial());
+    for (id, text) in shipped {
         if !a.only.is_empty() && !a.only.iter().any(|o| o == id) {
             continue;
         }
@@ -165,6 +169,7 @@ fn paper_scenarios(a: &PaperArgs) -> Result<Vec<Scenario>, String> {
             .into_iter()
             .map(|(i, _)| i)
             .chain(beyond)
+            .chain(Scenario::spatial().into_iter().map(|(i, _)| i))
             .collect();
         return Err(format!(
             "--only matched no scenario; known ids: {}",
@@ -209,6 +214,19 @@ fn run_all(
     results
         .into_inner()
         .map_err(|_| "a worker panicked".to_string())
+}
+
+/// Print a section's targets, if it has any.
+fn print_targets(heading: &str, targets: &[hil_sim::claims::Claim]) {
+    if targets.is_empty() {
+        return;
+    }
+    let held = targets.iter().filter(|c| c.held).count();
+    println!("{heading}: {held} of {} targets held", targets.len());
+    for c in targets {
+        let mark = if c.held { "held" } else { "NOT HELD" };
+        println!("  {:9} {:32} {}", mark, c.key, c.measured);
+    }
 }
 
 /// Print the claims and what was written where.
@@ -258,6 +276,7 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
     std::fs::write(&summary_path, json + "\n")
         .map_err(|e| format!("writing {}: {e}", summary_path.display()))?;
     let n_results = ok.len();
+    let (ok, spatial_section, spatial_targets) = split_spatial(ok, &mut plots);
     let (ok, beyond_section, beyond_targets) = split_beyond(ok, &mut plots);
 
     let claims = hil_sim::claims::claims(&ok);
@@ -284,22 +303,13 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
         results: ok,
         claims: claims.clone(),
         plots,
-        sections: beyond_section.into_iter().collect(),
+        sections: beyond_section.into_iter().chain(spatial_section).collect(),
     };
     rep.write(&a.out)
         .map_err(|e| format!("writing {}: {e}", a.out.join("report.md").display()))?;
     print_claims(&claims, &a.out, n_results, wall);
-    if !beyond_targets.is_empty() {
-        let held = beyond_targets.iter().filter(|c| c.held).count();
-        println!(
-            "Beyond the paper: {held} of {} targets held",
-            beyond_targets.len()
-        );
-        for c in &beyond_targets {
-            let mark = if c.held { "held" } else { "NOT HELD" };
-            println!("  {:9} {:32} {}", mark, c.key, c.measured);
-        }
-    }
+    print_targets("Beyond the paper", &beyond_targets);
+    print_targets("Three axes", &spatial_targets);
     if failures.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
@@ -308,6 +318,24 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
         }
         Ok(ExitCode::FAILURE)
     }
+}
+
+/// The runs but the three-axis ones, and the "Three axes" section
+/// ([`hil_sim::spatial_report`]) with its targets when any of its runs is
+/// there; their plots move into the section.
+fn split_spatial(all: Vec<(String, Metrics)>, plots: &mut Vec<(String, Vec<String>)>) -> Split {
+    use hil_sim::spatial_report::{is_spatial, section, targets};
+    let (spatial_plots, rest) = std::mem::take(plots)
+        .into_iter()
+        .partition(|(id, _)| is_spatial(id));
+    *plots = rest;
+    if !all.iter().any(|(id, _)| is_spatial(id)) {
+        return (all, None, Vec::new());
+    }
+    let body = section(&all, &spatial_plots);
+    let t = targets(&all);
+    let rest = all.into_iter().filter(|(id, _)| !is_spatial(id)).collect();
+    (rest, Some(("Three axes".to_string(), body)), t)
 }
 
 /// The paper's runs, the "Beyond the paper" section (heading, body) and its

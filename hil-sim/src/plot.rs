@@ -19,9 +19,9 @@ const MAX_POINTS: usize = 5000;
 pub const WIDTH: u32 = 1800;
 pub const HEIGHT: u32 = 620;
 
-const MASTER: RGBColor = RGBColor(31, 90, 220);
-const SLAVE: RGBColor = RGBColor(20, 150, 60);
-const TRUTH: RGBColor = RGBColor(150, 150, 150);
+pub(crate) const MASTER: RGBColor = RGBColor(31, 90, 220);
+pub(crate) const SLAVE: RGBColor = RGBColor(20, 150, 60);
+pub(crate) const TRUTH: RGBColor = RGBColor(150, 150, 150);
 
 /// A plot could not be drawn or written.
 #[derive(Debug)]
@@ -115,14 +115,14 @@ impl Labels {
     }
 }
 
-fn thin(s: &[Sample]) -> Vec<Sample> {
+pub(crate) fn thin(s: &[Sample]) -> Vec<Sample> {
     let step = s.len().div_ceil(MAX_POINTS).max(1);
     s.iter().step_by(step).copied().collect()
 }
 
 /// Range covering the finite values, padded by 5% (and by `top` of the
 /// span above, room for the legend), never empty.
-fn range(vals: impl Iterator<Item = f64>, top: f64) -> std::ops::Range<f64> {
+pub(crate) fn range(vals: impl Iterator<Item = f64>, top: f64) -> std::ops::Range<f64> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in vals.filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -152,10 +152,10 @@ fn segments(s: &[Sample], f: impl Fn(&Sample) -> Option<f64>) -> Vec<Vec<(f64, f
     out
 }
 
-type Chart<'a, 'b> =
+pub(crate) type Chart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+pub(crate) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
 /// Room above the data for the legend, as a fraction of the data span.
 const LEGEND_ROOM: f64 = 0.35;
@@ -167,7 +167,7 @@ fn t_range(s: &[Sample]) -> std::ops::Range<f64> {
     }
 }
 
-fn chart<'a, 'b>(
+pub(crate) fn chart<'a, 'b>(
     area: &'a Area<'b>,
     caption: &str,
     x: std::ops::Range<f64>,
@@ -195,7 +195,7 @@ fn chart<'a, 'b>(
 
 /// A 2 px line drawn as three 1 px lines one pixel apart: plotters' own
 /// wide strokes split into two thin edges on steep short segments.
-fn thick<'a, 'b: 'a>(
+pub(crate) fn thick<'a, 'b: 'a>(
     c: &mut Chart<'a, 'b>,
     pts: &[(f64, f64)],
     color: RGBColor,
@@ -222,7 +222,7 @@ fn thick<'a, 'b: 'a>(
     Ok(())
 }
 
-fn dashed<'a, 'b: 'a>(
+pub(crate) fn dashed<'a, 'b: 'a>(
     c: &mut Chart<'a, 'b>,
     pts: Vec<(f64, f64)>,
     color: RGBColor,
@@ -243,7 +243,10 @@ fn dashed<'a, 'b: 'a>(
     Ok(())
 }
 
-fn legend<'a, 'b: 'a>(c: &mut Chart<'a, 'b>, pos: SeriesLabelPosition) -> Result<(), PlotError> {
+pub(crate) fn legend<'a, 'b: 'a>(
+    c: &mut Chart<'a, 'b>,
+    pos: SeriesLabelPosition,
+) -> Result<(), PlotError> {
     c.configure_series_labels()
         .position(pos)
         .label_font(("sans-serif", 16).into_font())

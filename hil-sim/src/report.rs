@@ -7,9 +7,9 @@ use std::io;
 use std::path::Path;
 
 use crate::claims::Claim;
-use crate::metrics::{definitions, stability_rule, Metrics};
-use crate::plot;
+use crate::metrics::{definitions, spatial, stability_rule, Metrics};
 use crate::trace::Trace;
+use crate::{path_plot, plot};
 
 /// A report: what `hil-sim paper` writes as `report.md`. Extra sections
 /// (a real-time against lockstep comparison, say) go in `sections`.
@@ -196,11 +196,24 @@ pub fn write_run(dir: &Path, trace: &Trace) -> Result<RunFiles, String> {
     crate::csv::write_file(&dir.join(&csv), &trace.samples)
         .map_err(|e| format!("writing {}: {e}", dir.join(&csv).display()))?;
     let png = plot::file_name(id);
-    plot::plot_run(&dir.join(&png), trace)
-        .map_err(|e| format!("writing {}: {e}", dir.join(&png).display()))?;
+    let written = |f: &str, r: Result<(), plot::PlotError>| {
+        r.map_err(|e| format!("writing {}: {e}", dir.join(f).display()))
+    };
+    // Three axes: the panels along the first surface's normal, and the path.
+    let Some(n) = spatial::measuring_normal(trace) else {
+        written(&png, plot::plot_run(&dir.join(&png), trace))?;
+        return Ok(RunFiles {
+            csv,
+            plots: vec![png],
+        });
+    };
+    let along = spatial::along_normal(trace, n);
+    written(&png, plot::plot_run(&dir.join(&png), &along))?;
+    let paths = path_plot::file_name(id);
+    written(&paths, path_plot::plot_paths(&dir.join(&paths), trace))?;
     Ok(RunFiles {
         csv,
-        plots: vec![png],
+        plots: vec![png, paths],
     })
 }
 

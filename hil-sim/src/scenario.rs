@@ -334,10 +334,61 @@ impl Scenario {
     }
 
     /// A shipped scenario (paper or beyond) by id, parsed.
+    /// The three-axis scenarios (beyond the paper's one-axis study):
+    /// surfaces of any orientation, a table, a corner, a removal, a spring.
+    pub fn spatial() -> Vec<(&'static str, &'static str)> {
+        vec![
+            ("wall30", include_str!("../scenarios/3d/wall30.toml")),
+            (
+                "wall30-150ms",
+                include_str!("../scenarios/3d/wall30-150ms.toml"),
+            ),
+            ("wall60", include_str!("../scenarios/3d/wall60.toml")),
+            (
+                "wall60-150ms",
+                include_str!("../scenarios/3d/wall60-150ms.toml"),
+            ),
+            (
+                "table-stroke",
+                include_str!("../scenarios/3d/table-stroke.toml"),
+            ),
+            (
+                "table-stroke-150ms",
+                include_str!("../scenarios/3d/table-stroke-150ms.toml"),
+            ),
+            ("corner", include_str!("../scenarios/3d/corner.toml")),
+            (
+                "corner-150ms",
+                include_str!("../scenarios/3d/corner-150ms.toml"),
+            ),
+            (
+                "corner-500ms",
+                include_str!("../scenarios/3d/corner-500ms.toml"),
+            ),
+            (
+                "box-top-removed",
+                include_str!("../scenarios/3d/box-top-removed.toml"),
+            ),
+            (
+                "box-top-removed-150ms",
+                include_str!("../scenarios/3d/box-top-removed-150ms.toml"),
+            ),
+            (
+                "soft-tilted-spring",
+                include_str!("../scenarios/3d/soft-tilted-spring.toml"),
+            ),
+            (
+                "soft-tilted-spring-150ms",
+                include_str!("../scenarios/3d/soft-tilted-spring-150ms.toml"),
+            ),
+        ]
+    }
+
     pub fn builtin_by_id(id: &str) -> Option<Result<Scenario, ScenarioError>> {
         Self::builtin()
             .into_iter()
             .chain(Self::beyond().into_iter().map(|(i, t, _)| (i, t)))
+            .chain(Self::spatial())
             .find(|(i, _)| *i == id)
             .map(|(_, text)| Scenario::from_toml_str(text))
     }
@@ -486,6 +537,17 @@ impl Scenario {
     }
 }
 
+/// A plant surface as the run's facts record it.
+fn true_surface(s: &Surface) -> TrueSurface {
+    let (n, p) = (s.normal(), s.point_m);
+    TrueSurface {
+        normal: [n.x, n.y, n.z],
+        point: [p.x, p.y, p.z],
+        removed_at: s.removed_at_s,
+        stiffness: (s.kind == SurfaceKind::Spring).then_some(s.stiffness_n_per_m),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -623,16 +685,5 @@ mod tests {
             "{MIN}substeps = 1\n[[environment]]\nkind = \"wall\"\nx = 0.03\nstiffness = 100000.0\n"
         );
         assert_eq!(key_of(&text), "substeps");
-    }
-}
-
-/// A plant surface as the run's facts record it.
-fn true_surface(s: &Surface) -> TrueSurface {
-    let (n, p) = (s.normal(), s.point_m);
-    TrueSurface {
-        normal: [n.x, n.y, n.z],
-        point: [p.x, p.y, p.z],
-        removed_at: s.removed_at_s,
-        stiffness: (s.kind == SurfaceKind::Spring).then_some(s.stiffness_n_per_m),
     }
 }
