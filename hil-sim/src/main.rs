@@ -39,15 +39,19 @@ enum Command {
         long_about = "Run every shipped scenario of the paper (section 5, figs. 2 and 3: \
         fig2a, fig2b, fig2b-unstable, fig2c, fig2d, fig3a-fig3d) and the runs beyond the \
         paper (the spring model its section 5 leaves open: fig3b-spring, fig3d-spring, fig2d-auto and soft objects \
-        of 200 and 1500 N/m with the spring model and their wall-only twins) in lockstep, \
-        in parallel threads, and write into DIR:\n  \
+        of 200 and 1500 N/m with the spring model and their wall-only twins) and the \
+        three-axis runs (hil-sim/scenarios/3d/: tilted walls, a rough table, a corner, a \
+        removal, a soft tilted spring) in lockstep, in parallel threads, and write into DIR:\n  \
         summary.json  an array with one object per scenario: its metrics plus id, \
         architecture, round_trip_delay\n  \
         report.md     the paper's claims, each measured and marked held or not held, \
         metric definitions, the metrics table and the plots; then a \"Beyond the \
-        paper\" section with the spring model's targets beside the wall-only runs\n  \
+        paper\" section with the spring model's targets beside the wall-only runs, and a \
+        \"Three axes\" section with the 3-D targets\n  \
         <id>.csv      every sample of the run, one row per 1 kHz tick\n  \
-        <id>.png      (a) position, (b) force against time, (c) force against position\n\n\
+        <id>.png      (a) position, (b) force against time, (c) force against position \
+        (a 3-D run: along its first surface's normal)\n  \
+        <id>-paths.png  a 3-D run's path in x-z and x-y with its surfaces\n\n\
         Exits non-zero when a scenario fails to run; claims not held are reported, \
         not an error."
     )]
