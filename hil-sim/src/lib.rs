@@ -11,6 +11,7 @@ pub mod metrics;
 pub mod plant;
 pub mod plot;
 pub mod realtime;
+pub mod recording;
 pub mod report;
 pub mod rig;
 pub mod runner;

@@ -111,6 +111,11 @@ struct RunArgs {
     /// Cut the scenario to at most this many simulated seconds.
     #[arg(long, value_name = "S")]
     duration: Option<f64>,
+    /// Also record every sample as MCAP (Foxglove, PlotJuggler) to this
+    /// file: topics /master, /slave, /task, /model and /jumps, on the
+    /// simulated clock.
+    #[arg(long, value_name = "FILE.mcap")]
+    mcap: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -365,6 +370,10 @@ fn run(a: RunArgs) -> Result<ExitCode, String> {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+    }
+    if let Some(path) = &a.mcap {
+        hil_sim::recording::write_file(path, &trace.samples)?;
+        eprintln!("wrote {}", path.display());
     }
     if a.json {
         println!(

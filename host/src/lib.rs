@@ -13,6 +13,7 @@
 //! - [`net`]: the two-site UDP link (sessions, sealing, replay window,
 //!   clock estimate);
 //! - [`master_log`]: the `--master-log` / `master-site --log` writer;
+//! - [`mcap`]: MCAP recordings of the logs (`--mcap`);
 //! - [`summary`]: the exit summary from the loops' counters;
 //! - [`run_control`]: Ctrl-C, `--duration` and logs that stop alone.
 
@@ -20,6 +21,7 @@ pub mod cli;
 pub mod link;
 pub mod local;
 pub mod master_log;
+pub mod mcap;
 pub mod net;
 pub mod pacing;
 pub mod run_control;
