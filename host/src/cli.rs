@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 
 use crate::local::LocalArgs;
 use crate::site::master::MasterSiteArgs;
@@ -72,4 +72,17 @@ pub fn run(cli: Cli) -> Result<(), String> {
                 .to_owned(),
         ),
     }
+}
+
+/// The recording and live-view flags every mode of `mmt-host` takes.
+#[derive(Debug, Args)]
+pub struct LiveArgs {
+    /// Also record every logged row as MCAP (Foxglove, PlotJuggler) to
+    /// this file, on this host's clock: topics /master, /slave, /task,
+    /// /model, /link and /jumps for the tick log, /master_log/... for the
+    /// master board's packets. Written on its own thread: the control tick
+    /// never waits on it; rows that find its queue full are dropped and
+    /// counted at exit.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub mcap: Option<PathBuf>,
 }

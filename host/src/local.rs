@@ -16,8 +16,10 @@ use slave_core::config::{Config, MAX_DELAY_MS};
 use slave_core::engine::{link_name, Engine, LinkStats, TickOut, TICK_US};
 use slave_core::log::{create_log, LogWriter, Summary};
 
+use crate::cli::LiveArgs;
 use crate::link::SerialLink;
-use crate::master_log::MasterLog;
+use crate::master_log::{MasterLog, MasterRows};
+use crate::mcap::rows::{HostRecorder, Row};
 use crate::pacing::Pacer;
 use crate::run_control::{run_duration, stop_flag, write_or_stop};
 use crate::summary::{peer_summary, run_summary};
@@ -81,6 +83,9 @@ pub struct LocalArgs {
     /// printed and the host runs at normal priority.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99))]
     pub rt_priority: Option<u8>,
+
+    #[command(flatten)]
+    pub live: LiveArgs,
 }
 
 /// The configuration with the command line's overrides, validated.
@@ -128,9 +133,13 @@ pub fn run(cli: &LocalArgs) -> Result<(), String> {
         SerialLink::open(DeviceKind::Master, &cli.master, cli.baud).map_err(|e| e.to_string())?;
     let slave =
         SerialLink::open(DeviceKind::Slave, &cli.slave, cli.baud).map_err(|e| e.to_string())?;
+    let master_log = MasterLog::create(cli.master_log.as_deref())?;
+    let mcap = HostRecorder::start(cli.live.mcap.as_deref())?;
     let logs = Logs {
         tick: create_log(cli.log.as_deref())?,
-        master: MasterLog::create(cli.master_log.as_deref())?,
+        rows: (master_log.is_some() || mcap.is_some()).then(MasterRows::default),
+        master: master_log,
+        mcap,
     };
     if let Some(p) = cli.rt_priority {
         match crate::pacing::set_realtime_priority(p) {
@@ -235,32 +244,46 @@ fn control_loop(
     }
 }
 
-/// The `--log` and `--master-log` files; a failed write stops that log
-/// (said once), never the control loop.
+/// The `--log` and `--master-log` files and the `--mcap` recording; a
+/// failed write stops that log (said once), never the control loop.
 struct Logs {
     tick: Option<LogWriter<BufWriter<File>>>,
+    /// The master log's rows, kept for `--master-log` or `--mcap`.
+    rows: Option<MasterRows>,
     master: Option<MasterLog>,
+    mcap: Option<HostRecorder>,
 }
 
 impl Logs {
     /// The task packets the engine decoded from bytes read at `at_us`.
     fn task_packets(&mut self, at_us: u64, packets: &[MasterToHost]) {
-        write_or_stop(&mut self.master, "mmt-host", "master log", |l| {
-            packets
-                .iter()
-                .try_for_each(|m| l.task_packet(at_us as f64 * 1e-6, m))
-        });
+        let Some(rows) = &mut self.rows else {
+            return;
+        };
+        for m in packets {
+            let row = rows.task_packet(at_us as f64 * 1e-6, m);
+            write_or_stop(&mut self.master, "mmt-host", "master log", |l| {
+                l.write(&row)
+            });
+            if let Some(r) = &mut self.mcap {
+                r.push(Row::Master(row));
+            }
+        }
     }
 
     /// One tick's row, and the model it sends the master board.
     fn tick(&mut self, out: &TickOut) {
-        if let (Some(l), Some(h)) = (&mut self.master, &out.to_master_newest) {
+        if let (Some(l), Some(h)) = (&mut self.rows, &out.to_master_newest) {
             l.model_sent(h);
         }
         write_or_stop(&mut self.tick, "mmt-host", "log", |w| w.write(&out.log));
+        if let Some(r) = &mut self.mcap {
+            r.push(Row::Host(out.log));
+        }
     }
 
     fn flush(self) -> Result<(), String> {
+        let recorded = self.mcap.map_or(Ok(()), |r| r.finish("mmt-host"));
         if let Some(mut w) = self.tick {
             w.flush().map_err(|e| format!("log flush failed: {e}"))?;
         }
@@ -268,7 +291,7 @@ impl Logs {
             l.flush()
                 .map_err(|e| format!("master log flush failed: {e}"))?;
         }
-        Ok(())
+        recorded
     }
 }
 

@@ -1,10 +1,12 @@
 //! The logs `hil-sim analyze` reads: one `mmt-host` log (`--log` of the
 //! one-PC mode or of `slave-site`) and, optionally, the master log beside
 //! it (`mmt-host --master-log` or `mmt-host master-site --log`), told apart
-//! by their headers.
+//! by their headers; or the same rows from `mmt-host --mcap` recordings
+//! (an MCAP file, told by its magic bytes, may hold both logs).
 
 use std::path::{Path, PathBuf};
 
+use host::mcap::rows::{HOST, MASTER};
 use slave_core::log::{read_rows, CsvRow, LogRow, MasterLogRow};
 
 /// The logs of one real run.
@@ -23,11 +25,54 @@ enum Log {
     MasterSite(Vec<MasterLogRow>),
 }
 
-/// Read one file as whichever of the two logs its header names.
-fn read_one(path: &Path) -> Result<Log, String> {
+/// The first bytes of every MCAP file.
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// Whether the file at `path` is an MCAP recording.
+fn is_mcap(path: &Path) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 8];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok_and(|()| head == MCAP_MAGIC)
+}
+
+/// The logs an `mmt-host --mcap` recording holds (one or both).
+fn read_mcap(path: &Path) -> Result<Vec<Log>, String> {
+    let host = host::mcap::read_rows::<LogRow>(path, HOST.row)?;
+    let master = host::mcap::read_rows::<MasterLogRow>(path, MASTER.row)?;
+    let mut logs = Vec::new();
+    if !host.is_empty() {
+        logs.push(Log::Host(host));
+    }
+    if !master.is_empty() {
+        logs.push(Log::MasterSite(master));
+    }
+    if logs.is_empty() {
+        return Err(format!(
+            "{}: the recording holds no mmt-host log (no `{}` or `{}` channels with messages)",
+            path.display(),
+            HOST.row,
+            MASTER.row
+        ));
+    }
+    Ok(logs)
+}
+
+/// Read one file: an MCAP recording's logs, or the CSV log its header
+/// names.
+fn read_file(path: &Path) -> Result<Vec<Log>, String> {
     if !path.is_file() {
         return Err(format!("{}: no such log file", path.display()));
     }
+    if is_mcap(path) {
+        return read_mcap(path);
+    }
+    read_one(path).map(|l| vec![l])
+}
+
+/// Read one CSV file as whichever of the two logs its header names.
+fn read_one(path: &Path) -> Result<Log, String> {
     let host = read_rows::<LogRow>(path);
     let log =
         match host {
@@ -60,12 +105,18 @@ fn read_one(path: &Path) -> Result<Log, String> {
 }
 
 /// Read `paths`: exactly one host log and at most one master log, in
-/// either order.
+/// either order, in CSV files or MCAP recordings.
 pub fn load(paths: &[PathBuf]) -> Result<RunLogs, String> {
     let mut host: Option<(Vec<LogRow>, PathBuf)> = None;
     let mut master: Option<(Vec<MasterLogRow>, PathBuf)> = None;
-    for p in paths {
-        match read_one(p)? {
+    for (p, log) in paths
+        .iter()
+        .map(|p| read_file(p).map(|logs| logs.into_iter().map(move |l| (p, l))))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .flatten()
+    {
+        match log {
             Log::Host(rows) => {
                 if let Some((_, first)) = &host {
                     return Err(format!(

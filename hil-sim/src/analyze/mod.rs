@@ -1,4 +1,5 @@
-//! `hil-sim analyze LOG.csv [MORE.csv] --out DIR` (one PC or two sites):
+//! `hil-sim analyze LOG.csv [MORE.csv] --out DIR` (one PC or two sites;
+//! `mmt-host --mcap` recordings in place of the CSV logs give the same):
 //! the metrics and plots of `hil-sim run` from the logs of a real run, so
 //! a hardware experiment reads like the paper's figures. Metrics a log
 //! cannot give (the hand force, the true surface, the model rendered on
@@ -25,8 +26,10 @@ use crate::trace::Trace;
 pub struct AnalyzeArgs {
     /// The host's `--log` (one-PC `mmt-host`, or `mmt-host slave-site`),
     /// and optionally the master log of the same run (`mmt-host
-    /// --master-log`, or `mmt-host master-site --log`), in either order.
-    #[arg(value_name = "LOG.csv", required = true, num_args = 1..=2)]
+    /// --master-log`, or `mmt-host master-site --log`), in either order;
+    /// or the `--mcap` recordings of the same runs (a one-PC recording
+    /// holds both logs).
+    #[arg(value_name = "LOG.csv|LOG.mcap", required = true, num_args = 1..=2)]
     pub logs: Vec<PathBuf>,
     /// Output directory (created if missing; the default keeps clear of
     /// `hil-sim paper`'s report in out/).

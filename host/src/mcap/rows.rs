@@ -1,11 +1,14 @@
 //! The layouts of `mmt-host`'s two logs: the tick log ([`LogRow`], topics
 //! `/master`, `/slave`, `/task`, `/model`, `/link`, `/jumps`) and the
 //! master log ([`MasterLogRow`], the same topics under `/master_log`), and
-//! the one item type of `mmt-host`'s recorder.
+//! `mmt-host`'s recorder ([`HostRecorder`], `--mcap`).
+
+use std::path::{Path, PathBuf};
 
 use slave_core::log::{LogRow, MasterLogRow};
 
 use super::layout::Layout;
+use super::recorder::{Recorder, QUEUE_ROWS};
 use super::writer::{Recording, StreamId};
 
 /// The tick log: one message per tick on each topic.
@@ -88,5 +91,45 @@ impl HostStreams {
             Row::Host(r) => rec.write(self.host, &r),
             Row::Master(r) => rec.write(self.master, &r),
         }
+    }
+}
+
+/// `--mcap FILE` of `mmt-host`: its rows recorded on their own thread.
+pub struct HostRecorder {
+    rec: Recorder<Row>,
+    path: PathBuf,
+}
+
+impl HostRecorder {
+    /// Start recording to `path`; `None` without one.
+    pub fn start(path: Option<&Path>) -> Result<Option<Self>, String> {
+        let Some(path) = path else {
+            return Ok(None);
+        };
+        let mut file = Recording::create(path)?;
+        let streams = HostStreams::add(&mut file)?;
+        let rec = Recorder::spawn(file, QUEUE_ROWS, move |f, row| streams.write(f, row));
+        Ok(Some(Self {
+            rec,
+            path: path.to_owned(),
+        }))
+    }
+
+    /// Queue `row`; never waits.
+    pub fn push(&mut self, row: Row) {
+        self.rec.push(row);
+    }
+
+    /// Close the file and say on stderr, after `who:`, how many rows it
+    /// holds and how many were dropped.
+    pub fn finish(self, who: &str) -> Result<(), String> {
+        let (stats, result) = self.rec.finish();
+        eprintln!(
+            "{who}: recorded {}: {} rows, {} dropped (queue full or writer stopped)",
+            self.path.display(),
+            stats.written,
+            stats.dropped
+        );
+        result
     }
 }

@@ -6,8 +6,10 @@
 //! fades the force out.
 
 use super::{key_values, link_status, resolve, site_summary, Common, RekeyWatch, SummaryArg};
+use crate::cli::LiveArgs;
 use crate::link::SerialLink;
-use crate::master_log::MasterLog;
+use crate::master_log::{MasterLog, MasterRows};
+use crate::mcap::rows::{HostRecorder, Row};
 use crate::net::{Role, SendError, UdpLink};
 use crate::pacing::Pacer;
 use crate::run_control::{stop_flag, write_or_stop};
@@ -43,6 +45,9 @@ pub struct MasterSiteArgs {
     pub summary: SummaryArg,
 
     #[command(flatten)]
+    pub live: LiveArgs,
+
+    #[command(flatten)]
     pub common: Common,
 }
 
@@ -65,6 +70,8 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
     let link = UdpLink::master_site(peer, keys, link_cfg)
         .map_err(|e| format!("UDP socket for --peer {peer}: {e}"))?;
     let mut log = MasterLog::create(a.log.as_deref())?;
+    let mut mcap = HostRecorder::start(a.live.mcap.as_deref())?;
+    let mut rows = MasterRows::default();
     let stop = stop_flag("mmt-host");
     eprintln!(
         "mmt-host master-site: board {} | slave site {peer} | from {}",
@@ -99,9 +106,11 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
         let t = start.elapsed().as_secs_f64();
         for p in up.drain(..) {
             if let Packet::MasterToHost(m) = &p {
-                write_or_stop(&mut log, "mmt-host master-site", "log", |l| {
-                    l.task_packet(t, m)
-                });
+                let row = rows.task_packet(t, m);
+                write_or_stop(&mut log, "mmt-host master-site", "log", |l| l.write(&row));
+                if let Some(r) = &mut mcap {
+                    r.push(Row::Master(row));
+                }
             }
             match link.send(&p) {
                 Ok(()) => relay.up += 1,
@@ -113,8 +122,8 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
             .map_err(|e| format!("UDP receive failed: {e}"))?;
         let mut tx = Vec::new();
         for p in down.drain(..) {
-            if let (Some(l), Packet::HostToMaster(h)) = (&mut log, &p) {
-                l.model_sent(h);
+            if let Packet::HostToMaster(h) = &p {
+                rows.model_sent(h);
             }
             relay.down += 1;
             tx.extend_from_slice(Frame::encode(&p).as_bytes());
@@ -138,9 +147,11 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
             );
         }
     }
+    let recorded = mcap.map_or(Ok(()), |r| r.finish("mmt-host master-site"));
     if let Some(mut w) = log {
         w.flush().map_err(|e| format!("log flush failed: {e}"))?;
     }
+    recorded?;
     exit_figures(a, start, &pacer, &decoder, &relay, &board, &link)
 }
 

@@ -15,7 +15,9 @@
 use super::{
     key_values, link_status, resolve, site_summary, Common, LinkLog, RekeyWatch, SummaryArg,
 };
+use crate::cli::LiveArgs;
 use crate::link::SerialLink;
+use crate::mcap::rows::{HostRecorder, Row};
 use crate::net::{Role, UdpLink};
 use crate::pacing::Pacer;
 use crate::run_control::{stop_flag, write_or_stop};
@@ -62,6 +64,9 @@ pub struct SlaveSiteArgs {
     pub summary: SummaryArg,
 
     #[command(flatten)]
+    pub live: LiveArgs,
+
+    #[command(flatten)]
     pub common: Common,
 }
 
@@ -80,6 +85,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let link = UdpLink::slave_site(listen, keys, link_cfg)
         .map_err(|e| format!("--listen {listen}: {e}"))?;
     let mut log = create_log(a.log.as_deref())?;
+    let mut mcap = HostRecorder::start(a.live.mcap.as_deref())?;
     let mut link_log = a.link_log.as_deref().map(LinkLog::create).transpose()?;
     let stop = stop_flag("mmt-host");
     eprintln!(
@@ -127,7 +133,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
                 let _ = link.send(&p);
             }
         });
-        write_log(&mut log, out.log, &link);
+        write_log((&mut log, &mut mcap), out.log, &link);
         for e in engine.take_events() {
             eprintln!("mmt-host slave-site: {e}");
         }
@@ -156,9 +162,11 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     }
     let now = Instant::now();
     slave.write(&engine.shutdown(us(now)), now);
+    let recorded = mcap.map_or(Ok(()), |r| r.finish("mmt-host slave-site"));
     if let Some(mut w) = log {
         w.flush().map_err(|e| format!("log flush failed: {e}"))?;
     }
+    recorded?;
     eprintln!("{}", summary(now.duration_since(start), &engine, &link));
     if let Some(path) = &a.summary.summary {
         exit_summary(now.duration_since(start), &pacer, &engine, &slave, &link).write_json(path)?;
@@ -166,10 +174,18 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// One log row with the link's clock estimate; a failed write stops
-/// logging (said once), never the control loop.
-fn write_log(log: &mut Option<LogWriter<BufWriter<File>>>, mut row: LogRow, link: &UdpLink) {
-    if log.is_none() {
+/// One log row with the link's clock estimate, to the log and the
+/// recording; a failed write stops logging (said once), never the control
+/// loop.
+fn write_log(
+    (log, mcap): (
+        &mut Option<LogWriter<BufWriter<File>>>,
+        &mut Option<HostRecorder>,
+    ),
+    mut row: LogRow,
+    link: &UdpLink,
+) {
+    if log.is_none() && mcap.is_none() {
         return;
     }
     if let Some(e) = link.endpoint().clock() {
@@ -180,6 +196,9 @@ fn write_log(log: &mut Option<LogWriter<BufWriter<File>>>, mut row: LogRow, link
         row.link_jitter_us = Some(e.jitter_us);
     }
     write_or_stop(log, "mmt-host slave-site", "log", |w| w.write(&row));
+    if let Some(r) = mcap {
+        r.push(Row::Host(row));
+    }
 }
 
 /// The `--summary` JSON: the one-PC figures (the master peer being the
