@@ -63,7 +63,7 @@ enum Command {
     /// Run a scenario in real time against the mmt-host binary over
     /// pseudo-terminals, with the link faults of its [faults] table.
     #[command(
-        long_about = "Run a scenario in real time (1 kHz, wall clock): the master board (real firmware core) and the slave board (emulated arm and environment) each on their own pseudo-terminal pair, with the real mmt-host binary started as a child process on the other ends, exactly as against hardware. The [faults] table of the file injects delay jitter, loss, bursts, corruption, garbage, link cuts and host kills (see hil-sim/scenarios/realtime/). Writes the lockstep metrics and plots plus link figures and a realtime-versus-lockstep comparison into DIR.\n\nmmt-host is looked for next to this executable (cargo build --release -p host) or at $MMT_HOST_BIN."
+        long_about = "Run a scenario in real time (1 kHz, wall clock): the master board (real firmware core) and the slave board (emulated arm and environment) each on their own pseudo-terminal pair, with the real mmt-host binary started as a child process on the other ends, exactly as against hardware. The [faults] table of the file injects delay jitter, loss, bursts, corruption, garbage, link cuts and host kills (see hil-sim/scenarios/realtime/). Writes the lockstep metrics and plots plus link figures and a realtime-versus-lockstep comparison into DIR, with every CSV also recorded as MCAP (<id>.mcap, and each host's --mcap).\n\nmmt-host is looked for next to this executable (cargo build --release -p host) or at $MMT_HOST_BIN."
     )]
     Realtime(hil_sim::realtime::RealtimeArgs),
     /// Run a base scenario over a grid of one to three axes (a sweep file)

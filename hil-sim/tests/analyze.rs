@@ -33,6 +33,8 @@ fn run(rs: &RealtimeScenario) -> RealtimeRun {
         host_bin: host_bin(),
         work_dir: work_dir(&rs.scenario.id),
         rt_priority: None,
+        mcap: true,
+        foxglove: None,
     };
     run_realtime(rs, &opts).unwrap_or_else(|e| panic!("{}: {e}", rs.scenario.id))
 }

@@ -25,6 +25,7 @@ use hil_sim::realtime::{run_realtime, RealtimeOptions, RealtimeRun, RealtimeScen
 use hil_sim::runner::run_lockstep;
 
 mod common;
+mod recorded;
 use common::{host_bin, print_comparison, scenario};
 
 static PTY: Mutex<()> = Mutex::new(());
@@ -45,6 +46,8 @@ fn run_with(rs: &RealtimeScenario, rt_priority: Option<u8>) -> RealtimeRun {
         host_bin: bin,
         work_dir: dir,
         rt_priority,
+        mcap: true,
+        foxglove: None,
     };
     let r = run_realtime(rs, &opts).unwrap_or_else(|e| panic!("{}: {e}", rs.scenario.id));
     for h in &r.hosts {
@@ -56,6 +59,7 @@ fn run_with(rs: &RealtimeScenario, rt_priority: Option<u8>) -> RealtimeRun {
                 "mmt-host exit {}:\n{err}",
                 h.exit
             );
+            recorded::assert_recorded_like_logs(h);
         }
     }
     // HIL_SIM_RT_KEEP=1 keeps the host's files and adds the CSV and plot.
@@ -346,6 +350,17 @@ fn cli_writes_metrics_link_figures_comparison_and_plots() {
     assert_eq!(json["metrics"]["sim_time"], 2.0);
     assert!(out.join("rt-clean.png").is_file());
     assert!(out.join("rt-clean-host0.csv").is_file());
+    // The run's samples as MCAP beside their CSV, the same values.
+    let csv = std::fs::File::open(out.join("rt-clean.csv")).expect("rt-clean.csv");
+    let from_csv = hil_sim::csv::read(csv).expect("the CSV reads");
+    let from_mcap =
+        hil_sim::recording::read_file(&out.join("rt-clean.mcap")).expect("rt-clean.mcap");
+    let text = |s: &[hil_sim::trace::Sample]| {
+        let mut v = Vec::new();
+        hil_sim::csv::write(&mut v, s).expect("CSV in memory");
+        v
+    };
+    assert_eq!(text(&from_mcap), text(&from_csv));
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -459,6 +474,8 @@ fn a_missing_host_binary_is_a_clear_error() {
         host_bin: PathBuf::from("/nonexistent/mmt-host"),
         work_dir: std::env::temp_dir().join(format!("hil-sim-rt-missing-{}", std::process::id())),
         rt_priority: None,
+        mcap: true,
+        foxglove: None,
     };
     let e = run_realtime(&rs, &opts).expect_err("no host to run");
     let msg = e.to_string();

@@ -21,6 +21,7 @@ use hil_sim::realtime::{run_realtime, RealtimeOptions, RealtimeRun, RealtimeScen
 use hil_sim::runner::run_lockstep;
 
 mod common;
+mod recorded;
 use common::{host_bin, print_comparison, scenario};
 
 static PTY: Mutex<()> = Mutex::new(());
@@ -38,6 +39,8 @@ fn run(rs: &RealtimeScenario) -> (RealtimeRun, PathBuf) {
         host_bin: host_bin(),
         work_dir: dir.clone(),
         rt_priority: None,
+        mcap: true,
+        foxglove: None,
     };
     let r = run_realtime(rs, &opts).unwrap_or_else(|e| panic!("{}: {e}", rs.scenario.id));
     let n = r.network.as_ref().expect("a two-site run has a network");
@@ -46,6 +49,7 @@ fn run(rs: &RealtimeScenario) -> (RealtimeRun, PathBuf) {
         assert!(!err.contains("panicked"), "mmt-host panicked:\n{err}");
         assert!(h.exit.contains("exit status: 0"), "exit {}:\n{err}", h.exit);
         assert!(h.summary.is_some_and(|s| s.site.is_some()), "{h:?}");
+        recorded::assert_recorded_like_logs(h);
     }
     eprintln!("{}: {}", rs.scenario.id, n.markdown());
     (r, dir)

@@ -41,7 +41,8 @@ pub struct RealtimeArgs {
 /// `hil-sim realtime FILE.toml [--duration S] [--out DIR]`: run the
 /// scenario in real time against `mmt-host`, then the same scenario in
 /// lockstep, and write `DIR/<id>.json` (metrics and link figures),
-/// `<id>.csv`, `<id>.png`, `report.md` and the host's files.
+/// `<id>.csv` (and the same samples as `<id>.mcap`), `<id>.png`,
+/// `report.md` and the host's files (each host's logs also as MCAP).
 pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let mut rs = RealtimeScenario::load(&args.file).map_err(|e| e.to_string())?;
     rs.scenario.cut_to(args.duration)?;
@@ -52,6 +53,8 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
         host_bin,
         work_dir: args.out.clone(),
         rt_priority: args.rt_priority,
+        mcap: true,
+        foxglove: None,
     };
     eprintln!(
         "hil-sim realtime: {} for {} s at 1 kHz against {}",
@@ -62,6 +65,8 @@ pub fn cli_main(args: RealtimeArgs) -> Result<(), String> {
     let run = run_realtime(&rs, &opts).map_err(|e| e.to_string())?;
     let m = metrics::compute(&run.trace);
     let files = report::write_run(&args.out, &run.trace)?;
+    let mcap = args.out.join(format!("{}.mcap", rs.scenario.id));
+    crate::recording::write_file(&mcap, &run.trace.samples)?;
 
     let lock = runner::run_lockstep(&rs.lockstep_twin()).map_err(|e| format!("lockstep: {e}"))?;
     let lm = metrics::compute(&lock);

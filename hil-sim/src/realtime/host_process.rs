@@ -62,6 +62,8 @@ pub struct HostRun {
     /// The one-PC mode's `--master-log` (every task packet of the master
     /// board; the master site's is its `log`).
     pub master_log: Option<PathBuf>,
+    /// Its `--mcap` recording of the same rows.
+    pub mcap: Option<PathBuf>,
     pub stderr: PathBuf,
     /// Where it writes its exit summary.
     pub summary_file: PathBuf,
@@ -73,6 +75,9 @@ pub struct HostRun {
     pub exit: String,
     /// Its exit summary (`--summary` JSON; `None` when killed).
     pub summary: Option<Summary>,
+    /// Its CPU time just before it was stopped (`None` when killed, or
+    /// where the kernel does not say).
+    pub cpu: Option<super::cpu::HostCpu>,
 }
 
 pub(super) struct HostProc {
@@ -125,6 +130,10 @@ pub(super) struct HostLauncher<'a> {
     pub rt_priority: Option<u8>,
     /// Two sites: `--rekey-interval` of both roles (unset: their default).
     pub rekey_interval_s: Option<f64>,
+    /// `--mcap` beside the CSV logs.
+    pub mcap: bool,
+    /// `--foxglove` of the host running the controller.
+    pub foxglove: Option<SocketAddr>,
 }
 
 /// How one `mmt-host` process is started.
@@ -153,6 +162,9 @@ impl HostLauncher<'_> {
             HostRole::MasterSite(..) => format!("master-site{index}"),
         };
         let log = self.dir.join(format!("{}-{name}.csv", self.id));
+        let mcap = self
+            .mcap
+            .then(|| self.dir.join(format!("{}-{name}.mcap", self.id)));
         let stderr = self.dir.join(format!("{}-{name}.log", self.id));
         let summary = self.dir.join(format!("{}-{name}-summary.json", self.id));
         // A summary left by an earlier run must not pass for this one's.
@@ -193,6 +205,12 @@ impl HostLauncher<'_> {
             cmd.arg("--config").arg(&self.config);
         }
         cmd.arg("--log").arg(&log);
+        if let Some(m) = &mcap {
+            cmd.arg("--mcap").arg(m);
+        }
+        if let (Some(a), false) = (self.foxglove, matches!(role, HostRole::MasterSite(..))) {
+            cmd.arg("--foxglove").arg(a.to_string());
+        }
         let child = cmd
             .arg("--baud")
             .arg(self.baud.to_string())
@@ -210,6 +228,7 @@ impl HostLauncher<'_> {
             run: HostRun {
                 log,
                 master_log,
+                mcap,
                 stderr,
                 summary_file: summary,
                 started_at: t,
@@ -222,6 +241,7 @@ impl HostLauncher<'_> {
 /// SIGINT (Ctrl-C) so the host flushes its log and prints its summary;
 /// SIGKILL if it has not exited after [`STOP_GRACE`].
 pub(super) fn stop_host(mut p: HostProc) -> HostRun {
+    let cpu = super::cpu::host_cpu(p.child.id());
     let pid = p.child.id().to_string();
     let interrupted = Command::new("kill")
         .args(["-INT", &pid])
@@ -248,6 +268,7 @@ pub(super) fn stop_host(mut p: HostProc) -> HostRun {
     let mut run = std::mem::take(&mut p.run);
     run.exit = status.map_or("unknown".into(), |s| s.to_string());
     run.summary = Summary::read_json(&run.summary_file).ok();
+    run.cpu = cpu;
     run
 }
 

@@ -26,10 +26,11 @@
 //! (the child processes), [`host_log`] (the slave-side state from their
 //! logs), [`links`] (what the lines measure), [`network`] (the two-site
 //! relay), [`rekey`] (re-keys inside a run), [`run`] (the loop and its results), [`error`], [`comparison`]
-//! (against lockstep), [`cli`] (the command).
+//! (against lockstep), [`cpu`] (the host's CPU time), [`cli`] (the command).
 
 pub mod cli;
 pub mod comparison;
+pub mod cpu;
 pub mod error;
 pub mod host_log;
 pub mod host_process;
@@ -42,6 +43,7 @@ pub mod scenario;
 
 pub use cli::{cli_main, RealtimeArgs};
 pub use comparison::{compare, comparison_markdown, link_markdown, Agreement};
+pub use cpu::HostCpu;
 pub use error::RealtimeError;
 pub use host_process::{find_host_bin, HostRun, HOST_BIN_ENV};
 pub use links::{DirFigures, LinkFigures, Spread};

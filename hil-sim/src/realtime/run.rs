@@ -23,6 +23,7 @@
 //! (`--summary`), and a killed one is restarted on fresh pty pairs.
 
 use std::collections::HashMap;
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -75,6 +76,11 @@ pub struct RealtimeOptions {
     /// SCHED_FIFO priority for the board emulators and `mmt-host`
     /// (`--rt-priority`); None = normal scheduling.
     pub rt_priority: Option<u8>,
+    /// Give each host `--mcap` (its logs also as MCAP, beside the CSVs).
+    pub mcap: bool,
+    /// Give the one-PC host (or the slave site) `--foxglove` on this
+    /// address.
+    pub foxglove: Option<SocketAddr>,
 }
 
 /// Every this many ticks the loop watches the lines for the rest of the
@@ -196,6 +202,8 @@ pub fn run_realtime(
         baud: rs.realtime.baud,
         rt_priority: opts.rt_priority,
         rekey_interval_s: rs.realtime.rekey_interval_s,
+        mcap: opts.mcap,
+        foxglove: opts.foxglove,
     };
     // The board emulators run on this thread: give it the same real-time
     // priority as the host for the run, and normal scheduling afterwards.

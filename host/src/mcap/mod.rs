@@ -9,6 +9,7 @@
 //! - [`layout`]: which columns go to which topic (`/master`, `/slave`,
 //!   `/task`, `/model`, `/link`; `/jumps` an event per model jump);
 //! - [`schema`]: a channel's JSON schema from serialised sample rows;
+//! - [`split`]: a row into its channels' messages (file and live view);
 //! - [`writer`]: the file writer ([`Recording`]), one call per row;
 //! - [`recorder`]: the writer on its own thread behind a bounded queue,
 //!   for the 1 kHz loops (the tick never waits; overflow is counted);
@@ -20,6 +21,7 @@ pub mod reader;
 pub mod recorder;
 pub mod rows;
 pub mod schema;
+pub mod split;
 pub mod writer;
 
 pub use layout::Layout;

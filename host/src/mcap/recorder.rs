@@ -8,7 +8,7 @@ use std::thread::JoinHandle;
 
 use super::writer::Recording;
 
-/// Rows the queue holds: four seconds at 1 kHz.
+/// Rows the queue holds: two seconds of both logs at 1 kHz.
 pub const QUEUE_ROWS: usize = 4096;
 
 /// What a recorder did.
