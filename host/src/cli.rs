@@ -85,4 +85,13 @@ pub struct LiveArgs {
     /// counted at exit.
     #[arg(long, value_name = "FILE.mcap")]
     pub mcap: Option<PathBuf>,
+
+    /// Serve a live view over the Foxglove WebSocket protocol on ADDR:PORT
+    /// (e.g. 127.0.0.1:8765; open it in Foxglove or PlotJuggler): the
+    /// channels of --mcap at the full rate and a 3-D scene on /scene at
+    /// 50 Hz (the model's surface, the hand, proxy and tool, the forces).
+    /// The control tick never waits on it; a viewer that falls behind gets
+    /// fewer messages and is dropped when it stops reading.
+    #[arg(long, value_name = "ADDR:PORT")]
+    pub foxglove: Option<String>,
 }

@@ -14,11 +14,13 @@
 //!   clock estimate);
 //! - [`master_log`]: the `--master-log` / `master-site --log` writer;
 //! - [`mcap`]: MCAP recordings of the logs (`--mcap`);
+//! - [`live`]: the Foxglove WebSocket live view (`--foxglove`);
 //! - [`summary`]: the exit summary from the loops' counters;
 //! - [`run_control`]: Ctrl-C, `--duration` and logs that stop alone.
 
 pub mod cli;
 pub mod link;
+pub mod live;
 pub mod local;
 pub mod master_log;
 pub mod mcap;

@@ -18,8 +18,9 @@ use slave_core::log::{create_log, LogWriter, Summary};
 
 use crate::cli::LiveArgs;
 use crate::link::SerialLink;
+use crate::live::taps::Taps;
 use crate::master_log::{MasterLog, MasterRows};
-use crate::mcap::rows::{HostRecorder, Row};
+use crate::mcap::rows::Row;
 use crate::pacing::Pacer;
 use crate::run_control::{run_duration, stop_flag, write_or_stop};
 use crate::summary::{peer_summary, run_summary};
@@ -134,12 +135,12 @@ pub fn run(cli: &LocalArgs) -> Result<(), String> {
     let slave =
         SerialLink::open(DeviceKind::Slave, &cli.slave, cli.baud).map_err(|e| e.to_string())?;
     let master_log = MasterLog::create(cli.master_log.as_deref())?;
-    let mcap = HostRecorder::start(cli.live.mcap.as_deref())?;
+    let taps = Taps::start(cli.live.mcap.as_deref(), cli.live.foxglove.as_deref())?;
     let logs = Logs {
         tick: create_log(cli.log.as_deref())?,
-        rows: (master_log.is_some() || mcap.is_some()).then(MasterRows::default),
+        rows: (master_log.is_some() || taps.is_on()).then(MasterRows::default),
         master: master_log,
-        mcap,
+        taps,
     };
     if let Some(p) = cli.rt_priority {
         match crate::pacing::set_realtime_priority(p) {
@@ -244,14 +245,15 @@ fn control_loop(
     }
 }
 
-/// The `--log` and `--master-log` files and the `--mcap` recording; a
-/// failed write stops that log (said once), never the control loop.
+/// The `--log` and `--master-log` files, the `--mcap` recording and the
+/// `--foxglove` view; a failed write stops that log (said once), never the
+/// control loop.
 struct Logs {
     tick: Option<LogWriter<BufWriter<File>>>,
-    /// The master log's rows, kept for `--master-log` or `--mcap`.
+    /// The master log's rows, kept for `--master-log` or the taps.
     rows: Option<MasterRows>,
     master: Option<MasterLog>,
-    mcap: Option<HostRecorder>,
+    taps: Taps,
 }
 
 impl Logs {
@@ -265,9 +267,7 @@ impl Logs {
             write_or_stop(&mut self.master, "mmt-host", "master log", |l| {
                 l.write(&row)
             });
-            if let Some(r) = &mut self.mcap {
-                r.push(Row::Master(row));
-            }
+            self.taps.push(Row::Master(row));
         }
     }
 
@@ -277,13 +277,11 @@ impl Logs {
             l.model_sent(h);
         }
         write_or_stop(&mut self.tick, "mmt-host", "log", |w| w.write(&out.log));
-        if let Some(r) = &mut self.mcap {
-            r.push(Row::Host(out.log));
-        }
+        self.taps.push(Row::Host(out.log));
     }
 
     fn flush(self) -> Result<(), String> {
-        let recorded = self.mcap.map_or(Ok(()), |r| r.finish("mmt-host"));
+        let recorded = self.taps.finish("mmt-host");
         if let Some(mut w) = self.tick {
             w.flush().map_err(|e| format!("log flush failed: {e}"))?;
         }

@@ -8,8 +8,9 @@
 use super::{key_values, link_status, resolve, site_summary, Common, RekeyWatch, SummaryArg};
 use crate::cli::LiveArgs;
 use crate::link::SerialLink;
+use crate::live::taps::Taps;
 use crate::master_log::{MasterLog, MasterRows};
-use crate::mcap::rows::{HostRecorder, Row};
+use crate::mcap::rows::Row;
 use crate::net::{Role, SendError, UdpLink};
 use crate::pacing::Pacer;
 use crate::run_control::{stop_flag, write_or_stop};
@@ -70,7 +71,7 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
     let link = UdpLink::master_site(peer, keys, link_cfg)
         .map_err(|e| format!("UDP socket for --peer {peer}: {e}"))?;
     let mut log = MasterLog::create(a.log.as_deref())?;
-    let mut mcap = HostRecorder::start(a.live.mcap.as_deref())?;
+    let mut taps = Taps::start(a.live.mcap.as_deref(), a.live.foxglove.as_deref())?;
     let mut rows = MasterRows::default();
     let stop = stop_flag("mmt-host");
     eprintln!(
@@ -108,9 +109,7 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
             if let Packet::MasterToHost(m) = &p {
                 let row = rows.task_packet(t, m);
                 write_or_stop(&mut log, "mmt-host master-site", "log", |l| l.write(&row));
-                if let Some(r) = &mut mcap {
-                    r.push(Row::Master(row));
-                }
+                taps.push(Row::Master(row));
             }
             match link.send(&p) {
                 Ok(()) => relay.up += 1,
@@ -147,7 +146,7 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
             );
         }
     }
-    let recorded = mcap.map_or(Ok(()), |r| r.finish("mmt-host master-site"));
+    let recorded = taps.finish("mmt-host master-site");
     if let Some(mut w) = log {
         w.flush().map_err(|e| format!("log flush failed: {e}"))?;
     }

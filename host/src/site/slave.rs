@@ -17,7 +17,8 @@ use super::{
 };
 use crate::cli::LiveArgs;
 use crate::link::SerialLink;
-use crate::mcap::rows::{HostRecorder, Row};
+use crate::live::taps::Taps;
+use crate::mcap::rows::Row;
 use crate::net::{Role, UdpLink};
 use crate::pacing::Pacer;
 use crate::run_control::{stop_flag, write_or_stop};
@@ -85,7 +86,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let link = UdpLink::slave_site(listen, keys, link_cfg)
         .map_err(|e| format!("--listen {listen}: {e}"))?;
     let mut log = create_log(a.log.as_deref())?;
-    let mut mcap = HostRecorder::start(a.live.mcap.as_deref())?;
+    let mut taps = Taps::start(a.live.mcap.as_deref(), a.live.foxglove.as_deref())?;
     let mut link_log = a.link_log.as_deref().map(LinkLog::create).transpose()?;
     let stop = stop_flag("mmt-host");
     eprintln!(
@@ -133,7 +134,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
                 let _ = link.send(&p);
             }
         });
-        write_log((&mut log, &mut mcap), out.log, &link);
+        write_log((&mut log, &mut taps), out.log, &link);
         for e in engine.take_events() {
             eprintln!("mmt-host slave-site: {e}");
         }
@@ -162,7 +163,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     }
     let now = Instant::now();
     slave.write(&engine.shutdown(us(now)), now);
-    let recorded = mcap.map_or(Ok(()), |r| r.finish("mmt-host slave-site"));
+    let recorded = taps.finish("mmt-host slave-site");
     if let Some(mut w) = log {
         w.flush().map_err(|e| format!("log flush failed: {e}"))?;
     }
@@ -174,18 +175,14 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// One log row with the link's clock estimate, to the log and the
-/// recording; a failed write stops logging (said once), never the control
-/// loop.
+/// One log row with the link's clock estimate, to the log and the taps;
+/// a failed write stops logging (said once), never the control loop.
 fn write_log(
-    (log, mcap): (
-        &mut Option<LogWriter<BufWriter<File>>>,
-        &mut Option<HostRecorder>,
-    ),
+    (log, taps): (&mut Option<LogWriter<BufWriter<File>>>, &mut Taps),
     mut row: LogRow,
     link: &UdpLink,
 ) {
-    if log.is_none() && mcap.is_none() {
+    if log.is_none() && !taps.is_on() {
         return;
     }
     if let Some(e) = link.endpoint().clock() {
@@ -196,9 +193,7 @@ fn write_log(
         row.link_jitter_us = Some(e.jitter_us);
     }
     write_or_stop(log, "mmt-host slave-site", "log", |w| w.write(&row));
-    if let Some(r) = mcap {
-        r.push(Row::Host(row));
-    }
+    taps.push(Row::Host(row));
 }
 
 /// The `--summary` JSON: the one-PC figures (the master peer being the

@@ -1,0 +1,169 @@
+//! What recording and serving cost `mmt-host`: the clean real-time run,
+//! alternately without and with `--mcap` and `--foxglove` (one viewer
+//! subscribed to every channel, reading throughout), side by side in one
+//! test run; printed: tick lateness p50/p99/max, the control thread's CPU
+//! per tick, the whole process's CPU per tick. A wall-clock measurement:
+//! `#[ignore]`d, run by CI as its own step; it asserts only that both
+//! kinds of run completed and the viewer was served.
+
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use hil_sim::realtime::{run_realtime, RealtimeOptions, RealtimeRun};
+use serde_json::{json, Value};
+use tungstenite::client::IntoClientRequest;
+use tungstenite::Message;
+
+#[allow(dead_code)]
+mod common;
+use common::{host_bin, scenario};
+
+/// Seconds of each run, and runs of each kind.
+const RUN_S: f64 = 5.0;
+const ROUNDS: usize = 2;
+
+/// A free loopback port.
+fn free_addr() -> SocketAddr {
+    TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+}
+
+/// A viewer that connects to `addr` once the host serves, subscribes to
+/// every channel advertised and reads until `stop`; it returns the
+/// messages it got.
+fn viewer(addr: SocketAddr, stop: Arc<AtomicBool>) -> JoinHandle<u64> {
+    std::thread::spawn(move || {
+        let mut ws = loop {
+            if stop.load(Ordering::Relaxed) {
+                return 0;
+            }
+            if let Ok(s) = TcpStream::connect(addr) {
+                s.set_read_timeout(Some(Duration::from_millis(50))).unwrap();
+                let mut req = format!("ws://{addr}").into_client_request().unwrap();
+                let proto = "foxglove.websocket.v1".parse().unwrap();
+                req.headers_mut().insert("Sec-WebSocket-Protocol", proto);
+                if let Ok((ws, _)) = tungstenite::client(req, s) {
+                    break ws;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let mut got = 0u64;
+        let mut next_sub = 0u32;
+        while !stop.load(Ordering::Relaxed) {
+            match ws.read() {
+                Ok(Message::Binary(_)) => got += 1,
+                Ok(Message::Text(t)) => {
+                    let v: Value = serde_json::from_str(t.as_str()).unwrap_or_default();
+                    let Some(chans) = v["channels"].as_array() else {
+                        continue;
+                    };
+                    let subs: Vec<Value> = chans
+                        .iter()
+                        .map(|c| {
+                            next_sub += 1;
+                            json!({"id": next_sub, "channelId": c["id"]})
+                        })
+                        .collect();
+                    let op = json!({"op": "subscribe", "subscriptions": subs});
+                    let _ = ws.send(Message::text(op.to_string()));
+                }
+                Ok(_) | Err(_) => {}
+            }
+        }
+        got
+    })
+}
+
+/// One clean run, with the taps and a viewer or without; the run and the
+/// viewer's message count.
+fn one(taps: bool) -> (RealtimeRun, u64) {
+    let rs = scenario("rt-clean", RUN_S);
+    let dir = std::env::temp_dir().join(format!("hil-sim-rt-cost-{}", std::process::id()));
+    let addr = free_addr();
+    let opts = RealtimeOptions {
+        host_bin: host_bin(),
+        work_dir: dir.clone(),
+        rt_priority: None,
+        mcap: taps,
+        foxglove: taps.then_some(addr),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let v = taps.then(|| viewer(addr, stop.clone()));
+    let r = run_realtime(&rs, &opts).expect("the clean run");
+    stop.store(true, Ordering::Relaxed);
+    let got = v.map_or(0, |v| v.join().expect("viewer"));
+    let _ = std::fs::remove_dir_all(dir);
+    (r, got)
+}
+
+/// The figures of one run: p50, p99, max lateness (us), the control
+/// thread's and the process's CPU per tick (us).
+fn figures(r: &RealtimeRun) -> [f64; 5] {
+    let h = &r.hosts[0];
+    let s = h.summary.expect("the host's summary");
+    let ticks = s.ticks.max(1) as f64;
+    let cpu = h.cpu.unwrap_or_default();
+    [
+        s.lateness_p50_us.unwrap_or(0) as f64,
+        s.lateness_p99_us.unwrap_or(0) as f64,
+        s.lateness_max_us as f64,
+        cpu.main_thread_s * 1e6 / ticks,
+        cpu.process_s * 1e6 / ticks,
+    ]
+}
+
+#[test]
+#[ignore = "wall clock: run with --ignored"]
+fn recording_and_serving_cost_of_mmt_host_side_by_side() {
+    let mut rows: Vec<(bool, [f64; 5], u64)> = Vec::new();
+    for _ in 0..ROUNDS {
+        for taps in [false, true] {
+            let (r, got) = one(taps);
+            rows.push((taps, figures(&r), got));
+        }
+    }
+    eprintln!(
+        "mmt-host cost, {ROUNDS} x {RUN_S} s each (us): lateness p50 / p99 / max, \
+         control-thread CPU per tick, process CPU per tick, viewer messages"
+    );
+    for (taps, f, got) in &rows {
+        let what = if *taps {
+            "--mcap --foxglove + 1 viewer"
+        } else {
+            "plain"
+        };
+        eprintln!(
+            "  {what:30} {:6.0} {:6.0} {:6.0}   {:6.1} {:6.1}   {got}",
+            f[0], f[1], f[2], f[3], f[4]
+        );
+    }
+    let mean = |taps: bool, i: usize| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.0 == taps)
+            .map(|r| r.1[i])
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    eprintln!(
+        "  mean p99 lateness: plain {:.0} us, with both {:.0} us; control-thread CPU per \
+         tick: plain {:.1} us, with both {:.1} us; process CPU per tick: plain {:.1} us, \
+         with both {:.1} us",
+        mean(false, 1),
+        mean(true, 1),
+        mean(false, 3),
+        mean(true, 3),
+        mean(false, 4),
+        mean(true, 4)
+    );
+    for (taps, _, got) in &rows {
+        if *taps {
+            assert!(*got > 1000, "the viewer got {got} messages");
+        }
+    }
+}
