@@ -16,7 +16,7 @@ use slave_core::config::{Config, MAX_DELAY_MS};
 use slave_core::engine::{link_name, Engine, LinkStats, TickOut, TICK_US};
 use slave_core::log::{create_log, LogWriter, Summary};
 
-use crate::cli::LiveArgs;
+use crate::cli::{FOXGLOVE_HELP, MCAP_HELP};
 use crate::link::SerialLink;
 use crate::live::taps::Taps;
 use crate::master_log::{MasterLog, MasterRows};
@@ -85,8 +85,11 @@ pub struct LocalArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99))]
     pub rt_priority: Option<u8>,
 
-    #[command(flatten)]
-    pub live: LiveArgs,
+    #[arg(long, value_name = "FILE.mcap", help = MCAP_HELP)]
+    pub mcap: Option<PathBuf>,
+
+    #[arg(long, value_name = "ADDR:PORT", help = FOXGLOVE_HELP)]
+    pub foxglove: Option<String>,
 }
 
 /// The configuration with the command line's overrides, validated.
@@ -135,7 +138,7 @@ pub fn run(cli: &LocalArgs) -> Result<(), String> {
     let slave =
         SerialLink::open(DeviceKind::Slave, &cli.slave, cli.baud).map_err(|e| e.to_string())?;
     let master_log = MasterLog::create(cli.master_log.as_deref())?;
-    let taps = Taps::start(cli.live.mcap.as_deref(), cli.live.foxglove.as_deref())?;
+    let taps = Taps::start(cli.mcap.as_deref(), cli.foxglove.as_deref())?;
     let logs = Logs {
         tick: create_log(cli.log.as_deref())?,
         rows: (master_log.is_some() || taps.is_on()).then(MasterRows::default),
