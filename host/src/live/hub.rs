@@ -5,7 +5,7 @@
 //! viewer without waiting (a full viewer queue drops the message for that
 //! viewer).
 
-use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -16,6 +16,9 @@ use super::protocol::{advertise, server_info, LiveChannel};
 use super::scene;
 use crate::mcap::rows::{Row, HOST, MASTER};
 use crate::mcap::split::{row_object, ChannelSpec, Splitter};
+
+/// How long the hub sleeps when the loop's queue is empty.
+const POLL: Duration = Duration::from_millis(5);
 
 /// The scene's rate: one per this many 1 kHz host rows (50 Hz).
 pub const SCENE_EVERY_ROWS: u64 = 20;
@@ -148,10 +151,12 @@ impl Hub {
             while let Ok(v) = viewers.try_recv() {
                 self.welcome(v);
             }
-            match rows.recv_timeout(Duration::from_millis(20)) {
+            // Polled, not waited on: handing over a row never wakes this
+            // thread from the control loop (a system call there).
+            match rows.try_recv() {
                 Ok(r) => self.row(r),
-                Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => return self.stats,
+                Err(TryRecvError::Empty) => std::thread::sleep(POLL),
+                Err(TryRecvError::Disconnected) => return self.stats,
             }
         }
     }

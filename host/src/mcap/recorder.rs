@@ -3,13 +3,19 @@
 //! queue full (the disk stalled) are dropped and counted, and the count
 //! is reported at exit.
 
-use std::sync::mpsc::{self, SyncSender, TrySendError};
+use std::sync::mpsc::{self, SyncSender, TryRecvError, TrySendError};
 use std::thread::JoinHandle;
+use std::time::Duration;
 
 use super::writer::Recording;
 
 /// Rows the queue holds: two seconds of both logs at 1 kHz.
 pub const QUEUE_ROWS: usize = 4096;
+
+/// How long the writer sleeps when the queue is empty. The writer polls
+/// rather than waits on the queue, so handing over a row never has to wake
+/// a thread (a system call on the control thread).
+pub const POLL: Duration = Duration::from_millis(10);
 
 /// What a recorder did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -38,15 +44,20 @@ impl<M: Send + 'static> Recorder<M> {
         let (tx, rx) = mpsc::sync_channel::<M>(capacity);
         let thread = std::thread::spawn(move || {
             let mut written = 0u64;
-            for m in rx.iter() {
-                if let Err(e) = write(&mut rec, m) {
-                    // The receiver goes with this return: later items are
-                    // counted as dropped by the loop.
-                    return (written, Err(e));
+            loop {
+                match rx.try_recv() {
+                    Ok(m) => {
+                        if let Err(e) = write(&mut rec, m) {
+                            // The receiver goes with this return: later
+                            // items are counted as dropped by the loop.
+                            return (written, Err(e));
+                        }
+                        written += 1;
+                    }
+                    Err(TryRecvError::Empty) => std::thread::sleep(POLL),
+                    Err(TryRecvError::Disconnected) => return (written, rec.finish()),
                 }
-                written += 1;
             }
-            (written, rec.finish())
         });
         Self {
             tx: Some(tx),
