@@ -12,6 +12,7 @@ pub mod path_plot;
 pub mod plant;
 pub mod plot;
 pub mod realtime;
+pub mod recording;
 pub mod report;
 pub mod rig;
 pub mod runner;
