@@ -166,6 +166,25 @@ fn clean_link_loses_nothing_and_is_compared_with_lockstep() {
     print_comparison("rt-clean against lockstep", &m, &lm);
 }
 
+/// The 3-D corner (a table and a wall, normals estimated, no centering)
+/// in real time: one sample per tick, every frame across when the lines
+/// lost no byte; its agreement with lockstep is printed.
+#[test]
+#[ignore = "wall clock: run with --ignored"]
+fn corner_3d_loses_nothing_and_is_compared_with_lockstep() {
+    let rs = scenario("rt-corner", 7.5);
+    let r = run(&rs);
+    assert_eq!(r.trace.samples.len(), 7500, "one sample per board tick");
+    if lines_lossless(&r) {
+        for d in r.link.dirs.iter() {
+            assert_eq!((d.lost, d.bad), (0, 0), "{d:?}");
+        }
+    }
+    let m = print_control(&r);
+    let lm = metrics::compute(&run_lockstep(&rs.scenario).expect("lockstep run"));
+    print_comparison("rt-corner against lockstep", &m, &lm);
+}
+
 /// 10% frame loss and 0.1% corrupted bytes each way on the master link:
 /// the stages drop and damage what they are set to, and each receiver
 /// decodes exactly the frames the fault stage left intact, so no corrupted

@@ -1,8 +1,9 @@
 //! The two-site deployment of `hil-sim realtime`: the emulated boards on
 //! ptys, `mmt-host master-site` and `mmt-host slave-site` as child
 //! processes, and the in-process UDP relay on loopback between them. Each
-//! run is 4 s of the shipped scenarios (the full 30 s runs: `hil-sim
-//! realtime hil-sim/scenarios/realtime/two-site-*.toml`).
+//! run is 4 s of the shipped scenarios, the 3-D corner's whole 7.5 s (the
+//! full 30 s runs: `hil-sim realtime
+//! hil-sim/scenarios/realtime/two-site-*.toml`).
 //!
 //! The runs are on the wall clock, `#[ignore]`d in the default suite (see
 //! `tests/common`). Asserted is what load cannot change: what the relay
@@ -166,6 +167,25 @@ fn injected_150ms_round_trip_is_the_runs() {
     let lm = metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"));
     assert_eq!(metrics_of(&r).round_trip_delay, 0.150);
     print_comparison("two-site 150 ms against lockstep", &metrics_of(&r), &lm);
+    cleanup(dir);
+}
+
+/// The 3-D corner over the two-site link, 75 ms each way: nothing
+/// refused, the run's round trip is the network's; the agreement with
+/// lockstep at the same delays is printed.
+#[test]
+#[ignore = "wall clock: run with --ignored"]
+fn corner_3d_over_two_sites_is_compared_with_lockstep() {
+    let rs = scenario("two-site-corner", 7.5);
+    let (r, dir) = run(&rs);
+    nothing_refused(&r);
+    assert_eq!(
+        r.network.as_ref().unwrap().round_trip_injected_us,
+        150_000.0
+    );
+    let lm = metrics::compute(&run_lockstep(&rs.lockstep_twin()).expect("lockstep"));
+    assert_eq!(metrics_of(&r).round_trip_delay, 0.150);
+    print_comparison("two-site corner against lockstep", &metrics_of(&r), &lm);
     cleanup(dir);
 }
 

@@ -235,6 +235,10 @@ impl RealtimeScenario {
                 include_str!("../../scenarios/realtime/host-restart.toml"),
             ),
             (
+                "rt-corner",
+                include_str!("../../scenarios/realtime/corner.toml"),
+            ),
+            (
                 "two-site-clean",
                 include_str!("../../scenarios/realtime/two-site-clean.toml"),
             ),
@@ -249,6 +253,10 @@ impl RealtimeScenario {
             (
                 "two-site-attack",
                 include_str!("../../scenarios/realtime/two-site-attack.toml"),
+            ),
+            (
+                "two-site-corner",
+                include_str!("../../scenarios/realtime/two-site-corner.toml"),
             ),
         ]
     }
