@@ -123,10 +123,11 @@ impl Host {
         smp.detections = self.jumps_before.0 + so.map_or(0, |o| o.detections);
         smp.removals = self.jumps_before.1 + so.map_or(0, |o| o.removals);
         if let Some(o) = so {
-            smp.set_estimated_surfaces(o.model3.slots.map(|slot| {
-                slot.surface
-                    .map(|s| (s.normal.0, s.offset_m))
-            }));
+            smp.set_estimated_surfaces(
+                o.model3
+                    .slots
+                    .map(|slot| slot.surface.map(|s| (s.normal.0, s.offset_m))),
+            );
         }
     }
 

@@ -193,9 +193,24 @@ impl Sample {
     /// Sets the slave's surfaces, slot by slot.
     pub fn set_estimated_surfaces(&mut self, slots: [Option<EstimatedSurface>; 3]) {
         let cols = [
-            (&mut self.s0_nx, &mut self.s0_ny, &mut self.s0_nz, &mut self.s0_offset),
-            (&mut self.s1_nx, &mut self.s1_ny, &mut self.s1_nz, &mut self.s1_offset),
-            (&mut self.s2_nx, &mut self.s2_ny, &mut self.s2_nz, &mut self.s2_offset),
+            (
+                &mut self.s0_nx,
+                &mut self.s0_ny,
+                &mut self.s0_nz,
+                &mut self.s0_offset,
+            ),
+            (
+                &mut self.s1_nx,
+                &mut self.s1_ny,
+                &mut self.s1_nz,
+                &mut self.s1_offset,
+            ),
+            (
+                &mut self.s2_nx,
+                &mut self.s2_ny,
+                &mut self.s2_nz,
+                &mut self.s2_offset,
+            ),
         ];
         for (slot, (nx, ny, nz, offset)) in slots.into_iter().zip(cols) {
             *nx = slot.map(|s| s.0[0]);

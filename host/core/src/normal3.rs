@@ -31,6 +31,9 @@ pub struct NormalSettings {
     pub tau_s: f64,
     /// Arm speed above which the tool counts as sliding, m/s.
     pub slide_speed_m_s: f64,
+    /// Arm speed along the surface above which, below `slide_speed_m_s`,
+    /// the tool creeps: a slip starting, m/s.
+    pub creep_speed_m_s: f64,
     /// A velocity counts as sliding only within this cosine of the tangent
     /// plane: `|v . n| / |v|` at most this (pressing in is not sliding).
     pub slide_max_cos: f64,
@@ -53,6 +56,7 @@ impl Default for NormalSettings {
             f_min_n: 1.0,
             tau_s: 0.05,
             slide_speed_m_s: 0.01,
+            creep_speed_m_s: 0.001,
             slide_max_cos: 0.5,
             slide_evidence_m: 0.005,
             fit_min_step_m: 5e-4,
@@ -124,15 +128,20 @@ impl NormalEstimator {
                 return self.out;
             }
         };
-        let corrected = self
-            .sliding_direction(v_arm)
+        let along = self.tangential_direction(v_arm);
+        let corrected = along
+            .filter(|_| v_arm.norm() >= self.s.slide_speed_m_s)
             .and_then(|u| d.reject(u).unit());
-        let (target, gain) = match corrected {
-            Some(c) => {
+        let (target, gain) = match (corrected, along) {
+            (Some(c), _) => {
                 self.slid_m += v_arm.norm() * dt_s;
                 (c, 1.0)
             }
-            None => (d, 1.0 - (self.slid_m / self.s.slide_evidence_m).min(1.0)),
+            // A slip starting: friction tilts the force already, while the
+            // velocity is still too slow to tell the tangent from the
+            // tool's ringing along the normal; the normal holds.
+            (None, Some(_)) => (d, 0.0),
+            (None, None) => (d, 1.0 - (self.slid_m / self.s.slide_evidence_m).min(1.0)),
         };
         let alpha = 1.0 - (-dt_s / self.s.tau_s).exp();
         let n = self.n_motion;
@@ -149,10 +158,10 @@ impl NormalEstimator {
         self.out
     }
 
-    /// The unit sliding velocity, if the arm moves fast enough and along
+    /// The unit velocity, if the arm moves faster than a creep and along
     /// the surface (within `slide_max_cos` of its tangent plane).
-    fn sliding_direction(&self, v_arm: Vec3) -> Option<Vec3> {
-        if v_arm.norm() < self.s.slide_speed_m_s {
+    fn tangential_direction(&self, v_arm: Vec3) -> Option<Vec3> {
+        if v_arm.norm() < self.s.creep_speed_m_s {
             return None;
         }
         let u = v_arm.unit()?;
