@@ -57,7 +57,7 @@ impl Default for NormalSettings {
             tau_s: 0.05,
             slide_speed_m_s: 0.01,
             creep_speed_m_s: 0.001,
-            slide_max_cos: 0.5,
+            slide_max_cos: 0.2,
             slide_evidence_m: 0.005,
             fit_min_step_m: 5e-4,
             fit_spread_m: (0.003, 0.008),
@@ -131,11 +131,11 @@ impl NormalEstimator {
         let along = self.tangential_direction(v_arm);
         let corrected = along
             .filter(|_| v_arm.norm() >= self.s.slide_speed_m_s)
-            .and_then(|u| d.reject(u).unit());
+            .and_then(|(u, w)| Some((d.reject(u).unit()?, w)));
         let (target, gain) = match (corrected, along) {
-            (Some(c), _) => {
+            (Some((c, w)), _) => {
                 self.slid_m += v_arm.norm() * dt_s;
-                (c, 1.0)
+                (c, w)
             }
             // A slip starting: friction tilts the force already, while the
             // velocity is still too slow to tell the tangent from the
@@ -159,13 +159,18 @@ impl NormalEstimator {
     }
 
     /// The unit velocity, if the arm moves faster than a creep and along
-    /// the surface (within `slide_max_cos` of its tangent plane).
-    fn tangential_direction(&self, v_arm: Vec3) -> Option<Vec3> {
+    /// the surface (within `slide_max_cos` of its tangent plane), and the
+    /// weight of the correction it gives: the sliding velocity is tangent,
+    /// so a tilt of the velocity off the tangent plane (a rebound, the
+    /// tool ringing on its mount) turns the corrected force by as much;
+    /// the weight falls from 1 along the plane to 0 at `slide_max_cos`.
+    fn tangential_direction(&self, v_arm: Vec3) -> Option<(Vec3, f64)> {
         if v_arm.norm() < self.s.creep_speed_m_s {
             return None;
         }
         let u = v_arm.unit()?;
-        (u.dot(self.n_motion).abs() <= self.s.slide_max_cos).then_some(u)
+        let cos = u.dot(self.n_motion).abs();
+        (cos <= self.s.slide_max_cos).then(|| (u, 1.0 - cos / self.s.slide_max_cos))
     }
 
     /// The motion's normal and the plane fit's, weighted by how far the
