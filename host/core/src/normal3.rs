@@ -37,6 +37,9 @@ pub struct NormalSettings {
     /// A velocity counts as sliding only within this cosine of the tangent
     /// plane: `|v . n| / |v|` at most this (pressing in is not sliding).
     pub slide_max_cos: f64,
+    /// The velocity corrects the force only within this cosine of the
+    /// tangent plane, with a weight falling from 1 on it to 0 here.
+    pub correct_max_cos: f64,
     /// Sliding distance after which a resting force no longer moves the
     /// normal, m.
     pub slide_evidence_m: f64,
@@ -57,7 +60,8 @@ impl Default for NormalSettings {
             tau_s: 0.05,
             slide_speed_m_s: 0.01,
             creep_speed_m_s: 0.001,
-            slide_max_cos: 0.2,
+            slide_max_cos: 0.5,
+            correct_max_cos: 0.2,
             slide_evidence_m: 0.005,
             fit_min_step_m: 5e-4,
             fit_spread_m: (0.003, 0.008),
@@ -163,14 +167,15 @@ impl NormalEstimator {
     /// weight of the correction it gives: the sliding velocity is tangent,
     /// so a tilt of the velocity off the tangent plane (a rebound, the
     /// tool ringing on its mount) turns the corrected force by as much;
-    /// the weight falls from 1 along the plane to 0 at `slide_max_cos`.
+    /// the weight falls from 1 along the plane to 0 at `correct_max_cos`.
     fn tangential_direction(&self, v_arm: Vec3) -> Option<(Vec3, f64)> {
         if v_arm.norm() < self.s.creep_speed_m_s {
             return None;
         }
         let u = v_arm.unit()?;
         let cos = u.dot(self.n_motion).abs();
-        (cos <= self.s.slide_max_cos).then(|| (u, 1.0 - cos / self.s.slide_max_cos))
+        let w = (1.0 - cos / self.s.correct_max_cos).max(0.0);
+        (cos <= self.s.slide_max_cos).then_some((u, w))
     }
 
     /// The motion's normal and the plane fit's, weighted by how far the
