@@ -168,13 +168,20 @@ impl NormalEstimator {
     /// so a tilt of the velocity off the tangent plane (a rebound, the
     /// tool ringing on its mount) turns the corrected force by as much;
     /// the weight falls from 1 along the plane to 0 at `correct_max_cos`.
+    /// Until the tool has slid `slide_evidence_m` the weight is 1: the
+    /// estimate is still the force's, tilted by friction if the contact
+    /// began while sliding, and the velocity is the better evidence.
     fn tangential_direction(&self, v_arm: Vec3) -> Option<(Vec3, f64)> {
         if v_arm.norm() < self.s.creep_speed_m_s {
             return None;
         }
         let u = v_arm.unit()?;
         let cos = u.dot(self.n_motion).abs();
-        let w = (1.0 - cos / self.s.correct_max_cos).max(0.0);
+        let w = if self.slid_m < self.s.slide_evidence_m {
+            1.0
+        } else {
+            (1.0 - cos / self.s.correct_max_cos).max(0.0)
+        };
         (cos <= self.s.slide_max_cos).then_some((u, w))
     }
 
