@@ -30,10 +30,11 @@ fn a_slip_starting_below_the_sliding_speed_does_not_tilt_the_normal() {
     let x_dir = Vec3::new(1.0, 0.0, 0.0);
     let mut e = NormalEstimator::new(NormalSettings::default(), up());
     let (mut x, mut worst) = (Vec3::ZERO, 0.0f64);
-    // The arm accelerates from rest to 1 cm/s over 0.1 s, dragging the
-    // full friction force from the start, then slides on at 1 cm/s.
+    // Kinetic friction drags at full strength at any speed: the slip
+    // starts at 1 mm/s (slower is rest, where static friction may lie
+    // anywhere in its cone), speeds up to 1 cm/s over 0.1 s and slides on.
     for k in 0..300 {
-        let v = x_dir * (0.01 * (k as f64 / 100.0).min(1.0));
+        let v = x_dir * (0.001 + 0.009 * (k as f64 / 100.0).min(1.0));
         x += v * DT_S;
         e.step(DT_S, x, v, push(x_dir));
         worst = worst.max(error_deg(&e));
