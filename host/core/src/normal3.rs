@@ -31,9 +31,15 @@ pub struct NormalSettings {
     pub tau_s: f64,
     /// Arm speed above which the tool counts as sliding, m/s.
     pub slide_speed_m_s: f64,
+    /// Arm speed along the surface above which, below `slide_speed_m_s`,
+    /// the tool creeps: a slip starting, m/s.
+    pub creep_speed_m_s: f64,
     /// A velocity counts as sliding only within this cosine of the tangent
     /// plane: `|v . n| / |v|` at most this (pressing in is not sliding).
     pub slide_max_cos: f64,
+    /// The velocity corrects the force only within this cosine of the
+    /// tangent plane, with a weight falling from 1 on it to 0 here.
+    pub correct_max_cos: f64,
     /// Sliding distance after which a resting force no longer moves the
     /// normal, m.
     pub slide_evidence_m: f64,
@@ -53,7 +59,9 @@ impl Default for NormalSettings {
             f_min_n: 1.0,
             tau_s: 0.05,
             slide_speed_m_s: 0.01,
+            creep_speed_m_s: 0.001,
             slide_max_cos: 0.5,
+            correct_max_cos: 0.2,
             slide_evidence_m: 0.005,
             fit_min_step_m: 5e-4,
             fit_spread_m: (0.003, 0.008),
@@ -124,15 +132,20 @@ impl NormalEstimator {
                 return self.out;
             }
         };
-        let corrected = self
-            .sliding_direction(v_arm)
-            .and_then(|u| d.reject(u).unit());
-        let (target, gain) = match corrected {
-            Some(c) => {
+        let along = self.tangential_direction(v_arm);
+        let corrected = along
+            .filter(|_| v_arm.norm() >= self.s.slide_speed_m_s)
+            .and_then(|(u, w)| Some((d.reject(u).unit()?, w)));
+        let (target, gain) = match (corrected, along) {
+            (Some((c, w)), _) => {
                 self.slid_m += v_arm.norm() * dt_s;
-                (c, 1.0)
+                (c, w)
             }
-            None => (d, 1.0 - (self.slid_m / self.s.slide_evidence_m).min(1.0)),
+            // A slip starting: friction tilts the force already, while the
+            // velocity is still too slow to tell the tangent from the
+            // tool's ringing along the normal; the normal holds.
+            (None, Some(_)) => (d, 0.0),
+            (None, None) => (d, 1.0 - (self.slid_m / self.s.slide_evidence_m).min(1.0)),
         };
         let alpha = 1.0 - (-dt_s / self.s.tau_s).exp();
         let n = self.n_motion;
@@ -149,14 +162,27 @@ impl NormalEstimator {
         self.out
     }
 
-    /// The unit sliding velocity, if the arm moves fast enough and along
-    /// the surface (within `slide_max_cos` of its tangent plane).
-    fn sliding_direction(&self, v_arm: Vec3) -> Option<Vec3> {
-        if v_arm.norm() < self.s.slide_speed_m_s {
+    /// The unit velocity, if the arm moves faster than a creep and along
+    /// the surface (within `slide_max_cos` of its tangent plane), and the
+    /// weight of the correction it gives: the sliding velocity is tangent,
+    /// so a tilt of the velocity off the tangent plane (a rebound, the
+    /// tool ringing on its mount) turns the corrected force by as much;
+    /// the weight falls from 1 along the plane to 0 at `correct_max_cos`.
+    /// Until the tool has slid `slide_evidence_m` the weight is 1: the
+    /// estimate is still the force's, tilted by friction if the contact
+    /// began while sliding, and the velocity is the better evidence.
+    fn tangential_direction(&self, v_arm: Vec3) -> Option<(Vec3, f64)> {
+        if v_arm.norm() < self.s.creep_speed_m_s {
             return None;
         }
         let u = v_arm.unit()?;
-        (u.dot(self.n_motion).abs() <= self.s.slide_max_cos).then_some(u)
+        let cos = u.dot(self.n_motion).abs();
+        let w = if self.slid_m < self.s.slide_evidence_m {
+            1.0
+        } else {
+            (1.0 - cos / self.s.correct_max_cos).max(0.0)
+        };
+        (cos <= self.s.slide_max_cos).then_some((u, w))
     }
 
     /// The motion's normal and the plane fit's, weighted by how far the
