@@ -77,6 +77,9 @@ pub(crate) struct Surfaces {
     built: [Option<(usize, UnitNormal)>; MAX_SURFACES],
     /// The proxy of the last tick (`None` after the free space changed).
     contact: Option<Contact>,
+    /// Each slot's last received input if it was no jump: the same input
+    /// again changes nothing (its target is already set), so it is skipped.
+    settled: [Option<SlotIn>; MAX_SURFACES],
 }
 
 /// `-n . x`, nm: the coordinate a slot's jump renderer works in.
@@ -125,6 +128,7 @@ impl Surfaces {
             free: FreeSpace::new(&[]),
             built: [None; MAX_SURFACES],
             contact: None,
+            settled: [None; MAX_SURFACES],
         }
     }
 
@@ -138,6 +142,11 @@ impl Surfaces {
 
     #[inline(never)]
     fn receive_slot(&mut self, now_us: u32, x_m: Nm3, i: usize, rx: &SlotIn, p: &SessionParams) {
+        if self.settled[i].as_ref() == Some(rx) {
+            return;
+        }
+        self.settled[i] = None;
+        let input = *rx;
         let mut jump = None;
         if let Some(s) = rx
             .surface
@@ -167,7 +176,10 @@ impl Surfaces {
         };
         let h = match self.slots[i].jump.jumps(&rx) {
             true => self.hand_along(x_m, i, &n),
-            false => along(&n, x_m),
+            false => {
+                self.settled[i] = Some(input);
+                along(&n, x_m)
+            }
         };
         self.slots[i].jump.receive(now_us, h, rx, p);
     }
@@ -400,6 +412,39 @@ mod tests {
 
     const TABLE: [f64; 3] = [0.0, 0.0, 1.0];
     const WALL: [f64; 3] = [-1.0, 0.0, 0.0];
+
+    #[test]
+    fn a_model_received_again_unchanged_renders_as_if_applied_in_full() {
+        // Walls that appear, turn a little and a lot, become springs and
+        // go, each model held for a while, against a moving hand.
+        let model = |t: u32| match t / 150 {
+            0 => [slot(1, TABLE, [0.0; 3], None), EMPTY, EMPTY],
+            1 => [
+                slot(1, TABLE, [0.0; 3], None),
+                slot(1, WALL, [8.0, 0.0, 0.0], None),
+                EMPTY,
+            ],
+            2 => [
+                slot(1, [0.01, 0.0, 1.0], [0.0; 3], None),
+                slot(1, [-1.0, 0.0, 0.3], [8.0, 0.0, 0.0], Some(800)),
+                slot(1, [0.0, -1.0, 0.0], [0.0, 6.0, 0.0], None),
+            ],
+            3 => [EMPTY, slot(2, WALL, [9.0, 0.0, 0.0], Some(800)), EMPTY],
+            _ => [EMPTY; 3],
+        };
+        let x = |t: u32| mm([0.07 * t as f64 - 20.0, 0.01 * t as f64, -1.0]);
+        let (mut skipping, mut full) = (Surfaces::new(), Surfaces::new());
+        let p = params();
+        for t in 0..750 {
+            full.settled = [None; MAX_SURFACES];
+            for s in [&mut skipping, &mut full] {
+                s.receive(t * 1000, x(t), &model(t), &p);
+            }
+            let a = skipping.render(t * 1000, x(t), &p);
+            let b = full.render(t * 1000, x(t), &p);
+            assert_eq!(a, b, "tick {t}");
+        }
+    }
 
     #[test]
     fn a_tilted_wall_pushes_along_its_normal_by_kp_times_depth() {
