@@ -171,9 +171,9 @@ pub struct Board<K: Kinematics, E, M, S> {
     io_buf: [u8; MAX_FRAME],
 }
 
-/// Serial bytes read at a time (they share the frame's buffer).
-const RX_CHUNK: usize = 32;
-const _: () = assert!(RX_CHUNK <= MAX_FRAME);
+/// Serial bytes read at a time: the whole frame buffer they share, so a
+/// frame that has fully arrived is read and fed to the decoder at once.
+const RX_CHUNK: usize = MAX_FRAME;
 
 impl<K, E, P, D, S> Board<K, E, PwmDirMotors<P, D>, S>
 where
