@@ -351,9 +351,12 @@ fn metrics_without_samples_are_null_in_json() {
 fn csv_has_every_sample_field_and_reads_back_bit_exact() {
     // Users' scripts read these names.
     assert!(csv::header().starts_with("t_s,x_hand_ref_m,f_hand_N,x_m_m,"));
-    // 25 columns of the 1-D trace, then the y and z of its 12 vectors.
-    assert_eq!(csv::header().split(',').count(), 25 + 24);
-    assert!(csv::header().ends_with(",f_cmd_y_N,f_cmd_z_N"));
+    // 25 columns of the 1-D trace, then the y and z of its 12 vectors, the
+    // first true surface's offset and the slave's three surfaces (normal
+    // and offset each).
+    assert_eq!(csv::header().split(',').count(), 25 + 24 + 1 + 12);
+    assert!(csv::header().contains(",f_cmd_y_N,f_cmd_z_N,true_offset_m,s0_nx,"));
+    assert!(csv::header().ends_with(",s2_nz,s2_offset_m"));
 
     let mut s = free_then_contact().samples;
     s[10].x_hand_ref = f64::NAN;
