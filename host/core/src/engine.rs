@@ -757,6 +757,19 @@ impl Engine {
         };
         let force_slots = out.map_or([false; MAX_SURFACES], |o| o.force_slots);
         row.set_surfaces(&self.core.model3(), force_slots);
+        (row.x_s_y, row.x_s_z) = (
+            slave.map(|s| s.x_s.y.to_si()),
+            slave.map(|s| s.x_s.z.to_si()),
+        );
+        (row.f_sensor_y, row.f_sensor_z) = (
+            slave.map(|s| s.f_sensor.y.to_si()),
+            slave.map(|s| s.f_sensor.z.to_si()),
+        );
+        (row.x_task_y, row.x_task_z) =
+            (master.map(|m| m.x_task.0[1]), master.map(|m| m.x_task.0[2]));
+        (row.f_task_y, row.f_task_z) =
+            (master.map(|m| m.f_task.0[1]), master.map(|m| m.f_task.0[2]));
+        (row.x_m_y, row.x_m_z) = (master.map(|m| m.x_m.0[1]), master.map(|m| m.x_m.0[2]));
         row
     }
 }

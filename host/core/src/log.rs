@@ -137,6 +137,28 @@ pub struct LogRow {
     pub s2_epoch: u8,
     #[serde(default, with = "bit")]
     pub s2_force: bool,
+    /// The y and z of the tool, the wrist force, the task and the hand (the
+    /// columns `x_s`, `f_sensor`, `x_task`, `f_task`, `x_m` hold their x).
+    #[serde(default)]
+    pub x_s_y: Option<f64>,
+    #[serde(default)]
+    pub x_s_z: Option<f64>,
+    #[serde(default)]
+    pub f_sensor_y: Option<f64>,
+    #[serde(default)]
+    pub f_sensor_z: Option<f64>,
+    #[serde(default)]
+    pub x_task_y: Option<f64>,
+    #[serde(default)]
+    pub x_task_z: Option<f64>,
+    #[serde(default)]
+    pub f_task_y: Option<f64>,
+    #[serde(default)]
+    pub f_task_z: Option<f64>,
+    #[serde(default)]
+    pub x_m_y: Option<f64>,
+    #[serde(default)]
+    pub x_m_z: Option<f64>,
 }
 
 impl LogRow {
@@ -596,6 +618,8 @@ mod tests {
             in_contact: true,
             rtt_us: Some(151_000),
             link_offset_us: Some(-1234.5),
+            x_m_z: Some(-0.0321),
+            f_task_y: Some(0.1 + 0.2),
             ..LogRow::default()
         };
         row.set_surfaces(&model, [false, true, false]);
@@ -609,7 +633,8 @@ mod tests {
         drop(w);
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(text.lines().next(), Some(LogRow::csv_header().as_str()));
-        assert_eq!(LogRow::csv_header().split(',').count(), 37 + 21);
+        // The one-axis columns, the slots', then the y and z of five vectors.
+        assert_eq!(LogRow::csv_header().split(',').count(), 37 + 21 + 10);
         assert_eq!(read_log(&path).unwrap(), vec![row]);
         // A row cut short by a kill is left out.
         std::fs::write(&path, format!("{text}0.002,0.1,")).unwrap();

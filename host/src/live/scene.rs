@@ -48,15 +48,12 @@ pub fn schema() -> Vec<u8> {
 /// Column `name` of `row` as a vector: `name` alone is the x axis, or
 /// `name_x`, `name_y`, `name_z`; `None` when the row has no number there.
 fn vec3(row: &Map<String, Value>, name: &str) -> Option<[f64; 3]> {
-    if let Some(x) = row.get(name).and_then(Value::as_f64) {
-        return Some([x, 0.0, 0.0]);
-    }
     let axis = |a: &str| row.get(&format!("{name}_{a}")).and_then(Value::as_f64);
-    Some([
-        axis("x")?,
-        axis("y").unwrap_or(0.0),
-        axis("z").unwrap_or(0.0),
-    ])
+    let x = row
+        .get(name)
+        .and_then(Value::as_f64)
+        .or_else(|| axis("x"))?;
+    Some([x, axis("y").unwrap_or(0.0), axis("z").unwrap_or(0.0)])
 }
 
 fn point(p: [f64; 3]) -> Value {
@@ -104,20 +101,46 @@ fn arrow(at: [f64; 3], f: [f64; 3], c: Value) -> Option<Value> {
     }))
 }
 
-/// The model's surface: a plate at `x_obj` across the device's y and z.
-fn surface(row: &Map<String, Value>) -> Option<Value> {
-    let x = row.get("x_obj").and_then(Value::as_f64)?;
-    let spring = row.get("k_obj").and_then(Value::as_f64).is_some();
+/// A surface as a thin plate just inside the object: across its outward
+/// normal `n`, through the point `n * offset` (m) nearest the origin;
+/// orange for a spring, grey for a wall.
+fn plate(n: [f64; 3], offset: f64, spring: bool) -> Value {
     let c = if spring {
         color(1.0, 0.6, 0.1, 0.5)
     } else {
         color(0.6, 0.6, 0.6, 0.5)
     };
-    Some(json!({
-        "pose": pose([x + 0.001, 0.0, 0.0], IDENTITY),
+    let at = n.map(|c| c * (offset - 0.001));
+    json!({
+        "pose": pose(at, rotation_from_x(n)),
         "size": point([0.002, 0.15, 0.15]),
         "color": c,
-    }))
+    })
+}
+
+/// The model's surfaces, slot by slot (`s0_` to `s2_` columns); a log
+/// without them gives its one-axis object at `x_obj`, facing `-x`.
+fn surfaces(row: &Map<String, Value>) -> Vec<Value> {
+    let num = |k: String| row.get(&k).and_then(Value::as_f64);
+    let slots: Vec<Value> = (0..3)
+        .filter_map(|i| {
+            let n = [
+                num(format!("s{i}_nx"))?,
+                num(format!("s{i}_ny"))?,
+                num(format!("s{i}_nz"))?,
+            ];
+            let offset = num(format!("s{i}_offset"))?;
+            Some(plate(n, offset, num(format!("s{i}_k")).is_some()))
+        })
+        .collect();
+    if !slots.is_empty() {
+        return slots;
+    }
+    let spring = num("k_obj".into()).is_some();
+    num("x_obj".into())
+        .map(|x| plate([-1.0, 0.0, 0.0], -x, spring))
+        .into_iter()
+        .collect()
 }
 
 /// The scene of host row `row` at `t_ns` on the run's clock.
@@ -150,7 +173,7 @@ pub fn scene(row: &Map<String, Value>, t_ns: u64) -> Vec<u8> {
             "frame_locked": false,
             "metadata": [],
             "arrows": arrows,
-            "cubes": surface(row).into_iter().collect::<Vec<_>>(),
+            "cubes": surfaces(row),
             "spheres": spheres,
             "cylinders": [], "lines": [], "triangles": [], "texts": [], "models": [],
         }],
@@ -176,6 +199,31 @@ mod tests {
         // The sensor force points along -x: a half turn about z.
         assert_eq!(e["arrows"][1]["pose"]["orientation"]["z"], 1.0);
         assert_eq!(e["timestamp"]["sec"], 1);
+    }
+
+    /// A 3-D log row: its slots as plates across their normals, and the
+    /// hand where its three components put it.
+    #[test]
+    fn a_row_with_surfaces_gives_a_plate_per_slot_across_its_normal() {
+        let h = 0.5f64.sqrt();
+        let row = json!({"x_m": 0.01, "x_m_y": 0.02, "x_m_z": -0.03,
+                         "s0_nx": 0.0, "s0_ny": 0.0, "s0_nz": 1.0, "s0_offset": -0.03, "s0_k": null,
+                         "s1_nx": -h, "s1_ny": 0.0, "s1_nz": h, "s1_offset": -0.02, "s1_k": 600.0,
+                         "s2_nx": null, "x_obj": 0.5});
+        let s: Value = serde_json::from_slice(&scene(row.as_object().unwrap(), 0)).unwrap();
+        let e = &s["entities"][0];
+        let cubes = e["cubes"].as_array().unwrap();
+        assert_eq!(cubes.len(), 2, "two slots, not the one-axis object");
+        // The table: 1 mm below z = -3 cm, its thin side turned to z.
+        let p = &cubes[0]["pose"]["position"];
+        assert!((p["z"].as_f64().unwrap() + 0.031).abs() < 1e-12);
+        assert!(p["x"].as_f64().unwrap().abs() < 1e-12);
+        assert_eq!(cubes[1]["color"]["g"], 0.6, "the spring is orange");
+        let hand = &e["spheres"][0]["pose"]["position"];
+        assert_eq!(
+            (hand["y"].as_f64(), hand["z"].as_f64()),
+            (Some(0.02), Some(-0.03))
+        );
     }
 
     #[test]

@@ -41,7 +41,16 @@ pub static HOST: Layout = Layout {
         ("/task", &["x_task", "f_task"]),
         (
             "/model",
-            &["x_obj", "k_obj", "jump_epoch", "detections", "removals"],
+            &[
+                "x_obj",
+                "k_obj",
+                "jump_epoch",
+                "detections",
+                "removals",
+                "s0_",
+                "s1_",
+                "s2_",
+            ],
         ),
     ],
     fallback: "/slave",
