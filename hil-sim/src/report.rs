@@ -87,6 +87,24 @@ impl Report {
 }
 
 /// Text for a Markdown table cell.
+/// How many of `targets` held, and a table of them: each with what was
+/// measured and its result.
+pub(crate) fn targets_table(targets: &[Claim]) -> String {
+    let held = targets.iter().filter(|c| c.held).count();
+    let mut s = format!("{held} of {} targets held.\n\n", targets.len());
+    s.push_str("| target | measured | result |\n| --- | --- | --- |\n");
+    for c in targets {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} |",
+            cell(&c.text),
+            cell(&c.measured),
+            if c.held { "held" } else { "**not held**" }
+        );
+    }
+    s
+}
+
 pub(crate) fn cell(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 
 use crate::claims::{stable_text, Claim, Judged, Results, MMT_FREE_FORCE};
 use crate::metrics::Metrics;
-use crate::report::{cell, opt};
+use crate::report::{opt, targets_table};
 
 /// Largest angle between a slave surface's normal and the truth, deg.
 pub const NORMAL_ERROR_MAX_DEG: f64 = 5.0;
@@ -202,18 +202,7 @@ pub fn section<S: AsRef<str>>(all: &[(S, Metrics)], plots: &[(String, Vec<String
          surface normal; the free-space force is the magnitude of the master force.\n\n",
     );
     let t = targets(all);
-    let held = t.iter().filter(|c| c.held).count();
-    let _ = writeln!(s, "{held} of {} targets held.\n", t.len());
-    s.push_str("| target | measured | result |\n| --- | --- | --- |\n");
-    for c in &t {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} |",
-            cell(&c.text),
-            cell(&c.measured),
-            if c.held { "held" } else { "**not held**" }
-        );
-    }
+    s.push_str(&targets_table(&t));
     s.push_str(
         "\n| scenario | stable | surfaces detected / touched | normal error (deg) | felt \
          stiffness (N/m) | force_scale | free-space force (N) | model_energy_jumps (J) |\n\

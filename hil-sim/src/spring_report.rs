@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use crate::claims::{stable_text, Claim, Judged, Results};
 use crate::metrics::Metrics;
-use crate::report::{cell, opt};
+use crate::report::{opt, targets_table};
 
 /// `fig3d-spring` felt stiffness tolerance against the true stiffness.
 pub const FELT_TOL_FIG3D: f64 = 0.10;
@@ -267,18 +267,7 @@ pub fn section<S: AsRef<str>>(
     );
     let t = targets(all);
     let r = Results::new(all);
-    let held = t.iter().filter(|c| c.held).count();
-    let _ = writeln!(s, "{held} of {} targets held.\n", t.len());
-    s.push_str("| target | measured | result |\n| --- | --- | --- |\n");
-    for c in &t {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} |",
-            cell(&c.text),
-            cell(&c.measured),
-            if c.held { "held" } else { "**not held**" }
-        );
-    }
+    s.push_str(&targets_table(&t));
     s.push_str(
         "\nEach cell: this run / its wall-only twin.\n\n\
          | scenario | twin | true k (N/m) | k estimate at 0.5 s (N/m) | felt stiffness (N/m) | \
