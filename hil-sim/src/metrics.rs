@@ -168,6 +168,28 @@ pub fn compute(trace: &Trace) -> Metrics {
     m
 }
 
+/// Free motion, as sample indices: out of `contact`, far enough from its
+/// transitions (`since` and `until` them, s) and `speed` above
+/// [`FREE_SPEED`]. The master learns of a jump one one-way delay late and
+/// renders it over `t_fade` (removal) or `t_move` (detection, paper 4.2);
+/// free motion starts no earlier than that.
+pub(crate) fn free_motion(
+    trace: &Trace,
+    contact: &[bool],
+    (since, until): (&[Option<f64>], &[Option<f64>]),
+    speed: impl Fn(&Sample) -> f64,
+) -> Vec<usize> {
+    let guard = SETTLE_TIME.max(trace.info.transition_render_time);
+    (0..trace.samples.len())
+        .filter(|&i| {
+            !contact[i]
+                && since[i].is_none_or(|d| d >= guard)
+                && until[i].is_none_or(|d| d >= SETTLE_TIME)
+                && speed(&trace.samples[i]) > FREE_SPEED
+        })
+        .collect()
+}
+
 /// Every metric of a run along the paper's axis `x`.
 fn compute_along_axis(trace: &Trace) -> Metrics {
     let s = &trace.samples;
@@ -178,19 +200,7 @@ fn compute_along_axis(trace: &Trace) -> Metrics {
     let contact: Vec<bool> = s.iter().map(|p| p.f_e > CONTACT_FORCE).collect();
     let since = time_since_transition(s, &contact, false);
     let until = time_since_transition(s, &contact, true);
-    // The master learns of a jump one one-way delay late and renders it over
-    // t_fade (removal) or t_move (detection, paper 4.2); free motion starts
-    // no earlier than that.
-    let free_guard = SETTLE_TIME.max(info.transition_render_time);
-    let rendered = |i: usize| since[i].is_none_or(|d| d >= free_guard);
-    let near_end = |i: usize, lim: f64| until[i].is_some_and(|d| d < lim);
-
-    // Free motion.
-    let free: Vec<usize> = (0..n)
-        .filter(|&i| {
-            !contact[i] && rendered(i) && !near_end(i, SETTLE_TIME) && s[i].v_m.abs() > FREE_SPEED
-        })
-        .collect();
+    let free = free_motion(trace, &contact, (&since, &until), |p| p.v_m.abs());
     let free_space_force_rms = rms(free.iter().map(|&i| s[i].f_m));
     let position_error_rms = rms(free.iter().map(|&i| s[i].x_m - s[i].x_s));
 

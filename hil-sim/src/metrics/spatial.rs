@@ -3,10 +3,8 @@
 //! unchanged: the paper's axis is the normal `-x`), how far the slave's
 //! normals are from the truth, and how many surfaces were touched.
 
-use super::rules::{
-    CONTACT_FORCE, FREE_SPEED, NEW_SURFACE_TURN_DEG, NORMAL_SETTLE_TIME, SETTLE_TIME, TOUCH_DEPTH,
-};
-use super::time_since_transition;
+use super::rules::{CONTACT_FORCE, NEW_SURFACE_TURN_DEG, NORMAL_SETTLE_TIME, TOUCH_DEPTH};
+use super::{free_motion, time_since_transition};
 use crate::trace::{EstimatedSurface, Sample, Trace, TrueSurface};
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -129,10 +127,8 @@ pub fn free_space_force_rms_3d(trace: &Trace, free: &[usize]) -> Option<f64> {
     (!free.is_empty()).then(|| (sq / free.len() as f64).sqrt())
 }
 
-/// Free motion in three axes: no contact force (its magnitude at most
-/// [`CONTACT_FORCE`]) for the settle and render time after a contact and
-/// the settle time before the next, the master moving faster than
-/// [`FREE_SPEED`]; sample indices.
+/// Free motion in three axes: as along the paper's axis, with the
+/// contact force's and the master velocity's magnitudes; sample indices.
 pub fn free_motion_3d(trace: &Trace) -> Vec<usize> {
     let s = &trace.samples;
     let norm = |x: f64, y: f64, z: f64| (x * x + y * y + z * z).sqrt();
@@ -142,16 +138,9 @@ pub fn free_motion_3d(trace: &Trace) -> Vec<usize> {
         .collect();
     let since = time_since_transition(s, &contact, false);
     let until = time_since_transition(s, &contact, true);
-    let guard = SETTLE_TIME.max(trace.info.transition_render_time);
-    (0..s.len())
-        .filter(|&i| {
-            let p = &s[i];
-            !contact[i]
-                && since[i].is_none_or(|d| d >= guard)
-                && until[i].is_none_or(|d| d >= SETTLE_TIME)
-                && norm(p.v_m, p.v_m_y, p.v_m_z) > FREE_SPEED
-        })
-        .collect()
+    free_motion(trace, &contact, (&since, &until), |p| {
+        norm(p.v_m, p.v_m_y, p.v_m_z)
+    })
 }
 
 /// Surfaces the slave's model took on: a slot filled, or its normal
