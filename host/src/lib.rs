@@ -25,6 +25,7 @@ pub mod local;
 pub mod master_log;
 pub mod mcap;
 pub mod net;
+pub mod outputs;
 pub mod pacing;
 pub mod run_control;
 pub mod site;

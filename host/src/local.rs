@@ -16,11 +16,11 @@ use slave_core::config::{Config, MAX_DELAY_MS};
 use slave_core::engine::{link_name, Engine, LinkStats, TickOut, TICK_US};
 use slave_core::log::{create_log, LogWriter, Summary};
 
-use crate::cli::{FOXGLOVE_HELP, MCAP_HELP};
 use crate::link::SerialLink;
 use crate::live::taps::Taps;
 use crate::master_log::{MasterLog, MasterRows};
 use crate::mcap::rows::Row;
+use crate::outputs::{FOXGLOVE_HELP, MCAP_HELP};
 use crate::pacing::Pacer;
 use crate::run_control::{run_duration, stop_flag, write_or_stop};
 use crate::summary::{peer_summary, run_summary};

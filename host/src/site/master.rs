@@ -6,12 +6,12 @@
 //! fades the force out.
 
 use super::{key_values, link_status, resolve, site_summary, Common, RekeyWatch, SummaryArg};
-use crate::cli::LiveArgs;
 use crate::link::SerialLink;
 use crate::live::taps::Taps;
 use crate::master_log::{MasterLog, MasterRows};
 use crate::mcap::rows::Row;
 use crate::net::{Role, SendError, UdpLink};
+use crate::outputs::LiveArgs;
 use crate::pacing::Pacer;
 use crate::run_control::{stop_flag, write_or_stop};
 use clap::Args;
