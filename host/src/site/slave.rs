@@ -15,11 +15,11 @@
 use super::{
     key_values, link_status, resolve, site_summary, Common, LinkLog, RekeyWatch, SummaryArg,
 };
-use crate::cli::LiveArgs;
 use crate::link::SerialLink;
 use crate::live::taps::Taps;
 use crate::mcap::rows::Row;
 use crate::net::{Role, UdpLink};
+use crate::outputs::LiveArgs;
 use crate::pacing::Pacer;
 use crate::run_control::{stop_flag, write_or_stop};
 use crate::summary::{peer_summary, run_summary};
@@ -135,15 +135,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
             }
         });
         write_log((&mut log, &mut taps), out.log, &link);
-        for e in engine.take_events() {
-            eprintln!("mmt-host slave-site: {e}");
-        }
-        for e in slave.take_events() {
-            eprintln!("mmt-host slave-site: {e}");
-        }
-        for n in link.take_notices() {
-            eprintln!("mmt-host slave-site: {n}");
-        }
+        print_events(&mut engine, &mut slave, &mut link);
         if now.duration_since(last_status) >= Duration::from_secs(1) {
             last_status = now;
             if let Some(n) = rekeys.check(link.endpoint().session(), now) {
@@ -173,6 +165,20 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
         exit_summary(now.duration_since(start), &pacer, &engine, &slave, &link).write_json(path)?;
     }
     Ok(())
+}
+
+/// What the engine, the slave port and the link have to say since the
+/// last tick, one line each.
+fn print_events(engine: &mut Engine, slave: &mut SerialLink, link: &mut UdpLink) {
+    for e in engine.take_events() {
+        eprintln!("mmt-host slave-site: {e}");
+    }
+    for e in slave.take_events() {
+        eprintln!("mmt-host slave-site: {e}");
+    }
+    for n in link.take_notices() {
+        eprintln!("mmt-host slave-site: {n}");
+    }
 }
 
 /// One log row with the link's clock estimate, to the log and the taps;
