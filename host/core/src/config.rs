@@ -326,51 +326,7 @@ impl Config {
     /// times or masses, delays over 10 s, a filter above the 1 kHz Nyquist
     /// limit, values that do not fit the handshake's integers.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        within("delay_ms_up", self.delay_ms_up, 0.0, MAX_DELAY_MS, "ms")?;
-        within("delay_ms_down", self.delay_ms_down, 0.0, MAX_DELAY_MS, "ms")?;
-
-        positive("f_threshold", self.f_threshold)?;
-        // 1 kHz control rate: a cut-off at or over 500 Hz is no filter.
-        within("force_lpf_hz", self.force_lpf_hz, 0.1, 450.0, "Hz")?;
-        within("lambda_hz", self.lambda_hz, 0.01, 150.0, "Hz")?;
-        within("dx0", self.dx0, 0.0, 0.1, "m")?;
-        within("tool_mass", self.tool_mass, 0.0, 100.0, "kg")?;
-        within(
-            "contact_noise_sigmas",
-            self.contact_noise_sigmas,
-            0.0,
-            20.0,
-            "",
-        )?;
-        within("contact_release", self.contact_release, 0.05, 1.0, "")?;
-        within(
-            "removal_confirm_ms",
-            self.removal_confirm_ms,
-            0.0,
-            1000.0,
-            "ms",
-        )?;
-
-        within("spring_forgetting", self.spring_forgetting, 0.9, 1.0, "")?;
-        within("spring_min_step", self.spring_min_step, 0.0, 0.01, "m")?;
-        within(
-            "tool_mount_stiffness",
-            self.tool_mount_stiffness,
-            0.0,
-            1.0e9,
-            "N/m",
-        )?;
-        within(
-            "tool_mount_damping",
-            self.tool_mount_damping,
-            0.0,
-            1.0e6,
-            "Ns/m",
-        )?;
-        within("spring_confidence", self.spring_confidence, 0.001, 1.0, "")?;
-        within("spring_update_band", self.spring_update_band, 0.0, 1.0, "")?;
-        within("auto_threshold", self.auto_threshold, 0.01, 100.0, "")?;
-        within("auto_hysteresis", self.auto_hysteresis, 0.0, 0.9, "")?;
+        self.validate_estimation()?;
 
         non_negative("k_task", self.k_task)?;
         non_negative("kp_s", self.kp_s)?;
@@ -427,6 +383,57 @@ impl Config {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// The link delays and the estimator's keys: contact detection, the
+    /// spring estimate, the tool mount and the model choice.
+    fn validate_estimation(&self) -> Result<(), ConfigError> {
+        within("delay_ms_up", self.delay_ms_up, 0.0, MAX_DELAY_MS, "ms")?;
+        within("delay_ms_down", self.delay_ms_down, 0.0, MAX_DELAY_MS, "ms")?;
+
+        positive("f_threshold", self.f_threshold)?;
+        // 1 kHz control rate: a cut-off at or over 500 Hz is no filter.
+        within("force_lpf_hz", self.force_lpf_hz, 0.1, 450.0, "Hz")?;
+        within("lambda_hz", self.lambda_hz, 0.01, 150.0, "Hz")?;
+        within("dx0", self.dx0, 0.0, 0.1, "m")?;
+        within("tool_mass", self.tool_mass, 0.0, 100.0, "kg")?;
+        within(
+            "contact_noise_sigmas",
+            self.contact_noise_sigmas,
+            0.0,
+            20.0,
+            "",
+        )?;
+        within("contact_release", self.contact_release, 0.05, 1.0, "")?;
+        within(
+            "removal_confirm_ms",
+            self.removal_confirm_ms,
+            0.0,
+            1000.0,
+            "ms",
+        )?;
+
+        within("spring_forgetting", self.spring_forgetting, 0.9, 1.0, "")?;
+        within("spring_min_step", self.spring_min_step, 0.0, 0.01, "m")?;
+        within(
+            "tool_mount_stiffness",
+            self.tool_mount_stiffness,
+            0.0,
+            1.0e9,
+            "N/m",
+        )?;
+        within(
+            "tool_mount_damping",
+            self.tool_mount_damping,
+            0.0,
+            1.0e6,
+            "Ns/m",
+        )?;
+        within("spring_confidence", self.spring_confidence, 0.001, 1.0, "")?;
+        within("spring_update_band", self.spring_update_band, 0.0, 1.0, "")?;
+        within("auto_threshold", self.auto_threshold, 0.01, 100.0, "")?;
+        within("auto_hysteresis", self.auto_hysteresis, 0.0, 0.9, "")?;
         Ok(())
     }
 
