@@ -12,7 +12,7 @@ use std::path::Path;
 
 use protocol::{Feedback, HostToMaster, MasterToHost};
 use slave_core::log::{create_log, LogWriter, MasterLogRow};
-use slave_core::model::ObjectModel;
+use slave_core::model::Model3;
 
 /// The rows of the master log as packets come and go.
 #[derive(Debug, Default)]
@@ -41,7 +41,7 @@ impl MasterRows {
     /// rows.
     pub fn model_sent(&mut self, h: &HostToMaster) {
         if let Feedback::Model(m) = &h.feedback {
-            let model = ObjectModel::from_wire(m);
+            let model = Model3::from_wire(m).along_x();
             self.row.x_obj = model.x_obj();
             self.row.k_obj = model.k_obj();
             self.row.jump_epoch = Some(m.jump_count());

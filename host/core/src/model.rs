@@ -157,50 +157,17 @@ impl ObjectModel {
             _ => None,
         }
     }
-
-    /// A model as it came over the wire: its first surface, taken as
-    /// lying across the paper's axis (normal `-x`).
-    pub fn from_wire(m: &protocol::Model) -> Self {
-        let Some((_, s)) = m.surfaces().next() else {
-            return ObjectModel::NoObject;
-        };
-        let x_obj = -s.offset.to_si();
-        match s.structure {
-            Structure::Wall => ObjectModel::Wall { x_obj },
-            Structure::Spring { k } => ObjectModel::Spring {
-                x_obj,
-                k_obj: k.to_si(),
-            },
-        }
-    }
-
-    /// The model as it is sent to the master: one surface across the
-    /// paper's axis, its jumps counted by `epoch`.
-    pub fn to_wire(&self, epoch: u8) -> protocol::Model {
-        let surface = match *self {
-            ObjectModel::NoObject => None,
-            ObjectModel::Wall { x_obj } => {
-                Some(Surface::along_x(Pos::from_si(x_obj), Structure::Wall))
-            }
-            ObjectModel::Spring { x_obj, k_obj } => Some(Surface::along_x(
-                Pos::from_si(x_obj),
-                Structure::Spring {
-                    k: SpringStiffness::from_si(k_obj),
-                },
-            )),
-        };
-        protocol::Model::single(surface, epoch)
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// Values on the wire's grid (1 um, 1 N/m), so reading back is exact.
     #[test]
     fn the_1d_object_goes_on_the_wire_as_the_one_axis_surface_does() {
-        for x_obj in [0.05, -0.0123456, 0.0] {
-            for k_obj in [None, Some(612.5)] {
+        for x_obj in [0.05, -0.012346, 0.0] {
+            for k_obj in [None, Some(612.0)] {
                 let object = match k_obj {
                     Some(k_obj) => ObjectModel::Spring { x_obj, k_obj },
                     None => ObjectModel::Wall { x_obj },
@@ -214,18 +181,19 @@ mod tests {
                         k_obj,
                     }),
                 };
-                assert_eq!(m.to_wire(), object.to_wire(7));
-                let wire = object.to_wire(7);
-                assert_eq!(
-                    Model3::from_wire(&wire).along_x(),
-                    ObjectModel::from_wire(&wire)
-                );
+                let structure = match k_obj {
+                    Some(k) => Structure::Spring {
+                        k: SpringStiffness::from_si(k),
+                    },
+                    None => Structure::Wall,
+                };
+                let surface = Surface::along_x(Pos::from_si(x_obj), structure);
+                let wire = protocol::Model::single(Some(surface), 7);
+                assert_eq!(m.to_wire(), wire);
+                assert_eq!(Model3::from_wire(&wire).along_x(), object);
             }
         }
-        assert_eq!(
-            Model3::default().to_wire(),
-            ObjectModel::NoObject.to_wire(0)
-        );
+        assert_eq!(Model3::default().to_wire(), protocol::Model::EMPTY);
     }
 
     #[test]

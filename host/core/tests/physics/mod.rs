@@ -191,7 +191,7 @@ impl Master {
     pub fn host_packet(&mut self, r: &Rec) -> HostToMaster {
         self.seq = self.seq.wrapping_add(1);
         let feedback = match self.architecture {
-            Architecture::ModelMediated => Feedback::Model(r.out.model.to_wire(r.out.jump_epoch)),
+            Architecture::ModelMediated => Feedback::Model(r.out.model3.to_wire()),
             Architecture::PositionPosition | Architecture::PositionForce => Feedback::Slave {
                 x_s: protocol::Vec3::along_x(Pos::from_si(r.x_a)),
                 v_s: protocol::Vec3::along_x(Vel::from_si(r.v_a)),
