@@ -40,6 +40,9 @@ pub struct NormalSettings {
     /// The velocity corrects the force only within this cosine of the
     /// tangent plane, with a weight falling from 1 on it to 0 here.
     pub correct_max_cos: f64,
+    /// A velocity moving along the force on the tool by more than this
+    /// cosine is a rebound, not a slide: the normal holds.
+    pub rebound_cos: f64,
     /// Sliding distance after which a resting force no longer moves the
     /// normal, m.
     pub slide_evidence_m: f64,
@@ -62,6 +65,7 @@ impl Default for NormalSettings {
             creep_speed_m_s: 0.001,
             slide_max_cos: 0.5,
             correct_max_cos: 0.2,
+            rebound_cos: 0.05,
             slide_evidence_m: 0.005,
             fit_min_step_m: 5e-4,
             fit_spread_m: (0.003, 0.008),
@@ -132,7 +136,13 @@ impl NormalEstimator {
                 return self.out;
             }
         };
-        let along = self.tangential_direction(v_arm);
+        // Friction opposes the slip, so a sliding tool never moves along
+        // the force on it (`u . d = -sin` of the force's tilt): moving with
+        // it is a rebound off the surface, whose velocity is not tangent
+        // and would tilt the normal of even a frictionless contact.
+        let along = self
+            .tangential_direction(v_arm)
+            .filter(|(u, _)| u.dot(d) <= self.s.rebound_cos);
         let corrected = along
             .filter(|_| v_arm.norm() >= self.s.slide_speed_m_s)
             .and_then(|(u, w)| Some((d.reject(u).unit()?, w)));
@@ -239,6 +249,22 @@ mod tests {
         for k in 0..1000 {
             let x = v * (k as f64 * 1e-3);
             e.step(1e-3, Vec3::new(x.0[0], 0.0, 0.0), v, tilted);
+        }
+        assert!(
+            e.normal().angle_to(z()).to_degrees() < 0.01,
+            "{:?}",
+            e.normal()
+        );
+    }
+
+    #[test]
+    fn a_rebound_while_sliding_does_not_tilt_a_frictionless_normal() {
+        // The tool bounces off a frictionless table while it moves along
+        // it: the velocity has a part along the normal, the force none.
+        let mut e = NormalEstimator::new(NormalSettings::default(), z());
+        let v = Vec3::new(0.1, 0.0, 0.04);
+        for k in 0..200 {
+            e.step(1e-3, v * (k as f64 * 1e-3), v, push(8.0, 0.0, z()));
         }
         assert!(
             e.normal().angle_to(z()).to_degrees() < 0.01,
