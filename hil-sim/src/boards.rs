@@ -16,7 +16,8 @@ use firmware::{Board, BoardConfig, MasterCore, Phantom, PwmDirMotors};
 use protocol::frame::{Decoder, Frame};
 use protocol::{DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION};
 
-use crate::plant::{SlaveArm3, Vec3};
+use crate::plant::Vec3;
+use crate::slave_plant::SlaveRobot;
 
 /// PWM resolution of the emulated motor drivers (an 84 MHz timer at 20 kHz).
 pub const PWM_MAX_DUTY: u16 = 4200;
@@ -105,7 +106,13 @@ impl SlaveBoard {
     }
 
     /// Bytes from the host; replies (HelloAck) are appended to `out`.
-    pub fn receive(&mut self, now_us: u64, bytes: &[u8], arm: &mut SlaveArm3, out: &mut Vec<u8>) {
+    pub fn receive(
+        &mut self,
+        now_us: u64,
+        bytes: &[u8],
+        arm: &mut dyn SlaveRobot,
+        out: &mut Vec<u8>,
+    ) {
         // One delimiter at most per piece, so one packet at most.
         for piece in bytes.split_inclusive(|&b| b == 0) {
             let mut got = None;
@@ -116,7 +123,7 @@ impl SlaveBoard {
         }
     }
 
-    fn on_packet(&mut self, now_us: u64, p: Packet, arm: &mut SlaveArm3, out: &mut Vec<u8>) {
+    fn on_packet(&mut self, now_us: u64, p: Packet, arm: &mut dyn SlaveRobot, out: &mut Vec<u8>) {
         match p {
             Packet::Hello(_) => {
                 // A new session starts with every Hello (host restart).
@@ -145,7 +152,7 @@ impl SlaveBoard {
 
     /// One board tick: the command watchdog, then the state report (with a
     /// fresh sensor sample) appended to `out` while a session is open.
-    pub fn tick(&mut self, now_us: u64, arm: &mut SlaveArm3, out: &mut Vec<u8>) -> Vec3 {
+    pub fn tick(&mut self, now_us: u64, arm: &mut dyn SlaveRobot, out: &mut Vec<u8>) -> Vec3 {
         // Commands stopped: like a real drive, ramp the force down over
         // STOP_RAMP_US instead of cutting it (a cut is a step on the arm).
         match self.last_cmd_us {
@@ -162,8 +169,8 @@ impl SlaveBoard {
             let st = Packet::SlaveState(SlaveState {
                 seq: self.seq,
                 t_slave_us: now_us as u32,
-                x_s: protocol::Vec3::<Pos>::from_si(arm.x_m.to_array()),
-                v_s: protocol::Vec3::<Vel>::from_si(arm.v_m_s.to_array()),
+                x_s: protocol::Vec3::<Pos>::from_si(arm.position_m().to_array()),
+                v_s: protocol::Vec3::<Vel>::from_si(arm.velocity_m_s().to_array()),
                 f_sensor: protocol::Vec3::<Force>::from_si(f_sensor.to_array()),
             });
             self.seq = self.seq.wrapping_add(1);
@@ -177,7 +184,7 @@ impl SlaveBoard {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plant::SlaveArmParams;
+    use crate::plant::{SlaveArm3, SlaveArmParams};
     use protocol::{Architecture, Hello, SlaveCommand};
 
     fn frame(p: &Packet) -> Vec<u8> {

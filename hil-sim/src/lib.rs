@@ -8,6 +8,9 @@ pub mod csv;
 pub mod faults;
 pub mod link;
 pub mod metrics;
+#[cfg(feature = "mujoco")]
+pub mod mujoco;
+pub mod mujoco_report;
 pub mod path_plot;
 pub mod plant;
 pub mod plot;
@@ -17,6 +20,7 @@ pub mod report;
 pub mod rig;
 pub mod runner;
 pub mod scenario;
+pub mod slave_plant;
 pub mod spatial_report;
 pub mod spring_report;
 pub mod sweep;

@@ -82,6 +82,22 @@ enum Command {
         long_about = "Compute the metrics and draw the plots of `hil-sim run` from the logs of a real run, so a hardware experiment reads like the paper's figures (one PC or two sites).\n\nOne PC: give the --log of mmt-host, and its --master-log for every master sample (the host acts only on the newest packet of each port read, so its own log lacks some). Two sites: give the --log of mmt-host slave-site and the --log of mmt-host master-site (the master's packets on that PC's clock), merged on the clock offset the slave site measured; the slave site's log alone also works. Either order. Logs of two different runs are refused (the packets the host acted on must be in the master log). Pass the mmt-host --config the run used with --config (t_fade, t_move, Kp_m and the force limits are not in the logs).\n\nWrites into DIR:\n  <id>.csv      the merged samples, the columns of `hil-sim run`\n  <id>.png      (a) position, (b) force against time, (c) force against position\n  metrics.json  the metrics of `hil-sim run`; those a log cannot give (the hand force, the true surface, the model rendered on the board, and F_m outside the model-mediated architecture) are null and listed with the reason under not_available\n  report.md     how the logs were merged, the metrics, what is not available and why, the plot\n\nA file that is neither log, two host logs, or logs without a master state are refused with the reason."
     )]
     Analyze(hil_sim::analyze::AnalyzeArgs),
+    /// Press the tool of a MuJoCo scenario into each surface of its scene
+    /// and print the contact stiffness and the wrist sensor's readings.
+    #[command(
+        name = "mujoco-check",
+        long_about = "A static press test of a [slave.mujoco] scenario's model, to check a \
+        robot and scene before a teleoperation run (needs hil-sim built with --features mujoco). \
+        The arm is loaded at its start pose with the same joint torques as in a run (J^T F plus \
+        MuJoCo's bias forces and the null-space damping), left at rest for 0.5 s in free space \
+        (the wrist sensor's reading there is its offset: near 0 when the tool's weight is \
+        removed right), then, for each surface of the scene, pushed into it along its normal \
+        with 5, 10, 15 and 20 N. Printed per press: the tool site's depth past the surface, \
+        the contact force and the sensor along the normal; per surface: the contact stiffness \
+        (the slope of force over depth) and the largest difference between sensor and contact \
+        force (near 0 when the sensor is named and rotated right)."
+    )]
+    MujocoCheck(MujocoCheckArgs),
 }
 
 #[derive(Args)]
@@ -99,6 +115,13 @@ struct PaperArgs {
     /// checks.
     #[arg(long, value_name = "S", hide = true)]
     duration: Option<f64>,
+}
+
+#[derive(Args)]
+struct MujocoCheckArgs {
+    /// A scenario file with a [slave.mujoco] table.
+    #[arg(value_name = "SCENE.toml")]
+    file: PathBuf,
 }
 
 #[derive(Args)]
@@ -130,6 +153,7 @@ fn main() -> ExitCode {
         Command::Realtime(a) => hil_sim::realtime::cli_main(a).map(|()| ExitCode::SUCCESS),
         Command::Sweep(a) => hil_sim::sweep::cli_main(a).map(|()| ExitCode::SUCCESS),
         Command::Analyze(a) => hil_sim::analyze::cli_main(a).map(|()| ExitCode::SUCCESS),
+        Command::MujocoCheck(a) => mujoco_check(a),
     };
     match result {
         Ok(code) => code,
@@ -172,6 +196,15 @@ fn paper_scenarios(a: &PaperArgs) -> Result<Vec<Scenario>, String> {
         s.cut_to(a.duration)?;
         scenarios.push(s);
     }
+    #[cfg(feature = "mujoco")]
+    for (id, path) in hil_sim::mujoco_report::scenario_files() {
+        if !a.only.is_empty() && !a.only.iter().any(|o| o == id) {
+            continue;
+        }
+        let mut s = Scenario::load(&path).map_err(|e| format!("shipped scenario {id}: {e}"))?;
+        s.cut_to(a.duration)?;
+        scenarios.push(s);
+    }
     if scenarios.is_empty() {
         let beyond = Scenario::beyond().into_iter().map(|(i, _, _)| i);
         let ids: Vec<_> = Scenario::builtin()
@@ -179,6 +212,12 @@ fn paper_scenarios(a: &PaperArgs) -> Result<Vec<Scenario>, String> {
             .map(|(i, _)| i)
             .chain(beyond)
             .chain(Scenario::spatial().into_iter().map(|(i, _)| i))
+            .chain(
+                hil_sim::mujoco_report::MUJOCO_RUNS
+                    .iter()
+                    .filter(|_| cfg!(feature = "mujoco"))
+                    .map(|(i, _)| *i),
+            )
             .collect();
         return Err(format!(
             "--only matched no scenario; known ids: {}",
@@ -285,6 +324,7 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
     std::fs::write(&summary_path, json + "\n")
         .map_err(|e| format!("writing {}: {e}", summary_path.display()))?;
     let n_results = ok.len();
+    let (ok, mujoco_section, mujoco_targets) = split_mujoco(ok, &mut plots);
     let (ok, spatial_section, spatial_targets) = split_spatial(ok, &mut plots);
     let (ok, beyond_section, beyond_targets) = split_beyond(ok, &mut plots);
 
@@ -312,13 +352,18 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
         results: ok,
         claims: claims.clone(),
         plots,
-        sections: beyond_section.into_iter().chain(spatial_section).collect(),
+        sections: beyond_section
+            .into_iter()
+            .chain(spatial_section)
+            .chain(mujoco_section)
+            .collect(),
     };
     rep.write(&a.out)
         .map_err(|e| format!("writing {}: {e}", a.out.join("report.md").display()))?;
     print_claims(&claims, &a.out, n_results, wall);
     print_targets("Beyond the paper", &beyond_targets);
     print_targets("Three axes", &spatial_targets);
+    print_targets("MuJoCo", &mujoco_targets);
     if failures.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
@@ -333,18 +378,50 @@ fn paper(a: PaperArgs) -> Result<ExitCode, String> {
 /// ([`hil_sim::spatial_report`]) with its targets when any of its runs is
 /// there; their plots move into the section.
 fn split_spatial(all: Vec<(String, Metrics)>, plots: &mut Vec<(String, Vec<String>)>) -> Split {
-    use hil_sim::spatial_report::{is_spatial, section, targets};
-    let (spatial_plots, rest) = std::mem::take(plots)
+    use hil_sim::spatial_report as r;
+    split_section(
+        all,
+        plots,
+        "Three axes",
+        r::is_spatial,
+        r::section,
+        r::targets,
+    )
+}
+
+/// The runs but the MuJoCo ones, and the "MuJoCo" section
+/// ([`hil_sim::mujoco_report`]) with its targets when any of its runs is
+/// there (a build with the `mujoco` feature); their plots move into it.
+fn split_mujoco(all: Vec<(String, Metrics)>, plots: &mut Vec<(String, Vec<String>)>) -> Split {
+    use hil_sim::mujoco_report as r;
+    split_section(all, plots, "MuJoCo", r::is_mujoco, r::section, r::targets)
+}
+
+/// A report section's text from the runs and their plots.
+type SectionFn = fn(&[(String, Metrics)], &[(String, Vec<String>)]) -> String;
+
+/// The runs `is_in` does not select, and the section `heading` of those
+/// it does (with its targets) when there are any; their plots move into
+/// the section.
+fn split_section(
+    all: Vec<(String, Metrics)>,
+    plots: &mut Vec<(String, Vec<String>)>,
+    heading: &str,
+    is_in: fn(&str) -> bool,
+    section: SectionFn,
+    targets: fn(&[(String, Metrics)]) -> Vec<hil_sim::claims::Claim>,
+) -> Split {
+    let (section_plots, rest) = std::mem::take(plots)
         .into_iter()
-        .partition(|(id, _)| is_spatial(id));
+        .partition(|(id, _)| is_in(id));
     *plots = rest;
-    if !all.iter().any(|(id, _)| is_spatial(id)) {
+    if !all.iter().any(|(id, _)| is_in(id)) {
         return (all, None, Vec::new());
     }
-    let body = section(&all, &spatial_plots);
+    let body = section(&all, &section_plots);
     let t = targets(&all);
-    let rest = all.into_iter().filter(|(id, _)| !is_spatial(id)).collect();
-    (rest, Some(("Three axes".to_string(), body)), t)
+    let rest = all.into_iter().filter(|(id, _)| !is_in(id)).collect();
+    (rest, Some((heading.to_string(), body)), t)
 }
 
 /// The paper's runs, the "Beyond the paper" section (heading, body) and its
@@ -378,6 +455,30 @@ fn split_beyond(all: Vec<(String, Metrics)>, plots: &mut Vec<(String, Vec<String
     let targets = hil_sim::spring_report::targets(&all);
     let paper = all.into_iter().filter(|(id, _)| !is_beyond(id)).collect();
     (paper, Some(("Beyond the paper".to_string(), body)), targets)
+}
+
+#[cfg(feature = "mujoco")]
+fn mujoco_check(a: MujocoCheckArgs) -> Result<ExitCode, String> {
+    let s = Scenario::load(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
+    let Some(spec) = &s.mujoco else {
+        return Err(format!(
+            "{}: has no [slave.mujoco] table: nothing to check",
+            a.file.display()
+        ));
+    };
+    println!("{}: model {}", s.id, spec.model.display());
+    let c = hil_sim::mujoco::check::check(spec, &s.slave).map_err(|e| e.to_string())?;
+    print!("{}", hil_sim::mujoco::check::render(&c));
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(not(feature = "mujoco"))]
+fn mujoco_check(a: MujocoCheckArgs) -> Result<ExitCode, String> {
+    Err(format!(
+        "{}: {}",
+        a.file.display(),
+        hil_sim::scenario::mujoco::HOW_TO_ENABLE
+    ))
 }
 
 fn run(a: RunArgs) -> Result<ExitCode, String> {

@@ -14,9 +14,10 @@ use firmware::BoardConfig;
 use crate::boards::{master_board, motor_torques, SimMasterBoard, SlaveBoard};
 use crate::plant::{
     Environment3, Hand3, MasterDevice, MasterDevice3, MasterPlant, OutOfWorkspace, Rail, SlaveArm3,
-    Vec3,
+    Surface, Vec3,
 };
 use crate::scenario::{Scenario, ScenarioError};
+use crate::slave_plant::SlavePlant;
 use crate::trace::Sample;
 
 /// Why a run could not be completed.
@@ -59,9 +60,13 @@ pub struct Rig {
     pub hand: Hand3,
     pub master: MasterPlant,
     pub board: SimMasterBoard,
-    pub arm: SlaveArm3,
+    pub arm: SlavePlant,
     pub slave_board: SlaveBoard,
+    /// The built-in arm's physics; with a MuJoCo arm only the truth the
+    /// metrics compare with (the scene's surfaces, present or removed).
     pub env: Environment3,
+    /// The environment's surfaces as built (the run's truth).
+    truth: Vec<Surface>,
     substeps: u32,
 }
 
@@ -89,15 +94,22 @@ impl Rig {
         } else {
             MasterPlant::Free(MasterDevice3::new(s.master, geom, hand.mass()).map_err(to_err)?)
         };
+        let (arm, truth) = slave_plant(s)?;
         Ok(Self {
             hand,
             master,
             board: master_board(bcfg),
-            arm: SlaveArm3::new(s.slave, s.seed),
+            arm,
             slave_board: SlaveBoard::new(s.slave.command_timeout),
-            env: Environment3::new(&s.surfaces()),
+            env: Environment3::new(&truth),
+            truth,
             substeps: s.substeps,
         })
+    }
+
+    /// The surfaces of the run's environment, as built (removed ones too).
+    pub fn truth(&self) -> &[Surface] {
+        &self.truth
     }
 
     /// One master board tick at `now_us` (run time `t`): encoders from the
@@ -126,12 +138,13 @@ impl Rig {
     /// One slave board tick: command watchdog, sensor sample, state frame
     /// appended to `out`. Returns the sensor reading, N.
     pub fn slave_tick(&mut self, now_us: u64, out: &mut Vec<u8>) -> Vec3 {
-        self.slave_board.tick(now_us, &mut self.arm, out)
+        self.slave_board.tick(now_us, self.arm.robot(), out)
     }
 
     /// Bytes from the host reach the slave board; replies go to `out`.
     pub fn slave_receive(&mut self, now_us: u64, bytes: &[u8], out: &mut Vec<u8>) {
-        self.slave_board.receive(now_us, bytes, &mut self.arm, out);
+        self.slave_board
+            .receive(now_us, bytes, self.arm.robot(), out);
     }
 
     /// Firmware telemetry of the master board.
@@ -144,11 +157,11 @@ impl Rig {
     /// `f_sensor`; the slave-controller fields stay at their defaults for
     /// the runner to fill.
     pub fn sample(&self, t: f64, f_sensor: Vec3) -> Sample {
-        let (arm, tel) = (&self.arm, self.telemetry());
+        let tel = self.telemetry();
         let (x_m, v_m, f_m) = self.master.state();
         let (x_ref, f_hand) = (self.hand.target(t), self.hand_force(t));
-        let f_e = on_environment(self.env.force_at(arm.x_tool_m, arm.v_tool_m_s));
-        let (x_s, v_s, f_cmd) = (arm.x_m, arm.v_m_s, arm.f_cmd_n);
+        let f_e = on_environment(self.arm.contact_force_on_tool_n(&self.env));
+        let (x_s, v_s, f_cmd) = self.arm.state();
         Sample {
             t,
             x_hand_ref: x_ref.x,
@@ -211,8 +224,10 @@ impl Rig {
             self.arm.step(dt, &mut self.env);
         }
         finite(t, self.master.state().0.norm(), "master position")?;
-        finite(t, self.arm.x_m.norm(), "slave arm position")?;
-        finite(t, self.arm.x_tool_m.norm(), "slave tool position")
+        for (x, what) in self.arm.positions_m() {
+            finite(t, x.norm(), what)?;
+        }
+        Ok(())
     }
 
     /// The hand's force on the master device, N.
@@ -230,6 +245,30 @@ impl Rig {
             .filter(|s| s.normal().x < 0.0)
             .map(|s| s.point_m.dot(s.normal()) / s.normal().x)
             .min_by(f64::total_cmp)
+    }
+}
+
+/// The slave arm of `s` and the surfaces of its environment: the built-in
+/// plants, or the MuJoCo model of `[slave.mujoco]` and the surfaces of its
+/// scene.
+fn slave_plant(s: &Scenario) -> Result<(SlavePlant, Vec<Surface>), SimError> {
+    match &s.mujoco {
+        None => Ok((
+            SlavePlant::Builtin(Box::new(SlaveArm3::new(s.slave, s.seed))),
+            s.surfaces(),
+        )),
+        #[cfg(feature = "mujoco")]
+        Some(spec) => {
+            let m = crate::mujoco::MujocoSlave::load(spec, &s.slave, s.seed)
+                .map_err(|e| SimError::Scenario(e.into()))?;
+            let truth = m.truth().to_vec();
+            Ok((SlavePlant::Mujoco(Box::new(m)), truth))
+        }
+        #[cfg(not(feature = "mujoco"))]
+        Some(_) => Err(SimError::Scenario(ScenarioError::Invalid {
+            key: crate::scenario::mujoco::TABLE.into(),
+            reason: crate::scenario::mujoco::HOW_TO_ENABLE.into(),
+        })),
     }
 }
 

@@ -255,7 +255,7 @@ pub fn run_lockstep(s: &Scenario) -> Result<Trace, SimError> {
         detection_events: jumps.events,
         sim_time: n_ticks as f64 * 1e-3,
         wall_time: wall0.elapsed().as_secs_f64(),
-        ..s.run_info(&bcfg)
+        ..s.run_info(&bcfg, rig.truth())
     };
     Ok(Trace { info, samples })
 }

@@ -40,8 +40,10 @@ use crate::plant::{
 use crate::trace::{RunInfo, TrueSurface};
 
 mod environment;
+pub mod mujoco;
 
 pub use environment::{BadElement, EnvElement, Placement, DEFAULT_NORMAL};
+pub use mujoco::MujocoSpec;
 
 /// The operator: hand impedance and its script.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -138,6 +140,11 @@ pub struct Scenario {
     /// `restart_host_after` starts a fresh one).
     #[serde(default)]
     pub faults: FaultConfig,
+    /// `[slave.mujoco]`: the slave arm and its scene are a MuJoCo model
+    /// (the `[[environment]]` and the arm's plant keys then do not apply,
+    /// but `[slave]`'s `force_limit`, `sensor_noise` and `command_timeout`).
+    #[serde(skip)]
+    pub mujoco: Option<MujocoSpec>,
 }
 
 fn default_substeps() -> u32 {
@@ -230,9 +237,24 @@ fn check_waypoints(key: &str, pts: &[Vec<f64>], lo: f64, hi: f64) -> Result<(), 
 }
 
 impl Scenario {
-    /// Parse and validate a TOML text.
+    /// Parse and validate a TOML text (a MuJoCo model path is relative to
+    /// the working directory).
     pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        Self::from_toml_str_in(text, Path::new(""))
+    }
+
+    /// Parse and validate a TOML text read from a file in `dir`.
+    pub fn from_toml_str_in(text: &str, dir: &Path) -> Result<Scenario, ScenarioError> {
+        let parse = |t: &str| -> Result<Scenario, ScenarioError> {
+            toml::from_str(t).map_err(|e| ScenarioError::Parse(e.to_string()))
+        };
+        let s = match mujoco::split_off(text)? {
+            None => parse(text)?,
+            Some((rest, spec)) => Scenario {
+                mujoco: Some(spec.resolved_in(dir)),
+                ..parse(&rest)?
+            },
+        };
         s.validate()?;
         Ok(s)
     }
@@ -244,7 +266,8 @@ impl Scenario {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
-        Scenario::from_toml_str(&text).map_err(|e| match e {
+        let dir = path.parent().unwrap_or(Path::new(""));
+        Scenario::from_toml_str_in(&text, dir).map_err(|e| match e {
             ScenarioError::Parse(m) => ScenarioError::Parse(format!("{}: {m}", path.display())),
             other => other,
         })
@@ -431,23 +454,24 @@ impl Scenario {
     }
 
     /// The facts of a run that come from its scenario (id, architecture,
-    /// delay, true stiffness, force limits) with the master board of
-    /// `bcfg`; the runners add the link figures.
-    pub fn run_info(&self, bcfg: &BoardConfig) -> RunInfo {
+    /// delay, force limits) with the master board of `bcfg` and the
+    /// environment's surfaces `truth` (the rig's: the scenario's or a
+    /// MuJoCo scene's); the runners add the link figures.
+    pub fn run_info(&self, bcfg: &BoardConfig, truth: &[Surface]) -> RunInfo {
         let cfg = &self.controller;
         RunInfo {
             id: self.id.clone(),
             architecture: cfg.architecture.name().to_string(),
             round_trip_delay: self.round_trip_delay(),
             transition_render_time: cfg.delay_ms_down * 1e-3 + cfg.t_fade.max(cfg.t_move),
-            true_stiffness: self.environment.iter().find_map(|e| match e {
-                EnvElement::Spring { stiffness, .. } => Some(*stiffness),
-                _ => None,
-            }),
+            true_stiffness: truth
+                .iter()
+                .find(|s| s.kind == SurfaceKind::Spring)
+                .map(|s| s.stiffness_n_per_m),
             kp_m: cfg.kp_m,
             master_force_limit: cfg.master_force_limit.min(bcfg.force_limit as f64),
             slave_force_limit: cfg.slave_force_limit.min(self.slave.force_limit),
-            surfaces: self.surfaces().iter().map(true_surface).collect(),
+            surfaces: truth.iter().map(true_surface).collect(),
             ..RunInfo::default()
         }
     }
@@ -491,6 +515,7 @@ impl Scenario {
                 .map_err(|e| invalid(format!("environment[{i}].{}", e.key), e.reason))?;
         }
         self.check_integration()?;
+        self.check_mujoco()?;
         self.faults
             .validate()
             .map_err(|FaultError { key, reason }| invalid(key, reason))?;
@@ -511,6 +536,27 @@ impl Scenario {
             }
         }
         Ok(())
+    }
+
+    /// A MuJoCo slave brings its scene: no `[[environment]]` beside it, and
+    /// a build without the feature refuses it, saying how to enable it.
+    fn check_mujoco(&self) -> Result<(), ScenarioError> {
+        let Some(m) = &self.mujoco else {
+            return Ok(());
+        };
+        m.validate()?;
+        if !self.environment.is_empty() {
+            return Err(invalid(
+                "environment",
+                "a [slave.mujoco] scenario's objects are in its MJCF scene; \
+                 remove the [[environment]] entries",
+            ));
+        }
+        if cfg!(feature = "mujoco") {
+            Ok(())
+        } else {
+            Err(invalid(mujoco::TABLE, mujoco::HOW_TO_ENABLE))
+        }
     }
 
     /// The stiffest contact must be integrable at the chosen rate.

@@ -52,20 +52,47 @@ fn rel(v: f64, want: f64) -> f64 {
 /// A target over every three-axis run there is: each run's text and
 /// verdict (not held without any).
 fn each(r: &Results, pick: &dyn Fn(&str, &Metrics) -> Judged) -> Judged {
+    each_of(
+        SPATIAL_RUNS.iter().map(|(id, _)| *id),
+        "three-axis",
+        r,
+        pick,
+    )
+}
+
+/// A target over the runs `ids` there are in `r`: each run's text and
+/// verdict; not held without any (`kind` names them in the message).
+pub(crate) fn each_of<'a>(
+    ids: impl Iterator<Item = &'a str>,
+    kind: &str,
+    r: &Results,
+    pick: &dyn Fn(&str, &Metrics) -> Judged,
+) -> Judged {
     let mut parts = Vec::new();
     let mut held = true;
-    for (id, m) in SPATIAL_RUNS
-        .iter()
-        .filter_map(|(id, _)| Some((*id, r.get(id)?)))
-    {
+    for (id, m) in ids.filter_map(|id| Some((id, r.get(id)?))) {
         let (t, h) = pick(id, m)?;
         held &= h;
         parts.push(format!("{id} {t}"));
     }
     if parts.is_empty() {
-        return Err("no three-axis run".into());
+        return Err(format!("no {kind} run"));
     }
     Ok((parts.join("; "), held))
+}
+
+/// The slave's model took on one surface per surface pressed, and one
+/// removal per removed surface.
+pub(crate) fn one_per_surface(m: &Metrics) -> (String, bool) {
+    (
+        format!(
+            "{}/{}/{} surfaces, {}/{} removals",
+            m.surfaces_detected, m.surfaces_touched, m.detections, m.removals, m.objects_removed
+        ),
+        m.surfaces_detected == m.surfaces_touched
+            && m.detections == m.surfaces_touched
+            && m.removals == m.objects_removed,
+    )
 }
 
 /// The three-axis targets, each measured.
@@ -83,21 +110,7 @@ pub fn targets<S: AsRef<str>>(results: &[(S, Metrics)]) -> Vec<Claim> {
              model takes on as many surfaces as the arm pressed (`surfaces_detected` = \
              `surfaces_touched` = `detections`), `removals` = `objects_removed`."
                 .into(),
-            each(r, &|_, m| {
-                Ok((
-                    format!(
-                        "{}/{}/{} surfaces, {}/{} removals",
-                        m.surfaces_detected,
-                        m.surfaces_touched,
-                        m.detections,
-                        m.removals,
-                        m.objects_removed
-                    ),
-                    m.surfaces_detected == m.surfaces_touched
-                        && m.detections == m.surfaces_touched
-                        && m.removals == m.objects_removed,
-                ))
-            }),
+            each(r, &|_, m| Ok(one_per_surface(m))),
         ),
         Claim::judge(
             "3d-normal-error",

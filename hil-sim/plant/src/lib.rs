@@ -39,9 +39,9 @@ pub use real::{round_i32, Real};
 pub use slave::{Gaussian, SlaveArmParams};
 #[cfg(feature = "alloc")]
 pub use space::{
-    friction_step_3d, from_cartesian, to_cartesian, waypoints_3d, BadWaypointRow, Environment3,
-    Hand3, MasterDevice3, MasterPlant, SlaveArm3, SlidingObject, Surface, SurfaceForce,
-    SurfaceKind, Vec3,
+    friction_step_3d, from_cartesian, limited_force, to_cartesian, waypoints_3d, BadWaypointRow,
+    Environment3, Hand3, MasterDevice3, MasterPlant, SlaveArm3, SlidingObject, Surface,
+    SurfaceForce, SurfaceKind, Vec3,
 };
 #[cfg(feature = "alloc")]
 pub use waypoints::{Hand, Waypoints};

@@ -599,7 +599,7 @@ impl<'a> RtLoop<'a> {
             // With two sites the delay is the network's: the run's facts
             // (round trip, the master's render time after a transition)
             // are those of the lockstep twin, which adds it.
-            ..self.rs.lockstep_twin().run_info(&bcfg)
+            ..self.rs.lockstep_twin().run_info(&bcfg, self.rig.truth())
         };
         Ok(RealtimeRun {
             trace: Trace {

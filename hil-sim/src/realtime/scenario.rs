@@ -114,9 +114,15 @@ impl RealtimeScenario {
         }
     }
 
-    /// Parse a scenario file: `[faults]` and `[realtime]` are taken out, the
+    /// Parse a scenario text: `[faults]` and `[realtime]` are taken out, the
     /// rest must be a valid [`Scenario`].
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
+        Self::from_toml_str_in(text, Path::new(""))
+    }
+
+    /// Parse a scenario text read from a file in `dir` (a MuJoCo model path
+    /// is relative to it).
+    pub fn from_toml_str_in(text: &str, dir: &Path) -> Result<Self, ScenarioError> {
         let mut table: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| ScenarioError::Parse(e.to_string()))?;
@@ -146,9 +152,9 @@ impl RealtimeScenario {
         // and its errors point at its own lines.
         let scenario = if has_extra {
             let rest = toml::to_string(&table).map_err(|e| ScenarioError::Parse(e.to_string()))?;
-            Scenario::from_toml_str(&rest)?
+            Scenario::from_toml_str_in(&rest, dir)?
         } else {
-            Scenario::from_toml_str(text)?
+            Scenario::from_toml_str_in(text, dir)?
         };
         faults
             .validate()
@@ -197,7 +203,8 @@ impl RealtimeScenario {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
-        Self::from_toml_str(&text).map_err(|e| match e {
+        let dir = path.parent().unwrap_or(Path::new(""));
+        Self::from_toml_str_in(&text, dir).map_err(|e| match e {
             ScenarioError::Parse(m) => ScenarioError::Parse(format!("{}: {m}", path.display())),
             other => other,
         })

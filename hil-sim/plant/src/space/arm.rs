@@ -15,6 +15,19 @@ use crate::slave::{Gaussian, SlaveArmParams};
 const NOISE_SEED_Y: u64 = 0x9E37_79B9_7F4A_7C15;
 const NOISE_SEED_Z: u64 = 0xC2B2_AE3D_27D4_EB4F;
 
+/// An actuator force within `limit_n`: a larger one keeps its direction,
+/// a non-finite one is zero, N.
+pub fn limited_force(f_n: Vec3, limit_n: f64) -> Vec3 {
+    let mag = f_n.norm();
+    if !f_n.is_finite() {
+        Vec3::ZERO
+    } else if mag > limit_n {
+        (f_n / mag) * limit_n
+    } else {
+        f_n
+    }
+}
+
 /// The arm (position `x_m`), the tool behind its spring-damper mount with
 /// play, and the wrist sensor measuring the mount force.
 #[derive(Debug, Clone)]
@@ -61,15 +74,7 @@ impl SlaveArm3 {
     /// Set the actuator force for the coming tick; a force above the limit
     /// keeps its direction, a non-finite one is zero.
     pub fn command(&mut self, f_n: Vec3) {
-        let lim = self.params.force_limit;
-        let mag = f_n.norm();
-        self.f_cmd_n = if !f_n.is_finite() {
-            Vec3::ZERO
-        } else if mag > lim {
-            (f_n / mag) * lim
-        } else {
-            f_n
-        };
+        self.f_cmd_n = limited_force(f_n, self.params.force_limit);
     }
 
     /// Mount force on the tool once the stretch exceeds half the play:

@@ -18,7 +18,7 @@ mod master;
 mod surface;
 mod vec3;
 
-pub use arm::SlaveArm3;
+pub use arm::{limited_force, SlaveArm3};
 pub use friction::friction_step_3d;
 pub use hand::{waypoints_3d, BadWaypointRow, Hand3};
 pub use master::{from_cartesian, to_cartesian, MasterDevice3, MasterPlant};

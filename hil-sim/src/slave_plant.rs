@@ -1,0 +1,101 @@
+//! The slave arm the emulated slave board drives: the built-in plant
+//! ([`SlaveArm3`] against the scenario's [`Environment3`]) or, with the
+//! cargo feature `mujoco`, a MuJoCo model of an arm and its scene. Both
+//! take the host's Cartesian force command and give the tool's position,
+//! velocity and the wrist sensor's reading, so lockstep and real-time
+//! runs drive either the same way.
+
+use crate::plant::{Environment3, SlaveArm3, Vec3};
+
+/// The robot's side of the slave board: an actuator force in, the arm's
+/// state and wrist sensor out (the scenario frame: x toward the object,
+/// z up).
+pub trait SlaveRobot {
+    /// Set the actuator force for the coming tick, N.
+    fn command(&mut self, f_n: Vec3);
+    /// The wrist sensor's reading now, N: the force of the arm on the tool
+    /// (in static contact, the force on the environment).
+    fn sensor(&mut self) -> Vec3;
+    /// Position reported to the host, m.
+    fn position_m(&self) -> Vec3;
+    /// Velocity reported to the host, m/s.
+    fn velocity_m_s(&self) -> Vec3;
+}
+
+impl SlaveRobot for SlaveArm3 {
+    fn command(&mut self, f_n: Vec3) {
+        SlaveArm3::command(self, f_n)
+    }
+    fn sensor(&mut self) -> Vec3 {
+        SlaveArm3::sensor(self)
+    }
+    fn position_m(&self) -> Vec3 {
+        self.x_m
+    }
+    fn velocity_m_s(&self) -> Vec3 {
+        self.v_m_s
+    }
+}
+
+/// The slave arm of a run.
+pub enum SlavePlant {
+    /// The built-in arm; the rig's environment is its physics (boxed like
+    /// the MuJoCo arm, so the rig stays small either way).
+    Builtin(Box<SlaveArm3>),
+    /// A MuJoCo arm and scene; the rig's environment is only the truth the
+    /// metrics compare with.
+    #[cfg(feature = "mujoco")]
+    Mujoco(Box<crate::mujoco::MujocoSlave>),
+}
+
+impl SlavePlant {
+    pub fn robot(&mut self) -> &mut dyn SlaveRobot {
+        match self {
+            SlavePlant::Builtin(a) => a.as_mut(),
+            #[cfg(feature = "mujoco")]
+            SlavePlant::Mujoco(m) => m.as_mut(),
+        }
+    }
+
+    /// Physics over the next `dt_s`.
+    pub fn step(&mut self, dt_s: f64, env: &mut Environment3) {
+        match self {
+            SlavePlant::Builtin(a) => a.step(dt_s, env),
+            #[cfg(feature = "mujoco")]
+            SlavePlant::Mujoco(m) => m.step(dt_s),
+        }
+    }
+
+    /// Arm position, velocity and actuator force command (m, m/s, N).
+    pub fn state(&self) -> (Vec3, Vec3, Vec3) {
+        match self {
+            SlavePlant::Builtin(a) => (a.x_m, a.v_m_s, a.f_cmd_n),
+            #[cfg(feature = "mujoco")]
+            SlavePlant::Mujoco(m) => (m.position_m(), m.velocity_m_s(), m.f_cmd_n()),
+        }
+    }
+
+    /// The environment's force on the tool now, N.
+    pub fn contact_force_on_tool_n(&self, env: &Environment3) -> Vec3 {
+        match self {
+            SlavePlant::Builtin(a) => env.force_at(a.x_tool_m, a.v_tool_m_s),
+            #[cfg(feature = "mujoco")]
+            SlavePlant::Mujoco(m) => m.contact_force_on_tool_n(),
+        }
+    }
+
+    /// Every position of the plant, for the divergence check, m.
+    pub fn positions_m(&self) -> [(Vec3, &'static str); 2] {
+        match self {
+            SlavePlant::Builtin(a) => [
+                (a.x_m, "slave arm position"),
+                (a.x_tool_m, "slave tool position"),
+            ],
+            #[cfg(feature = "mujoco")]
+            SlavePlant::Mujoco(m) => [
+                (m.position_m(), "slave tool site position"),
+                (m.velocity_m_s(), "slave tool site velocity"),
+            ],
+        }
+    }
+}

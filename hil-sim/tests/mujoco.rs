@@ -1,0 +1,123 @@
+//! The MuJoCo slave: the claims on physics nobody here wrote (with the
+//! cargo feature `mujoco`), and without it the refusal that says how to
+//! enable it.
+
+use hil_sim::mujoco_report::scenario_files;
+use hil_sim::scenario::Scenario;
+
+#[cfg(not(feature = "mujoco"))]
+#[test]
+fn mujoco_scenarios_are_refused_saying_how_to_enable_them() {
+    use hil_sim::scenario::ScenarioError;
+    for (id, path) in scenario_files() {
+        match Scenario::load(&path) {
+            Err(ScenarioError::Invalid { key, reason }) => {
+                assert_eq!(key, "slave.mujoco", "{id}");
+                assert!(
+                    reason.contains("--features mujoco") && reason.contains("mujoco-env.sh"),
+                    "{id}: {reason}"
+                );
+            }
+            other => panic!("{id}: {other:?}"),
+        }
+    }
+}
+
+#[cfg(feature = "mujoco")]
+mod with_mujoco {
+    use super::*;
+    use hil_sim::metrics::{self, Metrics};
+    use hil_sim::mujoco::check;
+    use hil_sim::mujoco_report::targets;
+    use hil_sim::runner::run_lockstep;
+
+    fn load(id: &str) -> Scenario {
+        let (_, path) = scenario_files()
+            .into_iter()
+            .find(|(i, _)| *i == id)
+            .expect("shipped");
+        Scenario::load(&path).unwrap_or_else(|e| panic!("{id}: {e}"))
+    }
+
+    #[test]
+    fn the_shipped_mujoco_runs_hold_every_claim() {
+        let runs: Vec<(String, Metrics)> = std::thread::scope(|sc| {
+            let handles: Vec<_> = scenario_files()
+                .into_iter()
+                .map(|(id, _)| {
+                    sc.spawn(move || {
+                        let trace = run_lockstep(&load(id)).unwrap_or_else(|e| panic!("{id}: {e}"));
+                        (id.to_string(), metrics::compute(&trace))
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("run"))
+                .collect()
+        });
+        let claims = targets(&runs);
+        for c in &claims {
+            println!("{:5} {:34} {}", c.held, c.key, c.measured);
+        }
+        let failed: Vec<_> = claims.iter().filter(|c| !c.held).map(|c| &c.key).collect();
+        assert!(failed.is_empty(), "not held: {failed:?}");
+    }
+
+    #[test]
+    fn a_run_is_the_same_for_a_scenario_and_seed() {
+        let mut s = load("mujoco-wall-removed-150ms");
+        s.duration = 1.5;
+        let fp = |s: &Scenario| {
+            let t = run_lockstep(s).expect("run");
+            t.samples
+                .iter()
+                .map(|p| format!("{p:?}"))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(fp(&s), fp(&s));
+    }
+
+    #[test]
+    fn the_wrist_sensor_reads_the_force_on_the_wall() {
+        let s = load("mujoco-wall-removed-150ms");
+        let c = check::check(s.mujoco.as_ref().expect("mujoco"), &s.slave).expect("check");
+        print!("{}", check::render(&c));
+        // At rest in free space the tool's weight is taken out.
+        assert!(c.free_space_sensor_n.norm() < 0.05, "{c:?}");
+        let wall = &c.surfaces[0];
+        let presses = wall.presses.as_ref().expect("the tool reaches the wall");
+        for p in presses {
+            // Static press: the contact holds the commanded force but for
+            // what the joints' friction takes (under 1 N at the tool here),
+            // and the sensor reads the contact, along the normal, into
+            // the wall.
+            assert!((p.contact_n - p.force_n).abs() < 1.0, "{p:?}");
+            assert!((p.sensor_n - p.contact_n).abs() < 0.1, "{p:?}");
+        }
+        assert!(wall.stiffness_n_per_m.expect("slope") > 5_000.0, "{wall:?}");
+    }
+
+    #[test]
+    fn a_bad_model_table_is_refused_by_key() {
+        let mut s = load("mujoco-corner");
+        let spec = s.mujoco.as_mut().expect("mujoco");
+        spec.tool_site = "no_such_site".into();
+        let e = run_lockstep(&s).expect_err("refused").to_string();
+        assert!(
+            e.contains("slave.mujoco.tool_site") && e.contains("no_such_site"),
+            "{e}"
+        );
+        let mut s = load("mujoco-corner");
+        s.mujoco.as_mut().expect("mujoco").force_sensor = Some("tool_site".into());
+        let e = run_lockstep(&s).expect_err("refused").to_string();
+        assert!(e.contains("slave.mujoco.force_sensor"), "{e}");
+        let mut s = load("mujoco-corner");
+        s.mujoco.as_mut().expect("mujoco").model = "/nonexistent/scene.xml".into();
+        let e = run_lockstep(&s).expect_err("refused").to_string();
+        assert!(
+            e.contains("slave.mujoco.model") && e.contains("/nonexistent"),
+            "{e}"
+        );
+    }
+}
