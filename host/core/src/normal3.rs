@@ -46,6 +46,8 @@ pub struct NormalSettings {
     /// Sliding distance after which a resting force no longer moves the
     /// normal, m.
     pub slide_evidence_m: f64,
+    /// Distance of each slide before its velocity corrects the force, m.
+    pub slide_onset_m: f64,
     /// Contact points closer than this to the last one taken are skipped, m.
     pub fit_min_step_m: f64,
     /// Second-widest RMS spread of the points where the fit starts to
@@ -67,6 +69,7 @@ impl Default for NormalSettings {
             correct_max_cos: 0.2,
             rebound_cos: 0.05,
             slide_evidence_m: 0.005,
+            slide_onset_m: 0.002,
             fit_min_step_m: 5e-4,
             fit_spread_m: (0.003, 0.008),
             fit_max_flatness: 0.2,
@@ -94,6 +97,8 @@ pub struct NormalEstimator {
     /// Force direction corrected by the motion, low-passed.
     n_motion: Vec3,
     slid_m: f64,
+    /// Distance of the slide going on, m.
+    slide_run_m: f64,
     fit: PlaneFit,
     /// Weight of the fit, low-passed like the direction: points arrive
     /// one every `fit_min_step_m`, and the weight must not step with them.
@@ -109,6 +114,7 @@ impl NormalEstimator {
             s,
             n_motion: n0,
             slid_m: 0.0,
+            slide_run_m: 0.0,
             fit: PlaneFit::new(),
             fit_weight: 0.0,
             out: NormalSample {
@@ -146,8 +152,20 @@ impl NormalEstimator {
         let corrected = along
             .filter(|_| v_arm.norm() >= self.s.slide_speed_m_s)
             .and_then(|(u, w)| Some((d.reject(u).unit()?, w)));
+        if corrected.is_none() {
+            self.slide_run_m = 0.0;
+        }
         let (target, gain) = match (corrected, along) {
+            // A slide's first millimetres: the arm accelerating along the
+            // surface also moves off or into it (its mass couples the
+            // axes, the contact gives), so its velocity is not yet tangent;
+            // the normal holds.
+            (Some(_), _) if self.slide_run_m < self.s.slide_onset_m => {
+                self.slide_run_m += v_arm.norm() * dt_s;
+                (d, 0.0)
+            }
             (Some((c, w)), _) => {
+                self.slide_run_m += v_arm.norm() * dt_s;
                 self.slid_m += v_arm.norm() * dt_s;
                 (c, w)
             }
