@@ -3,8 +3,9 @@
 //! whole run (firmware board, host engine, plants, framing), and the
 //! metrics of its trace on their own; and the three-axis corner's run, with
 //! its lockstep speed (simulated seconds per wall second) printed against
-//! fig2d's, measured interleaved in the same process. All are deterministic
-//! (fixed seed).
+//! fig2d's, measured interleaved in the same process; with the `mujoco`
+//! feature, the MuJoCo corner against the built-in one and one tick of the
+//! MuJoCo arm. All are deterministic (fixed seed).
 
 use std::time::Instant;
 
@@ -68,5 +69,71 @@ fn spatial(c: &mut Criterion) {
     g.finish();
 }
 
+/// With the `mujoco` feature: the MuJoCo corner's lockstep speed against
+/// the built-in corner's (interleaved, median of five), and the cost of
+/// one 1 ms tick of the MuJoCo arm alone.
+#[cfg(feature = "mujoco")]
+fn mujoco(c: &mut Criterion) {
+    use hil_sim::mujoco::MujocoSlave;
+    use hil_sim::mujoco_report::scenario_files;
+    use hil_sim::plant::Vec3;
+    use hil_sim::slave_plant::SlaveRobot;
+
+    let (_, path) = scenario_files()
+        .into_iter()
+        .find(|(id, _)| *id == "mujoco-corner")
+        .expect("shipped");
+    let mj = Scenario::load(&path).expect("mujoco-corner parses");
+    let builtin = Scenario::builtin_by_id("corner")
+        .expect("shipped")
+        .expect("parses");
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for _ in 0..5 {
+        a.push(speed(&mj));
+        b.push(speed(&builtin));
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (sa, sb) = (median(&mut a), median(&mut b));
+    println!(
+        "lockstep speed on one core: mujoco-corner {sa:.0}x real time, built-in corner {sb:.0}x, \
+         ratio {:.2}",
+        sa / sb
+    );
+    let spec = mj.mujoco.as_ref().expect("a MuJoCo scenario");
+    let mut arm = MujocoSlave::load(spec, &mj.slave, 1).expect("the model loads");
+    let mut g = c.benchmark_group("mujoco");
+    g.bench_function("arm_tick_1ms_free", |bch| {
+        bch.iter(|| {
+            arm.command(black_box(Vec3::ZERO));
+            arm.step(1e-3);
+            arm.sensor()
+        })
+    });
+    // Onto the table and pressed: the contact in the solver.
+    let press = Vec3::new(0.0, 0.0, -10.0);
+    for _ in 0..1000 {
+        arm.command(press);
+        arm.step(1e-3);
+    }
+    g.bench_function("arm_tick_1ms_pressing", |bch| {
+        bch.iter(|| {
+            arm.command(black_box(press));
+            arm.step(1e-3);
+            arm.sensor()
+        })
+    });
+    g.sample_size(20);
+    g.bench_function("corner_run_lockstep", |bch| {
+        bch.iter(|| run_lockstep(black_box(&mj)).expect("mujoco-corner runs"))
+    });
+    g.finish();
+}
+
+#[cfg(feature = "mujoco")]
+criterion_group!(benches, bench, spatial, mujoco);
+#[cfg(not(feature = "mujoco"))]
 criterion_group!(benches, bench, spatial);
 criterion_main!(benches);

@@ -1,6 +1,8 @@
 //! The MuJoCo slave: the claims on physics nobody here wrote (with the
 //! cargo feature `mujoco`), and without it the refusal that says how to
-//! enable it.
+//! enable it. The real-time run against `mmt-host` is `#[ignore]`d (wall
+//! clock) and runs in the MuJoCo CI step with `--include-ignored`, after
+//! `cargo build --release -p host --bin mmt-host` (or with `MMT_HOST_BIN`).
 
 use hil_sim::mujoco_report::scenario_files;
 use hil_sim::scenario::Scenario;
@@ -62,6 +64,56 @@ mod with_mujoco {
         }
         let failed: Vec<_> = claims.iter().filter(|c| !c.held).map(|c| &c.key).collect();
         assert!(failed.is_empty(), "not held: {failed:?}");
+    }
+
+    /// One MuJoCo scene in real time: the arm paced by the wall clock,
+    /// the real `mmt-host` over pseudo-terminals; the claims measured on
+    /// that run, and its agreement with lockstep printed.
+    #[test]
+    #[ignore = "wall clock: run with --include-ignored"]
+    fn the_wall_removal_in_real_time_holds_every_claim() {
+        use hil_sim::realtime::{
+            compare, find_host_bin, run_realtime, RealtimeOptions, RealtimeScenario,
+        };
+        let s = load("mujoco-wall-removed-150ms");
+        let rs = RealtimeScenario {
+            scenario: s.clone(),
+            faults: Default::default(),
+            realtime: Default::default(),
+            network: Default::default(),
+        };
+        let opts = RealtimeOptions {
+            host_bin: find_host_bin().unwrap_or_else(|e| panic!("{e}")),
+            work_dir: std::env::temp_dir()
+                .join(format!("hil-sim-mujoco-rt-{}", std::process::id())),
+            rt_priority: None,
+            mcap: false,
+            foxglove: None,
+        };
+        let r = run_realtime(&rs, &opts).unwrap_or_else(|e| panic!("{}: {e}", s.id));
+        assert_eq!(r.trace.samples.len(), 9500, "one sample per board tick");
+        let m = metrics::compute(&r.trace);
+        let lm = metrics::compute(&run_lockstep(&s).expect("lockstep run"));
+        let rows = compare(&m, &lm);
+        let agree = rows.iter().filter(|r| r.held).count();
+        println!(
+            "real time against lockstep: {agree} of {} metrics agree",
+            rows.len()
+        );
+        for r in rows.iter().filter(|r| !r.held) {
+            println!("real time against lockstep: differs: {r:?}");
+        }
+        let claims = targets(&[(s.id.clone(), m)]);
+        for c in &claims {
+            println!("real time: {:5} {:34} {}", c.held, c.key, c.measured);
+        }
+        // The spring claim has no spring here.
+        let failed: Vec<_> = claims
+            .iter()
+            .filter(|c| !c.held && c.key != "mujoco-spring-stiffness")
+            .map(|c| &c.key)
+            .collect();
+        assert!(failed.is_empty(), "not held in real time: {failed:?}");
     }
 
     #[test]

@@ -2,7 +2,10 @@
   <!-- 7-DOF PR2-like arm. Zero pose: arm straight along +x. Included by the scenes. -->
   <compiler angle="radian" autolimits="true"/>
   <!-- implicitfast: joint damping is integrated implicitly (stable with stiff contacts). -->
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81">
+    <!-- one arm and a static scene: no constraint islands to split (faster) -->
+    <flag island="disable"/>
+  </option>
 
   <default>
     <!-- arm links never collide (with each other or the scene); only tool_tip does -->
