@@ -6,7 +6,8 @@
     <!-- 0.2 kg plate on an x slide (the joint carries its weight), spring 600 N/m at rest
          (springref 0), face at P.x + 0.03 + r = 0.690008 facing -x.
          The contact's effective mass is ~0.2 kg (plate), so its solref K is larger than the
-         wall's to give a similarly stiff contact in N/m. -->
+         wall's to give a similarly stiff contact in N/m. Frictionless (condim 1), as the built-in
+         plant's springs. -->
     <body name="plate" pos="0.695008 0 1.0">
       <joint name="plate_slide" type="slide" axis="1 0 0" stiffness="600" springref="0" damping="5"
              range="-0.1 0.1" armature="0" frictionloss="0"/>

@@ -7,7 +7,8 @@
          priority: its contact parameters override the tool's.
          solref "-K -D": direct stiffness/damping; MuJoCo scales them by the contact's effective
          mass (~8 kg here), giving ~25 kN/m static. solimp d=0.5 (not ~0.95): keeps the impact
-         dynamics closer to the static stiffness, at the cost of slightly soft friction. -->
+         dynamics closer to the static stiffness, at the cost of slightly soft friction.
+         condim 1: frictionless, as the built-in plant's walls. -->
     <body name="wall" pos="0.710008 0 1.0">
       <geom name="wall" type="box" size="0.02 0.3 0.3" contype="0" conaffinity="1" priority="1"
             condim="1" solref="-1150 -19" solimp="0.5 0.5 0.001" rgba="0.7 0.7 0.6 0.6"/>
