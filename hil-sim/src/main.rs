@@ -46,8 +46,10 @@ enum Command {
         architecture, round_trip_delay\n  \
         report.md     the paper's claims, each measured and marked held or not held, \
         metric definitions, the metrics table and the plots; then a \"Beyond the \
-        paper\" section with the spring model's targets beside the wall-only runs, and a \
-        \"Three axes\" section with the 3-D targets\n  \
+        paper\" section with the spring model's targets beside the wall-only runs, a \
+        \"Three axes\" section with the 3-D targets and, built with --features mujoco, a \
+        \"MuJoCo\" section: the runs of hil-sim/scenarios/mujoco/ (a 7-DOF arm in MuJoCo \
+        scenes) with their targets\n  \
         <id>.csv      every sample of the run, one row per 1 kHz tick\n  \
         <id>.png      (a) position, (b) force against time, (c) force against position \
         (a 3-D run: along its first surface's normal)\n  \

@@ -224,10 +224,10 @@ impl Rig {
             self.arm.step(dt, &mut self.env);
         }
         finite(t, self.master.state().0.norm(), "master position")?;
-        for (x, what) in self.arm.positions_m() {
-            finite(t, x.norm(), what)?;
+        match self.arm.diverged() {
+            Some(what) => Err(SimError::Diverged { t, what }),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// The hand's force on the master device, N.

@@ -84,18 +84,23 @@ impl SlavePlant {
         }
     }
 
-    /// Every position of the plant, for the divergence check, m.
-    pub fn positions_m(&self) -> [(Vec3, &'static str); 2] {
+    /// What of the plant stopped being a valid state, if anything: a
+    /// non-finite position, or (MuJoCo) a model MuJoCo found unstable and
+    /// reset to its start on its own.
+    pub fn diverged(&self) -> Option<&'static str> {
+        let bad = |v: Vec3| !v.norm().is_finite();
         match self {
-            SlavePlant::Builtin(a) => [
-                (a.x_m, "slave arm position"),
-                (a.x_tool_m, "slave tool position"),
-            ],
+            SlavePlant::Builtin(a) if bad(a.x_m) => Some("slave arm position"),
+            SlavePlant::Builtin(a) if bad(a.x_tool_m) => Some("slave tool position"),
+            SlavePlant::Builtin(_) => None,
             #[cfg(feature = "mujoco")]
-            SlavePlant::Mujoco(m) => [
-                (m.position_m(), "slave tool site position"),
-                (m.velocity_m_s(), "slave tool site velocity"),
-            ],
+            SlavePlant::Mujoco(m) if m.mujoco_reset() => {
+                Some("MuJoCo accelerations (MuJoCo reset the unstable model)")
+            }
+            #[cfg(feature = "mujoco")]
+            SlavePlant::Mujoco(m) if bad(m.position_m()) => Some("slave tool site position"),
+            #[cfg(feature = "mujoco")]
+            SlavePlant::Mujoco(_) => None,
         }
     }
 }

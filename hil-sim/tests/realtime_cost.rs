@@ -79,16 +79,16 @@ fn viewer(addr: SocketAddr, stop: Arc<AtomicBool>) -> JoinHandle<u64> {
     })
 }
 
-/// One clean run, with the taps and a viewer or without; the run and the
-/// viewer's message count.
-fn one(taps: bool) -> (RealtimeRun, u64) {
+/// One clean run, with the taps and a viewer or without, `mmt-host` at
+/// real-time priority `rt` or not; the run and the viewer's message count.
+fn one(taps: bool, rt: Option<u8>) -> (RealtimeRun, u64) {
     let rs = scenario("rt-clean", RUN_S);
     let dir = std::env::temp_dir().join(format!("hil-sim-rt-cost-{}", std::process::id()));
     let addr = free_addr();
     let opts = RealtimeOptions {
         host_bin: host_bin(),
         work_dir: dir.clone(),
-        rt_priority: None,
+        rt_priority: rt,
         mcap: taps,
         foxglove: taps.then_some(addr),
     };
@@ -120,15 +120,28 @@ fn figures(r: &RealtimeRun) -> [f64; 5] {
 #[test]
 #[ignore = "wall clock: run with --ignored"]
 fn recording_and_serving_cost_of_mmt_host_side_by_side() {
+    // At normal priority, and as deployed next to a robot: the 1 kHz loop
+    // under SCHED_FIFO (`--rt-priority`, granted to root), where the
+    // writer's and the viewer's threads cannot preempt it.
+    for rt in [None, Some(10)] {
+        side_by_side(rt);
+    }
+}
+
+/// `ROUNDS` runs of each kind, alternated, at priority `rt`; printed.
+fn side_by_side(rt: Option<u8>) {
     let mut rows: Vec<(bool, [f64; 5], u64)> = Vec::new();
     for _ in 0..ROUNDS {
         for taps in [false, true] {
-            let (r, got) = one(taps);
+            let (r, got) = one(taps, rt);
             rows.push((taps, figures(&r), got));
         }
     }
+    let priority = rt.map_or("normal priority".to_string(), |p| {
+        format!("--rt-priority {p}")
+    });
     eprintln!(
-        "mmt-host cost, {ROUNDS} x {RUN_S} s each (us): lateness p50 / p99 / max, \
+        "mmt-host cost at {priority}, {ROUNDS} x {RUN_S} s each (us): lateness p50 / p99 / max, \
          control-thread CPU per tick, process CPU per tick, viewer messages"
     );
     for (taps, f, got) in &rows {
@@ -151,11 +164,12 @@ fn recording_and_serving_cost_of_mmt_host_side_by_side() {
         v.iter().sum::<f64>() / v.len() as f64
     };
     eprintln!(
-        "  mean p99 lateness: plain {:.0} us, with both {:.0} us; control-thread CPU per \
-         tick: plain {:.1} us, with both {:.1} us; process CPU per tick: plain {:.1} us, \
+        "  mean p99 lateness: plain {:.0} us, with both {:.0} us ({:+.1}%); control-thread CPU \
+         per tick: plain {:.1} us, with both {:.1} us; process CPU per tick: plain {:.1} us, \
          with both {:.1} us",
         mean(false, 1),
         mean(true, 1),
+        (mean(true, 1) / mean(false, 1).max(1.0) - 1.0) * 100.0,
         mean(false, 3),
         mean(true, 3),
         mean(false, 4),

@@ -30,7 +30,7 @@ pub mod check;
 mod scene;
 
 use std::fmt;
-use std::path::PathBuf;
+use std::path::Path;
 
 use mujoco_rs::prelude::*;
 
@@ -198,6 +198,12 @@ impl MujocoSlave {
         self.f_cmd_n
     }
 
+    /// Whether MuJoCo found the accelerations unstable and reset the model
+    /// (it does so itself, which would jump the arm back to its start).
+    pub fn mujoco_reset(&self) -> bool {
+        self.data.warning()[MjtWarning::mjWARN_BADQACC as usize].number > 0
+    }
+
     /// The model's physics timestep, s.
     pub fn physics_dt_s(&self) -> f64 {
         self.physics_dt_s
@@ -344,7 +350,7 @@ impl SlaveRobot for MujocoSlave {
 }
 
 /// Load an MJCF file, naming the file in the error.
-fn load_model(path: &PathBuf) -> Result<MjModel, MujocoError> {
+fn load_model(path: &Path) -> Result<MjModel, MujocoError> {
     if !path.is_file() {
         return Err(err("model", format!("no MJCF file at {}", path.display())));
     }

@@ -193,9 +193,11 @@ impl Sweep {
             path: base_path.clone(),
             error,
         };
-        Scenario::from_toml_str(&base_text).map_err(base_err)?;
+        let base_dir = base_path.parent().unwrap_or(Path::new(""));
+        Scenario::from_toml_str_in(&base_text, base_dir).map_err(base_err)?;
         let mut base: Value = toml::from_str(&base_text)
             .map_err(|e| base_err(ScenarioError::Parse(e.to_string())))?;
+        anchor_mujoco_model(&mut base, base_dir);
 
         for (key, v) in &file.set {
             check_key(&base, &format!("set.\"{key}\""), key, v)?;
@@ -222,6 +224,20 @@ impl Sweep {
     /// A point's position on the axes as text: `slave.damping = 10, ...`.
     pub fn describe(&self, index: &[usize]) -> String {
         describe(&self.axes, index)
+    }
+}
+
+/// A MuJoCo base's `slave.mujoco.model` is relative to the base file; the
+/// grid points are parsed from text, so it is made relative to `dir` here.
+fn anchor_mujoco_model(base: &mut Value, dir: &Path) {
+    let model = base
+        .get_mut("slave")
+        .and_then(|s| s.get_mut("mujoco"))
+        .and_then(|m| m.get_mut("model"));
+    if let Some(Value::String(path)) = model {
+        if Path::new(path.as_str()).is_relative() {
+            *path = dir.join(path.as_str()).to_string_lossy().into_owned();
+        }
     }
 }
 
@@ -429,4 +445,32 @@ fn build_points(base: &Value, axes: &[Axis]) -> Result<Vec<Point>, SweepError> {
         points.push(Point { index, scenario });
     }
     Ok(points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_mujoco_base_keeps_finding_its_model_from_the_grid_points() {
+        let mut v: Value = toml::from_str(
+            "id = \"m\"\nduration = 1.0\n[slave.mujoco]\nmodel = \"wall.xml\"\ntool_site = \"t\"\n",
+        )
+        .expect("parses");
+        anchor_mujoco_model(&mut v, Path::new("/scenes/mujoco"));
+        assert_eq!(
+            v["slave"]["mujoco"]["model"].as_str(),
+            Some("/scenes/mujoco/wall.xml")
+        );
+        // An absolute path and a base without MuJoCo are left alone.
+        anchor_mujoco_model(&mut v, Path::new("/elsewhere"));
+        assert_eq!(
+            v["slave"]["mujoco"]["model"].as_str(),
+            Some("/scenes/mujoco/wall.xml")
+        );
+        let mut plain: Value = toml::from_str("id = \"p\"\nduration = 1.0\n").expect("parses");
+        let before = plain.clone();
+        anchor_mujoco_model(&mut plain, Path::new("/scenes"));
+        assert_eq!(plain, before);
+    }
 }
