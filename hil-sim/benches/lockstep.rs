@@ -38,6 +38,21 @@ fn speed(s: &Scenario) -> f64 {
     trace.info.sim_time / t0.elapsed().as_secs_f64()
 }
 
+/// The median lockstep speeds of `a` and `b` over five interleaved runs
+/// each (interleaved, so a machine's load falls on both alike).
+fn median_speeds(a: &Scenario, b: &Scenario) -> (f64, f64) {
+    let (mut va, mut vb) = (Vec::new(), Vec::new());
+    for _ in 0..5 {
+        va.push(speed(a));
+        vb.push(speed(b));
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    (median(&mut va), median(&mut vb))
+}
+
 /// The corner (two surfaces, estimated normals, the 3-D proxy) against
 /// fig2d, five interleaved runs each, the median speed of each.
 fn spatial(c: &mut Criterion) {
@@ -47,16 +62,7 @@ fn spatial(c: &mut Criterion) {
             .expect("parses")
     };
     let (corner, fig2d) = (load("corner"), load("fig2d"));
-    let (mut a, mut b) = (Vec::new(), Vec::new());
-    for _ in 0..5 {
-        a.push(speed(&corner));
-        b.push(speed(&fig2d));
-    }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    let (sa, sb) = (median(&mut a), median(&mut b));
+    let (sa, sb) = median_speeds(&corner, &fig2d);
     println!(
         "lockstep speed: corner {sa:.0}x real time, fig2d {sb:.0}x, ratio {:.2}",
         sa / sb
@@ -87,16 +93,7 @@ fn mujoco(c: &mut Criterion) {
     let builtin = Scenario::builtin_by_id("corner")
         .expect("shipped")
         .expect("parses");
-    let (mut a, mut b) = (Vec::new(), Vec::new());
-    for _ in 0..5 {
-        a.push(speed(&mj));
-        b.push(speed(&builtin));
-    }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    let (sa, sb) = (median(&mut a), median(&mut b));
+    let (sa, sb) = median_speeds(&mj, &builtin);
     println!(
         "lockstep speed on one core: mujoco-corner {sa:.0}x real time, built-in corner {sb:.0}x, \
          ratio {:.2}",
