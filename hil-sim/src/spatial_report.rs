@@ -83,7 +83,7 @@ pub(crate) fn each_of<'a>(
 
 /// The slave's model took on one surface per surface pressed, and one
 /// removal per removed surface.
-pub(crate) fn one_per_surface(m: &Metrics) -> (String, bool) {
+pub fn one_per_surface(m: &Metrics) -> (String, bool) {
     (
         format!(
             "{}/{}/{} surfaces, {}/{} removals",

@@ -117,6 +117,29 @@ mod with_mujoco {
     }
 
     #[test]
+    fn without_a_sensor_the_tool_contacts_are_the_wrist_force() {
+        // The corner with the wrist sensor left out: the board sums the
+        // contact forces on the tool's geoms instead, and the run still
+        // takes on both surfaces, stays stable and renders them 1:1.
+        let mut s = load("mujoco-corner");
+        s.mujoco.as_mut().expect("mujoco").force_sensor = None;
+        let m = metrics::compute(&run_lockstep(&s).expect("run"));
+        println!(
+            "no sensor: {:?}, stable {}, force scale {:?}",
+            hil_sim::spatial_report::one_per_surface(&m),
+            m.stable,
+            m.force_scale
+        );
+        assert!(m.stable);
+        assert!(hil_sim::spatial_report::one_per_surface(&m).1);
+        let k = m.force_scale.expect("force scale");
+        assert!(
+            (k - 1.0).abs() <= hil_sim::mujoco_report::FORCE_SCALE_TOL,
+            "{k}"
+        );
+    }
+
+    #[test]
     fn a_run_is_the_same_for_a_scenario_and_seed() {
         let mut s = load("mujoco-wall-removed-150ms");
         s.duration = 1.5;
