@@ -80,7 +80,10 @@
     </body>
   </worldbody>
 
+  <!-- The wrist force/torque sensor, as on the PR2's gripper mount: the board reads the
+       force (the host commands a 3-D force); the torque is there for the user's own use. -->
   <sensor>
     <force name="wrist_force" site="wrist_site"/>
+    <torque name="wrist_torque" site="wrist_site"/>
   </sensor>
 </mujoco>
