@@ -164,12 +164,12 @@ fn side_by_side(rt: Option<u8>) {
         v.iter().sum::<f64>() / v.len() as f64
     };
     eprintln!(
-        "  mean p99 lateness: plain {:.0} us, with both {:.0} us ({:+.1}%); control-thread CPU \
+        "  mean p99 lateness: plain {:.0} us, with both {:.0} us ({:+.0} us); control-thread CPU \
          per tick: plain {:.1} us, with both {:.1} us; process CPU per tick: plain {:.1} us, \
          with both {:.1} us",
         mean(false, 1),
         mean(true, 1),
-        (mean(true, 1) / mean(false, 1).max(1.0) - 1.0) * 100.0,
+        mean(true, 1) - mean(false, 1),
         mean(false, 3),
         mean(true, 3),
         mean(false, 4),
