@@ -146,8 +146,8 @@ fn one_pc_logs_of_the_removal_run_give_the_runs_metrics() {
     agree_with_run(m, &r, &truth, &ls, "fig2d");
     if kept_its_clock(&r) {
         // How much of a run is free motion and contact depends on its
-        // timing: counted only when it kept its clock (a run 1,443 ticks
-        // late read 352 free-motion samples, against 874 on time).
+        // timing (a run that falls behind moves differently): counted
+        // only when it kept its clock.
         assert!(m.free_space_samples > 500, "{}", m.free_space_samples);
         assert!(m.contact_windows > 20, "{}", m.contact_windows);
         let near = |key: &str, a: Option<f64>, b: Option<f64>, rel: f64| match (a, b) {
