@@ -83,7 +83,7 @@ fn mujoco(c: &mut Criterion) {
     use hil_sim::mujoco::MujocoSlave;
     use hil_sim::mujoco_report::scenario_files;
     use hil_sim::plant::Vec3;
-    use hil_sim::slave_plant::SlaveRobot;
+    use hil_sim::slave_robot::SlaveRobot;
 
     let (_, path) = scenario_files()
         .into_iter()

@@ -17,7 +17,7 @@ use protocol::frame::{Decoder, Frame};
 use protocol::{DeviceKind, Force, HelloAck, Packet, Pos, SlaveState, Vel, PROTOCOL_VERSION};
 
 use crate::plant::Vec3;
-use crate::slave_plant::SlaveRobot;
+use crate::slave_robot::SlaveRobot;
 
 /// PWM resolution of the emulated motor drivers (an 84 MHz timer at 20 kHz).
 pub const PWM_MAX_DUTY: u16 = 4200;

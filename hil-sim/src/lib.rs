@@ -21,6 +21,7 @@ pub mod rig;
 pub mod runner;
 pub mod scenario;
 pub mod slave_plant;
+pub mod slave_robot;
 pub mod spatial_report;
 pub mod spring_report;
 pub mod sweep;

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use super::{MujocoError, MujocoSlave};
 use crate::plant::{SlaveArmParams, Surface, SurfaceKind, Vec3};
 use crate::scenario::MujocoSpec;
-use crate::slave_plant::SlaveRobot;
+use crate::slave_robot::SlaveRobot;
 
 /// Forces the tool presses with, N.
 pub const PRESS_FORCES_N: [f64; 4] = [5.0, 10.0, 15.0, 20.0];

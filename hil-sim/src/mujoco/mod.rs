@@ -36,7 +36,7 @@ use mujoco_rs::prelude::*;
 
 use crate::plant::{limited_force, Gaussian, SlaveArmParams, Surface, Vec3};
 use crate::scenario::{MujocoSpec, ScenarioError};
-use crate::slave_plant::SlaveRobot;
+use crate::slave_robot::SlaveRobot;
 
 pub use scene::{tool_radius_m, truth_surfaces};
 
