@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use crate::claims::{stable_text, Claim, Judged, Results, MMT_FREE_FORCE};
 use crate::metrics::Metrics;
-use crate::report::{opt, targets_table};
+use crate::report::{opt, plot_links, targets_table};
 use crate::spatial_report::{each_of, one_per_surface, NORMAL_ERROR_MAX_DEG};
 
 /// Force scale along the normal within this of 1 on MuJoCo.
@@ -153,10 +153,6 @@ pub fn section<S: AsRef<str>>(all: &[(S, Metrics)], plots: &[(String, Vec<String
             opt(m.free_space_force_rms, 1.0, 3),
         );
     }
-    for (id, files) in plots {
-        for f in files {
-            let _ = writeln!(s, "\n![{id}]({f})");
-        }
-    }
+    s.push_str(&plot_links(plots));
     s
 }

@@ -117,6 +117,17 @@ pub(crate) fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
 /// Detection lags listed per scenario in the metrics table.
 const LAGS_SHOWN: usize = 3;
 
+/// A section's plots as Markdown image links, one paragraph each.
+pub fn plot_links(plots: &[(String, Vec<String>)]) -> String {
+    let mut s = String::new();
+    for (id, files) in plots {
+        for f in files {
+            let _ = writeln!(s, "\n![{id}]({f})");
+        }
+    }
+    s
+}
+
 /// Two Markdown tables: control metrics and link/run metrics.
 pub fn metric_tables<S: AsRef<str>>(results: &[(S, Metrics)]) -> String {
     let mut s = String::new();

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 
 use crate::claims::{stable_text, Claim, Judged, Results, MMT_FREE_FORCE};
 use crate::metrics::Metrics;
-use crate::report::{opt, targets_table};
+use crate::report::{opt, plot_links, targets_table};
 
 /// Largest angle between a slave surface's normal and the truth, deg.
 pub const NORMAL_ERROR_MAX_DEG: f64 = 5.0;
@@ -240,10 +240,6 @@ pub fn section<S: AsRef<str>>(all: &[(S, Metrics)], plots: &[(String, Vec<String
             m.model_energy_jumps,
         );
     }
-    for (id, files) in plots {
-        for f in files {
-            let _ = writeln!(s, "\n![{id}]({f})");
-        }
-    }
+    s.push_str(&plot_links(plots));
     s
 }

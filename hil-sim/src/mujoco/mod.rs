@@ -38,8 +38,6 @@ use crate::plant::{limited_force, Gaussian, SlaveArmParams, Surface, Vec3};
 use crate::scenario::{MujocoSpec, ScenarioError};
 use crate::slave_robot::SlaveRobot;
 
-pub use scene::{tool_radius_m, truth_surfaces};
-
 /// Null-space joint damping, Nms/rad: damps the redundant joints'
 /// motion within a second without a force at the tool.
 pub const NULL_DAMPING_NMS: f64 = 2.0;
@@ -202,11 +200,6 @@ impl MujocoSlave {
     /// (it does so itself, which would jump the arm back to its start).
     pub fn mujoco_reset(&self) -> bool {
         self.data.warning()[MjtWarning::mjWARN_BADQACC as usize].number > 0
-    }
-
-    /// The model's physics timestep, s.
-    pub fn physics_dt_s(&self) -> f64 {
-        self.physics_dt_s
     }
 
     /// The contact forces of the scene on the tool's geoms in the last

@@ -142,7 +142,7 @@ pub(super) fn start_pose(data: &mut MjData<Box<MjModel>>) {
 
 /// The radius of the tool's tip: the largest sphere among its geoms, m
 /// (0 without one). The tool *site* stops this far from a surface.
-pub fn tool_radius_m(model: &MjModel, tool_geoms: &[usize]) -> f64 {
+fn tool_radius_m(model: &MjModel, tool_geoms: &[usize]) -> f64 {
     tool_geoms
         .iter()
         .filter(|&&g| model.geom_type()[g] == MjtGeomBase::mjGEOM_SPHERE)
@@ -156,7 +156,7 @@ pub fn tool_radius_m(model: &MjModel, tool_geoms: &[usize]) -> f64 {
 /// tool's radius. A box on a slide joint with a spring is a spring surface
 /// of that stiffness; the others are walls (their contact stiffness is
 /// MuJoCo's, not recorded). Removed bodies' surfaces carry their time.
-pub fn truth_surfaces(
+pub(super) fn truth_surfaces(
     data: &MjData<Box<MjModel>>,
     site: usize,
     tool_geoms: &[usize],
