@@ -5,8 +5,10 @@
 //! simulated clock. Both run this same code.
 //!
 //! Timing (all times are the caller's clock, us):
-//! - master packets enter the up delay line when they arrive and reach the
-//!   slave controller `delay_up` later (the paper's `T_d`, section 5.1);
+//! - master packets enter the up delay line when the master made them (its
+//!   stamps mapped onto this clock by [`crate::playout`], so a transport
+//!   that bunches them does not) and reach the slave controller `delay_up`
+//!   later (the paper's `T_d`, section 5.1), never before they arrive;
 //! - every [`Engine::tick`] (1 kHz) runs [`SlaveCore::step3`] once on the
 //!   3-D task and slave state, sends the 3-D force as a [`SlaveCommand`] to
 //!   the slave board and puts a [`HostToMaster`] into the down delay line,
@@ -44,6 +46,7 @@ use crate::config::{Config, NOMINAL_DT};
 use crate::delay::DelayLine;
 use crate::log::LogRow;
 use crate::model::MAX_SURFACES;
+use crate::playout::Playout;
 use crate::slave::{MasterSample3, SlaveCore, SlaveInput3, SlaveOutput};
 use crate::vec3::Vec3;
 
@@ -295,6 +298,10 @@ pub struct Engine {
     master: LinkState,
     slave: LinkState,
     up: DelayLine<Arrived<MasterToHost>>,
+    /// The master's clock on the host's: the up line delays each packet
+    /// from when the master made it, not from when the transport handed
+    /// it over.
+    playout: Playout,
     down: DelayLine<Arrived<HostToMaster>>,
     /// Newest master packet out of the up delay line (the one acted on).
     acted_on: Option<Arrived<MasterToHost>>,
@@ -315,6 +322,7 @@ impl Engine {
         Self {
             core: SlaveCore::new(&cfg),
             up: DelayLine::new(cfg.delay_up_us()),
+            playout: Playout::default(),
             down: DelayLine::new(cfg.delay_down_us()),
             cfg,
             master: LinkState::new(),
@@ -453,8 +461,9 @@ impl Engine {
             (DeviceKind::Master, Packet::MasterToHost(m)) if self.master.session => {
                 self.master.last_heard_us = now_us;
                 if fresh(self.master.seq.observe(m.seq)) {
+                    let sent_us = self.playout.sent_us(now_us, m.t_master_us);
                     self.up.push(
-                        now_us,
+                        sent_us,
                         Arrived {
                             at_us: now_us,
                             pkt: m,
@@ -483,9 +492,12 @@ impl Engine {
         if ack.device != peer {
             return self.refuse(peer, Refusal::WrongDevice { got: ack.device });
         }
-        let link = self.link_mut(peer);
         // Every Hello starts a new session on the board, whose sequence
-        // numbers may restart.
+        // numbers and clock may restart.
+        if peer == DeviceKind::Master {
+            self.playout.reset();
+        }
+        let link = self.link_mut(peer);
         link.seq.reset();
         link.last_heard_us = now_us;
         link.refusal = None;

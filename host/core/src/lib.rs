@@ -59,6 +59,7 @@ pub mod log;
 pub mod model;
 pub mod normal3;
 pub mod plane_fit;
+pub mod playout;
 pub mod selection;
 pub mod shaper;
 pub mod slave;

@@ -47,6 +47,10 @@ struct Rig {
     slave_on: bool,
     /// Arrival time at the host of each master packet, by `t_master_us`.
     master_sent_at: Vec<(u32, u64)>,
+    /// The transport hands master packets over this many at a time.
+    master_bunch: usize,
+    /// Master frames made but not yet handed over, and their count.
+    master_held: (Vec<u8>, usize),
 }
 
 /// What the boards received in one tick.
@@ -71,6 +75,8 @@ impl Rig {
             master_on: true,
             slave_on: true,
             master_sent_at: Vec::new(),
+            master_bunch: 1,
+            master_held: (Vec::new(), 0),
         }
     }
 
@@ -89,7 +95,13 @@ impl Rig {
             });
             self.m_seq = self.m_seq.wrapping_add(1);
             self.master_sent_at.push((t_master_us, self.now));
-            self.eng.on_master_bytes(self.now, &frame(&p));
+            self.master_held.0.extend(frame(&p));
+            self.master_held.1 += 1;
+            if self.master_held.1 >= self.master_bunch {
+                let bytes = std::mem::take(&mut self.master_held.0);
+                self.master_held.1 = 0;
+                self.eng.on_master_bytes(self.now, &bytes);
+            }
         }
         if self.slave_on && self.eng.stats().slave.session {
             let p = Packet::SlaveState(SlaveState {
@@ -306,6 +318,49 @@ fn the_master_echo_returns_exactly_both_delays_later() {
     for w in echoes.windows(2) {
         assert_eq!(w[1].0.seq, w[0].0.seq.wrapping_add(1));
         assert_eq!(w[1].0.t_echo_us, w[0].0.t_echo_us + TICK_US as u32);
+    }
+}
+
+#[test]
+fn master_packets_the_transport_bunches_are_acted_on_one_per_tick() {
+    // The transport holds the master's packets back and hands them over
+    // three at a time: the slave controller still acts on a new one every
+    // tick, each exactly the delay after the master made it (its stamp),
+    // as it would with no bunching.
+    let cfg = Config {
+        delay_ms_up: 20.0,
+        delay_ms_down: 35.0,
+        ..Config::default()
+    };
+    let mut rig = Rig::new(cfg);
+    rig.master_bunch = 3;
+    rig.open();
+    let mut acted: Vec<(u32, u64)> = Vec::new();
+    for _ in 0..500 {
+        let t = rig.now;
+        let (_, log) = rig.tick();
+        if let Some(tm) = log.t_master_us {
+            acted.push((tm, t));
+        }
+    }
+    assert!(
+        acted.len() > 450,
+        "{} ticks acted on a master packet",
+        acted.len()
+    );
+    // The first bunch maps the master clock from a late packet; from the
+    // first packet on time on, the mapping is exact.
+    for w in acted[3..].windows(2) {
+        assert_eq!(w[1].0 - w[0].0, TICK_US as u32, "{:?}", &acted[..12]);
+    }
+    for (tm, t) in &acted[3..] {
+        let made = rig
+            .master_sent_at
+            .iter()
+            .find(|(s, _)| s == tm)
+            .expect("sent")
+            .1;
+        assert_eq!(t - made, 20_000, "acted on 20 ms after the master made it");
     }
 }
 
