@@ -1,8 +1,9 @@
 //! The MuJoCo slave: the claims on physics nobody here wrote (with the
 //! cargo feature `mujoco`), and without it the refusal that says how to
 //! enable it. The real-time run against `mmt-host` is `#[ignore]`d (wall
-//! clock) and runs in the MuJoCo CI step with `--include-ignored`, after
-//! `cargo build --release -p host --bin mmt-host` (or with `MMT_HOST_BIN`).
+//! clock) and runs in the MuJoCo CI step with `--ignored`, on its own after
+//! the others (the lockstep runs would load it), after `cargo build
+//! --release -p host --bin mmt-host` (or with `MMT_HOST_BIN`).
 
 use hil_sim::mujoco_report::scenario_files;
 use hil_sim::scenario::Scenario;
@@ -67,10 +68,12 @@ mod with_mujoco {
     }
 
     /// One MuJoCo scene in real time: the arm paced by the wall clock,
-    /// the real `mmt-host` over pseudo-terminals; the claims measured on
+    /// the real `mmt-host` over pseudo-terminals, both at real-time
+    /// priority as a real-time run is meant to be run (where that is
+    /// refused, at normal priority with a warning); the claims measured on
     /// that run, and its agreement with lockstep printed.
     #[test]
-    #[ignore = "wall clock: run with --include-ignored"]
+    #[ignore = "wall clock: run alone with --ignored"]
     fn the_wall_removal_in_real_time_holds_every_claim() {
         use hil_sim::realtime::{
             compare, find_host_bin, run_realtime, RealtimeOptions, RealtimeScenario,
@@ -86,7 +89,7 @@ mod with_mujoco {
             host_bin: find_host_bin().unwrap_or_else(|e| panic!("{e}")),
             work_dir: std::env::temp_dir()
                 .join(format!("hil-sim-mujoco-rt-{}", std::process::id())),
-            rt_priority: None,
+            rt_priority: Some(10),
             mcap: false,
             foxglove: None,
         };
