@@ -209,8 +209,9 @@ pub struct LinkStats {
     /// Ticks with the slave board silent (zero force).
     pub slave_silent_ticks: u64,
     /// Round trip seen by the host, us, of the latest [`HostToMaster`] sent:
-    /// from the arrival of the master packet it echoes to its own departure.
-    /// This is `delay_up + delay_down` plus the wait for the tick; the wire
+    /// from when the master packet it echoes counts as sent (its stamp on
+    /// this clock, [`crate::playout`]) to its own departure. This is
+    /// `delay_up + delay_down` plus the waits for the ticks; the wire
     /// time each way is not visible to the host (the master measures the
     /// whole echo round trip from `t_echo_us`).
     pub rtt_us: Option<u64>,
@@ -269,11 +270,15 @@ impl LinkState {
     }
 }
 
-/// A master packet as the slave controller sees it.
+/// A packet as the slave controller sees it.
 #[derive(Debug, Clone, Copy)]
 struct Arrived<T> {
     /// When it reached the host.
     at_us: u64,
+    /// When it counts as sent, on this clock: a master packet's stamp
+    /// mapped by [`Playout`] (at most `at_us`); else its arrival. A packet
+    /// in the down line carries that of the master packet it echoes.
+    sent_us: u64,
     pkt: T,
 }
 
@@ -466,6 +471,7 @@ impl Engine {
                         sent_us,
                         Arrived {
                             at_us: now_us,
+                            sent_us,
                             pkt: m,
                         },
                     );
@@ -476,6 +482,7 @@ impl Engine {
                 if fresh(self.slave.seq.observe(s.seq)) {
                     self.newest_slave = Some(Arrived {
                         at_us: now_us,
+                        sent_us: now_us,
                         pkt: s,
                     });
                 }
@@ -684,7 +691,8 @@ impl Engine {
             self.down.push(
                 now_us,
                 Arrived {
-                    at_us: m.at_us,
+                    at_us: now_us,
+                    sent_us: m.sent_us,
                     pkt: h,
                 },
             );
@@ -694,7 +702,9 @@ impl Engine {
             if self.master.session {
                 self.send(DeviceKind::Master, &Packet::HostToMaster(h.pkt), to_master);
                 newest = Some(h.pkt);
-                let rtt = now_us.saturating_sub(h.at_us);
+                // From when the echoed packet counts as sent: both delays
+                // and the waits for the ticks, never less.
+                let rtt = now_us.saturating_sub(h.sent_us);
                 let st = &mut self.stats;
                 st.rtt_us = Some(rtt);
                 st.rtt_min_us = Some(st.rtt_min_us.map_or(rtt, |r| r.min(rtt)));

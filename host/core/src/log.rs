@@ -75,7 +75,9 @@ pub struct LogRow {
     pub slave_out: u64,
     pub slave_bad: u32,
     pub slave_lost: u32,
-    /// Round trip seen by the host, us (the engine's `LinkStats::rtt_us`).
+    /// Round trip seen by the host, us (the engine's `LinkStats::rtt_us`):
+    /// from when the echoed master packet counts as sent (its stamp on
+    /// this clock, at most its arrival) to the echo's release.
     pub rtt_us: Option<u64>,
     /// Two sites only (`slave-site`; empty in the one-PC mode and before
     /// the first clock probe came back): the link's clock estimate (the

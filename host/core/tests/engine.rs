@@ -362,6 +362,10 @@ fn master_packets_the_transport_bunches_are_acted_on_one_per_tick() {
             .1;
         assert_eq!(t - made, 20_000, "acted on 20 ms after the master made it");
     }
+    // The host's round trip runs from when a packet counts as sent: both
+    // delays, also for the packets that came late.
+    let st = rig.eng.stats();
+    assert_eq!((st.rtt_min_us, st.rtt_max_us), (Some(55_000), Some(55_000)));
 }
 
 #[test]
