@@ -151,6 +151,35 @@ pub fn set_realtime_priority(priority: u8) -> Result<(), String> {
     fifo(priority)
 }
 
+/// How a helper thread of the loop (recording, live view) is scheduled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ThreadPolicy {
+    /// As the thread that starts it.
+    Inherited,
+    /// Background work: under SCHED_IDLE on Linux the thread gets the CPU
+    /// the machine leaves over, and a control loop that wakes preempts it
+    /// at once instead of waiting out its share of a slice (at normal
+    /// priority that wait is how a busy thread beside the loop shows up:
+    /// as tick lateness). On a machine with no CPU to spare such a thread
+    /// falls behind and its bounded queue drops what it cannot hold
+    /// (counted), rather than delay a tick. Elsewhere as `Inherited`.
+    Background,
+}
+
+impl ThreadPolicy {
+    /// Put the calling thread (and the threads it starts later) under
+    /// this policy.
+    pub fn apply(self) {
+        #[cfg(target_os = "linux")]
+        if self == ThreadPolicy::Background {
+            let param = libc::sched_param { sched_priority: 0 };
+            // SAFETY: as in `fifo`. Lowering one's own priority needs no
+            // privilege, and a failure leaves the policy as it was.
+            unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) };
+        }
+    }
+}
+
 /// Back to normal (SCHED_OTHER) scheduling for the calling thread; a
 /// no-op where it was never raised.
 pub fn clear_realtime_priority() {

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use host::live::LiveServer;
 use host::mcap::rows::Row;
+use host::pacing::ThreadPolicy;
 use serde_json::{json, Value};
 use slave_core::log::LogRow;
 use tungstenite::client::IntoClientRequest;
@@ -97,7 +98,9 @@ fn text_until(c: &mut Client, pred: impl Fn(&Value) -> bool) -> Value {
 
 #[test]
 fn a_viewer_subscribes_and_gets_scene_and_signals_and_a_stalled_one_is_shed() {
-    let mut server = LiveServer::start(Some("127.0.0.1:0")).unwrap().unwrap();
+    let mut server = LiveServer::start(Some("127.0.0.1:0"), ThreadPolicy::Inherited)
+        .unwrap()
+        .unwrap();
     let addr = server.local_addr();
     let mut viewer = connect(addr);
     let info = text_until(&mut viewer, |v| v["op"] == "serverInfo");

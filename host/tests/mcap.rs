@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use host::mcap::rows::{HostRecorder, Row, HOST, MASTER};
 use host::mcap::{channels, read_rows, Recorder, Recording};
+use host::pacing::ThreadPolicy;
 use protocol::Architecture;
 use slave_core::executor::Mode;
 use slave_core::log::{LogRow, MasterLogRow};
@@ -51,7 +52,9 @@ fn master_row(k: u32) -> MasterLogRow {
 #[test]
 fn both_logs_read_back_row_for_row_on_typed_channels() {
     let path = tmp("host.mcap");
-    let mut rec = HostRecorder::start(Some(&path)).unwrap().unwrap();
+    let mut rec = HostRecorder::start(Some(&path), ThreadPolicy::Inherited)
+        .unwrap()
+        .unwrap();
     let host: Vec<LogRow> = (0..200).map(host_row).collect();
     let master: Vec<MasterLogRow> = (0..150).map(master_row).collect();
     for (k, h) in host.iter().enumerate() {
@@ -93,7 +96,7 @@ fn a_writer_that_cannot_keep_up_drops_rows_and_counts_them() {
     let path = tmp("slow.mcap");
     let mut file = Recording::create(&path).unwrap();
     let id = file.add_stream::<LogRow>(&HOST).unwrap();
-    let mut rec = Recorder::spawn(file, 8, move |f, row: LogRow| {
+    let mut rec = Recorder::spawn(file, 8, ThreadPolicy::Inherited, move |f, row: LogRow| {
         std::thread::sleep(Duration::from_millis(2));
         f.write(id, &row)
     });

@@ -28,6 +28,7 @@ use tungstenite::handshake::server::{Request, Response};
 use tungstenite::http::HeaderValue;
 
 use crate::mcap::rows::Row;
+use crate::pacing::ThreadPolicy;
 use client::Out;
 use hub::{Hub, HubStats};
 
@@ -126,8 +127,9 @@ fn accept_loop(l: TcpListener, viewers: SyncSender<SyncSender<Out>>, stop: Arc<A
 }
 
 impl LiveServer {
-    /// Serve on `addr` (`ADDR:PORT`); `None` without one.
-    pub fn start(addr: Option<&str>) -> Result<Option<Self>, String> {
+    /// Serve on `addr` (`ADDR:PORT`), the hub and the viewers' threads
+    /// scheduled by `policy`; `None` without an address.
+    pub fn start(addr: Option<&str>, policy: ThreadPolicy) -> Result<Option<Self>, String> {
         let Some(addr) = addr else { return Ok(None) };
         let err = |e: &dyn std::fmt::Display| format!("--foxglove {addr}: {e}");
         let l = TcpListener::bind(addr).map_err(|e| err(&e))?;
@@ -143,8 +145,15 @@ impl LiveServer {
             dropped: 0,
             addr: local,
             stop,
-            hub: Some(std::thread::spawn(move || hub.run(rows, vrx))),
-            accept: Some(std::thread::spawn(move || accept_loop(l, vtx, s))),
+            hub: Some(std::thread::spawn(move || {
+                policy.apply();
+                hub.run(rows, vrx)
+            })),
+            // The viewers' threads are started by this one: same policy.
+            accept: Some(std::thread::spawn(move || {
+                policy.apply();
+                accept_loop(l, vtx, s)
+            })),
         }))
     }
 

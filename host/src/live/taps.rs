@@ -5,9 +5,12 @@ use std::path::Path;
 
 use super::LiveServer;
 use crate::mcap::rows::{HostRecorder, Row};
+use crate::pacing::ThreadPolicy;
 
 /// The recording and the live view of one loop (either or both may be
-/// off).
+/// off), their threads run as background work
+/// ([`ThreadPolicy::Background`]): a tap that falls behind drops rows,
+/// the loop never waits and is not delayed by them.
 pub struct Taps {
     mcap: Option<HostRecorder>,
     live: Option<LiveServer>,
@@ -16,7 +19,7 @@ pub struct Taps {
 impl Taps {
     /// Start what the flags ask for: `--mcap FILE`, `--foxglove ADDR:PORT`.
     pub fn start(mcap: Option<&Path>, foxglove: Option<&str>) -> Result<Self, String> {
-        let live = LiveServer::start(foxglove)?;
+        let live = LiveServer::start(foxglove, ThreadPolicy::Background)?;
         if let Some(l) = &live {
             eprintln!(
                 "mmt-host: live view (Foxglove WebSocket) on ws://{}",
@@ -24,7 +27,7 @@ impl Taps {
             );
         }
         Ok(Self {
-            mcap: HostRecorder::start(mcap)?,
+            mcap: HostRecorder::start(mcap, ThreadPolicy::Background)?,
             live,
         })
     }

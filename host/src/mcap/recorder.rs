@@ -8,6 +8,7 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use super::writer::Recording;
+use crate::pacing::ThreadPolicy;
 
 /// Rows the queue holds: two seconds of both logs at 1 kHz.
 pub const QUEUE_ROWS: usize = 4096;
@@ -35,14 +36,17 @@ pub struct Recorder<M> {
 }
 
 impl<M: Send + 'static> Recorder<M> {
-    /// Start the thread writing `rec`: `write` records one item.
+    /// Start the thread writing `rec`, scheduled by `policy`: `write`
+    /// records one item.
     pub fn spawn(
         mut rec: Recording,
         capacity: usize,
+        policy: ThreadPolicy,
         mut write: impl FnMut(&mut Recording, M) -> Result<(), String> + Send + 'static,
     ) -> Self {
         let (tx, rx) = mpsc::sync_channel::<M>(capacity);
         let thread = std::thread::spawn(move || {
+            policy.apply();
             let mut written = 0u64;
             loop {
                 match rx.try_recv() {

@@ -10,6 +10,7 @@ use slave_core::log::{LogRow, MasterLogRow};
 use super::layout::Layout;
 use super::recorder::{Recorder, QUEUE_ROWS};
 use super::writer::{Recording, StreamId};
+use crate::pacing::ThreadPolicy;
 
 /// The tick log: one message per tick on each topic.
 pub static HOST: Layout = Layout {
@@ -110,14 +111,17 @@ pub struct HostRecorder {
 }
 
 impl HostRecorder {
-    /// Start recording to `path`; `None` without one.
-    pub fn start(path: Option<&Path>) -> Result<Option<Self>, String> {
+    /// Start recording to `path`, the writer scheduled by `policy`; `None`
+    /// without one.
+    pub fn start(path: Option<&Path>, policy: ThreadPolicy) -> Result<Option<Self>, String> {
         let Some(path) = path else {
             return Ok(None);
         };
         let mut file = Recording::create(path)?;
         let streams = HostStreams::add(&mut file)?;
-        let rec = Recorder::spawn(file, QUEUE_ROWS, move |f, row| streams.write(f, row));
+        let rec = Recorder::spawn(file, QUEUE_ROWS, policy, move |f, row| {
+            streams.write(f, row)
+        });
         Ok(Some(Self {
             rec,
             path: path.to_owned(),
