@@ -28,7 +28,7 @@ pub mod stability;
 
 use serde::{Deserialize, Serialize};
 
-pub use energy::{model_energy, rendered_energy, ModelEnergy};
+pub use energy::{model_energy, model_energy_3d, rendered_energy, ModelEnergy};
 pub use inputs::{not_available, Input, NEEDS};
 pub use rules::*;
 pub use signal::{
@@ -162,6 +162,12 @@ pub fn compute(trace: &Trace) -> Metrics {
             m
         }
     };
+    if spatial::in_three_axes(trace) {
+        // The model is not one offset along one axis: its work is taken
+        // on the 3-D proxy spring.
+        let e = model_energy_3d(&trace.samples, trace.info.kp_m);
+        (m.model_energy_jumps, m.model_energy_updates) = (e.jumps, e.updates);
+    }
     m.normal_error_deg = spatial::normal_error_deg(trace);
     m.surfaces_detected = spatial::surfaces_detected(trace);
     m.surfaces_touched = spatial::surfaces_touched(trace);

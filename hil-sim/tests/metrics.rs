@@ -602,6 +602,53 @@ fn model_energy_is_the_work_of_the_model_changes_split_by_jump_rendering() {
     assert!((m.model_energy_jumps - 0.0132).abs() < 1e-9, "{m:?}");
 }
 
+/// Into the tilted surface (30 deg from `x` in x-z) and along it.
+const INTO: [f64; 3] = [0.866_025_403_784_438_6, 0.0, -0.5];
+const ALONG: [f64; 3] = [0.5, 0.0, 0.866_025_403_784_438_6];
+
+/// `sample` with the hand at `depth_hand` and the proxy at `depth_proxy`
+/// along [`INTO`] (m, from the origin), `slide` m along the surface.
+fn in_3d(mut p: Sample, depth_hand: f64, depth_proxy: f64, slide: f64) -> Sample {
+    let at = |d: f64| [0, 1, 2].map(|i| d * INTO[i] + slide * ALONG[i]);
+    let (m, x) = (at(depth_hand), at(depth_proxy));
+    (p.x_m, p.x_m_y, p.x_m_z) = (m[0], m[1], m[2]);
+    (p.x_proxy, p.x_task_y, p.x_task_z) = (x[0], x[1], x[2]);
+    p
+}
+
+#[test]
+fn in_three_axes_the_model_does_the_same_work_on_a_tilted_surface() {
+    // The stiffness step and the jump of `model_changes`, on a surface
+    // tilted 30 deg, with the hand 5 cm along it: the spring's proxy puts
+    // `F = -k depth` on the hand (`x_proxy = x_m - k depth / Kp_m`).
+    let mut t = model_changes();
+    for p in &mut t.samples {
+        let (k, depth) = (p.k_master.unwrap(), p.x_m - p.x_obj_master.unwrap());
+        *p = in_3d(*p, p.x_m, p.x_m - k * depth / 4000.0, 0.05);
+    }
+    let e = hil_sim::metrics::model_energy_3d(&t.samples, 4000.0);
+    assert!((e.updates - 0.015).abs() < 1e-9, "{e:?}");
+    assert!((e.jumps - 0.0132).abs() < 1e-9, "{e:?}");
+}
+
+#[test]
+fn in_three_axes_a_fixed_wall_does_no_work_however_the_hand_moves() {
+    // The hand pushes 0-8 mm into a wall 30 mm deep along INTO and slides
+    // 10 cm along it, both at once and unevenly: the proxy stays on the
+    // wall, the hand's work all goes into the proxy spring.
+    let t = trace(2.0, |t| {
+        let depth = 0.03 + 0.008 * (1.0 - (3.0 * t).cos()) / 2.0;
+        let s = Sample {
+            t,
+            jump_rendering: t > 1.0,
+            ..Sample::default()
+        };
+        in_3d(s, depth, 0.03, 0.1 * t * t / 4.0)
+    });
+    let e = hil_sim::metrics::model_energy_3d(&t.samples, 4000.0);
+    assert!(e.jumps.abs() < 1e-12 && e.updates.abs() < 1e-12, "{e:?}");
+}
+
 #[test]
 fn a_wall_is_the_proxy_spring_and_no_object_stores_nothing() {
     use hil_sim::metrics::rendered_energy;

@@ -65,6 +65,12 @@ pub fn measuring_normal(trace: &Trace) -> Option<[f64; 3]> {
     (n != [-1.0, 0.0, 0.0]).then_some(n)
 }
 
+/// Whether the run's model is more than one offset along `x`: several
+/// surfaces, or one that does not face `-x`.
+pub fn in_three_axes(trace: &Trace) -> bool {
+    trace.info.surfaces.len() > 1 || measuring_normal(trace).is_some()
+}
+
 /// Largest angle between a slave surface and the true surface nearest to
 /// it in direction, degrees, from [`NORMAL_SETTLE_TIME`] after the slot
 /// took that surface; `None` when no estimate lasted that long.
