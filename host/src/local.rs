@@ -145,10 +145,21 @@ pub fn run(cli: &LocalArgs) -> Result<(), String> {
         master: master_log,
         taps,
     };
-    if let Some(p) = cli.rt_priority {
-        match crate::pacing::set_realtime_priority(p) {
-            Ok(()) => eprintln!("mmt-host: running under SCHED_FIFO priority {p}"),
-            Err(e) => eprintln!("mmt-host: warning: {e}; running at normal priority"),
+    let realtime = cli
+        .rt_priority
+        .is_some_and(|p| match crate::pacing::set_realtime_priority(p) {
+            Ok(()) => {
+                eprintln!("mmt-host: running under SCHED_FIFO priority {p}");
+                true
+            }
+            Err(e) => {
+                eprintln!("mmt-host: warning: {e}; running at normal priority");
+                false
+            }
+        });
+    if !realtime {
+        if let Err(e) = crate::pacing::request_short_slice(crate::pacing::LOOP_SLICE_US) {
+            eprintln!("mmt-host: warning: {e}");
         }
     }
     let stop = stop_flag("mmt-host");

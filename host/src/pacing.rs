@@ -151,6 +151,38 @@ pub fn set_realtime_priority(priority: u8) -> Result<(), String> {
     fifo(priority)
 }
 
+/// Slice the 1 kHz loop asks of the fair scheduler at normal priority, us.
+pub const LOOP_SLICE_US: u32 = 100;
+
+/// Ask the fair scheduler (Linux 6.12 and later: EEVDF with per-task
+/// slices) for a slice of `slice_us` for the calling thread: a thread with
+/// a shorter slice than the one running preempts it when it wakes, instead
+/// of waiting until that thread has run its own slice (0.75 ms by default,
+/// which is how a busy thread beside a normal-priority 1 kHz loop shows up
+/// as tick lateness). Older kernels take the call and ignore the slice;
+/// the error says why it was refused. Elsewhere a no-op.
+pub fn request_short_slice(slice_us: u32) -> Result<(), String> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: all-zero is a valid sched_attr (plain integers).
+        let mut attr: libc::sched_attr = unsafe { std::mem::zeroed() };
+        attr.size = std::mem::size_of::<libc::sched_attr>() as u32;
+        attr.sched_policy = libc::SCHED_OTHER as u32;
+        attr.sched_runtime = u64::from(slice_us) * 1_000;
+        // SAFETY: pid 0 is the calling thread; `attr` is a valid,
+        // initialised sched_attr of the size it states, alive for the call.
+        let rc = unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &attr as *const _, 0) };
+        if rc != 0 {
+            return Err(format!(
+                "a {slice_us} us scheduler slice was refused: {}",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
+    let _ = slice_us;
+    Ok(())
+}
+
 /// How a helper thread of the loop (recording, live view) is scheduled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ThreadPolicy {
@@ -233,6 +265,42 @@ mod tests {
         assert_eq!(h.max(), 5_000);
         assert_eq!(h.percentile(1.0), Some(5_000));
         assert_eq!(h.count(), 101);
+    }
+
+    /// The kernel's release as (major, minor), from procfs.
+    #[cfg(target_os = "linux")]
+    fn kernel() -> (u32, u32) {
+        let r = std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default();
+        let mut n = r
+            .split(|c: char| !c.is_ascii_digit())
+            .map(|p| p.parse().unwrap_or(0));
+        (n.next().unwrap_or(0), n.next().unwrap_or(0))
+    }
+
+    /// The slice asked for is the one the kernel reports for the thread
+    /// (where it has per-task slices, 6.12 on), and background work's
+    /// policy is SCHED_IDLE.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn the_loop_slice_and_the_background_policy_are_what_the_kernel_reports() {
+        std::thread::spawn(|| {
+            super::request_short_slice(super::LOOP_SLICE_US).expect("slice");
+            // SAFETY: as in `request_short_slice`, the kernel fills `attr`.
+            let mut attr: libc::sched_attr = unsafe { std::mem::zeroed() };
+            let size = std::mem::size_of::<libc::sched_attr>() as u32;
+            let rc =
+                unsafe { libc::syscall(libc::SYS_sched_getattr, 0, &mut attr as *mut _, size, 0) };
+            assert_eq!(rc, 0, "{}", std::io::Error::last_os_error());
+            assert_eq!(attr.sched_policy, libc::SCHED_OTHER as u32);
+            if kernel() >= (6, 12) {
+                assert_eq!(attr.sched_runtime, u64::from(super::LOOP_SLICE_US) * 1_000);
+            }
+            super::ThreadPolicy::Background.apply();
+            // SAFETY: pid 0 is the calling thread.
+            assert_eq!(unsafe { libc::sched_getscheduler(0) }, libc::SCHED_IDLE);
+        })
+        .join()
+        .expect("thread");
     }
 
     #[test]
