@@ -158,9 +158,7 @@ pub fn run(cli: &LocalArgs) -> Result<(), String> {
             }
         });
     if !realtime {
-        if let Err(e) = crate::pacing::request_short_slice(crate::pacing::LOOP_SLICE_US) {
-            eprintln!("mmt-host: warning: {e}");
-        }
+        crate::pacing::request_loop_slice("mmt-host");
     }
     let stop = stop_flag("mmt-host");
     eprintln!(

@@ -183,6 +183,14 @@ pub fn request_short_slice(slice_us: u32) -> Result<(), String> {
     Ok(())
 }
 
+/// [`request_short_slice`] of [`LOOP_SLICE_US`] for the calling loop
+/// thread, a refusal printed as a warning after `who:` (the loop runs on).
+pub fn request_loop_slice(who: &str) {
+    if let Err(e) = request_short_slice(LOOP_SLICE_US) {
+        eprintln!("{who}: warning: {e}");
+    }
+}
+
 /// How a helper thread of the loop (recording, live view) is scheduled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ThreadPolicy {

@@ -82,6 +82,7 @@ pub fn run(a: &MasterSiteArgs) -> Result<(), String> {
     let start = Instant::now();
     // Probe times count from this start, as on the slave site.
     let mut link = link.with_epoch(start);
+    crate::pacing::request_loop_slice("mmt-host master-site");
     let mut pacer = Pacer::new(Duration::from_micros(POLL_US), start);
     let mut decoder = Decoder::new();
     let (mut rx, mut up, mut down) = (Vec::new(), Vec::new(), Vec::new());

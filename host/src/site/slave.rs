@@ -100,6 +100,7 @@ pub fn run(a: &SlaveSiteArgs) -> Result<(), String> {
     let mut engine = Engine::new(cfg);
     let start = Instant::now();
     let mut link = link.with_epoch(start);
+    crate::pacing::request_loop_slice("mmt-host slave-site");
     let mut pacer = Pacer::new(Duration::from_micros(TICK_US), start);
     let us = |t: Instant| t.duration_since(start).as_micros() as u64;
     let (mut rx, mut packets) = (Vec::new(), Vec::new());
