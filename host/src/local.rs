@@ -54,6 +54,9 @@ pub struct LocalArgs {
 
     /// Artificial one-way delay in ms, applied in both directions (the paper
     /// uses 75); overrides `delay_ms_up` and `delay_ms_down` of the config.
+    /// Up, it counts from when the master made each packet (its clock
+    /// stamp), so packets the serial port hands over late and together
+    /// still reach the controller one per tick.
     #[arg(long, value_name = "MS")]
     pub delay_ms: Option<f64>,
 
