@@ -212,10 +212,9 @@ impl ThreadPolicy {
     pub fn apply(self) {
         #[cfg(target_os = "linux")]
         if self == ThreadPolicy::Background {
-            let param = libc::sched_param { sched_priority: 0 };
-            // SAFETY: as in `fifo`. Lowering one's own priority needs no
-            // privilege, and a failure leaves the policy as it was.
-            unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) };
+            // Lowering one's own priority needs no privilege, and a
+            // failure leaves the policy as it was.
+            let _ = set_own_policy(libc::SCHED_IDLE, 0);
         }
     }
 }
@@ -223,31 +222,32 @@ impl ThreadPolicy {
 /// Back to normal (SCHED_OTHER) scheduling for the calling thread; a
 /// no-op where it was never raised.
 pub fn clear_realtime_priority() {
+    // Lowering one's own priority cannot fail for lack of privilege, and
+    // a failure leaves the policy as it was.
     #[cfg(unix)]
-    {
-        let param = libc::sched_param { sched_priority: 0 };
-        // SAFETY: as in `fifo`. Lowering one's own priority cannot fail
-        // for lack of privilege, and a failure leaves the policy as it was.
-        unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+    let _ = set_own_policy(libc::SCHED_OTHER, 0);
+}
+
+/// `sched_setscheduler` for the calling thread.
+#[cfg(unix)]
+fn set_own_policy(policy: libc::c_int, priority: libc::c_int) -> std::io::Result<()> {
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    // SAFETY: pid 0 is the calling thread, and `param` is a valid
+    // sched_param that outlives the call.
+    if unsafe { libc::sched_setscheduler(0, policy, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
     }
 }
 
 #[cfg(unix)]
 fn fifo(priority: u8) -> Result<(), String> {
-    let param = libc::sched_param {
-        sched_priority: priority as libc::c_int,
-    };
-    // SAFETY: pid 0 is the calling thread, and `param` is a valid
-    // sched_param that outlives the call.
-    let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
-    if rc == 0 {
-        Ok(())
-    } else {
-        Err(format!(
-            "SCHED_FIFO priority {priority} refused: {} (needs root or CAP_SYS_NICE)",
-            std::io::Error::last_os_error()
-        ))
-    }
+    set_own_policy(libc::SCHED_FIFO, libc::c_int::from(priority)).map_err(|e| {
+        format!("SCHED_FIFO priority {priority} refused: {e} (needs root or CAP_SYS_NICE)")
+    })
 }
 
 #[cfg(not(unix))]
