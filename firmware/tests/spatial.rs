@@ -492,8 +492,40 @@ fn moving_a_surface_moves_its_contact() {
     let mut space = FreeSpace::new(&[surface([-16384, 0, 0], mm([50.0, 0.0, 0.0]))]);
     let x = Nm3(mm([52.0, 0.0, 0.0]));
     assert_eq!(space.proxy(x).force_un(KP_4000_Q16)[0], -8_000_000);
-    space.set_point(0, Nm3(mm([51.0, 0.0, 0.0])));
+    // Normal -x: the plane x = 51 mm is n . x = -51 mm.
+    space.set_offset(0, -51_000_000);
     assert_eq!(space.proxy(x).force_un(KP_4000_Q16)[0], -4_000_000);
-    space.set_point(2, Nm3([0; 3]));
+    space.set_offset(2, 0);
     assert_eq!(space.len(), 1);
+}
+
+#[test]
+fn a_corner_moved_in_place_is_the_corner_built_there() {
+    let normals = [[-14189, 0, 8192], [0, 16384, 0], [0, -11585, 11585]];
+    let built_at = |p: [[f64; 3]; 3]| {
+        let s: Vec<Surface> = (0..3).map(|k| surface(normals[k], mm(p[k]))).collect();
+        FreeSpace::new(&s)
+    };
+    let mut moved = built_at([[0.0; 3]; 3]);
+    let there = [[40.0, 0.0, 3.0], [0.0, -12.0, 0.0], [0.0, 5.0, -20.0]];
+    let want = built_at(there);
+    for (k, p) in there.iter().enumerate() {
+        let n = UnitNormal::from_q14(normals[k]).unwrap().q30();
+        let offset: f64 = (0..3)
+            .map(|i| n[i] as f64 / (1u64 << 30) as f64 * p[i] * 1e6)
+            .sum();
+        moved.set_offset(k, offset.round() as i32);
+    }
+    for x in [
+        [45.0, -15.0, -25.0],
+        [38.0, -11.0, 2.0],
+        [10.0, 20.0, -30.0],
+    ] {
+        let (a, b) = (moved.proxy(Nm3(mm(x))), want.proxy(Nm3(mm(x))));
+        assert_eq!(a.active, b.active, "{x:?}");
+        let off = (0..3).map(|i| (a.proxy.0[i] - b.proxy.0[i]).abs()).max();
+        assert!(off <= Some(2), "{x:?}: {a:?} vs {b:?}");
+    }
+    // The first hand is in the wedge of the first two: a line contact.
+    assert_eq!(moved.proxy(Nm3(mm([45.0, -15.0, -25.0]))).active, 0b011);
 }

@@ -284,20 +284,19 @@ impl Surfaces {
                 point: Nm3::ZERO,
             }; MAX_SURFACES];
             for (k, b) in built.iter().enumerate().take(len) {
-                if let Some((i, n)) = b {
+                if let Some((_, n)) = b {
                     s[k].normal = *n;
-                    s[k].point = planes[*i].map_or(Nm3::ZERO, |(n, sp)| plane_point(&n, sp));
                 }
             }
             self.free = FreeSpace::new(&s[..len]);
             self.built = built;
             self.contact = None;
-            return;
         }
+        // The plane `-n . x = sp` is `n . x = -sp`.
         for (k, b) in built.iter().enumerate().take(len) {
             if let Some((i, _)) = b {
-                if let Some((n, sp)) = planes[*i] {
-                    self.free.set_point(k, plane_point(&n, sp));
+                if let Some((_, sp)) = planes[*i] {
+                    self.free.set_offset(k, sp.saturating_neg());
                 }
             }
         }

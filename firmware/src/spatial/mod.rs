@@ -31,7 +31,7 @@
 //! # Cost
 //! [`UnitNormal::from_q14`] and [`FreeSpace::new`] (a normal changed) run
 //! integer square roots and 32-bit divisions.
-//! [`FreeSpace::set_point`] (a surface moved) and [`FreeSpace::proxy`]
+//! [`FreeSpace::set_offset`] (a surface moved) and [`FreeSpace::proxy`]
 //! (every tick) only multiply, shift and compare; the proxy tries up to
 //! eight active sets, [`FreeSpace::proxy_from`] the last tick's first.
 

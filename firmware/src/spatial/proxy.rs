@@ -65,9 +65,12 @@ const ORDER: [u8; 8] = [0b000, 0b001, 0b010, 0b100, 0b011, 0b101, 0b110, 0b111];
 /// their normals (lines and vertex) computed once in [`FreeSpace::new`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FreeSpace {
-    /// Normals (Q30) and points (nm, within reach) of slots `0..len`.
+    /// Normals (Q30) of slots `0..len`, and where each plane is along its
+    /// normal: `n_k . p_k` for a point `p_k` on it, nm, within
+    /// `±OFFSET_MAX_NM`. The hand's distance is then one dot product,
+    /// `d_k = n_k . x_m - offset_k`, and moving a plane costs nothing.
     n: [[i32; 3]; 3],
-    p: [Nm3; 3],
+    offset_nm: [i32; 3],
     len: usize,
     geometry: Geometry,
 }
@@ -116,7 +119,8 @@ impl FreeSpace {
         let slot = |k: usize| surfaces.get(k);
         Self {
             n: [0, 1, 2].map(|k| slot(k).map_or([0; 3], |s| s.normal.q30())),
-            p: [0, 1, 2].map(|k| slot(k).map_or(Nm3::ZERO, |s| s.point.within_reach())),
+            offset_nm: [0, 1, 2]
+                .map(|k| slot(k).map_or(0, |s| offset_of(s.normal.q30(), s.point.within_reach()))),
             len: surfaces.len().min(3),
             geometry: Geometry::new(&[0, 1, 2].map(|k| slot(k).map(|s| s.normal))),
         }
@@ -132,12 +136,14 @@ impl FreeSpace {
         self.len == 0
     }
 
-    /// Moves surface `slot` to pass through `point` (jump rendering,
-    /// continuous adjustments): no recomputation. Ignored for an empty slot.
-    pub fn set_point(&mut self, slot: usize, point: Nm3) {
+    /// Moves surface `slot` along its normal to the plane `n . x =
+    /// offset_nm` (jump rendering, continuous adjustments): no
+    /// recomputation. Ignored for an empty slot; clamped to
+    /// `±OFFSET_MAX_NM`.
+    pub fn set_offset(&mut self, slot: usize, offset_nm: i32) {
         if slot < self.len {
-            if let Some(p) = self.p.get_mut(slot) {
-                *p = point.within_reach();
+            if let Some(o) = self.offset_nm.get_mut(slot) {
+                *o = offset_nm.clamp(-OFFSET_MAX_NM, OFFSET_MAX_NM);
             }
         }
     }
@@ -156,8 +162,7 @@ impl FreeSpace {
         let x = x_m.within_reach();
         let mut gap_nm = [i32::MAX; 3];
         for (k, g) in gap_nm.iter_mut().enumerate().take(self.len) {
-            let v = x.saturating_sub(self.p[k]).0;
-            *g = sat(shr_round(dot_q30(self.n[k], v), 30));
+            *g = self.gap_nm(k, x);
         }
         let all = (1u8 << self.len.min(3)) - 1;
         let (step, active, kept) = match self.solve(&gap_nm, all, hint) {
@@ -182,12 +187,18 @@ impl FreeSpace {
         let mut gap_nm = [i32::MAX; 3];
         for (k, g) in gap_nm.iter_mut().enumerate().take(self.len) {
             if set & (1 << k) != 0 {
-                let v = x.saturating_sub(self.p[k]).0;
-                *g = sat(shr_round(dot_q30(self.n[k], v), 30));
+                *g = self.gap_nm(k, x);
             }
         }
         let (step, _) = self.solve(&gap_nm, set, hint)?;
         Some(x.saturating_add(Nm3(step)))
+    }
+
+    /// `d_k = n_k . x - offset_k` for `x` within reach, nm: `|d_k| <
+    /// sqrt(3) REACH_NM + OFFSET_MAX_NM < 2^31`, no saturation.
+    #[inline]
+    fn gap_nm(&self, k: usize, x: Nm3) -> i32 {
+        sat(shr_round(dot_q30(self.n[k], x.0), 30)).saturating_sub(self.offset_nm[k])
     }
 
     /// The first candidate over the surfaces of `set`, `hint` first, that
@@ -341,6 +352,16 @@ fn vertex(t: &Triple, d: &[i32; 3]) -> Option<[i32; 3]> {
         .iter()
         .all(|c| shr_round(dot_q30(*c, step), 30) >= tol)
         .then_some(step)
+}
+
+/// Largest `|offset|` of a plane, nm: twice the reach, farther than any
+/// point within reach (`sqrt(3) REACH_NM`), so the side of every reachable
+/// point is kept.
+pub const OFFSET_MAX_NM: i32 = 2 * REACH_NM;
+
+/// `n . p`, nm, for a Q30 normal and a point within reach.
+fn offset_of(n_q30: [i32; 3], p: Nm3) -> i32 {
+    sat(shr_round(dot_q30(n_q30, p.0), 30))
 }
 
 /// `v` if every component is within `±MAX_STEP_NM`.
