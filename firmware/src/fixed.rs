@@ -13,6 +13,14 @@
 /// 1.0 in Q30.
 pub const ONE_Q30: i32 = 1 << 30;
 
+/// `a == b` for three-component vectors, without a call: `==` on an
+/// integer array compiles to a `memcmp` call on the Cortex-M4, about 100
+/// instructions for 12 bytes, where this takes six.
+#[inline]
+pub fn same3(a: [i32; 3], b: [i32; 3]) -> bool {
+    ((a[0] ^ b[0]) | (a[1] ^ b[1]) | (a[2] ^ b[2])) == 0
+}
+
 /// Saturate an `i64` into `i32`.
 #[inline]
 pub fn sat(x: i64) -> i32 {

@@ -100,7 +100,7 @@ impl ForceLimit {
     #[inline]
     pub fn apply(&mut self, now_us: u32, f_un: [i32; 3], f_max_un: i32) -> ([i32; 3], Option<u32>) {
         let f = limit_vec(f_un, f_max_un);
-        let limited = f != f_un;
+        let limited = !crate::fixed::same3(f, f_un);
         let quiet = self
             .status_t_us
             .is_none_or(|t| now_us.wrapping_sub(t) >= STATUS_PERIOD_US);

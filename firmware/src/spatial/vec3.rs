@@ -36,8 +36,17 @@ impl Nm3 {
 
 /// A unit vector in Q30 (`|n| = 1` within `2^-28`), made from any nonzero
 /// Q14 triple by renormalising it; its direction is that of the triple.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Eq)]
 pub struct UnitNormal([i32; 3]);
+
+/// Compared every tick (is the free space built with these normals?), so
+/// without the `memcmp` call a derived `==` makes.
+impl PartialEq for UnitNormal {
+    #[inline]
+    fn eq(&self, other: &Self) -> bool {
+        crate::fixed::same3(self.0, other.0)
+    }
+}
 
 impl UnitNormal {
     /// 1.0 in the wire's Q14.
