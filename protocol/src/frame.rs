@@ -72,11 +72,19 @@ impl std::error::Error for EncodeError {}
 /// the Cortex-M4 it and the streaming decoder below took the firmware tick
 /// from 3736 to 3000 instructions (QEMU count), the crate being general
 /// over slice lengths and error paths the firmware never needs.
+///
+/// The master's report, sent every tick, skips serde: it is written
+/// straight into the same bytes (module `periodic`).
 pub fn encode<'a>(packet: &Packet, out: &'a mut [u8]) -> Result<&'a [u8], EncodeError> {
     let mut raw = [0u8; MAX_PAYLOAD + 2];
-    let n = postcard::to_slice(packet, &mut raw[..MAX_PAYLOAD])
-        .map_err(|_| EncodeError)?
-        .len();
+    let n = match packet {
+        Packet::MasterToHost(m) => {
+            crate::periodic::write_master_to_host(m, &mut raw[..MAX_PAYLOAD]).ok_or(EncodeError)?
+        }
+        _ => postcard::to_slice(packet, &mut raw[..MAX_PAYLOAD])
+            .map_err(|_| EncodeError)?
+            .len(),
+    };
     let crc = CRC.checksum(&raw[..n]);
     raw[n..n + 2].copy_from_slice(&crc.to_le_bytes());
     let m = cobs_encode(&raw[..n + 2], out).ok_or(EncodeError)?;

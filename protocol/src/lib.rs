@@ -11,6 +11,7 @@
 pub mod datagram;
 pub mod defaults;
 pub mod frame;
+mod periodic;
 pub mod seq;
 pub mod space;
 pub mod units;
