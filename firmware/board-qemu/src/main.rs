@@ -101,6 +101,15 @@ fn metered_tick(board: &mut MasterBoard, last: u32, k: u32) -> (u32, u32) {
     (meter::elapsed(c0, c1), now)
 }
 
+/// The default device, without the 1-D special case's centering spring:
+/// the scripted model is three surfaces, which hold the hand themselves.
+fn config() -> BoardConfig {
+    BoardConfig {
+        centering: false,
+        ..BoardConfig::default()
+    }
+}
+
 fn run(
     board: &mut MasterBoard,
     cfg: &BoardConfig,
@@ -151,7 +160,7 @@ fn master_board() -> &'static mut MasterBoard {
     // .bss, where building one at run time would zero its 2 x 128 bytes in
     // code.
     static mut UART: Serial = Serial::new();
-    let cfg = &BoardConfig::default();
+    let cfg = &config();
     let board = cortex_m::singleton!(
         : MasterBoard = Board::from_config(
             cfg,
@@ -186,7 +195,7 @@ fn main() -> ! {
             .fail()
     }
 
-    let cfg = BoardConfig::default();
+    let cfg = config();
     let board = master_board();
     let o = run(board, &cfg, &mut cp.SYST);
     // Static RAM plus the deepest stack the run reached (painted stack).

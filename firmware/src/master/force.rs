@@ -165,6 +165,11 @@ impl Centering {
         f_max_un: i32,
         m: &Measurement,
     ) -> [i32; 3] {
+        // Off (a 3-D model): nothing to add, and `f_un` is already within
+        // `f_max_un` as a vector, so on each axis.
+        if self.k_q16 == 0 && self.b_q16 == 0 {
+            return f_un;
+        }
         let g_q30 = match self.fade {
             Some(f) => f.gain_q30(now_us, fade),
             None => 0,
