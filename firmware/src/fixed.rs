@@ -63,9 +63,13 @@ pub fn lerp(a: i32, b: i32, s_q30: i32) -> i32 {
     (a as i64 + ((d * s as i64 + (1i64 << 29)) >> 30)) as i32
 }
 
-/// `num / den` clamped to `0..=1`, in Q30, truncated: bitwise long
-/// division in 32 bits, so no 64-bit division routine is linked. Run when
-/// a model changes, not every tick.
+/// `num / den` clamped to `0..=1`, in Q30, truncated (the floor). An
+/// estimate from the reciprocal of `den` (one 32-bit division and a
+/// Newton step, within `2^-29`), then corrected to the exact floor by
+/// multiplying back: about 60 instructions on a Cortex-M4, where a
+/// bitwise long division took 210, and no 64-bit division routine. Not
+/// inlined: one copy serves the jumps, the force limit and the stiffness.
+#[inline(never)]
 pub fn ratio_q30(num: i32, den: i32) -> i32 {
     if num <= 0 {
         return 0;
@@ -73,20 +77,18 @@ pub fn ratio_q30(num: i32, den: i32) -> i32 {
     if num >= den {
         return ONE_Q30;
     }
-    // 0 < num < den < 2^31: `rem << 1 < 2 den` fits in a u32. `q` starts
-    // with a marker bit that reaches bit 30 after the 30 quotient bits (a
-    // loop the compiler keeps rolled up: 30 unrolled steps cost 0.6 KB).
-    let (mut rem, den) = (num as u32, den as u32);
-    let mut q = 1u32;
-    while q < ONE_Q30 as u32 {
-        rem <<= 1;
-        q <<= 1;
-        if rem >= den {
-            rem -= den;
-            q |= 1;
-        }
+    // 0 < num < den: 1 / den = m 2^-e with e = 61 - lz(den) >= 30.
+    let (num, den) = (num as u64, den as u64);
+    let (m, e) = crate::spatial::arith::recip_u32(den as u32);
+    let target = num << 30;
+    let mut q = (num * m as u64) >> (e - 30);
+    while q * den > target {
+        q -= 1;
     }
-    (q - ONE_Q30 as u32) as i32
+    while (q + 1) * den <= target {
+        q += 1;
+    }
+    q as i32
 }
 
 /// Divide by 1000 rounding to nearest (nm -> um, uN -> mN); a constant
@@ -507,6 +509,18 @@ mod tests {
                 assert_eq!(ratio_q30(n, d) as i64, exact, "{n} / {d}");
             }
             n = n * 5 + 3;
+        }
+        // Scattered pairs over the whole range (a fixed LCG).
+        let mut x = 0x2545_F491u32;
+        for _ in 0..200_000 {
+            x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let d = (x >> 1).max(2) as i32 >> (x % 31);
+            x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let n = ((x as u64 * d.max(1) as u64) >> 32) as i32;
+            let exact = ((n.max(0) as i64) << 30) / d.max(1) as i64;
+            if n > 0 && n < d {
+                assert_eq!(ratio_q30(n, d) as i64, exact, "{n} / {d}");
+            }
         }
         assert_eq!(ratio_q30(0, 7), 0);
         assert_eq!(ratio_q30(7, 7), ONE_Q30);

@@ -35,7 +35,7 @@
 //! (every tick) only multiply, shift and compare; the proxy tries up to
 //! eight active sets, [`FreeSpace::proxy_from`] the last tick's first.
 
-mod arith;
+pub(crate) mod arith;
 mod geometry;
 pub mod proxy;
 mod scaled;
