@@ -79,7 +79,7 @@ fn deviation(
         .zip(points)
         .map(|(&n, &p)| surface(n, p))
         .collect();
-    let space = FreeSpace::new(&surfaces);
+    let mut space = FreeSpace::new(&surfaces);
     let c = space.proxy(Nm3(x_m));
     assert_eq!(
         c.kept as usize,
@@ -150,12 +150,39 @@ proptest! {
         let planes: Vec<Plane> = normals.iter().zip(&points).map(|(&n, &p)| Plane::from_q14(n, p)).collect();
         prop_assume!(well_posed(&planes));
         let surfaces: Vec<Surface> = normals.iter().zip(&points).map(|(&n, &p)| surface(n, p)).collect();
-        let space = FreeSpace::new(&surfaces);
+        let mut space = FreeSpace::new(&surfaces);
         let a = space.proxy(Nm3(x_m));
         let y = [0, 1, 2].map(|k| x_m[k] + dx[k]);
         let b = space.proxy_from(Nm3(y), a.active);
         let moved = norm(sub(f64s(b.proxy.0), f64s(a.proxy.0)));
         prop_assert!(moved <= norm(f64s(dx)) + 100.0, "hand {:?} nm, proxy {moved} nm", dx);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// Lines and vertex built when first needed, or some of them ahead,
+    /// give exactly the proxy of the free space built at once.
+    #[test]
+    fn a_free_space_built_as_needed_gives_the_same_proxies(
+        (normals, points, x_m, _kp) in scene(),
+        ahead in 0usize..4,
+        dx in prop::array::uniform3(-3_000_000i32..=3_000_000),
+    ) {
+        let surfaces: Vec<Surface> = normals.iter().zip(&points).map(|(&n, &p)| surface(n, p)).collect();
+        let mut whole = FreeSpace::new(&surfaces);
+        let mut lazy = FreeSpace::start(&surfaces);
+        for _ in 0..ahead {
+            lazy.build_one();
+        }
+        let y = Nm3([0, 1, 2].map(|k| x_m[k].saturating_add(dx[k])));
+        let a = whole.proxy(Nm3(x_m));
+        prop_assert_eq!(lazy.proxy(Nm3(x_m)), a);
+        prop_assert_eq!(lazy.proxy_from(y, a.active), whole.proxy_from(y, a.active));
+        prop_assert_eq!(lazy.proxy_within(y, 0b101, 0), whole.proxy_within(y, 0b101, 0));
+        while lazy.build_one() {}
+        prop_assert_eq!(lazy, whole);
     }
 }
 
@@ -295,7 +322,7 @@ proptest! {
 fn a_hand_in_free_space_feels_exactly_nothing() {
     let wall = surface([-16384, 0, 0], mm([50.0, 0.0, 0.0]));
     let table = surface([0, 0, 16384], mm([0.0, 0.0, -20.0]));
-    let space = FreeSpace::new(&[wall, table]);
+    let mut space = FreeSpace::new(&[wall, table]);
     for x in [
         [49.999999, 3.0, -19.999999],
         [0.0, 0.0, 0.0],
@@ -313,7 +340,7 @@ fn a_hand_in_free_space_feels_exactly_nothing() {
 fn the_one_dof_wall_is_the_paper_proxy() {
     // Normal -x through x_obj: x_proxy = min(x_m, x_obj), F = Kp (x_proxy - x_m).
     let x_obj = 30_000_000;
-    let space = FreeSpace::new(&[surface([-16384, 0, 0], [x_obj, 0, 0])]);
+    let mut space = FreeSpace::new(&[surface([-16384, 0, 0], [x_obj, 0, 0])]);
     for x in [-5_000_000, 29_999_999, 30_000_000, 30_000_001, 40_000_000] {
         let c = space.proxy(Nm3([x, 7, -7]));
         assert_eq!(c.proxy, Nm3([x.min(x_obj), 7, -7]));
@@ -459,7 +486,7 @@ fn three_normals_in_one_plane_make_a_prism() {
         surface([-8192, 14189, 0], mm([40.0, 0.0, 0.0])),
         surface([-8192, -14189, 0], mm([40.0, 0.0, 0.0])),
     ];
-    let space = FreeSpace::new(&walls);
+    let mut space = FreeSpace::new(&walls);
     for x in [
         [-5.0, 0.0, 9.0],
         [50.0, 0.0, -3.0],
@@ -508,7 +535,7 @@ fn a_corner_moved_in_place_is_the_corner_built_there() {
     };
     let mut moved = built_at([[0.0; 3]; 3]);
     let there = [[40.0, 0.0, 3.0], [0.0, -12.0, 0.0], [0.0, 5.0, -20.0]];
-    let want = built_at(there);
+    let mut want = built_at(there);
     for (k, p) in there.iter().enumerate() {
         let n = UnitNormal::from_q14(normals[k]).unwrap().q30();
         let offset: f64 = (0..3)

@@ -19,7 +19,7 @@ use protocol::{
 
 /// The corner's normals, Q14: `(-cos 30, sin 30 cos p, sin 30 sin p)` for
 /// `p` = 0, 120, 240 deg.
-const CORNER_Q14: [[i16; 3]; 3] = [
+pub const CORNER_Q14: [[i16; 3]; 3] = [
     [-14189, 8192, 0],
     [-14189, -4096, 7094],
     [-14189, -4096, -7094],

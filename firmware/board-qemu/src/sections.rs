@@ -70,6 +70,7 @@ pub fn report(
             rx: None,
         }));
     });
+    geometry();
     let hello = Packet::Hello(protocol::Hello {
         version: protocol::PROTOCOL_VERSION,
         architecture: protocol::Architecture::ModelMediated,
@@ -86,6 +87,28 @@ pub fn report(
 
     codec(last_tx, last_rx);
     serial_and_pipeline(board, now_us, last_tx, last_rx);
+}
+
+/// What a change of the corner's normals costs: the three normals, the
+/// free space without its lines and vertex (what a tick pays when the
+/// hand is in free space), and whole (when the hand is already inside all
+/// three surfaces and the proxy needs every line and the vertex at once).
+fn geometry() {
+    use firmware::spatial::{FreeSpace, Nm3, Surface, UnitNormal};
+    let n = crate::peer::CORNER_Q14;
+    let s: [Surface; 3] = core::array::from_fn(|k| Surface {
+        normal: UnitNormal::from_q14(n[k]).unwrap_or(UnitNormal::MINUS_X),
+        point: Nm3::ZERO,
+    });
+    show("unit_normal_from_q14", || {
+        black_box(UnitNormal::from_q14(black_box(n[1])));
+    });
+    show("freespace_start_corner", || {
+        black_box(FreeSpace::start(black_box(&s)));
+    });
+    show("freespace_new_corner", || {
+        black_box(FreeSpace::new(black_box(&s)));
+    });
 }
 
 /// The frame codec's parts: encode, streaming decode, CRC, postcard.

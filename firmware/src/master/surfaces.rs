@@ -225,7 +225,7 @@ impl Surfaces {
     /// along `n` (pressing the table, a wall whose plane through the hand
     /// would cut the proxy off is placed through the proxy instead, and
     /// one removed fades to where it no longer holds the proxy).
-    fn hand_along(&self, x_m: Nm3, i: usize, n: &UnitNormal) -> i32 {
+    fn hand_along(&mut self, x_m: Nm3, i: usize, n: &UnitNormal) -> i32 {
         let s_m = along(n, x_m);
         let others = (0..MAX_SURFACES).fold(0u8, |m, k| match self.built[k] {
             Some((j, _)) if j != i => m | (1 << k),
@@ -288,9 +288,14 @@ impl Surfaces {
                     s[k].normal = *n;
                 }
             }
-            self.free = FreeSpace::new(&s[..len]);
+            // Lines and vertex as the proxy first needs them, or one a
+            // tick (below): no tick pays for all of them unless the hand
+            // is already inside all the new surfaces.
+            self.free = FreeSpace::start(&s[..len]);
             self.built = built;
             self.contact = None;
+        } else {
+            self.free.build_one();
         }
         // The plane `-n . x = sp` is `n . x = -sp`.
         for (k, b) in built.iter().enumerate().take(len) {

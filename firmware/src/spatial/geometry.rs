@@ -101,14 +101,27 @@ impl Triple {
 }
 
 /// The pairs `(0, 1), (0, 2), (1, 2)` and the triple of up to three
-/// normals (`None` where absent or degenerate).
+/// normals (`None` where absent, degenerate or not built yet).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Geometry {
     /// `n_i . n_k`, Q30 (0 where a normal is absent).
     pub cos_q30: [[i32; 3]; 3],
     pub pairs: [Option<Pair>; 3],
     pub triple: Option<Triple>,
+    /// The normals, for the parts still to build.
+    normals: [Option<UnitNormal>; 3],
+    /// Parts not built yet: bit `p` the pair of index `p`, bit 3 the
+    /// triple. Each costs an inverse square root or a reciprocal (600 and
+    /// 1,100 instructions on a Cortex-M4), so a part is built the first
+    /// time a candidate needs it, or in a tick with time to spare.
+    unbuilt: u8,
 }
+
+/// The planes `(i, j, k)` of the pair of index `p`: `k` is the third.
+const PAIR_PLANES: [(usize, usize, usize); 3] = [(0, 1, 2), (0, 2, 1), (1, 2, 0)];
+
+/// Bit of the triple in [`Geometry::unbuilt`].
+const TRIPLE_BIT: u8 = 1 << 3;
 
 impl Geometry {
     /// Index of the pair `(i, j)`, `i < j < 3`, in [`Geometry::pairs`].
@@ -116,25 +129,70 @@ impl Geometry {
         i + j - 1
     }
 
+    /// The cosines now; each line and the vertex when first needed
+    /// ([`Geometry::ensure`]) or by [`Geometry::build_one`].
     #[inline(never)]
-    pub fn new(n: &[Option<UnitNormal>; 3]) -> Self {
-        let pair = |i: usize, j: usize, k: usize| match (&n[i], &n[j]) {
-            (Some(a), Some(b)) => Pair::new(a, b, n[k].as_ref()),
-            _ => None,
-        };
+    pub fn start(n: &[Option<UnitNormal>; 3]) -> Self {
         let cos = |i: usize, k: usize| match (&n[i], &n[k]) {
             (Some(a), Some(b)) => sat(shr_round(dot_q30(a.q30(), b.q30()), 30)),
             _ => 0,
         };
-        let triple = match n {
-            [Some(a), Some(b), Some(c)] => Triple::new(&[*a, *b, *c]),
-            _ => None,
-        };
+        let mut unbuilt = 0;
+        for (p, &(i, j, _)) in PAIR_PLANES.iter().enumerate() {
+            if n[i].is_some() && n[j].is_some() {
+                unbuilt |= 1 << p;
+            }
+        }
+        if n.iter().all(Option::is_some) {
+            unbuilt |= TRIPLE_BIT;
+        }
         Self {
             cos_q30: [0, 1, 2].map(|i| [0, 1, 2].map(|k| cos(i, k))),
-            pairs: [pair(0, 1, 2), pair(0, 2, 1), pair(1, 2, 0)],
-            triple,
+            pairs: [None; 3],
+            triple: None,
+            normals: *n,
+            unbuilt,
         }
+    }
+
+    /// Builds what the candidate of active set `mask` (bit `i`: plane
+    /// `i`) needs, if not built yet: the line of a pair, the vertex of all
+    /// three.
+    #[inline]
+    pub fn ensure(&mut self, mask: u8) {
+        let part = match mask {
+            0b011 => 1 << 0,
+            0b101 => 1 << 1,
+            0b110 => 1 << 2,
+            0b111 => TRIPLE_BIT,
+            _ => 0,
+        };
+        if self.unbuilt & part != 0 {
+            self.build(part.trailing_zeros());
+        }
+    }
+
+    /// Builds the next part not built yet (the pairs in order, then the
+    /// triple); false once nothing is left.
+    pub fn build_one(&mut self) -> bool {
+        if self.unbuilt != 0 {
+            self.build(self.unbuilt.trailing_zeros());
+        }
+        self.unbuilt != 0
+    }
+
+    /// Builds part `p`: pair `p` for `p < 3`, the triple for 3.
+    #[inline(never)]
+    fn build(&mut self, p: u32) {
+        let n = &self.normals;
+        if let Some(&(i, j, k)) = PAIR_PLANES.get(p as usize) {
+            if let (Some(a), Some(b)) = (&n[i], &n[j]) {
+                self.pairs[p as usize] = Pair::new(a, b, n[k].as_ref());
+            }
+        } else if let [Some(a), Some(b), Some(c)] = n {
+            self.triple = Triple::new(&[*a, *b, *c]);
+        }
+        self.unbuilt &= !(1 << p);
     }
 }
 

@@ -62,7 +62,8 @@ pub struct Surface {
 const ORDER: [u8; 8] = [0b000, 0b001, 0b010, 0b100, 0b011, 0b101, 0b110, 0b111];
 
 /// Free space of up to three surfaces, with what the proxy needs from
-/// their normals (lines and vertex) computed once in [`FreeSpace::new`].
+/// their normals (lines and vertex) computed once in [`FreeSpace::new`]
+/// (or over a few calls, [`FreeSpace::start`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FreeSpace {
     /// Normals (Q30) of slots `0..len`, and where each plane is along its
@@ -114,16 +115,32 @@ impl Contact {
 
 impl FreeSpace {
     /// Free space of the first three of `surfaces` (none: all of space).
-    #[inline(never)]
     pub fn new(surfaces: &[Surface]) -> Self {
+        let mut space = Self::start(surfaces);
+        while space.build_one() {}
+        space
+    }
+
+    /// [`FreeSpace::new`] with the lines of the pairs and the vertex left
+    /// to be built the first time a proxy needs them, or by
+    /// [`FreeSpace::build_one`]: a model change with the hand in free
+    /// space then costs no inverse square root. The proxies are the same.
+    #[inline(never)]
+    pub fn start(surfaces: &[Surface]) -> Self {
         let slot = |k: usize| surfaces.get(k);
         Self {
             n: [0, 1, 2].map(|k| slot(k).map_or([0; 3], |s| s.normal.q30())),
             offset_nm: [0, 1, 2]
                 .map(|k| slot(k).map_or(0, |s| offset_of(s.normal.q30(), s.point.within_reach()))),
             len: surfaces.len().min(3),
-            geometry: Geometry::new(&[0, 1, 2].map(|k| slot(k).map(|s| s.normal))),
+            geometry: Geometry::start(&[0, 1, 2].map(|k| slot(k).map(|s| s.normal))),
         }
+    }
+
+    /// Builds one line or the vertex left by [`FreeSpace::start`] (one
+    /// tick's worth); false once the free space is complete.
+    pub fn build_one(&mut self) -> bool {
+        self.geometry.build_one()
     }
 
     /// Number of surfaces (at most 3).
@@ -149,7 +166,7 @@ impl FreeSpace {
     }
 
     /// The point of free space closest to `x_m`.
-    pub fn proxy(&self, x_m: Nm3) -> Contact {
+    pub fn proxy(&mut self, x_m: Nm3) -> Contact {
         self.proxy_from(x_m, 0)
     }
 
@@ -158,7 +175,7 @@ impl FreeSpace {
     /// one candidate is computed instead of up to eight). The answer is the
     /// same within the rounding bounds whatever the hint.
     #[inline(never)]
-    pub fn proxy_from(&self, x_m: Nm3, hint: u8) -> Contact {
+    pub fn proxy_from(&mut self, x_m: Nm3, hint: u8) -> Contact {
         let x = x_m.within_reach();
         let mut gap_nm = [i32::MAX; 3];
         for (k, g) in gap_nm.iter_mut().enumerate().take(self.len) {
@@ -181,7 +198,7 @@ impl FreeSpace {
     /// The proxy over the surfaces of `set` only (bit `k`: surface `k`),
     /// trying `hint` first; `None` where their free space is empty. A
     /// surface being removed needs where the proxy would be without it.
-    pub fn proxy_within(&self, x_m: Nm3, set: u8, hint: u8) -> Option<Nm3> {
+    pub fn proxy_within(&mut self, x_m: Nm3, set: u8, hint: u8) -> Option<Nm3> {
         let x = x_m.within_reach();
         let set = set & ((1u8 << self.len.min(3)) - 1);
         let mut gap_nm = [i32::MAX; 3];
@@ -205,13 +222,14 @@ impl FreeSpace {
     /// satisfies the KKT conditions: `(proxy - x_m, active set)`. A set
     /// with no plane the hand is inside is skipped (its candidate is the
     /// hand, already tried first).
-    fn solve(&self, d: &[i32; 3], set: u8, hint: u8) -> Option<([i32; 3], u8)> {
+    fn solve(&mut self, d: &[i32; 3], set: u8, hint: u8) -> Option<([i32; 3], u8)> {
         let inside = (0..3).fold(0u8, |m, k| m | (((d[k] < 0) as u8) << k));
         let hint = hint & set;
         let worth = |m: u8| m & !set == 0 && (m == 0 || m & inside != 0);
         let hinted = [hint].into_iter().filter(|&m| m != 0);
         let rest = ORDER.into_iter().filter(|&m| m != hint || m == 0);
         for mask in hinted.chain(rest).filter(|&m| worth(m)) {
+            self.geometry.ensure(mask);
             if let Some(step) = self.candidate(mask, set, d) {
                 return Some((step, mask));
             }
@@ -225,7 +243,7 @@ impl FreeSpace {
     /// left-out surfaces least, earlier slots first on a tie; then two
     /// fewer. `(step, active set, subset)`.
     #[inline(never)]
-    fn fallback(&self, d: &[i32; 3], all: u8) -> ([i32; 3], u8, u8) {
+    fn fallback(&mut self, d: &[i32; 3], all: u8) -> ([i32; 3], u8, u8) {
         // Subsets by size, largest first; within a size, later slots go first.
         const SUBSETS: [u8; 7] = [0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000];
         let mut best: Option<(i64, [i32; 3], u8, u8)> = None;
