@@ -21,15 +21,19 @@ pub fn same3(a: [i32; 3], b: [i32; 3]) -> bool {
     ((a[0] ^ b[0]) | (a[1] ^ b[1]) | (a[2] ^ b[2])) == 0
 }
 
-/// Saturate an `i64` into `i32`.
+/// Saturate an `i64` into `i32`. It fits when its high word is the sign
+/// of its low word: one 32-bit compare, where two 64-bit range compares
+/// took about 12 instructions on the Cortex-M4 (and the tick saturates
+/// every product).
 #[inline]
 pub fn sat(x: i64) -> i32 {
-    if x > i32::MAX as i64 {
-        i32::MAX
-    } else if x < i32::MIN as i64 {
+    let lo = x as i32;
+    if (x >> 32) as i32 == lo >> 31 {
+        lo
+    } else if x < 0 {
         i32::MIN
     } else {
-        x as i32
+        i32::MAX
     }
 }
 
@@ -456,6 +460,34 @@ pub fn sincos(angle: u32) -> (i32, i32) {
 mod tests {
     extern crate std;
     use super::*;
+
+    #[test]
+    fn saturation_is_the_clamp_to_i32() {
+        let edges = [0i64, 1, -1, i32::MAX as i64, i32::MIN as i64];
+        let mut cases: std::vec::Vec<i64> = edges
+            .iter()
+            .flat_map(|&e| [e - 1, e, e + 1])
+            .chain([
+                i64::MAX,
+                i64::MIN,
+                1 << 32,
+                -(1 << 32),
+                (1 << 32) - 1,
+                3 << 40,
+            ])
+            .collect();
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..100_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            cases.push((x as i64) >> (x % 64));
+        }
+        for v in cases {
+            let want = v.clamp(i32::MIN as i64, i32::MAX as i64) as i32;
+            assert_eq!(sat(v), want, "{v}");
+        }
+    }
 
     #[test]
     fn sincos_matches_f64_within_3e_minus_8() {

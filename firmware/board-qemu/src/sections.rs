@@ -109,6 +109,17 @@ fn geometry() {
     show("freespace_new_corner", || {
         black_box(FreeSpace::new(black_box(&s)));
     });
+    // The hand 0.7 mm beyond the vertex, on the axis: the proxy at the
+    // vertex, and over two of the three surfaces on their line (what a
+    // jump of the third asks, see `Surfaces::hand_along`).
+    let mut space = FreeSpace::new(&s);
+    let x = Nm3([700_000, 0, 0]);
+    show("proxy_vertex_hinted", || {
+        black_box(space.proxy_from(black_box(x), 0b111));
+    });
+    show("proxy_line_of_two_hinted", || {
+        black_box(space.proxy_within(black_box(x), 0b110, 0b111));
+    });
 }
 
 /// The frame codec's parts: encode, streaming decode, CRC, postcard.
