@@ -128,6 +128,12 @@ fn codec(last_tx: Packet, last_rx: &[u8]) {
         let mut out = [0u8; protocol::frame::MAX_FRAME];
         black_box(encode(black_box(&last_tx), &mut out).map(|f| f.len()).ok());
     });
+    show("decoder_feed_host_to_master", || {
+        let mut d = Decoder::new();
+        let mut ok = false;
+        d.feed(black_box(last_rx), |r| ok = r.is_ok());
+        black_box(ok);
+    });
     show("frame_decode_host_to_master", || {
         let mut d = Decoder::new();
         for &b in black_box(last_rx) {
