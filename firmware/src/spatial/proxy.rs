@@ -223,18 +223,30 @@ impl FreeSpace {
     /// with no plane the hand is inside is skipped (its candidate is the
     /// hand, already tried first).
     fn solve(&mut self, d: &[i32; 3], set: u8, hint: u8) -> Option<([i32; 3], u8)> {
-        let inside = (0..3).fold(0u8, |m, k| m | (((d[k] < 0) as u8) << k));
+        let inside = (d[0] < 0) as u8 | ((d[1] < 0) as u8) << 1 | ((d[2] < 0) as u8) << 2;
         let hint = hint & set;
         let worth = |m: u8| m & !set == 0 && (m == 0 || m & inside != 0);
-        let hinted = [hint].into_iter().filter(|&m| m != 0);
-        let rest = ORDER.into_iter().filter(|&m| m != hint || m == 0);
-        for mask in hinted.chain(rest).filter(|&m| worth(m)) {
-            self.geometry.ensure(mask);
-            if let Some(step) = self.candidate(mask, set, d) {
-                return Some((step, mask));
+        // The hint alone first: in steady contact it is the answer.
+        if hint != 0 && worth(hint) {
+            if let Some(step) = self.try_candidate(hint, set, d) {
+                return Some((step, hint));
+            }
+        }
+        for mask in ORDER {
+            if (mask != hint || mask == 0) && worth(mask) {
+                if let Some(step) = self.try_candidate(mask, set, d) {
+                    return Some((step, mask));
+                }
             }
         }
         None
+    }
+
+    /// [`FreeSpace::candidate`], its line or vertex built first if needed.
+    #[inline]
+    fn try_candidate(&mut self, mask: u8, set: u8, d: &[i32; 3]) -> Option<[i32; 3]> {
+        self.geometry.ensure(mask);
+        self.candidate(mask, set, d)
     }
 
     /// No point meets every constraint of `all` (empty free space, or a
