@@ -75,6 +75,12 @@ pub(crate) struct Surfaces {
     free: FreeSpace,
     /// Slots in `free`, in its order, and the normals it was built with.
     built: [Option<(usize, UnitNormal)>; MAX_SURFACES],
+    /// Moves on (wrapping) whenever a slot's normal changes.
+    normal_generation: u8,
+    /// The rendered slots (bit `i`: slot `i`) and the normal generation
+    /// `built` was last checked against: while both stay, so does `built`,
+    /// and the tick skips comparing it (about 100 instructions on the M4).
+    checked: Option<(u8, u8)>,
     /// The proxy of the last tick (`None` after the free space changed).
     contact: Option<Contact>,
     /// Each slot's last received input if it was no jump: the same input
@@ -127,6 +133,8 @@ impl Surfaces {
             slots: [SLOT; MAX_SURFACES],
             free: FreeSpace::new(&[]),
             built: [None; MAX_SURFACES],
+            normal_generation: 0,
+            checked: None,
             contact: None,
             settled: [None; MAX_SURFACES],
         }
@@ -159,6 +167,7 @@ impl Surfaces {
             let slot = &mut self.slots[i];
             slot.normal_q14 = s.normal_q14;
             slot.normal = Some(n_new);
+            self.normal_generation = self.normal_generation.wrapping_add(1);
         }
         let Some(n) = self.slots[i].normal else {
             return;
@@ -270,6 +279,26 @@ impl Surfaces {
     /// Puts the rendered planes into the free space: moved in place when
     /// the same slots with the same normals are rendered, else rebuilt.
     fn place(&mut self, planes: &[Option<(UnitNormal, i32)>; MAX_SURFACES]) {
+        let rendered = (0..MAX_SURFACES).fold(0u8, |m, i| m | ((planes[i].is_some() as u8) << i));
+        let key = Some((rendered, self.normal_generation));
+        if key != self.checked && self.rebuild_if_changed(planes) {
+            self.checked = key;
+        } else {
+            self.checked = key;
+            self.free.build_one();
+        }
+        // The plane `-n . x = sp` is `n . x = -sp`.
+        for (k, b) in self.built.iter().enumerate() {
+            if let Some((_, sp)) = b.and_then(|(i, _)| planes[i]) {
+                self.free.set_offset(k, sp.saturating_neg());
+            }
+        }
+    }
+
+    /// Starts a new free space if the rendered slots or their normals are
+    /// not those `free` was built for; true if it did.
+    #[inline(never)]
+    fn rebuild_if_changed(&mut self, planes: &[Option<(UnitNormal, i32)>; MAX_SURFACES]) -> bool {
         let mut built = [None; MAX_SURFACES];
         let mut len = 0;
         for (i, pl) in planes.iter().enumerate() {
@@ -278,33 +307,25 @@ impl Surfaces {
                 len += 1;
             }
         }
-        if built != self.built {
-            let mut s = [Surface {
-                normal: UnitNormal::MINUS_X,
-                point: Nm3::ZERO,
-            }; MAX_SURFACES];
-            for (k, b) in built.iter().enumerate().take(len) {
-                if let Some((_, n)) = b {
-                    s[k].normal = *n;
-                }
-            }
-            // Lines and vertex as the proxy first needs them, or one a
-            // tick (below): no tick pays for all of them unless the hand
-            // is already inside all the new surfaces.
-            self.free = FreeSpace::start(&s[..len]);
-            self.built = built;
-            self.contact = None;
-        } else {
-            self.free.build_one();
+        if built == self.built {
+            return false;
         }
-        // The plane `-n . x = sp` is `n . x = -sp`.
+        let mut s = [Surface {
+            normal: UnitNormal::MINUS_X,
+            point: Nm3::ZERO,
+        }; MAX_SURFACES];
         for (k, b) in built.iter().enumerate().take(len) {
-            if let Some((i, _)) = b {
-                if let Some((_, sp)) = planes[*i] {
-                    self.free.set_offset(k, sp.saturating_neg());
-                }
+            if let Some((_, n)) = b {
+                s[k].normal = *n;
             }
         }
+        // Lines and vertex as the proxy first needs them, or one a tick
+        // (`place`): no tick pays for all of them unless the hand is
+        // already inside all the new surfaces.
+        self.free = FreeSpace::start(&s[..len]);
+        self.built = built;
+        self.contact = None;
+        true
     }
 
     /// After a watchdog outage: each slot the hand is beyond is rendered
