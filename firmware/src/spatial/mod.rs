@@ -29,11 +29,14 @@
 //! direction counts); the zero triple is no surface.
 //!
 //! # Cost
-//! [`UnitNormal::from_q14`] and [`FreeSpace::new`] (a normal changed) run
-//! integer square roots and 32-bit divisions.
+//! [`UnitNormal::from_q14`] and the lines and vertex of a free space (a
+//! normal changed) run integer square roots and 32-bit divisions:
+//! [`FreeSpace::new`] builds them all, [`FreeSpace::start`] each the first
+//! time a proxy needs it (or one per [`FreeSpace::build_one`]).
 //! [`FreeSpace::set_offset`] (a surface moved) and [`FreeSpace::proxy`]
-//! (every tick) only multiply, shift and compare; the proxy tries up to
-//! eight active sets, [`FreeSpace::proxy_from`] the last tick's first.
+//! (every tick, once those are built) only multiply, shift and compare;
+//! the proxy tries up to eight active sets, [`FreeSpace::proxy_from`] the
+//! last tick's first.
 
 pub(crate) mod arith;
 mod geometry;

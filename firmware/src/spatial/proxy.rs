@@ -34,8 +34,9 @@
 //!   at 10 mm), and inside the other plane by about `2^-16` of it.
 //! - A candidate farther than [`MAX_STEP_NM`] from the hand on any axis
 //!   is not taken (free space that far away counts as empty).
-//! - Positions are clamped to `±REACH_NM`; nothing overflows, panics or
-//!   divides in [`FreeSpace::proxy`].
+//! - Positions are clamped to `±REACH_NM`; nothing overflows or panics
+//!   in [`FreeSpace::proxy`], and it divides only where it first builds a
+//!   line or the vertex (see [`FreeSpace::start`]).
 
 use super::arith::shr_round;
 use super::geometry::{Geometry, Pair, Triple};
@@ -62,8 +63,9 @@ pub struct Surface {
 const ORDER: [u8; 8] = [0b000, 0b001, 0b010, 0b100, 0b011, 0b101, 0b110, 0b111];
 
 /// Free space of up to three surfaces, with what the proxy needs from
-/// their normals (lines and vertex) computed once in [`FreeSpace::new`]
-/// (or over a few calls, [`FreeSpace::start`]).
+/// their normals (lines and vertex) computed once, all in
+/// [`FreeSpace::new`] or each as a proxy first needs it after
+/// [`FreeSpace::start`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FreeSpace {
     /// Normals (Q30) of slots `0..len`, and where each plane is along its
