@@ -48,6 +48,8 @@ pub fn run_summary(
         slave,
         master_down_ticks: st.master_down_ticks,
         slave_silent_ticks: st.slave_silent_ticks,
+        slave_held_ticks: st.slave_held_ticks,
+        slave_samples_skipped: st.slave_samples_skipped,
         rtt_min_us: st.rtt_min_us,
         rtt_max_us: st.rtt_max_us,
         site: None,

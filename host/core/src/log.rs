@@ -477,6 +477,12 @@ pub struct Summary {
     pub slave: PeerSummary,
     pub master_down_ticks: u64,
     pub slave_silent_ticks: u64,
+    /// Ticks with no new slave sample (the command held), and samples
+    /// never acted on: how much the slave link bunched.
+    #[serde(default)]
+    pub slave_held_ticks: u64,
+    #[serde(default)]
+    pub slave_samples_skipped: u64,
     pub rtt_min_us: Option<u64>,
     pub rtt_max_us: Option<u64>,
     /// Two sites only: this site's link and clock (`None` in the one-PC mode).
@@ -586,9 +592,12 @@ impl fmt::Display for Summary {
         }
         write!(
             f,
-            " master_down_ticks={} slave_silent_ticks={} rtt_min_us={} rtt_max_us={}",
+            " master_down_ticks={} slave_silent_ticks={} slave_held_ticks={} \
+             slave_samples_skipped={} rtt_min_us={} rtt_max_us={}",
             self.master_down_ticks,
             self.slave_silent_ticks,
+            self.slave_held_ticks,
+            self.slave_samples_skipped,
             opt(self.rtt_min_us),
             opt(self.rtt_max_us)
         )

@@ -4,7 +4,7 @@
 use protocol::frame::{Decoder, Frame};
 use protocol::{
     Architecture, DeviceKind, Feedback, Force, HelloAck, HostToMaster, MasterToHost, Model, Packet,
-    Pos, SlaveState, Structure, Surface, Vec3, PROTOCOL_VERSION,
+    Pos, SlaveState, Structure, Surface, Vec3, Vel, PROTOCOL_VERSION,
 };
 use slave_core::config::Config;
 use slave_core::engine::{
@@ -51,6 +51,11 @@ struct Rig {
     master_bunch: usize,
     /// Master frames made but not yet handed over, and their count.
     master_held: (Vec<u8>, usize),
+    /// The slave board's reported velocity, m/s.
+    v_s: f64,
+    /// The transport hands slave samples over this many at a time.
+    slave_bunch: usize,
+    slave_held: (Vec<u8>, usize),
 }
 
 /// What the boards received in one tick.
@@ -77,6 +82,9 @@ impl Rig {
             master_sent_at: Vec::new(),
             master_bunch: 1,
             master_held: (Vec::new(), 0),
+            v_s: 0.0,
+            slave_bunch: 1,
+            slave_held: (Vec::new(), 0),
         }
     }
 
@@ -108,11 +116,17 @@ impl Rig {
                 seq: self.s_seq,
                 t_slave_us: self.now as u32,
                 x_s: Vec3::along_x(Pos::from_si(self.x_s)),
-                v_s: Vec3::ZERO,
+                v_s: Vec3::along_x(Vel::from_si(self.v_s)),
                 f_sensor: Vec3::from_si(self.f_direction.map(|c| c * self.f_sensor)),
             });
             self.s_seq = self.s_seq.wrapping_add(1);
-            self.eng.on_slave_bytes(self.now, &frame(&p));
+            self.slave_held.0.extend(frame(&p));
+            self.slave_held.1 += 1;
+            if self.slave_held.1 >= self.slave_bunch {
+                let bytes = std::mem::take(&mut self.slave_held.0);
+                self.slave_held.1 = 0;
+                self.eng.on_slave_bytes(self.now, &bytes);
+            }
         }
         let out = self.eng.tick(self.now);
         let mut rx = Rx::default();
@@ -366,6 +380,54 @@ fn master_packets_the_transport_bunches_are_acted_on_one_per_tick() {
     // delays, also for the packets that came late.
     let st = rig.eng.stats();
     assert_eq!((st.rtt_min_us, st.rtt_max_us), (Some(55_000), Some(55_000)));
+}
+
+#[test]
+fn slave_samples_the_transport_bunches_are_each_acted_on_in_order() {
+    // The slave board accelerates at 2 m/s^2 toward a steady task. After
+    // 100 ms, one transport goes on handing its samples over as made, the
+    // other three at a time. The controller must do the same with both: at
+    // the tick a bunch arrives it has stepped through all three samples,
+    // each at its own time, and between bunches it holds its command (a
+    // stale sample stepped again, then a jump of three, would step its
+    // velocity).
+    const SWITCH: usize = 100;
+    let run = |bunch: usize| {
+        let mut rig = Rig::new(Config {
+            delay_ms_up: 5.0,
+            ..Config::default()
+        });
+        rig.open();
+        let t0 = rig.now;
+        let mut f_cmd = Vec::new();
+        for k in 0..400 {
+            if k == SWITCH {
+                rig.slave_bunch = bunch;
+            }
+            let t = (rig.now - t0) as f64 * 1e-6;
+            (rig.x_s, rig.v_s) = (0.5 * 2.0 * t * t, 2.0 * t);
+            f_cmd.push(rig.tick().1.f_cmd);
+        }
+        (f_cmd, *rig.eng.stats())
+    };
+    let (plain, plain_stats) = run(1);
+    let (bunched, stats) = run(3);
+    assert_eq!(plain_stats.slave_held_ticks, 0);
+    assert_eq!(stats.slave_held_ticks, 2 * (400 - SWITCH as u64) / 3);
+    assert_eq!(stats.slave_samples_skipped, 0);
+    // The controller moved the arm: the commands change.
+    assert!((plain[399] - plain[SWITCH]).abs() > 1.0, "{plain:?}");
+    // Samples made at ticks SWITCH + 3j .. + 2 reach the host at + 2.
+    let mut compared = 0;
+    for k in (SWITCH + 2..400).step_by(3) {
+        assert_eq!(bunched[k], plain[k], "tick {k}: after a bunch");
+        if k >= SWITCH + 5 {
+            assert_eq!(bunched[k - 1], bunched[k - 3], "tick {k}: held");
+            assert_eq!(bunched[k - 2], bunched[k - 3], "tick {k}: held");
+        }
+        compared += 1;
+    }
+    assert_eq!(compared, 100);
 }
 
 #[test]

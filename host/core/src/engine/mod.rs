@@ -47,6 +47,7 @@ use crate::model::MAX_SURFACES;
 use crate::playout::Playout;
 use crate::slave::{MasterSample3, SlaveCore, SlaveInput3, SlaveOutput};
 use crate::vec3::Vec3;
+use std::collections::VecDeque;
 
 mod events;
 pub use events::{link_name, Event, Refusal};
@@ -107,6 +108,12 @@ pub struct LinkStats {
     pub master_down_ticks: u64,
     /// Ticks with the slave board silent (zero force).
     pub slave_silent_ticks: u64,
+    /// Ticks with the slave board alive but no new sample: its command was
+    /// held (a late or bunching transport).
+    pub slave_held_ticks: u64,
+    /// Slave samples never acted on: more arrived in one tick than
+    /// [`MAX_SLAVE_STEPS_PER_TICK`].
+    pub slave_samples_skipped: u64,
     /// Round trip seen by the host, us, of the latest [`HostToMaster`] sent:
     /// from when the master packet it echoes counts as sent (its stamp on
     /// this clock, [`crate::playout`]) to its own departure. This is
@@ -181,6 +188,14 @@ struct Arrived<T> {
     pkt: T,
 }
 
+/// Most slave samples acted on in one tick; older ones of a longer bunch
+/// are skipped (counted). Eight covers a transport stalled for 8 ms.
+const MAX_SLAVE_STEPS_PER_TICK: usize = 8;
+
+/// A bunched sample is placed at most this long before the newest, us (a
+/// slave clock that jumped must not move a step far into the past).
+const MAX_SLAVE_STEP_AGE_US: u32 = 20_000;
+
 /// Output of one tick.
 #[derive(Debug, Clone, Default)]
 pub struct TickOut {
@@ -210,6 +225,11 @@ pub struct Engine {
     /// Newest master packet out of the up delay line (the one acted on).
     acted_on: Option<Arrived<MasterToHost>>,
     newest_slave: Option<Arrived<SlaveState>>,
+    /// Slave samples that arrived since the last tick, oldest first: each
+    /// is one step of the slave controller (a transport that hands them
+    /// over in bunches must not give the controller a stale sample for
+    /// some ticks and skip others: its velocity would step).
+    fresh_slave: VecDeque<SlaveState>,
     last_out: Option<SlaveOutput>,
     master_up: bool,
     slave_alive: bool,
@@ -233,6 +253,7 @@ impl Engine {
             slave: LinkState::new(),
             acted_on: None,
             newest_slave: None,
+            fresh_slave: VecDeque::with_capacity(MAX_SLAVE_STEPS_PER_TICK),
             last_out: None,
             master_up: false,
             slave_alive: false,
@@ -379,6 +400,11 @@ impl Engine {
             (DeviceKind::Slave, Packet::SlaveState(s)) if self.slave.session => {
                 self.slave.last_heard_us = now_us;
                 if fresh(self.slave.seq.observe(s.seq)) {
+                    if self.fresh_slave.len() == MAX_SLAVE_STEPS_PER_TICK {
+                        self.fresh_slave.pop_front();
+                        self.stats.slave_samples_skipped += 1;
+                    }
+                    self.fresh_slave.push_back(s);
                     self.newest_slave = Some(Arrived {
                         at_us: now_us,
                         sent_us: now_us,
@@ -468,24 +494,14 @@ impl Engine {
         let master = self.master_sample(now_us);
         let slave_alive = self.slave_alive(now_us);
 
-        let mut out = None;
-        if let (true, Some(s)) = (slave_alive, self.newest_slave) {
-            let input = SlaveInput3 {
-                t: now_us as f64 * 1e-6,
-                // Ticks are paced at the nominal rate; the real-time jitter
-                // is not fed into the discretised filters.
-                dt: NOMINAL_DT,
-                master,
-                x_s: Vec3(s.pkt.x_s.to_si()),
-                v_s: Vec3(s.pkt.v_s.to_si()),
-                f_sensor: Vec3(s.pkt.f_sensor.to_si()),
-            };
-            let o = self.core.step3(&input);
-            self.last_out = Some(o);
-            out = Some(o);
-        } else {
-            self.stats.slave_silent_ticks += 1;
-        }
+        let out = match slave_alive {
+            true => self.step_slave(now_us, master),
+            false => {
+                self.fresh_slave.clear();
+                self.stats.slave_silent_ticks += 1;
+                None
+            }
+        };
         let f_cmd = out.map_or(Vec3::ZERO, |o| o.f_cmd3);
 
         if self.slave.session {
@@ -506,6 +522,35 @@ impl Engine {
             to_master_newest,
             log,
         }
+    }
+
+    /// The slave controller stepped once for each slave sample that
+    /// arrived since the last tick, in order, each at its time on the
+    /// slave's clock relative to the newest (which is `now_us`); a tick
+    /// with none holds the last output. With one sample a tick, as a
+    /// steady link gives, this is one step at `now_us`.
+    fn step_slave(&mut self, now_us: u64, master: Option<MasterSample3>) -> Option<SlaveOutput> {
+        let newest_t_slave = self.fresh_slave.back().map(|s| s.t_slave_us);
+        if newest_t_slave.is_none() {
+            self.stats.slave_held_ticks += 1;
+        }
+        while let (Some(s), Some(t_newest)) = (self.fresh_slave.pop_front(), newest_t_slave) {
+            let before_us = t_newest
+                .wrapping_sub(s.t_slave_us)
+                .min(MAX_SLAVE_STEP_AGE_US);
+            let input = SlaveInput3 {
+                t: now_us.saturating_sub(u64::from(before_us)) as f64 * 1e-6,
+                // Ticks are paced at the nominal rate; the real-time jitter
+                // is not fed into the discretised filters.
+                dt: NOMINAL_DT,
+                master,
+                x_s: Vec3(s.x_s.to_si()),
+                v_s: Vec3(s.v_s.to_si()),
+                f_sensor: Vec3(s.f_sensor.to_si()),
+            };
+            self.last_out = Some(self.core.step3(&input));
+        }
+        self.last_out
     }
 
     /// The newest master packet whose delay has elapsed (paper 5.1, T_d),
