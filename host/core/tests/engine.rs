@@ -103,11 +103,7 @@ impl Rig {
             });
             self.m_seq = self.m_seq.wrapping_add(1);
             self.master_sent_at.push((t_master_us, self.now));
-            self.master_held.0.extend(frame(&p));
-            self.master_held.1 += 1;
-            if self.master_held.1 >= self.master_bunch {
-                let bytes = std::mem::take(&mut self.master_held.0);
-                self.master_held.1 = 0;
+            if let Some(bytes) = hand_over(&mut self.master_held, self.master_bunch, &frame(&p)) {
                 self.eng.on_master_bytes(self.now, &bytes);
             }
         }
@@ -120,11 +116,7 @@ impl Rig {
                 f_sensor: Vec3::from_si(self.f_direction.map(|c| c * self.f_sensor)),
             });
             self.s_seq = self.s_seq.wrapping_add(1);
-            self.slave_held.0.extend(frame(&p));
-            self.slave_held.1 += 1;
-            if self.slave_held.1 >= self.slave_bunch {
-                let bytes = std::mem::take(&mut self.slave_held.0);
-                self.slave_held.1 = 0;
+            if let Some(bytes) = hand_over(&mut self.slave_held, self.slave_bunch, &frame(&p)) {
                 self.eng.on_slave_bytes(self.now, &bytes);
             }
         }
@@ -150,6 +142,17 @@ impl Rig {
             .on_slave_bytes(self.now, &frame(&ack(DeviceKind::Slave)));
         assert!(self.eng.stats().master.session && self.eng.stats().slave.session);
     }
+}
+
+/// A transport that hands frames over `bunch` at a time: queues `frame`
+/// in `held` (bytes, frames) and returns all it holds once it has `bunch`.
+fn hand_over(held: &mut (Vec<u8>, usize), bunch: usize, frame: &[u8]) -> Option<Vec<u8>> {
+    held.0.extend_from_slice(frame);
+    held.1 += 1;
+    (held.1 >= bunch).then(|| {
+        held.1 = 0;
+        std::mem::take(&mut held.0)
+    })
 }
 
 fn hellos(rx: &[Packet]) -> usize {
