@@ -9,9 +9,11 @@
 //!   stamps mapped onto this clock by [`crate::playout`], so a transport
 //!   that bunches them does not) and reach the slave controller `delay_up`
 //!   later (the paper's `T_d`, section 5.1), never before they arrive;
-//! - every [`Engine::tick`] (1 kHz) runs [`SlaveCore::step3`] once on the
-//!   3-D task and slave state, sends the 3-D force as a [`SlaveCommand`] to
-//!   the slave board and puts a [`HostToMaster`] into the down delay line,
+//! - every [`Engine::tick`] (1 kHz) runs [`SlaveCore::step3`] on the 3-D
+//!   task once for each slave state that arrived since the last tick, in
+//!   order (none: the last command is held), sends the 3-D force as a
+//!   [`SlaveCommand`] to the slave board and puts a [`HostToMaster`] into
+//!   the down delay line,
 //!   which releases it `delay_down` later: the model as its surfaces, slot
 //!   by slot with their epochs (model mediation), or the slave's state (the
 //!   baselines);
@@ -530,11 +532,11 @@ impl Engine {
     /// with none holds the last output. With one sample a tick, as a
     /// steady link gives, this is one step at `now_us`.
     fn step_slave(&mut self, now_us: u64, master: Option<MasterSample3>) -> Option<SlaveOutput> {
-        let newest_t_slave = self.fresh_slave.back().map(|s| s.t_slave_us);
-        if newest_t_slave.is_none() {
+        let Some(t_newest) = self.fresh_slave.back().map(|s| s.t_slave_us) else {
             self.stats.slave_held_ticks += 1;
-        }
-        while let (Some(s), Some(t_newest)) = (self.fresh_slave.pop_front(), newest_t_slave) {
+            return self.last_out;
+        };
+        while let Some(s) = self.fresh_slave.pop_front() {
             let before_us = t_newest
                 .wrapping_sub(s.t_slave_us)
                 .min(MAX_SLAVE_STEP_AGE_US);
