@@ -208,8 +208,8 @@ pub fn section<S: AsRef<str>>(all: &[(S, Metrics)], plots: &[(String, Vec<String
     let mut s = String::from(
         "The device is a 3-DOF haptic interface; the paper's study is one axis. Here the model is \
          up to three half-space surfaces of any orientation. The slave estimates each surface's \
-         normal from its contact force, corrected by the sliding motion and a plane fitted to \
-         the contact points, and its offset by eq. (2) along the normal. The master renders the \
+         normal from its contact force, corrected by the sliding motion, the line a stroke's \
+         contact points draw and a plane fitted to them, and its offset by eq. (2) along the normal. The master renders the \
          point of free space closest to the hand (a plane, the line two surfaces make, or their \
          vertex) with jump rendering per surface. Metrics are taken along each run's first \
          surface normal; the free-space force is the magnitude of the master force.\n\n",

@@ -9,11 +9,17 @@
 //!   the normal. At rest (a stroke's reversal, static friction) the force
 //!   may lie anywhere in the cone; once the tool has slid far enough to
 //!   have told the normal, a resting force no longer moves it.
-//! - **The contact points.** A plane fitted to where the tool touched
-//!   ([`crate::plane_fit`]) takes over once the points span the surface in
-//!   two directions and lie flat (by default from 3 mm of second-widest
-//!   RMS spread, alone from 8 mm), blended in by a low-passed weight that
-//!   grows with that spread, so the normal never jumps.
+//! - **The contact points.** They lie on the surface, so the line a
+//!   stroke draws is a tangent: once the points reach along one direction
+//!   (by default from 3 mm of RMS length, fully from 8 mm) the normal is
+//!   held square to it. That takes the arm's own motion off the surface
+//!   (its ringing on the tool mount, which tilts the velocity while the
+//!   tool's tip stays on the surface) out of the estimate along the
+//!   stroke. A plane fitted to the points ([`crate::plane_fit`]) takes
+//!   over once they span the surface in two directions and lie flat (from
+//!   3 mm of second-widest RMS spread, alone from 8 mm). Both come in by
+//!   low-passed weights that grow with the reach, so the normal never
+//!   jumps.
 //!
 //! The first two are low-passed continuously (a unit vector filtered
 //! first-order and renormalised): a direction frozen near the entry
@@ -50,12 +56,16 @@ pub struct NormalSettings {
     pub slide_onset_m: f64,
     /// Contact points closer than this to the last one taken are skipped, m.
     pub fit_min_step_m: f64,
-    /// Second-widest RMS spread of the points where the fit starts to
-    /// count, and where it carries the normal alone, m.
+    /// RMS reach of the points where the fit starts to count, and where it
+    /// carries the normal alone, m: along their widest direction for the
+    /// line, along the second-widest for the plane.
     pub fit_spread_m: (f64, f64),
     /// The fit counts only while the points' RMS distance from their plane
     /// is below this fraction of their spread.
     pub fit_max_flatness: f64,
+    /// The points count as a line only while their second-widest spread
+    /// is below this fraction of their length (fully below half of it).
+    pub line_max_width: f64,
 }
 
 impl Default for NormalSettings {
@@ -73,6 +83,7 @@ impl Default for NormalSettings {
             fit_min_step_m: 5e-4,
             fit_spread_m: (0.003, 0.008),
             fit_max_flatness: 0.2,
+            line_max_width: 0.5,
         }
     }
 }
@@ -88,6 +99,8 @@ pub struct NormalSample {
     pub sliding: bool,
     /// Weight of the plane fit in `normal`, 0..1.
     pub fit_weight: f64,
+    /// Weight of the stroke's line (the normal held square to it), 0..1.
+    pub line_weight: f64,
 }
 
 /// Normal estimate of one surface (state per surface).
@@ -103,6 +116,8 @@ pub struct NormalEstimator {
     /// Weight of the fit, low-passed like the direction: points arrive
     /// one every `fit_min_step_m`, and the weight must not step with them.
     fit_weight: f64,
+    /// Weight of the stroke's line, low-passed the same way.
+    line_weight: f64,
     out: NormalSample,
 }
 
@@ -117,11 +132,13 @@ impl NormalEstimator {
             slide_run_m: 0.0,
             fit: PlaneFit::new(),
             fit_weight: 0.0,
+            line_weight: 0.0,
             out: NormalSample {
                 normal: n0,
                 force_direction: None,
                 sliding: false,
                 fit_weight: 0.0,
+                line_weight: 0.0,
             },
         }
     }
@@ -186,6 +203,7 @@ impl NormalEstimator {
             force_direction: Some(d),
             sliding: corrected.is_some(),
             fit_weight: w,
+            line_weight: self.line_weight,
         };
         self.out
     }
@@ -213,27 +231,42 @@ impl NormalEstimator {
         (cos <= self.s.slide_max_cos).then_some((u, w))
     }
 
-    /// The motion's normal and the plane fit's, weighted by how far the
-    /// points span the surface (and only while they lie flat); the weight
-    /// low-passed with gain `alpha`.
+    /// The motion's normal held square to the stroke's line, then blended
+    /// with the plane fit's, each weighted by how far the points reach
+    /// (and only while they lie flat); the weights low-passed with gain
+    /// `alpha`.
     fn blend(&mut self, n_motion: Vec3, alpha: f64) -> (Vec3, f64) {
         let Some(p) = self.fit.estimate() else {
             return (n_motion, 0.0);
         };
         let (lo, hi) = self.s.fit_spread_m;
-        let spread_w = smoothstep((p.spread_m - lo) / (hi - lo));
-        let flat = p.thickness_m / p.spread_m.max(1e-12);
-        let flat_w = smoothstep(2.0 - 2.0 * flat / self.s.fit_max_flatness);
-        self.fit_weight += alpha * (spread_w * flat_w - self.fit_weight);
+        let reach_w = |reach_m: f64| smoothstep((reach_m - lo) / (hi - lo));
+        let flat_w = |reach_m: f64| {
+            let flat = p.thickness_m / reach_m.max(1e-12);
+            smoothstep(2.0 - 2.0 * flat / self.s.fit_max_flatness)
+        };
+        // Points pressed into a soft object (or rebounding) run off the
+        // surface: a line counts only while it lies along the surface as
+        // estimated. Its direction is defined only while it is narrow.
+        let across = p.along.dot(n_motion).abs() / self.s.correct_max_cos;
+        let width = p.spread_m / p.length_m.max(1e-12) / self.s.line_max_width;
+        let line_w = reach_w(p.length_m)
+            * flat_w(p.length_m)
+            * smoothstep(2.0 - 2.0 * across)
+            * smoothstep(2.0 - 2.0 * width);
+        self.line_weight += alpha * (line_w - self.line_weight);
+        let square = n_motion.reject(p.along).unit().unwrap_or(n_motion);
+        let n_line = (n_motion * (1.0 - self.line_weight) + square * self.line_weight)
+            .unit()
+            .unwrap_or(n_motion);
+        self.fit_weight += alpha * (reach_w(p.spread_m) * flat_w(p.spread_m) - self.fit_weight);
         let w = self.fit_weight;
-        let n_fit = if p.normal.dot(n_motion) < 0.0 {
+        let n_fit = if p.normal.dot(n_line) < 0.0 {
             -p.normal
         } else {
             p.normal
         };
-        let n = (n_motion * (1.0 - w) + n_fit * w)
-            .unit()
-            .unwrap_or(n_motion);
+        let n = (n_line * (1.0 - w) + n_fit * w).unit().unwrap_or(n_line);
         (n, w)
     }
 }
@@ -288,6 +321,45 @@ mod tests {
             e.normal().angle_to(z()).to_degrees() < 0.01,
             "{:?}",
             e.normal()
+        );
+    }
+
+    /// The largest tilt of the normal over the last 0.2 s of a 0.6 s
+    /// stroke at 9 cm/s along a rough table (mu 0.3, 8 N), while the arm
+    /// rings 0.2 mm along the normal at 12 Hz on its tool mount (the tip
+    /// stays on the table, the arm's velocity tilts by up to 9.5 deg).
+    /// Also the line's weight at the end.
+    fn tilt_while_the_arm_rings(s: NormalSettings) -> (f64, f64) {
+        let mut e = NormalEstimator::new(s, z());
+        let (speed, w, amp) = (0.09, 2.0 * std::f64::consts::PI * 12.0, 2e-4);
+        let mut worst: f64 = 0.0;
+        let mut line_weight = 0.0;
+        for k in 0..600 {
+            let t = k as f64 * 1e-3;
+            let x = Vec3::new(speed * t, 0.0, amp * (w * t).sin());
+            let v = Vec3::new(speed, 0.0, amp * w * (w * t).cos());
+            let n = e.step(1e-3, x, v, push(8.0, 0.3, Vec3::new(1.0, 0.0, 0.0)));
+            if t >= 0.4 {
+                worst = worst.max(n.normal.angle_to(z()).to_degrees());
+            }
+            line_weight = n.line_weight;
+        }
+        (worst, line_weight)
+    }
+
+    #[test]
+    fn the_stroke_line_keeps_the_arm_ringing_out_of_the_normal() {
+        let (with_line, weight) = tilt_while_the_arm_rings(NormalSettings::default());
+        let no_fit = NormalSettings {
+            fit_spread_m: (1e3, 2e3),
+            ..NormalSettings::default()
+        };
+        let (velocity_only, _) = tilt_while_the_arm_rings(no_fit);
+        assert!(weight > 0.99, "line weight {weight}");
+        assert!(with_line < 0.2, "{with_line} deg with the line");
+        assert!(
+            velocity_only > 1.0,
+            "{velocity_only} deg from the velocity alone"
         );
     }
 

@@ -26,6 +26,12 @@ pub struct PlaneEstimate {
     pub spread_m: f64,
     /// RMS distance of the points from the plane, m.
     pub thickness_m: f64,
+    /// Unit direction along which the points spread widest (its sign is
+    /// arbitrary): on a flat surface it lies in the surface, so a stroke
+    /// along one line already tells one tangent.
+    pub along: Vec3,
+    /// RMS spread of the points along `along`, m.
+    pub length_m: f64,
 }
 
 /// Running sums of the points, about the first one (so the sums stay
@@ -97,6 +103,8 @@ impl PlaneFit {
             centroid: origin + Vec3(mean),
             spread_m: values[order[1]].max(0.0).sqrt(),
             thickness_m: values[order[2]].max(0.0).sqrt(),
+            along: column(order[0]).unit()?,
+            length_m: values[order[0]].max(0.0).sqrt(),
         })
     }
 }
@@ -183,6 +191,12 @@ mod tests {
         for k in 0..100 {
             fit.add(Vec3::new(1e-3 * k as f64, 0.0, 0.0), 1e-4);
         }
-        assert!(fit.estimate().unwrap().spread_m < 1e-9);
+        let e = fit.estimate().unwrap();
+        assert!(e.spread_m < 1e-9, "{e:?}");
+        // They tell their own direction, and how far they reach along it
+        // (RMS about the mean of 0, 1, .. 99 mm: sqrt((100^2 - 1) / 12) mm).
+        assert!(e.along.0[0].abs() > 1.0 - 1e-12, "{e:?}");
+        let rms_m = 1e-3 * ((100.0f64 * 100.0 - 1.0) / 12.0).sqrt();
+        assert!((e.length_m - rms_m).abs() < 1e-12, "{e:?}");
     }
 }
