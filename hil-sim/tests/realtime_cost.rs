@@ -5,6 +5,11 @@
 //! per tick, the whole process's CPU per tick. A wall-clock measurement:
 //! `#[ignore]`d, run by CI as its own step; it asserts only that both
 //! kinds of run completed and the viewer was served.
+//!
+//! The target is judged on each kind's mean p99 over the rounds. On a
+//! shared machine a run now and then reads a p99 of 100-1,000 us where its
+//! neighbours read 0, so the median and the number of such runs of each
+//! kind are printed beside it, and every run.
 
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -22,8 +27,12 @@ mod common;
 use common::{host_bin, scenario};
 
 /// Seconds of each run, and runs of each kind.
-const RUN_S: f64 = 5.0;
-const ROUNDS: usize = 2;
+const RUN_S: f64 = 4.0;
+const ROUNDS: usize = 5;
+
+/// The target: p99 tick lateness with the taps and a viewer at most this
+/// much above the run without them (relative).
+const P99_TOLERANCE: f64 = 0.10;
 
 /// A free loopback port.
 fn free_addr() -> SocketAddr {
@@ -155,29 +164,57 @@ fn side_by_side(rt: Option<u8>) {
             f[0], f[1], f[2], f[3], f[4]
         );
     }
-    let mean = |taps: bool, i: usize| {
-        let v: Vec<f64> = rows
-            .iter()
+    summarise(&rows);
+    for (taps, _, got) in &rows {
+        if *taps {
+            assert!(*got > 1000, "the viewer got {got} messages");
+        }
+    }
+}
+
+/// Each kind's mean figures over the rounds and the target's verdict.
+fn summarise(rows: &[(bool, [f64; 5], u64)]) {
+    let of = |taps: bool, i: usize| -> Vec<f64> {
+        rows.iter()
             .filter(|r| r.0 == taps)
             .map(|r| r.1[i])
-            .collect();
+            .collect()
+    };
+    let mean = |taps: bool, i: usize| {
+        let v = of(taps, i);
         v.iter().sum::<f64>() / v.len() as f64
     };
+    let (plain, taps) = (mean(false, 1), mean(true, 1));
+    let held = taps <= plain * (1.0 + P99_TOLERANCE);
+    let above_0 = |taps: bool| of(taps, 1).iter().filter(|&&p| p > 0.0).count();
     eprintln!(
-        "  mean p99 lateness: plain {:.0} us, with both {:.0} us ({:+.0} us); control-thread CPU \
-         per tick: plain {:.1} us, with both {:.1} us; process CPU per tick: plain {:.1} us, \
-         with both {:.1} us",
-        mean(false, 1),
-        mean(true, 1),
-        mean(true, 1) - mean(false, 1),
+        "  mean p99 lateness: plain {plain:.0} us, with both {taps:.0} us: {} (at most {:.0}% \
+         more); median: plain {:.0} us, with both {:.0} us; runs with a p99 above 0: plain {} \
+         of {ROUNDS}, with both {} of {ROUNDS}",
+        if held { "held" } else { "NOT HELD" },
+        P99_TOLERANCE * 100.0,
+        median(of(false, 1)),
+        median(of(true, 1)),
+        above_0(false),
+        above_0(true),
+    );
+    eprintln!(
+        "  control-thread CPU per tick: plain {:.1} us, with both {:.1} us; process CPU per \
+         tick: plain {:.1} us, with both {:.1} us",
         mean(false, 3),
         mean(true, 3),
         mean(false, 4),
         mean(true, 4)
     );
-    for (taps, _, got) in &rows {
-        if *taps {
-            assert!(*got > 1000, "the viewer got {got} messages");
-        }
+}
+
+/// The middle value (the mean of the two middle ones for an even count).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
     }
 }
