@@ -397,7 +397,8 @@ impl ModelEstimator {
             set.detect(t, slot, surface);
             return (ch.owner, Some((slot, Jump::Detection)));
         }
-        // A spring's surface is its estimate (see `select`), not eq. 2.
+        // A spring's surface is its estimate (see `select`): neither eq. 2
+        // nor the normal's estimate moves it.
         if !set.is_spring(slot) {
             set.follow(slot, dt, arm, f, ch.firm);
         }

@@ -9,8 +9,8 @@
 //!   the normal. At rest (a stroke's reversal, static friction) the force
 //!   may lie anywhere in the cone; once the tool has slid far enough to
 //!   have told the normal, a resting force no longer moves it.
-//! - **The contact points.** They lie on the surface, so the line a
-//!   stroke draws is a tangent: once the points reach along one direction
+//! - **The contact points.** Those taken while the tool moves along the
+//!   surface lie on it, so the line a stroke draws is a tangent: once the points reach along one direction
 //!   (by default from 3 mm of RMS length, fully from 8 mm) the normal is
 //!   held square to it. That takes the arm's own motion off the surface
 //!   (its ringing on the tool mount, which tilts the velocity while the
@@ -163,9 +163,8 @@ impl NormalEstimator {
         // the force on it (`u . d = -sin` of the force's tilt): moving with
         // it is a rebound off the surface, whose velocity is not tangent
         // and would tilt the normal of even a frictionless contact.
-        let along = self
-            .tangential_direction(v_arm)
-            .filter(|(u, _)| u.dot(d) <= self.s.rebound_cos);
+        let moving_along = self.tangential_direction(v_arm);
+        let along = moving_along.filter(|(u, _)| u.dot(d) <= self.s.rebound_cos);
         let corrected = along
             .filter(|_| v_arm.norm() >= self.s.slide_speed_m_s)
             .and_then(|(u, w)| Some((d.reject(u).unit()?, w)));
@@ -196,7 +195,12 @@ impl NormalEstimator {
         let n = self.n_motion;
         let n_motion = (n + (target - n) * (gain * alpha)).unit().unwrap_or(n);
         self.n_motion = n_motion;
-        self.fit.add(x_arm, self.s.fit_min_step_m);
+        // Only a tool moving along the surface draws it: pressing into a
+        // soft object moves the arm off it, and those points would tilt the
+        // line and the plane toward the normal.
+        if moving_along.is_some() {
+            self.fit.add(x_arm, self.s.fit_min_step_m);
+        }
         let (normal, w) = self.blend(n_motion, alpha);
         self.out = NormalSample {
             normal,
@@ -364,6 +368,29 @@ mod tests {
     }
 
     #[test]
+    fn pressing_deep_into_a_soft_object_then_dragging_leaves_the_normal() {
+        // A frictionless soft object (400 N/m): the tool presses 20 mm in
+        // along its normal in 0.5 s, then drags 4 cm along it at that
+        // depth. The push is along the normal throughout; the points of
+        // the press run along the normal, and with the drag's they span a
+        // plane that contains it.
+        let mut e = NormalEstimator::new(NormalSettings::default(), z());
+        let mut worst: f64 = 0.0;
+        for k in 0..1300 {
+            let t = k as f64 * 1e-3;
+            let (x, v) = if t < 0.5 {
+                (Vec3::new(0.0, 0.0, -0.04 * t), Vec3::new(0.0, 0.0, -0.04))
+            } else {
+                let s = 0.05 * (t - 0.5);
+                (Vec3::new(s, 0.0, -0.02), Vec3::new(0.05, 0.0, 0.0))
+            };
+            let n = e.step(1e-3, x, v, z() * (400.0 * x.0[2]).min(-1.0));
+            worst = worst.max(n.normal.angle_to(z()).to_degrees());
+        }
+        assert!(worst < 0.01, "{worst} deg");
+    }
+
+    #[test]
     fn once_slid_a_resting_push_inside_the_cone_does_not_turn_the_normal() {
         let mut e = NormalEstimator::new(NormalSettings::default(), z());
         let v = Vec3::new(0.1, 0.0, 0.0);
@@ -399,15 +426,23 @@ mod tests {
     #[test]
     fn the_fit_blends_in_with_the_spread_without_a_step() {
         // The force (and so the motion's normal) says 10 deg off; the
-        // points lie on the true plane, a spiral widening at 1 cm/s.
+        // points lie on the true plane, a spiral widening at 1 cm/s. The
+        // slide correction is left out (a slide speed never reached), so
+        // the normal moves by the fit alone.
         let n_force = Vec3::new(10f64.to_radians().sin(), 0.0, 10f64.to_radians().cos());
-        let mut e = NormalEstimator::new(NormalSettings::default(), n_force);
+        let fit_only = NormalSettings {
+            slide_speed_m_s: 1.0,
+            ..NormalSettings::default()
+        };
+        let mut e = NormalEstimator::new(fit_only, n_force);
         let (mut last, mut step_deg, mut w_seen): (Vec3, f64, f64) = (n_force, 0.0, 0.0);
+        let at = |k: f64| {
+            let (a, r) = (k * 2e-3, 1e-5 * k);
+            Vec3::new(r * a.cos(), r * a.sin(), 0.0)
+        };
         for k in 0..4000 {
-            let a = k as f64 * 2e-3;
-            let r = 1e-5 * k as f64;
-            let x = Vec3::new(r * a.cos(), r * a.sin(), 0.0);
-            let s = e.step(1e-3, x, Vec3::ZERO, -n_force * 8.0);
+            let (x, v) = (at(k as f64), (at(k as f64 + 1.0) - at(k as f64)) * 1e3);
+            let s = e.step(1e-3, x, v, -n_force * 8.0);
             step_deg = step_deg.max(last.angle_to(s.normal).to_degrees());
             w_seen = w_seen.max(s.fit_weight);
             last = s.normal;
