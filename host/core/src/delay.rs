@@ -50,6 +50,14 @@ impl<T> DelayLine<T> {
         }
     }
 
+    /// As [`DelayLine::pop_ready`], with the time the item fell due, us.
+    pub fn pop_ready_due(&mut self, now_us: u64) -> Option<(u64, T)> {
+        match self.queue.front() {
+            Some(&(due, _)) if due <= now_us => self.queue.pop_front(),
+            _ => None,
+        }
+    }
+
     /// Due time of the oldest item still inside.
     pub fn next_due_us(&self) -> Option<u64> {
         self.queue.front().map(|&(due, _)| due)

@@ -42,6 +42,8 @@ struct Rig {
     f_sensor: f64,
     /// The sensor's direction (unit; the push along `x` by default).
     f_direction: [f64; 3],
+    /// The master's task and hand position along `x`, m.
+    x_task: f64,
     /// Master packets stop being sent while false.
     master_on: bool,
     slave_on: bool,
@@ -77,6 +79,7 @@ impl Rig {
             x_s: 0.0,
             f_sensor: 0.0,
             f_direction: [1.0, 0.0, 0.0],
+            x_task: 0.01,
             master_on: true,
             slave_on: true,
             master_sent_at: Vec::new(),
@@ -95,9 +98,9 @@ impl Rig {
             let p = Packet::MasterToHost(MasterToHost {
                 seq: self.m_seq,
                 t_master_us,
-                x_task: Vec3::along_x(Pos::from_si(0.01)),
+                x_task: Vec3::along_x(Pos::from_si(self.x_task)),
                 f_task: Vec3::ZERO,
-                x_m: Vec3::along_x(Pos::from_si(0.01)),
+                x_m: Vec3::along_x(Pos::from_si(self.x_task)),
                 v_m: Vec3::ZERO,
                 architecture: Architecture::ModelMediated,
             });
@@ -431,6 +434,52 @@ fn slave_samples_the_transport_bunches_are_each_acted_on_in_order() {
         compared += 1;
     }
     assert_eq!(compared, 100);
+}
+
+#[test]
+fn a_bunched_slave_sample_is_stepped_with_the_task_of_its_own_time() {
+    // The task moves at 0.2 m/s with the arm 5 mm behind, then steps 1 cm
+    // ahead: past the arm's limits, so the shaper takes over and follows
+    // the task's speed, which it reads from the task's past. Three slave
+    // samples handed over at once must each be paired with the task of
+    // their time: given the newest task three times, then a jump of three
+    // ticks, the shaper reads a staircase (0 and 0.6 m/s, not 0.2) and its
+    // command steps back and forth by its whole acceleration.
+    const SWITCH: usize = 1100;
+    const STEP: usize = 1200;
+    const END: usize = 1400;
+    let run = |bunch: usize| {
+        let mut rig = Rig::new(Config {
+            delay_ms_up: 5.0,
+            ..Config::default()
+        });
+        rig.open();
+        let t0 = rig.now;
+        let mut f_cmd = Vec::new();
+        for k in 0..END {
+            if k == SWITCH {
+                rig.slave_bunch = bunch;
+            }
+            let t = (rig.now - t0) as f64 * 1e-6;
+            (rig.x_s, rig.v_s) = (0.005 + 0.2 * t, 0.2);
+            rig.x_task = 0.01 + 0.2 * t + if k >= STEP { 0.01 } else { 0.0 };
+            f_cmd.push(rig.tick().1.f_cmd);
+        }
+        f_cmd
+    };
+    let (plain, bunched) = (run(1), run(3));
+    // The shaper took over: the 1 cm step (20 N of the position law) is
+    // not in the command.
+    let law_step = 2000.0 * 0.01;
+    assert!(
+        (plain[STEP + 1] - plain[STEP - 1]).abs() < law_step / 2.0,
+        "{:?}",
+        &plain[STEP - 2..STEP + 3]
+    );
+    // Samples made at ticks SWITCH + 3j .. + 2 reach the host at + 2.
+    for k in (SWITCH + 2..END).step_by(3) {
+        assert_eq!(bunched[k], plain[k], "tick {k}: after a bunch");
+    }
 }
 
 #[test]

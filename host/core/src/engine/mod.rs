@@ -190,6 +190,16 @@ struct Arrived<T> {
     pkt: T,
 }
 
+/// What the slave controller takes of a master packet.
+fn master_input(m: &MasterToHost) -> MasterSample3 {
+    MasterSample3 {
+        x_task: Vec3(m.x_task.to_si()),
+        f_task: Vec3(m.f_task.to_si()),
+        x_m: Vec3(m.x_m.to_si()),
+        v_m: Vec3(m.v_m.to_si()),
+    }
+}
+
 /// Most slave samples acted on in one tick; older ones of a longer bunch
 /// are skipped (counted). Eight covers a transport stalled for 8 ms.
 const MAX_SLAVE_STEPS_PER_TICK: usize = 8;
@@ -226,6 +236,12 @@ pub struct Engine {
     down: DelayLine<Arrived<HostToMaster>>,
     /// Newest master packet out of the up delay line (the one acted on).
     acted_on: Option<Arrived<MasterToHost>>,
+    /// The master packets out of the up line within the last
+    /// [`MAX_SLAVE_STEP_AGE_US`], each with when it fell due, oldest first
+    /// (and the one before them): a bunched slave sample is paired with
+    /// the task of its own time, so bunching does not hand the controller
+    /// one task for several steps and then a jump.
+    recent_up: VecDeque<(u64, Arrived<MasterToHost>)>,
     newest_slave: Option<Arrived<SlaveState>>,
     /// Slave samples that arrived since the last tick, oldest first: each
     /// is one step of the slave controller (a transport that hands them
@@ -254,6 +270,7 @@ impl Engine {
             master: LinkState::new(),
             slave: LinkState::new(),
             acted_on: None,
+            recent_up: VecDeque::new(),
             newest_slave: None,
             fresh_slave: VecDeque::with_capacity(MAX_SLAVE_STEPS_PER_TICK),
             last_out: None,
@@ -497,7 +514,7 @@ impl Engine {
         let slave_alive = self.slave_alive(now_us);
 
         let out = match slave_alive {
-            true => self.step_slave(now_us, master),
+            true => self.step_slave(now_us, master.is_some()),
             false => {
                 self.fresh_slave.clear();
                 self.stats.slave_silent_ticks += 1;
@@ -528,10 +545,12 @@ impl Engine {
 
     /// The slave controller stepped once for each slave sample that
     /// arrived since the last tick, in order, each at its time on the
-    /// slave's clock relative to the newest (which is `now_us`); a tick
-    /// with none holds the last output. With one sample a tick, as a
-    /// steady link gives, this is one step at `now_us`.
-    fn step_slave(&mut self, now_us: u64, master: Option<MasterSample3>) -> Option<SlaveOutput> {
+    /// slave's clock relative to the newest (which is `now_us`) and with
+    /// the master's task of that time (`None` while the master link is
+    /// down); a tick with none holds the last output. With one sample a
+    /// tick, as a steady link gives, this is one step at `now_us` with the
+    /// newest task.
+    fn step_slave(&mut self, now_us: u64, master_up: bool) -> Option<SlaveOutput> {
         let Some(t_newest) = self.fresh_slave.back().map(|s| s.t_slave_us) else {
             self.stats.slave_held_ticks += 1;
             return self.last_out;
@@ -540,12 +559,13 @@ impl Engine {
             let before_us = t_newest
                 .wrapping_sub(s.t_slave_us)
                 .min(MAX_SLAVE_STEP_AGE_US);
+            let t_us = now_us.saturating_sub(u64::from(before_us));
             let input = SlaveInput3 {
-                t: now_us.saturating_sub(u64::from(before_us)) as f64 * 1e-6,
+                t: t_us as f64 * 1e-6,
                 // Ticks are paced at the nominal rate; the real-time jitter
                 // is not fed into the discretised filters.
                 dt: NOMINAL_DT,
-                master,
+                master: self.master_at(t_us).filter(|_| master_up),
                 x_s: Vec3(s.x_s.to_si()),
                 v_s: Vec3(s.v_s.to_si()),
                 f_sensor: Vec3(s.f_sensor.to_si()),
@@ -558,8 +578,17 @@ impl Engine {
     /// The newest master packet whose delay has elapsed (paper 5.1, T_d),
     /// `None` while the master link is down.
     fn master_sample(&mut self, now_us: u64) -> Option<MasterSample3> {
-        while let Some(m) = self.up.pop_ready(now_us) {
+        while let Some((due_us, m)) = self.up.pop_ready_due(now_us) {
             self.acted_on = Some(m);
+            self.recent_up.push_back((due_us, m));
+        }
+        let horizon_us = now_us.saturating_sub(u64::from(MAX_SLAVE_STEP_AGE_US));
+        while self
+            .recent_up
+            .get(1)
+            .is_some_and(|&(due, _)| due <= horizon_us)
+        {
+            self.recent_up.pop_front();
         }
         let delay_up = self.up.delay_us();
         let master_up = self.master.session
@@ -577,12 +606,22 @@ impl Engine {
         if !master_up {
             self.stats.master_down_ticks += 1;
         }
-        self.acted_on.filter(|_| master_up).map(|m| MasterSample3 {
-            x_task: Vec3(m.pkt.x_task.to_si()),
-            f_task: Vec3(m.pkt.f_task.to_si()),
-            x_m: Vec3(m.pkt.x_m.to_si()),
-            v_m: Vec3(m.pkt.v_m.to_si()),
-        })
+        self.acted_on
+            .filter(|_| master_up)
+            .map(|m| master_input(&m.pkt))
+    }
+
+    /// The master packet acted on at `t_us` (within the last
+    /// [`MAX_SLAVE_STEP_AGE_US`]): the newest one due by then, else the
+    /// oldest kept.
+    fn master_at(&self, t_us: u64) -> Option<MasterSample3> {
+        let m = self
+            .recent_up
+            .iter()
+            .rev()
+            .find(|&&(due, _)| due <= t_us)
+            .or(self.recent_up.front())?;
+        Some(master_input(&m.1.pkt))
     }
 
     /// Whether the slave board spoke recently; reports the changes.
