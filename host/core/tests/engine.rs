@@ -8,7 +8,7 @@ use protocol::{
 };
 use slave_core::config::Config;
 use slave_core::engine::{
-    Engine, Event, Refusal, HELLO_RETRY_US, MASTER_TIMEOUT_US, SESSION_TIMEOUT_US,
+    Engine, Event, LinkStats, Refusal, HELLO_RETRY_US, MASTER_TIMEOUT_US, SESSION_TIMEOUT_US,
     SLAVE_TIMEOUT_US, TICK_US,
 };
 use slave_core::log::{CsvRow, LogRow};
@@ -388,6 +388,34 @@ fn master_packets_the_transport_bunches_are_acted_on_one_per_tick() {
     assert_eq!((st.rtt_min_us, st.rtt_max_us), (Some(55_000), Some(55_000)));
 }
 
+/// The slave's force command at each of `ticks` ticks (5 ms up delay),
+/// the slave transport handing samples over `bunch` at a time from tick
+/// `switch` on; `script(rig, k, t)` sets the boards' state before tick `k`
+/// at `t` s from the start. Also the link's counters at the end.
+fn bunched_run(
+    bunch: usize,
+    switch: usize,
+    ticks: usize,
+    script: impl Fn(&mut Rig, usize, f64),
+) -> (Vec<f64>, LinkStats) {
+    let mut rig = Rig::new(Config {
+        delay_ms_up: 5.0,
+        ..Config::default()
+    });
+    rig.open();
+    let t0 = rig.now;
+    let mut f_cmd = Vec::new();
+    for k in 0..ticks {
+        if k == switch {
+            rig.slave_bunch = bunch;
+        }
+        let t = (rig.now - t0) as f64 * 1e-6;
+        script(&mut rig, k, t);
+        f_cmd.push(rig.tick().1.f_cmd);
+    }
+    (f_cmd, *rig.eng.stats())
+}
+
 #[test]
 fn slave_samples_the_transport_bunches_are_each_acted_on_in_order() {
     // The slave board accelerates at 2 m/s^2 toward a steady task. After
@@ -399,22 +427,9 @@ fn slave_samples_the_transport_bunches_are_each_acted_on_in_order() {
     // velocity).
     const SWITCH: usize = 100;
     let run = |bunch: usize| {
-        let mut rig = Rig::new(Config {
-            delay_ms_up: 5.0,
-            ..Config::default()
-        });
-        rig.open();
-        let t0 = rig.now;
-        let mut f_cmd = Vec::new();
-        for k in 0..400 {
-            if k == SWITCH {
-                rig.slave_bunch = bunch;
-            }
-            let t = (rig.now - t0) as f64 * 1e-6;
+        bunched_run(bunch, SWITCH, 400, |rig, _, t| {
             (rig.x_s, rig.v_s) = (0.5 * 2.0 * t * t, 2.0 * t);
-            f_cmd.push(rig.tick().1.f_cmd);
-        }
-        (f_cmd, *rig.eng.stats())
+        })
     };
     let (plain, plain_stats) = run(1);
     let (bunched, stats) = run(3);
@@ -449,23 +464,11 @@ fn a_bunched_slave_sample_is_stepped_with_the_task_of_its_own_time() {
     const STEP: usize = 1200;
     const END: usize = 1400;
     let run = |bunch: usize| {
-        let mut rig = Rig::new(Config {
-            delay_ms_up: 5.0,
-            ..Config::default()
-        });
-        rig.open();
-        let t0 = rig.now;
-        let mut f_cmd = Vec::new();
-        for k in 0..END {
-            if k == SWITCH {
-                rig.slave_bunch = bunch;
-            }
-            let t = (rig.now - t0) as f64 * 1e-6;
+        bunched_run(bunch, SWITCH, END, |rig, k, t| {
             (rig.x_s, rig.v_s) = (0.005 + 0.2 * t, 0.2);
             rig.x_task = 0.01 + 0.2 * t + if k >= STEP { 0.01 } else { 0.0 };
-            f_cmd.push(rig.tick().1.f_cmd);
-        }
-        f_cmd
+        })
+        .0
     };
     let (plain, bunched) = (run(1), run(3));
     // The shaper took over: the 1 cm step (20 N of the position law) is
