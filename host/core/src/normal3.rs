@@ -10,9 +10,9 @@
 //!   may lie anywhere in the cone; once the tool has slid far enough to
 //!   have told the normal, a resting force no longer moves it.
 //! - **The contact points.** Those taken while the tool moves along the
-//!   surface lie on it, so the line a stroke draws is a tangent: once the points reach along one direction
-//!   (by default from 3 mm of RMS length, fully from 8 mm) the normal is
-//!   held square to it. That takes the arm's own motion off the surface
+//!   surface lie on it, so the line a stroke draws is a tangent: once the
+//!   points reach along one direction (by default from 3 mm of RMS
+//!   length, fully from 8 mm) the normal is held square to it. That takes the arm's own motion off the surface
 //!   (its ringing on the tool mount, which tilts the velocity while the
 //!   tool's tip stays on the surface) out of the estimate along the
 //!   stroke. A plane fitted to the points ([`crate::plane_fit`]) takes
@@ -249,9 +249,9 @@ impl NormalEstimator {
             let flat = p.thickness_m / reach_m.max(1e-12);
             smoothstep(2.0 - 2.0 * flat / self.s.fit_max_flatness)
         };
-        // Points pressed into a soft object (or rebounding) run off the
-        // surface: a line counts only while it lies along the surface as
-        // estimated. Its direction is defined only while it is narrow.
+        // A line counts only while it lies along the surface as estimated
+        // (points that run off it are not a stroke), and only while it is
+        // narrow (its direction is defined only then).
         let across = p.along.dot(n_motion).abs() / self.s.correct_max_cos;
         let width = p.spread_m / p.length_m.max(1e-12) / self.s.line_max_width;
         let line_w = reach_w(p.length_m)
