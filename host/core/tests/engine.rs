@@ -524,6 +524,36 @@ fn the_slave_holds_position_while_the_master_link_is_down_and_follows_again_afte
 }
 
 #[test]
+fn after_a_master_outage_no_bunched_sample_gets_a_task_from_before_it() {
+    // The master link is down for 300 ms while the hand moves 4 cm; the
+    // slave transport hands its samples over three at a time. Whatever the
+    // phase of the bunches against the link's return, the slave's command
+    // comes back as it does with samples one by one, never stepping the
+    // 4 cm (80 N of the position law) that a sample paired with the task
+    // from before the outage would.
+    let largest_step = |bunch: usize, outage: usize| {
+        let (f_cmd, _) = bunched_run(bunch, 0, 1000 + outage, |rig, k, _| {
+            rig.master_on = !(500..500 + outage).contains(&k);
+            if k >= 500 {
+                rig.x_task = 0.05;
+            }
+        });
+        f_cmd[500 + outage..]
+            .windows(2)
+            .map(|w| (w[1] - w[0]).abs())
+            .fold(0.0, f64::max)
+    };
+    for outage in [300, 301, 302] {
+        let plain = largest_step(1, outage);
+        let bunched = largest_step(3, outage);
+        assert!(
+            bunched <= plain + 1.0,
+            "outage {outage} ms: {bunched} N in one tick, {plain} N one by one"
+        );
+    }
+}
+
+#[test]
 fn a_silent_slave_board_gets_zero_force_until_it_speaks_again() {
     let mut rig = Rig::new(Config::default());
     rig.open();

@@ -605,6 +605,9 @@ impl Engine {
         }
         if !master_up {
             self.stats.master_down_ticks += 1;
+            // A sample just after the link is back must not be paired
+            // with a task from before it went.
+            self.recent_up.clear();
         }
         self.acted_on
             .filter(|_| master_up)
