@@ -44,10 +44,7 @@ impl<T> DelayLine<T> {
     /// The oldest item whose due time has come, if any. Call repeatedly to
     /// drain everything that is due.
     pub fn pop_ready(&mut self, now_us: u64) -> Option<T> {
-        match self.queue.front() {
-            Some(&(due, _)) if due <= now_us => self.queue.pop_front().map(|(_, item)| item),
-            _ => None,
-        }
+        self.pop_ready_due(now_us).map(|(_, item)| item)
     }
 
     /// As [`DelayLine::pop_ready`], with the time the item fell due, us.

@@ -260,9 +260,7 @@ impl NormalEstimator {
             * smoothstep(2.0 - 2.0 * width);
         self.line_weight += alpha * (line_w - self.line_weight);
         let square = n_motion.reject(p.along).unit().unwrap_or(n_motion);
-        let n_line = (n_motion * (1.0 - self.line_weight) + square * self.line_weight)
-            .unit()
-            .unwrap_or(n_motion);
+        let n_line = n_motion.blend_unit(square, self.line_weight);
         self.fit_weight += alpha * (reach_w(p.spread_m) * flat_w(p.spread_m) - self.fit_weight);
         let w = self.fit_weight;
         let n_fit = if p.normal.dot(n_line) < 0.0 {
@@ -270,8 +268,7 @@ impl NormalEstimator {
         } else {
             p.normal
         };
-        let n = (n_line * (1.0 - w) + n_fit * w).unit().unwrap_or(n_line);
-        (n, w)
+        (n_line.blend_unit(n_fit, w), w)
     }
 }
 

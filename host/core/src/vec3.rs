@@ -57,6 +57,13 @@ impl Vec3 {
         (n > 1e-12 && n.is_finite()).then(|| self * (1.0 / n))
     }
 
+    /// The unit vector between the unit vectors `self` (`w` = 0) and `o`
+    /// (`w` = 1), weighted linearly and renormalised; `self` where the
+    /// blend vanishes (opposite vectors at `w` = 0.5).
+    pub fn blend_unit(self, o: Vec3, w: f64) -> Vec3 {
+        (self * (1.0 - w) + o * w).unit().unwrap_or(self)
+    }
+
     /// `self` without its component along the unit vector `u`.
     pub fn reject(self, u: Vec3) -> Vec3 {
         self - u * self.dot(u)
