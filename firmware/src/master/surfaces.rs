@@ -281,6 +281,8 @@ impl Surfaces {
     fn place(&mut self, planes: &[Option<(UnitNormal, i32)>; MAX_SURFACES]) {
         let rendered = (0..MAX_SURFACES).fold(0u8, |m, i| m | ((planes[i].is_some() as u8) << i));
         let key = Some((rendered, self.normal_generation));
+        // `checked` is set in both branches: set once before the test, the
+        // M4 tick costs 3 instructions more (QEMU count).
         if key != self.checked && self.rebuild_if_changed(planes) {
             self.checked = key;
         } else {
