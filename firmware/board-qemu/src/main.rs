@@ -51,6 +51,12 @@ fn SysTick() {
     SYSTICKS.fetch_add(1, Ordering::Relaxed);
 }
 
+/// Feature `trace`: the ticks run back to back, without waiting for
+/// SysTick, so an instruction trace (`profile.sh`) holds the ticks and not
+/// the idle spinning between them (a million instructions a period under
+/// `-icount shift=0`). Tick timing is then neither checked nor reported.
+const BACK_TO_BACK: bool = cfg!(feature = "trace");
+
 /// Waits until the SysTick count differs from `last`; returns it.
 ///
 /// Busy-waits on RAM instead of sleeping in `wfi`: under `-icount` an idle
@@ -79,7 +85,11 @@ fn firmware_tick(board: &mut MasterBoard, now_us: u32) -> Result<(), &'static st
 /// Waits for the next SysTick period, runs one metered firmware tick and
 /// returns its SysTick counts and the period count it ran in.
 fn metered_tick(board: &mut MasterBoard, last: u32, k: u32) -> (u32, u32) {
-    let now = wait_tick(last);
+    let now = if BACK_TO_BACK {
+        last.wrapping_add(1)
+    } else {
+        wait_tick(last)
+    };
     if now != last.wrapping_add(1) {
         failure("a period was missed before tick ").u32(k).fail();
     }
@@ -90,7 +100,7 @@ fn metered_tick(board: &mut MasterBoard, last: u32, k: u32) -> (u32, u32) {
     compiler_fence(Ordering::SeqCst);
     let c1 = meter::now();
     compiler_fence(Ordering::SeqCst);
-    if SYSTICKS.load(Ordering::Relaxed) != now {
+    if !BACK_TO_BACK && SYSTICKS.load(Ordering::Relaxed) != now {
         failure("firmware tick overran its 1 ms period at tick ")
             .u32(k)
             .fail();
@@ -209,6 +219,10 @@ fn main() -> ! {
         .str(" board_state=")
         .u32(core::mem::size_of::<MasterBoard>() as u32)
         .print();
+    if BACK_TO_BACK {
+        Line::new().str("trace ok ticks=").u32(TICKS).print();
+        hio::exit(true)
+    }
     Line::new()
         .str("selftest ok ticks=")
         .u32(TICKS)
