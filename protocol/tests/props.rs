@@ -253,6 +253,17 @@ proptest! {
     }
 
     #[test]
+    fn a_short_buffer_is_refused_and_an_exact_one_suffices(p in packet()) {
+        let want = Frame::encode(&p);
+        for len in 0..want.len() {
+            let mut out = vec![0u8; len];
+            prop_assert!(protocol::frame::encode(&p, &mut out).is_err(), "{} bytes", len);
+        }
+        let mut out = vec![0u8; want.len()];
+        prop_assert_eq!(protocol::frame::encode(&p, &mut out).ok(), Some(want.as_bytes()));
+    }
+
+    #[test]
     fn arbitrary_bytes_never_yield_an_unchecked_packet(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
         let oks = decode_all(&bytes).into_iter().filter(|r| r.is_ok()).count();
         prop_assert!(oks <= frames_with_good_crc(&bytes));
