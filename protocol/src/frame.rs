@@ -68,8 +68,8 @@ impl std::error::Error for EncodeError {}
 /// included). A buffer of [`MAX_FRAME`] bytes always suffices.
 ///
 /// postcard straight into `out` one byte in, the CRC after it, then COBS
-/// in place: every zero becomes the length of the block it ends, and the
-/// byte left free in front the first block's. No block of a packet
+/// in place: the byte left free in front and every zero of the body
+/// become the distance to the next zero. No block of a packet
 /// reaches COBS's longest (254 data bytes), so nothing moves. On the
 /// Cortex-M4 our own COBS and the streaming decoder below took the
 /// firmware tick from 3736 to 3000 instructions (QEMU count) against the
