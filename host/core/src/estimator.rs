@@ -284,7 +284,11 @@ impl ModelEstimator {
             };
             self.channels[w].step(q, thr, release, x_s);
             if self.channels[w].touch.in_contact() {
-                self.channels[w].owner = self.attribute(r);
+                let owner = self.attribute(r);
+                if let Some(Owner::Known(slot)) = owner {
+                    self.surfaces.rejoin(slot, self.channels[w].x_onset);
+                }
+                self.channels[w].owner = owner;
             }
         }
         for ch in &mut self.channels {

@@ -66,6 +66,9 @@ pub struct NormalSettings {
     /// The points count as a line only while their second-widest spread
     /// is below this fraction of their length (fully below half of it).
     pub line_max_width: f64,
+    /// A new contact on the surface that begins farther than this from the
+    /// plane of its points, along the normal, starts the points afresh, m.
+    pub rejoin_max_m: f64,
 }
 
 impl Default for NormalSettings {
@@ -84,6 +87,9 @@ impl Default for NormalSettings {
             fit_spread_m: (0.003, 0.008),
             fit_max_flatness: 0.2,
             line_max_width: 0.5,
+            // Above the tool mount's give between a contact's onset and a
+            // firm press (about 1 mm at 10 N on 10 kN/m).
+            rejoin_max_m: 0.0015,
         }
     }
 }
@@ -210,6 +216,26 @@ impl NormalEstimator {
             line_weight: self.line_weight,
         };
         self.out
+    }
+
+    /// A new contact on this surface begins at `x_onset` (m). If that lies
+    /// off the plane of the points so far by more than `rejoin_max_m`, the
+    /// surface has moved along its normal since, or another level was
+    /// matched to it: the old points and the new would span a plane
+    /// tilted across the step (two parallel strokes 2.5 mm apart in
+    /// height and 12 mm apart sideways make one, 12 deg off). They are
+    /// dropped, and the estimate goes on from where it is, without a step.
+    pub fn rejoin(&mut self, x_onset: Vec3) {
+        let Some(p) = self.fit.estimate() else {
+            return;
+        };
+        if self.out.normal.dot(x_onset - p.centroid).abs() <= self.s.rejoin_max_m {
+            return;
+        }
+        self.fit.clear();
+        self.n_motion = self.out.normal;
+        self.fit_weight = 0.0;
+        self.line_weight = 0.0;
     }
 
     /// The unit velocity, if the arm moves faster than a creep and along
@@ -451,5 +477,58 @@ mod tests {
             e.normal()
         );
         assert!(step_deg < 0.05, "{step_deg} deg in one tick");
+    }
+
+    /// The largest tilt of the normal over a second stroke along a
+    /// frictionless table (normal `+z`, 8 N), 12 mm beside a first one of
+    /// 4 cm and 2.5 mm lower (the table sank while the tool was off it),
+    /// with the new contact's onset passed to `rejoin` or not.
+    fn tilt_over_a_lower_stroke(rejoin: bool) -> f64 {
+        let mut e = NormalEstimator::new(NormalSettings::default(), z());
+        let stroke = |e: &mut NormalEstimator, y: f64, z_m: f64, dir: f64| {
+            let mut worst: f64 = 0.0;
+            let v = Vec3::new(0.1 * dir, 0.0, 0.0);
+            for k in 0..400 {
+                let s = 0.02 + dir * (0.1 * k as f64 * 1e-3 - 0.02);
+                let n = e.step(1e-3, Vec3::new(s, y, z_m), v, push(8.0, 0.0, z()));
+                worst = worst.max(n.normal.angle_to(z()).to_degrees());
+            }
+            worst
+        };
+        let first = stroke(&mut e, 0.0, 0.0, 1.0);
+        assert!(first < 0.01, "{first} deg over the first stroke");
+        if rejoin {
+            e.rejoin(Vec3::new(0.04, 0.012, -0.0025));
+        }
+        stroke(&mut e, 0.012, -0.0025, -1.0)
+    }
+
+    #[test]
+    fn a_contact_off_the_plane_of_the_points_starts_them_afresh() {
+        let kept = tilt_over_a_lower_stroke(false);
+        let afresh = tilt_over_a_lower_stroke(true);
+        assert!(kept > 3.0, "{kept} deg with the old points kept");
+        assert!(afresh < 0.01, "{afresh} deg with the points afresh");
+    }
+
+    #[test]
+    fn a_contact_on_the_plane_of_the_points_keeps_them() {
+        // The same stroke again, beginning 1 mm deeper (a firmer press on
+        // the tool mount): the fit's weight stays.
+        let mut e = NormalEstimator::new(NormalSettings::default(), z());
+        let v = Vec3::new(0.1, 0.0, 0.0);
+        let mut w = 0.0;
+        for k in 0..400 {
+            let x = Vec3::new(0.1 * k as f64 * 1e-3, 0.012 * (k % 2) as f64, 0.0);
+            w = e.step(1e-3, x, v, push(8.0, 0.0, z())).fit_weight;
+        }
+        assert!(w > 0.5, "fit weight {w}");
+        e.rejoin(Vec3::new(0.0, 0.0, -0.001));
+        let after = e.step(1e-3, Vec3::new(0.0, 0.0, -0.001), v, push(8.0, 0.0, z()));
+        assert!(
+            after.fit_weight >= w * 0.99,
+            "{} then {w}",
+            after.fit_weight
+        );
     }
 }

@@ -154,6 +154,14 @@ impl Surface3 {
         self.depth_m(x_arm) < self.boundary_depth_m() - self.s.dx0_m
     }
 
+    /// A new contact on this surface begins at `x_onset` (m): see
+    /// [`NormalEstimator::rejoin`].
+    pub fn rejoin(&mut self, x_onset: Vec3) {
+        if let Some(e) = self.estimator.as_mut() {
+            e.rejoin(x_onset);
+        }
+    }
+
     /// One tick in contact with this surface; `firm` = the force is at
     /// or above the entry threshold (only a firm contact moves the model).
     /// The normal's estimate of the tick, unless the normal is given.

@@ -141,6 +141,13 @@ impl SurfaceSet {
         self.mark_jump(t, slot);
     }
 
+    /// A new contact on the known surface in `slot` begins at `x_onset` (m).
+    pub fn rejoin(&mut self, slot: usize, x_onset: Vec3) {
+        if let Some(s) = self.slots[slot].surface.as_mut() {
+            s.rejoin(x_onset);
+        }
+    }
+
     /// One tick of a contact on the surface in `slot`: its normal and the
     /// continuous adjustment (eq. 2, only while `firm`).
     pub fn follow(&mut self, slot: usize, dt: f64, arm: (Vec3, Vec3), f_contact: Vec3, firm: bool) {

@@ -255,3 +255,55 @@ fn a_second_surface_coming_under_force_control_does_not_step_the_command() {
     assert!(smooth < 1.0, "{smooth} N");
     assert!(hard > 3.0 * smooth, "{hard} N");
 }
+
+#[test]
+fn a_stroke_on_a_table_that_sank_keeps_the_normal() {
+    // A stroke along a table, the tool lifted, the table 2.5 mm lower (within
+    // `dx0`: the same surface, followed by eq. 2), then a stroke back 12 mm
+    // beside the first. The points of both strokes would span a plane
+    // tilted 12 deg across the step.
+    let up = Vec3::new(0.0, 0.0, 1.0);
+    let first = |t: f64| {
+        let (a, b) = (Vec3::new(0.0, 0.0, 0.01), Vec3::new(0.0, 0.0, -0.0005));
+        let c = Vec3::new(0.04, 0.0, -0.0005);
+        match t {
+            t if t < 0.3 => lerp(a, b, t / 0.3),
+            t if t < 0.7 => lerp(b, c, (t - 0.3) / 0.4),
+            t => lerp(c, c + up * 0.0105, (t - 0.7) / 0.2),
+        }
+    };
+    let second = |t: f64| {
+        let a = Vec3::new(0.04, 0.012, 0.01);
+        let b = Vec3::new(0.04, 0.012, -0.003);
+        let c = Vec3::new(0.0, 0.012, -0.003);
+        match t {
+            t if t < 0.3 => lerp(a, b, t / 0.3),
+            t => lerp(b, c, (t - 0.3) / 0.4),
+        }
+    };
+    let mut est = ModelEstimator::new(&estimated());
+    let (mut jumps, mut worst) = (Vec::new(), 0.0f64);
+    for k in 0..1800 {
+        let t = k as f64 * NOMINAL_DT;
+        let (x, x_next, table) = if t < 1.0 {
+            (first(t), first(t + NOMINAL_DT), Plane(up, Vec3::ZERO))
+        } else {
+            let u = t - 1.0;
+            let sunk = Plane(up, Vec3::new(0.0, 0.0, -0.0025));
+            (second(u), second(u + NOMINAL_DT), sunk)
+        };
+        let v = (x_next - x) / NOMINAL_DT;
+        let e = est.step(t, NOMINAL_DT, (x, v), push(&[table], x));
+        jumps.extend(
+            e.jumps
+                .iter()
+                .enumerate()
+                .filter_map(|(s, j)| j.map(|j| (s, j))),
+        );
+        if let Some(s) = e.model.slots[0].surface {
+            worst = worst.max(s.normal.angle_to(up).to_degrees());
+        }
+    }
+    assert_eq!(jumps, vec![(0, Jump::Detection)], "one table, followed");
+    assert!(worst < 1.0, "the normal {worst} deg off");
+}
