@@ -12,14 +12,14 @@
 //! - **The contact points.** Those taken while the tool moves along the
 //!   surface lie on it, so the line a stroke draws is a tangent: once the
 //!   points reach along one direction (by default from 3 mm of RMS
-//!   length, fully from 8 mm) the normal is held square to it. That takes the arm's own motion off the surface
-//!   (its ringing on the tool mount, which tilts the velocity while the
-//!   tool's tip stays on the surface) out of the estimate along the
-//!   stroke. A plane fitted to the points ([`crate::plane_fit`]) takes
-//!   over once they span the surface in two directions and lie flat (from
-//!   3 mm of second-widest RMS spread, alone from 8 mm). Both come in by
-//!   low-passed weights that grow with the reach, so the normal never
-//!   jumps.
+//!   length, fully from 8 mm) the normal is held square to it. That takes
+//!   the arm's own motion off the surface (its ringing on the tool mount,
+//!   which tilts the velocity while the tool's tip stays on the surface)
+//!   out of the estimate along the stroke. A plane fitted to the points
+//!   ([`crate::plane_fit`]) takes over once they span the surface in two
+//!   directions and lie flat (from 3 mm of second-widest RMS spread, alone
+//!   from 8 mm). Both come in by low-passed weights that grow with the
+//!   reach, so the normal never jumps.
 //!
 //! The first two are low-passed continuously (a unit vector filtered
 //! first-order and renormalised): a direction frozen near the entry

@@ -514,7 +514,7 @@ impl Engine {
         let slave_alive = self.slave_alive(now_us);
 
         let out = match slave_alive {
-            true => self.step_slave(now_us, master.is_some()),
+            true => self.step_slave(now_us),
             false => {
                 self.fresh_slave.clear();
                 self.stats.slave_silent_ticks += 1;
@@ -546,11 +546,12 @@ impl Engine {
     /// The slave controller stepped once for each slave sample that
     /// arrived since the last tick, in order, each at its time on the
     /// slave's clock relative to the newest (which is `now_us`) and with
-    /// the master's task of that time (`None` while the master link is
-    /// down); a tick with none holds the last output. With one sample a
-    /// tick, as a steady link gives, this is one step at `now_us` with the
-    /// newest task.
-    fn step_slave(&mut self, now_us: u64, master_up: bool) -> Option<SlaveOutput> {
+    /// the master's task of that time (none while the master link is down:
+    /// [`Engine::master_sample`], called first, then keeps no packets); a
+    /// tick with none holds the last output. With one sample a tick, as a
+    /// steady link gives, this is one step at `now_us` with the newest
+    /// task.
+    fn step_slave(&mut self, now_us: u64) -> Option<SlaveOutput> {
         let Some(t_newest) = self.fresh_slave.back().map(|s| s.t_slave_us) else {
             self.stats.slave_held_ticks += 1;
             return self.last_out;
@@ -565,7 +566,7 @@ impl Engine {
                 // Ticks are paced at the nominal rate; the real-time jitter
                 // is not fed into the discretised filters.
                 dt: NOMINAL_DT,
-                master: self.master_at(t_us).filter(|_| master_up),
+                master: self.master_at(t_us),
                 x_s: Vec3(s.x_s.to_si()),
                 v_s: Vec3(s.v_s.to_si()),
                 f_sensor: Vec3(s.f_sensor.to_si()),
