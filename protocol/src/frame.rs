@@ -75,8 +75,10 @@ impl std::error::Error for EncodeError {}
 /// firmware tick from 3736 to 3000 instructions (QEMU count) against the
 /// `cobs` crate, which is general over lengths and error paths the
 /// firmware never needs; encoding in place rather than from a zeroed
-/// scratch buffer took another 172 off (5,285 to 5,113). The property
-/// tests compare every frame with the crate's.
+/// scratch buffer took another 172 off (5,285 to 5,113), and gathering
+/// a frame whole before undoing its COBS in place (the decoder below)
+/// 213 more (to 4,900). The property tests compare every frame with the
+/// crate's.
 ///
 /// The master's report, sent every tick, skips serde: it is written
 /// straight into the same bytes (module `periodic`).
@@ -197,22 +199,27 @@ impl DecodeStats {
 
 /// Streaming decoder: feed bytes in any chunking, get whole packets.
 ///
-/// COBS is undone byte by byte as the frame arrives, so the end of a frame
-/// only costs the CRC and postcard. A truncated frame is glued to the next
-/// one up to its delimiter, so it costs at most itself and its successor;
-/// decoding is back in step at the next delimiter.
+/// A frame's COBS bytes are gathered as they arrive (a scan for the
+/// delimiter and a copy per chunk) and undone in place when its delimiter
+/// comes: a frame of this size has no full (0xFF) block, so the body is the
+/// bytes after the first code with every later code byte set back to the
+/// zero it stands for, and nothing moves. A truncated frame is glued to the
+/// next one up to its delimiter, so it costs at most itself and its
+/// successor; decoding is back in step at the next delimiter.
 #[derive(Debug, Clone)]
 pub struct Decoder {
-    /// Decoded body (payload and CRC) of the frame in progress.
-    buf: [u8; MAX_PAYLOAD + 2],
+    /// COBS bytes (first code byte, then the encoded body) of the frame in
+    /// progress; after the frame ends, `buf[1..len]` is its decoded body.
+    buf: [u8; RAW_MAX],
     len: usize,
-    /// Data bytes left in the current COBS block; 0 = next byte is a code.
-    left: u8,
-    /// Code byte of the current block (0 = no block yet in this frame).
-    code: u8,
+    /// The frame in progress outgrew `buf`.
     overflow: bool,
     stats: DecodeStats,
 }
+
+/// COBS bytes of the longest body (payload and CRC) the decoder takes: one
+/// code byte more than the body.
+const RAW_MAX: usize = MAX_PAYLOAD + 2 + 1;
 
 impl Default for Decoder {
     fn default() -> Self {
@@ -223,10 +230,8 @@ impl Default for Decoder {
 impl Decoder {
     pub const fn new() -> Self {
         Self {
-            buf: [0; MAX_PAYLOAD + 2],
+            buf: [0; RAW_MAX],
             len: 0,
-            left: 0,
-            code: 0,
             overflow: false,
             stats: DecodeStats {
                 frames_ok: 0,
@@ -247,14 +252,10 @@ impl Decoder {
     /// Drop any partial frame (for example after a port was reopened).
     pub fn reset(&mut self) {
         self.len = 0;
-        self.left = 0;
-        self.code = 0;
         self.overflow = false;
     }
 
     /// Take one byte; returns a result when the byte ends a frame.
-    ///
-    /// The same state machine as [`Decoder::feed`], one byte at a time.
     #[inline]
     pub fn push(&mut self, byte: u8) -> Option<Result<Packet, FrameError>> {
         let mut out = None;
@@ -262,20 +263,47 @@ impl Decoder {
         out
     }
 
+    /// Feed a chunk and call `f` for every frame it completes, in order.
+    pub fn feed(&mut self, mut bytes: &[u8], mut f: impl FnMut(Result<Packet, FrameError>)) {
+        loop {
+            let end = bytes.iter().position(|&b| b == 0);
+            let (part, rest) = bytes.split_at(end.unwrap_or(bytes.len()));
+            self.gather(part);
+            let Some(rest) = rest.get(1..) else {
+                return;
+            };
+            if let Some(r) = self.end_frame() {
+                f(r);
+            }
+            bytes = rest;
+        }
+    }
+
+    /// Append delimiter-free bytes to the frame in progress.
+    fn gather(&mut self, part: &[u8]) {
+        match self.buf.get_mut(self.len..self.len + part.len()) {
+            Some(room) => {
+                room.copy_from_slice(part);
+                self.len += part.len();
+            }
+            None => self.overflow = true,
+        }
+    }
+
     fn end_frame(&mut self) -> Option<Result<Packet, FrameError>> {
-        let (len, left, code, overflow) = (self.len, self.left, self.code, self.overflow);
+        let (len, overflow) = (self.len, self.overflow);
         self.reset();
-        if code == 0 {
+        if len == 0 && !overflow {
             // Back-to-back delimiters are idle filler, not a frame.
             return None;
         }
         let r = if overflow {
             Err(FrameError::Oversized)
-        } else if left != 0 {
-            // The last block promised more bytes than came.
-            Err(FrameError::Cobs)
         } else {
-            decode_body(&self.buf[..len])
+            match uncobs_in_place(&mut self.buf[..len]) {
+                Some(body) => decode_body(body),
+                None => Err(FrameError::Cobs),
+            }
         };
         match r {
             Ok(_) => self.stats.frames_ok = self.stats.frames_ok.saturating_add(1),
@@ -283,68 +311,23 @@ impl Decoder {
         }
         Some(r)
     }
+}
 
-    /// Feed a chunk and call `f` for every frame it completes, in order.
-    ///
-    /// The one COBS state machine: the state stays in registers between
-    /// delimiters (the firmware's hot path); [`Decoder::push`] is this with
-    /// a one-byte chunk.
-    pub fn feed(&mut self, bytes: &[u8], mut f: impl FnMut(Result<Packet, FrameError>)) {
-        let (mut len, mut left, mut code, mut overflow) =
-            (self.len, self.left, self.code, self.overflow);
-        let mut at = 0;
-        while at < bytes.len() {
-            if left > 0 {
-                // The rest of the current block: data bytes up to its end or
-                // a delimiter, in one tight loop (no code-byte logic per byte).
-                let end = (at + left as usize).min(bytes.len());
-                let start = at;
-                while at < end {
-                    let b = bytes[at];
-                    if b == 0 {
-                        break;
-                    }
-                    match self.buf.get_mut(len) {
-                        Some(slot) => {
-                            *slot = b;
-                            len += 1;
-                        }
-                        None => overflow = true,
-                    }
-                    at += 1;
-                }
-                left -= (at - start) as u8;
-                if at == bytes.len() {
-                    break;
-                }
-                // Next: a delimiter (the block ended early), or the code
-                // byte of the next block.
-            }
-            let b = bytes[at];
-            at += 1;
-            if b == 0 {
-                (self.len, self.left, self.code, self.overflow) = (len, left, code, overflow);
-                if let Some(r) = self.end_frame() {
-                    f(r);
-                }
-                (len, left, code, overflow) = (0, 0, 0, false);
-                continue;
-            }
-            // A code byte; every block but a full one (0xFF) ended in a zero.
-            if code != 0 && code != 0xFF {
-                match self.buf.get_mut(len) {
-                    Some(slot) => {
-                        *slot = 0;
-                        len += 1;
-                    }
-                    None => overflow = true,
-                }
-            }
-            code = b;
-            left = b - 1;
+/// Undo COBS on a delimiter-free frame of at most [`RAW_MAX`] bytes: each
+/// code byte gives the distance to the next, which stood for a zero; the
+/// last block must end exactly at the frame's end (a code pointing past it
+/// is a frame cut short, or a full block no frame this size can hold).
+fn uncobs_in_place(raw: &mut [u8]) -> Option<&[u8]> {
+    let mut next = *raw.first()? as usize;
+    while next < raw.len() {
+        // Zeros are delimiters, so no code is 0 in a gathered frame.
+        let code = core::mem::replace(&mut raw[next], 0);
+        if code == 0 {
+            return None;
         }
-        (self.len, self.left, self.code, self.overflow) = (len, left, code, overflow);
+        next += code as usize;
     }
+    (next == raw.len()).then(|| &raw[1..])
 }
 
 /// Check and parse one decoded frame body (payload and CRC).
