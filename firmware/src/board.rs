@@ -165,15 +165,10 @@ pub struct Board<K: Kinematics, E, M, S> {
     motors: M,
     serial: S,
     decoder: Decoder,
-    /// Received bytes on their way to the decoder, then the outgoing
-    /// frame (one after the other in a tick): kept here rather than zeroed
-    /// on the stack every tick.
+    /// The outgoing frame: kept here rather than zeroed on the stack every
+    /// tick.
     io_buf: [u8; MAX_FRAME],
 }
-
-/// Serial bytes read at a time: the whole frame buffer they share, so a
-/// frame that has fully arrived is read and fed to the decoder at once.
-const RX_CHUNK: usize = MAX_FRAME;
 
 impl<K, E, P, D, S> Board<K, E, PwmDirMotors<P, D>, S>
 where
@@ -230,22 +225,26 @@ where
                 return Err(BoardError::Encoder(e));
             }
         };
-        let buf = &mut self.io_buf[..RX_CHUNK];
         let mut taken = 0;
         while taken < MAX_RX_BYTES_PER_TICK
             && self.serial.read_ready().map_err(BoardError::Serial)?
         {
-            let want = buf.len().min(MAX_RX_BYTES_PER_TICK - taken);
+            let (serial, core) = (&mut self.serial, &mut self.core);
+            // Straight into the decoder's frame buffer: no copy on the way.
             let n = self
-                .serial
-                .read(&mut buf[..want])
+                .decoder
+                .read_with(
+                    |room| {
+                        let want = room.len().min(MAX_RX_BYTES_PER_TICK - taken);
+                        serial.read(&mut room[..want])
+                    },
+                    |r| core.receive(now_us, r),
+                )
                 .map_err(BoardError::Serial)?;
             if n == 0 {
                 break;
             }
             taken += n;
-            let core = &mut self.core;
-            self.decoder.feed(&buf[..n], |r| core.receive(now_us, r));
         }
         let out = self.core.tick(&TickInput {
             now_us,

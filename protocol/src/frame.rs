@@ -5,6 +5,7 @@
 //! frame and a receiver resynchronises at the next zero after garbage.
 
 use crate::{Packet, PROTOCOL_VERSION};
+use core::convert::Infallible;
 use core::fmt;
 
 /// CRC used on every frame.
@@ -76,9 +77,9 @@ impl std::error::Error for EncodeError {}
 /// `cobs` crate, which is general over lengths and error paths the
 /// firmware never needs; encoding in place rather than from a zeroed
 /// scratch buffer took another 172 off (5,285 to 5,113), and gathering
-/// a frame whole before undoing its COBS in place (the decoder below)
-/// 213 more (to 4,900). The property tests compare every frame with the
-/// crate's.
+/// a frame whole, read straight into the decoder, before undoing its
+/// COBS in place (the decoder below) 373 more (to 4,740). The property
+/// tests compare every frame with the crate's.
 ///
 /// The master's report, sent every tick, skips serde: it is written
 /// straight into the same bytes (module `periodic`).
@@ -199,20 +200,23 @@ impl DecodeStats {
 
 /// Streaming decoder: feed bytes in any chunking, get whole packets.
 ///
-/// A frame's COBS bytes are gathered as they arrive (a scan for the
-/// delimiter and a copy per chunk) and undone in place when its delimiter
-/// comes: a frame of this size has no full (0xFF) block, so the body is the
-/// bytes after the first code with every later code byte set back to the
-/// zero it stands for, and nothing moves. A truncated frame is glued to the
+/// A frame's COBS bytes are gathered as they arrive (a copy per chunk, or
+/// none with [`Decoder::read_with`], and a scan for the delimiter) and
+/// undone in place when its delimiter comes: a frame of this size has no
+/// full (0xFF) block, so the body is the bytes after the first code with
+/// every later code byte set back to the zero it stands for, and nothing
+/// moves. A truncated frame is glued to the
 /// next one up to its delimiter, so it costs at most itself and its
 /// successor; decoding is back in step at the next delimiter.
 #[derive(Debug, Clone)]
 pub struct Decoder {
     /// COBS bytes (first code byte, then the encoded body) of the frame in
     /// progress; after the frame ends, `buf[1..len]` is its decoded body.
-    buf: [u8; RAW_MAX],
+    /// One byte longer than the longest frame, so a full buffer is an
+    /// oversized frame.
+    buf: [u8; RAW_MAX + 1],
     len: usize,
-    /// The frame in progress outgrew `buf`.
+    /// The frame in progress outgrew `buf` (its bytes were dropped).
     overflow: bool,
     stats: DecodeStats,
 }
@@ -230,7 +234,7 @@ impl Default for Decoder {
 impl Decoder {
     pub const fn new() -> Self {
         Self {
-            buf: [0; RAW_MAX],
+            buf: [0; RAW_MAX + 1],
             len: 0,
             overflow: false,
             stats: DecodeStats {
@@ -265,29 +269,50 @@ impl Decoder {
 
     /// Feed a chunk and call `f` for every frame it completes, in order.
     pub fn feed(&mut self, mut bytes: &[u8], mut f: impl FnMut(Result<Packet, FrameError>)) {
-        loop {
-            let end = bytes.iter().position(|&b| b == 0);
-            let (part, rest) = bytes.split_at(end.unwrap_or(bytes.len()));
-            self.gather(part);
-            let Some(rest) = rest.get(1..) else {
-                return;
-            };
-            if let Some(r) = self.end_frame() {
-                f(r);
-            }
-            bytes = rest;
+        while !bytes.is_empty() {
+            let Ok(n) = self.read_with(
+                |room| -> Result<usize, Infallible> {
+                    let n = room.len().min(bytes.len());
+                    room[..n].copy_from_slice(&bytes[..n]);
+                    Ok(n)
+                },
+                &mut f,
+            );
+            bytes = &bytes[n..];
         }
     }
 
-    /// Append delimiter-free bytes to the frame in progress.
-    fn gather(&mut self, part: &[u8]) {
-        match self.buf.get_mut(self.len..self.len + part.len()) {
-            Some(room) => {
-                room.copy_from_slice(part);
-                self.len += part.len();
+    /// Let `read` fill the free end of the frame in progress (as
+    /// `embedded_io::Read::read` fills a buffer: a prefix, its length
+    /// returned), then take those bytes as [`Decoder::feed`] does and call
+    /// `f` for every frame they complete. The bytes land in place: a board
+    /// reads its port straight into the decoder. Returns `read`'s result.
+    pub fn read_with<E>(
+        &mut self,
+        read: impl FnOnce(&mut [u8]) -> Result<usize, E>,
+        mut f: impl FnMut(Result<Packet, FrameError>),
+    ) -> Result<usize, E> {
+        let start = self.len;
+        let n = read(&mut self.buf[start..])?.min(self.buf.len() - start);
+        let (mut from, mut end) = (start, start + n);
+        while let Some(at) = self.buf[from..end].iter().position(|&b| b == 0) {
+            let delimiter = from + at;
+            self.len = delimiter;
+            if let Some(r) = self.end_frame() {
+                f(r);
             }
-            None => self.overflow = true,
+            // What follows the delimiter starts the next frame.
+            shift_to_front(&mut self.buf, delimiter + 1, end);
+            (from, end) = (0, end - delimiter - 1);
         }
+        self.len = end;
+        if end == self.buf.len() {
+            // A full buffer and no delimiter: the frame is longer than any
+            // packet. Its bytes are dropped; its end is still looked for.
+            self.overflow = true;
+            self.len = 0;
+        }
+        Ok(n)
     }
 
     fn end_frame(&mut self) -> Option<Result<Packet, FrameError>> {
@@ -310,6 +335,20 @@ impl Decoder {
             Err(e) => self.stats.count(e),
         }
         Some(r)
+    }
+}
+
+/// Move `buf[from..to]` to the front, `from > 0`, in copies of at most
+/// `from` bytes, which never overlap: `copy_within` would link `memmove`,
+/// 1.5 KB of a board's flash for a move that only garbage or a burst of
+/// frames needs.
+fn shift_to_front(buf: &mut [u8], from: usize, to: usize) {
+    let mut done = 0;
+    while from + done < to {
+        let k = (to - from - done).min(from);
+        let (front, back) = buf.split_at_mut(from + done);
+        front[done..done + k].copy_from_slice(&back[..k]);
+        done += k;
     }
 }
 

@@ -316,6 +316,27 @@ proptest! {
             last = p;
         }
         prop_assert_eq!(&whole, &chunked);
+        // A board's read straight into the decoder, in reads of the cuts'
+        // sizes (each also bounded by the decoder's free space).
+        let mut sizes = cuts.iter().map(|c| c.index(70) + 1).cycle();
+        let mut d = Decoder::new();
+        let mut read_in = Vec::new();
+        let mut at = 0;
+        while at < bytes.len() {
+            let want = sizes.next().unwrap_or(bytes.len());
+            let n = d
+                .read_with(
+                    |room| -> Result<usize, ()> {
+                        let n = want.min(room.len()).min(bytes.len() - at);
+                        room[..n].copy_from_slice(&bytes[at..at + n]);
+                        Ok(n)
+                    },
+                    |r| read_in.push(r),
+                )
+                .unwrap();
+            at += n;
+        }
+        prop_assert_eq!(&whole, &read_in);
         // Garbage in front costs at most the first frame.
         let got: Vec<Packet> = whole.into_iter().filter_map(Result::ok).collect();
         prop_assert!(got.len() + 1 >= ps.len());

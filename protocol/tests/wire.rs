@@ -140,3 +140,18 @@ impl PushAll for Decoder {
         bytes.iter().filter_map(|&b| self.push(b)).last()
     }
 }
+
+#[test]
+fn a_failed_read_is_passed_on_and_keeps_the_frame_in_progress() {
+    let f = framed(Architecture::ModelMediated, defaults::MASTER_PARAMS);
+    let (head, tail) = f.as_bytes().split_at(9);
+    let mut d = Decoder::new();
+    let mut got = Vec::new();
+    d.feed(head, |r| got.push(r));
+    let failed = d.read_with(|_| Err("port closed"), |r| got.push(r));
+    assert_eq!(failed, Err("port closed"));
+    d.feed(tail, |r| got.push(r));
+    assert_eq!(got.len(), 1);
+    assert!(matches!(got[0], Ok(Packet::Hello(_))), "{got:?}");
+    assert_eq!(d.stats().bad(), 0);
+}
