@@ -92,8 +92,8 @@ impl Peer {
     /// Takes the bytes the master sent during this period.
     #[inline(never)]
     pub fn receive(&mut self, bytes: &[u8]) {
-        // Byte by byte: the board's chunked `Decoder::feed` is the one on
-        // the measured path; a second chunked copy would only add flash.
+        // Byte by byte: the board's `Decoder::read_with` is the one on the
+        // measured path; a second chunked copy would only add flash.
         for &b in bytes {
             match self.decoder.push(b) {
                 None => {}

@@ -261,15 +261,15 @@ fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8
         c[0] = meter::now();
         let enc = black_box(board.encoders_mut().counts);
         c[1] = meter::now();
-        let mut buf = [0u8; 64];
         let s = board.serial_mut();
         let mut got = None;
         while s.read_ready().unwrap_or(false) {
-            let k = s.read(&mut buf).unwrap_or(0);
+            let k = decoder
+                .read_with(|room| s.read(room), |r| got = Some(r))
+                .unwrap_or(0);
             if k == 0 {
                 break;
             }
-            decoder.feed(&buf[..k], |r| got = Some(r));
         }
         c[2] = meter::now();
         if let Some(r) = black_box(got) {
