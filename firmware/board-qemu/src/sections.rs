@@ -87,6 +87,45 @@ pub fn report(
 
     codec(last_tx, last_rx);
     serial_and_pipeline(board, now_us, last_tx, last_rx);
+    // Last: it changes the board's model.
+    turned_corner(board, now_us, last_rx);
+}
+
+/// The costliest tick the script does not play, on the board itself: the
+/// hand inside all three surfaces, every slot jumps at once to a new
+/// normal (the corner turned 120 deg about its axis, each slot taking the
+/// next one's surface), so the tick turns three normals and builds new
+/// geometry with the hand inside all of it. One whole `Board::tick`
+/// (decode to reply), measured once: to one SysTick count, 40
+/// instructions.
+fn turned_corner(board: &mut MasterBoard, now_us: u32, last_rx: &[u8]) {
+    use protocol::{Feedback, SurfaceSlot};
+    let Some(Packet::HostToMaster(mut h)) = decode_frame(last_rx) else {
+        return;
+    };
+    let Feedback::Model(m) = h.feedback else {
+        return;
+    };
+    let mut turned = m;
+    for (k, slot) in turned.slots.iter_mut().enumerate() {
+        *slot = SurfaceSlot {
+            epoch: m.slots[k].epoch.wrapping_add(1),
+            surface: m.slots[(k + 1) % m.slots.len()].surface,
+        };
+    }
+    h.feedback = Feedback::Model(turned);
+    h.seq = h.seq.wrapping_add(1);
+    board
+        .serial_mut()
+        .rx
+        .push(Frame::encode(&Packet::HostToMaster(h)).as_bytes());
+    let t0 = meter::now();
+    let _ = black_box(board.tick(now_us + 1000));
+    let t1 = meter::now();
+    Line::new()
+        .str("section board_tick_corner_turned_hand_inside instr=")
+        .u32((t0.wrapping_sub(t1) & 0x00FF_FFFF) * INSTR_PER_COUNT)
+        .print();
 }
 
 /// What a change of the corner's normals costs: the three normals, the

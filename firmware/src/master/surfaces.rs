@@ -81,7 +81,9 @@ pub(crate) struct Surfaces {
     /// `built` was last checked against: while both stay, so does `built`,
     /// and the tick skips comparing it (about 100 instructions on the M4).
     checked: Option<(u8, u8)>,
-    /// The proxy of the last tick (`None` after the free space changed).
+    /// The proxy of the last tick. After the free space changed, until
+    /// the tick's proxy replaces it, only its active set means anything:
+    /// renumbered for the new free space, the surfaces tried first.
     contact: Option<Contact>,
     /// Each slot's last received input if it was no jump: the same input
     /// again changes nothing (its target is already set), so it is skipped.
@@ -92,6 +94,28 @@ pub(crate) struct Surfaces {
 #[inline]
 fn along(n: &UnitNormal, x: Nm3) -> i32 {
     n.dot(x.0).saturating_neg()
+}
+
+/// Surface bits of `active` in the free space built as `from`, as the one
+/// built as `to` numbers the same slots.
+fn renumber(
+    active: u8,
+    from: &[Option<(usize, UnitNormal)>; MAX_SURFACES],
+    to: &[Option<(usize, UnitNormal)>; MAX_SURFACES],
+) -> u8 {
+    let mut bits = 0;
+    for (k, f) in from.iter().enumerate() {
+        let Some((slot, _)) = f else { continue };
+        if active & (1 << k) != 0 {
+            if let Some(j) = to
+                .iter()
+                .position(|t| matches!(t, Some((i, _)) if i == slot))
+            {
+                bits |= 1 << j;
+            }
+        }
+    }
+    bits
 }
 
 /// The point `p` of the plane `s = s_nm` of normal `n` on the normal
@@ -324,9 +348,15 @@ impl Surfaces {
         // Lines and vertex as the proxy first needs them, or one a tick
         // (`place`): no tick pays for all of them unless the hand is
         // already inside all the new surfaces.
+        // The proxy is the same whatever is tried first; a hand held in a
+        // corner whose normals all turned then builds the vertex it needs
+        // without the three lines (2,000 instructions on the M4).
+        self.contact = self.contact.map(|c| Contact {
+            active: renumber(c.active, &self.built, &built),
+            ..c
+        });
         self.free = FreeSpace::start(&s[..len]);
         self.built = built;
-        self.contact = None;
         true
     }
 
@@ -522,6 +552,44 @@ mod tests {
         let c = s.render(1000, x, &p);
         assert_eq!(c.active, 0b111);
         assert_eq!(c.proxy, mm([10.0, 10.0, 0.0]));
+    }
+
+    #[test]
+    fn a_corner_renumbered_under_the_pressed_hand_holds_it_at_the_vertex() {
+        // The same three walls, each slot taking the next one's surface at
+        // once (three jumps, three new normals): free space is unchanged,
+        // so the proxy stays at the vertex and the force does not step.
+        let walls = [
+            slot(1, TABLE, [0.0; 3], None),
+            slot(1, WALL, [10.0, 0.0, 0.0], None),
+            slot(1, [0.0, -1.0, 0.0], [0.0, 10.0, 0.0], None),
+        ];
+        let turned: [SlotIn; 3] = core::array::from_fn(|k| SlotIn {
+            epoch: 2,
+            ..walls[(k + 1) % 3]
+        });
+        let mut s = Surfaces::new();
+        let x = |t: u32| match t {
+            0..100 => mm([0.0; 3]),
+            _ => mm([12.0, 13.0, -2.0]),
+        };
+        let f = run(&mut s, 0, 1500, x, |t| if t < 900 { walls } else { turned });
+        let p = params();
+        let c = s.render(1_500_000, x(1500), &p);
+        assert_eq!(c.active, 0b111);
+        assert_eq!(c.proxy, mm([10.0, 10.0, 0.0]));
+        // 4000 N/m times the hand's 4.12 mm (2, 3 and 2 mm) from the vertex.
+        let before = norm_un(f[899]);
+        assert!(
+            (before - 4000.0 * 17f64.sqrt() * 1e3).abs() < 1e3,
+            "{before}"
+        );
+        assert!(
+            largest_step_un(&f[899..]) < 1e3,
+            "{}",
+            largest_step_un(&f[899..])
+        );
+        assert!((norm_un(f[1499]) - before).abs() < 1e3);
     }
 
     #[test]
