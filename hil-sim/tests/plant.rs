@@ -221,3 +221,28 @@ fn waypoints_interpolate_smoothly_through_their_points() {
     let lin = Waypoints::new(vec![(0.0, 0.0), (2.0, 1.0)], false);
     assert_eq!(lin.eval(1.0), (0.5, 0.5));
 }
+
+#[test]
+fn waypoints_pass_through_each_point_of_a_long_script_with_a_step() {
+    // Forty segments, a step at t = 10 s (two waypoints at one time):
+    // every waypoint is reached, each segment is linear between its two,
+    // and the step takes its later value from its time on.
+    let mut pts: Vec<(f64, f64)> = (0..=40)
+        .map(|k| (0.5 * k as f64, (k * k) as f64 * 1e-3))
+        .collect();
+    pts.insert(21, (10.0, -1.0));
+    let w = Waypoints::new(pts.clone(), false);
+    for (i, &(t, x)) in pts.iter().enumerate() {
+        if i != 20 {
+            assert_eq!(w.eval(t).0, x, "waypoint {i} at {t} s");
+        }
+    }
+    for pair in pts.windows(2).filter(|p| p[1].0 > p[0].0) {
+        let ((ta, a), (tb, b)) = (pair[0], pair[1]);
+        let (x, v) = w.eval(0.5 * (ta + tb));
+        assert!((x - 0.5 * (a + b)).abs() < 1e-12, "{ta}..{tb}: {x}");
+        assert!((v - (b - a) / (tb - ta)).abs() < 1e-9);
+    }
+    assert!(w.eval(10.0 - 1e-9).0 > 0.3, "the step is not taken early");
+    assert_eq!(w.eval(25.0), (1.6, 0.0));
+}

@@ -12,7 +12,9 @@ pub struct Waypoints {
 
 impl Waypoints {
     /// `smooth` uses a quintic smoothstep between waypoints (zero velocity
-    /// and acceleration at each waypoint); otherwise linear.
+    /// and acceleration at each waypoint); otherwise linear. The times of
+    /// `pts` must not decrease (scenarios are checked for it); two equal
+    /// times make a step.
     pub fn new(pts: Vec<(f64, f64)>, smooth: bool) -> Self {
         Self { pts, smooth }
     }
