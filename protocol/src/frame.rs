@@ -205,9 +205,9 @@ impl DecodeStats {
 /// undone in place when its delimiter comes: a frame of this size has no
 /// full (0xFF) block, so the body is the bytes after the first code with
 /// every later code byte set back to the zero it stands for, and nothing
-/// moves. A truncated frame is glued to the
-/// next one up to its delimiter, so it costs at most itself and its
-/// successor; decoding is back in step at the next delimiter.
+/// moves. A truncated frame is glued to the next one up to its delimiter,
+/// so it costs at most itself and its successor; decoding is back in step
+/// at the next delimiter.
 #[derive(Debug, Clone)]
 pub struct Decoder {
     /// COBS bytes (first code byte, then the encoded body) of the frame in

@@ -350,7 +350,7 @@ impl Surfaces {
         // already inside all the new surfaces.
         // The proxy is the same whatever is tried first; a hand held in a
         // corner whose normals all turned then builds the vertex it needs
-        // without the three lines (2,000 instructions on the M4).
+        // without the three lines (2,360 instructions on the M4).
         self.contact = self.contact.map(|c| Contact {
             active: renumber(c.active, &self.built, &built),
             ..c
