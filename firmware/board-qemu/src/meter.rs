@@ -36,12 +36,20 @@ fn spin(n: u32) {
     }
 }
 
+/// SysTick counts from reading `t0` to reading `t1` while it runs free
+/// (reload 0xFF_FFFF, the calibration's and the section meters'): it counts
+/// down and wraps in 24 bits.
+#[inline(always)]
+pub fn counts_between(t0: u32, t1: u32) -> u32 {
+    t0.wrapping_sub(t1) & 0x00FF_FFFF
+}
+
 #[inline(never)]
 fn counts_for(n: u32) -> u32 {
     let t0 = now();
     spin(n);
     let t1 = now();
-    t0.wrapping_sub(t1) & 0x00FF_FFFF
+    counts_between(t0, t1)
 }
 
 /// Outcome of [`calibrate`].

@@ -24,7 +24,7 @@ fn show(name: &str, mut f: impl FnMut()) {
         f();
     }
     let t1 = meter::now();
-    let instr = (t0.wrapping_sub(t1) & 0x00FF_FFFF) * INSTR_PER_COUNT / REPS;
+    let instr = meter::counts_between(t0, t1) * INSTR_PER_COUNT / REPS;
     Line::new()
         .str("section ")
         .str(name)
@@ -124,7 +124,7 @@ fn turned_corner(board: &mut MasterBoard, now_us: u32, last_rx: &[u8]) {
     let t1 = meter::now();
     Line::new()
         .str("section board_tick_corner_turned_hand_inside instr=")
-        .u32((t0.wrapping_sub(t1) & 0x00FF_FFFF) * INSTR_PER_COUNT)
+        .u32(meter::counts_between(t0, t1) * INSTR_PER_COUNT)
         .print();
 }
 
@@ -192,8 +192,8 @@ fn codec(last_tx: Packet, last_rx: &[u8]) {
         got = d.push(black_box(0)).or(got);
         let t2 = meter::now();
         black_box(got);
-        body_sum += t0.wrapping_sub(t1) & 0x00FF_FFFF;
-        delim_sum += t1.wrapping_sub(t2) & 0x00FF_FFFF;
+        body_sum += meter::counts_between(t0, t1);
+        delim_sum += meter::counts_between(t1, t2);
     }
     for (name, sum) in [
         ("decoder_push_data_bytes", body_sum),
@@ -332,7 +332,7 @@ fn pipeline(board: &mut MasterBoard, now_us: u32, last_tx: Packet, last_rx: &[u8
         let _ = board.serial_mut().write_all(&tx[..tx_len]);
         c[7] = meter::now();
         for k in 0..STAGES {
-            sum[k] += c[k].wrapping_sub(c[k + 1]) & 0x00FF_FFFF;
+            sum[k] += meter::counts_between(c[k], c[k + 1]);
         }
         let mut sink = [0u8; 64];
         board.serial_mut().tx.pop(&mut sink);
